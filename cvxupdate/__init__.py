@@ -1,0 +1,59 @@
+"""cvxupdate: stiffness matrix correction from modal test data by the submatrix method.
+
+``K(theta) = K_fixed + sum_j theta_j K_j``; the group values ``theta`` come from
+one stacked least-squares problem ``L s = r`` built from measured modes, solved
+by the paper's normal equations, an orthogonal factorization, or cvxpy with
+Clarabel and bounds that keep the model physically realizable.
+"""
+
+from . import elements, errors, problems
+from .bounds import resolve_bounds
+from .elements import Bar, Spring, assemble
+from .errors import (
+    BoundsError,
+    CvxUpdateError,
+    DataError,
+    IdentifiabilityError,
+    ModelError,
+    ReductionError,
+    SolverError,
+)
+from .modal import ModalData, normal_modes
+from .model import ParameterizedModel
+from .reduction import Reduction, guyan
+from .result import UpdateResult
+from .solvers import METHODS, solve
+from .system import LinearSystem, build_system, check_identifiable
+from .update import update
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "METHODS",
+    "Bar",
+    "BoundsError",
+    "CvxUpdateError",
+    "DataError",
+    "IdentifiabilityError",
+    "LinearSystem",
+    "ModalData",
+    "ModelError",
+    "ParameterizedModel",
+    "Reduction",
+    "ReductionError",
+    "SolverError",
+    "Spring",
+    "UpdateResult",
+    "__version__",
+    "assemble",
+    "build_system",
+    "check_identifiable",
+    "elements",
+    "errors",
+    "guyan",
+    "normal_modes",
+    "problems",
+    "resolve_bounds",
+    "solve",
+    "update",
+]

@@ -1,0 +1,94 @@
+"""Bounds on the group values ``theta``, and which of them a solution touches."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .errors import BoundsError
+
+__all__ = ["Bounds", "active_bounds", "resolve_bounds"]
+
+#: What ``bounds=`` accepts: None, or ``(lower, upper)`` with scalars, (p,) arrays or None.
+Bounds = Any
+
+#: A value within this fraction of ``max(1, |theta0|, |bound|)`` of a bound is on it.
+ACTIVE_RTOL = 1e-7
+
+
+def resolve_bounds(bounds: Bounds, nominal: np.ndarray, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(lower, upper)`` arrays on ``theta``, with ``-inf`` / ``inf`` for free sides.
+
+    Parameters
+    ----------
+    bounds : None or (lower, upper)
+        Each side a scalar, a (p,) array, or None; None and infinite entries
+        leave that side free.
+    nominal : (p,) numpy.ndarray
+        ``theta0``; only its length is used.
+    names : tuple of str
+        Group names for error messages.
+
+    Raises
+    ------
+    BoundsError
+        If ``bounds`` is not a pair, a side has the wrong length or contains NaN,
+        a lower bound is ``+inf`` or an upper bound ``-inf``, or a lower bound
+        exceeds its upper bound (infeasible).
+    """
+    p = nominal.shape[0]
+    if bounds is None:
+        return np.full(p, -np.inf), np.full(p, np.inf)
+    try:
+        lower_spec, upper_spec = bounds
+    except (TypeError, ValueError):
+        raise BoundsError(f"bounds must be None or a pair (lower, upper), got {bounds!r}") from None
+    lower = _side(lower_spec, "lower", -np.inf, p)
+    upper = _side(upper_spec, "upper", np.inf, p)
+    if np.any(lower == np.inf):
+        raise BoundsError(f"lower bound is +inf for groups {_names(lower == np.inf, names)}")
+    if np.any(upper == -np.inf):
+        raise BoundsError(f"upper bound is -inf for groups {_names(upper == -np.inf, names)}")
+    crossed = lower > upper
+    if np.any(crossed):
+        detail = ", ".join(
+            f"{names[j]}: lower {lower[j]:.6g} > upper {upper[j]:.6g}" for j in np.flatnonzero(crossed)
+        )
+        raise BoundsError(f"bounds are infeasible ({detail}); each lower bound must not exceed its upper bound")
+    return lower, upper
+
+
+def active_bounds(theta: np.ndarray, lower: np.ndarray, upper: np.ndarray, nominal: np.ndarray) -> np.ndarray:
+    """Return ``-1`` where ``theta`` is on its lower bound, ``+1`` on its upper, ``0`` elsewhere.
+
+    The same convention as ``scipy.optimize.lsq_linear``'s ``active_mask``.
+    """
+    scale = ACTIVE_RTOL * np.maximum.reduce(
+        [np.ones_like(theta), np.abs(nominal), np.abs(np.where(np.isfinite(lower), lower, 0.0)),
+         np.abs(np.where(np.isfinite(upper), upper, 0.0))]
+    )
+    mask = np.zeros(theta.shape[0], dtype=np.int8)
+    mask[theta <= lower + scale] = -1
+    mask[theta >= upper - scale] = 1
+    return mask
+
+
+def _side(spec: Any, side: str, free: float, p: int) -> np.ndarray:
+    if spec is None:
+        return np.full(p, free)
+    try:
+        values = np.array(spec, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise BoundsError(f"{side} bound must be a number, a length-{p} array or None, got {spec!r}") from None
+    if values.ndim == 0:
+        values = np.full(p, float(values))
+    if values.shape != (p,):
+        raise BoundsError(f"{side} bound has shape {values.shape}; give a scalar or one value per group ({p})")
+    if np.any(np.isnan(values)):
+        raise BoundsError(f"{side} bound contains NaN at index {np.flatnonzero(np.isnan(values))[0]}; use None or inf for a free side")
+    return values
+
+
+def _names(mask: np.ndarray, names: tuple[str, ...]) -> list[str]:
+    return [names[j] for j in np.flatnonzero(mask)]

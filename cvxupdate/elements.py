@@ -1,0 +1,224 @@
+"""Element builder: springs and truss bars, each with a group label, assembled
+into a :class:`~cvxupdate.ParameterizedModel`.
+
+Each element contributes ``scale * k_unit`` to the submatrix of its group, so
+that the element's stiffness is ``theta_group * scale * k_unit``. With the
+default ``scale = 1`` a spring's group value is its spring constant and a bar's
+group value is its axial stiffness ``EA``; pass ``scale = A`` to make the group
+value Young's modulus instead. An element whose group is ``None`` is not
+updated: it goes into the fixed stiffness with ``scale`` as its actual value.
+
+Examples
+--------
+Two masses on springs, the spring to ground in group ``"ground"``:
+
+>>> import cvxupdate as cu
+>>> from cvxupdate.elements import Spring, assemble
+>>> model = assemble(
+...     [Spring("ground", 0), Spring("link", 0, 1)],
+...     masses=[1.0, 2.0],
+...     nominal={"ground": 100.0, "link": 50.0},
+... )
+>>> model.stiffness().toarray()
+array([[150., -50.],
+       [-50.,  50.]])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Union
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import ModelError
+from .model import ParameterizedModel
+
+__all__ = ["Bar", "Element", "Spring", "assemble", "free_dofs"]
+
+
+@dataclass(frozen=True)
+class Spring:
+    """A linear spring between DOFs ``a`` and ``b``, or from ``a`` to ground when ``b`` is None.
+
+    Its unit matrix is ``[[1, -1], [-1, 1]]`` on ``(a, b)``, or ``[1]`` on ``a``
+    (Eq. 4-5 of the paper).
+    """
+
+    group: str | None
+    a: int
+    b: int | None = None
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class Bar:
+    """A pin-jointed truss bar between nodes ``a`` and ``b`` (1-D, 2-D or 3-D).
+
+    Its unit matrix is ``(1 / L) [[c c^T, -c c^T], [-c c^T, c c^T]]`` with the
+    direction cosines ``c`` and length ``L`` taken from the node coordinates.
+    """
+
+    group: str | None
+    a: int
+    b: int
+    scale: float = 1.0
+
+
+Element = Union[Spring, Bar]
+
+
+def assemble(
+    elements: Iterable[Element],
+    masses: Sequence[float] | np.ndarray,
+    nominal: Mapping[str, float],
+    *,
+    coordinates: np.ndarray | Sequence[Sequence[float]] | None = None,
+    constrained: Iterable[int] = (),
+) -> ParameterizedModel:
+    """Assemble springs and bars into a parameterized model (Eq. 3).
+
+    Parameters
+    ----------
+    elements : iterable of Spring or Bar
+        The elements, each with its group name (or None for the fixed part).
+    masses : (n_dof,) array_like
+        Lumped mass of every DOF (a diagonal mass matrix); zero for massless DOFs.
+    nominal : mapping of str to float
+        The nominal value of every group. Its order is the order of the groups
+        in the model.
+    coordinates : (n_nodes, dim) array_like, optional
+        Node coordinates, needed by bars. DOF ``dim * node + c`` is the
+        translation of ``node`` along axis ``c``, so ``n_dof = dim * n_nodes``.
+    constrained : iterable of int, optional
+        DOFs fixed to ground (supports). They are removed from the model; the
+        remaining DOFs keep their order (see :func:`free_dofs`).
+
+    Returns
+    -------
+    ParameterizedModel
+
+    Raises
+    ------
+    ModelError
+        On an element that names an unknown group or DOF, a bar of zero length,
+        a bar without coordinates, or a group without elements.
+    """
+    masses = np.array(masses, dtype=np.float64)
+    if masses.ndim != 1:
+        raise ModelError(f"masses must be a vector with one entry per DOF, got shape {masses.shape}")
+    n_dof = masses.shape[0]
+    names = list(nominal)
+    index = {name: j for j, name in enumerate(names)}
+    points = _coordinates(coordinates, n_dof)
+    triplets: list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = [[] for _ in range(len(names) + 1)]
+    for number, element in enumerate(elements):
+        if element.group is not None and element.group not in index:
+            raise ModelError(
+                f"element {number} ({element!r}) names group {element.group!r}, "
+                f"which is not in nominal (groups: {names})"
+            )
+        slot = len(names) if element.group is None else index[element.group]
+        triplets[slot].append(_element_matrix(element, number, n_dof, points))
+    matrices = [_sum(parts, n_dof) for parts in triplets]
+    keep = free_dofs(n_dof, constrained)
+    restrict = _restriction(keep)
+    groups = []
+    for name, matrix in zip(names, matrices[:-1]):
+        if matrix.nnz == 0:
+            raise ModelError(f"group {name!r} has no element; give it elements or remove it from nominal")
+        groups.append(restrict(matrix))
+    return ParameterizedModel(
+        mass=restrict(sp.diags_array(masses).tocsr()),
+        groups=groups,
+        nominal=[nominal[name] for name in names],
+        fixed=restrict(matrices[-1]),
+        names=names,
+    )
+
+
+def free_dofs(n_dof: int, constrained: Iterable[int] = ()) -> np.ndarray:
+    """Return the DOFs that remain after removing ``constrained``, in order.
+
+    ``free_dofs(n, c)[i]`` is the original number of DOF ``i`` of the assembled model.
+    """
+    removed = np.array(sorted(set(int(d) for d in constrained)), dtype=np.int64)
+    if removed.size and (removed[0] < 0 or removed[-1] >= n_dof):
+        raise ModelError(f"constrained DOFs must lie in 0..{n_dof - 1}, got {removed.tolist()}")
+    return np.setdiff1d(np.arange(n_dof), removed)
+
+
+def _coordinates(coordinates, n_dof: int) -> np.ndarray | None:
+    if coordinates is None:
+        return None
+    points = np.array(coordinates, dtype=np.float64)
+    if points.ndim == 1:
+        points = points[:, None]
+    if points.ndim != 2 or points.shape[1] not in (1, 2, 3):
+        raise ModelError(f"coordinates must have shape (n_nodes, 1|2|3), got {points.shape}")
+    if points.shape[0] * points.shape[1] != n_dof:
+        raise ModelError(
+            f"coordinates give {points.shape[0]} nodes x {points.shape[1]} DOFs = "
+            f"{points.shape[0] * points.shape[1]} DOFs, but masses has {n_dof} entries"
+        )
+    if not np.all(np.isfinite(points)):
+        raise ModelError("coordinates contain NaN or inf")
+    return points
+
+
+def _element_matrix(element: Element, number: int, n_dof: int, points: np.ndarray | None):
+    scale = float(element.scale)
+    if not np.isfinite(scale):
+        raise ModelError(f"element {number} ({element!r}) has a non-finite scale")
+    if isinstance(element, Spring):
+        dofs = [element.a] if element.b is None else [element.a, element.b]
+        _check_dofs(dofs, n_dof, number, element)
+        if element.b is None:
+            return np.array(dofs), np.array(dofs), np.array([scale])
+        unit = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    elif isinstance(element, Bar):
+        if points is None:
+            raise ModelError(f"element {number} is a Bar; pass the node coordinates to assemble()")
+        n_nodes, dim = points.shape
+        for node in (element.a, element.b):
+            if not 0 <= node < n_nodes:
+                raise ModelError(f"element {number} ({element!r}) names node {node}; nodes are 0..{n_nodes - 1}")
+        delta = points[element.b] - points[element.a]
+        length = float(np.linalg.norm(delta))
+        if length == 0.0:
+            raise ModelError(f"element {number} ({element!r}) has zero length")
+        cosines = delta / length
+        block = np.outer(cosines, cosines) / length
+        unit = np.block([[block, -block], [-block, block]])
+        dofs = [dim * element.a + c for c in range(dim)] + [dim * element.b + c for c in range(dim)]
+    else:
+        raise ModelError(f"element {number} is a {type(element).__name__}; expected Spring or Bar")
+    rows, cols = np.meshgrid(dofs, dofs, indexing="ij")
+    return rows.ravel(), cols.ravel(), scale * unit.ravel()
+
+
+def _check_dofs(dofs: list[int], n_dof: int, number: int, element: Element) -> None:
+    for dof in dofs:
+        if not 0 <= dof < n_dof:
+            raise ModelError(f"element {number} ({element!r}) names DOF {dof}; DOFs are 0..{n_dof - 1}")
+    if len(dofs) == 2 and dofs[0] == dofs[1]:
+        raise ModelError(f"element {number} ({element!r}) connects DOF {dofs[0]} to itself")
+
+
+def _sum(parts, n_dof: int) -> sp.csr_array:
+    if not parts:
+        return sp.csr_array((n_dof, n_dof))
+    rows, cols, values = (np.concatenate(x) for x in zip(*parts))
+    matrix = sp.coo_array((values, (rows, cols)), shape=(n_dof, n_dof)).tocsr()
+    matrix.sum_duplicates()
+    matrix.eliminate_zeros()
+    return matrix
+
+
+def _restriction(keep: np.ndarray):
+    def restrict(matrix: sp.csr_array) -> sp.csr_array:
+        return sp.csr_array(matrix[keep][:, keep])
+
+    return restrict

@@ -1,0 +1,226 @@
+"""Measured modal data, and the normal modes of a model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse.linalg as spla
+
+from ._checks import finite_vector, readonly
+from .errors import DataError, ModelError
+from .model import ParameterizedModel
+
+__all__ = ["ModalData", "normal_modes"]
+
+#: Models up to this many DOFs get a dense eigensolution in :func:`normal_modes`.
+DENSE_EIGEN_LIMIT = 2000
+
+
+@dataclass(frozen=True, eq=False)
+class ModalData:
+    """Measured mode shapes and eigenvalues at the test DOFs.
+
+    Parameters
+    ----------
+    shapes : (r, m) array_like
+        Mode shapes, one column per mode, one row per test DOF. A 1-D array is
+        one mode.
+    eigenvalues : (m,) array_like
+        Eigenvalues ``lambda = omega**2`` in (rad/s)**2, positive.
+        Use :meth:`from_hz` or :meth:`from_omega` for frequencies.
+    dofs : (r,) array_like of int, optional
+        The model DOF (0-based) of every row of ``shapes``; all DOFs in order
+        when None.
+
+    Raises
+    ------
+    DataError
+        On shapes that are not 2-D, complex or not finite; eigenvalues that are
+        not positive and finite or do not match the number of modes; DOFs that
+        are negative, repeated or do not match the rows of ``shapes``.
+    """
+
+    shapes: Any
+    eigenvalues: Any
+    dofs: Any = None
+
+    def __post_init__(self) -> None:
+        if np.iscomplexobj(self.shapes):
+            raise DataError("shapes are complex; give real (normal) mode shapes")
+        try:
+            shapes = np.array(self.shapes, dtype=np.float64, copy=True)
+        except (TypeError, ValueError) as exc:
+            raise DataError(f"shapes must be a real (r, m) array: {exc}") from None
+        if shapes.ndim == 1:
+            shapes = shapes[:, None]
+        if shapes.ndim != 2 or 0 in shapes.shape:
+            raise DataError(f"shapes must be a non-empty (r, m) array, got shape {shapes.shape}")
+        bad = np.argwhere(~np.isfinite(shapes))
+        if bad.size:
+            raise DataError(f"shapes contain NaN or inf (first at row {bad[0][0]}, mode {bad[0][1]})")
+        n_rows, n_modes = shapes.shape
+        eigenvalues = finite_vector(self.eigenvalues, "eigenvalues", DataError)
+        if eigenvalues.shape[0] != n_modes:
+            raise DataError(
+                f"eigenvalues has {eigenvalues.shape[0]} entries but shapes has {n_modes} mode columns "
+                "(shapes must be (r, m): one row per test DOF, one column per mode)"
+            )
+        nonpositive = np.flatnonzero(eigenvalues <= 0)
+        if nonpositive.size:
+            raise DataError(
+                f"eigenvalues must be positive (rad/s)^2; mode {nonpositive[0]} has {eigenvalues[nonpositive[0]]:.6g}"
+            )
+        zero_modes = np.flatnonzero(~shapes.any(axis=0))
+        if zero_modes.size:
+            raise DataError(f"shapes column {zero_modes[0]} is all zero")
+        object.__setattr__(self, "shapes", readonly(shapes))
+        object.__setattr__(self, "eigenvalues", eigenvalues)
+        object.__setattr__(self, "dofs", None if self.dofs is None else _check_dofs(self.dofs, n_rows))
+
+    @classmethod
+    def from_hz(cls, shapes: Any, frequencies_hz: Any, dofs: Any = None) -> ModalData:
+        """Build from natural frequencies in Hz: ``lambda = (2 pi f)**2``."""
+        frequencies = finite_vector(frequencies_hz, "frequencies_hz", DataError)
+        return cls(shapes, (2.0 * np.pi * frequencies) ** 2, dofs)
+
+    @classmethod
+    def from_omega(cls, shapes: Any, omega: Any, dofs: Any = None) -> ModalData:
+        """Build from circular natural frequencies in rad/s: ``lambda = omega**2``."""
+        omega = finite_vector(omega, "omega", DataError)
+        return cls(shapes, omega**2, dofs)
+
+    @property
+    def n_modes(self) -> int:
+        """Number of modes ``m``."""
+        return self.shapes.shape[1]
+
+    @property
+    def n_rows(self) -> int:
+        """Number of measured DOFs ``r``."""
+        return self.shapes.shape[0]
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Circular natural frequencies in rad/s."""
+        return np.sqrt(self.eigenvalues)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies in Hz."""
+        return self.omega / (2.0 * np.pi)
+
+    def model_dofs(self, n_dof: int) -> np.ndarray:
+        """Return the model DOF of every row, checked against a model of ``n_dof`` DOFs."""
+        if self.dofs is None:
+            if self.n_rows != n_dof:
+                raise DataError(
+                    f"shapes has {self.n_rows} rows but the model has {n_dof} DOFs; "
+                    "pass dofs= to say which DOFs were measured"
+                )
+            return np.arange(n_dof)
+        outside = self.dofs[(self.dofs >= n_dof)]
+        if outside.size:
+            raise DataError(f"dofs {outside.tolist()} are out of range for a model with {n_dof} DOFs (0-based)")
+        return self.dofs
+
+    def select(self, modes: Any) -> ModalData:
+        """Return the data of the given modes (0-based indices, in the given order)."""
+        index = np.atleast_1d(np.asarray(modes))
+        if index.dtype.kind not in "iu" or index.ndim != 1 or index.size == 0:
+            raise DataError(f"modes must be a non-empty list of mode indices, got {modes!r}")
+        if index.min() < -self.n_modes or index.max() >= self.n_modes:
+            raise DataError(f"modes {index.tolist()} out of range for {self.n_modes} modes")
+        return ModalData(self.shapes[:, index], self.eigenvalues[index], self.dofs)
+
+    def at_dofs(self, dofs: Any) -> ModalData:
+        """Return the data restricted to the model DOFs ``dofs`` (e.g. the test DOFs)."""
+        wanted = _check_dofs(dofs, None)
+        available = np.arange(self.n_rows) if self.dofs is None else self.dofs
+        position = {int(d): i for i, d in enumerate(available)}
+        missing = [int(d) for d in wanted if int(d) not in position]
+        if missing:
+            raise DataError(f"dofs {missing} are not in this data")
+        rows = [position[int(d)] for d in wanted]
+        return ModalData(self.shapes[rows], self.eigenvalues, wanted)
+
+    def __repr__(self) -> str:
+        dofs = "all" if self.dofs is None else self.dofs.tolist()
+        return (
+            f"ModalData(n_rows={self.n_rows}, n_modes={self.n_modes}, dofs={dofs}, "
+            f"omega={np.array2string(self.omega, precision=4)})"
+        )
+
+
+def normal_modes(
+    model: ParameterizedModel, theta: Any = None, n_modes: int | None = None
+) -> ModalData:
+    """Solve ``K(theta) phi = lambda M phi`` (Eq. 2) for the lowest modes, mass-normalized.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+    theta : (p,) array_like, optional
+        Group values; the model's nominal values when None.
+    n_modes : int, optional
+        How many of the lowest modes; all when None (dense models only).
+
+    Returns
+    -------
+    ModalData
+        Shapes at every DOF with ``phi^T M phi = I``, each scaled so that its
+        largest-magnitude entry is positive.
+
+    Raises
+    ------
+    ModelError
+        If the mass matrix is singular (massless DOFs: reduce them first) or
+        ``n_modes`` is out of range.
+    """
+    stiffness = model.stiffness(theta)
+    n = model.n_dof
+    if n_modes is not None and not 1 <= n_modes <= n:
+        raise ModelError(f"n_modes must lie in 1..{n}, got {n_modes}")
+    if n <= DENSE_EIGEN_LIMIT:
+        last = n - 1 if n_modes is None else n_modes - 1
+        try:
+            values, vectors = scipy.linalg.eigh(
+                stiffness.toarray(), model.mass.toarray(), subset_by_index=(0, last)
+            )
+        except np.linalg.LinAlgError:
+            raise ModelError(
+                "mass is singular (massless DOFs); normal_modes needs a positive definite mass matrix"
+            ) from None
+    else:
+        if n_modes is None:
+            raise ModelError(f"the model has {n} DOFs; pass n_modes for a sparse eigensolution")
+        shift = -1e-6 * abs(stiffness.diagonal()).max()
+        values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM")
+        order = np.argsort(values)
+        values, vectors = values[order], vectors[:, order]
+        vectors = vectors / np.sqrt(np.einsum("ij,ij->j", vectors, model.mass @ vectors))
+    peak = vectors[np.argmax(np.abs(vectors), axis=0), np.arange(vectors.shape[1])]
+    vectors = vectors * np.sign(peak)
+    return ModalData(vectors, values)
+
+
+def _check_dofs(dofs: Any, n_rows: int | None) -> np.ndarray:
+    array = np.array(dofs, copy=True)
+    if array.ndim == 0:
+        array = array.reshape(1)
+    if array.ndim != 1 or (array.size and array.dtype.kind not in "iu"):
+        if array.dtype.kind == "f" and np.all(np.isfinite(array)) and np.all(array == np.round(array)):
+            array = array.astype(np.int64)
+        else:
+            raise DataError(f"dofs must be a 1-D list of integer DOF indices (0-based), got {dofs!r}")
+    array = array.astype(np.int64)
+    if n_rows is not None and array.shape[0] != n_rows:
+        raise DataError(f"dofs has {array.shape[0]} entries but shapes has {n_rows} rows; give one DOF per row")
+    if array.size and array.min() < 0:
+        raise DataError(f"dofs must be non-negative (0-based), got {array[array < 0].tolist()}")
+    unique, counts = np.unique(array, return_counts=True)
+    if np.any(counts > 1):
+        raise DataError(f"dofs are repeated: {unique[counts > 1].tolist()}")
+    return readonly(array)

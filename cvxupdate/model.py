@@ -1,0 +1,225 @@
+"""The parameterized finite-element model ``K(theta) = K_fixed + sum_j theta_j K_j``."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+
+from ._checks import finite_vector, square_sparse
+from .errors import ModelError
+
+__all__ = ["ParameterizedModel"]
+
+#: Above this many DOFs, a non-diagonal mass matrix is not checked for
+#: positive semidefiniteness (the check would need a dense eigensolution).
+DENSE_MASS_CHECK_LIMIT = 2000
+
+
+@dataclass(frozen=True, eq=False)
+class ParameterizedModel:
+    """A mass matrix and a stiffness matrix written as a sum of scaled group submatrices.
+
+    The stiffness is ``K(theta) = fixed + sum_j theta_j * groups[j]`` (the paper's
+    Eq. 3 with ``theta = theta0 + s``): each group is the unit submatrix of the
+    elements that share one property (a spring constant, an EA, an EI), so that
+    updating ``theta`` keeps the connectivity and the consistency of ``K``.
+
+    Parameters
+    ----------
+    mass : (n, n) array_like or sparse matrix
+        Symmetric positive semidefinite mass matrix with positive total mass.
+        Massless DOFs (zero rows) are allowed; negative masses are not.
+    groups : sequence of (n, n) array_like or sparse matrix
+        The unit submatrices ``K_j``, symmetric, none all zero.
+    nominal : (p,) array_like
+        The nominal (analytical) group values ``theta0``.
+    fixed : (n, n) array_like or sparse matrix, optional
+        The stiffness that is not updated. Zero when omitted.
+    names : sequence of str, optional
+        One unique name per group; ``k1 ... kp`` when omitted.
+
+    Attributes
+    ----------
+    mass, fixed : scipy.sparse.csr_array
+        Owned copies of the inputs (the caller's arrays are never modified).
+    groups : tuple of scipy.sparse.csr_array
+    nominal : numpy.ndarray
+        Read-only copy of ``theta0``.
+    names : tuple of str
+
+    Raises
+    ------
+    ModelError
+        If a matrix is not square, not of the mass matrix's size, not symmetric,
+        not finite, if the mass matrix is not positive semidefinite, if a group is
+        all zero, or if ``nominal`` or ``names`` do not match the groups.
+
+    Examples
+    --------
+    >>> import numpy as np, cvxupdate as cu
+    >>> k1 = np.array([[1.0, -1.0], [-1.0, 1.0]])   # spring between DOFs 0 and 1
+    >>> k2 = np.array([[0.0, 0.0], [0.0, 1.0]])     # spring from DOF 1 to ground
+    >>> model = cu.ParameterizedModel(np.eye(2), [k1, k2], [10.0, 5.0])
+    >>> model.stiffness().toarray()
+    array([[ 10., -10.],
+           [-10.,  15.]])
+    """
+
+    mass: Any
+    groups: Any
+    nominal: Any
+    fixed: Any = None
+    names: Any = None
+
+    def __post_init__(self) -> None:
+        mass = square_sparse(self.mass, "mass", ModelError)
+        n = mass.shape[0]
+        if n == 0:
+            raise ModelError("mass is empty; the model needs at least one DOF")
+        _check_mass(mass)
+        if sp.issparse(self.groups) or isinstance(self.groups, np.ndarray):
+            raise ModelError(
+                "groups must be a sequence of (n, n) matrices, one per group; "
+                f"got a single {type(self.groups).__name__}"
+            )
+        try:
+            raw_groups = list(self.groups)
+        except TypeError:
+            raise ModelError("groups must be a sequence of (n, n) matrices, one per group") from None
+        if not raw_groups:
+            raise ModelError("groups is empty; the model needs at least one group to update")
+        groups = tuple(
+            square_sparse(g, f"groups[{j}]", ModelError, size=n) for j, g in enumerate(raw_groups)
+        )
+        p = len(groups)
+        nominal = finite_vector(self.nominal, "nominal", ModelError, length=p)
+        names = _check_names(self.names, p)
+        for j, group in enumerate(groups):
+            if group.nnz == 0:
+                raise ModelError(
+                    f"groups[{j}] ({names[j]!r}) is all zero: it cannot change the stiffness; "
+                    "remove it or give it its elements"
+                )
+        if self.fixed is None:
+            fixed = sp.csr_array((n, n), dtype=np.float64)
+        else:
+            fixed = square_sparse(self.fixed, "fixed", ModelError, size=n)
+        for field, value in (
+            ("mass", mass),
+            ("groups", groups),
+            ("nominal", nominal),
+            ("fixed", fixed),
+            ("names", names),
+        ):
+            object.__setattr__(self, field, value)
+
+    @property
+    def n_dof(self) -> int:
+        """Number of DOFs ``n``."""
+        return self.mass.shape[0]
+
+    @property
+    def n_groups(self) -> int:
+        """Number of group parameters ``p``."""
+        return len(self.groups)
+
+    def parameters(self, theta: Any = None) -> np.ndarray:
+        """Return ``theta`` checked against the groups, or the nominal values when None."""
+        if theta is None:
+            return self.nominal
+        return finite_vector(theta, "theta", ModelError, length=self.n_groups)
+
+    def stiffness(self, theta: Any = None) -> sp.csr_array:
+        """Assemble ``K(theta) = fixed + sum_j theta_j K_j`` (Eq. 3 / Eq. 23).
+
+        Parameters
+        ----------
+        theta : (p,) array_like, optional
+            Group values; the nominal ``theta0`` when None.
+
+        Returns
+        -------
+        scipy.sparse.csr_array
+            The (n, n) stiffness matrix.
+        """
+        values = self.parameters(theta)
+        stiffness = self.fixed.copy()
+        for value, group in zip(values, self.groups):
+            stiffness = stiffness + value * group
+        return sp.csr_array(stiffness)
+
+    def with_nominal(self, theta: Any) -> ParameterizedModel:
+        """Return the same model with ``theta`` as its nominal values.
+
+        This is how an updated model is made: the matrices are shared (they are
+        never modified), only the group values change.
+        """
+        values = self.parameters(theta)
+        clone = object.__new__(ParameterizedModel)
+        for field in ("mass", "groups", "fixed", "names"):
+            object.__setattr__(clone, field, getattr(self, field))
+        object.__setattr__(clone, "nominal", values)
+        return clone
+
+    def group_index(self, group: int | str) -> int:
+        """Return the index of a group given by index or by name."""
+        if isinstance(group, str):
+            try:
+                return self.names.index(group)
+            except ValueError:
+                raise ModelError(f"no group named {group!r}; groups are {list(self.names)}") from None
+        index = int(group)
+        if not -self.n_groups <= index < self.n_groups:
+            raise ModelError(f"group index {group} is out of range for {self.n_groups} groups")
+        return index % self.n_groups
+
+    def __repr__(self) -> str:
+        return (
+            f"ParameterizedModel(n_dof={self.n_dof}, groups={list(self.names)}, "
+            f"nominal={np.array2string(self.nominal, precision=6)})"
+        )
+
+
+def _check_names(names: Sequence[str] | None, p: int) -> tuple[str, ...]:
+    if names is None:
+        return tuple(f"k{j + 1}" for j in range(p))
+    if isinstance(names, str):
+        raise ModelError("names must be a sequence of strings, one per group, not a single string")
+    names = tuple(names)
+    if len(names) != p:
+        raise ModelError(f"names has {len(names)} entries for {p} groups")
+    for j, name in enumerate(names):
+        if not isinstance(name, str) or not name:
+            raise ModelError(f"names[{j}] must be a non-empty string, got {name!r}")
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            raise ModelError(f"names must be unique; {name!r} appears twice")
+        seen.add(name)
+    return names
+
+
+def _check_mass(mass: sp.csr_array) -> None:
+    diagonal = mass.diagonal()
+    negative = np.flatnonzero(diagonal < 0)
+    if negative.size:
+        raise ModelError(
+            f"mass has negative diagonal entries (first at DOF {negative[0]}: {diagonal[negative[0]]:.6g}); "
+            "masses must be non-negative"
+        )
+    if not diagonal.sum() > 0:
+        raise ModelError("mass has no positive entry on its diagonal; the total mass must be positive")
+    n = mass.shape[0]
+    off_diagonal = mass - sp.diags_array(diagonal)
+    if off_diagonal.count_nonzero() == 0 or n > DENSE_MASS_CHECK_LIMIT:
+        return
+    lowest = scipy.linalg.eigvalsh(mass.toarray(), subset_by_index=(0, 0))[0]
+    if lowest < -1e-10 * abs(diagonal).max():
+        raise ModelError(
+            f"mass is not positive semidefinite: its smallest eigenvalue is {lowest:.6g}"
+        )

@@ -1,0 +1,199 @@
+"""Reductions of the model to the test DOFs: the test-analysis model (TAM).
+
+A :class:`Reduction` is the transformation ``T`` of Eq. (10), ``phi ~= T phi_a``,
+from the ``r`` test (active) DOFs to all ``n`` DOFs. The reduced matrices are
+``T^T A T`` (Eq. 12-13). The paper's reduction is Guyan's (Eq. 11); other
+reductions plug in by returning the same type.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Union
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ._checks import readonly
+from .errors import DataError, ReductionError
+from .model import ParameterizedModel
+
+__all__ = ["Reduction", "ReductionSpec", "guyan", "identity", "resolve_reduction"]
+
+#: Dependent blocks up to this size get a dense null-space search to name
+#: the DOFs of a mechanism when the block is singular.
+DENSE_DIAGNOSIS_LIMIT = 3000
+
+#: A pivot below this fraction of the largest diagonal entry counts as singular.
+PIVOT_RTOL = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class Reduction:
+    """The map ``T`` from the test DOFs to all DOFs (Eq. 10).
+
+    Attributes
+    ----------
+    kind : str
+        ``"none"`` (the modes cover every DOF) or ``"guyan"``.
+    dofs : (r,) numpy.ndarray of int
+        The test DOFs, in the order of the rows of the reduced matrices.
+    transform : (n, r) numpy.ndarray or scipy.sparse.csr_array
+        ``T``; its rows at ``dofs`` form the identity.
+    """
+
+    kind: str
+    dofs: np.ndarray
+    transform: Any
+
+    @property
+    def n_dof(self) -> int:
+        """Number of model DOFs ``n``."""
+        return self.transform.shape[0]
+
+    @property
+    def n_test_dofs(self) -> int:
+        """Number of test DOFs ``r``."""
+        return self.transform.shape[1]
+
+    def expand(self, shapes: np.ndarray) -> np.ndarray:
+        """Expand shapes at the test DOFs to all DOFs: ``T phi_a`` (Eq. 10)."""
+        return np.asarray(self.transform @ np.asarray(shapes, dtype=np.float64))
+
+    def project(self, vectors: np.ndarray) -> np.ndarray:
+        """Apply ``T^T`` to (n, k) vectors, giving (r, k)."""
+        return np.asarray(self.transform.T @ vectors)
+
+    def apply(self, matrix: Any) -> np.ndarray:
+        """Return the dense reduced matrix ``T^T A T`` (Eq. 12-13)."""
+        return self.project(np.asarray(matrix @ self.transform if sp.issparse(matrix) else matrix @ self.transform))
+
+
+#: What ``reduction=`` accepts: a name, a ready Reduction, or a callable ``(model, dofs) -> Reduction``.
+ReductionSpec = Union[None, str, Reduction, Callable[[ParameterizedModel, np.ndarray], Reduction]]
+
+
+def identity(model: ParameterizedModel, dofs: Any = None) -> Reduction:
+    """The no-reduction case: the modes are given at every DOF, possibly reordered."""
+    n = model.n_dof
+    order = np.arange(n) if dofs is None else np.asarray(dofs, dtype=np.int64)
+    if sorted(order.tolist()) != list(range(n)):
+        raise DataError(
+            f"no reduction needs the modes at all {n} DOFs, got {order.size}; use reduction='guyan'"
+        )
+    transform = sp.csr_array((np.ones(n), (order, np.arange(n))), shape=(n, n))
+    return Reduction("none", readonly(order.copy()), transform)
+
+
+def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
+    """Guyan (static) reduction to the test DOFs (Eq. 7-11).
+
+    ``T = [I; -K_dd^{-1} K_da]`` in the partition of Eq. (9), built from the
+    analytical stiffness ``K(theta0)`` as the paper prescribes, with one sparse
+    factorization of the dependent block ``K_dd`` and ``r`` solves.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+    dofs : (r,) array_like of int
+        The test (active) DOFs, 0-based.
+    theta : (p,) array_like, optional
+        Group values of the stiffness the reduction is built from; nominal when None.
+
+    Returns
+    -------
+    Reduction
+
+    Raises
+    ------
+    DataError
+        If ``dofs`` is empty, repeated or out of range.
+    ReductionError
+        If ``K_dd`` is singular: the dependent DOFs named in the message form a
+        mechanism once the test DOFs are held; measure one of them or add a support.
+    """
+    n = model.n_dof
+    active = np.asarray(dofs, dtype=np.int64)
+    if active.ndim != 1 or active.size == 0:
+        raise DataError("dofs must be a non-empty 1-D list of test DOFs")
+    if active.min() < 0 or active.max() >= n or np.unique(active).size != active.size:
+        raise DataError(f"test dofs must be distinct and lie in 0..{n - 1}, got {active.tolist()}")
+    dependent = np.setdiff1d(np.arange(n), active)
+    stiffness = model.stiffness(theta)
+    r = active.size
+    if dependent.size == 0:
+        return identity(model, active)
+    k_dd = sp.csc_array(stiffness[dependent][:, dependent])
+    k_da = stiffness[dependent][:, active].toarray()
+    dependent_block = _solve_dependent(k_dd, -k_da, dependent)
+    transform = np.zeros((n, r))
+    transform[active, np.arange(r)] = 1.0
+    transform[dependent] = dependent_block
+    return Reduction("guyan", readonly(active.copy()), readonly(transform))
+
+
+def resolve_reduction(
+    spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray
+) -> Reduction:
+    """Turn a ``reduction=`` argument into a :class:`Reduction` for these test DOFs.
+
+    When ``dofs`` covers every DOF, no reduction is done whatever ``spec`` says.
+    """
+    if dofs.size == model.n_dof:
+        return identity(model, dofs)
+    if spec is None:
+        raise DataError(
+            f"the modes are measured at {dofs.size} of {model.n_dof} DOFs; "
+            "pass reduction='guyan' to reduce the model to the test DOFs"
+        )
+    if isinstance(spec, Reduction):
+        reduction = spec
+    elif isinstance(spec, str):
+        builders = {"guyan": guyan}
+        if spec not in builders:
+            raise DataError(f"unknown reduction {spec!r}; choose one of {sorted(builders)} or None")
+        reduction = builders[spec](model, dofs)
+    elif callable(spec):
+        reduction = spec(model, dofs)
+        if not isinstance(reduction, Reduction):
+            raise DataError(f"the reduction callable returned {type(reduction).__name__}, not a Reduction")
+    else:
+        raise DataError(f"reduction must be None, a name, a Reduction or a callable, got {spec!r}")
+    if reduction.n_dof != model.n_dof or not np.array_equal(reduction.dofs, dofs):
+        raise DataError("the reduction was built for other test DOFs or another model than the data")
+    return reduction
+
+
+def _solve_dependent(k_dd: sp.csc_array, rhs: np.ndarray, dependent: np.ndarray) -> np.ndarray:
+    scale = abs(k_dd.diagonal()).max() if k_dd.nnz else 0.0
+    if scale == 0.0:
+        _raise_singular(k_dd, dependent)
+    try:
+        factor = spla.splu(k_dd)
+    except RuntimeError:
+        _raise_singular(k_dd, dependent)
+    pivots = np.abs(factor.U.diagonal())
+    if pivots.min() <= PIVOT_RTOL * scale:
+        _raise_singular(k_dd, dependent)
+    solution = factor.solve(rhs)
+    if not np.all(np.isfinite(solution)):
+        _raise_singular(k_dd, dependent)
+    return solution
+
+
+def _raise_singular(k_dd: sp.csc_array, dependent: np.ndarray) -> None:
+    hint = ""
+    if dependent.size <= DENSE_DIAGNOSIS_LIMIT:
+        values, vectors = scipy.linalg.eigh(k_dd.toarray())
+        scale = max(abs(values).max(), 1e-300)
+        null = vectors[:, np.abs(values) <= 1e-10 * scale]
+        if null.size:
+            involved = dependent[np.abs(null).max(axis=1) > 1e-6]
+            hint = f": DOFs {involved.tolist()} can move without straining any element once the test DOFs are held"
+    raise ReductionError(
+        f"the dependent-DOF stiffness block K_dd is singular{hint}; "
+        "add one of these DOFs to the test DOFs, or support the model"
+    )

@@ -1,0 +1,81 @@
+"""The result of a stiffness update."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.sparse as sp
+
+from .model import ParameterizedModel
+
+if TYPE_CHECKING:
+    from .system import LinearSystem
+
+__all__ = ["UpdateResult"]
+
+
+@dataclass(frozen=True, eq=False)
+class UpdateResult:
+    """What an update returns, whatever the method.
+
+    Attributes
+    ----------
+    theta : (p,) numpy.ndarray or None
+        The updated group values ``theta0 + s``; None for methods without group
+        parameters.
+    s : (p,) numpy.ndarray or None
+        The scaling factors ``s = theta - theta0`` (Eq. 3, 17).
+    model : ParameterizedModel or None
+        The updated model: the same matrices with ``theta`` as nominal values.
+    stiffness : scipy.sparse.csr_array
+        The updated (n, n) stiffness matrix ``K(theta)`` (Eq. 3 / 23).
+    residual_norm : float
+        ``||L s - r||_2`` of the stacked system (Eq. 18).
+    status : str
+        ``"optimal"`` on success (a failed solve raises instead).
+    message : str
+        What the solver said.
+    method : str
+        ``"normal"``, ``"lstsq"`` or ``"cvxpy"``.
+    active_bounds : (p,) numpy.ndarray of int8
+        ``-1`` on the lower bound, ``+1`` on the upper bound, ``0`` free (as in
+        ``scipy.optimize.lsq_linear``).
+    system : LinearSystem or None
+        The stacked system that was solved.
+    """
+
+    theta: np.ndarray | None
+    s: np.ndarray | None
+    model: ParameterizedModel | None
+    stiffness: sp.csr_array
+    residual_norm: float
+    status: str
+    message: str
+    method: str
+    active_bounds: np.ndarray
+    system: LinearSystem | None = None
+
+    @property
+    def success(self) -> bool:
+        """True when the status is ``"optimal"``."""
+        return self.status == "optimal"
+
+    @property
+    def relative_residual(self) -> float | None:
+        """``||L s - r|| / ||r||``: how much of the nominal model's misfit is left.
+
+        None when the result carries no stacked system.
+        """
+        if self.system is None:
+            return None
+        norm = float(np.linalg.norm(self.system.rhs))
+        return self.residual_norm / norm if norm > 0 else 0.0
+
+    def __repr__(self) -> str:
+        theta = None if self.theta is None else np.array2string(self.theta, precision=6)
+        return (
+            f"UpdateResult(method={self.method!r}, status={self.status!r}, theta={theta}, "
+            f"residual_norm={self.residual_norm:.6g}, active_bounds={self.active_bounds.tolist()})"
+        )

@@ -1,0 +1,196 @@
+"""The stacked linear system ``L s = r`` of the submatrix method (Eq. 14-21)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import readonly
+from .errors import DataError, IdentifiabilityError
+from .modal import ModalData
+from .model import ParameterizedModel
+from .reduction import Reduction, ReductionSpec, resolve_reduction
+
+__all__ = ["LinearSystem", "build_system", "check_identifiable"]
+
+#: A column-scaled singular value below this fraction of the largest one
+#: counts as zero when the rank of ``L`` is judged.
+RANK_RTOL = 1e-10
+
+
+@dataclass(frozen=True, eq=False)
+class LinearSystem:
+    """The stacked system ``L s = r`` (Eq. 18-20) with ``s = theta - theta0``.
+
+    Attributes
+    ----------
+    matrix : (q, p) numpy.ndarray
+        ``L``: column ``j`` stacks the columns of ``L_j = K_jR Phi_m`` (Eq. 15, 19).
+    rhs : (q,) numpy.ndarray
+        ``r``: the stacked columns of ``R = M_R Phi_m Lambda_m - K_aR Phi_m`` (Eq. 16, 20).
+    rows : (q, 2) numpy.ndarray of int
+        For each row, the model DOF (a test DOF) and the mode (0-based index
+        into the data) it comes from.
+    model : ParameterizedModel
+        The model whose nominal values are ``theta0``.
+    reduction : Reduction
+        The reduction used to build the system.
+    """
+
+    matrix: np.ndarray
+    rhs: np.ndarray
+    rows: np.ndarray
+    model: ParameterizedModel
+    reduction: Reduction
+
+    @property
+    def n_equations(self) -> int:
+        """``q = r * m``."""
+        return self.matrix.shape[0]
+
+    @property
+    def n_parameters(self) -> int:
+        """``p``."""
+        return self.matrix.shape[1]
+
+    @property
+    def n_modes(self) -> int:
+        """Number of measured modes ``m`` in the system."""
+        return self.n_equations // self.reduction.n_test_dofs
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The group names, one per column."""
+        return self.model.names
+
+    def residual(self, s: np.ndarray) -> np.ndarray:
+        """Return ``L s - r``."""
+        return self.matrix @ np.asarray(s, dtype=np.float64) - self.rhs
+
+    def scaled_singular_values(self) -> np.ndarray:
+        """Singular values of ``L`` with its columns scaled to unit norm, largest first.
+
+        The column scaling makes the rank judgement independent of the units of
+        the group values.
+        """
+        return np.linalg.svd(_unit_columns(self.matrix)[0], compute_uv=False)
+
+    def condition_number(self) -> float:
+        """Condition number of the column-scaled ``L`` (inf when rank-deficient)."""
+        values = self.scaled_singular_values()
+        return float(values[0] / values[-1]) if values[-1] > 0 else math.inf
+
+
+def build_system(
+    model: ParameterizedModel,
+    data: ModalData,
+    reduction: ReductionSpec = "guyan",
+    *,
+    check: bool = True,
+) -> LinearSystem:
+    """Build ``L s = r`` from the model and the measured modes (Eq. 14-20).
+
+    With the reduction ``T`` and ``Psi = T Phi_m``, every block is formed from
+    the action of the sparse matrices on ``Psi``: ``L_j = T^T (K_j Psi)`` and
+    ``R = T^T (M Psi Lambda - K(theta0) Psi)``, which equals Eq. (15)-(16)
+    with ``K_jR = T^T K_j T`` without forming any reduced submatrix.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+    data : ModalData
+        Measured shapes at the test DOFs and their eigenvalues.
+    reduction : None, "guyan", Reduction or callable, default "guyan"
+        How to reduce the model to the test DOFs. Ignored when the data cover
+        every DOF (then no reduction is done); when they do not, None is an error.
+    check : bool, default True
+        Check identifiability (Eq. 21 and the rank of ``L``) and raise if it fails.
+
+    Returns
+    -------
+    LinearSystem
+
+    Raises
+    ------
+    DataError
+        If the data do not fit the model.
+    IdentifiabilityError
+        If ``check`` and the system cannot determine every group (see
+        :func:`check_identifiable`).
+    """
+    if not isinstance(model, ParameterizedModel):
+        raise DataError(f"model must be a ParameterizedModel, got {type(model).__name__}")
+    if not isinstance(data, ModalData):
+        raise DataError(f"data must be a ModalData, got {type(data).__name__}")
+    dofs = data.model_dofs(model.n_dof)
+    reduction_ = resolve_reduction(reduction, model, dofs)
+    psi = reduction_.expand(data.shapes)
+    columns = [reduction_.project(np.asarray(group @ psi)).ravel(order="F") for group in model.groups]
+    matrix = np.column_stack(columns)
+    inertia = np.asarray(model.mass @ psi) * data.eigenvalues
+    rhs = reduction_.project(inertia - np.asarray(model.stiffness() @ psi)).ravel(order="F")
+    rows = np.column_stack(
+        [np.tile(dofs, data.n_modes), np.repeat(np.arange(data.n_modes), dofs.size)]
+    )
+    system = LinearSystem(readonly(matrix), readonly(rhs), readonly(rows), model, reduction_)
+    if check:
+        check_identifiable(system)
+    return system
+
+
+def check_identifiable(system: LinearSystem) -> None:
+    """Raise unless ``L`` has full column rank.
+
+    Checks the counting condition ``q >= p`` (Eq. 21) and then the rank of the
+    column-scaled ``L``.
+
+    Raises
+    ------
+    IdentifiabilityError
+        With the number of missing equations and the modes or test DOFs that
+        would supply them, or with the groups that the data cannot tell apart.
+    """
+    q, p = system.matrix.shape
+    r = system.reduction.n_test_dofs
+    m = system.n_modes
+    if q < p:
+        need_modes = math.ceil(p / r)
+        need_dofs = math.ceil(p / m)
+        raise IdentifiabilityError(
+            f"q = r*m = {r}*{m} = {q} equations for p = {p} parameters: Eq. (21) needs q >= p; "
+            f"measure at least {need_modes - m} more mode(s) (m >= {need_modes}) "
+            f"or use at least {need_dofs} test DOFs"
+        )
+    scaled, norms = _unit_columns(system.matrix)
+    names = system.names
+    silent = np.flatnonzero(norms == 0)
+    if silent.size:
+        raise IdentifiabilityError(
+            f"groups {[names[j] for j in silent]} do not act on the measured modes at the test DOFs "
+            "(their columns of L are zero); measure DOFs that these groups strain, or fix the groups"
+        )
+    _, values, vt = np.linalg.svd(scaled, full_matrices=False)
+    null = values <= RANK_RTOL * values[0]
+    if np.any(null):
+        rank = int(np.sum(~null))
+        combos = [_describe_direction(direction / norms, names) for direction in vt[null]]
+        raise IdentifiabilityError(
+            f"L has rank {rank} < {p} parameters: the data cannot separate "
+            + "; ".join(combos)
+            + ". Add modes or test DOFs that tell these groups apart, or merge or fix them"
+        )
+
+
+def _unit_columns(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    norms = np.linalg.norm(matrix, axis=0)
+    safe = np.where(norms > 0, norms, 1.0)
+    return matrix / safe, norms
+
+
+def _describe_direction(direction: np.ndarray, names: tuple[str, ...]) -> str:
+    direction = direction / np.abs(direction).max()
+    terms = [f"{value:+.3g}*{names[j]}" for j, value in enumerate(direction) if abs(value) > 1e-3]
+    involved = [names[j] for j, value in enumerate(direction) if abs(value) > 1e-3]
+    return f"groups {involved} (the change {' '.join(terms)} leaves L s unchanged)"
