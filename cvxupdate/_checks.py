@@ -18,9 +18,7 @@ from .errors import CvxUpdateError
 SYMMETRY_RTOL = 1e-8
 
 
-def square_sparse(
-    value: Any, name: str, error: type[CvxUpdateError], size: int | None = None
-) -> sp.csr_array:
+def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int | None = None) -> sp.csr_array:
     """Return ``value`` as an owned, finite, real, square, symmetric CSR array.
 
     Parameters
@@ -59,9 +57,7 @@ def square_sparse(
     if not np.all(np.isfinite(matrix.data)):
         coo = matrix.tocoo()
         first = np.flatnonzero(~np.isfinite(coo.data))[0]
-        raise error(
-            f"{name} contains NaN or inf (first at row {coo.row[first]}, column {coo.col[first]})"
-        )
+        raise error(f"{name} contains NaN or inf (first at row {coo.row[first]}, column {coo.col[first]})")
     matrix.eliminate_zeros()
     matrix.sum_duplicates()
     asymmetry = abs(matrix - matrix.T).max() if matrix.nnz else 0.0
@@ -74,9 +70,7 @@ def square_sparse(
     return matrix
 
 
-def finite_vector(
-    value: Any, name: str, error: type[CvxUpdateError], length: int | None = None
-) -> np.ndarray:
+def finite_vector(value: Any, name: str, error: type[CvxUpdateError], length: int | None = None) -> np.ndarray:
     """Return ``value`` as an owned, read-only, finite float vector."""
     try:
         vector = np.array(value, dtype=np.float64, copy=True)

@@ -52,9 +52,7 @@ def resolve_bounds(bounds: Bounds, nominal: np.ndarray, names: tuple[str, ...]) 
         raise BoundsError(f"upper bound is -inf for groups {_names(upper == -np.inf, names)}")
     crossed = lower > upper
     if np.any(crossed):
-        detail = ", ".join(
-            f"{names[j]}: lower {lower[j]:.6g} > upper {upper[j]:.6g}" for j in np.flatnonzero(crossed)
-        )
+        detail = ", ".join(f"{names[j]}: lower {lower[j]:.6g} > upper {upper[j]:.6g}" for j in np.flatnonzero(crossed))
         raise BoundsError(f"bounds are infeasible ({detail}); each lower bound must not exceed its upper bound")
     return lower, upper
 
@@ -65,8 +63,12 @@ def active_bounds(theta: np.ndarray, lower: np.ndarray, upper: np.ndarray, nomin
     The same convention as ``scipy.optimize.lsq_linear``'s ``active_mask``.
     """
     scale = ACTIVE_RTOL * np.maximum.reduce(
-        [np.ones_like(theta), np.abs(nominal), np.abs(np.where(np.isfinite(lower), lower, 0.0)),
-         np.abs(np.where(np.isfinite(upper), upper, 0.0))]
+        [
+            np.ones_like(theta),
+            np.abs(nominal),
+            np.abs(np.where(np.isfinite(lower), lower, 0.0)),
+            np.abs(np.where(np.isfinite(upper), upper, 0.0)),
+        ]
     )
     mask = np.zeros(theta.shape[0], dtype=np.int8)
     mask[theta <= lower + scale] = -1
@@ -86,7 +88,9 @@ def _side(spec: Any, side: str, free: float, p: int) -> np.ndarray:
     if values.shape != (p,):
         raise BoundsError(f"{side} bound has shape {values.shape}; give a scalar or one value per group ({p})")
     if np.any(np.isnan(values)):
-        raise BoundsError(f"{side} bound contains NaN at index {np.flatnonzero(np.isnan(values))[0]}; use None or inf for a free side")
+        raise BoundsError(
+            f"{side} bound contains NaN at index {np.flatnonzero(np.isnan(values))[0]}; use None or inf for a free side"
+        )
     return values
 
 

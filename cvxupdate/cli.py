@@ -32,7 +32,9 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument(
         "--method", choices=METHODS, default="normal", help="solve method for the tables (default: normal)"
     )
-    paper.add_argument("--summary", action="store_true", help="print only the per-table summary and the bounded comparison")
+    paper.add_argument(
+        "--summary", action="store_true", help="print only the per-table summary and the bounded comparison"
+    )
     return parser
 
 

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Union
 
 import numpy as np
 import scipy.sparse as sp
@@ -67,7 +66,7 @@ class Bar:
     scale: float = 1.0
 
 
-Element = Union[Spring, Bar]
+Element = Spring | Bar
 
 
 def assemble(
@@ -126,7 +125,7 @@ def assemble(
     keep = free_dofs(n_dof, constrained)
     restrict = _restriction(keep)
     groups = []
-    for name, matrix in zip(names, matrices[:-1]):
+    for name, matrix in zip(names, matrices[:-1], strict=True):
         if matrix.nnz == 0:
             raise ModelError(f"group {name!r} has no element; give it elements or remove it from nominal")
         groups.append(restrict(matrix))
@@ -210,7 +209,7 @@ def _check_dofs(dofs: list[int], n_dof: int, number: int, element: Element) -> N
 def _sum(parts, n_dof: int) -> sp.csr_array:
     if not parts:
         return sp.csr_array((n_dof, n_dof))
-    rows, cols, values = (np.concatenate(x) for x in zip(*parts))
+    rows, cols, values = (np.concatenate(x) for x in zip(*parts, strict=True))
     matrix = sp.coo_array((values, (rows, cols)), shape=(n_dof, n_dof)).tocsr()
     matrix.sum_duplicates()
     matrix.eliminate_zeros()

@@ -154,9 +154,7 @@ class ModalData:
         )
 
 
-def normal_modes(
-    model: ParameterizedModel, theta: Any = None, n_modes: int | None = None
-) -> ModalData:
+def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | None = None) -> ModalData:
     """Solve ``K(theta) phi = lambda M phi`` (Eq. 2) for the lowest modes, mass-normalized.
 
     Parameters
@@ -186,9 +184,7 @@ def normal_modes(
     if n <= DENSE_EIGEN_LIMIT:
         last = n - 1 if n_modes is None else n_modes - 1
         try:
-            values, vectors = scipy.linalg.eigh(
-                stiffness.toarray(), model.mass.toarray(), subset_by_index=(0, last)
-            )
+            values, vectors = scipy.linalg.eigh(stiffness.toarray(), model.mass.toarray(), subset_by_index=(0, last))
         except np.linalg.LinAlgError:
             raise ModelError(
                 "mass is singular (massless DOFs); normal_modes needs a positive definite mass matrix"

@@ -93,9 +93,7 @@ class ParameterizedModel:
             raise ModelError("groups must be a sequence of (n, n) matrices, one per group") from None
         if not raw_groups:
             raise ModelError("groups is empty; the model needs at least one group to update")
-        groups = tuple(
-            square_sparse(g, f"groups[{j}]", ModelError, size=n) for j, g in enumerate(raw_groups)
-        )
+        groups = tuple(square_sparse(g, f"groups[{j}]", ModelError, size=n) for j, g in enumerate(raw_groups))
         p = len(groups)
         nominal = finite_vector(self.nominal, "nominal", ModelError, length=p)
         names = _check_names(self.names, p)
@@ -149,7 +147,7 @@ class ParameterizedModel:
         """
         values = self.parameters(theta)
         stiffness = self.fixed.copy()
-        for value, group in zip(values, self.groups):
+        for value, group in zip(values, self.groups, strict=True):
             stiffness = stiffness + value * group
         return sp.csr_array(stiffness)
 
@@ -220,6 +218,4 @@ def _check_mass(mass: sp.csr_array) -> None:
         return
     lowest = scipy.linalg.eigvalsh(mass.toarray(), subset_by_index=(0, 0))[0]
     if lowest < -1e-10 * abs(diagonal).max():
-        raise ModelError(
-            f"mass is not positive semidefinite: its smallest eigenvalue is {lowest:.6g}"
-        )
+        raise ModelError(f"mass is not positive semidefinite: its smallest eigenvalue is {lowest:.6g}")

@@ -18,7 +18,7 @@ from .elements import Spring, assemble
 from .modal import ModalData, normal_modes
 from .model import ParameterizedModel
 
-__all__ = ["PaperProblem", "kabe_8dof", "kabe_tam", "kabe_springs"]
+__all__ = ["PaperProblem", "kabe_8dof", "kabe_springs", "kabe_tam"]
 
 GROUP_NAMES = ("k1", "k2", "k3", "k4", "k5", "k6")
 
@@ -94,7 +94,7 @@ def kabe_springs() -> list[Spring]:
 
 
 def _spring_model(masses, values) -> ParameterizedModel:
-    return assemble(kabe_springs(), masses, dict(zip(GROUP_NAMES, values)))
+    return assemble(kabe_springs(), masses, dict(zip(GROUP_NAMES, values, strict=True)))
 
 
 def kabe_8dof() -> PaperProblem:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -69,11 +69,11 @@ class Reduction:
 
     def apply(self, matrix: Any) -> np.ndarray:
         """Return the dense reduced matrix ``T^T A T`` (Eq. 12-13)."""
-        return self.project(np.asarray(matrix @ self.transform if sp.issparse(matrix) else matrix @ self.transform))
+        return self.project(np.asarray(matrix @ self.transform))
 
 
 #: What ``reduction=`` accepts: a name, a ready Reduction, or a callable ``(model, dofs) -> Reduction``.
-ReductionSpec = Union[None, str, Reduction, Callable[[ParameterizedModel, np.ndarray], Reduction]]
+ReductionSpec = str | Reduction | Callable[[ParameterizedModel, np.ndarray], Reduction] | None
 
 
 def identity(model: ParameterizedModel, dofs: Any = None) -> Reduction:
@@ -81,9 +81,7 @@ def identity(model: ParameterizedModel, dofs: Any = None) -> Reduction:
     n = model.n_dof
     order = np.arange(n) if dofs is None else np.asarray(dofs, dtype=np.int64)
     if sorted(order.tolist()) != list(range(n)):
-        raise DataError(
-            f"no reduction needs the modes at all {n} DOFs, got {order.size}; use reduction='guyan'"
-        )
+        raise DataError(f"no reduction needs the modes at all {n} DOFs, got {order.size}; use reduction='guyan'")
     transform = sp.csr_array((np.ones(n), (order, np.arange(n))), shape=(n, n))
     return Reduction("none", readonly(order.copy()), transform)
 
@@ -135,9 +133,7 @@ def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
     return Reduction("guyan", readonly(active.copy()), readonly(transform))
 
 
-def resolve_reduction(
-    spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray
-) -> Reduction:
+def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray) -> Reduction:
     """Turn a ``reduction=`` argument into a :class:`Reduction` for these test DOFs.
 
     When ``dofs`` covers every DOF, no reduction is done whatever ``spec`` says.

@@ -136,7 +136,10 @@ def _solve_normal(system: LinearSystem) -> tuple[np.ndarray, str]:
         ) from None
     z = scipy.linalg.cho_solve(factor, scaled.T @ system.rhs)
     condition = np.linalg.cond(gram)
-    return z / norms, f"normal equations (Eq. 22) by Cholesky; cond(L^T L) = {condition:.3g} after column scaling"
+    return (
+        z / norms,
+        f"normal equations (Eq. 22) by Cholesky; cond(L^T L) = {condition:.3g} after column scaling",
+    )
 
 
 def _solve_lstsq(system: LinearSystem) -> tuple[np.ndarray, str]:

@@ -131,9 +131,7 @@ def build_system(
     matrix = np.column_stack(columns)
     inertia = np.asarray(model.mass @ psi) * data.eigenvalues
     rhs = reduction_.project(inertia - np.asarray(model.stiffness() @ psi)).ravel(order="F")
-    rows = np.column_stack(
-        [np.tile(dofs, data.n_modes), np.repeat(np.arange(data.n_modes), dofs.size)]
-    )
+    rows = np.column_stack([np.tile(dofs, data.n_modes), np.repeat(np.arange(data.n_modes), dofs.size)])
     system = LinearSystem(readonly(matrix), readonly(rhs), readonly(rows), model, reduction_)
     if check:
         check_identifiable(system)

@@ -174,7 +174,7 @@ def _cells(
         raise AssertionError(f"{len(printed)} printed values for {len(computed)} computed ones")
     return [
         Cell(row, column or "", text, float(value), tolerance(text))
-        for row, text, value in zip(row_labels, printed, computed)
+        for row, text, value in zip(row_labels, printed, computed, strict=True)
     ]
 
 
@@ -191,7 +191,12 @@ def _problem_1_tables(kabe: problems.PaperProblem, method: str) -> list[TableCom
     table_1: list[Cell] = []
     table_1 += _cells(reference.TABLE_1["analytical"], analytical_k, COEFFICIENT_LABELS, "analytical")
     for m, fit in exact_fits.items():
-        table_1 += _cells(reference.TABLE_1["corrected"], _coefficients(fit.stiffness), COEFFICIENT_LABELS, f"{m} exact mode(s)")
+        table_1 += _cells(
+            reference.TABLE_1["corrected"],
+            _coefficients(fit.stiffness),
+            COEFFICIENT_LABELS,
+            f"{m} exact mode(s)",
+        )
     table_1 += _cells(reference.TABLE_1["exact"], exact_k, COEFFICIENT_LABELS, "exact")
 
     table_2: list[Cell] = _cells(reference.TABLE_2["analytical"], kabe.model.nominal, GROUPS, "analytical")
@@ -215,7 +220,12 @@ def _problem_1_tables(kabe: problems.PaperProblem, method: str) -> list[TableCom
         TableComparison("Table 1", "Stiffness coefficients from exact normal modes", tuple(table_1), rule),
         TableComparison("Table 2", "Spring constants from exact normal modes", tuple(table_2), rule),
         TableComparison("Table 6", "Scaling factors, present method, exact normal modes", tuple(table_6), rule),
-        TableComparison("Table 7", "Coefficients from simulated / orthogonalized modes (present method)", tuple(table_7), rule),
+        TableComparison(
+            "Table 7",
+            "Coefficients from simulated / orthogonalized modes (present method)",
+            tuple(table_7),
+            rule,
+        ),
         TableComparison("Table 8", "Spring constants from simulated / orthogonalized modes", tuple(table_8), rule),
         TableComparison("Table 9", "Scaling factors from simulated / orthogonalized modes", tuple(table_9), rule),
     ]
@@ -227,12 +237,23 @@ def _problem_2_tables(tam: problems.PaperProblem, method: str) -> list[TableComp
     fits = {label: update(tam.model, measured.select(modes), method=method) for label, modes in mode_sets.items()}
     dofs = tam.test_dofs
 
-    table_10 = _cells(reference.TABLE_10["analytical"], _coefficients(tam.model.stiffness()), COEFFICIENT_LABELS, "analytical")
+    table_10 = _cells(
+        reference.TABLE_10["analytical"],
+        _coefficients(tam.model.stiffness()),
+        COEFFICIENT_LABELS,
+        "analytical",
+    )
     for label, fit in fits.items():
         table_10 += _cells(
-            reference.TABLE_10[label], _coefficients(fit.stiffness), COEFFICIENT_LABELS, label, _relative(TABLE_10_RTOL)
+            reference.TABLE_10[label],
+            _coefficients(fit.stiffness),
+            COEFFICIENT_LABELS,
+            label,
+            _relative(TABLE_10_RTOL),
         )
-    table_10 += _cells(reference.TABLE_10["exact"], _coefficients(tam.exact_model.stiffness()), COEFFICIENT_LABELS, "exact")
+    table_10 += _cells(
+        reference.TABLE_10["exact"], _coefficients(tam.exact_model.stiffness()), COEFFICIENT_LABELS, "exact"
+    )
 
     def omega_full(model) -> np.ndarray:
         return normal_modes(model).omega

@@ -1,0 +1,127 @@
+"""The three solve paths: exactness, agreement, and bounds."""
+
+import numpy as np
+import pytest
+from scipy.optimize import lsq_linear
+
+import cvxupdate as cu
+
+
+@pytest.mark.parametrize("method", ["normal", "lstsq", "cvxpy"])
+@pytest.mark.parametrize("n_modes", [1, 2, 3])
+def test_exact_modes_give_exact_theta(kabe, method, n_modes):
+    res = cu.update(kabe.model, kabe.exact_modes(n_modes), method=method)
+    np.testing.assert_allclose(res.theta, kabe.exact_theta, rtol=1e-9, atol=0)
+    assert res.status == "optimal" and res.success
+    assert res.method == method
+    assert res.residual_norm < 1e-6 * np.linalg.norm(res.system.rhs)
+
+
+@pytest.mark.parametrize("label", [("simulated", 1), ("simulated", 2), ("orthogonalized", 1)])
+def test_cvxpy_unbounded_equals_normal_equations(kabe, label):
+    data = getattr(kabe, label[0]).select(list(range(label[1])))
+    normal = cu.update(kabe.model, data, method="normal")
+    convex = cu.update(kabe.model, data, method="cvxpy")
+    lstsq = cu.update(kabe.model, data, method="lstsq")
+    np.testing.assert_allclose(convex.theta, normal.theta, rtol=1e-6)
+    np.testing.assert_allclose(lstsq.theta, normal.theta, rtol=1e-9)
+    assert convex.residual_norm == pytest.approx(normal.residual_norm, rel=1e-6)
+
+
+def test_cvxpy_inactive_bounds_change_nothing(kabe):
+    data = kabe.simulated.select([0, 1])  # every theta > 1.5 without bounds
+    normal = cu.update(kabe.model, data)
+    bounded = cu.update(kabe.model, data, method="cvxpy", bounds=(0.0, [5000.0] * 6))
+    np.testing.assert_allclose(bounded.theta, normal.theta, rtol=1e-6)
+    assert not bounded.active_bounds.any()
+
+
+def test_bounded_one_mode_fit_matches_lsq_linear(kabe):
+    """The paper's k6 = -2.5 case: with theta >= 0, k6 ends on its bound."""
+    data = kabe.simulated.select([0])
+    res = cu.update(kabe.model, data, method="cvxpy", bounds=(0, None))
+    assert res.theta[5] == 0.0
+    assert res.active_bounds.tolist() == [0, 0, 0, 0, 0, -1]
+    assert np.all(res.theta >= 0)
+    system = cu.build_system(kabe.model, data)
+    theta0 = kabe.model.nominal
+    reference = lsq_linear(system.matrix, system.rhs, bounds=(-theta0, np.inf), method="bvls", tol=1e-14)
+    np.testing.assert_allclose(res.theta, theta0 + reference.x, rtol=1e-6, atol=1e-9)
+    unbounded = cu.update(kabe.model, data)
+    assert res.residual_norm >= unbounded.residual_norm
+
+
+def test_bounds_as_arrays_and_upper_side(kabe):
+    data = kabe.simulated.select([0])
+    upper = np.array([np.inf, np.inf, 900.0, np.inf, np.inf, np.inf])
+    res = cu.update(kabe.model, data, method="cvxpy", bounds=(None, upper))
+    assert res.theta[2] == 900.0 and res.active_bounds[2] == 1
+    system = res.system
+    reference = lsq_linear(system.matrix, system.rhs, bounds=(-np.inf, upper - kabe.model.nominal), tol=1e-14)
+    np.testing.assert_allclose(res.theta, kabe.model.nominal + reference.x, rtol=1e-6)
+
+
+def test_equal_bounds_fix_a_group(kabe):
+    data = kabe.simulated.select([0, 1])
+    lower = np.full(6, -np.inf)
+    upper = np.full(6, np.inf)
+    lower[1] = upper[1] = 10.0
+    res = cu.update(kabe.model, data, method="cvxpy", bounds=(lower, upper))
+    assert res.theta[1] == 10.0
+
+
+def test_result_model_is_the_updated_model(kabe):
+    res = cu.update(kabe.model, kabe.simulated.select([0, 1]))
+    np.testing.assert_array_equal(res.model.nominal, res.theta)
+    assert (abs(res.model.stiffness() - res.stiffness)).max() == 0
+    np.testing.assert_allclose(res.s, res.theta - kabe.model.nominal)
+    assert res.model.names == kabe.model.names
+    with pytest.raises(ValueError):
+        res.theta[0] = 1.0  # read-only
+
+
+def test_updated_model_reproduces_exact_modes(kabe):
+    res = cu.update(kabe.model, kabe.exact_modes(1))
+    modes = cu.normal_modes(res.model)
+    np.testing.assert_allclose(modes.eigenvalues, cu.normal_modes(kabe.exact_model).eigenvalues, rtol=1e-9)
+
+
+def test_solve_stage_by_stage_equals_update(kabe):
+    data = kabe.orthogonalized.select([0, 1])
+    system = cu.build_system(kabe.model, data)
+    assert system.matrix.shape == (16, 6)
+    assert system.rows[:3].tolist() == [[0, 0], [1, 0], [2, 0]]
+    assert system.rows[8].tolist() == [0, 1]
+    res = cu.solve(system, "lstsq")
+    np.testing.assert_allclose(res.theta, cu.update(kabe.model, data, method="lstsq").theta)
+    assert system.condition_number() > 1
+
+
+def test_system_follows_equations_15_16(kabe):
+    """L_j = K_j Phi_m and R = M Phi_m Lambda - K_a Phi_m, column by column (Eq. 15-20)."""
+    data = kabe.simulated.select([0, 1])
+    system = cu.build_system(kabe.model, data)
+    phi = data.shapes
+    for j, group in enumerate(kabe.model.groups):
+        np.testing.assert_allclose(system.matrix[:, j], (group @ phi).ravel(order="F"))
+    expected = (kabe.model.mass @ phi * data.eigenvalues - kabe.model.stiffness() @ phi).ravel(order="F")
+    np.testing.assert_allclose(system.rhs, expected)
+
+
+def test_cvxpy_message_and_solver_options(kabe):
+    res = cu.update(
+        kabe.model,
+        kabe.simulated.select([0]),
+        method="cvxpy",
+        bounds=(0, None),
+        solver_options={"max_iter": 200},
+    )
+    assert "CLARABEL" in res.message and "optimal" in res.message
+
+
+def test_cvxpy_repeated_solves_reuse_compiled_problem(kabe):
+    first = cu.update(kabe.model, kabe.simulated.select([0]), method="cvxpy", bounds=(0, None))
+    other = cu.update(kabe.model, kabe.orthogonalized.select([0]), method="cvxpy", bounds=(0, None))
+    again = cu.update(kabe.model, kabe.simulated.select([0]), method="cvxpy", bounds=(0, None))
+    np.testing.assert_array_equal(first.theta, again.theta)
+    assert not np.allclose(first.theta, other.theta)
