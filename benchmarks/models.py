@@ -1,0 +1,43 @@
+"""Benchmark models: a plane-truss lattice of any size, built with the element builder."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import cvxupdate as cu
+from cvxupdate.elements import Bar, assemble
+
+
+def lattice(nx: int, ny: int, regions: int = 4) -> cu.ParameterizedModel:
+    """A plane truss of nx x ny nodes, pinned on its left edge.
+
+    Horizontal, vertical and diagonal bars form three bar types, each split into
+    ``regions`` bands along x: ``3 * regions`` groups.
+    """
+    coordinates = np.array([(i, j) for i in range(nx) for j in range(ny)], dtype=float)
+
+    def node(i, j):
+        return i * ny + j
+
+    def group(kind, i):
+        return f"{kind}{min(regions - 1, i * regions // nx)}"
+
+    bars = []
+    for i in range(nx):
+        for j in range(ny):
+            if i + 1 < nx:
+                bars.append(Bar(group("h", i), node(i, j), node(i + 1, j)))
+            if j + 1 < ny:
+                bars.append(Bar(group("v", i), node(i, j), node(i, j + 1)))
+            if i + 1 < nx and j + 1 < ny:
+                bars.append(Bar(group("d", i), node(i, j), node(i + 1, j + 1)))
+    names = [f"{kind}{r}" for kind in "hvd" for r in range(regions)]
+    nominal = {name: 1000.0 for name in names}
+    constrained = [2 * node(0, j) + c for j in range(ny) for c in (0, 1)]
+    return assemble(bars, np.ones(2 * nx * ny), nominal, coordinates=coordinates, constrained=constrained)
+
+
+def test_dofs(model: cu.ParameterizedModel, count: int, seed: int = 0) -> np.ndarray:
+    """``count`` distinct DOFs spread over the model, reproducibly."""
+    rng = np.random.default_rng(seed)
+    return np.sort(rng.choice(model.n_dof, size=count, replace=False))
