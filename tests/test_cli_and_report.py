@@ -3,6 +3,7 @@
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from paper_values import (
@@ -77,9 +78,14 @@ def test_cli_summary(capsys):
     assert "Table 1:" not in out and "Table 11" in out
 
 
-@pytest.mark.skipif(shutil.which("cvxupdate") is None, reason="console script not installed")
+def console_script():
+    beside_python = Path(sys.executable).parent / "cvxupdate"
+    return str(beside_python) if beside_python.exists() else shutil.which("cvxupdate")
+
+
+@pytest.mark.skipif(console_script() is None, reason="console script not installed")
 def test_console_script():
-    done = subprocess.run(["cvxupdate", "paper", "--summary"], capture_output=True, text=True, timeout=120)
+    done = subprocess.run([console_script(), "paper", "--summary"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "Agreement with the paper" in done.stdout
 
