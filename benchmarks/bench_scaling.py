@@ -36,6 +36,28 @@ def median_time(function, repeat: int) -> float:
     return statistics.median(times)
 
 
+def measure(nx: int, repeat: int) -> tuple[int, float, float, float]:
+    """Median seconds of the floor, of guyan() and of update() on one lattice."""
+    model = lattice(nx, nx // 4)
+    exact = model.with_nominal(np.linspace(700.0, 1300.0, model.n_groups))
+    dofs = test_dofs(model, 40)
+    data = cu.normal_modes(exact, n_modes=5).at_dofs(dofs)
+    stiffness = model.stiffness()
+    dependent = np.setdiff1d(np.arange(model.n_dof), dofs)
+
+    def floor():
+        k_dd = stiffness[dependent][:, dependent].tocsc()
+        k_da = stiffness[dependent][:, dofs].toarray()
+        spla.splu(k_dd).solve(k_da)
+
+    return (
+        model.n_dof,
+        median_time(floor, repeat),
+        median_time(lambda: cu.guyan(model, dofs), repeat),
+        median_time(lambda: cu.update(model, data), repeat),
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[40, 80, 160, 320])
@@ -44,22 +66,8 @@ def main() -> None:
     print(f"machine: {platform.machine()}, {platform.processor() or 'cpu'}, python {platform.python_version()}")
     print(f"{'n_dof':>8} {'floor s':>9} {'guyan s':>9} {'update s':>9} {'update/floor':>13}")
     for nx in args.sizes:
-        model = lattice(nx, nx // 4)
-        exact = model.with_nominal(np.linspace(700.0, 1300.0, model.n_groups))
-        dofs = test_dofs(model, 40)
-        data = cu.normal_modes(exact, n_modes=5).at_dofs(dofs)
-        stiffness = model.stiffness()
-        dependent = np.setdiff1d(np.arange(model.n_dof), dofs)
-
-        def floor():
-            k_dd = stiffness[dependent][:, dependent].tocsc()
-            k_da = stiffness[dependent][:, dofs].toarray()
-            spla.splu(k_dd).solve(k_da)
-
-        t_floor = median_time(floor, args.repeat)
-        t_guyan = median_time(lambda: cu.guyan(model, dofs), args.repeat)
-        t_update = median_time(lambda: cu.update(model, data), args.repeat)
-        print(f"{model.n_dof:>8} {t_floor:>9.4f} {t_guyan:>9.4f} {t_update:>9.4f} {t_update / t_floor:>13.2f}")
+        n_dof, t_floor, t_guyan, t_update = measure(nx, args.repeat)
+        print(f"{n_dof:>8} {t_floor:>9.4f} {t_guyan:>9.4f} {t_update:>9.4f} {t_update / t_floor:>13.2f}")
 
 
 if __name__ == "__main__":
