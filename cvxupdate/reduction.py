@@ -68,8 +68,27 @@ class Reduction:
         return np.asarray(self.transform.T @ vectors)
 
     def apply(self, matrix: Any) -> np.ndarray:
-        """Return the dense reduced matrix ``T^T A T`` (Eq. 12-13)."""
-        return self.project(np.asarray(matrix @ self.transform))
+        """Return the dense reduced matrix ``T^T A T`` (Eq. 12-13), symmetrized against round-off."""
+        reduced = self.project(np.asarray(matrix @ self.transform))
+        return (reduced + reduced.T) / 2.0
+
+    def reduced_model(self, model: ParameterizedModel) -> ParameterizedModel:
+        """The test-analysis model: ``M_R``, ``K_fixed,R`` and every ``K_jR`` on the test DOFs (Eq. 12-13).
+
+        The result is a :class:`ParameterizedModel` with ``r`` DOFs (in the order
+        of :attr:`dofs`) and the same groups, names and nominal values, so that
+        ``cvxupdate.normal_modes(tam.with_nominal(theta))`` gives the TAM's
+        modes for any ``theta``. Its matrices are dense-backed (``r x r``).
+        """
+        if model.n_dof != self.n_dof:
+            raise DataError(f"this reduction is for a model with {self.n_dof} DOFs, not {model.n_dof}")
+        return ParameterizedModel(
+            mass=self.apply(model.mass),
+            groups=[self.apply(group) for group in model.groups],
+            nominal=model.nominal,
+            fixed=self.apply(model.fixed),
+            names=model.names,
+        )
 
 
 #: What ``reduction=`` accepts: a name, a ready Reduction, or a callable ``(model, dofs) -> Reduction``.

@@ -108,3 +108,21 @@ def test_precomputed_reduction_and_callable(tam):
     other = cu.guyan(tam.model, [1, 4, 5, 6])
     with pytest.raises(cu.DataError, match="other test DOFs"):
         cu.update(tam.model, data, reduction=other)
+
+
+def test_reduced_model_is_the_tam(tam):
+    """Eq. (12)-(13): K_nR = K_aR + sum s_j K_jR, so the TAM is a ParameterizedModel on the test DOFs."""
+    reduction = cu.guyan(tam.model, tam.test_dofs)
+    tam_model = reduction.reduced_model(tam.model)
+    assert tam_model.n_dof == 5 and tam_model.names == tam.model.names
+    theta = np.array([45.0, 41.0, 55.0, 21.0, 33.0, 12.0])
+    np.testing.assert_allclose(
+        tam_model.stiffness(theta).toarray(), reduction.apply(tam.model.stiffness(theta)), atol=1e-12
+    )
+    np.testing.assert_allclose(tam_model.mass.toarray(), reduction.apply(tam.model.mass), atol=1e-15)
+    # Fitting the TAM directly with modes on all of its DOFs is the same problem as fitting through the reduction.
+    measured = tam.exact_modes(2)
+    on_tam = cu.ModalData(measured.shapes, measured.eigenvalues)
+    np.testing.assert_allclose(cu.update(tam_model, on_tam).theta, cu.update(tam.model, measured).theta, rtol=1e-10)
+    with pytest.raises(cu.DataError, match="8 DOFs"):
+        reduction.reduced_model(tam_model)

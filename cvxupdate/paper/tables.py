@@ -6,7 +6,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from .. import problems
 from ..modal import ModalData, normal_modes
@@ -258,19 +257,16 @@ def _problem_2_tables(tam: problems.PaperProblem, method: str) -> list[TableComp
     def omega_full(model) -> np.ndarray:
         return normal_modes(model).omega
 
-    def omega_tam(stiffness, reduction) -> np.ndarray:
-        values = scipy.linalg.eigvalsh(reduction.apply(stiffness), reduction.apply(tam.model.mass))
-        return np.sqrt(values)
-
-    analytical_tam = guyan(tam.model, dofs)
+    # The TAM of the analytical model (Eq. 12-13); the corrected TAMs change only theta.
+    analytical_tam = guyan(tam.model, dofs).reduced_model(tam.model)
     computed = {
         "exact, full": (omega_full(tam.exact_model), None),
-        "exact, Guyan": (omega_tam(tam.exact_model.stiffness(), guyan(tam.exact_model, dofs)), None),
+        "exact, Guyan": (omega_full(guyan(tam.exact_model, dofs).reduced_model(tam.exact_model)), None),
         "corrupted, full": (omega_full(tam.model), None),
-        "corrupted, Guyan": (omega_tam(tam.model.stiffness(), analytical_tam), TABLE_11_RTOL),
+        "corrupted, Guyan": (omega_full(analytical_tam), TABLE_11_RTOL),
     }
     for label, fit in fits.items():
-        computed[f"TAM, {label}"] = (omega_tam(fit.stiffness, analytical_tam), TABLE_11_RTOL)
+        computed[f"TAM, {label}"] = (omega_full(analytical_tam.with_nominal(fit.theta)), TABLE_11_RTOL)
     for label, fit in fits.items():
         computed[f"FE, {label}"] = (omega_full(fit.model), TABLE_11_RTOL)
     table_11: list[Cell] = []
