@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._checks import readonly
 from .elements import Spring, assemble
 from .modal import ModalData, normal_modes
 from .model import ParameterizedModel
@@ -114,7 +115,7 @@ def kabe_8dof() -> PaperProblem:
     eigenvalues = normal_modes(exact_model, n_modes=2).eigenvalues
     return PaperProblem(
         model=model,
-        exact_theta=np.array(KABE_EXACT),
+        exact_theta=readonly(np.array(KABE_EXACT)),
         exact_model=exact_model,
         simulated=ModalData(SIMULATED_SHAPES, eigenvalues),
         orthogonalized=ModalData(ORTHOGONALIZED_SHAPES, eigenvalues),
@@ -139,9 +140,9 @@ def kabe_tam() -> PaperProblem:
     model = _spring_model(TAM_MASSES, TAM_ANALYTICAL)
     return PaperProblem(
         model=model,
-        exact_theta=np.array(TAM_EXACT),
+        exact_theta=readonly(np.array(TAM_EXACT)),
         exact_model=model.with_nominal(TAM_EXACT),
         simulated=None,
         orthogonalized=None,
-        test_dofs=np.array(TAM_TEST_DOFS),
+        test_dofs=readonly(np.array(TAM_TEST_DOFS)),
     )
