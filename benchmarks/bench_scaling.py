@@ -17,23 +17,12 @@ from __future__ import annotations
 
 import argparse
 import platform
-import statistics
-import time
 
 import numpy as np
 import scipy.sparse.linalg as spla
-from models import lattice, test_dofs
+from common import lattice, median_time, test_dofs
 
 import cvxupdate as cu
-
-
-def median_time(function, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def measure(nx: int, repeat: int) -> tuple[int, float, float, float]:

@@ -23,9 +23,9 @@ import platform
 import statistics
 import subprocess
 import sys
-import time
 
 import numpy as np
+from common import median_time
 from scipy.optimize import lsq_linear
 
 import cvxupdate as cu
@@ -38,16 +38,6 @@ start = time.perf_counter()
 cu.solve(system, "cvxpy", bounds=(0, None))
 print(time.perf_counter() - start)
 """
-
-
-def median_time(function, repeat: int) -> float:
-    function()  # warm caches (and the compiled cvxpy problem)
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def main() -> None:

@@ -1,6 +1,10 @@
-"""Benchmark models: a plane-truss lattice of any size, built with the element builder."""
+"""Shared by the benchmarks: a plane-truss lattice of any size, test DOFs, and a median timer."""
 
 from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -41,3 +45,15 @@ def test_dofs(model: cu.ParameterizedModel, count: int, seed: int = 0) -> np.nda
     """``count`` distinct DOFs spread over the model, reproducibly."""
     rng = np.random.default_rng(seed)
     return np.sort(rng.choice(model.n_dof, size=count, replace=False))
+
+
+def median_time(function: Callable[[], object], repeat: int, warmup: bool = True) -> float:
+    """Median wall time of ``repeat`` calls, after one untimed call when ``warmup``."""
+    if warmup:
+        function()
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
