@@ -1,8 +1,8 @@
 """Input checks shared by the public entry points.
 
-Each helper validates one argument and returns a fresh, owned copy so that no
-caller's array is ever mutated or aliased. Failures raise the package's own
-errors with a message that names the argument.
+Each helper validates one argument and returns a fresh, owned, read-only copy
+so that no caller's array is ever mutated or aliased. Failures raise the
+package's own errors with a message that names the argument.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ SYMMETRY_RTOL = 1e-8
 
 
 def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int | None = None) -> sp.csr_array:
-    """Return ``value`` as an owned, finite, real, square, symmetric CSR array.
+    """Return ``value`` as an owned, read-only, finite, real, square, symmetric CSR array.
 
     Parameters
     ----------
@@ -33,10 +33,8 @@ def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int 
         Required number of rows and columns.
     """
     if sp.issparse(value):
-        if np.iscomplexobj(value.data):
-            raise error(f"{name} is complex; cvxupdate works with real symmetric matrices")
         try:
-            matrix = sp.csr_array(value, dtype=np.float64, copy=True)
+            matrix = sp.csr_array(value, copy=True)
         except (TypeError, ValueError) as exc:
             raise error(f"{name} is not a numeric matrix: {exc}") from None
     else:
@@ -49,6 +47,11 @@ def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int 
         if dense.ndim != 2:
             raise error(f"{name} must be a 2-D matrix, got an array of shape {dense.shape}")
         matrix = sp.csr_array(dense)
+    if np.iscomplexobj(matrix.data):
+        raise error(f"{name} is complex; cvxupdate works with real symmetric matrices")
+    if not (np.issubdtype(matrix.dtype, np.number) or matrix.dtype == bool):
+        raise error(f"{name} has non-numeric dtype {matrix.dtype}")
+    matrix = matrix.astype(np.float64)
     rows, cols = matrix.shape
     if rows != cols:
         raise error(f"{name} must be square, got shape {matrix.shape}")
@@ -58,8 +61,8 @@ def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int 
         coo = matrix.tocoo()
         first = np.flatnonzero(~np.isfinite(coo.data))[0]
         raise error(f"{name} contains NaN or inf (first at row {coo.row[first]}, column {coo.col[first]})")
-    matrix.eliminate_zeros()
     matrix.sum_duplicates()
+    matrix.eliminate_zeros()
     asymmetry = abs(matrix - matrix.T).max() if matrix.nnz else 0.0
     scale = abs(matrix).max() if matrix.nnz else 0.0
     if asymmetry > SYMMETRY_RTOL * scale:
@@ -67,11 +70,20 @@ def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int 
             f"{name} is not symmetric: max|A - A^T| = {asymmetry:.3g} against max|A| = {scale:.3g}; "
             "pass a symmetric matrix (e.g. (A + A.T) / 2 if the asymmetry is round-off)"
         )
+    return readonly_sparse(matrix)
+
+
+def readonly_sparse(matrix: sp.csr_array) -> sp.csr_array:
+    """Mark the arrays behind a CSR array this package owns as read-only and return it."""
+    for array in (matrix.data, matrix.indices, matrix.indptr):
+        array.setflags(write=False)
     return matrix
 
 
 def finite_vector(value: Any, name: str, error: type[CvxUpdateError], length: int | None = None) -> np.ndarray:
-    """Return ``value`` as an owned, read-only, finite float vector."""
+    """Return ``value`` as an owned, read-only, finite, real float vector."""
+    if np.iscomplexobj(value):
+        raise error(f"{name} is complex; give real numbers")
     try:
         vector = np.array(value, dtype=np.float64, copy=True)
     except (TypeError, ValueError) as exc:
@@ -85,8 +97,62 @@ def finite_vector(value: Any, name: str, error: type[CvxUpdateError], length: in
     bad = np.flatnonzero(~np.isfinite(vector))
     if bad.size:
         raise error(f"{name} contains NaN or inf at index {bad[0]} (value {vector[bad[0]]})")
-    vector.setflags(write=False)
-    return vector
+    return readonly(vector)
+
+
+def index_vector(
+    value: Any,
+    name: str,
+    error: type[CvxUpdateError],
+    *,
+    upper: int | None = None,
+    unique: bool = True,
+    what: str = "DOF",
+) -> np.ndarray:
+    """Return ``value`` as an owned, read-only 1-D vector of 0-based integer indices.
+
+    Integers, or floats that are whole numbers, are accepted; booleans, fractions,
+    negative values, values ``>= upper`` and (when ``unique``) repeats are not.
+    """
+    try:
+        array = np.array(value, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise error(f"{name} must be a list of {what} indices: {exc}") from None
+    if array.ndim == 0:
+        array = array.reshape(1)
+    if array.ndim != 1:
+        raise error(f"{name} must be a 1-D list of {what} indices (0-based), got shape {array.shape}")
+    if array.size and (array.dtype == bool or array.dtype.kind not in "iuf"):
+        raise error(f"{name} must hold integer {what} indices (0-based), got {value!r}")
+    if array.dtype.kind == "f":
+        if not np.all(np.isfinite(array)) or np.any(array != np.round(array)):
+            raise error(f"{name} must hold whole-number {what} indices, got {array.tolist()}")
+    array = array.astype(np.int64)
+    if array.size and array.min() < 0:
+        raise error(f"{name} must be non-negative (0-based), got {array[array < 0].tolist()}")
+    if upper is not None and array.size and array.max() >= upper:
+        outside = array[array >= upper].tolist()
+        raise error(f"{name} {outside} out of range: {what}s are 0..{upper - 1}")
+    if unique:
+        values, counts = np.unique(array, return_counts=True)
+        if np.any(counts > 1):
+            raise error(f"{name} are repeated: {values[counts > 1].tolist()}")
+    return readonly(array)
+
+
+def index_scalar(value: Any, name: str, error: type[CvxUpdateError], *, upper: int | None = None) -> int:
+    """Return ``value`` as a non-negative int below ``upper``; reject bools, fractions, strings."""
+    valid_type = isinstance(value, (int, np.integer, float, np.floating)) and not isinstance(value, (bool, np.bool_))
+    if (
+        not valid_type
+        or not np.isfinite(value)
+        or value != int(value)
+        or value < 0
+        or (upper is not None and value >= upper)
+    ):
+        allowed = "a non-negative integer" if upper is None else f"an integer in 0..{upper - 1}"
+        raise error(f"{name} {value!r} is not valid: give {allowed}")
+    return int(value)
 
 
 def readonly(array: np.ndarray) -> np.ndarray:

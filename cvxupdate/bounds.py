@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from ._checks import finite_vector, readonly
 from .errors import BoundsError
 
 __all__ = ["Bounds", "active_bounds", "resolve_bounds"]
@@ -13,11 +15,8 @@ __all__ = ["Bounds", "active_bounds", "resolve_bounds"]
 #: What ``bounds=`` accepts: None, or ``(lower, upper)`` with scalars, (p,) arrays or None.
 Bounds = Any
 
-#: A value within this fraction of ``max(1, |theta0|, |bound|)`` of a bound is on it.
-ACTIVE_RTOL = 1e-7
 
-
-def resolve_bounds(bounds: Bounds, nominal: np.ndarray, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+def resolve_bounds(bounds: Bounds, nominal: Any, names: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(lower, upper)`` arrays on ``theta``, with ``-inf`` / ``inf`` for free sides.
 
     Parameters
@@ -25,27 +24,28 @@ def resolve_bounds(bounds: Bounds, nominal: np.ndarray, names: tuple[str, ...]) 
     bounds : None or (lower, upper)
         Each side a scalar, a (p,) array, or None; None and infinite entries
         leave that side free.
-    nominal : (p,) numpy.ndarray
+    nominal : (p,) array_like
         ``theta0``; only its length is used.
-    names : tuple of str
-        Group names for error messages.
+    names : sequence of str, optional
+        Group names for error messages; ``k1 ... kp`` when omitted.
 
     Raises
     ------
     BoundsError
-        If ``bounds`` is not a pair, a side has the wrong length or contains NaN,
-        a lower bound is ``+inf`` or an upper bound ``-inf``, or a lower bound
-        exceeds its upper bound (infeasible).
+        If ``bounds`` is not a pair, a side has the wrong length, is complex or
+        contains NaN, a lower bound is ``+inf`` or an upper bound ``-inf``, or a
+        lower bound exceeds its upper bound (infeasible).
     """
-    p = nominal.shape[0]
+    p = finite_vector(nominal, "nominal", BoundsError).shape[0]
+    names = tuple(f"k{j + 1}" for j in range(p)) if names is None else tuple(names)
+    if len(names) != p:
+        raise BoundsError(f"names has {len(names)} entries for {p} groups")
     if bounds is None:
         return np.full(p, -np.inf), np.full(p, np.inf)
-    try:
-        lower_spec, upper_spec = bounds
-    except (TypeError, ValueError):
-        raise BoundsError(f"bounds must be None or a pair (lower, upper), got {bounds!r}") from None
-    lower = _side(lower_spec, "lower", -np.inf, p)
-    upper = _side(upper_spec, "upper", np.inf, p)
+    if not isinstance(bounds, (tuple, list, np.ndarray)) or len(bounds) != 2:
+        raise BoundsError(f"bounds must be None or a pair (lower, upper), got {bounds!r}")
+    lower = _side(bounds[0], "lower", -np.inf, p)
+    upper = _side(bounds[1], "upper", np.inf, p)
     if np.any(lower == np.inf):
         raise BoundsError(f"lower bound is +inf for groups {_names(lower == np.inf, names)}")
     if np.any(upper == -np.inf):
@@ -57,28 +57,28 @@ def resolve_bounds(bounds: Bounds, nominal: np.ndarray, names: tuple[str, ...]) 
     return lower, upper
 
 
-def active_bounds(theta: np.ndarray, lower: np.ndarray, upper: np.ndarray, nominal: np.ndarray) -> np.ndarray:
+def active_bounds(theta: np.ndarray, lower: np.ndarray, upper: np.ndarray, tolerance: Any = 0.0) -> np.ndarray:
     """Return ``-1`` where ``theta`` is on its lower bound, ``+1`` on its upper, ``0`` elsewhere.
 
     The same convention as ``scipy.optimize.lsq_linear``'s ``active_mask``.
+
+    Parameters
+    ----------
+    theta, lower, upper : (p,) numpy.ndarray
+    tolerance : float or (p,) numpy.ndarray, default 0
+        How close to a bound counts as on it.
     """
-    scale = ACTIVE_RTOL * np.maximum.reduce(
-        [
-            np.ones_like(theta),
-            np.abs(nominal),
-            np.abs(np.where(np.isfinite(lower), lower, 0.0)),
-            np.abs(np.where(np.isfinite(upper), upper, 0.0)),
-        ]
-    )
     mask = np.zeros(theta.shape[0], dtype=np.int8)
-    mask[theta <= lower + scale] = -1
-    mask[theta >= upper - scale] = 1
-    return mask
+    mask[theta <= lower + tolerance] = -1
+    mask[theta >= upper - tolerance] = 1
+    return readonly(mask)
 
 
 def _side(spec: Any, side: str, free: float, p: int) -> np.ndarray:
     if spec is None:
         return np.full(p, free)
+    if np.iscomplexobj(spec):
+        raise BoundsError(f"{side} bound is complex; give real numbers")
     try:
         values = np.array(spec, dtype=np.float64)
     except (TypeError, ValueError):

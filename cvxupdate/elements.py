@@ -28,10 +28,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 
+from ._checks import finite_vector, index_scalar, index_vector
 from .errors import ModelError
 from .model import ParameterizedModel
 
@@ -105,15 +107,17 @@ def assemble(
         On an element that names an unknown group or DOF, a bar of zero length,
         a bar without coordinates, or a group without elements.
     """
-    masses = np.array(masses, dtype=np.float64)
-    if masses.ndim != 1:
-        raise ModelError(f"masses must be a vector with one entry per DOF, got shape {masses.shape}")
+    masses = finite_vector(masses, "masses", ModelError)
     n_dof = masses.shape[0]
+    if not isinstance(nominal, Mapping):
+        raise ModelError(f"nominal must map each group name to its nominal value, got {type(nominal).__name__}")
     names = list(nominal)
     index = {name: j for j, name in enumerate(names)}
     points = _coordinates(coordinates, n_dof)
     triplets: list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = [[] for _ in range(len(names) + 1)]
     for number, element in enumerate(elements):
+        if not isinstance(element, (Spring, Bar)):
+            raise ModelError(f"element {number} is a {type(element).__name__}; expected Spring or Bar")
         if element.group is not None and element.group not in index:
             raise ModelError(
                 f"element {number} ({element!r}) names group {element.group!r}, "
@@ -143,16 +147,17 @@ def free_dofs(n_dof: int, constrained: Iterable[int] = ()) -> np.ndarray:
 
     ``free_dofs(n, c)[i]`` is the original number of DOF ``i`` of the assembled model.
     """
-    removed = np.array(sorted(set(int(d) for d in constrained)), dtype=np.int64)
-    if removed.size and (removed[0] < 0 or removed[-1] >= n_dof):
-        raise ModelError(f"constrained DOFs must lie in 0..{n_dof - 1}, got {removed.tolist()}")
+    removed = index_vector(list(constrained), "constrained", ModelError, upper=n_dof, unique=False)
     return np.setdiff1d(np.arange(n_dof), removed)
 
 
-def _coordinates(coordinates, n_dof: int) -> np.ndarray | None:
+def _coordinates(coordinates: Any, n_dof: int) -> np.ndarray | None:
     if coordinates is None:
         return None
-    points = np.array(coordinates, dtype=np.float64)
+    try:
+        points = np.array(coordinates, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"coordinates must be a real (n_nodes, dim) array: {exc}") from None
     if points.ndim == 1:
         points = points[:, None]
     if points.ndim != 2 or points.shape[1] not in (1, 2, 3):
@@ -168,12 +173,18 @@ def _coordinates(coordinates, n_dof: int) -> np.ndarray | None:
 
 
 def _element_matrix(element: Element, number: int, n_dof: int, points: np.ndarray | None):
-    scale = float(element.scale)
+    label = f"element {number} ({element!r})"
+    try:
+        scale = float(element.scale)
+    except (TypeError, ValueError):
+        raise ModelError(f"{label} has a non-numeric scale") from None
     if not np.isfinite(scale):
-        raise ModelError(f"element {number} ({element!r}) has a non-finite scale")
+        raise ModelError(f"{label} has a non-finite scale")
     if isinstance(element, Spring):
-        dofs = [element.a] if element.b is None else [element.a, element.b]
-        _check_dofs(dofs, n_dof, number, element)
+        ends = [element.a] if element.b is None else [element.a, element.b]
+        dofs = [index_scalar(end, f"{label}: DOF", ModelError, upper=n_dof) for end in ends]
+        if len(dofs) == 2 and dofs[0] == dofs[1]:
+            raise ModelError(f"{label} connects DOF {dofs[0]} to itself")
         if element.b is None:
             return np.array(dofs), np.array(dofs), np.array([scale])
         unit = np.array([[1.0, -1.0], [-1.0, 1.0]])
@@ -181,29 +192,17 @@ def _element_matrix(element: Element, number: int, n_dof: int, points: np.ndarra
         if points is None:
             raise ModelError(f"element {number} is a Bar; pass the node coordinates to assemble()")
         n_nodes, dim = points.shape
-        for node in (element.a, element.b):
-            if not 0 <= node < n_nodes:
-                raise ModelError(f"element {number} ({element!r}) names node {node}; nodes are 0..{n_nodes - 1}")
-        delta = points[element.b] - points[element.a]
+        a, b = (index_scalar(node, f"{label}: node", ModelError, upper=n_nodes) for node in (element.a, element.b))
+        delta = points[b] - points[a]
         length = float(np.linalg.norm(delta))
         if length == 0.0:
-            raise ModelError(f"element {number} ({element!r}) has zero length")
+            raise ModelError(f"{label} has zero length")
         cosines = delta / length
         block = np.outer(cosines, cosines) / length
         unit = np.block([[block, -block], [-block, block]])
-        dofs = [dim * element.a + c for c in range(dim)] + [dim * element.b + c for c in range(dim)]
-    else:
-        raise ModelError(f"element {number} is a {type(element).__name__}; expected Spring or Bar")
+        dofs = [dim * a + c for c in range(dim)] + [dim * b + c for c in range(dim)]
     rows, cols = np.meshgrid(dofs, dofs, indexing="ij")
     return rows.ravel(), cols.ravel(), scale * unit.ravel()
-
-
-def _check_dofs(dofs: list[int], n_dof: int, number: int, element: Element) -> None:
-    for dof in dofs:
-        if not 0 <= dof < n_dof:
-            raise ModelError(f"element {number} ({element!r}) names DOF {dof}; DOFs are 0..{n_dof - 1}")
-    if len(dofs) == 2 and dofs[0] == dofs[1]:
-        raise ModelError(f"element {number} ({element!r}) connects DOF {dofs[0]} to itself")
 
 
 def _sum(parts, n_dof: int) -> sp.csr_array:

@@ -9,9 +9,9 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
 
-from ._checks import finite_vector, readonly
+from ._checks import finite_vector, index_scalar, index_vector, readonly
 from .errors import DataError, ModelError
-from .model import ParameterizedModel
+from .model import ParameterizedModel, require_model
 
 __all__ = ["ModalData", "normal_modes"]
 
@@ -78,19 +78,54 @@ class ModalData:
             raise DataError(f"shapes column {zero_modes[0]} is all zero")
         object.__setattr__(self, "shapes", readonly(shapes))
         object.__setattr__(self, "eigenvalues", eigenvalues)
-        object.__setattr__(self, "dofs", None if self.dofs is None else _check_dofs(self.dofs, n_rows))
+        dofs = None if self.dofs is None else index_vector(self.dofs, "dofs", DataError)
+        if dofs is not None and dofs.shape[0] != n_rows:
+            raise DataError(f"dofs has {dofs.shape[0]} entries but shapes has {n_rows} rows; give one DOF per row")
+        object.__setattr__(self, "dofs", dofs)
 
     @classmethod
     def from_hz(cls, shapes: Any, frequencies_hz: Any, dofs: Any = None) -> ModalData:
-        """Build from natural frequencies in Hz: ``lambda = (2 pi f)**2``."""
-        frequencies = finite_vector(frequencies_hz, "frequencies_hz", DataError)
-        return cls(shapes, (2.0 * np.pi * frequencies) ** 2, dofs)
+        """Build from natural frequencies in Hz: ``lambda = (2 pi f)**2``.
+
+        Parameters
+        ----------
+        shapes : (r, m) array_like
+        frequencies_hz : (m,) array_like
+            Positive natural frequencies in Hz.
+        dofs : (r,) array_like of int, optional
+
+        Returns
+        -------
+        ModalData
+
+        Raises
+        ------
+        DataError
+            If a frequency is not positive and finite, or as :class:`ModalData`.
+        """
+        return cls(shapes, (2.0 * np.pi * _positive(frequencies_hz, "frequencies_hz")) ** 2, dofs)
 
     @classmethod
     def from_omega(cls, shapes: Any, omega: Any, dofs: Any = None) -> ModalData:
-        """Build from circular natural frequencies in rad/s: ``lambda = omega**2``."""
-        omega = finite_vector(omega, "omega", DataError)
-        return cls(shapes, omega**2, dofs)
+        """Build from circular natural frequencies in rad/s: ``lambda = omega**2``.
+
+        Parameters
+        ----------
+        shapes : (r, m) array_like
+        omega : (m,) array_like
+            Positive circular frequencies in rad/s.
+        dofs : (r,) array_like of int, optional
+
+        Returns
+        -------
+        ModalData
+
+        Raises
+        ------
+        DataError
+            If a frequency is not positive and finite, or as :class:`ModalData`.
+        """
+        return cls(shapes, _positive(omega, "omega") ** 2, dofs)
 
     @property
     def n_modes(self) -> int:
@@ -113,31 +148,66 @@ class ModalData:
         return self.omega / (2.0 * np.pi)
 
     def model_dofs(self, n_dof: int) -> np.ndarray:
-        """Return the model DOF of every row, checked against a model of ``n_dof`` DOFs."""
+        """Return the model DOF of every row, checked against a model of ``n_dof`` DOFs.
+
+        Raises
+        ------
+        DataError
+            If the rows do not fit a model of ``n_dof`` DOFs.
+        """
         if self.dofs is None:
             if self.n_rows != n_dof:
                 raise DataError(
                     f"shapes has {self.n_rows} rows but the model has {n_dof} DOFs; "
                     "pass dofs= to say which DOFs were measured"
                 )
-            return np.arange(n_dof)
+            return readonly(np.arange(n_dof))
         outside = self.dofs[(self.dofs >= n_dof)]
         if outside.size:
             raise DataError(f"dofs {outside.tolist()} are out of range for a model with {n_dof} DOFs (0-based)")
         return self.dofs
 
     def select(self, modes: Any) -> ModalData:
-        """Return the data of the given modes (0-based indices, in the given order)."""
-        index = np.atleast_1d(np.asarray(modes))
-        if index.dtype.kind not in "iu" or index.ndim != 1 or index.size == 0:
-            raise DataError(f"modes must be a non-empty list of mode indices, got {modes!r}")
-        if index.min() < -self.n_modes or index.max() >= self.n_modes:
-            raise DataError(f"modes {index.tolist()} out of range for {self.n_modes} modes")
+        """Return the data of some of the modes.
+
+        Parameters
+        ----------
+        modes : sequence of int
+            0-based mode indices, in the order wanted.
+
+        Returns
+        -------
+        ModalData
+
+        Raises
+        ------
+        DataError
+            If an index is out of range or repeated.
+        """
+        index = index_vector(modes, "modes", DataError, upper=self.n_modes, what="mode")
+        if index.size == 0:
+            raise DataError("modes is empty; select at least one mode")
         return ModalData(self.shapes[:, index], self.eigenvalues[index], self.dofs)
 
     def at_dofs(self, dofs: Any) -> ModalData:
-        """Return the data restricted to the model DOFs ``dofs`` (e.g. the test DOFs)."""
-        wanted = _check_dofs(dofs, None)
+        """Return the data restricted to some model DOFs (e.g. the test DOFs).
+
+        Parameters
+        ----------
+        dofs : sequence of int
+            Model DOFs (0-based), each present in this data; the rows of the
+            result follow their order.
+
+        Returns
+        -------
+        ModalData
+
+        Raises
+        ------
+        DataError
+            If a DOF is invalid or not in this data.
+        """
+        wanted = index_vector(dofs, "dofs", DataError)
         available = np.arange(self.n_rows) if self.dofs is None else self.dofs
         position = {int(d): i for i, d in enumerate(available)}
         missing = [int(d) for d in wanted if int(d) not in position]
@@ -177,10 +247,13 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
         If the mass matrix is singular (massless DOFs: reduce them first) or
         ``n_modes`` is out of range.
     """
+    model = require_model(model)
     stiffness = model.stiffness(theta)
     n = model.n_dof
-    if n_modes is not None and not 1 <= n_modes <= n:
-        raise ModelError(f"n_modes must lie in 1..{n}, got {n_modes}")
+    if n_modes is not None:
+        n_modes = index_scalar(n_modes, "n_modes", ModelError, upper=n + 1)
+        if n_modes == 0:
+            raise ModelError("n_modes must be at least 1")
     if n <= DENSE_EIGEN_LIMIT:
         last = n - 1 if n_modes is None else n_modes - 1
         try:
@@ -193,30 +266,25 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
         if n_modes is None:
             raise ModelError(f"the model has {n} DOFs; pass n_modes for a sparse eigensolution")
         shift = -1e-6 * abs(stiffness.diagonal()).max()
-        values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM")
+        start = np.random.default_rng(0).standard_normal(n)  # fixed start vector: reproducible modes
+        values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
         order = np.argsort(values)
         values, vectors = values[order], vectors[:, order]
         vectors = vectors / np.sqrt(np.einsum("ij,ij->j", vectors, model.mass @ vectors))
+    rigid = np.flatnonzero(values <= 1e-10 * max(abs(values).max(), 1e-300))
+    if rigid.size:
+        raise ModelError(
+            f"the model has {rigid.size} rigid-body mode(s) or mechanism(s) (eigenvalue ~ 0); "
+            "support it, or add stiffness, before computing its elastic modes"
+        )
     peak = vectors[np.argmax(np.abs(vectors), axis=0), np.arange(vectors.shape[1])]
     vectors = vectors * np.sign(peak)
     return ModalData(vectors, values)
 
 
-def _check_dofs(dofs: Any, n_rows: int | None) -> np.ndarray:
-    array = np.array(dofs, copy=True)
-    if array.ndim == 0:
-        array = array.reshape(1)
-    if array.ndim != 1 or (array.size and array.dtype.kind not in "iu"):
-        if array.dtype.kind == "f" and np.all(np.isfinite(array)) and np.all(array == np.round(array)):
-            array = array.astype(np.int64)
-        else:
-            raise DataError(f"dofs must be a 1-D list of integer DOF indices (0-based), got {dofs!r}")
-    array = array.astype(np.int64)
-    if n_rows is not None and array.shape[0] != n_rows:
-        raise DataError(f"dofs has {array.shape[0]} entries but shapes has {n_rows} rows; give one DOF per row")
-    if array.size and array.min() < 0:
-        raise DataError(f"dofs must be non-negative (0-based), got {array[array < 0].tolist()}")
-    unique, counts = np.unique(array, return_counts=True)
-    if np.any(counts > 1):
-        raise DataError(f"dofs are repeated: {unique[counts > 1].tolist()}")
-    return readonly(array)
+def _positive(values: Any, name: str) -> np.ndarray:
+    vector = finite_vector(values, name, DataError)
+    bad = np.flatnonzero(vector <= 0)
+    if bad.size:
+        raise DataError(f"{name} must be positive; entry {bad[0]} is {vector[bad[0]]:.6g}")
+    return vector

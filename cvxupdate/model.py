@@ -13,7 +13,7 @@ import scipy.sparse as sp
 from ._checks import finite_vector, square_sparse
 from .errors import ModelError
 
-__all__ = ["ParameterizedModel"]
+__all__ = ["ParameterizedModel", "require_model"]
 
 #: Above this many DOFs, a non-diagonal mass matrix is not checked for
 #: positive semidefiniteness (the check would need a dense eigensolution).
@@ -127,7 +127,23 @@ class ParameterizedModel:
         return len(self.groups)
 
     def parameters(self, theta: Any = None) -> np.ndarray:
-        """Return ``theta`` checked against the groups, or the nominal values when None."""
+        """Check group values against this model.
+
+        Parameters
+        ----------
+        theta : (p,) array_like, optional
+            Group values; the nominal values when None.
+
+        Returns
+        -------
+        numpy.ndarray
+            A read-only copy of ``theta`` (or :attr:`nominal`).
+
+        Raises
+        ------
+        ModelError
+            If ``theta`` does not have ``p`` finite real entries.
+        """
         if theta is None:
             return self.nominal
         return finite_vector(theta, "theta", ModelError, length=self.n_groups)
@@ -154,8 +170,22 @@ class ParameterizedModel:
     def with_nominal(self, theta: Any) -> ParameterizedModel:
         """Return the same model with ``theta`` as its nominal values.
 
-        This is how an updated model is made: the matrices are shared (they are
-        never modified), only the group values change.
+        This is how an updated model is made: the (read-only) matrices are
+        shared, only the group values change.
+
+        Parameters
+        ----------
+        theta : (p,) array_like
+            The new nominal values.
+
+        Returns
+        -------
+        ParameterizedModel
+
+        Raises
+        ------
+        ModelError
+            If ``theta`` does not have ``p`` finite real entries.
         """
         values = self.parameters(theta)
         clone = object.__new__(ParameterizedModel)
@@ -165,12 +195,20 @@ class ParameterizedModel:
         return clone
 
     def group_index(self, group: int | str) -> int:
-        """Return the index of a group given by index or by name."""
+        """Return the 0-based index of a group given by index or by name.
+
+        Raises
+        ------
+        ModelError
+            If no group has that name, or the index is out of range.
+        """
         if isinstance(group, str):
             try:
                 return self.names.index(group)
             except ValueError:
                 raise ModelError(f"no group named {group!r}; groups are {list(self.names)}") from None
+        if isinstance(group, (bool, np.bool_)) or not isinstance(group, (int, np.integer)):
+            raise ModelError(f"a group is given by its name or its integer index, got {group!r}")
         index = int(group)
         if not -self.n_groups <= index < self.n_groups:
             raise ModelError(f"group index {group} is out of range for {self.n_groups} groups")
@@ -188,7 +226,10 @@ def _check_names(names: Sequence[str] | None, p: int) -> tuple[str, ...]:
         return tuple(f"k{j + 1}" for j in range(p))
     if isinstance(names, str):
         raise ModelError("names must be a sequence of strings, one per group, not a single string")
-    names = tuple(names)
+    try:
+        names = tuple(names)
+    except TypeError:
+        raise ModelError(f"names must be a sequence of strings, one per group, got {names!r}") from None
     if len(names) != p:
         raise ModelError(f"names has {len(names)} entries for {p} groups")
     for j, name in enumerate(names):
@@ -219,3 +260,10 @@ def _check_mass(mass: sp.csr_array) -> None:
     lowest = scipy.linalg.eigvalsh(mass.toarray(), subset_by_index=(0, 0))[0]
     if lowest < -1e-10 * abs(diagonal).max():
         raise ModelError(f"mass is not positive semidefinite: its smallest eigenvalue is {lowest:.6g}")
+
+
+def require_model(model: Any, name: str = "model") -> ParameterizedModel:
+    """Return ``model`` if it is a :class:`ParameterizedModel`, else raise ModelError naming it."""
+    if not isinstance(model, ParameterizedModel):
+        raise ModelError(f"{name} must be a ParameterizedModel, got {type(model).__name__}")
+    return model

@@ -17,9 +17,9 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._checks import readonly
+from ._checks import index_vector, readonly, readonly_sparse
 from .errors import DataError, ReductionError
-from .model import ParameterizedModel
+from .model import ParameterizedModel, require_model
 
 __all__ = ["Reduction", "ReductionSpec", "guyan", "identity", "resolve_reduction"]
 
@@ -48,6 +48,27 @@ class Reduction:
     kind: str
     dofs: np.ndarray
     transform: Any
+
+    def __post_init__(self) -> None:
+        dofs = index_vector(self.dofs, "Reduction.dofs", ReductionError)
+        transform = self.transform
+        if sp.issparse(transform):
+            transform = readonly_sparse(sp.csr_array(transform, dtype=np.float64, copy=True))
+            finite = np.all(np.isfinite(transform.data))
+        else:
+            try:
+                transform = readonly(np.array(transform, dtype=np.float64, copy=True))
+            except (TypeError, ValueError) as exc:
+                raise ReductionError(f"Reduction.transform must be a real (n, r) matrix: {exc}") from None
+            finite = np.all(np.isfinite(transform))
+        if transform.ndim != 2 or transform.shape[1] != dofs.size or (dofs.size and dofs.max() >= transform.shape[0]):
+            raise ReductionError(
+                f"Reduction.transform has shape {transform.shape}; expected (n, {dofs.size}) with n > every test DOF"
+            )
+        if not finite:
+            raise ReductionError("Reduction.transform contains NaN or inf")
+        object.__setattr__(self, "dofs", dofs)
+        object.__setattr__(self, "transform", transform)
 
     @property
     def n_dof(self) -> int:
@@ -80,7 +101,7 @@ class Reduction:
         ``cvxupdate.normal_modes(tam.with_nominal(theta))`` gives the TAM's
         modes for any ``theta``. Its matrices are dense-backed (``r x r``).
         """
-        if model.n_dof != self.n_dof:
+        if require_model(model).n_dof != self.n_dof:
             raise DataError(f"this reduction is for a model with {self.n_dof} DOFs, not {model.n_dof}")
         return ParameterizedModel(
             mass=self.apply(model.mass),
@@ -96,13 +117,19 @@ ReductionSpec = str | Reduction | Callable[[ParameterizedModel, np.ndarray], Red
 
 
 def identity(model: ParameterizedModel, dofs: Any = None) -> Reduction:
-    """The no-reduction case: the modes are given at every DOF, possibly reordered."""
-    n = model.n_dof
-    order = np.arange(n) if dofs is None else np.asarray(dofs, dtype=np.int64)
-    if sorted(order.tolist()) != list(range(n)):
+    """The no-reduction case: the modes are given at every DOF, possibly reordered.
+
+    Raises
+    ------
+    DataError
+        If ``dofs`` is not a permutation of all the model's DOFs.
+    """
+    n = require_model(model).n_dof
+    order = np.arange(n) if dofs is None else index_vector(dofs, "dofs", DataError, upper=n)
+    if order.size != n:
         raise DataError(f"no reduction needs the modes at all {n} DOFs, got {order.size}; use reduction='guyan'")
     transform = sp.csr_array((np.ones(n), (order, np.arange(n))), shape=(n, n))
-    return Reduction("none", readonly(order.copy()), transform)
+    return Reduction("none", order, transform)
 
 
 def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
@@ -132,12 +159,10 @@ def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
         If ``K_dd`` is singular: the dependent DOFs named in the message form a
         mechanism once the test DOFs are held; measure one of them or add a support.
     """
-    n = model.n_dof
-    active = np.asarray(dofs, dtype=np.int64)
-    if active.ndim != 1 or active.size == 0:
-        raise DataError("dofs must be a non-empty 1-D list of test DOFs")
-    if active.min() < 0 or active.max() >= n or np.unique(active).size != active.size:
-        raise DataError(f"test dofs must be distinct and lie in 0..{n - 1}, got {active.tolist()}")
+    n = require_model(model).n_dof
+    active = index_vector(dofs, "dofs", DataError, upper=n)
+    if active.size == 0:
+        raise DataError("dofs is empty; give the test DOFs")
     dependent = np.setdiff1d(np.arange(n), active)
     stiffness = model.stiffness(theta)
     r = active.size
@@ -149,7 +174,7 @@ def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
     transform = np.zeros((n, r))
     transform[active, np.arange(r)] = 1.0
     transform[dependent] = dependent_block
-    return Reduction("guyan", readonly(active.copy()), readonly(transform))
+    return Reduction("guyan", active, transform)
 
 
 def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray) -> Reduction:
@@ -157,6 +182,11 @@ def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.n
 
     When ``dofs`` covers every DOF, no reduction is done whatever ``spec`` says.
     """
+    builders = {"guyan": guyan}
+    if isinstance(spec, str) and spec not in builders:
+        raise DataError(f"unknown reduction {spec!r}; choose one of {sorted(builders)} or None")
+    if not (spec is None or isinstance(spec, (str, Reduction)) or callable(spec)):
+        raise DataError(f"reduction must be None, a name, a Reduction or a callable, got {spec!r}")
     if dofs.size == model.n_dof:
         return identity(model, dofs)
     if spec is None:
@@ -167,16 +197,11 @@ def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.n
     if isinstance(spec, Reduction):
         reduction = spec
     elif isinstance(spec, str):
-        builders = {"guyan": guyan}
-        if spec not in builders:
-            raise DataError(f"unknown reduction {spec!r}; choose one of {sorted(builders)} or None")
         reduction = builders[spec](model, dofs)
-    elif callable(spec):
+    else:
         reduction = spec(model, dofs)
         if not isinstance(reduction, Reduction):
             raise DataError(f"the reduction callable returned {type(reduction).__name__}, not a Reduction")
-    else:
-        raise DataError(f"reduction must be None, a name, a Reduction or a callable, got {spec!r}")
     if reduction.n_dof != model.n_dof or not np.array_equal(reduction.dofs, dofs):
         raise DataError("the reduction was built for other test DOFs or another model than the data")
     return reduction

@@ -34,7 +34,8 @@ class UpdateResult:
     residual_norm : float
         ``||L s - r||_2`` of the stacked system (Eq. 18).
     status : str
-        ``"optimal"`` on success (a failed solve raises instead).
+        ``"optimal"``: the solver's status (cvxpy's for ``method="cvxpy"``); a
+        solve that ends otherwise raises :class:`~cvxupdate.SolverError` instead.
     message : str
         What the solver said.
     method : str
@@ -56,11 +57,6 @@ class UpdateResult:
     method: str
     active_bounds: np.ndarray
     system: LinearSystem | None = None
-
-    @property
-    def success(self) -> bool:
-        """True when the status is ``"optimal"``."""
-        return self.status == "optimal"
 
     @property
     def relative_residual(self) -> float | None:

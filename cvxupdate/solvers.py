@@ -12,6 +12,8 @@ Three paths share one result type:
 
 from __future__ import annotations
 
+import threading
+import warnings
 from collections.abc import Mapping
 from functools import lru_cache
 from typing import Any
@@ -19,10 +21,11 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
+from ._checks import readonly_sparse
 from .bounds import Bounds, active_bounds, resolve_bounds
 from .errors import BoundsError, IdentifiabilityError, SolverError
 from .result import UpdateResult
-from .system import LinearSystem, check_identifiable
+from .system import LinearSystem, check_identifiable, unit_columns
 
 __all__ = ["METHODS", "solve"]
 
@@ -32,6 +35,24 @@ CLARABEL_TOLERANCES = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1
 
 #: The solve methods :func:`solve` and :func:`cvxupdate.update` accept.
 METHODS = ("normal", "lstsq", "cvxpy")
+
+#: The normal equations refuse a system whose ``cond(L^T L)`` (columns scaled)
+#: exceeds this: fewer than about four correct digits would be left. Use "lstsq".
+NORMAL_CONDITION_LIMIT = 1e12
+
+#: A bounded value whose distance to its bound changes ``L s`` by less than this
+#: fraction of ``||r||`` is put on the bound and reported active.
+ACTIVE_RTOL = 1e-8
+
+# The compiled cvxpy problems are shared; one solve at a time sets their parameters.
+_PROGRAM_LOCK = threading.Lock()
+
+
+def check_method(method: Any) -> str:
+    """Return ``method`` if it names a solve method, else raise SolverError."""
+    if not isinstance(method, str) or method not in METHODS:
+        raise SolverError(f"unknown method {method!r}; choose one of {list(METHODS)}")
+    return method
 
 
 def solve(
@@ -74,8 +95,7 @@ def solve(
         If cvxpy/Clarabel ends with any status other than optimal, or the
         solution is not finite.
     """
-    if method not in METHODS:
-        raise SolverError(f"unknown method {method!r}; choose one of {list(METHODS)}")
+    check_method(method)
     if not isinstance(system, LinearSystem):
         raise SolverError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
     check_identifiable(system)
@@ -85,19 +105,24 @@ def solve(
     bounded = bool(np.any(np.isfinite(lower)) or np.any(np.isfinite(upper)))
     if method != "cvxpy" and bounded:
         raise BoundsError(f"method {method!r} does not take bounds; use method='cvxpy' for bounded updates")
+    if solver_options is not None and not isinstance(solver_options, Mapping):
+        raise SolverError(f"solver_options must be a mapping of keyword arguments, got {type(solver_options).__name__}")
     if method != "cvxpy" and solver_options:
         raise SolverError(f"solver_options are for method='cvxpy', not {method!r}")
+    status = "optimal"
     if method == "normal":
         s, message = _solve_normal(system)
     elif method == "lstsq":
         s, message = _solve_lstsq(system)
     else:
-        s, message = _solve_cvxpy(system, lower, upper, dict(solver_options or {}))
+        s, status, message = _solve_cvxpy(system, lower, upper, dict(solver_options or {}))
     if not np.all(np.isfinite(s)):
         raise SolverError(f"method {method!r} returned a non-finite solution; the system is too ill-conditioned")
     theta = np.clip(theta0 + s, lower, upper)
     # An interior-point solution approaches an active bound from inside: put it on the bound.
-    active = active_bounds(theta, lower, upper, theta0)
+    norms = np.linalg.norm(system.matrix, axis=0)
+    tolerance = ACTIVE_RTOL * (float(np.linalg.norm(system.rhs)) or 1.0) / norms
+    active = active_bounds(theta, lower, upper, tolerance)
     theta[active == -1] = lower[active == -1]
     theta[active == 1] = upper[active == 1]
     s = theta - theta0
@@ -108,9 +133,9 @@ def solve(
         theta=theta,
         s=s,
         model=updated,
-        stiffness=updated.stiffness(),
+        stiffness=readonly_sparse(updated.stiffness()),
         residual_norm=float(np.linalg.norm(system.residual(s))),
-        status="optimal",
+        status=status,
         message=message,
         method=method,
         active_bounds=active,
@@ -118,32 +143,23 @@ def solve(
     )
 
 
-def _equilibrate(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    norms = np.linalg.norm(matrix, axis=0)
-    if np.any(norms == 0):
-        raise IdentifiabilityError("L has a zero column; check identifiability before solving")
-    return matrix / norms, norms
-
-
 def _solve_normal(system: LinearSystem) -> tuple[np.ndarray, str]:
-    scaled, norms = _equilibrate(system.matrix)
+    scaled, norms = unit_columns(system.matrix)
     gram = scaled.T @ scaled
-    try:
-        factor = scipy.linalg.cho_factor(gram)
-    except np.linalg.LinAlgError:
-        raise IdentifiabilityError(
-            "the normal matrix L^T L (Eq. 22) is not positive definite: L is rank-deficient"
-        ) from None
+    condition = float(np.linalg.cond(gram))
+    if not condition <= NORMAL_CONDITION_LIMIT:
+        raise SolverError(
+            f"the normal equations (Eq. 22) are too ill-conditioned: cond(L^T L) = {condition:.3g} after column "
+            f"scaling exceeds {NORMAL_CONDITION_LIMIT:g}, so fewer than four digits would be right; use "
+            "method='lstsq' (an orthogonal factorization) or method='cvxpy'"
+        )
+    factor = scipy.linalg.cho_factor(gram)
     z = scipy.linalg.cho_solve(factor, scaled.T @ system.rhs)
-    condition = np.linalg.cond(gram)
-    return (
-        z / norms,
-        f"normal equations (Eq. 22) by Cholesky; cond(L^T L) = {condition:.3g} after column scaling",
-    )
+    return z / norms, f"normal equations (Eq. 22) by Cholesky; cond(L^T L) = {condition:.3g} after column scaling"
 
 
 def _solve_lstsq(system: LinearSystem) -> tuple[np.ndarray, str]:
-    scaled, norms = _equilibrate(system.matrix)
+    scaled, norms = unit_columns(system.matrix)
     z, _, rank, _ = scipy.linalg.lstsq(scaled, system.rhs, lapack_driver="gelsy")
     if rank < system.n_parameters:
         raise IdentifiabilityError(f"L has numerical rank {rank} < {system.n_parameters} parameters")
@@ -152,49 +168,57 @@ def _solve_lstsq(system: LinearSystem) -> tuple[np.ndarray, str]:
 
 def _solve_cvxpy(
     system: LinearSystem, lower: np.ndarray, upper: np.ndarray, options: dict[str, Any]
-) -> tuple[np.ndarray, str]:
+) -> tuple[np.ndarray, str, str]:
     """Pose ``min ||L s - r||^2`` s.t. bounds in cvxpy and solve with Clarabel.
 
     The objective is compressed exactly by the thin QR factorization of the
     column-scaled ``L = Q R D^{-1}``: ``||L s - r||^2 = ||R z - Q^T r||^2 + const``
-    with ``z = D s``, so the conic problem has ``p`` unknowns and a
-    ``p x p`` data block whatever the number of equations, and is well scaled.
+    with ``z = D s``, so the conic problem has ``p`` unknowns and a ``p x p``
+    data block whatever the number of equations, and is well scaled.
     """
     import cvxpy as cp
 
     theta0 = system.model.nominal
-    scaled, norms = _equilibrate(system.matrix)
+    scaled, norms = unit_columns(system.matrix)
     q_factor, r_factor = np.linalg.qr(scaled, mode="reduced")
     target = q_factor.T @ system.rhs
     has_lower = np.isfinite(lower)
     has_upper = np.isfinite(upper)
+    solver = str(options.pop("solver", cp.CLARABEL)).upper()
+    options.pop("warm_start", None)
+    if solver == cp.CLARABEL:
+        options = {**CLARABEL_TOLERANCES, **options}
     program = _least_squares_program(system.n_parameters, tuple(has_lower), tuple(has_upper))
-    program.r_factor.value = r_factor
-    program.target.value = target
-    if program.lower is not None:
-        program.lower.value = ((lower - theta0) * norms)[has_lower]
-    if program.upper is not None:
-        program.upper.value = ((upper - theta0) * norms)[has_upper]
-    options.setdefault("solver", cp.CLARABEL)
-    if options["solver"] == cp.CLARABEL:
-        for key, value in CLARABEL_TOLERANCES.items():
-            options.setdefault(key, value)
-    try:
-        program.problem.solve(**options)
-    except cp.error.SolverError as exc:
-        raise SolverError(f"cvxpy could not solve the problem with {options['solver']}: {exc}") from None
-    status = program.problem.status
-    if status != cp.OPTIMAL or program.variable.value is None:
-        hint = ""
-        if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-            hint = "; the bounds admit no solution"
-        raise SolverError(f"cvxpy/{options['solver']} ended with status {status!r}{hint}")
-    stats = program.problem.solver_stats
+    with _PROGRAM_LOCK:
+        program.r_factor.value = r_factor
+        program.target.value = target
+        if program.lower is not None:
+            program.lower.value = ((lower - theta0) * norms)[has_lower]
+        if program.upper is not None:
+            program.upper.value = ((upper - theta0) * norms)[has_upper]
+        try:
+            with warnings.catch_warnings():
+                # An inaccurate solve is reported below as a SolverError, not as a warning.
+                warnings.simplefilter("ignore", UserWarning)
+                # warm_start=False: a reused Clarabel instance would keep the settings of an earlier call.
+                program.problem.solve(solver=solver, warm_start=False, **options)
+        except cp.error.SolverError as exc:
+            raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None
+        except (TypeError, ValueError) as exc:
+            raise SolverError(f"{solver} rejected solver_options {sorted(options)}: {exc}") from None
+        status = program.problem.status
+        value = program.variable.value
+        stats = program.problem.solver_stats
+    if status != cp.OPTIMAL or value is None:
+        raise SolverError(
+            f"cvxpy/{solver} ended with status {status!r} after {stats.num_iters} iterations; "
+            "the result is not reliable (raise max_iter, loosen the tolerances, or check the data)"
+        )
     message = (
         f"cvxpy status {status!r} from {stats.solver_name} after {stats.num_iters} iterations"
         f" ({int(has_lower.sum())} lower and {int(has_upper.sum())} upper bounds)"
     )
-    return np.asarray(program.variable.value) / norms, message
+    return np.asarray(value) / norms, status, message
 
 
 class _Program:

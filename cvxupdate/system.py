@@ -10,7 +10,7 @@ import numpy as np
 from ._checks import readonly
 from .errors import DataError, IdentifiabilityError
 from .modal import ModalData
-from .model import ParameterizedModel
+from .model import ParameterizedModel, require_model
 from .reduction import Reduction, ReductionSpec, resolve_reduction
 
 __all__ = ["LinearSystem", "build_system", "check_identifiable"]
@@ -18,6 +18,11 @@ __all__ = ["LinearSystem", "build_system", "check_identifiable"]
 #: A column-scaled singular value below this fraction of the largest one
 #: counts as zero when the rank of ``L`` is judged.
 RANK_RTOL = 1e-10
+
+#: A group whose effect ``|theta0_j| ||L_j||`` on the equations is below this
+#: fraction of the nominal stiffness forces ``||L diag(theta0)||`` is lost in
+#: round-off (and in any measurement error): it is not identifiable.
+INFLUENCE_RTOL = 1e-10
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,7 +63,19 @@ class LinearSystem:
     @property
     def n_modes(self) -> int:
         """Number of measured modes ``m`` in the system."""
-        return self.n_equations // self.reduction.n_test_dofs
+        return int(self.rows[:, 1].max()) + 1
+
+    def influence(self) -> np.ndarray:
+        """Relative effect of each group on the equations: ``|theta0_j| ||L_j|| / ||L diag(theta0)||``.
+
+        A group with a tiny influence changes the equations less than round-off
+        or measurement error can: its value cannot be identified from the data.
+        Groups with a zero nominal value are measured by ``||L_j||`` alone.
+        """
+        weights = np.where(self.model.nominal != 0, np.abs(self.model.nominal), 1.0)
+        effects = np.linalg.norm(self.matrix, axis=0) * weights
+        total = float(np.linalg.norm(effects))
+        return effects / total if total > 0 else effects
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -66,7 +83,17 @@ class LinearSystem:
         return self.model.names
 
     def residual(self, s: np.ndarray) -> np.ndarray:
-        """Return ``L s - r``."""
+        """Return the residual ``L s - r`` of Eq. (18).
+
+        Parameters
+        ----------
+        s : (p,) array_like
+            Scaling factors ``theta - theta0``.
+
+        Returns
+        -------
+        (q,) numpy.ndarray
+        """
         return self.matrix @ np.asarray(s, dtype=np.float64) - self.rhs
 
     def scaled_singular_values(self) -> np.ndarray:
@@ -75,7 +102,7 @@ class LinearSystem:
         The column scaling makes the rank judgement independent of the units of
         the group values.
         """
-        return np.linalg.svd(_unit_columns(self.matrix)[0], compute_uv=False)
+        return np.linalg.svd(unit_columns(self.matrix)[0], compute_uv=False)
 
     def condition_number(self) -> float:
         """Condition number of the column-scaled ``L`` (inf when rank-deficient)."""
@@ -120,8 +147,9 @@ def build_system(
         If ``check`` and the system cannot determine every group (see
         :func:`check_identifiable`).
     """
-    if not isinstance(model, ParameterizedModel):
-        raise DataError(f"model must be a ParameterizedModel, got {type(model).__name__}")
+    require_model(model)
+    if not isinstance(check, bool):
+        raise DataError(f"check must be True or False, got {check!r}")
     if not isinstance(data, ModalData):
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     dofs = data.model_dofs(model.n_dof)
@@ -131,6 +159,8 @@ def build_system(
     matrix = np.column_stack(columns)
     inertia = np.asarray(model.mass @ psi) * data.eigenvalues
     rhs = reduction_.project(inertia - np.asarray(model.stiffness() @ psi)).ravel(order="F")
+    if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs))):
+        raise DataError("L or r overflowed to inf: rescale the model or the mode shapes (e.g. mass-normalize them)")
     rows = np.column_stack([np.tile(dofs, data.n_modes), np.repeat(np.arange(data.n_modes), dofs.size)])
     system = LinearSystem(readonly(matrix), readonly(rhs), readonly(rows), model, reduction_)
     if check:
@@ -161,13 +191,14 @@ def check_identifiable(system: LinearSystem) -> None:
             f"measure at least {need_modes - m} more mode(s) (m >= {need_modes}) "
             f"or use at least {need_dofs} test DOFs"
         )
-    scaled, norms = _unit_columns(system.matrix)
+    scaled, norms = unit_columns(system.matrix)
     names = system.names
-    silent = np.flatnonzero(norms == 0)
+    silent = np.flatnonzero(system.influence() <= INFLUENCE_RTOL)
     if silent.size:
         raise IdentifiabilityError(
             f"groups {[names[j] for j in silent]} do not act on the measured modes at the test DOFs "
-            "(their columns of L are zero); measure DOFs that these groups strain, or fix the groups"
+            f"(their columns of L are zero or below round-off, relative influence <= {INFLUENCE_RTOL:g}); "
+            "measure DOFs that these groups strain, or fix the groups"
         )
     _, values, vt = np.linalg.svd(scaled, full_matrices=False)
     null = values <= RANK_RTOL * values[0]
@@ -181,7 +212,8 @@ def check_identifiable(system: LinearSystem) -> None:
         )
 
 
-def _unit_columns(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def unit_columns(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Scale the columns of ``matrix`` to unit norm; return it and the norms (zero columns stay zero)."""
     norms = np.linalg.norm(matrix, axis=0)
     safe = np.where(norms > 0, norms, 1.0)
     return matrix / safe, norms

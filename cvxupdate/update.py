@@ -6,12 +6,11 @@ from collections.abc import Mapping
 from typing import Any
 
 from .bounds import Bounds, resolve_bounds
-from .errors import SolverError
 from .modal import ModalData
 from .model import ParameterizedModel
 from .reduction import ReductionSpec
 from .result import UpdateResult
-from .solvers import METHODS, solve
+from .solvers import check_method, solve
 from .system import build_system
 
 __all__ = ["update"]
@@ -72,8 +71,7 @@ def update(
     """
     if isinstance(model, ParameterizedModel):
         # Reject a bad method or bad bounds before the reduction does any work.
-        if method not in METHODS:
-            raise SolverError(f"unknown method {method!r}; choose one of {list(METHODS)}")
+        check_method(method)
         resolve_bounds(bounds, model.nominal, model.names)
     system = build_system(model, data, reduction, check=False)
     return solve(system, method, bounds=bounds, solver_options=solver_options)

@@ -57,6 +57,8 @@ def study(levels, mode_counts, trials, frequency_noise, seed):
                     errors[key].append(float(np.mean(np.abs(fit.theta / exact - 1.0))))
                     realizable[key] += bool(np.all(fit.theta >= 0))
             done = trials - failures
+            if done == 0:
+                raise SystemExit(f"no trial at noise {level:.0%} with {m} mode(s) was identifiable")
             rows.append(
                 {
                     "level": level,

@@ -98,8 +98,17 @@ def test_symmetric_tower_sway_modes_do_not_see_the_legs():
 
 def test_free_dofs():
     np.testing.assert_array_equal(free_dofs(5, [0, 3]), [1, 2, 4])
-    with pytest.raises(cu.ModelError):
+    with pytest.raises(cu.ModelError, match="out of range"):
         free_dofs(3, [5])
+    with pytest.raises(cu.ModelError, match="whole-number"):
+        free_dofs(3, [1.7])
+
+
+def test_builder_input_types():
+    with pytest.raises(cu.ModelError, match="nominal must map"):
+        assemble([Spring("k", 0)], masses=[1.0], nominal=[1.0])
+    with pytest.raises(cu.ModelError, match="masses must be a vector"):
+        assemble([Spring("k", 0)], masses=["heavy"], nominal={"k": 1.0})
 
 
 @pytest.mark.parametrize(
@@ -112,6 +121,13 @@ def test_free_dofs():
         ([Bar("k", 0, 1)], {"coordinates": [[0.0], [0.0]]}, "zero length"),
         ([Bar("k", 0, 5)], {"coordinates": [[0.0], [1.0]]}, "node 5"),
         ([Spring("k", 0)], {"coordinates": [[0.0, 0.0]] * 3}, "coordinates give"),
+        ([Spring("k", 0.5, 1)], {}, "DOF 0.5 is not valid"),
+        ([Spring("k", True)], {}, "DOF True is not valid"),
+        ([Spring("k", "0")], {}, "DOF '0' is not valid"),
+        ([Bar("k", 0, 1.5)], {"coordinates": [[0.0], [1.0]]}, "node 1.5 is not valid"),
+        ([Spring("k", 0, scale="big")], {}, "non-numeric scale"),
+        (["spring"], {}, "expected Spring or Bar"),
+        ([Spring("k", 0)], {"coordinates": [["a"], ["b"]]}, "coordinates must be a real"),
     ],
 )
 def test_builder_errors(elements, kwargs, match):

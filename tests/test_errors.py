@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 import cvxupdate as cu
 from cvxupdate.elements import Spring, assemble
@@ -241,3 +242,147 @@ def test_inputs_are_not_mutated_or_aliased(kabe):
     nominal[0] = -1.0
     assert data.shapes[0, 0] != 99.0 and model.nominal[0] == 1500.0
     assert res.theta is not None
+
+
+# ---- indices, types and complex values that must not be coerced silently ------------------------
+
+
+@pytest.mark.parametrize(
+    "dofs, match",
+    [
+        ([1.5, 4.2, 5.9, 6.1, 7.7], "whole-number"),
+        ([True, False], "integer"),
+        (["a"], "integer"),
+        ([[1], [4]], "1-D"),
+        ([1, 8], "out of range"),
+    ],
+)
+def test_guyan_rejects_bad_test_dofs(tam, dofs, match):
+    with pytest.raises(cu.DataError, match=match):
+        cu.guyan(tam.model, dofs)
+
+
+def test_two_dimensional_float_dofs():
+    with pytest.raises(cu.DataError, match="1-D"):
+        cu.ModalData(np.ones((3, 1)), [1.0], dofs=[[0.0], [1.0], [2.0]])
+
+
+@pytest.mark.parametrize("n_modes", [2.5, "3", 0, 9, True])
+def test_normal_modes_rejects_bad_n_modes(kabe, n_modes):
+    with pytest.raises(cu.ModelError, match="n_modes"):
+        cu.normal_modes(kabe.model, n_modes=n_modes)
+
+
+def test_model_arguments_must_be_models(kabe):
+    for call in (
+        lambda: cu.guyan(np.eye(3), [0]),
+        lambda: cu.normal_modes(np.eye(2)),
+        lambda: cu.build_system("model", kabe.exact_modes(1)),
+    ):
+        with pytest.raises(cu.ModelError, match="must be a ParameterizedModel"):
+            call()
+
+
+def test_free_free_model_has_no_elastic_data(kabe):
+    free = cu.ParameterizedModel(np.eye(2), [np.array([[1.0, -1.0], [-1.0, 1.0]])], [3.0])
+    with pytest.raises(cu.ModelError, match="rigid-body"):
+        cu.normal_modes(free)
+
+
+@pytest.mark.parametrize("function", [cu.ModalData.from_hz, cu.ModalData.from_omega])
+def test_negative_frequencies(function):
+    with pytest.raises(cu.DataError, match="must be positive"):
+        function(np.ones((3, 1)), [-1.0])
+
+
+def test_complex_values_are_rejected(kabe):
+    with pytest.raises(cu.ModelError, match="complex"):
+        cu.ParameterizedModel(np.eye(2), [np.eye(2)], np.array([1.0 + 1j]))
+    with pytest.raises(cu.DataError, match="complex"):
+        cu.ModalData(np.ones((3, 1)), np.array([1.0 + 2j]))
+    with pytest.raises(cu.ModelError, match="complex"):
+        cu.ParameterizedModel(np.eye(2), [sp.lil_array(np.eye(2) * (1 + 1j))], [1.0])
+    with pytest.raises(cu.BoundsError, match="complex"):
+        cu.update(kabe.model, kabe.exact_modes(1), method="cvxpy", bounds=(np.zeros(6) + 0j, None))
+
+
+def test_any_sparse_format_is_accepted(kabe):
+    groups = [sp.dok_array(g.toarray()) for g in kabe.model.groups]
+    model = cu.ParameterizedModel(sp.lil_array(kabe.model.mass.toarray()), groups, kabe.model.nominal)
+    np.testing.assert_array_equal(model.stiffness().toarray(), kabe.model.stiffness().toarray())
+
+
+def test_bad_names_and_group_index(kabe):
+    with pytest.raises(cu.ModelError, match="sequence of strings"):
+        cu.ParameterizedModel(np.eye(2), [np.eye(2)], [1.0], names=5)
+    with pytest.raises(cu.ModelError, match="name or its integer index"):
+        kabe.model.group_index(None)
+    assert kabe.model.group_index("k3") == 2 and kabe.model.group_index(-1) == 5
+
+
+def test_full_dof_data_still_checks_the_reduction_argument(kabe):
+    with pytest.raises(cu.DataError, match="unknown reduction 'guyna'"):
+        cu.update(kabe.model, kabe.exact_modes(1), reduction="guyna")
+    with pytest.raises(cu.DataError, match="reduction must be"):
+        cu.update(kabe.model, kabe.exact_modes(1), reduction=42)
+
+
+def test_method_and_check_types(kabe):
+    with pytest.raises(cu.SolverError, match="unknown method"):
+        cu.update(kabe.model, kabe.exact_modes(1), method=np.array(["normal"]))
+    with pytest.raises(cu.DataError, match="check must be True or False"):
+        cu.build_system(kabe.model, kabe.exact_modes(1), check="no")
+
+
+def test_resolve_bounds_is_robust():
+    lower, upper = cu.resolve_bounds((0.0, None), [1.0, 2.0])
+    assert lower.tolist() == [0.0, 0.0] and upper.tolist() == [np.inf, np.inf]
+    with pytest.raises(cu.BoundsError, match="names has 1 entries for 2 groups"):
+        cu.resolve_bounds((0.0, None), [1.0, 2.0], names=["a"])
+    with pytest.raises(cu.BoundsError, match="1-D"):
+        cu.resolve_bounds((0.0, None), [[1.0, 2.0]])
+
+
+def test_groups_below_round_off_are_not_identifiable():
+    """A group whose effect is 1e-14 of the others' is lost in round-off: say so, do not return noise."""
+    big = np.diag([1.0, 1.0, 0.0])
+    tiny = np.diag([0.0, 0.0, 1.0])
+    model = cu.ParameterizedModel(np.eye(3), [big, tiny], [1.0, 1.0])
+    data = cu.ModalData(np.array([[1.0], [1.0], [1e-14]]), [1.0])
+    with pytest.raises(cu.IdentifiabilityError, match=r"\['k2'\].*below round-off"):
+        cu.update(model, data)
+
+
+def test_reduction_validates_its_transform(kabe):
+    with pytest.raises(cu.ReductionError, match="shape"):
+        cu.Reduction("custom", [0, 1], np.ones((8, 3)))
+    with pytest.raises(cu.ReductionError, match="NaN"):
+        cu.Reduction("custom", [0], np.full((8, 1), np.nan))
+
+
+def test_results_do_not_alias_the_model(kabe):
+    """The updated model shares matrices with the analytical one, so they must be read-only."""
+    res = cu.update(kabe.model, kabe.simulated.select([0]))
+    for array in (
+        res.model.groups[0].data,
+        res.stiffness.data,
+        res.active_bounds,
+        res.theta,
+        res.s,
+        kabe.model.mass.data,
+        res.system.matrix,
+        res.system.rhs,
+    ):
+        with pytest.raises(ValueError, match="read-only"):
+            array[...] = 0
+
+
+def test_sparse_inputs_are_not_mutated(kabe):
+    mass = sp.csr_array(kabe.model.mass.toarray())
+    groups = [sp.csr_array(g.toarray()) for g in kabe.model.groups]
+    before = [m.toarray().copy() for m in (mass, *groups)]
+    model = cu.ParameterizedModel(mass, groups, kabe.model.nominal)
+    cu.update(model, kabe.exact_modes(1))
+    for matrix, copy in zip((mass, *groups), before, strict=True):
+        np.testing.assert_array_equal(matrix.toarray(), copy)
+        assert matrix.data.flags.writeable  # the caller's matrix is left as it was

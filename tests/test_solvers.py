@@ -12,7 +12,7 @@ import cvxupdate as cu
 def test_exact_modes_give_exact_theta(kabe, method, n_modes):
     res = cu.update(kabe.model, kabe.exact_modes(n_modes), method=method)
     np.testing.assert_allclose(res.theta, kabe.exact_theta, rtol=1e-9, atol=0)
-    assert res.status == "optimal" and res.success
+    assert res.status == "optimal"
     assert res.method == method
     assert res.residual_norm < 1e-6 * np.linalg.norm(res.system.rhs)
 
@@ -109,19 +109,53 @@ def test_system_follows_equations_15_16(kabe):
 
 
 def test_cvxpy_message_and_solver_options(kabe):
-    res = cu.update(
-        kabe.model,
-        kabe.simulated.select([0]),
-        method="cvxpy",
-        bounds=(0, None),
-        solver_options={"max_iter": 200},
-    )
+    data = kabe.simulated.select([0])
+    res = cu.update(kabe.model, data, method="cvxpy", bounds=(0, None), solver_options={"max_iter": 200})
     assert "CLARABEL" in res.message and "optimal" in res.message
+    # The options reach Clarabel: one iteration cannot solve it, and that is an error, not a result.
+    with pytest.raises(cu.SolverError, match="status 'user_limit'"):
+        cu.update(kabe.model, data, method="cvxpy", bounds=(0, None), solver_options={"max_iter": 1})
+    with pytest.raises(cu.SolverError, match="rejected solver_options"):
+        cu.update(kabe.model, data, method="cvxpy", solver_options={"tol_feas": "tight"})
+    with pytest.raises(cu.SolverError, match="mapping"):
+        cu.update(kabe.model, data, method="cvxpy", solver_options=["max_iter", 3])
+    with pytest.raises(cu.SolverError, match="for method='cvxpy'"):
+        cu.update(kabe.model, data, method="normal", solver_options={"max_iter": 3})
+    lower_case = cu.update(kabe.model, data, method="cvxpy", bounds=(0, None), solver_options={"solver": "clarabel"})
+    np.testing.assert_array_equal(lower_case.theta, res.theta)
 
 
 def test_cvxpy_repeated_solves_reuse_compiled_problem(kabe):
+    from cvxupdate.solvers import _least_squares_program
+
     first = cu.update(kabe.model, kabe.simulated.select([0]), method="cvxpy", bounds=(0, None))
+    hits = _least_squares_program.cache_info().hits
     other = cu.update(kabe.model, kabe.orthogonalized.select([0]), method="cvxpy", bounds=(0, None))
     again = cu.update(kabe.model, kabe.simulated.select([0]), method="cvxpy", bounds=(0, None))
+    assert _least_squares_program.cache_info().hits == hits + 2
     np.testing.assert_array_equal(first.theta, again.theta)
     assert not np.allclose(first.theta, other.theta)
+
+
+def test_normal_equations_refuse_ill_conditioned_systems(kabe):
+    """A 7th group almost equal to k1: lstsq and cvxpy still solve it, Eq. (22) must not pretend to."""
+    perturbation = np.zeros((8, 8))
+    perturbation[1, 1] = 1e-7
+    groups = [*kabe.model.groups, kabe.model.groups[0] + perturbation]
+    model = cu.ParameterizedModel(kabe.model.mass, groups, [*kabe.model.nominal, 0.0])
+    data = kabe.exact_modes(3)
+    system = cu.build_system(model, data)
+    assert system.condition_number() > 1e6
+    with pytest.raises(cu.SolverError, match="use method='lstsq'"):
+        cu.solve(system, "normal")
+    lstsq = cu.solve(system, "lstsq")
+    assert lstsq.residual_norm < 1e-6 * np.linalg.norm(system.rhs)
+
+
+def test_bound_snapping_is_relative_to_the_data_not_to_theta0():
+    """A group with a huge nominal value is not snapped to a bound it is visibly away from."""
+    model = cu.ParameterizedModel(np.eye(2), [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])], [1e6, 5.0])
+    data = cu.ModalData(np.eye(2), [0.1, 7.0])  # exact: theta = (0.1, 7.0)
+    res = cu.update(model, data, method="cvxpy", bounds=(0.0, None))
+    np.testing.assert_allclose(res.theta, [0.1, 7.0], rtol=1e-8)
+    assert res.active_bounds.tolist() == [0, 0]
