@@ -126,3 +126,21 @@ def test_reduced_model_is_the_tam(tam):
     np.testing.assert_allclose(cu.update(tam_model, on_tam).theta, cu.update(tam.model, measured).theta, rtol=1e-10)
     with pytest.raises(cu.DataError, match="8 DOFs"):
         reduction.reduced_model(tam_model)
+
+
+def test_sparse_eigensolution_path_matches_dense():
+    """Above DENSE_EIGEN_LIMIT DOFs, normal_modes uses shift-invert eigsh; it must agree with eigh."""
+    from cvxupdate.elements import Spring, assemble
+    from cvxupdate.modal import DENSE_EIGEN_LIMIT
+
+    n = DENSE_EIGEN_LIMIT + 100
+    springs = [Spring("ground", 0)] + [Spring("chain", i, i + 1) for i in range(n - 1)]
+    model = assemble(springs, masses=np.linspace(1.0, 2.0, n), nominal={"ground": 5.0, "chain": 1e4})
+    sparse = cu.normal_modes(model, n_modes=3)
+    dense_values, dense_vectors = scipy.linalg.eigh(
+        model.stiffness().toarray(), model.mass.toarray(), subset_by_index=(0, 2)
+    )
+    np.testing.assert_allclose(sparse.eigenvalues, dense_values, rtol=1e-9)
+    np.testing.assert_allclose(np.abs(sparse.shapes.T @ model.mass @ dense_vectors), np.eye(3), atol=1e-8)
+    again = cu.normal_modes(model, n_modes=3)
+    np.testing.assert_array_equal(sparse.shapes, again.shapes)  # reproducible

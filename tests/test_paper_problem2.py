@@ -93,7 +93,12 @@ def test_table_11_adjusted_within_1_percent(tam, fits, label, method):
 
 
 def test_tam_fit_reproduces_measured_modes_on_the_tam(tam, fits):
-    """The corrected TAM reproduces the measured eigenvalues it was fitted to (Eq. 12)."""
+    """The corrected TAM nearly reproduces the measured eigenvalues it was fitted to (Eq. 12).
+
+    Not exactly: the measured modes are the full model's, which no Guyan TAM of this
+    structure reproduces (Table 11 shows TAM errors of up to 0.6 % at modes 1-3),
+    so the least-squares fit leaves a residual; 0.5 % holds for the fitted modes.
+    """
     res = fits[("modes 1,2", "normal")]
     reduction = cu.guyan(tam.model, tam.test_dofs)
     omega = tam_omega(res.stiffness, reduction, tam.model.mass)

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .tables import BoundedCase, TableComparison
+from .tables import BoundedCase, TableComparison, printed_decimals
 
 __all__ = ["format_bounded", "format_report", "format_summary", "format_table"]
 
@@ -33,7 +33,7 @@ def format_table(table: TableComparison) -> str:
                     parts.append(" " * 22)
                 else:
                     flag = " " if cell.ok else "*"
-                    parts.append(f"{cell.printed:>11}{cell.computed:>10.{_decimals(cell.printed) + 1}f}{flag}")
+                    parts.append(f"{cell.printed:>11}{cell.computed:>10.{printed_decimals(cell.printed) + 1}f}{flag}")
             lines.append(f"  {row:8}" + "".join(parts))
     worst = table.worst
     verdict = "all within tolerance" if table.ok else "* marks cells outside tolerance"
@@ -96,10 +96,6 @@ def format_report(tables: Sequence[TableComparison], cases: Sequence[BoundedCase
     rule = "=" * 100
     parts = [format_table(table) for table in tables]
     return f"\n{rule}\n".join([*parts, format_summary(tables), format_bounded(cases)]) + "\n"
-
-
-def _decimals(printed: str) -> int:
-    return len(printed.split(".")[1]) if "." in printed else 0
 
 
 def _error(theta: np.ndarray, exact: np.ndarray) -> float:

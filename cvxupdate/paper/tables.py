@@ -19,6 +19,7 @@ __all__ = [
     "Cell",
     "TableComparison",
     "bounded_comparison",
+    "printed_decimals",
     "printed_tolerance",
     "reproduce",
 ]
@@ -109,8 +110,12 @@ def printed_tolerance(printed: str) -> float:
     ``"-2.5"`` holds 0.05, ``"-1.77"`` 0.005, ``"45"`` 0.5. A tiny slack covers
     binary round-off in the computed value.
     """
-    decimals = len(printed.split(".")[1]) if "." in printed else 0
-    return 0.5 * 10.0**-decimals * (1 + 1e-9)
+    return 0.5 * 10.0 ** -printed_decimals(printed) * (1 + 1e-9)
+
+
+def printed_decimals(printed: str) -> int:
+    """How many decimals a printed value shows: ``"-1.77"`` shows 2."""
+    return len(printed.split(".")[1]) if "." in printed else 0
 
 
 def reproduce(method: str = "normal") -> tuple[TableComparison, ...]:
