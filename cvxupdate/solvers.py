@@ -92,13 +92,13 @@ def solve(
         If ``L`` does not have full column rank (see
         :func:`cvxupdate.check_identifiable`).
     SolverError
-        If cvxpy/Clarabel ends with any status other than optimal, or the
-        solution is not finite.
+        If cvxpy/Clarabel ends with any status other than optimal, the
+        solution is not finite, the normal equations are too ill-conditioned
+        (``cond(L^T L) > NORMAL_CONDITION_LIMIT``), or ``solver_options`` are invalid.
     """
     check_method(method)
     if not isinstance(system, LinearSystem):
         raise SolverError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
-    check_identifiable(system)
     model = system.model
     theta0 = model.nominal
     lower, upper = resolve_bounds(bounds, theta0, model.names)
@@ -109,6 +109,7 @@ def solve(
         raise SolverError(f"solver_options must be a mapping of keyword arguments, got {type(solver_options).__name__}")
     if method != "cvxpy" and solver_options:
         raise SolverError(f"solver_options are for method='cvxpy', not {method!r}")
+    check_identifiable(system)
     status = "optimal"
     if method == "normal":
         s, message = _solve_normal(system)
