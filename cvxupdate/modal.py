@@ -68,11 +68,7 @@ class ModalData:
                 f"eigenvalues has {eigenvalues.shape[0]} entries but shapes has {n_modes} mode columns "
                 "(shapes must be (r, m): one row per test DOF, one column per mode)"
             )
-        nonpositive = np.flatnonzero(eigenvalues <= 0)
-        if nonpositive.size:
-            raise DataError(
-                f"eigenvalues must be positive (rad/s)^2; mode {nonpositive[0]} has {eigenvalues[nonpositive[0]]:.6g}"
-            )
+        eigenvalues = _positive(eigenvalues, "eigenvalues", "(rad/s)^2")
         zero_modes = np.flatnonzero(~shapes.any(axis=0))
         if zero_modes.size:
             raise DataError(f"shapes column {zero_modes[0]} is all zero")
@@ -282,9 +278,11 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
     return ModalData(vectors, values)
 
 
-def _positive(values: Any, name: str) -> np.ndarray:
+def _positive(values: Any, name: str, unit: str = "") -> np.ndarray:
+    """Check a finite vector of positive values (eigenvalues, frequencies) and return it read-only."""
     vector = finite_vector(values, name, DataError)
     bad = np.flatnonzero(vector <= 0)
     if bad.size:
-        raise DataError(f"{name} must be positive; entry {bad[0]} is {vector[bad[0]]:.6g}")
+        in_unit = f" {unit}" if unit else ""
+        raise DataError(f"{name} must be positive{in_unit}; mode {bad[0]} has {vector[bad[0]]:.6g}")
     return vector
