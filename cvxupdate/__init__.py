@@ -26,6 +26,16 @@ from .solvers import METHODS, solve
 from .system import LinearSystem, build_system, check_identifiable
 from .update import update
 
+# correlation and peer methods (issue 3)
+
+# reductions, expansions, identifiability (issue 4)
+
+# convex variants and uncertainty (issue 5)
+
+# large models (issue 6)
+
+# files and problem files (issue 7)
+
 __version__ = "0.1.0"
 
 __all__ = [

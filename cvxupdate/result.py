@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -45,6 +47,19 @@ class UpdateResult:
         ``scipy.optimize.lsq_linear``).
     system : LinearSystem or None
         The stacked system that was solved.
+    lam : float or None
+        The regularization weight used, when the fit was regularized.
+    covariance : (p, p) numpy.ndarray or None
+        First-order covariance of ``theta``, when it can be estimated.
+    history : tuple
+        One entry per iteration for iterative methods (empty otherwise).
+    converged : bool or None
+        Whether an iterative method met its stopping rule; None for direct ones.
+    warnings : tuple of str
+        Things the user should know that did not stop the update (for example
+        eigenvalues that look like Hz, or nearly collinear measured modes).
+    details : mapping
+        Method-specific extras (read-only), documented by each method.
     """
 
     theta: np.ndarray | None
@@ -57,6 +72,12 @@ class UpdateResult:
     method: str
     active_bounds: np.ndarray
     system: LinearSystem | None = None
+    lam: float | None = None
+    covariance: np.ndarray | None = None
+    history: tuple = ()
+    converged: bool | None = None
+    warnings: tuple[str, ...] = ()
+    details: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def relative_residual(self) -> float | None:
