@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import scipy.sparse as sp
@@ -37,7 +37,35 @@ from ._checks import finite_vector, index_scalar, index_vector
 from .errors import ModelError
 from .model import ParameterizedModel
 
-__all__ = ["Bar", "Element", "Spring", "assemble", "free_dofs"]
+__all__ = ["Bar", "Deformation", "Element", "Spring", "assemble", "free_dofs"]
+
+
+class Element(Protocol):
+    """What :func:`assemble` needs from an element (springs, bars, or your own).
+
+    An element belongs to ``group`` (None: the fixed, non-updated part) and
+    contributes ``scale * B^T diag(k) B`` to that group's submatrix, where
+    ``deformation`` returns the element's DOFs, the matrix ``B`` that maps their
+    displacements to the element's independent deformations (elongation, ...)
+    and the unit stiffness ``k`` of each deformation. Keeping ``B`` and ``k``
+    lets a group's stiffness be applied as ``B^T (k * (B x))``, which does not
+    cancel for smooth displacements the way ``K_j x`` does.
+    """
+
+    group: str | None
+    scale: float
+
+    def deformation(self, points: np.ndarray | None, n_dof: int, label: str) -> Deformation:
+        """Return ``(dofs, B, k)``: ``(d,)`` DOFs, ``(n_def, d)`` and ``(n_def,)`` arrays."""
+        ...
+
+
+class Deformation(NamedTuple):
+    """An element's DOFs, deformation matrix ``B`` and unit stiffnesses ``k``."""
+
+    dofs: np.ndarray
+    B: np.ndarray
+    k: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -45,7 +73,7 @@ class Spring:
     """A linear spring between DOFs ``a`` and ``b``, or from ``a`` to ground when ``b`` is None.
 
     Its unit matrix is ``[[1, -1], [-1, 1]]`` on ``(a, b)``, or ``[1]`` on ``a``
-    (Eq. 4-5 of the paper).
+    (Eq. 4-5 of the paper): ``B = [1, -1]`` (or ``[1]``), ``k = 1``.
     """
 
     group: str | None
@@ -53,13 +81,23 @@ class Spring:
     b: int | None = None
     scale: float = 1.0
 
+    def deformation(self, points: np.ndarray | None, n_dof: int, label: str) -> Deformation:
+        """The spring's stretch ``u_a - u_b`` (or ``u_a``) with unit stiffness."""
+        ends = [self.a] if self.b is None else [self.a, self.b]
+        dofs = [index_scalar(end, f"{label}: DOF", ModelError, upper=n_dof) for end in ends]
+        if len(dofs) == 2 and dofs[0] == dofs[1]:
+            raise ModelError(f"{label} connects DOF {dofs[0]} to itself")
+        B = np.array([[1.0]]) if self.b is None else np.array([[1.0, -1.0]])
+        return Deformation(np.array(dofs), B, np.ones(1))
+
 
 @dataclass(frozen=True)
 class Bar:
     """A pin-jointed truss bar between nodes ``a`` and ``b`` (1-D, 2-D or 3-D).
 
     Its unit matrix is ``(1 / L) [[c c^T, -c c^T], [-c c^T, c c^T]]`` with the
-    direction cosines ``c`` and length ``L`` taken from the node coordinates.
+    direction cosines ``c`` and length ``L`` taken from the node coordinates:
+    ``B = [-c^T, c^T]`` (the elongation), ``k = 1 / L``.
     """
 
     group: str | None
@@ -67,8 +105,19 @@ class Bar:
     b: int
     scale: float = 1.0
 
-
-Element = Spring | Bar
+    def deformation(self, points: np.ndarray | None, n_dof: int, label: str) -> Deformation:
+        """The bar's elongation with unit stiffness ``1 / L``."""
+        if points is None:
+            raise ModelError(f"{label} is a Bar; pass the node coordinates to assemble()")
+        n_nodes, dim = points.shape
+        a, b = (index_scalar(node, f"{label}: node", ModelError, upper=n_nodes) for node in (self.a, self.b))
+        delta = points[b] - points[a]
+        length = float(np.linalg.norm(delta))
+        if length == 0.0:
+            raise ModelError(f"{label} has zero length")
+        cosines = delta / length
+        dofs = [dim * a + c for c in range(dim)] + [dim * b + c for c in range(dim)]
+        return Deformation(np.array(dofs), np.concatenate([-cosines, cosines])[None, :], np.array([1.0 / length]))
 
 
 def assemble(
@@ -83,8 +132,9 @@ def assemble(
 
     Parameters
     ----------
-    elements : iterable of Spring or Bar
-        The elements, each with its group name (or None for the fixed part).
+    elements : iterable of Element
+        Springs, bars or any object following the :class:`Element` protocol, each
+        with its group name (or None for the fixed part).
     masses : (n_dof,) array_like
         Lumped mass of every DOF (a diagonal mass matrix); zero for massless DOFs.
     nominal : mapping of str to float
@@ -116,8 +166,11 @@ def assemble(
     points = _coordinates(coordinates, n_dof)
     triplets: list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = [[] for _ in range(len(names) + 1)]
     for number, element in enumerate(elements):
-        if not isinstance(element, (Spring, Bar)):
-            raise ModelError(f"element {number} is a {type(element).__name__}; expected Spring or Bar")
+        if not callable(getattr(element, "deformation", None)) or not hasattr(element, "group"):
+            raise ModelError(
+                f"element {number} is a {type(element).__name__}; expected Spring, Bar or an "
+                "object with group, scale and deformation() (see cvxupdate.elements.Element)"
+            )
         if element.group is not None and element.group not in index:
             raise ModelError(
                 f"element {number} ({element!r}) names group {element.group!r}, "
@@ -180,27 +233,8 @@ def _element_matrix(element: Element, number: int, n_dof: int, points: np.ndarra
         raise ModelError(f"{label} has a non-numeric scale") from None
     if not np.isfinite(scale):
         raise ModelError(f"{label} has a non-finite scale")
-    if isinstance(element, Spring):
-        ends = [element.a] if element.b is None else [element.a, element.b]
-        dofs = [index_scalar(end, f"{label}: DOF", ModelError, upper=n_dof) for end in ends]
-        if len(dofs) == 2 and dofs[0] == dofs[1]:
-            raise ModelError(f"{label} connects DOF {dofs[0]} to itself")
-        if element.b is None:
-            return np.array(dofs), np.array(dofs), np.array([scale])
-        unit = np.array([[1.0, -1.0], [-1.0, 1.0]])
-    elif isinstance(element, Bar):
-        if points is None:
-            raise ModelError(f"element {number} is a Bar; pass the node coordinates to assemble()")
-        n_nodes, dim = points.shape
-        a, b = (index_scalar(node, f"{label}: node", ModelError, upper=n_nodes) for node in (element.a, element.b))
-        delta = points[b] - points[a]
-        length = float(np.linalg.norm(delta))
-        if length == 0.0:
-            raise ModelError(f"{label} has zero length")
-        cosines = delta / length
-        block = np.outer(cosines, cosines) / length
-        unit = np.block([[block, -block], [-block, block]])
-        dofs = [dim * a + c for c in range(dim)] + [dim * b + c for c in range(dim)]
+    dofs, B, k = element.deformation(points, n_dof, label)
+    unit = B.T @ (k[:, None] * B)
     rows, cols = np.meshgrid(dofs, dofs, indexing="ij")
     return rows.ravel(), cols.ravel(), scale * unit.ravel()
 

@@ -126,10 +126,28 @@ def test_builder_input_types():
         ([Spring("k", "0")], {}, "DOF '0' is not valid"),
         ([Bar("k", 0, 1.5)], {"coordinates": [[0.0], [1.0]]}, "node 1.5 is not valid"),
         ([Spring("k", 0, scale="big")], {}, "non-numeric scale"),
-        (["spring"], {}, "expected Spring or Bar"),
+        (["spring"], {}, "expected Spring, Bar"),
         ([Spring("k", 0)], {"coordinates": [["a"], ["b"]]}, "coordinates must be a real"),
     ],
 )
 def test_builder_errors(elements, kwargs, match):
     with pytest.raises(cu.ModelError, match=match):
         assemble(elements, masses=[1.0, 1.0], nominal={"k": 1.0}, **kwargs)
+
+
+def test_custom_element_follows_the_protocol():
+    """Any object with group, scale and deformation() assembles like the built-in ones."""
+    from dataclasses import dataclass
+
+    from cvxupdate.elements import Deformation
+
+    @dataclass(frozen=True)
+    class Shear:
+        group: str
+        scale: float = 1.0
+
+        def deformation(self, points, n_dof, label):
+            return Deformation(np.array([0, 1]), np.array([[2.0, -2.0]]), np.array([0.5]))
+
+    model = assemble([Shear("g")], masses=[1.0, 1.0], nominal={"g": 3.0})
+    np.testing.assert_allclose(model.stiffness().toarray(), 3.0 * 2.0 * np.array([[1.0, -1.0], [-1.0, 1.0]]))
