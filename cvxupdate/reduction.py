@@ -13,22 +13,22 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ._checks import index_vector, readonly, readonly_sparse
 from .errors import DataError, ReductionError
+from .factorization import Factorization, factorize
 from .model import ParameterizedModel, require_model
 
-__all__ = ["Reduction", "ReductionSpec", "guyan", "identity", "resolve_reduction"]
-
-#: Dependent blocks up to this size get a dense null-space search to name
-#: the DOFs of a mechanism when the block is singular.
-DENSE_DIAGNOSIS_LIMIT = 3000
-
-#: A pivot below this fraction of the largest diagonal entry counts as singular.
-PIVOT_RTOL = 1e-12
+__all__ = [
+    "Reduction",
+    "ReductionSpec",
+    "StaticCondensation",
+    "guyan",
+    "identity",
+    "resolve_reduction",
+    "static_condensation",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,12 +132,13 @@ def identity(model: ParameterizedModel, dofs: Any = None) -> Reduction:
     return Reduction("none", order, transform)
 
 
-def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
+def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None, *, backend: str = "auto") -> Reduction:
     """Guyan (static) reduction to the test DOFs (Eq. 7-11).
 
     ``T = [I; -K_dd^{-1} K_da]`` in the partition of Eq. (9), built from the
     analytical stiffness ``K(theta0)`` as the paper prescribes, with one sparse
-    factorization of the dependent block ``K_dd`` and ``r`` solves.
+    factorization of the dependent block ``K_dd`` (see
+    :func:`cvxupdate.factorization.factorize`) and ``r`` solves.
 
     Parameters
     ----------
@@ -146,10 +147,13 @@ def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
         The test (active) DOFs, 0-based.
     theta : (p,) array_like, optional
         Group values of the stiffness the reduction is built from; nominal when None.
+    backend : {"auto", "cholmod", "pardiso", "superlu"}, default "auto"
+        The sparse factorization of ``K_dd``.
 
     Returns
     -------
     Reduction
+        With a dense ``(n, r)`` transform.
 
     Raises
     ------
@@ -159,22 +163,82 @@ def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
         If ``K_dd`` is singular: the dependent DOFs named in the message form a
         mechanism once the test DOFs are held; measure one of them or add a support.
     """
+    condensation = static_condensation(model, dofs, theta, backend=backend)
+    if condensation is None:
+        return identity(model, dofs)
+    return Reduction("guyan", condensation.active, condensation.transform())
+
+
+@dataclass(frozen=True, eq=False)
+class StaticCondensation:
+    """The factored dependent block of Guyan's partition (Eq. 9), applied without forming ``T``.
+
+    ``T = [I; -K_dd^{-1} K_da]`` (Eq. 11) acts through one factorization of
+    ``K_dd``: :meth:`expand` costs one solve per column, :meth:`project` (``T^T Y``)
+    one solve per column, :meth:`transform` (the dense ``T``) ``r`` solves.
+
+    Attributes
+    ----------
+    active, dependent : numpy.ndarray of int
+        The test DOFs and the other DOFs.
+    factor : cvxupdate.factorization.Factorization
+        Of ``K_dd``.
+    coupling : scipy.sparse.csc_array
+        ``K_da``, (n_d, r).
+    """
+
+    active: np.ndarray
+    dependent: np.ndarray
+    factor: Factorization
+    coupling: Any
+
+    @property
+    def n_dof(self) -> int:
+        """Number of model DOFs ``n``."""
+        return self.active.size + self.dependent.size
+
+    def expand(self, shapes: np.ndarray) -> np.ndarray:
+        """``T phi_a`` (Eq. 10): (r, k) shapes at the test DOFs to (n, k), with k solves."""
+        shapes = np.asarray(shapes, dtype=np.float64)
+        out = np.empty((self.n_dof, *shapes.shape[1:]))
+        out[self.active] = shapes
+        out[self.dependent] = -self.factor.solve(self.coupling @ shapes)
+        return out
+
+    def project(self, vectors: np.ndarray) -> np.ndarray:
+        """``T^T Y = Y_a - K_ad K_dd^{-1} Y_d`` for (n, k) vectors, with k solves."""
+        vectors = np.asarray(vectors, dtype=np.float64)
+        return vectors[self.active] - self.coupling.T @ self.factor.solve(vectors[self.dependent])
+
+    def transform(self) -> np.ndarray:
+        """The dense ``(n, r)`` Guyan transformation ``T`` (Eq. 11), with r solves in blocks."""
+        r = self.active.size
+        out = np.zeros((self.n_dof, r))
+        out[self.active, np.arange(r)] = 1.0
+        out[self.dependent] = -self.factor.solve(self.coupling)
+        return out
+
+
+def static_condensation(
+    model: ParameterizedModel, dofs: Any, theta: Any = None, *, backend: str = "auto"
+) -> StaticCondensation | None:
+    """Factor ``K_dd`` of Guyan's partition (Eq. 9) once; None when every DOF is a test DOF.
+
+    See :func:`guyan` for the parameters and errors.
+    """
     n = require_model(model).n_dof
     active = index_vector(dofs, "dofs", DataError, upper=n)
     if active.size == 0:
         raise DataError("dofs is empty; give the test DOFs")
+    if active.size == n:
+        return None
     dependent = np.setdiff1d(np.arange(n), active)
-    stiffness = model.stiffness(theta)
-    r = active.size
-    if dependent.size == 0:
-        return identity(model, active)
-    k_dd = sp.csc_array(stiffness[dependent][:, dependent])
-    k_da = stiffness[dependent][:, active].toarray()
-    dependent_block = _solve_dependent(k_dd, -k_da, dependent)
-    transform = np.zeros((n, r))
-    transform[active, np.arange(r)] = 1.0
-    transform[dependent] = dependent_block
-    return Reduction("guyan", active, transform)
+    stiffness = sp.csr_array(model.stiffness(theta))
+    rows = stiffness[dependent]
+    k_dd = sp.csc_array(rows[:, dependent])
+    k_da = sp.csc_array(rows[:, active])
+    factor = factorize(k_dd, backend, labels=dependent, name="the dependent-DOF stiffness block K_dd")
+    return StaticCondensation(active, readonly(dependent), factor, k_da)
 
 
 def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray) -> Reduction:
@@ -205,35 +269,3 @@ def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.n
     if reduction.n_dof != model.n_dof or not np.array_equal(reduction.dofs, dofs):
         raise DataError("the reduction was built for other test DOFs or another model than the data")
     return reduction
-
-
-def _solve_dependent(k_dd: sp.csc_array, rhs: np.ndarray, dependent: np.ndarray) -> np.ndarray:
-    scale = abs(k_dd.diagonal()).max() if k_dd.nnz else 0.0
-    if scale == 0.0:
-        _raise_singular(k_dd, dependent)
-    try:
-        factor = spla.splu(k_dd)
-    except RuntimeError:
-        _raise_singular(k_dd, dependent)
-    pivots = np.abs(factor.U.diagonal())
-    if pivots.min() <= PIVOT_RTOL * scale:
-        _raise_singular(k_dd, dependent)
-    solution = factor.solve(rhs)
-    if not np.all(np.isfinite(solution)):
-        _raise_singular(k_dd, dependent)
-    return solution
-
-
-def _raise_singular(k_dd: sp.csc_array, dependent: np.ndarray) -> None:
-    hint = ""
-    if dependent.size <= DENSE_DIAGNOSIS_LIMIT:
-        values, vectors = scipy.linalg.eigh(k_dd.toarray())
-        scale = max(abs(values).max(), 1e-300)
-        null = vectors[:, np.abs(values) <= 1e-10 * scale]
-        if null.size:
-            involved = dependent[np.abs(null).max(axis=1) > 1e-6]
-            hint = f": DOFs {involved.tolist()} can move without straining any element once the test DOFs are held"
-    raise ReductionError(
-        f"the dependent-DOF stiffness block K_dd is singular{hint}; "
-        "add one of these DOFs to the test DOFs, or support the model"
-    )
