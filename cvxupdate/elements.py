@@ -37,7 +37,7 @@ from ._checks import finite_vector, index_scalar, index_vector
 from .errors import ModelError
 from .model import ParameterizedModel
 
-__all__ = ["Bar", "Deformation", "Element", "Spring", "assemble", "free_dofs"]
+__all__ = ["Bar", "Deformation", "Element", "Spring", "assemble", "free_dofs", "from_deformations"]
 
 
 class Element(Protocol):
@@ -164,7 +164,7 @@ def assemble(
     names = list(nominal)
     index = {name: j for j, name in enumerate(names)}
     points = _coordinates(coordinates, n_dof)
-    triplets: list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = [[] for _ in range(len(names) + 1)]
+    parts: list[list[Deformation]] = [[] for _ in range(len(names) + 1)]
     for number, element in enumerate(elements):
         if not callable(getattr(element, "deformation", None)) or not hasattr(element, "group"):
             raise ModelError(
@@ -177,21 +177,76 @@ def assemble(
                 f"which is not in nominal (groups: {names})"
             )
         slot = len(names) if element.group is None else index[element.group]
-        triplets[slot].append(_element_matrix(element, number, n_dof, points))
-    matrices = [_sum(parts, n_dof) for parts in triplets]
-    keep = free_dofs(n_dof, constrained)
-    restrict = _restriction(keep)
-    groups = []
-    for name, matrix in zip(names, matrices[:-1], strict=True):
-        if matrix.nnz == 0:
+        parts[slot].append(_element_deformation(element, number, n_dof, points))
+    for name, group_parts in zip(names, parts[:-1], strict=True):
+        if not group_parts:
             raise ModelError(f"group {name!r} has no element; give it elements or remove it from nominal")
-        groups.append(restrict(matrix))
+    blocks = {name: _stack_deformations(group, n_dof) for name, group in zip(names, parts[:-1], strict=True)}
+    fixed = _stack_deformations(parts[-1], n_dof) if parts[-1] else None
+    return from_deformations(masses, blocks, nominal, fixed=fixed, constrained=constrained)
+
+
+def from_deformations(
+    masses: Sequence[float] | np.ndarray,
+    deformations: Mapping[str, tuple[Any, Any]],
+    nominal: Mapping[str, float],
+    *,
+    fixed: tuple[Any, Any] | None = None,
+    constrained: Iterable[int] = (),
+) -> ParameterizedModel:
+    """Build a model from each group's element deformations: ``K_j = B_j^T diag(k_j) B_j`` (Eq. 3).
+
+    The vectorized form of :func:`assemble`, for generators of large models:
+    each group is given by one sparse ``B_j`` (one row per element
+    deformation, one column per DOF) and the unit stiffnesses ``k_j``; the
+    model keeps them (:attr:`ParameterizedModel.deformations`) for the
+    element-deformation form of ``L`` in :func:`cvxupdate.build_system`.
+
+    Parameters
+    ----------
+    masses : (n_dof,) array_like
+        Lumped mass of every DOF.
+    deformations : mapping of str to (B, k)
+        ``B`` sparse ``(n_e, n_dof)``, ``k`` ``(n_e,)``, for every group of ``nominal``.
+    nominal : mapping of str to float
+        The nominal value of every group, in the model's order.
+    fixed : (B, k), optional
+        The elements that are not updated.
+    constrained : iterable of int, optional
+        DOFs fixed to ground; removed as in :func:`assemble`.
+
+    Returns
+    -------
+    ParameterizedModel
+
+    Raises
+    ------
+    ModelError
+        If a group of ``nominal`` has no deformations, or ``B`` and ``k`` do not match.
+    """
+    masses = finite_vector(masses, "masses", ModelError)
+    n_dof = masses.shape[0]
+    if not isinstance(nominal, Mapping):
+        raise ModelError(f"nominal must map each group name to its nominal value, got {type(nominal).__name__}")
+    names = list(nominal)
+    missing = [name for name in names if name not in deformations]
+    if missing:
+        raise ModelError(f"groups {missing} have no deformations")
+    keep = free_dofs(n_dof, constrained)
+    pairs = [_restricted(deformations[name], keep, n_dof, f"deformations[{name!r}]") for name in names]
+    groups = [_gram(B, k) for B, k in pairs]
+    for name, group in zip(names, groups, strict=True):
+        if group.nnz == 0:
+            raise ModelError(f"group {name!r} has no stiffness left after the supports; give it elements")
+    n = keep.size
+    fixed_matrix = None if fixed is None else _gram(*_restricted(fixed, keep, n_dof, "fixed"))
     return ParameterizedModel(
-        mass=restrict(sp.diags_array(masses).tocsr()),
+        mass=sp.diags_array(masses[keep]).tocsr(),
         groups=groups,
         nominal=[nominal[name] for name in names],
-        fixed=restrict(matrices[-1]),
+        fixed=sp.csr_array((n, n)) if fixed_matrix is None else fixed_matrix.tocsr(),
         names=names,
+        deformations=pairs,
     )
 
 
@@ -225,7 +280,7 @@ def _coordinates(coordinates: Any, n_dof: int) -> np.ndarray | None:
     return points
 
 
-def _element_matrix(element: Element, number: int, n_dof: int, points: np.ndarray | None):
+def _element_deformation(element: Element, number: int, n_dof: int, points: np.ndarray | None) -> Deformation:
     label = f"element {number} ({element!r})"
     try:
         scale = float(element.scale)
@@ -234,23 +289,54 @@ def _element_matrix(element: Element, number: int, n_dof: int, points: np.ndarra
     if not np.isfinite(scale):
         raise ModelError(f"{label} has a non-finite scale")
     dofs, B, k = element.deformation(points, n_dof, label)
-    unit = B.T @ (k[:, None] * B)
-    rows, cols = np.meshgrid(dofs, dofs, indexing="ij")
-    return rows.ravel(), cols.ravel(), scale * unit.ravel()
+    return Deformation(np.asarray(dofs), np.atleast_2d(np.asarray(B, dtype=np.float64)), scale * np.asarray(k))
 
 
-def _sum(parts, n_dof: int) -> sp.csr_array:
-    if not parts:
-        return sp.csr_array((n_dof, n_dof))
-    rows, cols, values = (np.concatenate(x) for x in zip(*parts, strict=True))
-    matrix = sp.coo_array((values, (rows, cols)), shape=(n_dof, n_dof)).tocsr()
-    matrix.sum_duplicates()
-    matrix.eliminate_zeros()
-    return matrix
+def _stack_deformations(parts: list[Deformation], n_dof: int) -> tuple[sp.csr_array, np.ndarray]:
+    """One sparse ``B`` (a row per element deformation) and its ``k`` from per-element parts."""
+    rows, cols, values, stiffnesses = [], [], [], []
+    offset = 0
+    for dofs, B, k in parts:
+        n_def = B.shape[0]
+        rows.append(np.repeat(np.arange(offset, offset + n_def), dofs.size))
+        cols.append(np.tile(dofs, n_def))
+        values.append(B.ravel())
+        stiffnesses.append(k)
+        offset += n_def
+    B = sp.coo_array(
+        (np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))), shape=(offset, n_dof)
+    ).tocsr()
+    return B, np.concatenate(stiffnesses)
 
 
-def _restriction(keep: np.ndarray):
-    def restrict(matrix: sp.csr_array) -> sp.csr_array:
-        return sp.csr_array(matrix[keep][:, keep])
+def _restricted(pair: tuple[Any, Any], keep: np.ndarray, n_dof: int, label: str) -> tuple[sp.csr_array, np.ndarray]:
+    """``(B, k)`` with the constrained DOFs' columns removed (their displacement is zero)."""
+    try:
+        B, k = pair
+    except (TypeError, ValueError):
+        raise ModelError(f"{label} must be a pair (B, k)") from None
+    B = sp.csc_array(B, dtype=np.float64)
+    k = finite_vector(k, f"{label} k", ModelError, length=B.shape[0])
+    if B.shape[1] != n_dof:
+        raise ModelError(f"{label}: B has {B.shape[1]} columns for {n_dof} DOFs")
+    return sp.csr_array(B[:, keep]), k
 
-    return restrict
+
+def _gram(B: sp.csr_array, k: np.ndarray) -> sp.coo_array:
+    """``B^T diag(k) B`` as a canonical COO array, element by element (no length-n work arrays)."""
+    n = B.shape[1]
+    lengths = np.diff(B.indptr)
+    rows, cols, values = [], [], []
+    for width in np.unique(lengths[lengths > 0]):
+        chosen = np.flatnonzero(lengths == width)
+        slots = B.indptr[chosen][:, None] + np.arange(width)
+        dofs, entries = B.indices[slots], B.data[slots]
+        rows.append(np.repeat(dofs, width, axis=1).ravel())
+        cols.append(np.tile(dofs, (1, width)).ravel())
+        values.append((k[chosen, None, None] * entries[:, :, None] * entries[:, None, :]).ravel())
+    if not rows:
+        return sp.coo_array((n, n))
+    gram = sp.coo_array((np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    gram.sum_duplicates()
+    gram.eliminate_zeros()
+    return gram

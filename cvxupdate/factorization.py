@@ -246,8 +246,10 @@ def _pardiso(matrix: sp.csc_array, scale: float) -> Factorization:
     except PyPardisoError:
         solver.free_memory(everything=True)
         raise _Singular from None
-    weakref.finalize(solver, solver.free_memory, True)
-    return Factorization("pardiso", matrix.shape[0], None, solver, upper)
+    factorization = Factorization("pardiso", matrix.shape[0], None, solver, upper)
+    # PARDISO's factor lives outside Python: release it when the Factorization goes.
+    weakref.finalize(factorization, solver.free_memory, True)
+    return factorization
 
 
 _FACTORIZERS = {"superlu": _superlu, "cholmod": _cholmod, "pardiso": _pardiso}

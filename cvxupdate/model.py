@@ -10,10 +10,16 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from ._checks import finite_vector, square_sparse
+from ._checks import SYMMETRY_RTOL, finite_vector, readonly, readonly_sparse, square_sparse
 from .errors import ModelError
 
 __all__ = ["ParameterizedModel", "require_model"]
+
+#: Groups are stored as COO (no length-n row pointers) when ``p * (n + 1)`` exceeds this.
+COMPACT_GROUPS_LIMIT = 10_000_000
+
+#: Relative tolerance of the check ``B_j^T diag(k_j) B_j == K_j``.
+DEFORMATION_RTOL = 1e-10
 
 #: Above this many DOFs, a non-diagonal mass matrix is not checked for
 #: positive semidefiniteness (the check would need a dense eigensolution).
@@ -42,12 +48,24 @@ class ParameterizedModel:
         The stiffness that is not updated. Zero when omitted.
     names : sequence of str, optional
         One unique name per group; ``k1 ... kp`` when omitted.
+    deformations : sequence of (B_j, k_j), optional
+        Element-level data of each group, as :func:`cvxupdate.elements.assemble`
+        makes them: ``B_j`` (sparse, ``(n_e, n)``) maps the DOFs to the
+        deformations of the group's elements and ``k_j`` (``(n_e,)``) holds
+        their unit stiffnesses, so that ``K_j = B_j^T diag(k_j) B_j``. With
+        them, :func:`cvxupdate.build_system` forms ``L_j`` from element
+        deformations, which does not cancel for smooth shapes the way ``K_j x``
+        does. Checked against ``groups`` (relative tolerance 1e-10).
 
     Attributes
     ----------
     mass, fixed : scipy.sparse.csr_array
         Owned copies of the inputs (the caller's arrays are never modified).
-    groups : tuple of scipy.sparse.csr_array
+    groups : tuple of scipy.sparse arrays
+        CSR, or COO when ``p`` row-pointer arrays of length ``n`` would
+        outweigh the groups' entries (large models with many groups, see
+        ``COMPACT_GROUPS_LIMIT``); either supports ``group @ x``.
+    deformations : tuple of (scipy.sparse.csr_array, numpy.ndarray) or None
     nominal : numpy.ndarray
         Read-only copy of ``theta0``.
     names : tuple of str
@@ -75,6 +93,7 @@ class ParameterizedModel:
     nominal: Any
     fixed: Any = None
     names: Any = None
+    deformations: Any = None
 
     def __post_init__(self) -> None:
         mass = square_sparse(self.mass, "mass", ModelError)
@@ -93,7 +112,8 @@ class ParameterizedModel:
             raise ModelError("groups must be a sequence of (n, n) matrices, one per group") from None
         if not raw_groups:
             raise ModelError("groups is empty; the model needs at least one group to update")
-        groups = tuple(square_sparse(g, f"groups[{j}]", ModelError, size=n) for j, g in enumerate(raw_groups))
+        compact = len(raw_groups) * (n + 1) > COMPACT_GROUPS_LIMIT
+        groups = tuple(_group_matrix(g, f"groups[{j}]", n, compact) for j, g in enumerate(raw_groups))
         p = len(groups)
         nominal = finite_vector(self.nominal, "nominal", ModelError, length=p)
         names = _check_names(self.names, p)
@@ -107,14 +127,17 @@ class ParameterizedModel:
             fixed = sp.csr_array((n, n), dtype=np.float64)
         else:
             fixed = square_sparse(self.fixed, "fixed", ModelError, size=n)
+        deformations = _check_deformations(self.deformations, groups, names)
         for field, value in (
             ("mass", mass),
             ("groups", groups),
             ("nominal", nominal),
             ("fixed", fixed),
             ("names", names),
+            ("deformations", deformations),
         ):
             object.__setattr__(self, field, value)
+        object.__setattr__(self, "_stacked", _stack(groups, fixed))
 
     @property
     def n_dof(self) -> int:
@@ -162,10 +185,12 @@ class ParameterizedModel:
             The (n, n) stiffness matrix.
         """
         values = self.parameters(theta)
-        stiffness = self.fixed.copy()
-        for value, group in zip(values, self.groups, strict=True):
-            stiffness = stiffness + value * group
-        return sp.csr_array(stiffness)
+        rows, cols, entries, owner = self._stacked
+        weights = np.append(values, 1.0)[owner]  # the last owner is the fixed part
+        n = self.n_dof
+        stiffness = sp.coo_array((entries * weights, (rows, cols)), shape=(n, n)).tocsr()
+        stiffness.sum_duplicates()
+        return stiffness
 
     def with_nominal(self, theta: Any) -> ParameterizedModel:
         """Return the same model with ``theta`` as its nominal values.
@@ -189,7 +214,7 @@ class ParameterizedModel:
         """
         values = self.parameters(theta)
         clone = object.__new__(ParameterizedModel)
-        for field in ("mass", "groups", "fixed", "names"):
+        for field in ("mass", "groups", "fixed", "names", "deformations", "_stacked"):
             object.__setattr__(clone, field, getattr(self, field))
         object.__setattr__(clone, "nominal", values)
         return clone
@@ -219,6 +244,76 @@ class ParameterizedModel:
             f"ParameterizedModel(n_dof={self.n_dof}, groups={list(self.names)}, "
             f"nominal={np.array2string(self.nominal, precision=6)})"
         )
+
+
+def _group_matrix(value: Any, name: str, n: int, compact: bool) -> Any:
+    """A checked group submatrix: CSR, or a canonical read-only COO when ``compact``."""
+    if not (compact and sp.issparse(value)):
+        matrix = square_sparse(value, name, ModelError, size=n)
+        return readonly_coo(matrix.tocoo()) if compact else matrix
+    coo = sp.coo_array(value, dtype=np.float64, copy=True)
+    if coo.shape != (n, n):
+        raise ModelError(f"{name} has shape {coo.shape}, expected ({n}, {n}) like the mass matrix")
+    if not np.all(np.isfinite(coo.data)):
+        raise ModelError(f"{name} contains NaN or inf")
+    coo.sum_duplicates()  # canonical: sorted by (row, col), no duplicates
+    coo.eliminate_zeros()
+    row, col = coo.coords
+    key = row.astype(np.int64) * n + col
+    transposed = col.astype(np.int64) * n + row
+    mirror = np.argsort(transposed, kind="stable")  # entry i's mirror image is entry mirror[i]
+    scale = np.abs(coo.data).max() if coo.nnz else 0.0
+    if not np.array_equal(key, transposed[mirror]):
+        raise ModelError(f"{name} is not symmetric: its pattern differs from its transpose's")
+    if coo.nnz and np.abs(coo.data - coo.data[mirror]).max() > SYMMETRY_RTOL * scale:
+        raise ModelError(f"{name} is not symmetric (relative tolerance {SYMMETRY_RTOL:g})")
+    return readonly_coo(coo)
+
+
+def readonly_coo(matrix: sp.coo_array) -> sp.coo_array:
+    """Mark the arrays behind a COO array this package owns as read-only and return it."""
+    matrix.data.setflags(write=False)
+    for index in matrix.coords:
+        index.setflags(write=False)
+    return matrix
+
+
+def _stack(groups: tuple, fixed: sp.csr_array) -> tuple[np.ndarray, ...]:
+    """All groups' and the fixed part's entries in one COO triple, with the owner of each entry."""
+    parts = [sp.coo_array(matrix) for matrix in (*groups, fixed)]
+    rows = np.concatenate([part.coords[0] for part in parts]).astype(np.int64)
+    cols = np.concatenate([part.coords[1] for part in parts]).astype(np.int64)
+    entries = np.concatenate([part.data for part in parts])
+    owner = np.repeat(np.arange(len(parts)), [part.nnz for part in parts])
+    return tuple(readonly(array) for array in (rows, cols, entries, owner))
+
+
+def _check_deformations(value: Any, groups: tuple, names: tuple[str, ...]) -> tuple | None:
+    if value is None:
+        return None
+    try:
+        pairs = list(value)
+    except TypeError:
+        raise ModelError("deformations must be a sequence of (B_j, k_j) pairs, one per group") from None
+    if len(pairs) != len(groups):
+        raise ModelError(f"deformations has {len(pairs)} entries for {len(groups)} groups")
+    checked = []
+    for j, (pair, group) in enumerate(zip(pairs, groups, strict=True)):
+        label = f"deformations[{j}] ({names[j]!r})"
+        try:
+            B, k = pair
+        except (TypeError, ValueError):
+            raise ModelError(f"{label} must be a pair (B, k)") from None
+        B = sp.csr_array(B, dtype=np.float64, copy=True)
+        k = finite_vector(k, f"{label} k", ModelError, length=B.shape[0])
+        if B.ndim != 2 or B.shape[1] != group.shape[0] or not np.all(np.isfinite(B.data)):
+            raise ModelError(f"{label}: B must be a finite ({k.size}, {group.shape[0]}) matrix, got {B.shape}")
+        rebuilt = sp.csr_array(B.T @ sp.diags_array(k) @ B)
+        difference = abs(rebuilt - sp.csr_array(group)).max() if (rebuilt.nnz or group.nnz) else 0.0
+        if difference > DEFORMATION_RTOL * abs(sp.csr_array(group)).max():
+            raise ModelError(f"{label}: B^T diag(k) B differs from groups[{j}] by {difference:.3g}")
+        checked.append((readonly_sparse(B), k))
+    return tuple(checked)
 
 
 def _check_names(names: Sequence[str] | None, p: int) -> tuple[str, ...]:
