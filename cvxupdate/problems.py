@@ -3,6 +3,8 @@
 - :func:`kabe_8dof`: Problem 1, Kabe's 8-DOF spring-mass system (Fig. 2, Tables 1-9).
 - :func:`kabe_tam`: Problem 2, the same connectivity with other masses and
   springs, measured at five DOFs through a Guyan test-analysis model (Tables 10-11).
+- :func:`space_truss`, :func:`plate_lattice`: generators of large truss models
+  (10^4-10^6 DOF) with element data, for the sparse path and its benchmark.
 
 The masses of Problem 1 are not printed in the paper; they follow from its
 Table 4 (``K phi = omega^2 M phi`` holds row by row to the printed digits).
@@ -13,13 +15,15 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+import scipy.sparse as sp
 
 from ._checks import readonly
-from .elements import Spring, assemble
+from .elements import Spring, assemble, from_deformations
+from .errors import ModelError
 from .modal import ModalData, normal_modes
 from .model import ParameterizedModel
 
-__all__ = ["PaperProblem", "kabe_8dof", "kabe_springs", "kabe_tam"]
+__all__ = ["PaperProblem", "kabe_8dof", "kabe_springs", "kabe_tam", "plate_lattice", "space_truss"]
 
 GROUP_NAMES = ("k1", "k2", "k3", "k4", "k5", "k6")
 
@@ -146,3 +150,140 @@ def kabe_tam() -> PaperProblem:
         orthogonalized=None,
         test_dofs=readonly(np.array(TAM_TEST_DOFS)),
     )
+
+
+# ---- generators of large models (issue 6) --------------------------------------------------
+
+
+def space_truss(bays: int, cells: int = 1, groups: int = 3, *, bay_length: float = 1.0) -> ParameterizedModel:
+    """A cantilevered space-truss beam of square bays, the paper's motivating structure.
+
+    The beam runs along x for ``bays`` bays; its cross-section is ``cells x
+    cells`` square cells (``cells = 1``: the classic four-longeron boom). Every
+    bay has longerons (along x), battens (in the cross-section planes) and
+    diagonals (one on every face of every cubic cell and in every
+    cross-section cell), so every cell is a triangulated, rigid box. Stockier
+    sections (larger ``cells``) or shorter beams keep the lowest eigenvalue well
+    above round-off at 10^6 DOF; a single boom of 10^5 bays is too slender.
+    The nodes of the first cross-section are fixed. Nodal masses are half the
+    length of the bars meeting there (unit mass per length); every bar has
+    ``EA = 1`` times its group value.
+
+    Parameters
+    ----------
+    bays : int
+        Number of bays along the beam (>= 1).
+    cells : int, default 1
+        Cells across each side of the square cross-section (>= 1).
+    groups : int, default 3
+        Number of groups ``p`` (>= 3): the three member types (longeron,
+        batten, diagonal), each split into bands along the beam so that
+        ``p`` groups result (type t gets ``p // 3`` bands, one more if ``t < p % 3``).
+    bay_length : float, default 1.0
+        Bay length, in cross-section cell widths.
+
+    Returns
+    -------
+    ParameterizedModel
+        With ``3 * (cells + 1)**2 * bays`` DOFs, element data (``deformations``),
+        group names like ``"longeron0"``, and nominal values 1.
+    """
+    _positive_int(bays, "bays")
+    _positive_int(cells, "cells")
+    side = cells + 1
+    shape = (bays + 1, side, side)
+    x, y, z = np.meshgrid(np.arange(bays + 1) * bay_length, np.arange(side), np.arange(side), indexing="ij")
+    coordinates = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    node = np.arange(coordinates.shape[0]).reshape(shape)
+    bars: dict[str, list[np.ndarray]] = {"longeron": [], "batten": [], "diagonal": []}
+
+    def link(kind: str, a: np.ndarray, b: np.ndarray) -> None:
+        bars[kind].append(np.column_stack([a.ravel(), b.ravel()]))
+
+    link("longeron", node[:-1], node[1:])
+    link("batten", node[:, :-1, :], node[:, 1:, :])
+    link("batten", node[:, :, :-1], node[:, :, 1:])
+    link("diagonal", node[:-1, :-1, :], node[1:, 1:, :])  # xy faces
+    link("diagonal", node[:-1, :, :-1], node[1:, :, 1:])  # xz faces
+    link("diagonal", node[:, :-1, :-1], node[:, 1:, 1:])  # cross-section cells
+    fixed_nodes = node[0].ravel()
+    return _bar_model(coordinates, {kind: np.vstack(parts) for kind, parts in bars.items()}, groups, fixed_nodes)
+
+
+def plate_lattice(nx: int, ny: int | None = None, groups: int = 3) -> ParameterizedModel:
+    """A plane, plate-like truss lattice of ``nx x ny`` square cells, fixed along its left edge.
+
+    Horizontal and vertical bars on a unit grid and both diagonals of every
+    cell (cross-bracing); two in-plane DOFs per node. Its sparse factor fills
+    more than a beam's (the separators grow like ``sqrt(n)``). Nodal masses are
+    half the length of the bars meeting there; ``EA = 1`` times the group value.
+
+    Parameters
+    ----------
+    nx, ny : int
+        Cells along x and y (``ny = nx`` when None).
+    groups : int, default 3
+        Number of groups ``p`` (>= 3): the three member types (horizontal,
+        vertical, diagonal), each split into bands along x as in :func:`space_truss`.
+
+    Returns
+    -------
+    ParameterizedModel
+        With ``2 * nx * (ny + 1)`` DOFs and element data.
+    """
+    ny = nx if ny is None else ny
+    _positive_int(nx, "nx")
+    _positive_int(ny, "ny")
+    x, y = np.meshgrid(np.arange(nx + 1.0), np.arange(ny + 1.0), indexing="ij")
+    coordinates = np.column_stack([x.ravel(), y.ravel()])
+    node = np.arange(coordinates.shape[0]).reshape(nx + 1, ny + 1)
+    bars = {
+        "horizontal": np.column_stack([node[:-1].ravel(), node[1:].ravel()]),
+        "vertical": np.column_stack([node[:, :-1].ravel(), node[:, 1:].ravel()]),
+        "diagonal": np.vstack(
+            [
+                np.column_stack([node[:-1, :-1].ravel(), node[1:, 1:].ravel()]),
+                np.column_stack([node[1:, :-1].ravel(), node[:-1, 1:].ravel()]),
+            ]
+        ),
+    }
+    return _bar_model(coordinates, bars, groups, node[0])
+
+
+def _positive_int(value: object, name: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ModelError(f"{name} must be a positive integer, got {value!r}")
+
+
+def _bar_model(
+    coordinates: np.ndarray, bars: dict[str, np.ndarray], groups: int, fixed_nodes: np.ndarray
+) -> ParameterizedModel:
+    """Bars of unit EA grouped by (type, band along x), vectorized; the fixed nodes removed."""
+    types = list(bars)
+    if isinstance(groups, bool) or not isinstance(groups, (int, np.integer)) or groups < len(types):
+        raise ModelError(f"groups must be an integer >= {len(types)} (one per member type {types}), got {groups!r}")
+    n_nodes, dim = coordinates.shape
+    n_dof = dim * n_nodes
+    span = np.ptp(coordinates[:, 0]) or 1.0
+    deformations, masses = {}, np.zeros(n_dof)
+    for t, kind in enumerate(types):
+        ends = bars[kind]
+        delta = coordinates[ends[:, 1]] - coordinates[ends[:, 0]]
+        length = np.linalg.norm(delta, axis=1)
+        cosines = delta / length[:, None]
+        midpoint = (coordinates[ends[:, 0], 0] + coordinates[ends[:, 1], 0]) / 2
+        bands = groups // len(types) + (1 if t < groups % len(types) else 0)
+        band = np.minimum((midpoint - coordinates[:, 0].min()) / span * bands, bands - 1).astype(int)
+        dofs = np.hstack([dim * ends[:, [0]] + np.arange(dim), dim * ends[:, [1]] + np.arange(dim)])
+        for c in range(dim):
+            np.add.at(masses, dofs[:, c], length / 2)
+            np.add.at(masses, dofs[:, dim + c], length / 2)
+        for b in range(bands):
+            chosen = np.flatnonzero(band == b)
+            rows = np.repeat(np.arange(chosen.size), 2 * dim)
+            values = np.hstack([-cosines[chosen], cosines[chosen]]).ravel()
+            B = sp.csr_array((values, (rows, dofs[chosen].ravel())), shape=(chosen.size, n_dof))
+            deformations[f"{kind}{b}"] = (B, 1.0 / length[chosen])
+    constrained = (dim * np.asarray(fixed_nodes)[:, None] + np.arange(dim)).ravel()
+    nominal = dict.fromkeys(deformations, 1.0)
+    return from_deformations(masses, deformations, nominal, constrained=constrained)

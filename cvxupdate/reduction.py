@@ -41,16 +41,28 @@ class Reduction:
         ``"none"`` (the modes cover every DOF) or ``"guyan"``.
     dofs : (r,) numpy.ndarray of int
         The test DOFs, in the order of the rows of the reduced matrices.
-    transform : (n, r) numpy.ndarray or scipy.sparse.csr_array
-        ``T``; its rows at ``dofs`` form the identity.
+    transform : (n, r) numpy.ndarray or scipy.sparse.csr_array or None
+        ``T``; its rows at ``dofs`` form the identity. None when the reduction
+        acts through ``condensation`` without forming ``T`` (large models, see
+        :func:`cvxupdate.build_system`); :meth:`dense_transform` forms it.
+    condensation : StaticCondensation or None
+        The factored ``K_dd`` of a Guyan reduction that was not formed.
     """
 
     kind: str
     dofs: np.ndarray
-    transform: Any
+    transform: Any = None
+    condensation: Any = None
 
     def __post_init__(self) -> None:
         dofs = index_vector(self.dofs, "Reduction.dofs", ReductionError)
+        if self.transform is None:
+            if not isinstance(self.condensation, StaticCondensation):
+                raise ReductionError("a Reduction needs its transform (n, r), or a StaticCondensation")
+            if not np.array_equal(self.condensation.active, dofs):
+                raise ReductionError("Reduction.dofs differ from the condensation's test DOFs")
+            object.__setattr__(self, "dofs", dofs)
+            return
         transform = self.transform
         if sp.issparse(transform):
             transform = readonly_sparse(sp.csr_array(transform, dtype=np.float64, copy=True))
@@ -70,27 +82,38 @@ class Reduction:
         object.__setattr__(self, "dofs", dofs)
         object.__setattr__(self, "transform", transform)
 
+    def dense_transform(self) -> Any:
+        """``T``, formed (``r`` solves, then cached) when the reduction holds only a condensation."""
+        if self.transform is None:
+            object.__setattr__(self, "transform", readonly(self.condensation.transform()))
+        return self.transform
+
     @property
     def n_dof(self) -> int:
         """Number of model DOFs ``n``."""
-        return self.transform.shape[0]
+        return self.condensation.n_dof if self.transform is None else self.transform.shape[0]
 
     @property
     def n_test_dofs(self) -> int:
         """Number of test DOFs ``r``."""
-        return self.transform.shape[1]
+        return self.dofs.size
 
     def expand(self, shapes: np.ndarray) -> np.ndarray:
         """Expand shapes at the test DOFs to all DOFs: ``T phi_a`` (Eq. 10)."""
+        if self.transform is None:
+            return self.condensation.expand(shapes)
         return np.asarray(self.transform @ np.asarray(shapes, dtype=np.float64))
 
     def project(self, vectors: np.ndarray) -> np.ndarray:
-        """Apply ``T^T`` to (n, k) vectors, giving (r, k)."""
+        """Apply ``T^T`` to (n, k) vectors, giving (r, k) (k solves when ``T`` is not formed)."""
+        if self.transform is None:
+            return self.condensation.project(vectors)
         return np.asarray(self.transform.T @ vectors)
 
     def apply(self, matrix: Any) -> np.ndarray:
         """Return the dense reduced matrix ``T^T A T`` (Eq. 12-13), symmetrized against round-off."""
-        reduced = self.project(np.asarray(matrix @ self.transform))
+        transform = self.dense_transform()
+        reduced = np.asarray(transform.T @ np.asarray(matrix @ transform))
         return (reduced + reduced.T) / 2.0
 
     def reduced_model(self, model: ParameterizedModel) -> ParameterizedModel:
