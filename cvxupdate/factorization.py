@@ -291,14 +291,14 @@ def _moving_rows(
     if probe_solution is None or not np.all(np.isfinite(probe_solution)):
         # Shift by a small multiple of the largest diagonal entry and solve once:
         # the solution is dominated by the near-null vectors.
-        shift = 1e-10 * float(np.abs(matrix.diagonal()).max())
+        shift = 1e-13 * float(np.abs(matrix.diagonal()).max())
         try:
             shifted = spla.splu(sp.csc_array(matrix + shift * sp.eye_array(n, format="csc")))
         except RuntimeError:
             return None
         probe = np.random.default_rng(0).standard_normal(n)
         probe_solution = shifted.solve(probe)
-        if np.linalg.norm(probe_solution) * shift < 1e-4 * np.linalg.norm(probe):
+        if np.linalg.norm(probe_solution) * shift < 1e-7 * np.linalg.norm(probe):
             return None  # no near-null vector: indefinite rather than singular
     magnitude = np.abs(probe_solution)
     return np.flatnonzero(magnitude > 1e-3 * magnitude.max())

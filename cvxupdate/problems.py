@@ -155,59 +155,72 @@ def kabe_tam() -> PaperProblem:
 # ---- generators of large models (issue 6) --------------------------------------------------
 
 
-def space_truss(bays: int, cells: int = 1, groups: int = 3, *, bay_length: float = 1.0) -> ParameterizedModel:
-    """A cantilevered space-truss beam of square bays, the paper's motivating structure.
+def space_truss(
+    bays: int, cells: int = 1, groups: int = 3, *, booms: int = 1, bay_length: float = 1.0
+) -> ParameterizedModel:
+    """Cantilevered space-truss booms of square bays, the paper's motivating structure.
 
-    The beam runs along x for ``bays`` bays; its cross-section is ``cells x
+    Each boom runs along x for ``bays`` bays; its cross-section is ``cells x
     cells`` square cells (``cells = 1``: the classic four-longeron boom). Every
     bay has longerons (along x), battens (in the cross-section planes) and
     diagonals (one on every face of every cubic cell and in every
-    cross-section cell), so every cell is a triangulated, rigid box. Stockier
-    sections (larger ``cells``) or shorter beams keep the lowest eigenvalue well
-    above round-off at 10^6 DOF; a single boom of 10^5 bays is too slender.
-    The nodes of the first cross-section are fixed. Nodal masses are half the
-    length of the bars meeting there (unit mass per length); every bar has
+    cross-section cell), so every cell is a triangulated, rigid box. The nodes
+    of each boom's first cross-section are fixed.
+
+    A single slender boom is ill conditioned (its lowest eigenvalue relative
+    to the largest falls like ``bays**-4``; at 10^5 bays it is below round-off).
+    For large models use ``booms`` side-by-side booms of moderate length (boom
+    ``b`` has bays ``1 + 0.2 b / booms`` times ``bay_length`` long, so that no
+    two booms share a frequency) or a stockier section. Nodal masses are half
+    the length of the bars meeting there (unit mass per length); every bar has
     ``EA = 1`` times its group value.
 
     Parameters
     ----------
     bays : int
-        Number of bays along the beam (>= 1).
+        Number of bays along each boom (>= 1).
     cells : int, default 1
         Cells across each side of the square cross-section (>= 1).
     groups : int, default 3
         Number of groups ``p`` (>= 3): the three member types (longeron,
-        batten, diagonal), each split into bands along the beam so that
+        batten, diagonal), each split into bands along the booms so that
         ``p`` groups result (type t gets ``p // 3`` bands, one more if ``t < p % 3``).
+    booms : int, default 1
+        Number of booms, side by side along y (>= 1).
     bay_length : float, default 1.0
-        Bay length, in cross-section cell widths.
+        Bay length of the first boom, in cross-section cell widths.
 
     Returns
     -------
     ParameterizedModel
-        With ``3 * (cells + 1)**2 * bays`` DOFs, element data (``deformations``),
-        group names like ``"longeron0"``, and nominal values 1.
+        With ``3 * booms * (cells + 1)**2 * bays`` DOFs, element data
+        (``deformations``), group names like ``"longeron0"``, and nominal values 1.
     """
     _positive_int(bays, "bays")
     _positive_int(cells, "cells")
+    _positive_int(booms, "booms")
     side = cells + 1
-    shape = (bays + 1, side, side)
-    x, y, z = np.meshgrid(np.arange(bays + 1) * bay_length, np.arange(side), np.arange(side), indexing="ij")
-    coordinates = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
-    node = np.arange(coordinates.shape[0]).reshape(shape)
+    per_boom = (bays + 1) * side * side
+    x, y, z = np.meshgrid(np.arange(bays + 1.0), np.arange(side), np.arange(side), indexing="ij")
+    parts, fixed_nodes = [], []
     bars: dict[str, list[np.ndarray]] = {"longeron": [], "batten": [], "diagonal": []}
-
-    def link(kind: str, a: np.ndarray, b: np.ndarray) -> None:
-        bars[kind].append(np.column_stack([a.ravel(), b.ravel()]))
-
-    link("longeron", node[:-1], node[1:])
-    link("batten", node[:, :-1, :], node[:, 1:, :])
-    link("batten", node[:, :, :-1], node[:, :, 1:])
-    link("diagonal", node[:-1, :-1, :], node[1:, 1:, :])  # xy faces
-    link("diagonal", node[:-1, :, :-1], node[1:, :, 1:])  # xz faces
-    link("diagonal", node[:, :-1, :-1], node[:, 1:, 1:])  # cross-section cells
-    fixed_nodes = node[0].ravel()
-    return _bar_model(coordinates, {kind: np.vstack(parts) for kind, parts in bars.items()}, groups, fixed_nodes)
+    for b in range(booms):
+        stretch = bay_length * (1.0 + 0.2 * b / booms)
+        parts.append(np.column_stack([stretch * x.ravel(), y.ravel() + b * (side + 1.0), z.ravel()]))
+        node = b * per_boom + np.arange(per_boom).reshape(bays + 1, side, side)
+        fixed_nodes.append(node[0].ravel())
+        for kind, a, c in (
+            ("longeron", node[:-1], node[1:]),
+            ("batten", node[:, :-1, :], node[:, 1:, :]),
+            ("batten", node[:, :, :-1], node[:, :, 1:]),
+            ("diagonal", node[:-1, :-1, :], node[1:, 1:, :]),  # xy faces
+            ("diagonal", node[:-1, :, :-1], node[1:, :, 1:]),  # xz faces
+            ("diagonal", node[:, :-1, :-1], node[:, 1:, 1:]),  # cross-section cells
+        ):
+            bars[kind].append(np.column_stack([a.ravel(), c.ravel()]))
+    coordinates = np.vstack(parts)
+    ends = {kind: np.vstack(pieces) for kind, pieces in bars.items()}
+    return _bar_model(coordinates, ends, groups, np.concatenate(fixed_nodes))
 
 
 def plate_lattice(nx: int, ny: int | None = None, groups: int = 3) -> ParameterizedModel:
@@ -280,6 +293,11 @@ def _bar_model(
             np.add.at(masses, dofs[:, dim + c], length / 2)
         for b in range(bands):
             chosen = np.flatnonzero(band == b)
+            if chosen.size == 0:
+                raise ModelError(
+                    f"groups={groups} splits the {kind} members into {bands} bands, more than the model "
+                    "has positions along x; ask for fewer groups or a longer model"
+                )
             rows = np.repeat(np.arange(chosen.size), 2 * dim)
             values = np.hstack([-cosines[chosen], cosines[chosen]]).ravel()
             B = sp.csr_array((values, (rows, dofs[chosen].ravel())), shape=(chosen.size, n_dof))

@@ -17,7 +17,7 @@ import scipy.sparse as sp
 
 from ._checks import index_vector, readonly, readonly_sparse
 from .errors import DataError, ReductionError
-from .factorization import Factorization, factorize
+from .factorization import BLOCK_COLUMNS, Factorization, factorize
 from .model import ParameterizedModel, require_model
 
 __all__ = [
@@ -238,7 +238,9 @@ class StaticCondensation:
         r = self.active.size
         out = np.zeros((self.n_dof, r))
         out[self.active, np.arange(r)] = 1.0
-        out[self.dependent] = -self.factor.solve(self.coupling)
+        for start in range(0, r, BLOCK_COLUMNS):
+            stop = min(r, start + BLOCK_COLUMNS)
+            out[self.dependent, start:stop] = -self.factor.solve(self.coupling[:, start:stop])
         return out
 
 

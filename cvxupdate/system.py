@@ -140,9 +140,17 @@ def build_system(
     - ``"columns"``: ``L_j = T^T (K_j Psi)``, restricted to the DOFs group j touches;
     - ``"adjoint"``: the Guyan ``T`` is never formed: ``Psi`` takes ``m`` solves with
       the factored ``K_dd`` and ``T^T (K_j Psi)`` ``p*m`` more, instead of ``r``;
-    - ``"auto"``: ``"adjoint"`` when its ``(p + 2) m`` solves are fewer than
-      ``r / 2`` (a Guyan reduction of a large model), else ``"elements"``
-      when the model has element data, else ``"columns"``.
+    - ``"auto"``: ``"elements"`` when the model has element data (accuracy
+      first), else ``"adjoint"`` when its ``(p + 2) m`` solves are fewer than
+      ``r`` (a Guyan reduction), else ``"columns"``.
+
+    The two forms that multiply ``K_j Psi`` first ("columns", "adjoint")
+    lose digits for smooth shapes: the nodal forces of one group nearly
+    cancel, and ``T^T`` sums them again. On a 3,000-bay boom (36,000 DOF)
+    they were 1e-7 off (relative to ``max |L|``) where the element form was
+    4e-11 off, both against a long-double evaluation with the same ``T``
+    (``tests/test_sparse_path.py``). "adjoint" is the fastest for few groups;
+    ask for it when that accuracy is enough.
 
     The right-hand side is ``R = T^T (M Psi Lambda - K_fixed Psi) - sum_j theta0_j L_j``
     (Eq. 16), so ``K(theta0) Psi`` is never formed.
@@ -222,10 +230,12 @@ def build_system(
 def _choose_assembly(assembly: str, model: ParameterizedModel, data: ModalData, reduction: Reduction) -> str:
     if assembly != "auto":
         return assembly
+    if model.deformations is not None:
+        return "elements"
     solves_adjoint = (model.n_groups + 2) * data.n_modes
-    if reduction.transform is None and solves_adjoint < reduction.n_test_dofs / 2:
+    if reduction.transform is None and solves_adjoint < reduction.n_test_dofs:
         return "adjoint"
-    return "elements" if model.deformations is not None else "columns"
+    return "columns"
 
 
 def _element_block(B: sp.csr_array, k: np.ndarray, transform: Any, psi: np.ndarray) -> np.ndarray:

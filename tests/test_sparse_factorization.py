@@ -1,0 +1,75 @@
+"""cvxupdate.factorization: the backends agree, and a singular K_dd names its DOFs on each."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import cvxupdate as cu
+from cvxupdate import factorization
+from cvxupdate.elements import from_deformations
+from cvxupdate.factorization import available_backends, factorize
+
+BACKENDS = available_backends()
+
+
+def laplacian(n):
+    main = np.full(n, 2.0)
+    main[-1] = 1.0
+    return sp.diags_array([main, -np.ones(n - 1), -np.ones(n - 1)], offsets=[0, 1, -1], format="csr")
+
+
+def test_superlu_is_always_available_and_auto_takes_the_first():
+    assert "superlu" in BACKENDS
+    assert factorize(laplacian(5)).backend == BACKENDS[0]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_backends_solve_vectors_dense_and_sparse_blocks(backend):
+    A = laplacian(200) + sp.eye_array(200) * 0.01
+    rng = np.random.default_rng(0)
+    dense = rng.standard_normal((200, 70))  # more than one block of columns
+    factor = factorize(A, backend)
+    assert factor.backend == backend and factor.size == 200
+    expected = np.linalg.solve(A.toarray(), dense)
+    np.testing.assert_allclose(factor.solve(dense), expected, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(factor.solve(dense[:, 0]), expected[:, 0], rtol=1e-10, atol=1e-12)
+    block = sp.random_array((200, 5), density=0.1, random_state=1, format="csc")
+    np.testing.assert_allclose(factor.solve(block), np.linalg.solve(A.toarray(), block.toarray()), atol=1e-10)
+
+
+def test_unknown_or_missing_backend(monkeypatch):
+    with pytest.raises(cu.ReductionError, match="unknown factorization backend"):
+        factorize(laplacian(3), "mumps")
+    monkeypatch.setattr(factorization, "available_backends", lambda: ("superlu",))
+    with pytest.raises(cu.ReductionError, match=r"pip install 'cvxupdate\[cholmod\]'"):
+        factorize(laplacian(3), "cholmod")
+
+
+def floating_pair(n_chain):
+    """A grounded spring chain plus two DOFs tied only to each other: a mechanism at DOFs n, n+1."""
+    n = n_chain + 2
+    rows = np.arange(n_chain)
+    chain = sp.csr_array(
+        (np.r_[np.ones(n_chain), -np.ones(n_chain - 1)], (np.r_[rows, rows[1:]], np.r_[rows, rows[:-1]])),
+        shape=(n_chain, n),
+    )
+    pair = sp.csr_array(([1.0, -1.0], ([0, 0], [n_chain, n_chain + 1])), shape=(1, n))
+    return from_deformations(
+        np.ones(n), {"chain": (chain, np.ones(n_chain)), "pair": (pair, [1.0])}, {"chain": 1.0, "pair": 1.0}
+    )
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("n_chain", [6, 4000])  # dense diagnosis, and the probe solve beyond 3000 DOFs
+def test_singular_dependent_block_names_the_dofs_on_every_backend(backend, n_chain):
+    model = floating_pair(n_chain)
+    with pytest.raises(cu.ReductionError, match=rf"singular: DOFs \[{n_chain}, {n_chain + 1}\].*'{backend}'"):
+        cu.guyan(model, [0], backend=backend)
+    data = cu.ModalData(np.ones((1, 1)), [1.0], dofs=[0])
+    with pytest.raises(cu.ReductionError, match="singular"):
+        cu.build_system(model, data, backend=backend)
+
+
+def test_negative_diagonal_is_not_positive_definite():
+    with pytest.raises(cu.ReductionError, match=r"not positive definite.*DOFs \[7\]"):
+        factorize(sp.diags_array([1.0, -1.0]), labels=[3, 7])

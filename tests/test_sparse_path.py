@@ -1,0 +1,115 @@
+"""The sparse path (issue 6): the same numbers as the dense one, accurate at scale."""
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.sparse as sp
+
+import cvxupdate as cu
+from cvxupdate import model as model_module
+from cvxupdate.factorization import available_backends
+
+
+def dense_reference(model, data):
+    """The paper's dense path: T (Eq. 11), K_jR = T^T K_j T, L_j = K_jR Phi, R = M_R Phi Lambda - K_R Phi."""
+    K = model.stiffness().toarray()
+    a = data.dofs
+    d = np.setdiff1d(np.arange(model.n_dof), a)
+    T = np.zeros((model.n_dof, a.size))
+    T[a, np.arange(a.size)] = 1.0
+    T[d] = -scipy.linalg.solve(K[np.ix_(d, d)], K[np.ix_(d, a)], assume_a="pos")
+    phi = data.shapes
+    L = np.column_stack([(T.T @ g.toarray() @ T @ phi).ravel(order="F") for g in model.groups])
+    R = (T.T @ model.mass.toarray() @ T) @ phi * data.eigenvalues - (T.T @ K @ T) @ phi
+    return L, R.ravel(order="F")
+
+
+def truss_case(groups=6):
+    model = cu.problems.space_truss(6, 1, groups, booms=2)
+    exact = model.with_nominal(np.linspace(0.8, 1.2, model.n_groups))
+    dofs = np.arange(0, model.n_dof, 5)
+    return model, cu.normal_modes(exact, n_modes=4).at_dofs(dofs)
+
+
+def relative(a, b):
+    return np.abs(a - b).max() / np.abs(b).max()
+
+
+@pytest.mark.parametrize("assembly", ["auto", "elements", "columns", "adjoint"])
+def test_sparse_path_equals_dense_path_on_a_small_truss(assembly):
+    model, data = truss_case()
+    L, R = dense_reference(model, data)
+    system = cu.build_system(model, data, assembly=assembly)
+    assert relative(system.matrix, L) < 1e-10
+    assert relative(system.rhs, R) < 1e-10
+    dense = np.linalg.lstsq(L, R, rcond=None)[0] + model.nominal
+    assert relative(cu.solve(system).theta, dense) < 1e-10
+
+
+@pytest.mark.parametrize("assembly", ["columns", "adjoint"])
+def test_plain_matrices_take_the_column_forms_paper_problem_2(tam, assembly):
+    data = tam.exact_modes(3)
+    L, R = dense_reference(tam.model, data)
+    system = cu.build_system(tam.model, data, assembly=assembly)
+    assert relative(system.matrix, L) < 1e-10
+    assert relative(system.rhs, R) < 1e-10
+
+
+def test_auto_assembly_prefers_element_data_then_the_cheaper_ordering(tam):
+    model, data = truss_case(groups=3)
+    system = cu.build_system(model, data)
+    assert system.reduction.transform is not None  # elements: T formed
+    plain = cu.ParameterizedModel(model.mass, model.groups, model.nominal, names=model.names)
+    lazy = cu.build_system(plain, data)  # (p + 2) m = 20 solves < r = 26
+    assert lazy.reduction.transform is None and lazy.reduction.condensation is not None
+    assert lazy.reduction.dense_transform().shape == (model.n_dof, data.n_rows)
+    assert relative(lazy.matrix, system.matrix) < 1e-10
+    assert cu.build_system(tam.model, tam.exact_modes(3)).reduction.transform is not None  # 24 > r = 5
+
+
+@pytest.mark.parametrize("backend", available_backends())
+def test_every_backend_gives_the_same_system(backend):
+    model, data = truss_case()
+    reference = cu.build_system(model, data, backend="superlu")
+    system = cu.build_system(model, data, backend=backend)
+    assert relative(system.matrix, reference.matrix) < 1e-10
+    assert relative(system.rhs, reference.rhs) < 1e-10
+
+
+def test_compact_group_storage_gives_the_same_model(monkeypatch):
+    model, data = truss_case()
+    monkeypatch.setattr(model_module, "COMPACT_GROUPS_LIMIT", 10)
+    compact = cu.ParameterizedModel(model.mass, model.groups, model.nominal, names=model.names)
+    assert all(sp.issparse(g) and g.format == "coo" for g in compact.groups)
+    assert not compact.groups[0].data.flags.writeable
+    assert abs(compact.stiffness() - model.stiffness()).max() == 0.0
+    assert relative(cu.build_system(compact, data).matrix, cu.build_system(model, data).matrix) < 1e-12
+    with pytest.raises(cu.ModelError, match="not symmetric"):
+        cu.ParameterizedModel(model.mass, [sp.triu(model.groups[0]).tocoo()], [1.0])
+
+
+def test_element_form_against_a_long_double_reference_on_a_slender_boom():
+    """A 600-bay boom (7,200 DOF) and its smooth lowest modes.
+
+    With the same T, L evaluated in long double is the reference: the element
+    form holds 1e-10 of max|L| (4e-12 here), the K_j Psi-first forms lose
+    about two more digits (5e-10 here), the cancellation the element form avoids.
+    """
+    model = cu.problems.space_truss(600, 1, 6)
+    modes = cu.normal_modes(model.with_nominal(np.linspace(0.9, 1.1, 6)), n_modes=4)
+    data = modes.at_dofs(np.arange(0, model.n_dof, 24))
+    system = cu.build_system(model, data, assembly="elements", check=False)
+    wide = np.longdouble
+    T = system.reduction.transform.astype(wide)
+    psi = T @ data.shapes.astype(wide)
+    blocks = []
+    for B, k in model.deformations:
+        B = sp.csr_array(B.astype(wide))
+        blocks.append(((B @ T).T @ (k.astype(wide)[:, None] * (B @ psi))).ravel(order="F"))
+    reference = np.column_stack(blocks)
+    errors = {}
+    for assembly in ("elements", "columns"):
+        matrix = system.matrix if assembly == "elements" else cu.build_system(model, data, assembly=assembly).matrix
+        errors[assembly] = float(np.abs(matrix - reference).max() / np.abs(reference).max())
+    assert errors["elements"] < 1e-10
+    assert errors["columns"] > 10 * errors["elements"]
