@@ -33,6 +33,8 @@ from .update import update
 # convex variants and uncertainty (issue 5)
 
 # large models (issue 6)
+from . import factorization
+from .factorization import factorize
 
 # files and problem files (issue 7)
 
@@ -60,6 +62,8 @@ __all__ = [
     "check_identifiable",
     "elements",
     "errors",
+    "factorization",
+    "factorize",
     "guyan",
     "normal_modes",
     "problems",

@@ -10,7 +10,8 @@ import scipy.linalg
 import scipy.sparse.linalg as spla
 
 from ._checks import finite_vector, index_scalar, index_vector, readonly
-from .errors import DataError, ModelError
+from .errors import DataError, ModelError, ReductionError
+from .factorization import factorize
 from .model import ParameterizedModel, require_model
 
 __all__ = ["ModalData", "normal_modes"]
@@ -261,9 +262,18 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
     else:
         if n_modes is None:
             raise ModelError(f"the model has {n} DOFs; pass n_modes for a sparse eigensolution")
-        shift = -1e-6 * abs(stiffness.diagonal()).max()
         start = np.random.default_rng(0).standard_normal(n)  # fixed start vector: reproducible modes
-        values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
+        try:
+            # Shift-invert about 0 with one sparse Cholesky of K (issue 6): a shift of a fixed
+            # fraction of K would not separate the low modes of a large, flexible structure.
+            factor = factorize(stiffness, name="the stiffness matrix")
+            inverse = spla.LinearOperator((n, n), matvec=factor.solve, dtype=np.float64)
+            values, vectors = spla.eigsh(
+                stiffness, k=n_modes, M=model.mass, sigma=0.0, which="LM", v0=start, OPinv=inverse
+            )
+        except ReductionError:  # K singular: rigid-body modes, reported below
+            shift = -1e-6 * abs(stiffness.diagonal()).max()
+            values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
         order = np.argsort(values)
         values, vectors = values[order], vectors[:, order]
         vectors = vectors / np.sqrt(np.einsum("ij,ij->j", vectors, model.mass @ vectors))

@@ -24,6 +24,8 @@ def update(
     method: str = "normal",
     bounds: Bounds = None,
     solver_options: Mapping[str, Any] | None = None,
+    assembly: str = "auto",
+    backend: str = "auto",
 ) -> UpdateResult:
     """Correct the group values of ``model`` so that it reproduces the measured modes.
 
@@ -47,6 +49,11 @@ def update(
         group value non-negative.
     solver_options : mapping, optional
         Passed to ``cvxpy.Problem.solve`` (``method="cvxpy"``).
+    assembly : {"auto", "elements", "columns", "adjoint"}, default "auto"
+        How ``L`` is formed; see :func:`cvxupdate.build_system`.
+    backend : {"auto", "cholmod", "pardiso", "superlu"}, default "auto"
+        The sparse factorization of ``K_dd`` for the Guyan reduction
+        (:func:`cvxupdate.factorization.factorize`).
 
     Returns
     -------
@@ -73,5 +80,5 @@ def update(
         # Reject a bad method or bad bounds before the reduction does any work.
         check_method(method)
         resolve_bounds(bounds, model.nominal, model.names)
-    system = build_system(model, data, reduction, check=False)
+    system = build_system(model, data, reduction, check=False, assembly=assembly, backend=backend)
     return solve(system, method, bounds=bounds, solver_options=solver_options)
