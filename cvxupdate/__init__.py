@@ -33,6 +33,7 @@ from .update import update
 # convex variants and uncertainty (issue 5)
 
 # large models (issue 6)
+# isort: split
 from . import factorization
 from .factorization import factorize
 
