@@ -7,12 +7,16 @@ package's own errors with a message that names the argument.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 
 from .errors import CvxUpdateError
+
+# numpy >= 1.25 has it in np.exceptions; older ones at the top level.
+_ComplexWarning = getattr(np, "exceptions", np).ComplexWarning
 
 #: Relative tolerance for symmetry: ``max|A - A^T| <= SYMMETRY_RTOL * max|A|``.
 SYMMETRY_RTOL = 1e-8
@@ -38,19 +42,16 @@ def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int 
         except (TypeError, ValueError) as exc:
             raise error(f"{name} is not a numeric matrix: {exc}") from None
     else:
-        if np.iscomplexobj(value):
-            raise error(f"{name} is complex; cvxupdate works with real symmetric matrices")
-        try:
-            dense = np.array(value, dtype=np.float64, copy=True)
-        except (TypeError, ValueError) as exc:
-            raise error(f"{name} is not a numeric matrix: {exc}") from None
+        dense = real_array(
+            value, name, error, "is not a numeric matrix", "cvxupdate works with real symmetric matrices"
+        )
         if dense.ndim != 2:
             raise error(f"{name} must be a 2-D matrix, got an array of shape {dense.shape}")
         matrix = sp.csr_array(dense)
     if np.iscomplexobj(matrix.data):
         raise error(f"{name} is complex; cvxupdate works with real symmetric matrices")
-    if not (np.issubdtype(matrix.dtype, np.number) or matrix.dtype == bool):
-        raise error(f"{name} has non-numeric dtype {matrix.dtype}")
+    if matrix.dtype == bool or not np.issubdtype(matrix.dtype, np.number):
+        raise error(f"{name} has dtype {matrix.dtype}; give a matrix of real numbers")
     matrix = matrix.astype(np.float64)
     rows, cols = matrix.shape
     if rows != cols:
@@ -80,14 +81,41 @@ def readonly_sparse(matrix: sp.csr_array) -> sp.csr_array:
     return matrix
 
 
+def real_array(
+    value: Any,
+    name: str,
+    error: type[CvxUpdateError],
+    what: str = "must be an array of real numbers",
+    fix: str = "give real numbers",
+) -> np.ndarray:
+    """Return ``value`` as an owned float64 array, refusing what a cast would change silently.
+
+    Ragged nesting, strings and other non-numbers raise ``error`` with the
+    message ``f"{name} {what}"``; complex values raise instead of losing their
+    imaginary part, and booleans raise instead of becoming 0 and 1.
+    """
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise error(f"{name} {what}: {exc}") from None
+    if np.iscomplexobj(raw):
+        raise error(f"{name} is complex; {fix}")
+    if raw.dtype == bool:
+        raise error(f"{name} is boolean; {fix}")
+    if raw.dtype.kind not in "iuf" and raw.dtype != object:
+        raise error(f"{name} {what}, got dtype {raw.dtype}")
+    try:
+        with warnings.catch_warnings():
+            # A complex entry inside an object array must raise, not be cast to its real part.
+            warnings.simplefilter("error", _ComplexWarning)
+            return np.array(raw, dtype=np.float64, copy=True)
+    except (TypeError, ValueError, _ComplexWarning) as exc:
+        raise error(f"{name} {what}: {exc}") from None
+
+
 def finite_vector(value: Any, name: str, error: type[CvxUpdateError], length: int | None = None) -> np.ndarray:
     """Return ``value`` as an owned, read-only, finite, real float vector."""
-    if np.iscomplexobj(value):
-        raise error(f"{name} is complex; give real numbers")
-    try:
-        vector = np.array(value, dtype=np.float64, copy=True)
-    except (TypeError, ValueError) as exc:
-        raise error(f"{name} must be a vector of real numbers: {exc}") from None
+    vector = real_array(value, name, error, "must be a vector of real numbers")
     if vector.ndim == 0:
         vector = vector.reshape(1)
     if vector.ndim != 1:
@@ -127,6 +155,8 @@ def index_vector(
     if array.dtype.kind == "f":
         if not np.all(np.isfinite(array)) or np.any(array != np.round(array)):
             raise error(f"{name} must hold whole-number {what} indices, got {array.tolist()}")
+        if array.size and np.abs(array).max() >= 2.0**62:
+            raise error(f"{name} holds {what} indices too large to be real: {array[np.abs(array) >= 2.0**62].tolist()}")
     array = array.astype(np.int64)
     if array.size and array.min() < 0:
         raise error(f"{name} must be non-negative (0-based), got {array[array < 0].tolist()}")
@@ -153,6 +183,19 @@ def index_scalar(value: Any, name: str, error: type[CvxUpdateError], *, upper: i
         allowed = "a non-negative integer" if upper is None else f"an integer in 0..{upper - 1}"
         raise error(f"{name} {value!r} is not valid: give {allowed}")
     return int(value)
+
+
+def operand(value: Any, rows: int, name: str, error: type[CvxUpdateError]) -> np.ndarray:
+    """Return ``value`` as a finite real float array with ``rows`` rows (1-D or 2-D), to multiply by."""
+    if isinstance(value, np.ndarray) and value.dtype == np.float64:
+        array = value  # the common, internal case: no copy, it is only read
+    else:
+        array = real_array(value, name, error, f"must be a real ({rows}, k) array")
+    if array.ndim not in (1, 2) or array.shape[0] != rows:
+        raise error(f"{name} has shape {array.shape}; expected {rows} rows")
+    if not np.all(np.isfinite(array)):
+        raise error(f"{name} contains NaN or inf (if the inputs are finite, they are too large: rescale them)")
+    return array
 
 
 def readonly(array: np.ndarray) -> np.ndarray:

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ._checks import finite_vector, readonly
+from ._checks import finite_vector, readonly, real_array
 from .errors import BoundsError
 
 __all__ = ["Bounds", "active_bounds", "resolve_bounds"]
@@ -37,7 +37,13 @@ def resolve_bounds(bounds: Bounds, nominal: Any, names: Sequence[str] | None = N
         lower bound exceeds its upper bound (infeasible).
     """
     p = finite_vector(nominal, "nominal", BoundsError).shape[0]
-    names = tuple(f"k{j + 1}" for j in range(p)) if names is None else tuple(names)
+    if names is None:
+        names = tuple(f"k{j + 1}" for j in range(p))
+    else:
+        try:
+            names = tuple(str(name) for name in (None if isinstance(names, str) else names))
+        except TypeError:
+            raise BoundsError(f"names must be a sequence of group names, got {names!r}") from None
     if len(names) != p:
         raise BoundsError(f"names has {len(names)} entries for {p} groups")
     if bounds is None:
@@ -77,12 +83,7 @@ def active_bounds(theta: np.ndarray, lower: np.ndarray, upper: np.ndarray, toler
 def _side(spec: Any, side: str, free: float, p: int) -> np.ndarray:
     if spec is None:
         return np.full(p, free)
-    if np.iscomplexobj(spec):
-        raise BoundsError(f"{side} bound is complex; give real numbers")
-    try:
-        values = np.array(spec, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise BoundsError(f"{side} bound must be a number, a length-{p} array or None, got {spec!r}") from None
+    values = real_array(spec, f"{side} bound", BoundsError, f"must be a number, a length-{p} array or None")
     if values.ndim == 0:
         values = np.full(p, float(values))
     if values.shape != (p,):

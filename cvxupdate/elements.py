@@ -165,12 +165,18 @@ def assemble(
     index = {name: j for j, name in enumerate(names)}
     points = _coordinates(coordinates, n_dof)
     triplets: list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = [[] for _ in range(len(names) + 1)]
+    try:
+        elements = list(elements)
+    except TypeError:
+        raise ModelError(f"elements must be a list of Spring, Bar or other elements, got {elements!r}") from None
     for number, element in enumerate(elements):
         if not callable(getattr(element, "deformation", None)) or not hasattr(element, "group"):
             raise ModelError(
                 f"element {number} is a {type(element).__name__}; expected Spring, Bar or an "
                 "object with group, scale and deformation() (see cvxupdate.elements.Element)"
             )
+        if element.group is not None and not isinstance(element.group, str):
+            raise ModelError(f"element {number} has group {element.group!r}; a group is a name (str) or None")
         if element.group is not None and element.group not in index:
             raise ModelError(
                 f"element {number} ({element!r}) names group {element.group!r}, "
@@ -200,7 +206,11 @@ def free_dofs(n_dof: int, constrained: Iterable[int] = ()) -> np.ndarray:
 
     ``free_dofs(n, c)[i]`` is the original number of DOF ``i`` of the assembled model.
     """
-    removed = index_vector(list(constrained), "constrained", ModelError, upper=n_dof, unique=False)
+    try:
+        constrained = list(constrained)
+    except TypeError:
+        raise ModelError(f"constrained must be a list of DOFs (0-based), got {constrained!r}") from None
+    removed = index_vector(constrained, "constrained", ModelError, upper=n_dof, unique=False)
     return np.setdiff1d(np.arange(n_dof), removed)
 
 

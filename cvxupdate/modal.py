@@ -9,7 +9,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
 
-from ._checks import finite_vector, index_scalar, index_vector, readonly
+from ._checks import finite_vector, index_scalar, index_vector, readonly, real_array
 from .errors import DataError, ModelError
 from .model import ParameterizedModel, require_model
 
@@ -48,12 +48,9 @@ class ModalData:
     dofs: Any = None
 
     def __post_init__(self) -> None:
-        if np.iscomplexobj(self.shapes):
-            raise DataError("shapes are complex; give real (normal) mode shapes")
-        try:
-            shapes = np.array(self.shapes, dtype=np.float64, copy=True)
-        except (TypeError, ValueError) as exc:
-            raise DataError(f"shapes must be a real (r, m) array: {exc}") from None
+        shapes = real_array(
+            self.shapes, "shapes", DataError, "must be a real (r, m) array", "give real (normal) mode shapes"
+        )
         if shapes.ndim == 1:
             shapes = shapes[:, None]
         if shapes.ndim != 2 or 0 in shapes.shape:
@@ -99,7 +96,7 @@ class ModalData:
         DataError
             If a frequency is not positive and finite, or as :class:`ModalData`.
         """
-        return cls(shapes, (2.0 * np.pi * _positive(frequencies_hz, "frequencies_hz")) ** 2, dofs)
+        return cls(shapes, _squared(_positive(frequencies_hz, "frequencies_hz"), "frequencies_hz", 2.0 * np.pi), dofs)
 
     @classmethod
     def from_omega(cls, shapes: Any, omega: Any, dofs: Any = None) -> ModalData:
@@ -121,7 +118,7 @@ class ModalData:
         DataError
             If a frequency is not positive and finite, or as :class:`ModalData`.
         """
-        return cls(shapes, _positive(omega, "omega") ** 2, dofs)
+        return cls(shapes, _squared(_positive(omega, "omega"), "omega"), dofs)
 
     @property
     def n_modes(self) -> int:
@@ -151,6 +148,7 @@ class ModalData:
         DataError
             If the rows do not fit a model of ``n_dof`` DOFs.
         """
+        n_dof = index_scalar(n_dof, "n_dof", DataError)
         if self.dofs is None:
             if self.n_rows != n_dof:
                 raise DataError(
@@ -286,3 +284,13 @@ def _positive(values: Any, name: str, unit: str = "") -> np.ndarray:
         in_unit = f" {unit}" if unit else ""
         raise DataError(f"{name} must be positive{in_unit}; mode {bad[0]} has {vector[bad[0]]:.6g}")
     return vector
+
+
+def _squared(values: np.ndarray, name: str, factor: float = 1.0) -> np.ndarray:
+    """``(factor * values)**2``, refusing frequencies whose eigenvalue overflows to inf."""
+    with np.errstate(over="ignore"):
+        squared = (factor * values) ** 2
+    if not np.all(np.isfinite(squared)):
+        first = int(np.flatnonzero(~np.isfinite(squared))[0])
+        raise DataError(f"{name} is too large: mode {first}'s eigenvalue overflows to inf; check the units")
+    return squared

@@ -163,8 +163,13 @@ class ParameterizedModel:
         """
         values = self.parameters(theta)
         stiffness = self.fixed.copy()
-        for value, group in zip(values, self.groups, strict=True):
-            stiffness = stiffness + value * group
+        with np.errstate(over="ignore", invalid="ignore"):
+            for value, group in zip(values, self.groups, strict=True):
+                stiffness = stiffness + value * group
+        if not np.all(np.isfinite(stiffness.data)):
+            raise ModelError(
+                "K(theta) overflows to inf or NaN: theta or the group matrices are too large; rescale them"
+            )
         return sp.csr_array(stiffness)
 
     def with_nominal(self, theta: Any) -> ParameterizedModel:
@@ -251,7 +256,9 @@ def _check_mass(mass: sp.csr_array) -> None:
             f"mass has negative diagonal entries (first at DOF {negative[0]}: {diagonal[negative[0]]:.6g}); "
             "masses must be non-negative"
         )
-    if not diagonal.sum() > 0:
+    with np.errstate(over="ignore"):
+        total = diagonal.sum()
+    if not total > 0:
         raise ModelError("mass has no positive entry on its diagonal; the total mass must be positive")
     n = mass.shape[0]
     off_diagonal = mass - sp.diags_array(diagonal)

@@ -17,7 +17,7 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._checks import index_vector, readonly, readonly_sparse
+from ._checks import index_vector, operand, readonly, readonly_sparse, real_array
 from .errors import DataError, ReductionError
 from .model import ParameterizedModel, require_model
 
@@ -50,16 +50,19 @@ class Reduction:
     transform: Any
 
     def __post_init__(self) -> None:
+        if not isinstance(self.kind, str) or not self.kind:
+            raise ReductionError(f"Reduction.kind must be a non-empty string such as 'guyan', got {self.kind!r}")
         dofs = index_vector(self.dofs, "Reduction.dofs", ReductionError)
         transform = self.transform
         if sp.issparse(transform):
+            if np.iscomplexobj(transform.data) or not np.issubdtype(transform.dtype, np.number):
+                raise ReductionError(f"Reduction.transform must be a real (n, r) matrix, got dtype {transform.dtype}")
             transform = readonly_sparse(sp.csr_array(transform, dtype=np.float64, copy=True))
             finite = np.all(np.isfinite(transform.data))
         else:
-            try:
-                transform = readonly(np.array(transform, dtype=np.float64, copy=True))
-            except (TypeError, ValueError) as exc:
-                raise ReductionError(f"Reduction.transform must be a real (n, r) matrix: {exc}") from None
+            transform = readonly(
+                real_array(transform, "Reduction.transform", ReductionError, "must be a real (n, r) matrix")
+            )
             finite = np.all(np.isfinite(transform))
         if transform.ndim != 2 or transform.shape[1] != dofs.size or (dofs.size and dofs.max() >= transform.shape[0]):
             raise ReductionError(
@@ -82,14 +85,18 @@ class Reduction:
 
     def expand(self, shapes: np.ndarray) -> np.ndarray:
         """Expand shapes at the test DOFs to all DOFs: ``T phi_a`` (Eq. 10)."""
-        return np.asarray(self.transform @ np.asarray(shapes, dtype=np.float64))
+        return np.asarray(self.transform @ operand(shapes, self.n_test_dofs, "shapes", ReductionError))
 
     def project(self, vectors: np.ndarray) -> np.ndarray:
         """Apply ``T^T`` to (n, k) vectors, giving (r, k)."""
-        return np.asarray(self.transform.T @ vectors)
+        return np.asarray(self.transform.T @ operand(vectors, self.n_dof, "vectors", ReductionError))
 
     def apply(self, matrix: Any) -> np.ndarray:
         """Return the dense reduced matrix ``T^T A T`` (Eq. 12-13), symmetrized against round-off."""
+        if not sp.issparse(matrix):
+            matrix = operand(matrix, self.n_dof, "matrix", ReductionError)
+        if matrix.ndim != 2 or matrix.shape[1] != self.n_dof:
+            raise ReductionError(f"matrix has shape {matrix.shape}; expected ({self.n_dof}, {self.n_dof})")
         reduced = self.project(np.asarray(matrix @ self.transform))
         return (reduced + reduced.T) / 2.0
 

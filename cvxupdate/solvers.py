@@ -185,6 +185,12 @@ def _solve_cvxpy(
     target = q_factor.T @ system.rhs
     has_lower = np.isfinite(lower)
     has_upper = np.isfinite(upper)
+    with np.errstate(over="ignore", invalid="ignore"):
+        scaled_lower, scaled_upper = (lower - theta0) * norms, (upper - theta0) * norms
+    if not (np.all(np.isfinite(scaled_lower[has_lower])) and np.all(np.isfinite(scaled_upper[has_upper]))):
+        raise BoundsError(
+            "a finite bound is too large to scale (|bound - theta0| * ||L_j|| overflows); use None for a free side"
+        )
     solver = str(options.pop("solver", cp.CLARABEL)).upper()
     options.pop("warm_start", None)
     if solver == cp.CLARABEL:
@@ -194,9 +200,9 @@ def _solve_cvxpy(
         program.r_factor.value = r_factor
         program.target.value = target
         if program.lower is not None:
-            program.lower.value = ((lower - theta0) * norms)[has_lower]
+            program.lower.value = scaled_lower[has_lower]
         if program.upper is not None:
-            program.upper.value = ((upper - theta0) * norms)[has_upper]
+            program.upper.value = scaled_upper[has_upper]
         try:
             with warnings.catch_warnings():
                 # An inaccurate solve is reported below as a SolverError, not as a warning.

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import readonly
+from ._checks import finite_vector, index_vector, readonly, real_array
 from .errors import DataError, IdentifiabilityError
 from .modal import ModalData
 from .model import ParameterizedModel, require_model
@@ -49,6 +49,21 @@ class LinearSystem:
     rows: np.ndarray
     model: ParameterizedModel
     reduction: Reduction
+
+    def __post_init__(self) -> None:
+        model = require_model(self.model, "LinearSystem.model")
+        if not isinstance(self.reduction, Reduction) or self.reduction.n_dof != model.n_dof:
+            raise DataError(f"LinearSystem.reduction must be a Reduction of the model's {model.n_dof} DOFs")
+        matrix = real_array(self.matrix, "LinearSystem.matrix", DataError, "must be a real (q, p) matrix")
+        if matrix.ndim != 2 or matrix.shape[1] != model.n_groups or not np.all(np.isfinite(matrix)):
+            raise DataError(f"LinearSystem.matrix must be a finite (q, {model.n_groups}) matrix, got {matrix.shape}")
+        rhs = finite_vector(self.rhs, "LinearSystem.rhs", DataError, length=matrix.shape[0])
+        rows = real_array(self.rows, "LinearSystem.rows", DataError, "must be a (q, 2) integer array")
+        if rows.shape != (matrix.shape[0], 2) or matrix.shape[0] == 0:
+            raise DataError(f"LinearSystem.rows must be a (q, 2) array of (DOF, mode) pairs, q = {matrix.shape[0]} > 0")
+        rows = index_vector(rows.ravel(), "LinearSystem.rows", DataError, upper=model.n_dof, unique=False)
+        for field, value in (("matrix", matrix), ("rhs", rhs), ("rows", rows.reshape(-1, 2))):
+            object.__setattr__(self, field, readonly(value))
 
     @property
     def n_equations(self) -> int:
@@ -94,7 +109,7 @@ class LinearSystem:
         -------
         (q,) numpy.ndarray
         """
-        return self.matrix @ np.asarray(s, dtype=np.float64) - self.rhs
+        return self.matrix @ finite_vector(s, "s", DataError, length=self.n_parameters) - self.rhs
 
     def scaled_singular_values(self) -> np.ndarray:
         """Singular values of ``L`` with its columns scaled to unit norm, largest first.
@@ -154,12 +169,14 @@ def build_system(
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     dofs = data.model_dofs(model.n_dof)
     reduction_ = resolve_reduction(reduction, model, dofs)
-    psi = reduction_.expand(data.shapes)
-    columns = [reduction_.project(np.asarray(group @ psi)).ravel(order="F") for group in model.groups]
-    matrix = np.column_stack(columns)
-    inertia = np.asarray(model.mass @ psi) * data.eigenvalues
-    rhs = reduction_.project(inertia - np.asarray(model.stiffness() @ psi)).ravel(order="F")
-    if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs))):
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported just below
+        psi = reduction_.expand(data.shapes)
+        columns = [reduction_.project(np.asarray(group @ psi)).ravel(order="F") for group in model.groups]
+        matrix = np.column_stack(columns)
+        inertia = np.asarray(model.mass @ psi) * data.eigenvalues
+        rhs = reduction_.project(inertia - np.asarray(model.stiffness() @ psi)).ravel(order="F")
+        scales = np.append(np.linalg.norm(matrix, axis=0), np.linalg.norm(rhs))
+    if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(scales))):
         raise DataError("L or r overflowed to inf: rescale the model or the mode shapes (e.g. mass-normalize them)")
     rows = np.column_stack([np.tile(dofs, data.n_modes), np.repeat(np.arange(data.n_modes), dofs.size)])
     system = LinearSystem(readonly(matrix), readonly(rhs), readonly(rows), model, reduction_)
@@ -180,6 +197,8 @@ def check_identifiable(system: LinearSystem) -> None:
         With the number of missing equations and the modes or test DOFs that
         would supply them, or with the groups that the data cannot tell apart.
     """
+    if not isinstance(system, LinearSystem):
+        raise IdentifiabilityError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
     q, p = system.matrix.shape
     r = system.reduction.n_test_dofs
     m = system.n_modes
