@@ -33,7 +33,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 import scipy.sparse as sp
 
-from ._checks import finite_vector, index_scalar, index_vector
+from ._checks import finite_vector, index_scalar, index_vector, real_array
 from .errors import ModelError
 from .model import ParameterizedModel
 
@@ -217,10 +217,7 @@ def free_dofs(n_dof: int, constrained: Iterable[int] = ()) -> np.ndarray:
 def _coordinates(coordinates: Any, n_dof: int) -> np.ndarray | None:
     if coordinates is None:
         return None
-    try:
-        points = np.array(coordinates, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ModelError(f"coordinates must be a real (n_nodes, dim) array: {exc}") from None
+    points = real_array(coordinates, "coordinates", ModelError, "must be a real (n_nodes, dim) array")
     if points.ndim == 1:
         points = points[:, None]
     if points.ndim != 2 or points.shape[1] not in (1, 2, 3):

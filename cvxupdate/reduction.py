@@ -17,7 +17,7 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._checks import index_vector, operand, readonly, readonly_sparse, real_array
+from ._checks import index_vector, operand, readonly, readonly_sparse, real_array, square_sparse
 from .errors import DataError, ReductionError
 from .model import ParameterizedModel, require_model
 
@@ -93,10 +93,7 @@ class Reduction:
 
     def apply(self, matrix: Any) -> np.ndarray:
         """Return the dense reduced matrix ``T^T A T`` (Eq. 12-13), symmetrized against round-off."""
-        if not sp.issparse(matrix):
-            matrix = operand(matrix, self.n_dof, "matrix", ReductionError)
-        if matrix.ndim != 2 or matrix.shape[1] != self.n_dof:
-            raise ReductionError(f"matrix has shape {matrix.shape}; expected ({self.n_dof}, {self.n_dof})")
+        matrix = square_sparse(matrix, "matrix", ReductionError, size=self.n_dof)
         reduced = self.project(np.asarray(matrix @ self.transform))
         return (reduced + reduced.T) / 2.0
 

@@ -61,8 +61,12 @@ class LinearSystem:
         rows = real_array(self.rows, "LinearSystem.rows", DataError, "must be a (q, 2) integer array")
         if rows.shape != (matrix.shape[0], 2) or matrix.shape[0] == 0:
             raise DataError(f"LinearSystem.rows must be a (q, 2) array of (DOF, mode) pairs, q = {matrix.shape[0]} > 0")
-        rows = index_vector(rows.ravel(), "LinearSystem.rows", DataError, upper=model.n_dof, unique=False)
-        for field, value in (("matrix", matrix), ("rhs", rhs), ("rows", rows.reshape(-1, 2))):
+        rows = index_vector(rows.ravel(), "LinearSystem.rows", DataError, upper=model.n_dof, unique=False).reshape(
+            -1, 2
+        )
+        if not np.all(np.isin(rows[:, 0], self.reduction.dofs)):
+            raise DataError("LinearSystem.rows name DOFs that are not test DOFs of LinearSystem.reduction")
+        for field, value in (("matrix", matrix), ("rhs", rhs), ("rows", rows)):
             object.__setattr__(self, field, readonly(value))
 
     @property

@@ -1,0 +1,546 @@
+"""A generated corpus of malformed inputs to every public entry point.
+
+Each case replaces one argument of a valid call by something malformed: NaN or
+inf at a (seeded) random position, complex, boolean or string values, ragged
+nesting, a wrong number of dimensions or a wrong shape, a wrong type, and the
+same for every scipy.sparse format. Every case must raise one of the package's
+errors (a :class:`cvxupdate.CvxUpdateError`) whose message names the argument:
+never a bare numpy/scipy/cvxpy exception, never a RuntimeWarning (pytest turns
+warnings into errors), never a silent result.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import Any, NamedTuple
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import cvxupdate as cu
+from cvxupdate.elements import Bar, Spring, assemble, free_dofs
+
+RNG_SEED = 20261214
+SPARSE_FORMATS = ("csr", "csc", "coo", "lil", "dok", "bsr", "dia")
+
+
+class Case(NamedTuple):
+    entry: str
+    argument: str
+    label: str
+    call: Callable[[], Any]
+    names: str  # a word the message must contain (usually the argument's name)
+
+
+# ---- a valid baseline: the paper's Problem 1 (all DOFs) and Problem 2 (Guyan, 5 test DOFs) ----
+
+KABE = cu.problems.kabe_8dof()
+TAM = cu.problems.kabe_tam()
+MASS = KABE.model.mass.toarray()
+GROUPS = [g.toarray() for g in KABE.model.groups]
+NOMINAL = np.array(KABE.model.nominal)
+NAMES = list(KABE.model.names)
+DATA = KABE.exact_modes(2)
+SHAPES = np.array(DATA.shapes)
+EIGENVALUES = np.array(DATA.eigenvalues)
+TAM_DATA = TAM.exact_modes(3)
+TEST_DOFS = np.array(TAM.test_dofs)
+SYSTEM = cu.build_system(KABE.model, DATA)
+GUYAN = cu.guyan(TAM.model, TEST_DOFS)
+
+
+def _nan_like(value: np.ndarray, fill: float, rng: np.random.Generator) -> np.ndarray:
+    bad = np.array(value, dtype=np.float64)
+    bad[tuple(rng.integers(0, n) for n in bad.shape)] = fill
+    return bad
+
+
+def array_mutations(value: np.ndarray, rng: np.random.Generator, *, shape: bool = True) -> Iterator[tuple[str, Any]]:
+    """Malformed versions of a valid array argument; each one invalid whatever the context."""
+    value = np.asarray(value, dtype=np.float64)
+    yield "nan", _nan_like(value, np.nan, rng)
+    yield "inf", _nan_like(value, np.inf, rng)
+    yield "-inf", _nan_like(value, -np.inf, rng)
+    complex_value = value.astype(np.complex128)
+    complex_value.flat[int(rng.integers(0, value.size))] += 1j
+    yield "complex", complex_value
+    yield "complex-list", complex_value.tolist()
+    yield "bool", value != 0
+    yield "number-strings", value.astype(str)
+    yield "string", "abc"
+    yield "object", object()
+    yield "dict", {"a": 1.0}
+    yield "ragged", [[1.0], [1.0, 2.0]]
+    yield "object-with-none", np.array([*value.ravel()[:-1].tolist(), None], dtype=object)
+    yield "4-D", value.reshape((1, 1, *value.shape, 1))[..., None]
+    if shape:
+        yield "empty", np.empty((0,) * value.ndim)
+        yield "one-short", value[tuple(slice(0, n - 1) for n in value.shape)]
+        yield "one-long", np.pad(value, [(0, 1)] * value.ndim, constant_values=1.0)
+
+
+def matrix_mutations(value: np.ndarray, rng: np.random.Generator) -> Iterator[tuple[str, Any]]:
+    """Malformed square symmetric matrices: dense and in every sparse format."""
+    yield from array_mutations(value, rng)
+    yield "scalar", 1.0
+    yield "vector", np.diag(value)
+    yield "non-square", value[:, :-1]
+    asymmetric = np.array(value)
+    i, j = 0, value.shape[0] - 1
+    asymmetric[i, j] += 1.0 + abs(value).max()
+    yield "non-symmetric", asymmetric
+    for fmt in SPARSE_FORMATS:
+        yield f"{fmt}-nan", sp.csr_array(_nan_like(value + np.eye(value.shape[0]), np.nan, rng)).asformat(fmt)
+        yield f"{fmt}-inf", sp.csr_array(_nan_like(value + np.eye(value.shape[0]), np.inf, rng)).asformat(fmt)
+        yield f"{fmt}-complex", sp.csr_array(value * (1.0 + 1.0j)).asformat(fmt)
+        yield f"{fmt}-non-square", sp.csr_array(value[:, :-1]).asformat(fmt)
+        yield f"{fmt}-one-short", sp.csr_array(value[:-1, :-1]).asformat(fmt)
+        yield f"{fmt}-non-symmetric", sp.csr_array(asymmetric).asformat(fmt)
+        yield f"{fmt}-bool", sp.csr_array(value != 0).asformat(fmt)
+
+
+def index_mutations(value: np.ndarray, upper: int) -> Iterator[tuple[str, Any]]:
+    """Malformed 0-based index vectors below ``upper``."""
+    value = np.asarray(value)
+    yield "negative", np.r_[value[:-1], -1]
+    yield "out-of-range", np.r_[value[:-1], upper]
+    yield "far-out-of-range", np.r_[value[:-1], 1e300]
+    yield "repeated", np.r_[value[:-1], value[0]]
+    yield "fraction", np.r_[value[:-1], 0.5]
+    yield "nan", np.r_[value[:-1].astype(float), np.nan]
+    yield "inf", np.r_[value[:-1].astype(float), np.inf]
+    yield "bool", np.ones(value.size, dtype=bool)
+    yield "strings", value.astype(str)
+    yield "complex", value + 0j
+    yield "2-D", value[:, None]
+    yield "ragged", [[0], [1, 2]]
+    yield "object", object()
+    yield "string", "abc"
+
+
+TYPE_MUTATIONS = (("none", None), ("string", "abc"), ("object", object()), ("number", 3.0), ("array", np.eye(2)))
+
+
+def _model(**changes: Any) -> cu.ParameterizedModel:
+    arguments = {"mass": MASS, "groups": GROUPS, "nominal": NOMINAL, "fixed": None, "names": NAMES, **changes}
+    return cu.ParameterizedModel(**arguments)
+
+
+def _modal(**changes: Any) -> cu.ModalData:
+    return cu.ModalData(**{"shapes": SHAPES, "eigenvalues": EIGENVALUES, "dofs": None, **changes})
+
+
+def corpus() -> list[Case]:
+    rng = np.random.default_rng(RNG_SEED)
+    cases: list[Case] = []
+
+    def add(entry: str, argument: str, mutations, call: Callable[[Any], Any], names: str | None = None) -> None:
+        for label, value in mutations:
+            cases.append(
+                Case(entry, argument, label, lambda value=value: call(value), argument if names is None else names)
+            )
+
+    # ParameterizedModel and its methods
+    add("ParameterizedModel", "mass", matrix_mutations(MASS, rng), lambda v: _model(mass=v))
+    add(
+        "ParameterizedModel",
+        "groups",
+        matrix_mutations(GROUPS[2], rng),
+        lambda v: _model(groups=[*GROUPS[:2], v, *GROUPS[3:]]),
+    )
+    add("ParameterizedModel", "groups", TYPE_MUTATIONS[:-1], lambda v: _model(groups=v))
+    add(
+        "ParameterizedModel",
+        "groups",
+        [("empty", []), ("all-zero", [np.zeros((8, 8))] * 6)],
+        lambda v: _model(groups=v),
+    )
+    add("ParameterizedModel", "nominal", array_mutations(NOMINAL, rng), lambda v: _model(nominal=v))
+    add("ParameterizedModel", "fixed", matrix_mutations(GROUPS[0], rng), lambda v: _model(fixed=v))
+    add(
+        "ParameterizedModel",
+        "names",
+        [
+            ("string", "k1"),
+            ("short", NAMES[:-1]),
+            ("repeated", ["k"] * 6),
+            ("numbers", list(range(6))),
+            ("empty", [""] * 6),
+            ("object", object()),
+        ],
+        lambda v: _model(names=v),
+    )
+    not_psd = np.array(MASS)
+    not_psd[0, 1] = not_psd[1, 0] = 1.0
+    add(
+        "ParameterizedModel",
+        "mass",
+        [("negative", -MASS), ("zero", 0 * MASS), ("not-psd", not_psd)],
+        lambda v: _model(mass=v),
+    )
+    add("ParameterizedModel.stiffness", "theta", array_mutations(NOMINAL, rng), KABE.model.stiffness)
+    add("ParameterizedModel.stiffness", "theta", [("overflow", np.full(6, 1.7e308))], KABE.model.stiffness, "overflow")
+    add("ParameterizedModel.with_nominal", "theta", array_mutations(NOMINAL, rng), KABE.model.with_nominal)
+    add(
+        "ParameterizedModel.group_index",
+        "group",
+        [("unknown", "k9"), ("float", 1.0), ("bool", True), ("range", 6), ("none", None)],
+        KABE.model.group_index,
+    )
+
+    # assemble, elements, free_dofs
+    springs = cu.problems.kabe_springs()
+    nominal_map = dict(zip(NAMES, NOMINAL, strict=True))
+    add(
+        "assemble", "masses", array_mutations(np.ones(8), rng, shape=False), lambda v: assemble(springs, v, nominal_map)
+    )
+    add("assemble", "masses", [("short", np.ones(3))], lambda v: assemble(springs, v, nominal_map), "DOF")
+    add(
+        "assemble",
+        "nominal",
+        [
+            ("list", NOMINAL),
+            ("none", None),
+            ("nan", {**nominal_map, "k3": np.nan}),
+            ("string", {**nominal_map, "k3": "x"}),
+            ("missing", dict(list(nominal_map.items())[:-1])),
+        ],
+        lambda v: assemble(springs, np.ones(8), v),
+        "nominal",
+    )
+    add(
+        "assemble",
+        "elements",
+        [("none", None), ("number", 3.0), ("objects", [object()]), ("strings", ["spring"])],
+        lambda v: assemble(v, np.ones(8), nominal_map),
+        "element",
+    )
+    add(
+        "assemble",
+        "Spring",
+        [
+            ("dof-out-of-range", Spring("k1", 8)),
+            ("dof-negative", Spring("k1", -1)),
+            ("dof-fraction", Spring("k1", 0.5)),
+            ("dof-string", Spring("k1", "0")),
+            ("self-loop", Spring("k1", 2, 2)),
+            ("scale-nan", Spring("k1", 0, scale=np.nan)),
+            ("scale-string", Spring("k1", 0, scale="x")),
+            ("group-unknown", Spring("k9", 0)),
+            ("group-list", Spring(["k1"], 0)),
+        ],
+        lambda v: assemble([*springs, v], np.ones(8), nominal_map),
+        "element",
+    )
+    add(
+        "assemble",
+        "Bar",
+        [("no-coordinates", Bar("k1", 0, 1)), ("zero-length", Bar("k1", 0, 2)), ("node-out-of-range", Bar("k1", 0, 9))],
+        lambda v: assemble(
+            [v], np.ones(4), {"k1": 1.0}, coordinates=None if v.b == 1 else [[0.0], [1.0], [0.0], [2.0]]
+        ),
+        "element",
+    )
+    add(
+        "assemble",
+        "coordinates",
+        array_mutations(np.array([[0.0], [1.0], [2.0], [3.0]]), rng, shape=False),
+        lambda v: assemble([Bar("k1", 0, 1)], np.ones(4), {"k1": 1.0}, coordinates=v),
+    )
+    add(
+        "assemble",
+        "coordinates",
+        [("wrong-count", [[0.0], [1.0]])],
+        lambda v: assemble([Bar("k1", 0, 1)], np.ones(4), {"k1": 1.0}, coordinates=v),
+        "DOF",
+    )
+    add(
+        "assemble",
+        "constrained",
+        [m for m in index_mutations(np.array([0, 1]), 8) if m[0] != "repeated"],
+        lambda v: assemble(springs, np.ones(8), nominal_map, constrained=v),
+    )
+    add(
+        "free_dofs",
+        "constrained",
+        [m for m in index_mutations(np.array([0, 1]), 8) if m[0] != "repeated"] + [("number", 3.0)],
+        lambda v: free_dofs(8, v),
+    )
+
+    # ModalData, its constructors and methods
+    add("ModalData", "shapes", array_mutations(SHAPES, rng, shape=False), lambda v: _modal(shapes=v))
+    add(
+        "ModalData",
+        "shapes",
+        [("zero-mode", np.c_[SHAPES[:, :1], np.zeros(8)]), ("empty", np.empty((8, 0)))],
+        lambda v: _modal(shapes=v),
+    )
+    add("ModalData", "eigenvalues", array_mutations(EIGENVALUES, rng), lambda v: _modal(eigenvalues=v))
+    add(
+        "ModalData",
+        "eigenvalues",
+        [("zero", [0.0, EIGENVALUES[1]]), ("negative", -EIGENVALUES)],
+        lambda v: _modal(eigenvalues=v),
+    )
+    ok_for_data = {"out-of-range"}  # ModalData alone does not know the model's size
+    dof_cases = [m for m in index_mutations(np.arange(8), 8) if m[0] not in ok_for_data]
+    add("ModalData", "dofs", dof_cases, lambda v: _modal(dofs=v))
+    add("ModalData", "dofs", [("one-short", np.arange(7))], lambda v: _modal(dofs=v))
+    add(
+        "ModalData.from_hz",
+        "frequencies_hz",
+        array_mutations(np.sqrt(EIGENVALUES) / 6.28, rng, shape=False),
+        lambda v: cu.ModalData.from_hz(SHAPES, v),
+    )
+    add(
+        "ModalData.from_hz",
+        "frequencies_hz",
+        [("negative", [-1.0, 2.0]), ("overflow", [1e300, 2.0])],
+        lambda v: cu.ModalData.from_hz(SHAPES, v),
+    )
+    for name, build in (("from_hz", cu.ModalData.from_hz), ("from_omega", cu.ModalData.from_omega)):
+        add(
+            f"ModalData.{name}",
+            "length",
+            [("one-short", [1.0]), ("one-long", [1.0, 2.0, 3.0])],
+            lambda v, build=build: build(SHAPES, v),
+            "entries",
+        )
+    add(
+        "ModalData.from_omega",
+        "omega",
+        array_mutations(np.sqrt(EIGENVALUES), rng, shape=False),
+        lambda v: cu.ModalData.from_omega(SHAPES, v),
+    )
+    add(
+        "ModalData.from_omega",
+        "omega",
+        [("zero", [0.0, 2.0]), ("overflow", [1e200, 2.0])],
+        lambda v: cu.ModalData.from_omega(SHAPES, v),
+    )
+    add("ModalData.select", "modes", [*index_mutations(np.array([0, 1]), 2), ("empty", [])], DATA.select)
+    add("ModalData.at_dofs", "dofs", index_mutations(np.array([1, 4, 5]), 8), DATA.at_dofs)
+    add(
+        "ModalData.model_dofs",
+        "n_dof",
+        [("string", "8"), ("array", np.arange(8)), ("float", 8.5), ("bool", True)],
+        DATA.model_dofs,
+        "n_dof",
+    )
+    add("ModalData.model_dofs", "n_dof", [("fewer", 7), ("more", 9)], DATA.model_dofs, "DOFs")
+    add(
+        "ModalData.model_dofs",
+        "n_dof",
+        [("out-of-range", 4)],
+        cu.ModalData(SHAPES[:5], EIGENVALUES, dofs=[0, 1, 2, 3, 6]).model_dofs,
+        "dofs",
+    )
+
+    # normal_modes
+    add("normal_modes", "model", TYPE_MUTATIONS, cu.normal_modes)
+    add("normal_modes", "theta", array_mutations(NOMINAL, rng), lambda v: cu.normal_modes(KABE.model, v))
+    add(
+        "normal_modes",
+        "n_modes",
+        [("zero", 0), ("too-many", 9), ("fraction", 2.5), ("string", "2"), ("bool", True), ("negative", -1)],
+        lambda v: cu.normal_modes(KABE.model, n_modes=v),
+    )
+    massless = cu.ParameterizedModel(np.diag([1.0, 0.0]), [np.eye(2)], [1.0])
+    free_free = cu.ParameterizedModel(np.eye(2), [np.array([[1.0, -1.0], [-1.0, 1.0]])], [1.0])
+    add("normal_modes", "model", [("massless", massless)], cu.normal_modes, "mass")
+    add("normal_modes", "model", [("free-free", free_free)], cu.normal_modes, "rigid-body")
+
+    # reductions
+    add("guyan", "model", TYPE_MUTATIONS, lambda v: cu.guyan(v, TEST_DOFS))
+    add("guyan", "dofs", [*index_mutations(TEST_DOFS, 8), ("empty", [])], lambda v: cu.guyan(TAM.model, v))
+    add(
+        "guyan", "theta", array_mutations(np.array(TAM.model.nominal), rng), lambda v: cu.guyan(TAM.model, TEST_DOFS, v)
+    )
+    add(
+        "Reduction",
+        "kind",
+        [("none", None), ("number", 1), ("empty", "")],
+        lambda v: cu.Reduction(v, [0, 1], np.eye(8)[:, :2]),
+    )
+    add(
+        "Reduction",
+        "dofs",
+        [m for m in index_mutations(np.array([0, 1]), 8) if m[0] != "out-of-range"],
+        lambda v: cu.Reduction("custom", v, np.eye(8)[:, :2]),
+    )
+    add("Reduction", "transform", array_mutations(np.eye(8)[:, :2], rng), lambda v: cu.Reduction("custom", [0, 1], v))
+    add("Reduction.expand", "shapes", array_mutations(TAM_DATA.shapes, rng), GUYAN.expand)
+    add("Reduction.project", "vectors", array_mutations(np.ones((8, 2)), rng), GUYAN.project)
+    add("Reduction.apply", "matrix", matrix_mutations(MASS, rng), GUYAN.apply)
+    add(
+        "Reduction.reduced_model",
+        "model",
+        [*TYPE_MUTATIONS, ("other-size", cu.ParameterizedModel(np.eye(2), [np.eye(2)], [1.0]))],
+        GUYAN.reduced_model,
+        "model",
+    )
+
+    # the stacked system
+    add("build_system", "model", TYPE_MUTATIONS, lambda v: cu.build_system(v, DATA))
+    add(
+        "build_system",
+        "data",
+        [
+            *TYPE_MUTATIONS,
+            ("system", SYSTEM),
+            ("rows", cu.ModalData(SHAPES[:7], EIGENVALUES)),
+            ("dofs-out-of-range", cu.ModalData(SHAPES[:2], EIGENVALUES, dofs=[0, 8])),
+        ],
+        lambda v: cu.build_system(KABE.model, v),
+        "",
+    )
+    add(
+        "build_system",
+        "reduction",
+        [
+            ("unknown", "gyuan"),
+            ("number", 3),
+            ("none", None),
+            ("wrong-return", lambda model, dofs: None),
+            ("other-dofs", cu.guyan(TAM.model, [1, 4, 5])),
+        ],
+        lambda v: cu.build_system(TAM.model, TAM_DATA, v),
+        "reduction",
+    )
+    add(
+        "build_system",
+        "check",
+        [("string", "no"), ("none", None), ("number", 1)],
+        lambda v: cu.build_system(KABE.model, DATA, check=v),
+    )
+    fields = {"matrix": SYSTEM.matrix, "rhs": SYSTEM.rhs, "rows": SYSTEM.rows}
+    for field, value in fields.items():
+        add(
+            "LinearSystem",
+            field,
+            array_mutations(value, rng),
+            lambda v, field=field: cu.LinearSystem(
+                **{**fields, field: v, "model": SYSTEM.model, "reduction": SYSTEM.reduction}
+            ),
+            "LinearSystem",
+        )
+    add(
+        "LinearSystem",
+        "model",
+        TYPE_MUTATIONS,
+        lambda v: cu.LinearSystem(**fields, model=v, reduction=SYSTEM.reduction),
+        "model",
+    )
+    add(
+        "LinearSystem",
+        "reduction",
+        [*TYPE_MUTATIONS, ("other", GUYAN)],
+        lambda v: cu.LinearSystem(**fields, model=SYSTEM.model, reduction=v),
+        "reduction",
+    )
+    add("LinearSystem.residual", "s", array_mutations(np.zeros(6), rng), SYSTEM.residual)
+    add("check_identifiable", "system", TYPE_MUTATIONS, cu.check_identifiable)
+
+    # solve, update, bounds
+    add("solve", "system", TYPE_MUTATIONS, cu.solve)
+    add(
+        "solve",
+        "method",
+        [("unknown", "qr"), ("none", None), ("number", 1), ("array", np.array(["normal"]))],
+        lambda v: cu.solve(SYSTEM, v),
+    )
+    add(
+        "solve",
+        "solver_options",
+        [
+            ("list", [1]),
+            ("string", "x"),
+            ("unknown-key", {"foo": 1}),
+            ("bad-type", {"tol_gap_abs": "x"}),
+            ("unknown-solver", {"solver": "NOPE"}),
+        ],
+        lambda v: cu.solve(SYSTEM, "cvxpy", solver_options=v),
+        "",
+    )
+    add(
+        "solve",
+        "solver_options",
+        [("with-normal", {"tol_gap_abs": 1e-9})],
+        lambda v: cu.solve(SYSTEM, "normal", solver_options=v),
+    )
+    add("update", "model", TYPE_MUTATIONS, lambda v: cu.update(v, DATA))
+    add("update", "data", TYPE_MUTATIONS, lambda v: cu.update(KABE.model, v))
+    add("update", "method", [("unknown", "qr"), ("none", None)], lambda v: cu.update(KABE.model, DATA, method=v))
+    add(
+        "update",
+        "reduction",
+        [("unknown", "gyuan"), ("number", 3)],
+        lambda v: cu.update(TAM.model, TAM_DATA, reduction=v),
+    )
+    bound_cases = [
+        ("scalar", 5.0),
+        ("triple", (0.0, 1.0, 2.0)),
+        ("string", "positive"),
+        ("inverted", (2000.0, 1000.0)),
+        ("lower-inf", (np.inf, None)),
+        ("upper-minus-inf", (None, -np.inf)),
+        ("too-large", (-1e308, 1e308)),
+    ]
+    for side in (0, 1):
+        for label, value in array_mutations(NOMINAL, rng):
+            pair = [None, None]
+            pair[side] = value
+            free_side = (side, label) in ((0, "-inf"), (1, "inf"))  # an infinite bound on its own side is free
+            if not free_side:
+                bound_cases.append((f"{('lower', 'upper')[side]}-{label}", tuple(pair)))
+    add("update", "bounds", bound_cases, lambda v: cu.update(KABE.model, DATA, method="cvxpy", bounds=v), "bound")
+    add("update", "bounds", [("with-normal", (0.0, None))], lambda v: cu.update(KABE.model, DATA, bounds=v), "bounds")
+    add("resolve_bounds", "bounds", bound_cases[:6], lambda v: cu.resolve_bounds(v, NOMINAL), "bound")
+    add(
+        "resolve_bounds",
+        "nominal",
+        array_mutations(NOMINAL, rng, shape=False),
+        lambda v: cu.resolve_bounds(None, v),
+        "nominal",
+    )
+    add(
+        "resolve_bounds",
+        "names",
+        [("number", 3.0), ("short", NAMES[:2]), ("object", object())],
+        lambda v: cu.resolve_bounds(None, NOMINAL, v),
+        "names",
+    )
+    return cases
+
+
+CORPUS = corpus()
+
+
+@pytest.mark.parametrize("case", CORPUS, ids=[f"{c.entry}-{c.argument}-{c.label}" for c in CORPUS])
+def test_malformed_input_raises_a_package_error(case):
+    with pytest.raises(cu.CvxUpdateError) as caught:
+        case.call()
+    message = str(caught.value)
+    assert case.names.lower() in message.lower(), f"the message does not name {case.names!r}: {message}"
+
+
+def test_the_corpus_covers_every_public_entry_point():
+    covered = {case.entry.split(".")[0] for case in CORPUS}
+    entry_points = {
+        "ParameterizedModel",
+        "assemble",
+        "free_dofs",
+        "ModalData",
+        "normal_modes",
+        "guyan",
+        "Reduction",
+        "build_system",
+        "LinearSystem",
+        "check_identifiable",
+        "solve",
+        "update",
+        "resolve_bounds",
+    }
+    assert entry_points <= covered
+    assert len(CORPUS) > 400
