@@ -1,0 +1,201 @@
+"""Properties of the submatrix method on generated structures (hypothesis, pinned and deterministic).
+
+Random spring networks and plane trusses with random groupings and random exact
+parameters:
+
+- exact modes at every DOF recover theta (relative error <= 1e-8);
+- theta does not depend on the scale or sign of each mode (exact data), nor,
+  for inconsistent (noisy) data, on sign flips of the modes, on the numbering of
+  the DOFs or on the order of the groups;
+- the cvxpy, normal and lstsq paths agree where bounds are inactive;
+- the updated model reproduces the exact modes (eigenvalues to 1e-8, MAC > 0.999999).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import cvxupdate as cu
+from cvxupdate.elements import Bar, Spring, assemble
+
+#: Pinned profile: the same examples on every run and machine, no example database, no deadline.
+PINNED = settings(
+    derandomize=True,
+    max_examples=40,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+
+RECOVERY_RTOL = 1e-8
+INVARIANCE_RTOL = 1e-9
+METHOD_RTOL = 1e-7
+
+
+class Structure(NamedTuple):
+    model: cu.ParameterizedModel  # the analytical model (theta0 = nominal)
+    exact_theta: np.ndarray
+
+
+def _groups(draw, n_elements: int) -> list[int]:
+    """A random grouping of ``n_elements`` into ``p`` non-empty groups."""
+    p = draw(st.integers(1, min(n_elements, 5)))
+    labels = draw(st.lists(st.integers(0, p - 1), min_size=n_elements, max_size=n_elements))
+    order = draw(st.permutations(range(n_elements)))
+    for group, element in enumerate(order[:p]):  # every group gets at least one element
+        labels[element] = group
+    return labels
+
+
+def _values(draw, p: int) -> tuple[dict[str, float], np.ndarray]:
+    nominal = draw(st.lists(st.floats(1.0, 10.0), min_size=p, max_size=p))
+    factors = draw(st.lists(st.floats(0.5, 2.0), min_size=p, max_size=p))
+    names = [f"g{j}" for j in range(p)]
+    return dict(zip(names, nominal, strict=True)), np.array(nominal) * np.array(factors)
+
+
+@st.composite
+def spring_networks(draw) -> Structure:
+    """A chain of 2-6 masses with springs to ground, links and a few extra links."""
+    n = draw(st.integers(2, 6))
+    grounded = draw(st.lists(st.booleans(), min_size=n, max_size=n))
+    grounded[draw(st.integers(0, n - 1))] = True
+    extra = draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=3))
+    ends = [(i, None) for i in range(n) if grounded[i]] + [(i, i + 1) for i in range(n - 1)]
+    ends += sorted({(min(a, b), max(a, b)) for a, b in extra if abs(a - b) > 1})
+    labels = _groups(draw, len(ends))
+    nominal, exact = _values(draw, max(labels) + 1)
+    masses = draw(st.lists(st.floats(0.5, 2.0), min_size=n, max_size=n))
+    springs = [Spring(f"g{label}", a, b) for label, (a, b) in zip(labels, ends, strict=True)]
+    return Structure(assemble(springs, masses, nominal), exact)
+
+
+@st.composite
+def plane_trusses(draw) -> Structure:
+    """A 2 x (2-4) node plane truss, braced in every bay, pinned at its left end."""
+    bays = draw(st.integers(1, 3))
+    nodes = [(x, y) for x in range(bays + 1) for y in (0, 1)]
+    number = {node: i for i, node in enumerate(nodes)}
+    bars = []
+    for x in range(bays):
+        for a, b in (((x, 0), (x + 1, 0)), ((x, 1), (x + 1, 1)), ((x, 0), (x + 1, 1)), ((x, 1), (x + 1, 0))):
+            bars.append((number[a], number[b]))
+        bars.append((number[(x + 1, 0)], number[(x + 1, 1)]))
+    labels = _groups(draw, len(bars))
+    nominal, exact = _values(draw, max(labels) + 1)
+    masses = draw(st.lists(st.floats(0.5, 2.0), min_size=2 * len(nodes), max_size=2 * len(nodes)))
+    model = assemble(
+        [Bar(f"g{label}", a, b) for label, (a, b) in zip(labels, bars, strict=True)],
+        masses,
+        nominal,
+        coordinates=np.array(nodes, dtype=float),
+        constrained=[0, 1, 2, 3],
+    )
+    return Structure(model, exact)
+
+
+structures = st.one_of(spring_networks(), plane_trusses())
+
+
+def exact_modes(structure: Structure) -> cu.ModalData:
+    return cu.normal_modes(structure.model.with_nominal(structure.exact_theta))
+
+
+def noisy_modes(structure: Structure, seed: int) -> cu.ModalData:
+    """Exact modes with 2 % noise on the shapes and 1 % on the eigenvalues: an inconsistent system."""
+    modes = exact_modes(structure)
+    rng = np.random.default_rng(seed)
+    shapes = modes.shapes + 0.02 * np.abs(modes.shapes).max() * rng.standard_normal(modes.shapes.shape)
+    return cu.ModalData(shapes, modes.eigenvalues * (1.0 + 0.01 * rng.standard_normal(modes.n_modes)))
+
+
+def permuted_model(model: cu.ParameterizedModel, order: np.ndarray) -> cu.ParameterizedModel:
+    """The same structure with DOF ``i`` renumbered as ``order.tolist().index(i)``."""
+    pick = lambda matrix: matrix[order][:, order]  # noqa: E731
+    return cu.ParameterizedModel(
+        pick(model.mass), [pick(g) for g in model.groups], model.nominal, fixed=pick(model.fixed), names=model.names
+    )
+
+
+def assert_close(actual, desired, rtol):
+    actual, desired = np.asarray(actual), np.asarray(desired)
+    scale = np.abs(desired).max()
+    assert np.abs(actual - desired).max() <= rtol * scale, (actual, desired)
+
+
+def diagonal_mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("ij,ij->j", a, b) ** 2 / (np.einsum("ij,ij->j", a, a) * np.einsum("ij,ij->j", b, b))
+
+
+@PINNED
+@given(structures)
+def test_exact_modes_recover_theta_and_the_updated_model_reproduces_them(structure):
+    modes = exact_modes(structure)
+    for method in cu.METHODS:
+        result = cu.update(structure.model, modes, method=method)
+        assert_close(result.theta, structure.exact_theta, RECOVERY_RTOL)
+    updated = cu.normal_modes(result.model)
+    assert_close(updated.eigenvalues, modes.eigenvalues, RECOVERY_RTOL)
+    assert np.all(diagonal_mac(updated.shapes, modes.shapes) > 0.999999)
+
+
+@PINNED
+@given(structures, st.data())
+def test_theta_does_not_depend_on_the_scale_or_sign_of_each_mode(structure, data):
+    modes = exact_modes(structure)
+    exponents = data.draw(st.lists(st.integers(-3, 3), min_size=modes.n_modes, max_size=modes.n_modes))
+    signs = data.draw(st.lists(st.sampled_from([-1.0, 1.0]), min_size=modes.n_modes, max_size=modes.n_modes))
+    scaled = cu.ModalData(modes.shapes * (np.array(signs) * 10.0 ** np.array(exponents)), modes.eigenvalues)
+    assert_close(cu.update(structure.model, scaled).theta, structure.exact_theta, RECOVERY_RTOL)
+
+
+@PINNED
+@given(structures, st.integers(0, 2**32 - 1), st.data())
+def test_inconsistent_data_give_the_same_theta_under_sign_flips_renumbering_and_regrouping(structure, seed, data):
+    model = structure.model
+    modes = noisy_modes(structure, seed)
+    reference = cu.update(model, modes, method="lstsq").theta
+
+    signs = np.array(data.draw(st.lists(st.sampled_from([-1.0, 1.0]), min_size=modes.n_modes, max_size=modes.n_modes)))
+    flipped = cu.ModalData(modes.shapes * signs, modes.eigenvalues)
+    assert_close(cu.update(model, flipped, method="lstsq").theta, reference, INVARIANCE_RTOL)
+
+    order = np.array(data.draw(st.permutations(range(model.n_dof))))
+    renumbered = cu.ModalData(modes.shapes[order], modes.eigenvalues)
+    assert_close(cu.update(permuted_model(model, order), renumbered, method="lstsq").theta, reference, INVARIANCE_RTOL)
+    # The same rows, reordered and labelled with their DOFs, against the original numbering.
+    relabelled = cu.ModalData(modes.shapes[order], modes.eigenvalues, dofs=order)
+    assert_close(cu.update(model, relabelled, method="lstsq").theta, reference, INVARIANCE_RTOL)
+
+    groups = np.array(data.draw(st.permutations(range(model.n_groups))))
+    regrouped = cu.ParameterizedModel(
+        model.mass,
+        [model.groups[j] for j in groups],
+        model.nominal[groups],
+        fixed=model.fixed,
+        names=[model.names[j] for j in groups],
+    )
+    assert_close(cu.update(regrouped, modes, method="lstsq").theta, reference[groups], INVARIANCE_RTOL)
+
+
+@PINNED
+@given(structures, st.integers(0, 2**32 - 1))
+def test_the_three_solution_paths_agree_where_bounds_are_inactive(structure, seed):
+    model = structure.model
+    modes = noisy_modes(structure, seed)
+    try:
+        normal = cu.update(model, modes, method="normal").theta
+    except cu.SolverError:  # cond(L^T L) above the normal equations' limit: lstsq and cvxpy only
+        normal = None
+    lstsq = cu.update(model, modes, method="lstsq").theta
+    free = cu.update(model, modes, method="cvxpy").theta
+    margin = np.abs(lstsq) + 1.0
+    inactive = cu.update(model, modes, method="cvxpy", bounds=(lstsq - margin, lstsq + margin))
+    assert not np.any(inactive.active_bounds)
+    for theta in (normal, free, inactive.theta):
+        if theta is not None:
+            assert_close(theta, lstsq, METHOD_RTOL)
