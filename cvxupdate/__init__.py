@@ -27,6 +27,20 @@ from .system import LinearSystem, build_system, check_identifiable
 from .update import update
 
 # correlation and peer methods (issue 3)
+# isort: split
+from . import methods
+from .correlation import (
+    FrequencyComparison,
+    ModePairing,
+    Orthogonality,
+    compare_frequencies,
+    mac,
+    mass_normalize,
+    modal_scale_factor,
+    orthogonality,
+    orthogonalize,
+    pair_modes,
+)
 
 # reductions, expansions, identifiability (issue 4)
 
@@ -44,10 +58,13 @@ __all__ = [
     "BoundsError",
     "CvxUpdateError",
     "DataError",
+    "FrequencyComparison",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
+    "ModePairing",
     "ModelError",
+    "Orthogonality",
     "ParameterizedModel",
     "Reduction",
     "ReductionError",
@@ -58,10 +75,18 @@ __all__ = [
     "assemble",
     "build_system",
     "check_identifiable",
+    "compare_frequencies",
     "elements",
     "errors",
     "guyan",
+    "mac",
+    "mass_normalize",
+    "methods",
+    "modal_scale_factor",
     "normal_modes",
+    "orthogonality",
+    "orthogonalize",
+    "pair_modes",
     "problems",
     "resolve_bounds",
     "solve",
