@@ -12,6 +12,7 @@ from .errors import DataError, IdentifiabilityError
 from .modal import ModalData
 from .model import ParameterizedModel, require_model
 from .reduction import Reduction, ReductionSpec, resolve_reduction
+from .validation import collinear_warnings
 
 __all__ = ["LinearSystem", "build_system", "check_identifiable"]
 
@@ -182,6 +183,7 @@ def build_system(
         scales = np.append(np.linalg.norm(matrix, axis=0), np.linalg.norm(rhs))
     if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(scales))):
         raise DataError("L or r overflowed to inf: rescale the model or the mode shapes (e.g. mass-normalize them)")
+    collinear_warnings(data, psi, model)  # raises DataError on the same mode twice
     rows = np.column_stack([np.tile(dofs, data.n_modes), np.repeat(np.arange(data.n_modes), dofs.size)])
     system = LinearSystem(readonly(matrix), readonly(rhs), readonly(rows), model, reduction_)
     if check:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 from .bounds import Bounds, resolve_bounds
@@ -12,6 +13,7 @@ from .reduction import ReductionSpec
 from .result import UpdateResult
 from .solvers import check_method, solve
 from .system import build_system
+from .validation import check_modes
 
 __all__ = ["update"]
 
@@ -74,4 +76,6 @@ def update(
         check_method(method)
         resolve_bounds(bounds, model.nominal, model.names)
     system = build_system(model, data, reduction, check=False)
-    return solve(system, method, bounds=bounds, solver_options=solver_options)
+    notes = check_modes(system.model, data, system.reduction)  # warnings: eigenvalue units, look-alike modes
+    result = solve(system, method, bounds=bounds, solver_options=solver_options)
+    return replace(result, warnings=result.warnings + notes) if notes else result

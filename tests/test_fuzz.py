@@ -471,6 +471,14 @@ def corpus() -> list[Case]:
     )
     add("update", "model", TYPE_MUTATIONS, lambda v: cu.update(v, DATA))
     add("update", "data", TYPE_MUTATIONS, lambda v: cu.update(KABE.model, v))
+    twice = np.column_stack([SHAPES, -2.0 * SHAPES[:, 0]])
+    add(
+        "update",
+        "data",
+        [("same-mode-twice", cu.ModalData(twice, [*EIGENVALUES, EIGENVALUES[0]]))],
+        lambda v: cu.update(KABE.model, v),
+        "collinear",
+    )
     add("update", "method", [("unknown", "qr"), ("none", None)], lambda v: cu.update(KABE.model, DATA, method=v))
     add(
         "update",

@@ -138,6 +138,7 @@ def test_exact_modes_recover_theta_and_the_updated_model_reproduces_them(structu
     for method in cu.METHODS:
         result = cu.update(structure.model, modes, method=method)
         assert_close(result.theta, structure.exact_theta, RECOVERY_RTOL)
+        assert result.warnings == ()  # no false alarm from the plausibility checks
     updated = cu.normal_modes(result.model)
     assert_close(updated.eigenvalues, modes.eigenvalues, RECOVERY_RTOL)
     assert np.all(diagonal_mac(updated.shapes, modes.shapes) > 0.999999)
@@ -158,7 +159,9 @@ def test_theta_does_not_depend_on_the_scale_or_sign_of_each_mode(structure, data
 def test_inconsistent_data_give_the_same_theta_under_sign_flips_renumbering_and_regrouping(structure, seed, data):
     model = structure.model
     modes = noisy_modes(structure, seed)
-    reference = cu.update(model, modes, method="lstsq").theta
+    result = cu.update(model, modes, method="lstsq")
+    reference = result.theta
+    assert result.warnings == ()
 
     signs = np.array(data.draw(st.lists(st.sampled_from([-1.0, 1.0]), min_size=modes.n_modes, max_size=modes.n_modes)))
     flipped = cu.ModalData(modes.shapes * signs, modes.eigenvalues)
