@@ -50,6 +50,10 @@ from .correlation import (
 
 # files and problem files (issue 7)
 
+# input checks and plausibility of measured modes (issue 8)
+# isort: split
+from . import validation
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -91,4 +95,5 @@ __all__ = [
     "resolve_bounds",
     "solve",
     "update",
+    "validation",
 ]

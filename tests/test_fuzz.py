@@ -519,6 +519,23 @@ def corpus() -> list[Case]:
         lambda v: cu.resolve_bounds(None, NOMINAL, v),
         "names",
     )
+
+    # inputs that are well-formed one by one but wrong together (the rest of the list)
+    floating = assemble([Spring("k", 0), Spring("k", 0, 1), Spring("c", 2, 3)], np.ones(4), {"k": 1.0, "c": 1.0})
+    doubled = cu.ParameterizedModel(MASS, [*GROUPS, GROUPS[0]], [*NOMINAL, 1.0])
+    semantic = [
+        ("q-below-p", lambda: cu.update(TAM.model, TAM.exact_modes(1)), "Eq. (21)"),
+        ("rank-deficient", lambda: cu.update(doubled, DATA), "rank"),
+        ("singular-K_dd", lambda: cu.update(floating, cu.ModalData(np.eye(2), [1.0, 2.0], dofs=[0, 1])), "DOFs [2, 3]"),
+        (
+            "solver-limit",
+            lambda: cu.update(
+                KABE.model, KABE.simulated, method="cvxpy", bounds=(0, None), solver_options={"max_iter": 1}
+            ),
+            "status",
+        ),
+    ]
+    cases += [Case("update", "together", label, call, names) for label, call, names in semantic]
     return cases
 
 
