@@ -261,7 +261,12 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
             raise ModelError(f"the model has {n} DOFs; pass n_modes for a sparse eigensolution")
         shift = -1e-6 * abs(stiffness.diagonal()).max()
         start = np.random.default_rng(0).standard_normal(n)  # fixed start vector: reproducible modes
-        values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
+        if n_modes >= n:
+            raise ModelError(f"the sparse eigensolver finds at most {n - 1} of the {n} modes; lower n_modes")
+        try:
+            values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
+        except (spla.ArpackError, RuntimeError) as exc:  # ArpackNoConvergence is an ArpackError
+            raise ModelError(f"the sparse eigensolution of K(theta) phi = lambda M phi failed: {exc}") from None
         order = np.argsort(values)
         values, vectors = values[order], vectors[:, order]
         vectors = vectors / np.sqrt(np.einsum("ij,ij->j", vectors, model.mass @ vectors))

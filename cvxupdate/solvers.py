@@ -154,7 +154,10 @@ def _solve_normal(system: LinearSystem) -> tuple[np.ndarray, str]:
             f"scaling exceeds {NORMAL_CONDITION_LIMIT:g}, so fewer than four digits would be right; use "
             "method='lstsq' (an orthogonal factorization) or method='cvxpy'"
         )
-    factor = scipy.linalg.cho_factor(gram)
+    try:
+        factor = scipy.linalg.cho_factor(gram)
+    except np.linalg.LinAlgError:
+        raise SolverError("L^T L is not positive definite in floating point; use method='lstsq'") from None
     z = scipy.linalg.cho_solve(factor, scaled.T @ system.rhs)
     return z / norms, f"normal equations (Eq. 22) by Cholesky; cond(L^T L) = {condition:.3g} after column scaling"
 

@@ -349,6 +349,13 @@ def corpus() -> list[Case]:
     massless = cu.ParameterizedModel(np.diag([1.0, 0.0]), [np.eye(2)], [1.0])
     free_free = cu.ParameterizedModel(np.eye(2), [np.array([[1.0, -1.0], [-1.0, 1.0]])], [1.0])
     add("normal_modes", "model", [("massless", massless)], cu.normal_modes, "mass")
+    large = cu.ParameterizedModel(sp.eye_array(2001).tocsr(), [sp.eye_array(2001).tocsr()], [1.0])
+    add(
+        "normal_modes",
+        "n_modes",
+        [("all-of-a-large-model", None), ("n", 2001)],
+        lambda v: cu.normal_modes(large, n_modes=v),
+    )
     add("normal_modes", "model", [("free-free", free_free)], cu.normal_modes, "rigid-body")
 
     # reductions
