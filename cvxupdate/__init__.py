@@ -29,6 +29,12 @@ from .update import update
 # correlation and peer methods (issue 3)
 
 # reductions, expansions, identifiability (issue 4)
+# isort: split
+from . import iterated, methods
+from .expansion import expand_dynamic, expand_guyan, expand_serep
+from .identifiability import Identifiability, identifiability
+from .irs import irs
+from .serep import serep
 
 # convex variants and uncertainty (issue 5)
 
@@ -44,6 +50,7 @@ __all__ = [
     "BoundsError",
     "CvxUpdateError",
     "DataError",
+    "Identifiability",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
@@ -60,10 +67,18 @@ __all__ = [
     "check_identifiable",
     "elements",
     "errors",
+    "expand_dynamic",
+    "expand_guyan",
+    "expand_serep",
     "guyan",
+    "identifiability",
+    "irs",
+    "iterated",
+    "methods",
     "normal_modes",
     "problems",
     "resolve_bounds",
+    "serep",
     "solve",
     "update",
 ]

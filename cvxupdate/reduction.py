@@ -2,13 +2,14 @@
 
 A :class:`Reduction` is the transformation ``T`` of Eq. (10), ``phi ~= T phi_a``,
 from the ``r`` test (active) DOFs to all ``n`` DOFs. The reduced matrices are
-``T^T A T`` (Eq. 12-13). The paper's reduction is Guyan's (Eq. 11); other
-reductions plug in by returning the same type.
+``T^T A T`` (Eq. 12-13). The paper's reduction is Guyan's (Eq. 11); IRS
+(:func:`cvxupdate.irs`) and SEREP (:func:`cvxupdate.serep`) plug in by
+returning the same type.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,7 +22,7 @@ from ._checks import index_vector, readonly, readonly_sparse
 from .errors import DataError, ReductionError
 from .model import ParameterizedModel, require_model
 
-__all__ = ["Reduction", "ReductionSpec", "guyan", "identity", "resolve_reduction"]
+__all__ = ["REDUCTIONS", "Reduction", "ReductionSpec", "guyan", "identity", "resolve_reduction"]
 
 #: Dependent blocks up to this size get a dense null-space search to name
 #: the DOFs of a mechanism when the block is singular.
@@ -38,11 +39,12 @@ class Reduction:
     Attributes
     ----------
     kind : str
-        ``"none"`` (the modes cover every DOF) or ``"guyan"``.
+        ``"none"`` (the modes cover every DOF), ``"guyan"``, ``"irs"`` or ``"serep"``.
     dofs : (r,) numpy.ndarray of int
         The test DOFs, in the order of the rows of the reduced matrices.
     transform : (n, r) numpy.ndarray or scipy.sparse.csr_array
-        ``T``; its rows at ``dofs`` form the identity.
+        ``T``; its rows at ``dofs`` form the identity (for SEREP with fewer
+        modes than test DOFs, a projector onto the retained modes).
     """
 
     kind: str
@@ -112,8 +114,15 @@ class Reduction:
         )
 
 
-#: What ``reduction=`` accepts: a name, a ready Reduction, or a callable ``(model, dofs) -> Reduction``.
-ReductionSpec = str | Reduction | Callable[[ParameterizedModel, np.ndarray], Reduction] | None
+#: What ``reduction=`` accepts: a name (``"guyan"``, ``"irs"``, ``"serep"``), a name with
+#: options (``("serep", {"n_modes": 3})``), a ready Reduction, or a callable
+#: ``(model, dofs) -> Reduction`` that builds from ``model``'s nominal stiffness.
+ReductionSpec = (
+    str | tuple[str, Mapping[str, Any]] | Reduction | Callable[[ParameterizedModel, np.ndarray], Reduction] | None
+)
+
+#: The reductions ``reduction=`` accepts by name.
+REDUCTIONS = ("guyan", "irs", "serep")
 
 
 def identity(model: ParameterizedModel, dofs: Any = None) -> Reduction:
@@ -180,24 +189,32 @@ def guyan(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
 def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray) -> Reduction:
     """Turn a ``reduction=`` argument into a :class:`Reduction` for these test DOFs.
 
-    When ``dofs`` covers every DOF, no reduction is done whatever ``spec`` says.
+    Names and callables build the reduction from ``model``'s nominal stiffness
+    (so ``resolve_reduction(spec, model.with_nominal(theta), dofs)`` rebuilds it
+    at ``theta``). When ``dofs`` covers every DOF, no reduction is done whatever
+    ``spec`` says.
+
+    Raises
+    ------
+    DataError
+        On an unknown name, malformed options, or a reduction built for other
+        test DOFs or another model.
     """
-    builders = {"guyan": guyan}
-    if isinstance(spec, str) and spec not in builders:
-        raise DataError(f"unknown reduction {spec!r}; choose one of {sorted(builders)} or None")
-    if not (spec is None or isinstance(spec, (str, Reduction)) or callable(spec)):
-        raise DataError(f"reduction must be None, a name, a Reduction or a callable, got {spec!r}")
+    name, options = _split_spec(spec)
     if dofs.size == model.n_dof:
         return identity(model, dofs)
     if spec is None:
         raise DataError(
             f"the modes are measured at {dofs.size} of {model.n_dof} DOFs; "
-            "pass reduction='guyan' to reduce the model to the test DOFs"
+            "pass reduction='guyan' (or 'irs', 'serep') to reduce the model to the test DOFs"
         )
     if isinstance(spec, Reduction):
         reduction = spec
-    elif isinstance(spec, str):
-        reduction = builders[spec](model, dofs)
+    elif name is not None:
+        try:
+            reduction = _builders()[name](model, dofs, **options)
+        except TypeError as exc:
+            raise DataError(f"reduction {name!r} does not take options {sorted(options)}: {exc}") from None
     else:
         reduction = spec(model, dofs)
         if not isinstance(reduction, Reduction):
@@ -205,6 +222,37 @@ def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.n
     if reduction.n_dof != model.n_dof or not np.array_equal(reduction.dofs, dofs):
         raise DataError("the reduction was built for other test DOFs or another model than the data")
     return reduction
+
+
+def _split_spec(spec: ReductionSpec) -> tuple[str | None, dict[str, Any]]:
+    """Check the form of a ``reduction=`` argument; return its name and options (None for the other forms)."""
+    if isinstance(spec, tuple):
+        if len(spec) != 2 or not isinstance(spec[0], str) or not isinstance(spec[1], Mapping):
+            raise DataError(
+                f"a reduction with options is a pair (name, mapping), e.g. ('serep', {{'n_modes': 3}}); got {spec!r}"
+            )
+        name, options = spec[0], dict(spec[1])
+        if "theta" in options:
+            raise DataError(
+                "reduction options may not set theta; the reduction is built from the model's nominal values"
+            )
+    elif isinstance(spec, str):
+        name, options = spec, {}
+    elif spec is None or isinstance(spec, Reduction) or callable(spec):
+        return None, {}
+    else:
+        raise DataError(f"reduction must be None, a name, (name, options), a Reduction or a callable, got {spec!r}")
+    if name not in REDUCTIONS:
+        raise DataError(f"unknown reduction {name!r}; choose one of {list(REDUCTIONS)} or None")
+    return name, options
+
+
+def _builders() -> dict[str, Callable[..., Reduction]]:
+    # IRS and SEREP build on this module's Reduction (and IRS on guyan), so they are imported here.
+    from .irs import irs
+    from .serep import serep
+
+    return {"guyan": guyan, "irs": irs, "serep": serep}
 
 
 def _solve_dependent(k_dd: sp.csc_array, rhs: np.ndarray, dependent: np.ndarray) -> np.ndarray:

@@ -8,21 +8,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._checks import readonly
-from .errors import DataError, IdentifiabilityError
+from .errors import DataError
+from .identifiability import Identifiability, diagnose
 from .modal import ModalData
 from .model import ParameterizedModel, require_model
 from .reduction import Reduction, ReductionSpec, resolve_reduction
 
 __all__ = ["LinearSystem", "build_system", "check_identifiable"]
-
-#: A column-scaled singular value below this fraction of the largest one
-#: counts as zero when the rank of ``L`` is judged.
-RANK_RTOL = 1e-10
-
-#: A group whose effect ``|theta0_j| ||L_j||`` on the equations is below this
-#: fraction of the nominal stiffness forces ``||L diag(theta0)||`` is lost in
-#: round-off (and in any measurement error): it is not identifiable.
-INFLUENCE_RTOL = 1e-10
 
 
 @dataclass(frozen=True, eq=False)
@@ -168,11 +160,24 @@ def build_system(
     return system
 
 
-def check_identifiable(system: LinearSystem) -> None:
-    """Raise unless ``L`` has full column rank.
+def check_identifiable(system: LinearSystem, *, allow_rank_deficient: bool = False) -> Identifiability:
+    """Diagnose ``L`` and raise unless it has full column rank.
 
-    Checks the counting condition ``q >= p`` (Eq. 21) and then the rank of the
-    column-scaled ``L``.
+    Checks the counting condition ``q >= p`` (Eq. 21), the groups that do not
+    act on the data, and then the rank of the column-scaled ``L``. This is the
+    one place where a solve decides whether a rank-deficient system is an error.
+
+    Parameters
+    ----------
+    system : LinearSystem
+    allow_rank_deficient : bool, default False
+        True for solves that pick one solution of a rank-deficient system
+        (regularized ones): the diagnosis is returned without raising.
+
+    Returns
+    -------
+    Identifiability
+        See :func:`cvxupdate.identifiability`.
 
     Raises
     ------
@@ -180,36 +185,7 @@ def check_identifiable(system: LinearSystem) -> None:
         With the number of missing equations and the modes or test DOFs that
         would supply them, or with the groups that the data cannot tell apart.
     """
-    q, p = system.matrix.shape
-    r = system.reduction.n_test_dofs
-    m = system.n_modes
-    if q < p:
-        need_modes = math.ceil(p / r)
-        need_dofs = math.ceil(p / m)
-        raise IdentifiabilityError(
-            f"q = r*m = {r}*{m} = {q} equations for p = {p} parameters: Eq. (21) needs q >= p; "
-            f"measure at least {need_modes - m} more mode(s) (m >= {need_modes}) "
-            f"or use at least {need_dofs} test DOFs"
-        )
-    scaled, norms = unit_columns(system.matrix)
-    names = system.names
-    silent = np.flatnonzero(system.influence() <= INFLUENCE_RTOL)
-    if silent.size:
-        raise IdentifiabilityError(
-            f"groups {[names[j] for j in silent]} do not act on the measured modes at the test DOFs "
-            f"(their columns of L are zero or below round-off, relative influence <= {INFLUENCE_RTOL:g}); "
-            "measure DOFs that these groups strain, or fix the groups"
-        )
-    _, values, vt = np.linalg.svd(scaled, full_matrices=False)
-    null = values <= RANK_RTOL * values[0]
-    if np.any(null):
-        rank = int(np.sum(~null))
-        combos = [_describe_direction(direction / norms, names) for direction in vt[null]]
-        raise IdentifiabilityError(
-            f"L has rank {rank} < {p} parameters: the data cannot separate "
-            + "; ".join(combos)
-            + ". Add modes or test DOFs that tell these groups apart, or merge or fix them"
-        )
+    return diagnose(system).require(allow_rank_deficient=allow_rank_deficient)
 
 
 def unit_columns(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -217,10 +193,3 @@ def unit_columns(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     norms = np.linalg.norm(matrix, axis=0)
     safe = np.where(norms > 0, norms, 1.0)
     return matrix / safe, norms
-
-
-def _describe_direction(direction: np.ndarray, names: tuple[str, ...]) -> str:
-    direction = direction / np.abs(direction).max()
-    terms = [f"{value:+.3g}*{names[j]}" for j, value in enumerate(direction) if abs(value) > 1e-3]
-    involved = [names[j] for j, value in enumerate(direction) if abs(value) > 1e-3]
-    return f"groups {involved} (the change {' '.join(terms)} leaves L s unchanged)"

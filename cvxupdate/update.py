@@ -6,14 +6,20 @@ from collections.abc import Mapping
 from typing import Any
 
 from .bounds import Bounds, resolve_bounds
+from .errors import SolverError
+from .iterated import check_iteration, iterate_reduction
 from .modal import ModalData
 from .model import ParameterizedModel
-from .reduction import ReductionSpec
+from .reduction import Reduction, ReductionSpec
 from .result import UpdateResult
-from .solvers import check_method, solve
+from .solvers import METHODS, solve
 from .system import build_system
 
-__all__ = ["update"]
+__all__ = ["UPDATE_METHODS", "update"]
+
+#: The methods :func:`update` accepts: the stacked-system solves of
+#: :func:`cvxupdate.solve`, and the modal dynamic residual.
+UPDATE_METHODS = (*METHODS, "dynamic-residual")
 
 
 def update(
@@ -24,6 +30,9 @@ def update(
     method: str = "normal",
     bounds: Bounds = None,
     solver_options: Mapping[str, Any] | None = None,
+    iterate: bool = False,
+    tol: float = 1e-10,
+    max_iter: int = 50,
 ) -> UpdateResult:
     """Correct the group values of ``model`` so that it reproduces the measured modes.
 
@@ -38,15 +47,29 @@ def update(
         The analytical model; its nominal values are ``theta0``.
     data : ModalData
         Measured shapes at the test DOFs and eigenvalues.
-    reduction : None, "guyan", Reduction or callable, default "guyan"
-        The test-analysis model. Ignored when the modes cover every DOF.
-    method : {"normal", "lstsq", "cvxpy"}, default "normal"
-        See :func:`cvxupdate.solve`.
+    reduction : None, "guyan", "irs", "serep", (name, options), Reduction or callable, default "guyan"
+        The test-analysis model (:func:`cvxupdate.guyan`, :func:`cvxupdate.irs`,
+        :func:`cvxupdate.serep`; options as ``("serep", {"n_modes": 3})``).
+        Ignored when the modes cover every DOF, and by the dynamic residual.
+    method : {"normal", "lstsq", "cvxpy", "dynamic-residual"}, default "normal"
+        The first three solve the stacked system (see :func:`cvxupdate.solve`);
+        ``"dynamic-residual"`` keeps the unmeasured mode components as
+        unknowns instead of reducing the model
+        (:func:`cvxupdate.methods.dynamic_residual`).
     bounds : None or (lower, upper)
-        Bounds on ``theta`` (``method="cvxpy"``); e.g. ``(0, None)`` keeps every
-        group value non-negative.
+        Bounds on ``theta`` (``method="cvxpy"`` or ``"dynamic-residual"``);
+        e.g. ``(0, None)`` keeps every group value non-negative.
     solver_options : mapping, optional
         Passed to ``cvxpy.Problem.solve`` (``method="cvxpy"``).
+    iterate : bool, default False
+        Iterated TAM: rebuild the reduction from the corrected stiffness and
+        fit again until theta settles (:func:`cvxupdate.iterated.iterate_reduction`);
+        the result's ``history`` and ``converged`` record the iteration.
+    tol : float, default 1e-10
+        For ``iterate=True`` and the dynamic residual: stop when the relative
+        change of theta falls to ``tol`` or below.
+    max_iter : int, default 50
+        For ``iterate=True`` and the dynamic residual: at most this many fits or steps.
 
     Returns
     -------
@@ -55,7 +78,8 @@ def update(
     Raises
     ------
     DataError, ReductionError, IdentifiabilityError, BoundsError, SolverError
-        Before any solve, on bad input; see each stage.
+        Before any solve, on bad input; see each stage. IdentifiabilityError
+        when the data cannot determine every group (see :func:`cvxupdate.identifiability`).
 
     Examples
     --------
@@ -68,10 +92,48 @@ def update(
     >>> res = cu.update(problem.model, data, method="cvxpy", bounds=(0, None))
     >>> float(res.theta[5]), int(res.active_bounds[5])
     (0.0, -1)
+
+    Problem 2 (five of eight DOFs measured): the iterated SEREP TAM and the
+    dynamic residual leave no reduction error.
+
+    >>> tam = cu.problems.kabe_tam()
+    >>> res = cu.update(tam.model, tam.exact_modes(2), reduction="serep", iterate=True)
+    >>> res.theta.round(8).tolist(), res.converged
+    ([50.0, 40.0, 60.0, 20.0, 30.0, 10.0], True)
     """
+    check_iteration(tol, max_iter)
+    if not isinstance(iterate, bool):
+        raise SolverError(f"iterate must be True or False, got {iterate!r}")
+    if not (isinstance(method, str) and method in UPDATE_METHODS):
+        raise SolverError(f"unknown method {method!r}; choose one of {list(UPDATE_METHODS)}")
+    if method == "dynamic-residual":
+        return _dynamic_residual(model, data, iterate, bounds, solver_options, tol, max_iter)
     if isinstance(model, ParameterizedModel):
-        # Reject a bad method or bad bounds before the reduction does any work.
-        check_method(method)
+        # Reject bad bounds before the reduction does any work.
         resolve_bounds(bounds, model.nominal, model.names)
-    system = build_system(model, data, reduction, check=False)
-    return solve(system, method, bounds=bounds, solver_options=solver_options)
+
+    def fit(reduction_: ReductionSpec | Reduction) -> UpdateResult:
+        system = build_system(model, data, reduction_, check=False)
+        return solve(system, method, bounds=bounds, solver_options=solver_options)
+
+    if iterate:
+        return iterate_reduction(fit, model, data, reduction, tol=tol, max_iter=max_iter)
+    return fit(reduction)
+
+
+def _dynamic_residual(
+    model: ParameterizedModel,
+    data: ModalData,
+    iterate: bool,
+    bounds: Bounds,
+    solver_options: Mapping[str, Any] | None,
+    tol: float,
+    max_iter: int,
+) -> UpdateResult:
+    from .methods.dynamic_residual import dynamic_residual  # peer methods may build on update()
+
+    if iterate:
+        raise SolverError("iterate=True rebuilds a reduction; method='dynamic-residual' uses none (it iterates itself)")
+    if solver_options:
+        raise SolverError("solver_options are for method='cvxpy', not 'dynamic-residual'")
+    return dynamic_residual(model, data, bounds=bounds, tol=tol, max_iter=max_iter)

@@ -1,0 +1,59 @@
+"""One sparse factorization, reused for many right-hand sides.
+
+IRS, the dynamic expansion and the modal dynamic residual factorize sparse
+matrices through :func:`factorize` alone, so that the backend (SuperLU today)
+is chosen in one place.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+__all__ = ["PIVOT_RTOL", "factorize"]
+
+#: A pivot below this fraction of the largest entry counts as singular.
+PIVOT_RTOL = 1e-12
+
+
+def factorize(matrix: Any) -> Callable[[np.ndarray], np.ndarray]:
+    """LU-factorize a square sparse matrix once and return its solve.
+
+    Parameters
+    ----------
+    matrix : (k, k) sparse matrix or array_like
+
+    Returns
+    -------
+    callable
+        ``solve(rhs)`` for (k,) or (k, c) right-hand sides.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If the matrix is singular to working precision (a pivot below
+        ``PIVOT_RTOL`` times its largest entry, or a non-finite solution);
+        callers turn it into the package error that names their input.
+    """
+    csc = sp.csc_array(matrix, dtype=np.float64)
+    scale = float(abs(csc).max()) if csc.nnz else 0.0
+    if scale == 0.0:
+        raise np.linalg.LinAlgError("the matrix is zero")
+    try:
+        lu = spla.splu(csc)
+    except RuntimeError as exc:
+        raise np.linalg.LinAlgError(str(exc)) from None
+    if np.abs(lu.U.diagonal()).min() <= PIVOT_RTOL * scale:
+        raise np.linalg.LinAlgError("a pivot is below round-off")
+
+    def solve(rhs: np.ndarray) -> np.ndarray:
+        solution = lu.solve(np.asarray(rhs, dtype=np.float64))
+        if not np.all(np.isfinite(solution)):
+            raise np.linalg.LinAlgError("the solution is not finite")
+        return solution
+
+    return solve

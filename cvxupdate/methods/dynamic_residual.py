@@ -1,0 +1,282 @@
+"""The modal dynamic residual: update from incomplete modes without a reduction.
+
+The unmeasured components of every mode are unknowns beside ``theta``. With
+the test DOFs ``a`` and the others ``d``, mode ``i`` has the measured part
+``phi_a,i`` (fixed) and the unknown part ``u_i``; the method solves
+
+    min over theta, u_1..u_m of  sum_i || (K(theta) - lambda_i M) psi_i ||^2,
+    psi_i = [phi_a,i; u_i],
+
+the residual of Eq. (2), which is linear in ``u_i`` for fixed ``theta`` and
+linear in ``theta`` for fixed ``u_i`` (bilinear). Variable projection
+eliminates the ``u_i``: for given ``theta`` each is a sparse linear least
+squares problem, solved through the augmented system
+``[[I, D_i], [D_i^T, 0]]`` with ``D_i = (K - lambda_i M)[:, d]``; the reduced
+problem in ``theta`` alone is solved by Gauss-Newton with Kaufman's Jacobian
+``P_i^perp K_j psi_i`` and a backtracking line search, with bounds on
+``theta`` enforced in every step.
+
+No test-analysis model is built, so no reduction error enters: with exact
+modes the exact parameters make the residual zero. Each evaluation costs one
+sparse factorization per mode.
+
+References: G. H. Golub and V. Pereyra, "The differentiation of pseudo-inverses
+and nonlinear least squares problems whose variables separate", SIAM J. Numer.
+Anal. 10 (1973) 413-432; L. Kaufman, "A variable projection method for solving
+separable nonlinear least squares problems", BIT 15 (1975) 49-57; the modal
+dynamic residual of Y. Zhu, Y. Wang et al. for structural model updating.
+"""
+
+from __future__ import annotations
+
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import scipy.optimize
+import scipy.sparse as sp
+
+from .._checks import readonly, readonly_sparse
+from .._factor import factorize
+from ..bounds import Bounds, active_bounds, resolve_bounds
+from ..errors import DataError, IdentifiabilityError
+from ..identifiability import Identifiability, diagnose_matrix
+from ..iterated import IterationRecord, check_iteration, relative_change
+from ..modal import ModalData
+from ..model import ParameterizedModel, require_model
+from ..result import UpdateResult
+
+__all__ = ["dynamic_residual", "dynamic_residual_jacobian"]
+
+#: Step halvings of the line search before the iteration is declared stalled.
+MAX_HALVINGS = 30
+
+#: A group value within this relative distance of a bound is put on it and reported active.
+ACTIVE_RTOL = 1e-10
+
+
+class _Residual:
+    """The projected dynamic residual of one model and one data set, evaluated at any ``theta``."""
+
+    def __init__(self, model: ParameterizedModel, data: ModalData) -> None:
+        require_model(model)
+        if not isinstance(data, ModalData):
+            raise DataError(f"data must be a ModalData, got {type(data).__name__}")
+        self.model = model
+        self.data = data
+        n = model.n_dof
+        self.active = data.model_dofs(n)
+        self.dependent = np.setdiff1d(np.arange(n), self.active)
+
+    def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the residual ``e`` (n m,), Kaufman's Jacobian ``J`` (n m, p) and the shapes ``psi`` (n, m)."""
+        model, data = self.model, self.data
+        n, d = model.n_dof, self.dependent
+        stiffness = model.stiffness(theta)
+        residuals, jacobians = [], []
+        shapes = np.zeros((n, data.n_modes))
+        shapes[self.active] = data.shapes
+        for i, eigenvalue in enumerate(data.eigenvalues):
+            dynamic = sp.csc_array(stiffness - eigenvalue * model.mass)
+            measured = dynamic[:, self.active] @ data.shapes[:, i]
+            if d.size == 0:
+                effects = np.column_stack([group @ shapes[:, i] for group in model.groups])
+                residuals.append(measured)
+                jacobians.append(effects)
+                continue
+            block = dynamic[:, d]
+            scale = float(abs(block).max()) or 1.0
+            augmented = sp.block_array([[sp.eye_array(n), block / scale], [(block / scale).T, None]], format="csc")
+            try:
+                solve = factorize(augmented)
+            except np.linalg.LinAlgError:
+                raise IdentifiabilityError(
+                    f"mode {i}: the unmeasured components are not determined at this eigenvalue "
+                    f"({eigenvalue:.6g}): (K - lambda M) restricted to the unmeasured DOFs is rank-deficient; "
+                    "measure more DOFs"
+                ) from None
+            solution = solve(np.concatenate([measured, np.zeros(d.size)]))
+            residuals.append(solution[:n])
+            shapes[d, i] = -solution[n:] / scale
+            effects = np.column_stack([group @ shapes[:, i] for group in model.groups])
+            jacobians.append(solve(np.vstack([effects, np.zeros((d.size, model.n_groups))]))[:n])
+        return np.concatenate(residuals), np.vstack(jacobians), shapes
+
+    def diagnose(self, jacobian: np.ndarray) -> Identifiability:
+        return diagnose_matrix(
+            jacobian,
+            self.model.nominal,
+            self.model.names,
+            n_test_dofs=self.active.size,
+            n_modes=self.data.n_modes,
+            subject="J",
+        )
+
+
+def dynamic_residual_jacobian(model: ParameterizedModel, data: ModalData, theta: Any = None) -> Identifiability:
+    """Diagnose the Jacobian of the modal dynamic residual at ``theta`` (nominal when None).
+
+    The local counterpart of the stacked system's diagnosis: its rank tells
+    whether the data determine every group once the unmeasured mode
+    components are unknowns too. See :func:`cvxupdate.identifiability`.
+    """
+    residual = _Residual(model, data)
+    _, jacobian, _ = residual.evaluate(model.parameters(theta))
+    return residual.diagnose(jacobian)
+
+
+def dynamic_residual(
+    model: ParameterizedModel,
+    data: ModalData,
+    *,
+    bounds: Bounds = None,
+    tol: float = 1e-10,
+    max_iter: int = 50,
+) -> UpdateResult:
+    """Update ``theta`` by the modal dynamic residual, keeping the unmeasured mode components as unknowns.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+        The analytical model; the iteration starts from its nominal values
+        (moved into the bounds).
+    data : ModalData
+        Measured shapes at the test DOFs and their eigenvalues; any subset of
+        DOFs, no reduction needed. The measured part is kept as given, so the
+        shapes' scale (mass-normalized or not) only weights the modes.
+    bounds : None or (lower, upper)
+        Bounds on ``theta``, enforced in every Gauss-Newton step; e.g.
+        ``(0, None)`` keeps every group value non-negative.
+    tol : float, default 1e-10
+        Stop when the relative change of theta falls to ``tol`` or below.
+    max_iter : int, default 50
+        At most this many Gauss-Newton steps.
+
+    Returns
+    -------
+    UpdateResult
+        ``method="dynamic-residual"``, ``system=None``; ``residual_norm`` is
+        the dynamic residual ``sqrt(sum_i ||(K - lambda_i M) psi_i||^2)``;
+        ``history`` has one :class:`~cvxupdate.iterated.IterationRecord` per
+        step; ``details["expanded"]`` is the :class:`~cvxupdate.ModalData` of
+        the shapes ``psi_i`` at every DOF (the measured part and the fitted
+        unmeasured part), ``details["identifiability"]`` the diagnosis of the
+        Jacobian at the solution and ``details["iterations"]`` the step count.
+        A run that stops at ``max_iter`` has ``status="max_iter"``, one whose
+        line search cannot reduce the residual ``status="stalled"``; both have
+        ``converged=False`` and a warning.
+
+    Raises
+    ------
+    DataError, ModelError, BoundsError, SolverError
+        On bad input, before any work.
+    IdentifiabilityError
+        If the Jacobian at the start is rank-deficient (too few modes, or
+        groups the data cannot separate), or the unmeasured components of a
+        mode are not determined by the measured ones.
+
+    Examples
+    --------
+    Paper Problem 2, exact modes 1 and 2 at DOFs 2, 5, 6, 7, 8: no reduction
+    error is left.
+
+    >>> import cvxupdate as cu
+    >>> tam = cu.problems.kabe_tam()
+    >>> res = cu.methods.dynamic_residual(tam.model, tam.exact_modes(2))
+    >>> res.theta.round(8).tolist(), res.converged
+    ([50.0, 40.0, 60.0, 20.0, 30.0, 10.0], True)
+    """
+    residual = _Residual(model, data)
+    tol, max_iter = check_iteration(tol, max_iter)
+    lower, upper = resolve_bounds(bounds, model.nominal, model.names)
+    theta = np.clip(model.nominal, lower, upper)
+    errors, jacobian, shapes = residual.evaluate(theta)
+    residual.diagnose(jacobian).require()
+    history: list[IterationRecord] = []
+    status = "max_iter"
+    for iteration in range(1, max_iter + 1):
+        step = _gauss_newton_step(jacobian, errors, theta, lower, upper)
+        settled = relative_change(np.clip(theta + step, lower, upper), theta) <= tol
+        cost = float(errors @ errors)
+        for _ in range(MAX_HALVINGS):
+            trial = np.clip(theta + step, lower, upper)
+            trial_errors, trial_jacobian, trial_shapes = residual.evaluate(trial)
+            # A step below tol is taken as it is: its change of the cost is round-off.
+            if settled or float(trial_errors @ trial_errors) <= cost:
+                break
+            step = step / 2.0
+        else:
+            status = "stalled"
+            break
+        change = relative_change(trial, theta)
+        theta, errors, jacobian, shapes = trial, trial_errors, trial_jacobian, trial_shapes
+        history.append(IterationRecord(iteration, readonly(theta.copy()), change, float(np.linalg.norm(errors))))
+        if change <= tol:
+            status = "optimal"
+            break
+    return _result(residual, theta, errors, jacobian, shapes, history, status, lower, upper, tol)
+
+
+def _gauss_newton_step(
+    jacobian: np.ndarray, errors: np.ndarray, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray:
+    """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated."""
+    norms = np.linalg.norm(jacobian, axis=0)
+    norms = np.where(norms > 0, norms, 1.0)
+    scaled = jacobian / norms
+    if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
+        return np.linalg.lstsq(scaled, -errors, rcond=None)[0] / norms
+    box = ((lower - theta) * norms, (upper - theta) * norms)
+    return scipy.optimize.lsq_linear(scaled, -errors, bounds=box, method="bvls").x / norms
+
+
+def _result(
+    residual: _Residual,
+    theta: np.ndarray,
+    errors: np.ndarray,
+    jacobian: np.ndarray,
+    shapes: np.ndarray,
+    history: list[IterationRecord],
+    status: str,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+) -> UpdateResult:
+    model = residual.model
+    scale = ACTIVE_RTOL * np.maximum(np.abs(theta), 1.0)
+    active = active_bounds(theta, lower, upper, scale)
+    theta = theta.copy()
+    theta[active == -1] = lower[active == -1]
+    theta[active == 1] = upper[active == 1]
+    theta = readonly(theta)
+    updated = model.with_nominal(theta)
+    converged = status == "optimal"
+    steps = len(history)
+    last = history[-1].relative_change if history else float("nan")
+    message = f"variable-projection Gauss-Newton, {steps} step(s), last relative change {last:.3g}"
+    warnings: tuple[str, ...] = ()
+    if status == "max_iter":
+        warnings = (f"the dynamic residual did not settle within max_iter = {steps} steps (tol = {tol:g})",)
+    elif status == "stalled":
+        warnings = ("the line search could not reduce the dynamic residual; theta is the last accepted step",)
+    details = {
+        "expanded": ModalData(shapes, residual.data.eigenvalues),
+        "identifiability": residual.diagnose(jacobian),
+        "iterations": steps,
+    }
+    return UpdateResult(
+        theta=theta,
+        s=readonly(theta - model.nominal),
+        model=updated,
+        stiffness=readonly_sparse(updated.stiffness()),
+        residual_norm=float(np.linalg.norm(errors)),
+        status=status,
+        message=message,
+        method="dynamic-residual",
+        active_bounds=active,
+        system=None,
+        history=tuple(history),
+        converged=converged,
+        warnings=warnings,
+        details=MappingProxyType(details),
+    )
