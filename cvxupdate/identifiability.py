@@ -190,7 +190,8 @@ def diagnose_matrix(
     influence = effects / total if total > 0 else effects
     silent = influence <= INFLUENCE_RTOL
     scaled = np.where(silent, 0.0, matrix / np.where(norms > 0, norms, 1.0))
-    _, values, vt = np.linalg.svd(scaled, full_matrices=True)
+    # vt must span R^p: the full factorization when q < p, else the thin one (never a q x q U).
+    _, values, vt = np.linalg.svd(scaled, full_matrices=q < p)
     largest = values[0] if values.size and values[0] > 0 else 1.0
     rank = int(np.sum(values > RANK_RTOL * largest))
     null = vt[rank:].T  # (p, p - rank), orthonormal, column-scaled coordinates

@@ -92,7 +92,8 @@ class Reduction:
 
     def apply(self, matrix: Any) -> np.ndarray:
         """Return the dense reduced matrix ``T^T A T`` (Eq. 12-13), symmetrized against round-off."""
-        reduced = self.project(np.asarray(matrix @ self.transform))
+        reduced = self.transform.T @ (matrix @ self.transform)
+        reduced = reduced.toarray() if sp.issparse(reduced) else np.asarray(reduced)
         return (reduced + reduced.T) / 2.0
 
     def reduced_model(self, model: ParameterizedModel) -> ParameterizedModel:

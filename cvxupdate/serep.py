@@ -82,9 +82,10 @@ def serep(model: ParameterizedModel, dofs: Any, theta: Any = None, *, n_modes: i
         raise ReductionError(f"SEREP needs the model's {k} lowest modes: {exc}") from None
     left, values, right = np.linalg.svd(shapes[active], full_matrices=False)
     if values[-1] <= SEREP_RCOND * values[0]:
+        condition = values[0] / values[-1] if values[-1] > 0 else np.inf
         raise ReductionError(
             f"the {r} test DOFs cannot tell the {k} retained modes apart (Phi_a has condition number "
-            f"{values[0] / values[-1]:.3g}); retain fewer modes (n_modes) or measure DOFs where these modes differ"
+            f"{condition:.3g}); retain fewer modes (n_modes) or measure DOFs where these modes differ"
         )
     transform = shapes @ ((right.T / values) @ left.T)
     if k == r:

@@ -1,0 +1,132 @@
+"""The modal dynamic residual: unmeasured mode components as unknowns, variable-projection Gauss-Newton."""
+
+import itertools
+
+import numpy as np
+import pytest
+import scipy.optimize
+import scipy.sparse as sp
+from test_identifiability import EXACT_SHEAR, shear_building, shear_data
+
+import cvxupdate as cu
+from cvxupdate.methods.dynamic_residual import _Residual
+
+
+def test_problem_2_recovers_the_exact_springs(tam):
+    """The issue's target: test DOFs 2, 5, 6, 7, 8, exact modes 1 and 2, exact springs to 1e-8 relative."""
+    data = tam.exact_modes(2)
+    res = cu.update(tam.model, data, method="dynamic-residual")
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-8)
+    assert res.method == "dynamic-residual" and res.status == "optimal" and res.converged
+    assert res.system is None and res.relative_residual is None
+    assert res.residual_norm < 1e-8
+    np.testing.assert_allclose(res.s, res.theta - tam.model.nominal)
+    np.testing.assert_allclose(res.stiffness.toarray(), tam.exact_model.stiffness().toarray(), rtol=1e-8, atol=1e-8)
+    # the history: one record per step, the residual falls, the last change is below tol
+    norms = [record.residual_norm for record in res.history]
+    assert len(res.history) == res.details["iterations"] <= 10
+    assert all(b <= a for a, b in itertools.pairwise(norms))
+    assert res.history[-1].relative_change <= 1e-10
+    # the fitted unmeasured components are the exact modes'
+    np.testing.assert_allclose(
+        res.details["expanded"].shapes, cu.normal_modes(tam.exact_model, n_modes=2).shapes, atol=1e-8
+    )
+    assert res.details["identifiability"].identifiable
+    # the same through cvxupdate.methods
+    np.testing.assert_array_equal(cu.methods.dynamic_residual(tam.model, data).theta, res.theta)
+
+
+def test_shear_building_identified_where_guyan_is_not():
+    """Springs in series between measured floors: Guyan's L is rank 3; the dynamic residual finds all six."""
+    model, data = shear_building(), shear_data(2)
+    with pytest.raises(cu.IdentifiabilityError, match=r"\['k3', 'k4'\]"):
+        cu.update(model, data, reduction="guyan")
+    res = cu.update(model, data, method="dynamic-residual")
+    np.testing.assert_allclose(res.theta, EXACT_SHEAR, rtol=1e-8)
+
+
+def test_all_dofs_measured_is_the_submatrix_method(kabe):
+    """With nothing unmeasured the residual is linear in theta: one Gauss-Newton step is the stacked least squares."""
+    data = kabe.simulated
+    res = cu.update(kabe.model, data, method="dynamic-residual")
+    direct = cu.update(kabe.model, data, method="lstsq")
+    np.testing.assert_allclose(res.theta, direct.theta, rtol=1e-9)
+    np.testing.assert_allclose(res.residual_norm, direct.residual_norm, rtol=1e-9)
+    assert len(res.history) <= 2
+
+
+def test_noisy_data_reach_the_joint_least_squares_minimum(tam):
+    """Variable projection minimizes the same function as the joint problem over theta and the unmeasured parts."""
+    data = tam.exact_modes(3)
+    rng = np.random.default_rng(1)
+    noisy = cu.ModalData(data.shapes * (1 + 0.02 * rng.standard_normal(data.shapes.shape)), data.eigenvalues, data.dofs)
+    res = cu.update(tam.model, noisy, method="dynamic-residual")
+    assert res.converged and res.residual_norm > 1e-3
+    a, n, p = noisy.dofs, 8, 6
+    d = np.setdiff1d(np.arange(n), a)
+
+    def joint(x):
+        theta, unknown = x[:p], x[p:].reshape(d.size, noisy.n_modes, order="F")
+        stiffness = tam.model.stiffness(theta).toarray()
+        out = []
+        for i, lam in enumerate(noisy.eigenvalues):
+            psi = np.zeros(n)
+            psi[a], psi[d] = noisy.shapes[:, i], unknown[:, i]
+            out.append((stiffness - lam * tam.model.mass.toarray()) @ psi)
+        return np.concatenate(out)
+
+    start = np.concatenate([res.theta * 1.05, res.details["expanded"].shapes[d].ravel(order="F") * 0.95])
+    reference = scipy.optimize.least_squares(joint, start, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    np.testing.assert_allclose(res.theta, reference.x[:p], rtol=1e-7)
+    np.testing.assert_allclose(res.residual_norm, np.linalg.norm(reference.fun), rtol=1e-9)
+
+
+def test_bounds_are_enforced_with_first_order_optimality(tam):
+    data = tam.exact_modes(2)
+    upper = [45.0, 100.0, 100.0, 100.0, 100.0, 100.0]  # exact k1 = 50 is outside
+    res = cu.update(tam.model, data, method="dynamic-residual", bounds=(0, upper))
+    assert res.converged and res.theta[0] == 45.0 and res.active_bounds.tolist() == [1, 0, 0, 0, 0, 0]
+    residual = _Residual(tam.model, data)
+    errors, jacobian, _ = residual.evaluate(res.theta)
+    gradient = jacobian.T @ errors
+    scale = np.linalg.norm(jacobian, axis=0) * np.linalg.norm(errors)
+    assert np.all(np.abs(gradient[1:]) <= 1e-7 * scale[1:])  # free groups: stationary
+    assert gradient[0] < 0  # the residual would fall if k1 could rise above its bound
+    loose = cu.update(tam.model, data, method="dynamic-residual", bounds=(0, 1e3))
+    np.testing.assert_allclose(loose.theta, tam.exact_theta, rtol=1e-8)
+    assert not loose.active_bounds.any()
+
+
+def test_sparse_model_with_many_unmeasured_dofs():
+    """A 4,000-DOF chain with 8 groups measured at 16 DOFs: sparse factorizations only, exact parameters back."""
+    n, groups = 4000, 8
+    names = [f"s{j}" for j in range(groups)]
+    springs = [cu.Spring(names[0], 0)] + [cu.Spring(names[i * groups // n], i - 1, i) for i in range(1, n)]
+    model = cu.assemble(springs, masses=np.linspace(1.0, 2.0, n), nominal=dict.fromkeys(names, 1e4))
+    assert sp.issparse(model.stiffness())
+    exact = np.linspace(0.8, 1.2, groups) * 1e4
+    dofs = np.linspace(0, n - 1, 16).astype(int)
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=2).at_dofs(dofs)
+    res = cu.update(model, data, method="dynamic-residual")
+    np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
+
+
+def test_stopping_and_bad_options(tam):
+    data = tam.exact_modes(2)
+    short = cu.update(tam.model, data, method="dynamic-residual", max_iter=1)
+    assert short.status == "max_iter" and short.converged is False and len(short.history) == 1
+    assert "did not settle" in short.warnings[0]
+    with pytest.raises(cu.SolverError, match="iterate=True rebuilds a reduction"):
+        cu.update(tam.model, data, method="dynamic-residual", iterate=True)
+    with pytest.raises(cu.SolverError, match="solver_options are for method='cvxpy'"):
+        cu.update(tam.model, data, method="dynamic-residual", solver_options={"max_iter": 5})
+    with pytest.raises(cu.SolverError, match="tol must be a positive number"):
+        cu.update(tam.model, data, method="dynamic-residual", tol=0.0)
+    with pytest.raises(cu.SolverError, match="max_iter must be a positive integer"):
+        cu.update(tam.model, data, method="dynamic-residual", max_iter=2.5)
+    with pytest.raises(cu.BoundsError):
+        cu.update(tam.model, data, method="dynamic-residual", bounds=(10, 5))
+    with pytest.raises(cu.DataError, match="ModalData"):
+        cu.methods.dynamic_residual(tam.model, data.shapes)
+    with pytest.raises(cu.SolverError, match="dynamic-residual"):
+        cu.update(tam.model, data, method="dynamic")

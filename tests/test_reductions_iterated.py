@@ -1,0 +1,84 @@
+"""Iterated test-analysis models: update(..., iterate=True) rebuilds the reduction from the corrected stiffness."""
+
+import numpy as np
+import pytest
+
+import cvxupdate as cu
+from cvxupdate.iterated import IterationRecord
+
+
+def test_iterated_serep_recovers_the_exact_springs_problem_2(tam):
+    """The issue's target: test DOFs 2, 5, 6, 7, 8, exact modes 1 and 2, exact springs to 1e-8 relative."""
+    res = cu.update(tam.model, tam.exact_modes(2), reduction="serep", iterate=True)
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-8)
+    assert res.converged and res.status == "optimal" and res.method == "normal"
+    assert res.details["reduction"] == "serep" and res.details["iterations"] == len(res.history) <= 20
+    assert all(isinstance(record, IterationRecord) for record in res.history)
+    assert [record.iteration for record in res.history] == list(range(1, len(res.history) + 1))
+    assert res.history[-1].relative_change <= 1e-10
+    # the first fit is the one-shot SEREP fit, through the analytical model's modes
+    one_shot = cu.update(tam.model, tam.exact_modes(2), reduction="serep")
+    np.testing.assert_array_equal(res.history[0].theta, one_shot.theta)
+    assert np.abs(one_shot.theta / tam.exact_theta - 1).max() > 0.05  # one shot is not enough
+    # s stays relative to the analytical values, and the last system is the SEREP of the corrected model
+    np.testing.assert_allclose(res.s, res.theta - tam.model.nominal)
+    assert res.system.reduction.kind == "serep"
+    assert res.residual_norm <= 1e-8 * np.linalg.norm(res.system.rhs)
+
+
+@pytest.mark.parametrize("name", ["guyan", "irs"])
+def test_iterated_guyan_and_irs_settle_at_a_fixed_point(tam, name):
+    """They converge, but to the parameters their own (static or first-order) TAM prefers: a fixed point, not exact."""
+    data = tam.exact_modes(2)
+    res = cu.update(tam.model, data, reduction=name, iterate=True)
+    assert res.converged
+    again = cu.update(tam.model, data, reduction=getattr(cu, name)(res.model, tam.test_dofs))
+    np.testing.assert_allclose(again.theta, res.theta, rtol=1e-9)
+    error = np.abs(res.theta / tam.exact_theta - 1).max()
+    assert error > 1e-6  # the reduction error is still there
+    if name == "irs":
+        assert error < 1e-3
+
+
+def test_one_shot_guyan_is_unchanged_by_default(tam):
+    data = tam.exact_modes(2)
+    default = cu.update(tam.model, data)
+    explicit = cu.update(tam.model, data, reduction="guyan", iterate=False)
+    np.testing.assert_array_equal(default.theta, explicit.theta)
+    assert default.history == () and default.converged is None
+
+
+def test_iterate_with_options_callables_bounds_and_cvxpy(tam):
+    data = tam.exact_modes(2)
+    with_options = cu.update(tam.model, data, reduction=("serep", {"n_modes": 4}), iterate=True)
+    with_callable = cu.update(tam.model, data, reduction=lambda m, d: cu.serep(m, d, n_modes=4), iterate=True)
+    np.testing.assert_array_equal(with_options.theta, with_callable.theta)
+    np.testing.assert_allclose(with_options.theta, tam.exact_theta, rtol=1e-8)
+    bounded = cu.update(tam.model, data, reduction="serep", iterate=True, method="cvxpy", bounds=(0, None))
+    np.testing.assert_allclose(bounded.theta, tam.exact_theta, rtol=1e-7)
+    assert bounded.converged and bounded.method == "cvxpy"
+
+
+def test_all_dofs_measured_needs_one_fit(kabe):
+    res = cu.update(kabe.model, kabe.simulated, reduction="serep", iterate=True)
+    assert res.converged and len(res.history) == 1 and res.details["reduction"] == "none"
+
+
+def test_max_iter_reached_is_reported_not_hidden(tam):
+    res = cu.update(tam.model, tam.exact_modes(2), reduction="serep", iterate=True, max_iter=2)
+    assert res.status == "max_iter" and res.converged is False and len(res.history) == 2
+    assert "did not settle" in res.warnings[-1] and "res.history" in res.warnings[-1]
+
+
+def test_bad_iteration_arguments(tam):
+    data = tam.exact_modes(2)
+    with pytest.raises(cu.DataError, match="not a ready Reduction"):
+        cu.update(tam.model, data, reduction=cu.serep(tam.model, tam.test_dofs), iterate=True)
+    with pytest.raises(cu.SolverError, match="iterate must be True or False"):
+        cu.update(tam.model, data, iterate="yes")
+    with pytest.raises(cu.SolverError, match="tol"):
+        cu.update(tam.model, data, iterate=True, tol=-1.0)
+    with pytest.raises(cu.SolverError, match="max_iter"):
+        cu.update(tam.model, data, iterate=True, max_iter=0)
+    with pytest.raises(cu.SolverError, match="unknown method 'qr'"):
+        cu.update(tam.model, data, iterate=True, method="qr")
