@@ -60,6 +60,9 @@ def _paper(args: argparse.Namespace) -> int:
         print(format_summary(tables) + "\n\n" + format_bounded(cases))
     else:
         print(format_report(tables, cases), end="")
+    from .paper.incomplete import format_incomplete, incomplete_comparison
+
+    print("\n" + format_incomplete(incomplete_comparison()))
     return 0 if all(table.ok for table in tables) else 1
 
 

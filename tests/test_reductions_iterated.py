@@ -82,3 +82,22 @@ def test_bad_iteration_arguments(tam):
         cu.update(tam.model, data, iterate=True, max_iter=0)
     with pytest.raises(cu.SolverError, match="unknown method 'qr'"):
         cu.update(tam.model, data, iterate=True, method="qr")
+
+
+def test_paper_report_sets_the_three_problem_2_paths_side_by_side(capsys):
+    from cvxupdate.cli import main
+    from cvxupdate.paper.incomplete import PATHS, format_incomplete, incomplete_comparison
+
+    paths = incomplete_comparison()
+    by_label = {path.label: path for path in paths}
+    assert [path.label for path in paths[: len(PATHS)]] == [label for label, _ in PATHS]
+    # one-shot Guyan keeps the reduction error the paper reports (Table 10: up to about 10 %)
+    assert 0.05 < by_label["Guyan, one shot (paper)"].error < 0.12
+    assert by_label["SEREP, iterated"].error < 1e-8 and by_label["dynamic residual"].error < 1e-8
+    assert (
+        by_label["IRS, iterated"].error < by_label["Guyan, iterated"].error < by_label["Guyan, one shot (paper)"].error
+    )
+    text = format_incomplete(paths)
+    assert "SEREP, iterated" in text and "dynamic residual" in text
+    assert main(["paper", "--summary"]) == 0
+    assert "Incomplete test DOFs: Problem 2" in capsys.readouterr().out
