@@ -34,14 +34,17 @@ class UpdateResult:
     stiffness : scipy.sparse.csr_array
         The updated (n, n) stiffness matrix ``K(theta)`` (Eq. 3 / 23).
     residual_norm : float
-        ``||L s - r||_2`` of the stacked system (Eq. 18).
+        ``||L s - r||_2`` of the stacked system (Eq. 18); for
+        ``method="dynamic-residual"``, the norm of the dynamic residual.
     status : str
         ``"optimal"``: the solver's status (cvxpy's for ``method="cvxpy"``); a
         solve that ends otherwise raises :class:`~cvxupdate.SolverError` instead.
+        Iterative updates that stop before their rule is met return
+        ``"max_iter"`` or ``"stalled"`` with ``converged=False`` and a warning.
     message : str
         What the solver said.
     method : str
-        ``"normal"``, ``"lstsq"`` or ``"cvxpy"``.
+        ``"normal"``, ``"lstsq"``, ``"cvxpy"`` or ``"dynamic-residual"``.
     active_bounds : (p,) numpy.ndarray of int8
         ``-1`` on the lower bound, ``+1`` on the upper bound, ``0`` free (as in
         ``scipy.optimize.lsq_linear``).
