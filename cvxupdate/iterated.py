@@ -165,8 +165,9 @@ def _rebuild(
     try:
         return resolve_reduction(reduction, model.with_nominal(theta), dofs)
     except (ReductionError, ModelError) as exc:
+        values = ", ".join(f"{value:.6g}" for value in theta)
         raise ReductionError(
-            f"iteration {iteration}: the reduction cannot be rebuilt from the corrected theta = "
-            f"{np.array2string(theta, precision=6)}: {exc}; bound theta (method='cvxpy', bounds=(0, None)) "
-            "or fit without iterate"
+            f"iteration {iteration}: the reduction cannot be rebuilt from the corrected theta = [{values}]: {exc}; "
+            "the fixed-point iteration is diverging: start from a closer model, "
+            "bound theta (method='cvxpy', bounds=...), or use method='dynamic-residual'"
         ) from None

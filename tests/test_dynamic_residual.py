@@ -130,3 +130,13 @@ def test_stopping_and_bad_options(tam):
         cu.methods.dynamic_residual(tam.model, data.shapes)
     with pytest.raises(cu.SolverError, match="dynamic-residual"):
         cu.update(tam.model, data, method="dynamic")
+
+
+def test_bounds_keep_a_far_start_out_of_an_unphysical_local_minimum(tam):
+    """The problem is not convex: from a far start the unbounded iteration settles at negative springs."""
+    far = tam.model.with_nominal([5.0, 100.0, 5.0, 5.0, 100.0, 100.0])
+    data = tam.exact_modes(2)
+    free = cu.update(far, data, method="dynamic-residual", max_iter=200)
+    assert free.converged and free.theta.min() < 0 and free.residual_norm > 1.0
+    bounded = cu.update(far, data, method="dynamic-residual", bounds=(0.1, None))
+    np.testing.assert_allclose(bounded.theta, tam.exact_theta, rtol=1e-8)

@@ -101,3 +101,10 @@ def test_paper_report_sets_the_three_problem_2_paths_side_by_side(capsys):
     assert "SEREP, iterated" in text and "dynamic residual" in text
     assert main(["paper", "--summary"]) == 0
     assert "Incomplete test DOFs: Problem 2" in capsys.readouterr().out
+
+
+def test_a_rebuild_that_fails_names_the_iteration(tam):
+    """From a far start the unbounded SEREP fit drives springs negative; the next SEREP has no modes to use."""
+    far = tam.model.with_nominal([5.0, 100.0, 5.0, 5.0, 100.0, 100.0])
+    with pytest.raises(cu.ReductionError, match=r"iteration 2: the reduction cannot be rebuilt .*bound theta"):
+        cu.update(far, tam.exact_modes(2), reduction="serep", iterate=True)
