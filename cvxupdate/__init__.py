@@ -27,10 +27,24 @@ from .system import LinearSystem, build_system, check_identifiable
 from .update import update
 
 # correlation and peer methods (issue 3)
+# isort: split
+from . import methods
+from .correlation import (
+    FrequencyComparison,
+    ModePairing,
+    Orthogonality,
+    compare_frequencies,
+    mac,
+    mass_normalize,
+    modal_scale_factor,
+    orthogonality,
+    orthogonalize,
+    pair_modes,
+)
 
 # reductions, expansions, identifiability (issue 4)
 # isort: split
-from . import iterated, methods
+from . import iterated
 from .expansion import expand_dynamic, expand_guyan, expand_serep
 from .identifiability import Identifiability, identifiability
 from .irs import irs
@@ -42,6 +56,10 @@ from .serep import serep
 
 # files and problem files (issue 7)
 
+# input checks and plausibility of measured modes (issue 8)
+# isort: split
+from . import validation
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -50,11 +68,14 @@ __all__ = [
     "BoundsError",
     "CvxUpdateError",
     "DataError",
+    "FrequencyComparison",
     "Identifiability",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
+    "ModePairing",
     "ModelError",
+    "Orthogonality",
     "ParameterizedModel",
     "Reduction",
     "ReductionError",
@@ -65,6 +86,7 @@ __all__ = [
     "assemble",
     "build_system",
     "check_identifiable",
+    "compare_frequencies",
     "elements",
     "errors",
     "expand_dynamic",
@@ -74,11 +96,18 @@ __all__ = [
     "identifiability",
     "irs",
     "iterated",
+    "mac",
+    "mass_normalize",
     "methods",
+    "modal_scale_factor",
     "normal_modes",
+    "orthogonality",
+    "orthogonalize",
+    "pair_modes",
     "problems",
     "resolve_bounds",
     "serep",
     "solve",
     "update",
+    "validation",
 ]

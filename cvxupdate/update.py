@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 from .bounds import Bounds, resolve_bounds
@@ -14,6 +15,7 @@ from .reduction import Reduction, ReductionSpec
 from .result import UpdateResult
 from .solvers import METHODS, solve
 from .system import build_system
+from .validation import check_modes
 
 __all__ = ["UPDATE_METHODS", "update"]
 
@@ -114,7 +116,9 @@ def update(
 
     def fit(reduction_: ReductionSpec | Reduction) -> UpdateResult:
         system = build_system(model, data, reduction_, check=False)
-        return solve(system, method, bounds=bounds, solver_options=solver_options)
+        notes = check_modes(system.model, data, system.reduction)  # warnings: eigenvalue units, look-alike modes
+        result = solve(system, method, bounds=bounds, solver_options=solver_options)
+        return replace(result, warnings=result.warnings + notes) if notes else result
 
     if iterate:
         return iterate_reduction(fit, model, data, reduction, tol=tol, max_iter=max_iter)
