@@ -140,3 +140,15 @@ def test_bounds_keep_a_far_start_out_of_an_unphysical_local_minimum(tam):
     assert free.converged and free.theta.min() < 0 and free.residual_norm > 1.0
     bounded = cu.update(far, data, method="dynamic-residual", bounds=(0.1, None))
     np.testing.assert_allclose(bounded.theta, tam.exact_theta, rtol=1e-8)
+
+
+def test_measured_modes_are_checked_as_on_the_stacked_path(tam):
+    modes = tam.exact_modes(3)
+    twice = cu.ModalData(
+        np.column_stack([modes.shapes, modes.shapes[:, 1]]), [*modes.eigenvalues, modes.eigenvalues[1]], modes.dofs
+    )
+    with pytest.raises(cu.DataError, match="modes 1 and 3 are nearly collinear"):
+        cu.update(tam.model, twice, method="dynamic-residual")
+    in_hz = cu.ModalData.from_omega(modes.shapes, modes.omega / (2 * np.pi), modes.dofs)  # Hz taken for rad/s
+    res = cu.update(tam.model, in_hz, method="dynamic-residual", max_iter=3)
+    assert any("eigenvalues" in note and "Rayleigh" in note for note in res.warnings), res.warnings

@@ -29,6 +29,7 @@ dynamic residual of Y. Zhu, Y. Wang et al. for structural model updating.
 
 from __future__ import annotations
 
+import dataclasses
 from types import MappingProxyType
 from typing import Any
 
@@ -45,6 +46,7 @@ from ..iterated import IterationRecord, check_iteration, relative_change
 from ..modal import ModalData
 from ..model import ParameterizedModel, require_model
 from ..result import UpdateResult
+from ..validation import collinear_warnings, unit_warnings
 
 __all__ = ["dynamic_residual", "dynamic_residual_jacobian"]
 
@@ -169,7 +171,9 @@ def dynamic_residual(
     Raises
     ------
     DataError, ModelError, BoundsError, SolverError
-        On bad input, before any work.
+        On bad input, before any work; DataError also for the same mode twice
+        (see :func:`cvxupdate.validation.check_modes`, whose warnings land in
+        ``warnings``).
     IdentifiabilityError
         If the Jacobian at the start is rank-deficient (too few modes, or
         groups the data cannot separate), or the unmeasured components of a
@@ -191,6 +195,8 @@ def dynamic_residual(
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     theta = np.clip(model.nominal, lower, upper)
     errors, jacobian, shapes = residual.evaluate(theta)
+    # The measured modes checked at the start's fitted shapes, as build_system checks the expanded ones.
+    notes = collinear_warnings(data, shapes, model) + unit_warnings(data, shapes, model)
     residual.diagnose(jacobian).require()
     history: list[IterationRecord] = []
     status = "max_iter"
@@ -214,7 +220,8 @@ def dynamic_residual(
         if change <= tol:
             status = "optimal"
             break
-    return _result(residual, theta, errors, jacobian, shapes, history, status, lower, upper, tol)
+    result = _result(residual, theta, errors, jacobian, shapes, history, status, lower, upper, tol)
+    return dataclasses.replace(result, warnings=notes + result.warnings) if notes else result
 
 
 def _gauss_newton_step(
