@@ -62,7 +62,7 @@ def _paper(args: argparse.Namespace) -> int:
         print(format_report(tables, cases), end="")
     from .paper.incomplete import format_incomplete, incomplete_comparison
 
-    print("\n" + format_incomplete(incomplete_comparison()))
+    print("\n" + format_incomplete(incomplete_comparison(method=args.method)))
     return 0 if all(table.ok for table in tables) else 1
 
 

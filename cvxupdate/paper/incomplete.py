@@ -55,18 +55,21 @@ class IncompletePath:
         return max(len(self.result.history), 1)
 
 
-def incomplete_comparison(modes: Sequence[int] = (0, 1)) -> tuple[IncompletePath, ...]:
+def incomplete_comparison(modes: Sequence[int] = (0, 1), method: str = "normal") -> tuple[IncompletePath, ...]:
     """Fit Problem 2 (exact modes at DOFs 2, 5, 6, 7, 8) by every path in :data:`PATHS` and :data:`OTHERS`.
 
     Parameters
     ----------
     modes : sequence of int, default (0, 1)
         The exact modes used (0-based): modes 1 and 2, as in Table 10's first column.
+    method : {"normal", "lstsq", "cvxpy"}, default "normal"
+        The solve method of the paths through a TAM.
     """
     tam = problems.kabe_tam()
     data = tam.exact_modes(max(modes) + 1).select(list(modes))
     return tuple(
-        IncompletePath(label, update(tam.model, data, **options), tam.exact_theta) for label, options in PATHS + OTHERS
+        IncompletePath(label, update(tam.model, data, **{"method": method, **options}), tam.exact_theta)
+        for label, options in PATHS + OTHERS
     )
 
 
