@@ -20,12 +20,16 @@ __all__ = ["PIVOT_RTOL", "factorize"]
 PIVOT_RTOL = 1e-12
 
 
-def factorize(matrix: Any) -> Callable[[np.ndarray], np.ndarray]:
+def factorize(matrix: Any, scale: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """LU-factorize a square sparse matrix once and return its solve.
 
     Parameters
     ----------
     matrix : (k, k) sparse matrix or array_like
+    scale : float, optional
+        The magnitude pivots are judged against; the largest entry of ``matrix``
+        when None. A shifted matrix such as ``K_dd - lambda M_dd`` passes the
+        size of its terms, since the shift can cancel them.
 
     Returns
     -------
@@ -36,13 +40,14 @@ def factorize(matrix: Any) -> Callable[[np.ndarray], np.ndarray]:
     ------
     numpy.linalg.LinAlgError
         If the matrix is singular to working precision (a pivot below
-        ``PIVOT_RTOL`` times its largest entry, or a non-finite solution);
+        ``PIVOT_RTOL`` times ``scale``, or a non-finite solution);
         callers turn it into the package error that names their input.
     """
     csc = sp.csc_array(matrix, dtype=np.float64)
-    scale = float(abs(csc).max()) if csc.nnz else 0.0
-    if scale == 0.0:
+    largest = float(abs(csc).max()) if csc.nnz else 0.0
+    if largest == 0.0:
         raise np.linalg.LinAlgError("the matrix is zero")
+    scale = max(largest, scale or 0.0)
     try:
         lu = spla.splu(csc)
     except RuntimeError as exc:

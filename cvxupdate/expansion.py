@@ -101,13 +101,17 @@ def expand_dynamic(model: ParameterizedModel, data: ModalData, theta: Any = None
     shapes = np.zeros((n, data.n_modes))
     shapes[active] = data.shapes
     stiffness = model.stiffness(theta)
+    if dependent.size == 0:
+        return ModalData(shapes, data.eigenvalues)
+    # The shift can cancel K_dd and lambda M_dd: pivots are judged against the size of the terms.
+    largest_stiffness = float(abs(stiffness[dependent][:, dependent]).max())
+    largest_mass = float(abs(model.mass[dependent][:, dependent]).max())
     for i, eigenvalue in enumerate(data.eigenvalues):
-        if dependent.size == 0:
-            break
+        terms = max(largest_stiffness, eigenvalue * largest_mass)
         dynamic = sp.csr_array(stiffness - eigenvalue * model.mass)
         rows = dynamic[dependent]
         try:
-            solve = factorize(rows[:, dependent])
+            solve = factorize(rows[:, dependent], scale=terms)
         except np.linalg.LinAlgError:
             raise ReductionError(
                 f"mode {i}: K_dd - lambda M_dd is singular at lambda = {eigenvalue:.6g} (an eigenvalue of the "

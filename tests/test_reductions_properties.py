@@ -1,0 +1,79 @@
+"""Properties of the reductions and of the dynamic residual on generated structures (hypothesis, pinned).
+
+Random spring networks and plane trusses (the generators of ``test_properties``)
+measured at a random subset of their DOFs:
+
+- Guyan and IRS are Rayleigh-Ritz projections: their TAM frequencies are never
+  below the full model's;
+- SEREP with as many modes as test DOFs reproduces those modes and their
+  eigenvalues exactly, and the exact parameters are its fixed point (one fit
+  through the exact model's SEREP returns them);
+- the dynamic expansion of an exact mode under the exact model is that mode;
+- the dynamic residual recovers the exact parameters whenever its Jacobian has
+  full rank, starting from the analytical values (within a factor 2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from test_properties import PINNED, RECOVERY_RTOL, assert_close, structures
+
+import cvxupdate as cu
+
+
+@st.composite
+def measured(draw):
+    """A structure and a random set of at least two test DOFs, not all of them."""
+    structure = draw(structures)
+    n = structure.model.n_dof
+    assume(n >= 3)
+    count = draw(st.integers(2, n - 1))
+    dofs = np.sort(np.array(draw(st.permutations(range(n)))[:count]))
+    return structure, dofs
+
+
+def tam_omega(reduction, model):
+    return np.sqrt(np.abs(scipy.linalg.eigvalsh(reduction.apply(model.stiffness()), reduction.apply(model.mass))))
+
+
+@settings(PINNED, max_examples=20)
+@given(measured())
+def test_reductions_bound_and_reproduce_the_full_model(case):
+    structure, dofs = case
+    exact = structure.model.with_nominal(structure.exact_theta)
+    r = dofs.size
+    full = cu.normal_modes(exact)
+    for reduction in (cu.guyan(exact, dofs), cu.irs(exact, dofs)):
+        assert np.all(tam_omega(reduction, exact) >= full.omega[:r] * (1 - 1e-9))
+    try:
+        serep = cu.serep(exact, dofs)
+    except cu.ReductionError:  # these test DOFs cannot tell the r lowest modes apart
+        assume(False)
+    np.testing.assert_allclose(serep.expand(full.shapes[dofs, :r]), full.shapes[:, :r], atol=1e-8)
+    np.testing.assert_allclose(tam_omega(serep, exact), full.omega[:r], rtol=1e-8)
+
+
+@settings(PINNED, max_examples=20)
+@given(measured(), st.integers(1, 3))
+def test_exact_parameters_are_the_fixed_point_of_serep_and_the_dynamic_residual_finds_them(case, n_modes):
+    structure, dofs = case
+    exact = structure.model.with_nominal(structure.exact_theta)
+    n_modes = min(n_modes, dofs.size)
+    data = cu.normal_modes(exact, n_modes=n_modes).at_dofs(dofs)
+    try:
+        expanded = cu.expand_dynamic(exact, data)
+    except cu.ReductionError:
+        # A measured eigenvalue is one of the structure with the test DOFs held (symmetric generated
+        # structures): the measured part does not determine the rest, for any method. Not this property's case.
+        assume(False)
+    np.testing.assert_allclose(expanded.shapes, cu.normal_modes(exact, n_modes=n_modes).shapes, atol=1e-8)
+    report = cu.identifiability(structure.model, data, method="dynamic-residual")
+    assume(report.identifiable)
+    res = cu.update(structure.model, data, method="dynamic-residual", bounds=(0.01 * structure.model.nominal, None))
+    assert res.converged
+    assert_close(res.theta, structure.exact_theta, 1e3 * RECOVERY_RTOL)
+    if cu.identifiability(exact, data, reduction="serep").identifiable:
+        assert_close(cu.update(exact, data, reduction="serep").theta, structure.exact_theta, 1e3 * RECOVERY_RTOL)
