@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from .reduction import ReductionSpec
     from .system import LinearSystem
 
-__all__ = ["INFLUENCE_RTOL", "RANK_RTOL", "Identifiability", "diagnose", "identifiability"]
+__all__ = ["INFLUENCE_RTOL", "RANK_RTOL", "Identifiability", "diagnose", "diagnose_matrix", "identifiability"]
 
 #: A column-scaled singular value below this fraction of the largest one
 #: counts as zero when the rank is judged.
