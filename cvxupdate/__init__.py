@@ -27,8 +27,28 @@ from .system import LinearSystem, build_system, check_identifiable
 from .update import update
 
 # correlation and peer methods (issue 3)
+# isort: split
+from . import methods
+from .correlation import (
+    FrequencyComparison,
+    ModePairing,
+    Orthogonality,
+    compare_frequencies,
+    mac,
+    mass_normalize,
+    modal_scale_factor,
+    orthogonality,
+    orthogonalize,
+    pair_modes,
+)
 
 # reductions, expansions, identifiability (issue 4)
+# isort: split
+from . import iterated
+from .expansion import expand_dynamic, expand_guyan, expand_serep
+from .identifiability import Identifiability, identifiability
+from .irs import irs
+from .serep import serep
 
 # convex variants and uncertainty (issue 5)
 
@@ -39,6 +59,10 @@ from .factorization import factorize
 
 # files and problem files (issue 7)
 
+# input checks and plausibility of measured modes (issue 8)
+# isort: split
+from . import validation
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -47,10 +71,14 @@ __all__ = [
     "BoundsError",
     "CvxUpdateError",
     "DataError",
+    "FrequencyComparison",
+    "Identifiability",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
+    "ModePairing",
     "ModelError",
+    "Orthogonality",
     "ParameterizedModel",
     "Reduction",
     "ReductionError",
@@ -61,14 +89,30 @@ __all__ = [
     "assemble",
     "build_system",
     "check_identifiable",
+    "compare_frequencies",
     "elements",
     "errors",
+    "expand_dynamic",
+    "expand_guyan",
+    "expand_serep",
     "factorization",
     "factorize",
     "guyan",
+    "identifiability",
+    "irs",
+    "iterated",
+    "mac",
+    "mass_normalize",
+    "methods",
+    "modal_scale_factor",
     "normal_modes",
+    "orthogonality",
+    "orthogonalize",
+    "pair_modes",
     "problems",
     "resolve_bounds",
+    "serep",
     "solve",
     "update",
+    "validation",
 ]

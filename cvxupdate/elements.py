@@ -33,7 +33,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 import scipy.sparse as sp
 
-from ._checks import finite_vector, index_scalar, index_vector
+from ._checks import finite_vector, index_scalar, index_vector, real_array
 from .errors import ModelError
 from .model import ParameterizedModel
 
@@ -165,12 +165,18 @@ def assemble(
     index = {name: j for j, name in enumerate(names)}
     points = _coordinates(coordinates, n_dof)
     parts: list[list[Deformation]] = [[] for _ in range(len(names) + 1)]
+    try:
+        elements = list(elements)
+    except TypeError:
+        raise ModelError(f"elements must be a list of Spring, Bar or other elements, got {elements!r}") from None
     for number, element in enumerate(elements):
         if not callable(getattr(element, "deformation", None)) or not hasattr(element, "group"):
             raise ModelError(
                 f"element {number} is a {type(element).__name__}; expected Spring, Bar or an "
                 "object with group, scale and deformation() (see cvxupdate.elements.Element)"
             )
+        if element.group is not None and not isinstance(element.group, str):
+            raise ModelError(f"element {number} has group {element.group!r}; a group is a name (str) or None")
         if element.group is not None and element.group not in index:
             raise ModelError(
                 f"element {number} ({element!r}) names group {element.group!r}, "
@@ -255,17 +261,18 @@ def free_dofs(n_dof: int, constrained: Iterable[int] = ()) -> np.ndarray:
 
     ``free_dofs(n, c)[i]`` is the original number of DOF ``i`` of the assembled model.
     """
-    removed = index_vector(list(constrained), "constrained", ModelError, upper=n_dof, unique=False)
+    try:
+        constrained = list(constrained)
+    except TypeError:
+        raise ModelError(f"constrained must be a list of DOFs (0-based), got {constrained!r}") from None
+    removed = index_vector(constrained, "constrained", ModelError, upper=n_dof, unique=False)
     return np.setdiff1d(np.arange(n_dof), removed)
 
 
 def _coordinates(coordinates: Any, n_dof: int) -> np.ndarray | None:
     if coordinates is None:
         return None
-    try:
-        points = np.array(coordinates, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ModelError(f"coordinates must be a real (n_nodes, dim) array: {exc}") from None
+    points = real_array(coordinates, "coordinates", ModelError, "must be a real (n_nodes, dim) array")
     if points.ndim == 1:
         points = points[:, None]
     if points.ndim != 2 or points.shape[1] not in (1, 2, 3):

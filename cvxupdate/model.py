@@ -188,8 +188,13 @@ class ParameterizedModel:
         rows, cols, entries, owner = self._stacked
         weights = np.append(values, 1.0)[owner]  # the last owner is the fixed part
         n = self.n_dof
-        stiffness = sp.coo_array((entries * weights, (rows, cols)), shape=(n, n)).tocsr()
-        stiffness.sum_duplicates()
+        with np.errstate(over="ignore", invalid="ignore"):
+            stiffness = sp.coo_array((entries * weights, (rows, cols)), shape=(n, n)).tocsr()
+            stiffness.sum_duplicates()
+        if not np.all(np.isfinite(stiffness.data)):
+            raise ModelError(
+                "K(theta) overflows to inf or NaN: theta or the group matrices are too large; rescale them"
+            )
         return stiffness
 
     def with_nominal(self, theta: Any) -> ParameterizedModel:
@@ -346,7 +351,9 @@ def _check_mass(mass: sp.csr_array) -> None:
             f"mass has negative diagonal entries (first at DOF {negative[0]}: {diagonal[negative[0]]:.6g}); "
             "masses must be non-negative"
         )
-    if not diagonal.sum() > 0:
+    with np.errstate(over="ignore"):
+        total = diagonal.sum()
+    if not total > 0:
         raise ModelError("mass has no positive entry on its diagonal; the total mass must be positive")
     n = mass.shape[0]
     off_diagonal = mass - sp.diags_array(diagonal)

@@ -9,22 +9,15 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from ._checks import readonly
+from ._checks import finite_vector, index_vector, readonly, real_array
 from .errors import DataError, IdentifiabilityError
+from .identifiability import Identifiability, diagnose
 from .modal import ModalData
 from .model import ParameterizedModel, require_model
 from .reduction import Reduction, ReductionSpec, resolve_reduction, static_condensation
+from .validation import collinear_warnings
 
 __all__ = ["LinearSystem", "build_system", "check_identifiable"]
-
-#: A column-scaled singular value below this fraction of the largest one
-#: counts as zero when the rank of ``L`` is judged.
-RANK_RTOL = 1e-10
-
-#: A group whose effect ``|theta0_j| ||L_j||`` on the equations is below this
-#: fraction of the nominal stiffness forces ``||L diag(theta0)||`` is lost in
-#: round-off (and in any measurement error): it is not identifiable.
-INFLUENCE_RTOL = 1e-10
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,6 +44,25 @@ class LinearSystem:
     rows: np.ndarray
     model: ParameterizedModel
     reduction: Reduction
+
+    def __post_init__(self) -> None:
+        model = require_model(self.model, "LinearSystem.model")
+        if not isinstance(self.reduction, Reduction) or self.reduction.n_dof != model.n_dof:
+            raise DataError(f"LinearSystem.reduction must be a Reduction of the model's {model.n_dof} DOFs")
+        matrix = real_array(self.matrix, "LinearSystem.matrix", DataError, "must be a real (q, p) matrix")
+        if matrix.ndim != 2 or matrix.shape[1] != model.n_groups or not np.all(np.isfinite(matrix)):
+            raise DataError(f"LinearSystem.matrix must be a finite (q, {model.n_groups}) matrix, got {matrix.shape}")
+        rhs = finite_vector(self.rhs, "LinearSystem.rhs", DataError, length=matrix.shape[0])
+        rows = real_array(self.rows, "LinearSystem.rows", DataError, "must be a (q, 2) integer array")
+        if rows.shape != (matrix.shape[0], 2) or matrix.shape[0] == 0:
+            raise DataError(f"LinearSystem.rows must be a (q, 2) array of (DOF, mode) pairs, q = {matrix.shape[0]} > 0")
+        rows = index_vector(rows.ravel(), "LinearSystem.rows", DataError, upper=model.n_dof, unique=False).reshape(
+            -1, 2
+        )
+        if not np.all(np.isin(rows[:, 0], self.reduction.dofs)):
+            raise DataError("LinearSystem.rows name DOFs that are not test DOFs of LinearSystem.reduction")
+        for field, value in (("matrix", matrix), ("rhs", rhs), ("rows", rows)):
+            object.__setattr__(self, field, readonly(value))
 
     @property
     def n_equations(self) -> int:
@@ -96,7 +108,7 @@ class LinearSystem:
         -------
         (q,) numpy.ndarray
         """
-        return self.matrix @ np.asarray(s, dtype=np.float64) - self.rhs
+        return self.matrix @ finite_vector(s, "s", DataError, length=self.n_parameters) - self.rhs
 
     def scaled_singular_values(self) -> np.ndarray:
         """Singular values of ``L`` with its columns scaled to unit norm, largest first.
@@ -207,19 +219,22 @@ def build_system(
     assembly = _choose_assembly(assembly, model, data, reduction_)
     if assembly != "adjoint":
         reduction_.dense_transform()
-    psi = reduction_.expand(data.shapes)
-    if assembly == "adjoint":
-        matrix = _adjoint_columns(model, reduction_, psi)
-    elif assembly == "elements":
-        matrix = np.column_stack([_element_block(B, k, reduction_.transform, psi) for B, k in model.deformations])
-    else:
-        matrix = np.column_stack([_group_block(group, reduction_.transform, psi) for group in model.groups])
-    loads = np.asarray(model.mass @ psi) * data.eigenvalues
-    if model.fixed.nnz:
-        loads = loads - np.asarray(model.fixed @ psi)
-    rhs = reduction_.project(loads).ravel(order="F") - matrix @ model.nominal
-    if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs))):
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported just below
+        psi = reduction_.expand(data.shapes)
+        if assembly == "adjoint":
+            matrix = _adjoint_columns(model, reduction_, psi)
+        elif assembly == "elements":
+            matrix = np.column_stack([_element_block(B, k, reduction_.transform, psi) for B, k in model.deformations])
+        else:
+            matrix = np.column_stack([_group_block(group, reduction_.transform, psi) for group in model.groups])
+        loads = np.asarray(model.mass @ psi) * data.eigenvalues
+        if model.fixed.nnz:
+            loads = loads - np.asarray(model.fixed @ psi)
+        rhs = reduction_.project(loads).ravel(order="F") - matrix @ model.nominal
+        scales = np.append(np.linalg.norm(matrix, axis=0), np.linalg.norm(rhs))
+    if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(scales))):
         raise DataError("L or r overflowed to inf: rescale the model or the mode shapes (e.g. mass-normalize them)")
+    collinear_warnings(data, psi, model)  # raises DataError on the same mode twice
     rows = np.column_stack([np.tile(dofs, data.n_modes), np.repeat(np.arange(data.n_modes), dofs.size)])
     system = LinearSystem(readonly(matrix), readonly(rhs), readonly(rows), model, reduction_)
     if check:
@@ -270,11 +285,24 @@ def _adjoint_columns(model: ParameterizedModel, reduction: Reduction, psi: np.nd
     return np.column_stack(columns)
 
 
-def check_identifiable(system: LinearSystem) -> None:
-    """Raise unless ``L`` has full column rank.
+def check_identifiable(system: LinearSystem, *, allow_rank_deficient: bool = False) -> Identifiability:
+    """Diagnose ``L`` and raise unless it has full column rank.
 
-    Checks the counting condition ``q >= p`` (Eq. 21) and then the rank of the
-    column-scaled ``L``.
+    Checks the counting condition ``q >= p`` (Eq. 21), the groups that do not
+    act on the data, and then the rank of the column-scaled ``L``. This is the
+    one place where a solve decides whether a rank-deficient system is an error.
+
+    Parameters
+    ----------
+    system : LinearSystem
+    allow_rank_deficient : bool, default False
+        True for solves that pick one solution of a rank-deficient system
+        (regularized ones): the diagnosis is returned without raising.
+
+    Returns
+    -------
+    Identifiability
+        See :func:`cvxupdate.identifiability`.
 
     Raises
     ------
@@ -282,36 +310,9 @@ def check_identifiable(system: LinearSystem) -> None:
         With the number of missing equations and the modes or test DOFs that
         would supply them, or with the groups that the data cannot tell apart.
     """
-    q, p = system.matrix.shape
-    r = system.reduction.n_test_dofs
-    m = system.n_modes
-    if q < p:
-        need_modes = math.ceil(p / r)
-        need_dofs = math.ceil(p / m)
-        raise IdentifiabilityError(
-            f"q = r*m = {r}*{m} = {q} equations for p = {p} parameters: Eq. (21) needs q >= p; "
-            f"measure at least {need_modes - m} more mode(s) (m >= {need_modes}) "
-            f"or use at least {need_dofs} test DOFs"
-        )
-    scaled, norms = unit_columns(system.matrix)
-    names = system.names
-    silent = np.flatnonzero(system.influence() <= INFLUENCE_RTOL)
-    if silent.size:
-        raise IdentifiabilityError(
-            f"groups {[names[j] for j in silent]} do not act on the measured modes at the test DOFs "
-            f"(their columns of L are zero or below round-off, relative influence <= {INFLUENCE_RTOL:g}); "
-            "measure DOFs that these groups strain, or fix the groups"
-        )
-    _, values, vt = np.linalg.svd(scaled, full_matrices=False)
-    null = values <= RANK_RTOL * values[0]
-    if np.any(null):
-        rank = int(np.sum(~null))
-        combos = [_describe_direction(direction / norms, names) for direction in vt[null]]
-        raise IdentifiabilityError(
-            f"L has rank {rank} < {p} parameters: the data cannot separate "
-            + "; ".join(combos)
-            + ". Add modes or test DOFs that tell these groups apart, or merge or fix them"
-        )
+    if not isinstance(system, LinearSystem):
+        raise IdentifiabilityError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
+    return diagnose(system).require(allow_rank_deficient=allow_rank_deficient)
 
 
 def unit_columns(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -319,10 +320,3 @@ def unit_columns(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     norms = np.linalg.norm(matrix, axis=0)
     safe = np.where(norms > 0, norms, 1.0)
     return matrix / safe, norms
-
-
-def _describe_direction(direction: np.ndarray, names: tuple[str, ...]) -> str:
-    direction = direction / np.abs(direction).max()
-    terms = [f"{value:+.3g}*{names[j]}" for j, value in enumerate(direction) if abs(value) > 1e-3]
-    involved = [names[j] for j, value in enumerate(direction) if abs(value) > 1e-3]
-    return f"groups {involved} (the change {' '.join(terms)} leaves L s unchanged)"
