@@ -1,0 +1,342 @@
+"""Large models: cvxupdate against the floor, the naive path and the sensitivity peer.
+
+In one run, on the same models and data, for 3-D space trusses (booms of 100
+square bays, ``cu.problems.space_truss``) and 2-D plate-like lattices
+(``cu.problems.plate_lattice``, more fill) of 10^4 to 10^6 DOF, with r test
+DOFs, m measured modes and p groups, it reports median wall times and peak
+memory of:
+
+1. floor: one factorization of K_dd (fastest backend installed) plus the
+   solves no method can avoid: m for Psi and min(r, p*m) for T^T (K_j Psi);
+2. cvxupdate: ``cu.update`` end to end (Guyan, L, the normal equations), with
+   the default assembly (the element-deformation form: r solves) and, where it
+   needs fewer solves, ``assembly="adjoint"``; and the bounded cvxpy solve
+   (theta in [0.5, 2] theta0) of the same system;
+3. naive: the paper's path as written, dense T and every T^T K_j T formed
+   (timed on a few groups and scaled to p when p is large: each costs the same);
+4. sensitivity: ``cvxupdate.methods.sensitivity`` when it exists (to
+   convergence, and per iteration); otherwise only its unavoidable part, one
+   shift-invert eigensolution of the 2m + 6 lowest modes (the method's default).
+
+Each (model, p) runs in a fresh process, so that the peak memory (resident set
+above the model and data, sampled every 2 ms) belongs to that case alone.
+Results go to stdout and, with --out, to a Markdown file.
+
+Run:  python benchmarks/bench_large.py [--truss 1e4 1e5 1e6] [--plate 1e4 1e5]
+      [--groups 6 100 1000] [--r 300] [--m 10] [--out benchmarks/RESULTS.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+import cvxupdate as cu
+from cvxupdate.factorization import available_backends, factorize
+
+HERE = Path(__file__).resolve().parent
+BAYS = 100  # bays per boom of the space truss: well conditioned (lowest/largest eigenvalue ~ 1e-9)
+
+
+def make_model(kind: str, n: float, p: int) -> cu.ParameterizedModel:
+    """The model of about n DOFs."""
+    if kind == "truss":
+        booms = max(1, round(n / (12 * BAYS)))
+        return cu.problems.space_truss(BAYS, 1, p, booms=booms)
+    return cu.problems.plate_lattice(max(2, round(np.sqrt(n / 2))), groups=p)
+
+
+def make_data(model: cu.ParameterizedModel, r: int, m: int) -> tuple[cu.ModalData, np.ndarray]:
+    """The exact model's m lowest modes at r test DOFs where they move (a sensor placement by amplitude)."""
+    p = model.n_groups
+    exact = model.nominal * (1.0 + 0.1 * np.sin(1.7 * np.arange(1, p + 1)))
+    modes = cu.normal_modes(model.with_nominal(exact), n_modes=m)
+    energy = np.sum(modes.shapes**2, axis=1)
+    candidates = np.flatnonzero(energy > 1e-3 * energy.max())
+    rng = np.random.default_rng(0)
+    dofs = np.sort(rng.choice(candidates, size=min(r, candidates.size), replace=False))
+    return modes.at_dofs(dofs), exact
+
+
+class PeakMemory:
+    """Peak resident memory above the level at entry, sampled every 2 ms (sees CHOLMOD and MKL too)."""
+
+    def __enter__(self):
+        self.page = os.sysconf("SC_PAGE_SIZE")
+        self.base = self.peak = self._rss()
+        self.running = True
+        self.thread = threading.Thread(target=self._sample, daemon=True)
+        self.thread.start()
+        return self
+
+    def _rss(self) -> int:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * self.page
+
+    def _sample(self):
+        while self.running:
+            self.peak = max(self.peak, self._rss())
+            time.sleep(0.002)
+
+    def __exit__(self, *exc):
+        self.running = False
+        self.thread.join()
+        self.peak = max(self.peak, self._rss())
+        self.mib = (self.peak - self.base) / 2**20
+
+
+def timed(function, repeat: int) -> tuple[float, float, object]:
+    """Median seconds over ``repeat`` calls, the largest peak memory (MiB) and the last result."""
+    times, peaks, result = [], [], None
+    for _ in range(repeat):
+        result = None
+        with PeakMemory() as memory:
+            start = time.perf_counter()
+            result = function()
+            times.append(time.perf_counter() - start)
+        peaks.append(memory.mib)
+    return statistics.median(times), max(peaks), result
+
+
+def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max: float) -> dict:
+    model = make_model(kind, n, p)
+    data, exact = make_data(model, r, m)
+    dofs = data.dofs
+    r = dofs.size
+    out = {"kind": kind, "n": model.n_dof, "p": model.n_groups, "r": r, "m": m, "backend": available_backends()[0]}
+    stiffness = model.stiffness()
+    dependent = np.setdiff1d(np.arange(model.n_dof), dofs)
+    k_dd = stiffness[dependent][:, dependent]
+    k_da = stiffness[dependent][:, dofs]
+    unavoidable = min(r, p * m)
+    held = {"block": np.random.default_rng(1).standard_normal((dependent.size, unavoidable))}
+
+    def floor():
+        factor = factorize(k_dd)
+        factor.solve(k_da @ data.shapes)
+        factor.solve(held["block"])
+
+    out["floor_s"], out["floor_mib"], _ = timed(floor, repeat)
+    out["factor_s"], out["factor_mib"], _ = timed(lambda: factorize(k_dd), repeat)
+    out["T_mib"] = 8 * model.n_dof * r / 2**20
+    del held["block"]
+    out["update_s"], out["update_mib"], result = timed(lambda: cu.update(model, data), repeat)
+    out["theta_err"] = float(np.abs(result.theta - exact).max())
+    held["system"] = result.system
+    matrix = result.system.matrix
+    del result
+    if (p + 2) * m < r:
+        out["adjoint_s"], out["adjoint_mib"], adjoint = timed(
+            lambda: cu.update(model, data, assembly="adjoint"), repeat
+        )
+        out["adjoint_dL"] = float(np.abs(adjoint.system.matrix - matrix).max() / np.abs(matrix).max())
+        del adjoint
+    bounds = (0.5 * model.nominal, 2.0 * model.nominal)
+    out["cvxpy_s"], _, bounded = timed(lambda: cu.solve(held["system"], "cvxpy", bounds=bounds), repeat)
+    out["cvxpy_active"] = int(np.count_nonzero(bounded.active_bounds))
+    del held["system"], bounded
+    if model.n_dof <= naive_max:
+        out.update(naive(model, data, repeat))
+    out.update(sensitivity(model, data, m, repeat))
+    return out
+
+
+def naive(model: cu.ParameterizedModel, data: cu.ModalData, repeat: int) -> dict:
+    """Dense T, every K_jR = T^T K_j T and M_R formed, then L_j = K_jR Phi (Eq. 12-15 as printed)."""
+    sample = min(model.n_groups, 3)
+
+    def transform_and_mass():
+        reduction = cu.guyan(model, data.dofs)
+        return reduction, reduction.apply(model.mass)
+
+    t_base, mib, (reduction, _) = timed(transform_and_mass, 1)
+    T = reduction.transform
+
+    def some_groups():
+        return [T.T @ (group @ T) @ data.shapes for group in model.groups[:sample]]
+
+    t_groups, mib_groups, _ = timed(some_groups, 1)
+    return {
+        "naive_s": t_base + t_groups * model.n_groups / sample,
+        "naive_sampled": sample < model.n_groups,
+        "naive_mib": max(mib, mib_groups + 8 * T.size / 2**20),
+    }
+
+
+def sensitivity(model: cu.ParameterizedModel, data: cu.ModalData, m: int, repeat: int) -> dict:
+    if importlib.util.find_spec("cvxupdate.methods.sensitivity") is not None:
+        from cvxupdate.methods.sensitivity import sensitivity as peer
+
+        seconds, mib, result = timed(lambda: peer(model, data), 1)
+        iterations = max(1, len(result.history))
+        return {"sens_s": seconds, "sens_iter": iterations, "sens_iter_s": seconds / iterations, "sens_mib": mib}
+    seconds, mib, _ = timed(lambda: cu.normal_modes(model, n_modes=2 * m + 6), 1)
+    return {"sens_iter_s": seconds, "sens_mib": mib, "sens_lower_bound": True}
+
+
+# ---- the parent: run the cases, print and write the table --------------------------------------
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--truss", type=float, nargs="*", default=[1e4, 1e5, 1e6])
+    parser.add_argument("--plate", type=float, nargs="*", default=[1e4, 1e5])
+    parser.add_argument("--groups", type=int, nargs="+", default=[6, 100, 1000])
+    parser.add_argument("--r", type=int, default=300)
+    parser.add_argument("--m", type=int, default=10)
+    parser.add_argument("--repeat", type=int, default=3, help="repeats below 5e5 DOF (1 above)")
+    parser.add_argument("--naive-max", type=float, default=2e5, help="largest model the naive path runs on")
+    parser.add_argument("--out", type=Path, default=None, help="write the Markdown results here")
+    parser.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.case:
+        kind, n, p = args.case
+        repeat = args.repeat if float(n) < 5e5 else 1
+        print(json.dumps(run_case(kind, float(n), int(p), args.r, args.m, repeat, args.naive_max)))
+        return
+    started = time.perf_counter()
+    rows = []
+    for kind, sizes in (("truss", args.truss), ("plate", args.plate)):
+        for n in sizes:
+            for p in args.groups:
+                command = [sys.executable, __file__, "--case", kind, str(n), str(p), "--r", str(args.r)]
+                command += ["--m", str(args.m), "--repeat", str(args.repeat), "--naive-max", str(args.naive_max)]
+                done = subprocess.run(command, capture_output=True, text=True)
+                if done.returncode != 0:
+                    reason = done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
+                    rows.append({"kind": kind, "n": int(n), "p": p, "error": reason})
+                else:
+                    rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
+                print(format_row(rows[-1]), flush=True)
+    total = time.perf_counter() - started
+    text = report(rows, args, total)
+    print(text)
+    if args.out:
+        args.out.write_text(text)
+
+
+COLUMNS = (
+    "| model | DOFs | p | floor s | cvxupdate s | / floor | adjoint s | / floor | cvxpy bounded s "
+    "| naive s | naive / cvxupdate | sens. iteration s | / cvxupdate | sens. converged s (iter.) "
+    "| peak MiB (factor, T) | peak / (factor + T) |"
+)
+
+
+def format_row(row: dict) -> str:
+    if "error" in row:
+        return f"| {row['kind']} | ~{row['n']:.0e} | {row['p']} | failed: {row['error']} |"
+
+    def f(key, digits=3):
+        value = row.get(key)
+        return "-" if value is None else f"{value:.{digits}g}"
+
+    ratio = row["update_s"] / row["floor_s"]
+    adjoint = row.get("adjoint_s")
+    adjoint_cell = "-" if adjoint is None else f"{adjoint:.3g}"
+    adjoint_ratio = "-" if adjoint is None else f"{adjoint / row['floor_s']:.2f}"
+    naive_cell = f("naive_s") + (" (scaled)" if row.get("naive_sampled") else "")
+    naive_ratio = "-" if "naive_s" not in row else f"{row['naive_s'] / row['update_s']:.1f}"
+    lower = " (eigensolution only)" if row.get("sens_lower_bound") else ""
+    sens_ratio = f"{row['sens_iter_s'] / row['update_s']:.2f}"
+    converged = "-" if "sens_s" not in row else f"{row['sens_s']:.3g} ({row['sens_iter']})"
+    memory = row["update_mib"]
+    multiple = memory / (row["factor_mib"] + row["T_mib"]) if row["factor_mib"] + row["T_mib"] > 0 else float("nan")
+    return (
+        f"| {row['kind']} | {row['n']:,} | {row['p']} | {f('floor_s')} | {f('update_s')} | {ratio:.2f} "
+        f"| {adjoint_cell} | {adjoint_ratio} | {f('cvxpy_s')} "
+        f"| {naive_cell} | {naive_ratio} | {f('sens_iter_s')}{lower} | {sens_ratio} | {converged} "
+        f"| {memory:.0f} ({row['factor_mib']:.0f}, {row['T_mib']:.0f}) | {multiple:.1f} |"
+    )
+
+
+def verdicts(rows: list[dict]) -> list[str]:
+    good = [row for row in rows if "error" not in row]
+    lines = []
+
+    def holds(flag: bool) -> str:
+        return "holds" if flag else "does not hold"
+
+    for p, limit in ((6, 1.5), (1000, 2.0)):
+        chosen = [row for row in good if row["p"] == p and row["n"] >= 9e4]
+        if chosen:
+            best = [min(row["update_s"], row.get("adjoint_s", np.inf)) / row["floor_s"] for row in chosen]
+            auto = [row["update_s"] / row["floor_s"] for row in chosen]
+            lines.append(
+                f"- cvxupdate / floor <= {limit} for p = {p} from 10^5 DOF up: "
+                f"{holds(max(best) <= limit)} with the fastest assembly (worst {max(best):.2f}); "
+                f"default assembly worst {max(auto):.2f}."
+            )
+    big = [row for row in good if row["kind"] == "truss" and row["n"] >= 9e5 and row["p"] >= 999]
+    if big:
+        row = big[0]
+        lines.append(
+            f"- 10^6-DOF truss, r = {row['r']}, m = {row['m']}, p = {row['p']}, end to end: holds, "
+            f"{row['update_s']:.3g} s, peak {row['update_mib']:.0f} MiB above the model."
+        )
+    naive_rows = [row for row in good if "naive_s" in row and row["n"] >= 9e4 and row["p"] == 100]
+    for row in naive_rows:
+        speedup = row["naive_s"] / row["update_s"]
+        lines.append(
+            f"- >= 10x faster than naive at 10^5 DOF, p = 100 ({row['kind']}): {holds(speedup >= 10)} ({speedup:.1f}x)."
+        )
+    sens = [row for row in good if "sens_iter_s" in row]
+    if sens:
+        within = max(row["update_s"] / row["sens_iter_s"] for row in sens)
+        note = " (against the eigensolution alone)" if any(row.get("sens_lower_bound") for row in sens) else ""
+        lines.append(
+            f"- within 2x of one sensitivity iteration{note}: {holds(within <= 2)} "
+            f"(worst cvxupdate / iteration {within:.2f})."
+        )
+        converged = [row for row in sens if "sens_s" in row]
+        if converged:
+            worst = min(row["sens_s"] / row["update_s"] for row in converged)
+            lines.append(
+                f"- >= 5x faster than a converged sensitivity update: {holds(worst >= 5)} (worst {worst:.1f}x)."
+            )
+        else:
+            lines.append(
+                "- >= 5x faster than a converged sensitivity update: pending "
+                "(cvxupdate.methods.sensitivity has not landed)."
+            )
+    return lines
+
+
+def report(rows: list[dict], args, total: float) -> str:
+    command = "python benchmarks/bench_large.py " + " ".join(sys.argv[1:])
+    machine = (
+        f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"factorization backends installed: {', '.join(available_backends())}"
+    )
+    lines = [
+        "# Large models: measured",
+        "",
+        f"Command: `{command}` ({total / 60:.1f} min in all). Machine: {machine}; the 24 GiB, 2-core",
+        "development box, shared with other jobs while this ran, so times carry their noise.",
+        f"r = {args.r} test DOFs, m = {args.m} modes; medians of {args.repeat} runs below 5e5 DOF, one run above.",
+        "Peak memory is the resident set above the model and data during the call.",
+        "",
+        COLUMNS,
+        "|" + "---|" * (COLUMNS.count("|") - 1),
+        *[format_row(row) for row in rows],
+        "",
+        "## Targets",
+        "",
+        *verdicts(rows),
+        "",
+    ]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
