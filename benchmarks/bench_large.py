@@ -46,14 +46,14 @@ import cvxupdate as cu
 from cvxupdate.factorization import available_backends, factorize
 
 HERE = Path(__file__).resolve().parent
-BAYS = 100  # bays per boom of the space truss: well conditioned (lowest/largest eigenvalue ~ 1e-9)
+BAYS, CELLS = 200, 3  # booms of 200 bays, 3 x 3 cells: lowest / largest eigenvalue ~ 1e-9
 
 
 def make_model(kind: str, n: float, p: int) -> cu.ParameterizedModel:
     """The model of about n DOFs."""
     if kind == "truss":
-        booms = max(1, round(n / (12 * BAYS)))
-        return cu.problems.space_truss(BAYS, 1, p, booms=booms)
+        booms = max(1, round(n / (3 * (CELLS + 1) ** 2 * BAYS)))
+        return cu.problems.space_truss(BAYS, CELLS, p, booms=booms)
     return cu.problems.plate_lattice(max(2, round(np.sqrt(n / 2))), groups=p)
 
 
@@ -109,7 +109,7 @@ def timed(function, repeat: int) -> tuple[float, float, object]:
     return statistics.median(times), max(peaks), result
 
 
-def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max: float) -> dict:
+def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max: float, peer: bool = True) -> dict:
     model = make_model(kind, n, p)
     data, exact = make_data(model, r, m)
     dofs = data.dofs
@@ -148,7 +148,8 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
     del held["system"], bounded
     if model.n_dof <= naive_max:
         out.update(naive(model, data, repeat))
-    out.update(sensitivity(model, data, m, repeat))
+    if peer:
+        out.update(sensitivity(model, data, m, repeat))
     return out
 
 
@@ -199,25 +200,36 @@ def main() -> None:
     parser.add_argument("--naive-max", type=float, default=2e5, help="largest model the naive path runs on")
     parser.add_argument("--out", type=Path, default=None, help="write the Markdown results here")
     parser.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument("--no-peer", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.case:
         kind, n, p = args.case
         repeat = args.repeat if float(n) < 5e5 else 1
-        print(json.dumps(run_case(kind, float(n), int(p), args.r, args.m, repeat, args.naive_max)))
+        case = run_case(kind, float(n), int(p), args.r, args.m, repeat, args.naive_max, not args.no_peer)
+        print(json.dumps(case))
         return
     started = time.perf_counter()
     rows = []
+    peer_is_iterative = importlib.util.find_spec("cvxupdate.methods.sensitivity") is not None
     for kind, sizes in (("truss", args.truss), ("plate", args.plate)):
         for n in sizes:
+            peer_row = None
             for p in args.groups:
                 command = [sys.executable, __file__, "--case", kind, str(n), str(p), "--r", str(args.r)]
                 command += ["--m", str(args.m), "--repeat", str(args.repeat), "--naive-max", str(args.naive_max)]
+                if peer_row is not None and not peer_is_iterative:
+                    # K(theta0) does not depend on the grouping: one eigensolution per model serves every p.
+                    command.append("--no-peer")
                 done = subprocess.run(command, capture_output=True, text=True)
                 if done.returncode != 0:
                     reason = done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
                     rows.append({"kind": kind, "n": int(n), "p": p, "error": reason})
                 else:
                     rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
+                    if peer_row is None and "sens_iter_s" in rows[-1]:
+                        peer_row = rows[-1]
+                    elif peer_row is not None and "sens_iter_s" not in rows[-1]:
+                        rows[-1].update({key: value for key, value in peer_row.items() if key.startswith("sens_")})
                 print(format_row(rows[-1]), flush=True)
     total = time.perf_counter() - started
     text = report(rows, args, total)

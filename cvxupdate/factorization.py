@@ -111,17 +111,21 @@ class Factorization:
         out = np.empty((self.size, k))
         for start in range(0, k, BLOCK_COLUMNS):
             block = rhs[:, start : start + BLOCK_COLUMNS]
-            block = block.toarray() if sp.issparse(block) else block
+            block = block.toarray(order="F") if sp.issparse(block) else block
             out[:, start : start + block.shape[1]] = self._solve_block(block)
         return out
 
     def _solve_block(self, block: np.ndarray) -> np.ndarray:
         block = np.asfortranarray(block, dtype=np.float64)
         if self.backend == "cholmod":
-            return np.asarray(self._solver.solve_A(block))
-        if self.backend == "pardiso":
-            return np.asarray(self._solver.solve(self._matrix, block))
-        return np.asarray(self._solver.solve(block))
+            solution = self._solver.solve_A(block)
+        elif self.backend == "pardiso":
+            solution = self._solver.solve(self._matrix, block)
+        else:
+            solution = self._solver.solve(block)
+        # Row-major, like the (n, k) results they are copied into (a column-major block
+        # scattered into row-major rows is ten times slower).
+        return np.ascontiguousarray(solution)
 
 
 def factorize(

@@ -184,7 +184,8 @@ def space_truss(
     groups : int, default 3
         Number of groups ``p`` (>= 3): the three member types (longeron,
         batten, diagonal), each split into bands along the booms so that
-        ``p`` groups result (type t gets ``p // 3`` bands, one more if ``t < p % 3``).
+        ``p`` groups result (type t gets ``p // 3`` bands, one more if ``t < p % 3``;
+        a band holds an equal share of its type's members, by position along x).
     booms : int, default 1
         Number of booms, side by side along y (>= 1).
     bay_length : float, default 1.0
@@ -277,7 +278,6 @@ def _bar_model(
         raise ModelError(f"groups must be an integer >= {len(types)} (one per member type {types}), got {groups!r}")
     n_nodes, dim = coordinates.shape
     n_dof = dim * n_nodes
-    span = np.ptp(coordinates[:, 0]) or 1.0
     deformations, masses = {}, np.zeros(n_dof)
     for t, kind in enumerate(types):
         ends = bars[kind]
@@ -286,18 +286,20 @@ def _bar_model(
         cosines = delta / length[:, None]
         midpoint = (coordinates[ends[:, 0], 0] + coordinates[ends[:, 1], 0]) / 2
         bands = groups // len(types) + (1 if t < groups % len(types) else 0)
-        band = np.minimum((midpoint - coordinates[:, 0].min()) / span * bands, bands - 1).astype(int)
+        if bands > ends.shape[0]:
+            raise ModelError(
+                f"groups={groups} splits the {ends.shape[0]} {kind} members into {bands} bands; "
+                "ask for fewer groups or a larger model"
+            )
+        # Bands of (nearly) equal member counts, in the order of the members' positions along x.
+        band = np.empty(ends.shape[0], dtype=int)
+        band[np.argsort(midpoint, kind="stable")] = np.arange(ends.shape[0]) * bands // ends.shape[0]
         dofs = np.hstack([dim * ends[:, [0]] + np.arange(dim), dim * ends[:, [1]] + np.arange(dim)])
         for c in range(dim):
             np.add.at(masses, dofs[:, c], length / 2)
             np.add.at(masses, dofs[:, dim + c], length / 2)
         for b in range(bands):
             chosen = np.flatnonzero(band == b)
-            if chosen.size == 0:
-                raise ModelError(
-                    f"groups={groups} splits the {kind} members into {bands} bands, more than the model "
-                    "has positions along x; ask for fewer groups or a longer model"
-                )
             rows = np.repeat(np.arange(chosen.size), 2 * dim)
             values = np.hstack([-cosines[chosen], cosines[chosen]]).ravel()
             B = sp.csr_array((values, (rows, dofs[chosen].ravel())), shape=(chosen.size, n_dof))

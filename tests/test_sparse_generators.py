@@ -40,8 +40,8 @@ def test_groups_split_member_types_into_bands():
 def test_generators_check_their_arguments():
     with pytest.raises(cu.ModelError, match="bays must be a positive integer"):
         cu.problems.space_truss(0)
-    with pytest.raises(cu.ModelError, match="34 bands, more than the model has"):
-        cu.problems.space_truss(10, 1, 100)
+    with pytest.raises(cu.ModelError, match="splits the 4 longeron members into 34 bands"):
+        cu.problems.space_truss(1, 1, 102)
     with pytest.raises(cu.ModelError, match="groups must be an integer >= 3"):
         cu.problems.plate_lattice(3, groups=2)
 
