@@ -22,8 +22,11 @@ Each (model, p) runs in a fresh process, so that the peak memory (resident set
 above the model and data, sampled every 2 ms) belongs to that case alone.
 Results go to stdout and, with --out, to a Markdown file.
 
-Run:  python benchmarks/bench_large.py [--truss 1e4 1e5 1e6] [--plate 1e4 1e5]
+Run:  python benchmarks/bench_large.py [--truss 1e4 1e5] [--plate 1e4 1e5]
       [--groups 6 100 1000] [--r 300] [--m 10] [--out benchmarks/RESULTS.md]
+
+The defaults (10^4 and 10^5 DOF) take under 15 minutes here; add 1e6 to --truss
+(or --plate) for the million-DOF cases (about 15 minutes more for the truss).
 """
 
 from __future__ import annotations
@@ -191,7 +194,7 @@ def sensitivity(model: cu.ParameterizedModel, data: cu.ModalData, m: int, repeat
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--truss", type=float, nargs="*", default=[1e4, 1e5, 1e6])
+    parser.add_argument("--truss", type=float, nargs="*", default=[1e4, 1e5])
     parser.add_argument("--plate", type=float, nargs="*", default=[1e4, 1e5])
     parser.add_argument("--groups", type=int, nargs="+", default=[6, 100, 1000])
     parser.add_argument("--r", type=int, default=300)

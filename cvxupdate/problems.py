@@ -279,8 +279,11 @@ def _bar_model(
     n_nodes, dim = coordinates.shape
     n_dof = dim * n_nodes
     deformations, masses = {}, np.zeros(n_dof)
+    fixed = np.zeros(n_nodes, dtype=bool)
+    fixed[np.asarray(fixed_nodes)] = True
     for t, kind in enumerate(types):
         ends = bars[kind]
+        ends = ends[~(fixed[ends[:, 0]] & fixed[ends[:, 1]])]  # members between supports strain nothing
         delta = coordinates[ends[:, 1]] - coordinates[ends[:, 0]]
         length = np.linalg.norm(delta, axis=1)
         cosines = delta / length[:, None]

@@ -152,9 +152,9 @@ def build_system(
     - ``"columns"``: ``L_j = T^T (K_j Psi)``, restricted to the DOFs group j touches;
     - ``"adjoint"``: the Guyan ``T`` is never formed: ``Psi`` takes ``m`` solves with
       the factored ``K_dd`` and ``T^T (K_j Psi)`` ``p*m`` more, instead of ``r``;
-    - ``"auto"``: ``"elements"`` when the model has element data (accuracy
-      first), else ``"adjoint"`` when its ``(p + 2) m`` solves are fewer than
-      ``r`` (a Guyan reduction), else ``"columns"``.
+    - ``"auto"``: the ordering by cost: ``"adjoint"`` when its ``(p + 2) m``
+      solves are fewer than ``r / 2`` (a Guyan reduction with few groups),
+      else ``"elements"`` when the model has element data, else ``"columns"``.
 
     The two forms that multiply ``K_j Psi`` first ("columns", "adjoint")
     lose digits for smooth shapes: the nodal forces of one group nearly
@@ -245,12 +245,10 @@ def build_system(
 def _choose_assembly(assembly: str, model: ParameterizedModel, data: ModalData, reduction: Reduction) -> str:
     if assembly != "auto":
         return assembly
-    if model.deformations is not None:
-        return "elements"
     solves_adjoint = (model.n_groups + 2) * data.n_modes
-    if reduction.transform is None and solves_adjoint < reduction.n_test_dofs:
+    if reduction.transform is None and solves_adjoint < reduction.n_test_dofs / 2:
         return "adjoint"
-    return "columns"
+    return "elements" if model.deformations is not None else "columns"
 
 
 def _element_block(B: sp.csr_array, k: np.ndarray, transform: Any, psi: np.ndarray) -> np.ndarray:

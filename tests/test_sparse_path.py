@@ -55,16 +55,19 @@ def test_plain_matrices_take_the_column_forms_paper_problem_2(tam, assembly):
     assert relative(system.rhs, R) < 1e-10
 
 
-def test_auto_assembly_prefers_element_data_then_the_cheaper_ordering(tam):
-    model, data = truss_case(groups=3)
+def test_auto_assembly_takes_the_ordering_with_fewer_solves(tam):
+    model, data = truss_case(groups=3)  # r = 26 test DOFs, (p + 2) m = 20 solves: not < r / 2
     system = cu.build_system(model, data)
-    assert system.reduction.transform is not None  # elements: T formed
-    plain = cu.ParameterizedModel(model.mass, model.groups, model.nominal, names=model.names)
-    lazy = cu.build_system(plain, data)  # (p + 2) m = 20 solves < r = 26
+    assert system.reduction.transform is not None  # T formed, L from elements
+    wide = cu.problems.space_truss(30, 1, 3)
+    dofs = np.arange(0, wide.n_dof, 3)  # r = 120 > 2 (p + 2) m = 40
+    data = cu.normal_modes(wide, n_modes=4).at_dofs(dofs)
+    lazy = cu.build_system(wide, data)
     assert lazy.reduction.transform is None and lazy.reduction.condensation is not None
-    assert lazy.reduction.dense_transform().shape == (model.n_dof, data.n_rows)
-    assert relative(lazy.matrix, system.matrix) < 1e-10
-    assert cu.build_system(tam.model, tam.exact_modes(3)).reduction.transform is not None  # 24 > r = 5
+    elements = cu.build_system(wide, data, assembly="elements")
+    assert relative(lazy.matrix, elements.matrix) < 1e-9
+    assert lazy.reduction.dense_transform().shape == (wide.n_dof, dofs.size)
+    assert cu.build_system(tam.model, tam.exact_modes(3)).reduction.transform is not None  # 24 > r / 2
 
 
 @pytest.mark.parametrize("backend", available_backends())
