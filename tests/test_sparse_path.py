@@ -96,13 +96,13 @@ def test_element_form_against_a_long_double_reference_on_a_slender_boom():
 
     With the same T, L evaluated in long double is the reference. Both forms
     lose digits to the elongations of smooth shapes; the K_j Psi-first form
-    loses more, to the nodal forces of one group that nearly cancel (here 4e-11
-    against 1.2e-10 of max|L|; on a 3,000-bay boom measured at every 120th
+    loses more, to the nodal forces of one group that nearly cancel (here 6e-11
+    against 1.5e-9 of max|L|; on a 3,000-bay boom measured at every 120th
     DOF, 4e-11 against 1e-7).
     """
     model = cu.problems.space_truss(1000, 1, 6)
     modes = cu.normal_modes(model.with_nominal(np.linspace(0.9, 1.1, 6)), n_modes=4)
-    data = modes.at_dofs(np.arange(0, model.n_dof, 23))
+    data = modes.at_dofs(np.arange(0, model.n_dof, 61))
     system = cu.build_system(model, data, assembly="elements", check=False)
     wide = np.longdouble
     T = system.reduction.transform.astype(wide)
