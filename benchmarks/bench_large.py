@@ -134,7 +134,15 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
     out["factor_s"], out["factor_mib"], _ = timed(lambda: factorize(k_dd), repeat)
     out["T_mib"] = 8 * model.n_dof * r / 2**20
     del held["block"]
-    out["update_s"], out["update_mib"], result = timed(lambda: cu.update(model, data), repeat)
+    try:
+        out["update_s"], out["update_mib"], result = timed(lambda: cu.update(model, data), repeat)
+    except cu.IdentifiabilityError as exc:
+        # The data cannot determine every group: time what the update does before it finds out.
+        out["unidentifiable"] = str(exc).split(":")[0]
+        out["update_s"], out["update_mib"], _ = timed(lambda: cu.build_system(model, data, check=False), repeat)
+        if model.n_dof <= naive_max:
+            out.update(naive(model, data, repeat))
+        return out
     out["theta_err"] = float(np.abs(result.theta - exact).max())
     held["system"] = result.system
     matrix = result.system.matrix
@@ -262,13 +270,14 @@ def format_row(row: dict) -> str:
     adjoint_ratio = "-" if adjoint is None else f"{adjoint / row['floor_s']:.2f}"
     naive_cell = f("naive_s") + (" (scaled)" if row.get("naive_sampled") else "")
     naive_ratio = "-" if "naive_s" not in row else f"{row['naive_s'] / row['update_s']:.1f}"
-    lower = " (eigensolution only)" if row.get("sens_lower_bound") else ""
-    sens_ratio = f"{row['sens_iter_s'] / row['update_s']:.2f}"
+    lower = " (eigensolution only)" if row.get("sens_lower_bound") and "sens_iter_s" in row else ""
+    sens_ratio = f"{row['sens_iter_s'] / row['update_s']:.2f}" if "sens_iter_s" in row else "-"
     converged = "-" if "sens_s" not in row else f"{row['sens_s']:.3g} ({row['sens_iter']})"
     memory = row["update_mib"]
     multiple = memory / (row["factor_mib"] + row["T_mib"]) if row["factor_mib"] + row["T_mib"] > 0 else float("nan")
+    label = f"{row['kind']} (L and r only: {row['unidentifiable']})" if "unidentifiable" in row else row["kind"]
     return (
-        f"| {row['kind']} | {row['n']:,} | {row['p']} | {f('floor_s')} | {f('update_s')} | {ratio:.2f} "
+        f"| {label} | {row['n']:,} | {row['p']} | {f('floor_s')} | {f('update_s')} | {ratio:.2f} "
         f"| {adjoint_cell} | {adjoint_ratio} | {f('cvxpy_s')} "
         f"| {naive_cell} | {naive_ratio} | {f('sens_iter_s')}{lower} | {sens_ratio} | {converged} "
         f"| {memory:.0f} ({row['factor_mib']:.0f}, {row['T_mib']:.0f}) | {multiple:.1f} |"
@@ -276,7 +285,7 @@ def format_row(row: dict) -> str:
 
 
 def verdicts(rows: list[dict]) -> list[str]:
-    good = [row for row in rows if "error" not in row]
+    good = [row for row in rows if "error" not in row and "unidentifiable" not in row]
     lines = []
 
     def holds(flag: bool) -> str:
