@@ -233,7 +233,7 @@ def main() -> None:
                     command.append("--no-peer")
                 done = subprocess.run(command, capture_output=True, text=True)
                 if done.returncode != 0:
-                    reason = done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "failed"
+                    reason = done.stderr.strip().splitlines()[-1][:200] if done.stderr.strip() else "failed"
                     rows.append({"kind": kind, "n": int(n), "p": p, "error": reason})
                 else:
                     rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
