@@ -525,7 +525,10 @@ def _shapes(value: Any, name: str) -> np.ndarray:
     if isinstance(value, ModalData):
         return np.array(value.shapes)
     try:
-        array = np.array(value, dtype=np.complex128 if np.iscomplexobj(value) else np.float64, copy=True)
+        raw = np.asarray(value)
+        if raw.dtype == bool or raw.dtype.kind in "USV":  # never parse strings or cast booleans to shapes
+            raise TypeError(f"got dtype {raw.dtype}")
+        array = np.array(raw, dtype=np.complex128 if np.iscomplexobj(raw) else np.float64, copy=True)
     except (TypeError, ValueError) as exc:
         raise DataError(f"{name} must be an (n, m) array of mode shapes: {exc}") from None
     if array.ndim == 1:

@@ -30,7 +30,7 @@ class Case(NamedTuple):
     argument: str
     label: str
     call: Callable[[], Any]
-    names: str  # a word the message must contain (usually the argument's name)
+    names: str  # a word the message must contain (usually the argument's name); "a|b": one of them
 
 
 # ---- a valid baseline: the paper's Problem 1 (all DOFs) and Problem 2 (Guyan, 5 test DOFs) ----
@@ -400,7 +400,7 @@ def corpus() -> list[Case]:
             ("dofs-out-of-range", cu.ModalData(SHAPES[:2], EIGENVALUES, dofs=[0, 8])),
         ],
         lambda v: cu.build_system(KABE.model, v),
-        "",
+        "data|shapes|dofs",
     )
     add(
         "build_system",
@@ -468,7 +468,7 @@ def corpus() -> list[Case]:
             ("unknown-solver", {"solver": "NOPE"}),
         ],
         lambda v: cu.solve(SYSTEM, "cvxpy", solver_options=v),
-        "",
+        "solver_options|solver",
     )
     add(
         "solve",
@@ -527,6 +527,50 @@ def corpus() -> list[Case]:
         "names",
     )
 
+    # correlation (issue 3)
+    def real_or_complex(value):  # complex modes are valid for the MAC and the modal scale factor
+        return [m for m in array_mutations(value, rng, shape=False) if not m[0].startswith("complex")]
+
+    for name, first, second in (("mac", "phi_a", "phi_b"), ("modal_scale_factor", "phi_ref", "phi")):
+        function = getattr(cu, name)
+        add(name, first, real_or_complex(SHAPES), lambda v, f=function: f(v, SHAPES))
+        add(name, second, real_or_complex(SHAPES), lambda v, f=function: f(SHAPES, v))
+        add(
+            name,
+            "rows",
+            [("one-short", SHAPES[:-1]), ("zero-mode", np.zeros((8, 1)))],
+            lambda v, f=function: f(SHAPES, v),
+            "rows|zero|shape",
+        )
+    for name in ("mass_normalize", "orthogonality", "orthogonalize"):
+        function = getattr(cu, name)
+        add(name, "shapes", array_mutations(SHAPES, rng, shape=False), lambda v, f=function: f(v, MASS), "shapes")
+        add(name, "mass", matrix_mutations(MASS, rng), lambda v, f=function: f(SHAPES, v), "mass")
+    add(
+        "orthogonalize",
+        "method",
+        [("unknown", "qr"), ("none", None)],
+        lambda v: cu.orthogonalize(SHAPES, MASS, v),
+        "method",
+    )
+    add("pair_modes", "measured", real_or_complex(SHAPES), lambda v: cu.pair_modes(v, SHAPES), "measured")
+    add(
+        "pair_modes",
+        "threshold",
+        [("nan", np.nan), ("string", "x"), ("above-one", 2.0)],
+        lambda v: cu.pair_modes(SHAPES, SHAPES, threshold=v),
+        "threshold",
+    )
+    add("compare_frequencies", "model", TYPE_MUTATIONS, lambda v: cu.compare_frequencies(v, DATA), "model")
+    add("compare_frequencies", "data", TYPE_MUTATIONS, lambda v: cu.compare_frequencies(KABE.model, v), "data|modes")
+    add(
+        "compare_frequencies",
+        "theta",
+        array_mutations(NOMINAL, rng),
+        lambda v: cu.compare_frequencies(KABE.model, DATA, theta=v),
+        "theta",
+    )
+
     # inputs that are well-formed one by one but wrong together (the rest of the issue's list)
     floating = assemble([Spring("k", 0), Spring("k", 0, 1), Spring("c", 2, 3)], np.ones(4), {"k": 1.0, "c": 1.0})
     doubled = cu.ParameterizedModel(MASS, [*GROUPS, GROUPS[0]], [*NOMINAL, 1.0])
@@ -553,8 +597,8 @@ CORPUS = corpus()
 def test_malformed_input_raises_a_package_error(case):
     with pytest.raises(cu.CvxUpdateError) as caught:
         case.call()
-    message = str(caught.value)
-    assert case.names.lower() in message.lower(), f"the message does not name {case.names!r}: {message}"
+    message = str(caught.value).lower()
+    assert any(word.lower() in message for word in case.names.split("|")), f"not naming {case.names!r}: {message}"
 
 
 def test_the_corpus_covers_every_public_entry_point():
