@@ -240,10 +240,23 @@ def _element_matrix(element: Element, number: int, n_dof: int, points: np.ndarra
         raise ModelError(f"{label} has a non-numeric scale") from None
     if not np.isfinite(scale):
         raise ModelError(f"{label} has a non-finite scale")
-    dofs, B, k = element.deformation(points, n_dof, label)
+    dofs, B, k = _checked_deformation(element.deformation(points, n_dof, label), n_dof, label)
     unit = B.T @ (k[:, None] * B)
     rows, cols = np.meshgrid(dofs, dofs, indexing="ij")
     return rows.ravel(), cols.ravel(), scale * unit.ravel()
+
+
+def _checked_deformation(deformation: Any, n_dof: int, label: str) -> Deformation:
+    """Check what an element's ``deformation()`` returned: ``(d,)`` DOFs, ``(n_def, d)`` B, ``(n_def,)`` k."""
+    try:
+        dofs, B, k = deformation
+    except (TypeError, ValueError):
+        raise ModelError(f"{label}: deformation() must return (dofs, B, k), got {deformation!r}") from None
+    dofs = index_vector(dofs, f"{label}: dofs", ModelError, upper=n_dof)
+    B = real_array(B, f"{label}: B", ModelError, "must be a real (n_def, d) matrix")
+    if B.ndim != 2 or B.shape[1] != dofs.size or not np.all(np.isfinite(B)):
+        raise ModelError(f"{label}: B must be a finite (n_def, {dofs.size}) matrix, got shape {B.shape}")
+    return Deformation(dofs, B, finite_vector(k, f"{label}: k", ModelError, length=B.shape[0]))
 
 
 def _sum(parts, n_dof: int) -> sp.csr_array:

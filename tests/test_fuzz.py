@@ -122,6 +122,18 @@ def index_mutations(value: np.ndarray, upper: int) -> Iterator[tuple[str, Any]]:
 TYPE_MUTATIONS = (("none", None), ("string", "abc"), ("object", object()), ("number", 3.0), ("array", np.eye(2)))
 
 
+class _Custom:
+    """An element following the Element protocol whose deformation() returns ``answer``."""
+
+    group, scale = "k1", 1.0
+
+    def __init__(self, answer: Any) -> None:
+        self.answer = answer
+
+    def deformation(self, points, n_dof, label):
+        return self.answer
+
+
 def _model(**changes: Any) -> cu.ParameterizedModel:
     arguments = {"mass": MASS, "groups": GROUPS, "nominal": NOMINAL, "fixed": None, "names": NAMES, **changes}
     return cu.ParameterizedModel(**arguments)
@@ -231,6 +243,20 @@ def corpus() -> list[Case]:
             ("group-list", Spring(["k1"], 0)),
         ],
         lambda v: assemble([*springs, v], np.ones(8), nominal_map),
+        "element",
+    )
+    add(
+        "assemble",
+        "Element.deformation",
+        [
+            ("not-a-triple", None),
+            ("dofs-out-of-range", ([0, 8], [[1.0, -1.0]], [1.0])),
+            ("B-wrong-width", ([0, 1], [[1.0, -1.0, 0.0]], [1.0])),
+            ("B-nan", ([0, 1], [[1.0, np.nan]], [1.0])),
+            ("k-wrong-length", ([0, 1], [[1.0, -1.0]], [1.0, 2.0])),
+            ("k-complex", ([0, 1], [[1.0, -1.0]], [1.0j])),
+        ],
+        lambda v: assemble([*springs, _Custom(v)], np.ones(8), nominal_map),
         "element",
     )
     add(
