@@ -43,6 +43,12 @@ from .correlation import (
 )
 
 # reductions, expansions, identifiability (issue 4)
+# isort: split
+from . import iterated
+from .expansion import expand_dynamic, expand_guyan, expand_serep
+from .identifiability import Identifiability, identifiability
+from .irs import irs
+from .serep import serep
 
 # convex variants and uncertainty (issue 5)
 
@@ -63,6 +69,7 @@ __all__ = [
     "CvxUpdateError",
     "DataError",
     "FrequencyComparison",
+    "Identifiability",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
@@ -82,7 +89,13 @@ __all__ = [
     "compare_frequencies",
     "elements",
     "errors",
+    "expand_dynamic",
+    "expand_guyan",
+    "expand_serep",
     "guyan",
+    "identifiability",
+    "irs",
+    "iterated",
     "mac",
     "mass_normalize",
     "methods",
@@ -93,6 +106,7 @@ __all__ = [
     "pair_modes",
     "problems",
     "resolve_bounds",
+    "serep",
     "solve",
     "update",
     "validation",
