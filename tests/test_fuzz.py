@@ -597,6 +597,122 @@ def corpus() -> list[Case]:
         "theta",
     )
 
+    # reductions, expansions, identifiability, dynamic residual, iterated TAM (issue 4)
+    for name in ("irs", "serep"):
+        function = getattr(cu, name)
+        add(name, "model", TYPE_MUTATIONS, lambda v, f=function: f(v, TEST_DOFS), "model")
+        add(
+            name, "dofs", [*index_mutations(TEST_DOFS, 8), ("empty", [])], lambda v, f=function: f(TAM.model, v), "dofs"
+        )
+        add(
+            name,
+            "theta",
+            array_mutations(np.array(TAM.model.nominal), rng),
+            lambda v, f=function: f(TAM.model, TEST_DOFS, v),
+            "theta",
+        )
+    add(
+        "serep",
+        "n_modes",
+        [("zero", 0), ("above-r", 6), ("fraction", 2.5), ("string", "2"), ("bool", True)],
+        lambda v: cu.serep(TAM.model, TEST_DOFS, n_modes=v),
+        "n_modes",
+    )
+    for name in ("expand_guyan", "expand_serep", "expand_dynamic"):
+        function = getattr(cu, name)
+        add(name, "model", TYPE_MUTATIONS, lambda v, f=function: f(v, TAM_DATA), "model")
+        add(name, "data", TYPE_MUTATIONS, lambda v, f=function: f(TAM.model, v), "data")
+        add(
+            name,
+            "theta",
+            array_mutations(np.array(TAM.model.nominal), rng),
+            lambda v, f=function: f(TAM.model, TAM_DATA, v),
+            "theta",
+        )
+    reduction_specs = [
+        ("unknown", "gyuan"),
+        ("pair-no-mapping", ("serep", 3)),
+        ("pair-unknown", ("foo", {})),
+        ("triple", ("serep", {}, 1)),
+        ("sets-theta", ("serep", {"theta": NOMINAL})),
+        ("bad-option", ("serep", {"n_modes": 0})),
+        ("unknown-option", ("irs", {"foo": 1})),
+    ]
+    add(
+        "update",
+        "reduction",
+        reduction_specs,
+        lambda v: cu.update(TAM.model, TAM_DATA, reduction=v),
+        "reduction|n_modes|foo|option",
+    )
+    add("identifiability", "model", TYPE_MUTATIONS, lambda v: cu.identifiability(v, DATA), "model")
+    add("identifiability", "data", TYPE_MUTATIONS, lambda v: cu.identifiability(KABE.model, v), "data")
+    add(
+        "identifiability",
+        "reduction",
+        reduction_specs,
+        lambda v: cu.identifiability(TAM.model, TAM_DATA, v),
+        "reduction|n_modes|foo|option",
+    )
+    add(
+        "identifiability",
+        "method",
+        [("unknown", "newton"), ("number", 1)],
+        lambda v: cu.identifiability(KABE.model, DATA, method=v),
+        "method",
+    )
+    add(
+        "identifiability",
+        "theta",
+        array_mutations(NOMINAL, rng),
+        lambda v: cu.identifiability(KABE.model, DATA, method="dynamic-residual", theta=v),
+        "theta",
+    )
+    from cvxupdate.methods import dynamic_residual
+
+    add("dynamic_residual", "model", TYPE_MUTATIONS, lambda v: dynamic_residual(v, TAM_DATA), "model")
+    add("dynamic_residual", "data", TYPE_MUTATIONS, lambda v: dynamic_residual(TAM.model, v), "data")
+    # (-1e308, 1e308) is legal, if odd: only the cvxpy path, which scales the bounds, must refuse it.
+    legal = {"too-large"}
+    add(
+        "dynamic_residual",
+        "bounds",
+        [b for b in bound_cases if b[0] not in legal],
+        lambda v: dynamic_residual(TAM.model, TAM_DATA, bounds=v),
+        "bound",
+    )
+    iteration = [("nan", np.nan), ("negative", -1.0), ("string", "x"), ("bool", True), ("none", None)]
+    add("dynamic_residual", "tol", iteration, lambda v: dynamic_residual(TAM.model, TAM_DATA, tol=v), "tol")
+    add(
+        "dynamic_residual",
+        "max_iter",
+        [*iteration, ("zero", 0), ("fraction", 2.5)],
+        lambda v: dynamic_residual(TAM.model, TAM_DATA, max_iter=v),
+        "max_iter",
+    )
+    add(
+        "update",
+        "iterate",
+        [("string", "yes"), ("number", 1), ("none", None)],
+        lambda v: cu.update(TAM.model, TAM_DATA, iterate=v),
+        "iterate",
+    )
+    add("update", "tol", iteration, lambda v: cu.update(TAM.model, TAM_DATA, iterate=True, tol=v), "tol")
+    add(
+        "update",
+        "max_iter",
+        [*iteration, ("zero", 0)],
+        lambda v: cu.update(TAM.model, TAM_DATA, iterate=True, max_iter=v),
+        "max_iter",
+    )
+    add(
+        "update",
+        "dynamic-residual",
+        [("iterate", {"iterate": True}), ("solver_options", {"solver_options": {"max_iter": 3}})],
+        lambda v: cu.update(TAM.model, TAM_DATA, method="dynamic-residual", **v),
+        "iterate|solver_options",
+    )
+
     # inputs that are well-formed one by one but wrong together (the rest of the issue's list)
     floating = assemble([Spring("k", 0), Spring("k", 0, 1), Spring("c", 2, 3)], np.ones(4), {"k": 1.0, "c": 1.0})
     doubled = cu.ParameterizedModel(MASS, [*GROUPS, GROUPS[0]], [*NOMINAL, 1.0])
@@ -643,6 +759,20 @@ def test_the_corpus_covers_every_public_entry_point():
         "solve",
         "update",
         "resolve_bounds",
+        "mac",
+        "modal_scale_factor",
+        "mass_normalize",
+        "orthogonality",
+        "orthogonalize",
+        "pair_modes",
+        "compare_frequencies",
+        "irs",
+        "serep",
+        "expand_guyan",
+        "expand_serep",
+        "expand_dynamic",
+        "identifiability",
+        "dynamic_residual",
     }
     assert entry_points <= covered
-    assert len(CORPUS) > 400
+    assert len(CORPUS) > 1400

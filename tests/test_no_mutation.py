@@ -124,6 +124,16 @@ def test_no_input_is_modified_by_any_entry_point(inputs, fmt):
     for method in cu.METHODS:
         cu.solve(system, method)
     cu.update(model, data, method="cvxpy", bounds=(lower, upper))
+    cu.irs(model, dofs, nominal), cu.serep(model, dofs, nominal)
+    (
+        cu.expand_guyan(model, data, nominal),
+        cu.expand_serep(model, data, nominal),
+        cu.expand_dynamic(model, data, nominal),
+    )
+    cu.identifiability(model, data), cu.identifiability(model, data, method="dynamic-residual", theta=nominal)
+    cu.update(model, data, reduction="serep", iterate=True)
+    cu.update(model, data, method="dynamic-residual", bounds=(lower, upper))
+    cu.mac(shapes, shapes), cu.pair_modes(shapes, shapes), cu.compare_frequencies(model, data, theta=nominal)
 
     for value, state in zip(arguments, before, strict=True):
         assert_unchanged(state, value)
@@ -168,7 +178,10 @@ def fingerprint():
             digest.update(np.ascontiguousarray(a).tobytes())
     for problem, modes in ((cu.problems.kabe_8dof(), 2), (cu.problems.kabe_tam(), 3)):
         data = problem.exact_modes(modes) if problem.simulated is None else problem.simulated
-        add(cu.normal_modes(problem.model).shapes, cu.guyan(problem.model, [1, 4, 5, 6, 7]).transform)
+        for reduce in (cu.guyan, cu.irs, cu.serep):
+            transform = reduce(problem.model, [1, 4, 5, 6, 7]).transform
+            add(transform.toarray() if hasattr(transform, "toarray") else transform)
+        add(cu.normal_modes(problem.model).shapes, cu.update(problem.model, data, method="dynamic-residual").theta)
         for method, bounds in (("normal", None), ("lstsq", None), ("cvxpy", None), ("cvxpy", (0, None))):
             result = cu.update(problem.model, data, method=method, bounds=bounds)
             add(result.theta, result.stiffness.toarray(), result.system.matrix, result.system.rhs)
