@@ -16,9 +16,11 @@ Both use the measured shapes expanded to all DOFs by the reduction,
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
+from ._checks import operand
 from .correlation import mac, orthogonality
 from .errors import DataError
 from .modal import ModalData
@@ -45,7 +47,9 @@ UNIT_FAR = 8.0
 UNIT_NEAR = 2.0
 
 
-def check_modes(model: ParameterizedModel, data: ModalData, reduction: Reduction) -> tuple[str, ...]:
+def check_modes(
+    model: ParameterizedModel, data: ModalData, reduction: Reduction | None = None, *, expanded: Any = None
+) -> tuple[str, ...]:
     """Check measured modes against the model; raise on collinear modes, return warnings.
 
     Parameters
@@ -54,8 +58,11 @@ def check_modes(model: ParameterizedModel, data: ModalData, reduction: Reduction
         The analytical model (nominal ``theta0``).
     data : ModalData
         Measured shapes at ``reduction.dofs`` (rows in that order) and eigenvalues.
-    reduction : Reduction
-        The map ``T`` from the test DOFs to all DOFs (Eq. 10).
+    reduction : Reduction, optional
+        The map ``T`` from the test DOFs to all DOFs (Eq. 10): ``psi = T phi``.
+    expanded : (n, m) array_like, optional
+        The measured shapes at every DOF, instead of ``reduction`` (e.g. the
+        dynamic residual's expanded shapes).
 
     Returns
     -------
@@ -71,7 +78,14 @@ def check_modes(model: ParameterizedModel, data: ModalData, reduction: Reduction
         mode twice, or two modes that the test DOFs cannot tell apart (they
         cannot both be modes of any model with this mass matrix).
     """
-    psi = reduction.expand(data.shapes)
+    if (reduction is None) == (expanded is None):
+        raise DataError("check_modes needs either a reduction or the expanded shapes")
+    if reduction is not None:
+        psi = reduction.expand(data.shapes)
+    else:
+        psi = operand(expanded, model.n_dof, "expanded", DataError)
+        if psi.shape != (model.n_dof, data.n_modes):
+            raise DataError(f"expanded has shape {psi.shape}; expected ({model.n_dof}, {data.n_modes})")
     return collinear_warnings(data, psi, model) + unit_warnings(data, psi, model)
 
 

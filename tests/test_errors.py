@@ -469,3 +469,16 @@ def test_unsquared_omega_of_a_slow_structure_is_not_flagged(tam):
     modes = tam.exact_modes(3)
     res = cu.update(tam.model, cu.ModalData(modes.shapes, modes.omega, dofs=modes.dofs), method="lstsq")
     assert res.warnings == ()
+
+
+def test_the_dynamic_residual_gets_the_same_mode_checks(tam):
+    modes = tam.exact_modes(3)
+    hz_squared = cu.ModalData(modes.shapes, (modes.omega / (2 * np.pi)) ** 2, dofs=modes.dofs)
+    res = cu.update(tam.model, hz_squared, method="dynamic-residual")
+    assert any("Hz squared" in note for note in res.warnings), res.warnings
+    assert cu.update(tam.model, modes, method="dynamic-residual").warnings == ()
+    twice = cu.ModalData(
+        np.column_stack([modes.shapes, modes.shapes[:, 0]]), [*modes.eigenvalues, 40.0], dofs=modes.dofs
+    )
+    with pytest.raises(cu.DataError, match="modes 0 and 3 are nearly collinear"):
+        cu.update(tam.model, twice, method="dynamic-residual")
