@@ -482,3 +482,11 @@ def test_the_dynamic_residual_gets_the_same_mode_checks(tam):
     )
     with pytest.raises(cu.DataError, match="modes 0 and 3 are nearly collinear"):
         cu.update(tam.model, twice, method="dynamic-residual")
+
+
+@pytest.mark.parametrize("reduction", ["irs", "serep"])
+@pytest.mark.parametrize("iterate", [False, True])
+def test_no_unit_warning_through_the_other_reductions(tam, reduction, iterate):
+    for m in (2, 3, 8):
+        res = cu.update(tam.model, tam.exact_modes(m), reduction=reduction, iterate=iterate, method="lstsq")
+        assert res.warnings == ()
