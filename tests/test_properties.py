@@ -16,7 +16,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import cvxupdate as cu
@@ -28,7 +28,7 @@ PINNED = settings(
     max_examples=40,
     deadline=None,
     database=None,
-    suppress_health_check=[HealthCheck.too_slow],
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
 )
 
 RECOVERY_RTOL = 1e-8
@@ -59,9 +59,9 @@ def _values(draw, p: int) -> tuple[dict[str, float], np.ndarray]:
 
 
 @st.composite
-def spring_networks(draw) -> Structure:
+def spring_networks(draw, min_dofs: int = 2) -> Structure:
     """A chain of 2-6 masses with springs to ground, links and a few extra links."""
-    n = draw(st.integers(2, 6))
+    n = draw(st.integers(min_dofs, 6))
     grounded = draw(st.lists(st.booleans(), min_size=n, max_size=n))
     grounded[draw(st.integers(0, n - 1))] = True
     extra = draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=3))
@@ -202,3 +202,26 @@ def test_the_three_solution_paths_agree_where_bounds_are_inactive(structure, see
     for theta in (normal, free, inactive.theta):
         if theta is not None:
             assert_close(theta, lstsq, METHOD_RTOL)
+
+
+@PINNED
+@given(spring_networks(min_dofs=3), st.integers(0, 2**32 - 1), st.data())
+def test_guyan_updates_do_not_depend_on_the_dof_numbering_or_the_row_order(structure, seed, data):
+    """Through the Guyan TAM too: renumber the model and its test DOFs, or list the test DOFs in another order."""
+    model = structure.model
+    r = data.draw(st.integers(2, model.n_dof - 1))
+    test = np.sort(np.array(data.draw(st.permutations(range(model.n_dof))))[:r])
+    measured = noisy_modes(structure, seed).select(list(range(r))).at_dofs(test)
+    try:
+        reference = cu.update(model, measured, method="lstsq").theta
+    except (cu.IdentifiabilityError, cu.DataError):  # too few equations, or modes the test DOFs cannot separate
+        assume(False)
+
+    rows = np.array(data.draw(st.permutations(range(r))))
+    reordered = cu.ModalData(measured.shapes[rows], measured.eigenvalues, dofs=test[rows])
+    assert_close(cu.update(model, reordered, method="lstsq").theta, reference, INVARIANCE_RTOL)
+
+    order = np.array(data.draw(st.permutations(range(model.n_dof))))
+    new_number = np.argsort(order)  # DOF d of the model is DOF new_number[d] of the renumbered one
+    renumbered = cu.ModalData(measured.shapes, measured.eigenvalues, dofs=new_number[test])
+    assert_close(cu.update(permuted_model(model, order), renumbered, method="lstsq").theta, reference, INVARIANCE_RTOL)
