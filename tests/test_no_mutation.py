@@ -92,7 +92,7 @@ def inputs():
 
 
 @pytest.mark.parametrize("fmt", ["dense", "list", *SPARSE_FORMATS])
-def test_no_input_is_modified_by_any_entry_point(inputs, fmt):
+def test_no_input_is_modified_and_no_output_is_nan(inputs, fmt):
     def convert(matrix):
         if fmt == "dense":
             return np.array(matrix)
@@ -111,32 +111,65 @@ def test_no_input_is_modified_by_any_entry_point(inputs, fmt):
 
     model = cu.ParameterizedModel(mass, groups, nominal, fixed=fixed)
     data = cu.ModalData(shapes, eigenvalues, dofs=dofs)
-    cu.ModalData.from_omega(shapes, np.sqrt(eigenvalues), dofs=dofs)
-    cu.ModalData.from_hz(shapes, np.sqrt(eigenvalues) / (2 * np.pi), dofs=dofs)
-    data.select(np.array([0, 1])), data.at_dofs(dofs[::-1].copy())
-    model.stiffness(nominal), model.with_nominal(nominal)
-    cu.normal_modes(model, nominal)
     reduction = cu.guyan(model, dofs, nominal)
-    reduction.apply(mass), reduction.expand(shapes), reduction.reduced_model(model)
     system = cu.build_system(model, data)
-    system.residual(nominal * 0)
-    cu.resolve_bounds((lower, upper), nominal)
-    for method in cu.METHODS:
-        cu.solve(system, method)
-    cu.update(model, data, method="cvxpy", bounds=(lower, upper))
-    cu.irs(model, dofs, nominal), cu.serep(model, dofs, nominal)
-    (
+    outputs = [
+        model,
+        data,
+        reduction,
+        system,
+        cu.ModalData.from_omega(shapes, np.sqrt(eigenvalues), dofs=dofs),
+        cu.ModalData.from_hz(shapes, np.sqrt(eigenvalues) / (2 * np.pi), dofs=dofs),
+        data.select(np.array([0, 1])),
+        data.at_dofs(dofs[::-1].copy()),
+        model.stiffness(nominal),
+        model.with_nominal(nominal),
+        cu.normal_modes(model, nominal),
+        reduction.apply(mass),
+        reduction.expand(shapes),
+        reduction.reduced_model(model),
+        system.residual(nominal * 0),
+        cu.resolve_bounds((lower, upper), nominal)[0],
+        *(cu.solve(system, method) for method in cu.METHODS),
+        cu.update(model, data, method="cvxpy", bounds=(lower, upper)),
+        cu.irs(model, dofs, nominal),
+        cu.serep(model, dofs, nominal),
         cu.expand_guyan(model, data, nominal),
         cu.expand_serep(model, data, nominal),
         cu.expand_dynamic(model, data, nominal),
-    )
-    cu.identifiability(model, data), cu.identifiability(model, data, method="dynamic-residual", theta=nominal)
-    cu.update(model, data, reduction="serep", iterate=True)
-    cu.update(model, data, method="dynamic-residual", bounds=(lower, upper))
-    cu.mac(shapes, shapes), cu.pair_modes(shapes, shapes), cu.compare_frequencies(model, data, theta=nominal)
+        cu.identifiability(model, data).singular_values,
+        cu.identifiability(model, data, method="dynamic-residual", theta=nominal).singular_values,
+        cu.update(model, data, reduction="serep", iterate=True),
+        cu.update(model, data, method="dynamic-residual", bounds=(lower, upper)),
+        cu.mac(shapes, shapes),
+        cu.pair_modes(shapes, shapes).mac,
+        cu.compare_frequencies(model, data, theta=nominal).error_percent,
+    ]
 
     for value, state in zip(arguments, before, strict=True):
         assert_unchanged(state, value)
+    for output in outputs:  # and no public function returned NaN or inf
+        for array in numbers_in(output):
+            assert np.all(np.isfinite(array)), output
+
+
+def numbers_in(value):
+    """The numeric arrays a result holds (its matrices, vectors and scalars)."""
+    if sp.issparse(value):
+        return [value.data]
+    if isinstance(value, np.ndarray):
+        return [value] if value.dtype.kind in "fc" else []
+    if isinstance(value, cu.ParameterizedModel):
+        return [value.mass.data, value.fixed.data, value.nominal, *(g.data for g in value.groups)]
+    if isinstance(value, cu.ModalData):
+        return [value.shapes, value.eigenvalues]
+    if isinstance(value, cu.Reduction):
+        return numbers_in(value.transform)
+    if isinstance(value, cu.LinearSystem):
+        return [value.matrix, value.rhs]
+    if isinstance(value, cu.UpdateResult):
+        return [value.theta, value.s, value.stiffness.data, np.array([value.residual_norm])]
+    raise TypeError(type(value))
 
 
 def test_stored_arrays_are_owned_copies(inputs):
