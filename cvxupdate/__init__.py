@@ -31,6 +31,9 @@ from .update import update
 # reductions, expansions, identifiability (issue 4)
 
 # convex variants and uncertainty (issue 5)
+# isort: split
+from . import bounds, regularization, uncertainty, weights
+from .monte_carlo import MonteCarloResult, monte_carlo
 
 # large models (issue 6)
 
@@ -48,6 +51,7 @@ __all__ = [
     "LinearSystem",
     "ModalData",
     "ModelError",
+    "MonteCarloResult",
     "ParameterizedModel",
     "Reduction",
     "ReductionError",
@@ -56,14 +60,19 @@ __all__ = [
     "UpdateResult",
     "__version__",
     "assemble",
+    "bounds",
     "build_system",
     "check_identifiable",
     "elements",
     "errors",
     "guyan",
+    "monte_carlo",
     "normal_modes",
     "problems",
+    "regularization",
     "resolve_bounds",
     "solve",
+    "uncertainty",
     "update",
+    "weights",
 ]

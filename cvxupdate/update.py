@@ -24,6 +24,11 @@ def update(
     method: str = "normal",
     bounds: Bounds = None,
     solver_options: Mapping[str, Any] | None = None,
+    weights: Any = None,
+    regularization: str | None = None,
+    lam: Any = None,
+    sign: str | None = None,
+    psd: bool | float = False,
 ) -> UpdateResult:
     """Correct the group values of ``model`` so that it reproduces the measured modes.
 
@@ -42,11 +47,16 @@ def update(
         The test-analysis model. Ignored when the modes cover every DOF.
     method : {"normal", "lstsq", "cvxpy"}, default "normal"
         See :func:`cvxupdate.solve`.
-    bounds : None or (lower, upper)
+    bounds : None, (lower, upper), cu.bounds.relative(...) or cu.bounds.physical()
         Bounds on ``theta`` (``method="cvxpy"``); e.g. ``(0, None)`` keeps every
         group value non-negative.
     solver_options : mapping, optional
         Passed to ``cvxpy.Problem.solve`` (``method="cvxpy"``).
+    weights, regularization, lam, sign, psd
+        The convex variants: weights of the equations, Tikhonov or L1
+        regularization with ``lam`` a number or a rule ("gcv", "lcurve",
+        "discrepancy"), the sign of the changes, and the definiteness of the
+        reduced stiffness; see :func:`cvxupdate.solve`.
 
     Returns
     -------
@@ -74,4 +84,14 @@ def update(
         check_method(method)
         resolve_bounds(bounds, model.nominal, model.names)
     system = build_system(model, data, reduction, check=False)
-    return solve(system, method, bounds=bounds, solver_options=solver_options)
+    return solve(
+        system,
+        method,
+        bounds=bounds,
+        solver_options=solver_options,
+        weights=weights,
+        regularization=regularization,
+        lam=lam,
+        sign=sign,
+        psd=psd,
+    )

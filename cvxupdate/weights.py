@@ -1,0 +1,157 @@
+"""Weights of the equations of ``L s = r``: per mode, per test DOF, per equation, or a covariance.
+
+The weighted fit minimizes ``||W^(1/2) (L s - r)||^2``. Diagonal weights scale
+each equation by ``sqrt(w)``; a full covariance ``C`` of the errors in ``r`` is
+whitened by its Cholesky factor ``C = G G^T``: ``W^(1/2) = G^{-1}`` (generalized
+least squares, e.g. Golub & Van Loan, *Matrix Computations*, Sec. 6.1).
+
+Weights are relative confidences (inverse variances up to a common factor), so
+that a mode measured well counts more than a noisy one:
+
+>>> import cvxupdate as cu
+>>> kabe = cu.problems.kabe_8dof()
+>>> data = kabe.simulated.select([0, 1])
+>>> res = cu.update(kabe.model, data, method="lstsq", weights=cu.weights.per_mode([4.0, 1.0]))
+>>> res.details["weights"]
+'per mode'
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import scipy.linalg
+
+from ._checks import finite_vector, readonly
+from .errors import DataError
+
+if TYPE_CHECKING:
+    from .system import LinearSystem
+
+__all__ = ["Weights", "covariance", "per_dof", "per_equation", "per_mode", "whiten"]
+
+
+@dataclass(frozen=True, eq=False)
+class Weights:
+    """Weights of the stacked equations, made by :func:`per_mode`, :func:`per_dof`,
+    :func:`per_equation` or :func:`covariance`.
+
+    Attributes
+    ----------
+    kind : {"per mode", "per test DOF", "per equation", "covariance"}
+    values : numpy.ndarray
+        The weights (1-D), or the (q, q) covariance of the errors in ``r``.
+    """
+
+    kind: str
+    values: np.ndarray
+
+    @property
+    def known_scale(self) -> bool:
+        """True for a covariance: the whitened errors have unit variance."""
+        return self.kind == "covariance"
+
+
+def per_mode(weights: Any) -> Weights:
+    """One weight per measured mode (every equation of mode ``i`` gets ``weights[i]``)."""
+    return Weights("per mode", _nonnegative(weights, "weights per mode"))
+
+
+def per_dof(weights: Any) -> Weights:
+    """One weight per test DOF, in the order of the data's rows (``ModalData.dofs``)."""
+    return Weights("per test DOF", _nonnegative(weights, "weights per test DOF"))
+
+
+def per_equation(weights: Any) -> Weights:
+    """One weight per row of ``L s = r`` (``q = r m`` values, in the order of ``LinearSystem.rows``)."""
+    return Weights("per equation", _nonnegative(weights, "weights per equation"))
+
+
+def covariance(matrix: Any) -> Weights:
+    """The (q, q) covariance of the errors in ``r``; the system is whitened by its Cholesky factor.
+
+    With a covariance the scale of the errors is known, so the first-order
+    covariance of ``theta`` uses it instead of estimating it from the residual.
+
+    Raises
+    ------
+    DataError
+        If the matrix is not square, real, finite and symmetric.
+    """
+    if np.iscomplexobj(matrix):
+        raise DataError("the covariance is complex; give a real symmetric positive definite matrix")
+    try:
+        values = np.array(matrix, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise DataError(f"the covariance must be a real (q, q) matrix: {exc}") from None
+    if values.ndim != 2 or values.shape[0] != values.shape[1] or values.size == 0:
+        raise DataError(f"the covariance must be a square (q, q) matrix, got shape {values.shape}")
+    if not np.all(np.isfinite(values)):
+        raise DataError("the covariance contains NaN or inf")
+    if np.abs(values - values.T).max() > 1e-10 * np.abs(values).max():
+        raise DataError("the covariance is not symmetric")
+    return Weights("covariance", readonly(values))
+
+
+def resolve_weights(weights: Any) -> Weights | None:
+    """Turn a ``weights=`` argument into :class:`Weights` (or None); a 1-D array is per equation."""
+    if weights is None or isinstance(weights, Weights):
+        return weights
+    if np.ndim(weights) == 1:
+        return per_equation(weights)
+    raise DataError(
+        "weights must be None, one weight per equation (a 1-D array), or made by cu.weights.per_mode, "
+        f"per_dof, per_equation or covariance; got {type(weights).__name__} of shape {np.shape(weights)}"
+    )
+
+
+def whiten(system: LinearSystem, weights: Weights | None) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(W^(1/2) L, W^(1/2) r)`` for these weights (``(L, r)`` when None).
+
+    Raises
+    ------
+    DataError
+        If the weights do not fit the system (wrong length, all zero), or the
+        covariance is not positive definite.
+    """
+    matrix, rhs = system.matrix, system.rhs
+    if weights is None:
+        return matrix, rhs
+    q = system.n_equations
+    if weights.kind == "covariance":
+        if weights.values.shape != (q, q):
+            raise DataError(f"the covariance has shape {weights.values.shape}; the system has q = {q} equations")
+        try:
+            factor = scipy.linalg.cholesky(weights.values, lower=True)
+        except np.linalg.LinAlgError:
+            raise DataError("the covariance is not positive definite (its Cholesky factorization failed)") from None
+        solve = scipy.linalg.solve_triangular
+        return solve(factor, matrix, lower=True), solve(factor, rhs, lower=True)
+    row_weights = _row_weights(system, weights)
+    root = np.sqrt(row_weights)
+    return matrix * root[:, None], rhs * root
+
+
+def _row_weights(system: LinearSystem, weights: Weights) -> np.ndarray:
+    values = weights.values
+    if weights.kind == "per equation":
+        index, count = np.arange(system.n_equations), system.n_equations
+    elif weights.kind == "per mode":
+        index, count = system.rows[:, 1], system.n_modes
+    else:
+        position = {int(dof): i for i, dof in enumerate(system.reduction.dofs)}
+        index, count = np.array([position[int(dof)] for dof in system.rows[:, 0]]), system.reduction.n_test_dofs
+    if values.shape[0] != count:
+        raise DataError(f"{weights.kind} weights have {values.shape[0]} entries; the system needs {count}")
+    return values[index]
+
+
+def _nonnegative(values: Any, name: str) -> np.ndarray:
+    vector = finite_vector(values, name, DataError)
+    if np.any(vector < 0):
+        raise DataError(f"{name} must be >= 0; entry {int(np.flatnonzero(vector < 0)[0])} is negative")
+    if not np.any(vector > 0):
+        raise DataError(f"{name} are all zero; give at least one positive weight")
+    return vector
