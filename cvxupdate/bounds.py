@@ -41,14 +41,16 @@ class RelativeBounds:
     """Bounds given as fractions of the nominal values, resolved by :func:`resolve_bounds`.
 
     ``lower = theta0 - below * |theta0|`` and ``upper = theta0 + above * |theta0|``;
-    a side given as None is free. Made by :func:`relative` and :func:`physical`.
+    a side given as None is free; with ``minimum``, ``lower = minimum * |theta0|``.
+    Made by :func:`relative` and :func:`physical`.
     """
 
     below: float | None
     above: float | None
+    minimum: float | None = None
 
     def __post_init__(self) -> None:
-        for side in ("below", "above"):
+        for side in ("below", "above", "minimum"):
             value = getattr(self, side)
             if value is None:
                 continue
@@ -62,6 +64,8 @@ class RelativeBounds:
         """Return ``(lower, upper)`` for these nominal values."""
         scale = np.abs(nominal)
         lower = np.full(nominal.shape, -np.inf) if self.below is None else nominal - self.below * scale
+        if self.minimum is not None:
+            lower = self.minimum * scale
         upper = np.full(nominal.shape, np.inf) if self.above is None else nominal + self.above * scale
         return lower, upper
 
@@ -118,7 +122,7 @@ def physical(minimum: float = 0.0) -> RelativeBounds:
         raise BoundsError(f"physical(minimum) must be a number in [0, 1], got {minimum!r}")
     if not 0.0 <= minimum <= 1.0:
         raise BoundsError(f"physical(minimum) must be in [0, 1] (a fraction of the nominal value), got {minimum!r}")
-    return RelativeBounds(below=1.0 - float(minimum), above=None)
+    return RelativeBounds(below=None, above=None, minimum=float(minimum))
 
 
 def resolve_bounds(bounds: Bounds, nominal: Any, names: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -22,17 +22,22 @@ from typing import Any
 import numpy as np
 
 from ._checks import readonly
+from ._dense import reduced_dense
 from .errors import CvxUpdateError, DataError, SolverError
 from .modal import ModalData
 from .model import ParameterizedModel, require_model
 from .reduction import ReductionSpec, resolve_reduction
-from .solvers import solve
-from .system import build_system
+from .solvers import solve, solve_parameters
+from .system import LinearSystem, build_system
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
 
 #: How many distinct failure messages a result keeps.
 KEPT_MESSAGES = 5
+
+#: Up to this many entries (p r^2) the reduced group matrices are kept, and each
+#: trial's system is formed from them directly (Eq. 15-16); above, build_system.
+REDUCED_TENSOR_LIMIT = 20_000_000
 
 #: The keyword arguments of :func:`cvxupdate.update` a Monte Carlo run passes on.
 UPDATE_OPTIONS = ("bounds", "lam", "psd", "regularization", "sign", "solver_options", "weights")
@@ -176,11 +181,9 @@ def monte_carlo(
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
         raise DataError(f"seed must be an integer or None, got {seed!r}")
     fixed_reduction = resolve_reduction(reduction, model, data.model_dofs(model.n_dof))
-
-    def run(modes: ModalData):
-        return solve(build_system(model, modes, fixed_reduction, check=False), method, **update_options)
-
-    nominal = run(data)
+    system = build_system(model, data, fixed_reduction, check=False)
+    nominal = solve(system, method, **update_options)
+    systems = _SystemBuilder(system)
     rng = np.random.default_rng(seed)
     peaks = np.abs(data.shapes).max(axis=0)
     samples, messages, failures = [], [], 0
@@ -188,7 +191,8 @@ def monte_carlo(
         shapes = data.shapes + shape_noise * peaks * rng.standard_normal(data.shapes.shape)
         omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))
         try:
-            result = run(ModalData.from_omega(shapes, np.abs(omega), data.dofs))
+            noisy = systems.build(ModalData.from_omega(shapes, np.abs(omega), data.dofs))
+            result = solve_parameters(noisy, method, covariance=False, **update_options)
         except CvxUpdateError as exc:
             failures += 1
             if len(messages) < KEPT_MESSAGES and str(exc) not in messages:
@@ -210,6 +214,37 @@ def monte_carlo(
         failures=failures,
         messages=tuple(messages),
     )
+
+
+class _SystemBuilder:
+    """``L s = r`` for new shapes at the same test DOFs, from matrices reduced once.
+
+    ``L_j = K_jR Phi`` and ``R = M_R Phi Lambda - K_R(theta0) Phi`` (Eq. 15-16) with
+    ``K_jR = T^T K_j T``: the same system as :func:`cvxupdate.build_system`,
+    without touching the full model in each trial.
+    """
+
+    def __init__(self, system: LinearSystem) -> None:
+        self.system = system
+        model, transform = system.model, system.reduction.transform
+        r = system.reduction.n_test_dofs
+        self.reduced = model.n_groups * r * r <= REDUCED_TENSOR_LIMIT
+        if self.reduced:
+            self.groups = np.stack([reduced_dense(transform, group) for group in model.groups])
+            self.mass = reduced_dense(transform, model.mass)
+            self.stiffness = reduced_dense(transform, model.stiffness())
+
+    def build(self, data: ModalData) -> LinearSystem:
+        system = self.system
+        if not self.reduced:
+            return build_system(system.model, data, system.reduction, check=False)
+        shapes = data.shapes
+        r, m = shapes.shape
+        matrix = np.einsum("jab,bm->amj", self.groups, shapes).reshape(r * m, -1, order="F")
+        rhs = (self.mass @ shapes * data.eigenvalues - self.stiffness @ shapes).ravel(order="F")
+        if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs))):
+            raise DataError("L or r overflowed to inf in a trial: the noise is too large for these shapes")
+        return LinearSystem(readonly(matrix), readonly(rhs), system.rows, system.model, system.reduction)
 
 
 def _check_noise(noise: Any) -> tuple[float, float]:

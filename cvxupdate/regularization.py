@@ -1,13 +1,17 @@
 """Regularization of ``L s = r``: Tikhonov toward the nominal model, and L1 for sparse changes.
 
-Both act on the column-scaled unknowns ``z = D s``, ``D = diag(||W^(1/2) L_j||)``,
+Both are posed on the column-scaled unknowns ``z = D s``, ``D = diag(||W^(1/2) L_j||)``,
 so that ``lam`` does not depend on the units of the groups:
 
 - ``"tikhonov"``: ``min ||W^(1/2) (L s - r)||^2 + lam ||D s||^2`` (Tikhonov; Hansen,
   *Rank-Deficient and Discrete Ill-Posed Problems*, SIAM 1998, Ch. 5); ``lam -> 0``
   is the plain fit, ``lam -> inf`` keeps the nominal model;
-- ``"l1"``: ``min ||W^(1/2) (L s - r)||^2 + lam ||D s||_1`` (the lasso; Tibshirani 1996),
-  whose solution changes few groups: damage localization when ``q < p``.
+- ``"l1"``: ``min ||W^(1/2) (L s - r)||^2 + lam c ||s / theta0||_1`` (a weighted
+  lasso; Tibshirani 1996) on the *relative* changes, whose solution changes few
+  groups: damage localization when ``q < p``. ``c`` normalizes the weights
+  ``c / (D_j |theta0_j|)`` of the scaled unknowns to a mean of 1. A relative
+  penalty keeps poorly observed groups (small ``D_j``) from absorbing the noise
+  with large relative changes.
 
 ``lam`` is a number, or chosen by a rule:
 
@@ -197,7 +201,7 @@ def l1_lam(
 ) -> tuple[float, dict[str, np.ndarray]]:
     """Choose the L1 ``lam`` by ``rule`` from re-solves ``evaluate(lam) -> (residual, ||z||_1, df)``.
 
-    ``largest`` is ``2 ||A^T b||_inf``, above which the unconstrained solution is ``z = 0``.
+    ``largest`` is ``2 ||W^{-1} A^T b||_inf``, above which the unconstrained solution is ``z = 0``.
     """
     lams = max(largest, 1e-300) * np.logspace(-6, 0, L1_CURVE_POINTS)
     values = np.array([evaluate(float(lam)) for lam in lams], dtype=np.float64)

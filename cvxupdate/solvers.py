@@ -26,12 +26,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from types import MappingProxyType
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg
 
 from ._checks import readonly, readonly_sparse
+from ._dense import reduced_dense
 from .bounds import Bounds, active_bounds, apply_sign, resolve_bounds
 from .errors import BoundsError, IdentifiabilityError, SolverError
 from .regularization import Regularization, l1_lam, resolve_regularization, tikhonov_lam
@@ -40,7 +41,7 @@ from .system import LinearSystem, check_identifiable, unit_columns
 from .uncertainty import first_order_covariance
 from .weights import resolve_weights, whiten
 
-__all__ = ["METHODS", "solve"]
+__all__ = ["METHODS", "Solution", "solve", "solve_parameters"]
 
 #: Clarabel tolerances used unless ``solver_options`` overrides them: tighter
 #: than Clarabel's defaults (1e-8), which the p-sized problem affords.
@@ -127,9 +128,9 @@ def solve(
         Minimize ``||W^(1/2) (L s - r)||^2``: one weight per equation, or
         ``cu.weights.per_mode``, ``per_dof``, ``covariance`` (every method).
     regularization : None, "tikhonov" or "l1"
-        Add ``lam ||D s||^2`` (toward the nominal model; every method) or
-        ``lam ||D s||_1`` (few changed groups; ``method="cvxpy"``), with
-        ``D = diag(||W^(1/2) L_j||)``. A regularized fit does not need
+        Add ``lam ||D s||^2`` (toward the nominal model; every method), with
+        ``D = diag(||W^(1/2) L_j||)``, or ``lam c ||s / theta0||_1`` (few changed
+        groups; ``method="cvxpy"``); see :mod:`cvxupdate.regularization`. A regularized fit does not need
         ``q >= p`` or full rank.
     lam : float, "gcv", "lcurve", "discrepancy" or cu.regularization.discrepancy(sigma)
         The regularization weight or the rule that chooses it (default "gcv");
@@ -167,6 +168,66 @@ def solve(
         (``cond(L^T L) > NORMAL_CONDITION_LIMIT``), or an option is invalid
         (``solver_options``, ``regularization``, ``lam``, ``psd``).
     """
+    solution = solve_parameters(
+        system,
+        method,
+        bounds=bounds,
+        solver_options=solver_options,
+        weights=weights,
+        regularization=regularization,
+        lam=lam,
+        sign=sign,
+        psd=psd,
+    )
+    updated = system.model.with_nominal(solution.theta)
+    return UpdateResult(
+        theta=solution.theta,
+        s=solution.s,
+        model=updated,
+        stiffness=readonly_sparse(updated.stiffness()),
+        residual_norm=float(np.linalg.norm(system.residual(solution.s))),
+        status="optimal",
+        message=solution.message,
+        method=method,
+        active_bounds=solution.active,
+        system=system,
+        lam=solution.lam,
+        covariance=solution.covariance,
+        details=MappingProxyType(solution.details),
+    )
+
+
+class Solution(NamedTuple):
+    """What :func:`solve_parameters` returns: the parts of an UpdateResult that need no assembly."""
+
+    theta: np.ndarray
+    s: np.ndarray
+    active: np.ndarray
+    lam: float | None
+    covariance: np.ndarray | None
+    message: str
+    details: dict[str, Any]
+
+
+def solve_parameters(
+    system: LinearSystem,
+    method: str = "normal",
+    *,
+    bounds: Bounds = None,
+    solver_options: Mapping[str, Any] | None = None,
+    weights: Any = None,
+    regularization: str | None = None,
+    lam: Any = None,
+    sign: str | None = None,
+    psd: bool | float = False,
+    covariance: bool = True,
+) -> Solution:
+    """:func:`solve` without assembling the updated model: theta, s, active bounds, lam, covariance.
+
+    For loops over many systems (:func:`cvxupdate.monte_carlo`); ``covariance=False``
+    skips the first-order covariance. Same parameters and errors as :func:`solve`.
+    """
+
     check_method(method)
     if not isinstance(system, LinearSystem):
         raise SolverError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
@@ -205,13 +266,13 @@ def solve(
         elif regular.kind == "tikhonov":
             lam_value, curve = tikhonov_lam(matrix, rhs, regular.lam, known_scale)
     fit = _Fit(matrix, rhs, norms, theta0, lower, upper, regular, lam_value or 0.0, model.names)
-    status = "optimal"
     if method == "normal":
         z, message = _solve_normal(fit)
     elif method == "lstsq":
         z, message = _solve_lstsq(fit)
     else:
-        z, lam_value, curve, message, lmi = _solve_cvxpy(system, fit, eps, dict(solver_options or {}), known_scale)
+        z, lam_value, l1_curve, message, lmi = _solve_cvxpy(system, fit, eps, dict(solver_options or {}), known_scale)
+        curve = curve if l1_curve is None else l1_curve
         if lmi is not None:
             details["psd_min_eigenvalue"] = lmi
     if regular is not None:
@@ -231,26 +292,12 @@ def solve(
     s.setflags(write=False)
     weighted_residual = matrix @ (s * norms) - rhs
     details["weighted_residual_norm"] = float(np.linalg.norm(weighted_residual))
-    covariance = None
-    if regular is None or regular.kind == "tikhonov":
+    estimate = None
+    if covariance and (regular is None or regular.kind == "tikhonov"):
         free = active == 0
-        covariance = first_order_covariance(matrix, weighted_residual, norms, free, lam_value or 0.0, known_scale)
-    updated = model.with_nominal(theta)
-    return UpdateResult(
-        theta=theta,
-        s=s,
-        model=updated,
-        stiffness=readonly_sparse(updated.stiffness()),
-        residual_norm=float(np.linalg.norm(system.residual(s))),
-        status=status,
-        message=message,
-        method=method,
-        active_bounds=active,
-        system=system,
-        lam=None if regular is None else float(lam_value),
-        covariance=covariance,
-        details=MappingProxyType(details),
-    )
+        estimate = first_order_covariance(matrix, weighted_residual, norms, free, lam_value or 0.0, known_scale)
+    lam_used = None if regular is None else float(lam_value)
+    return Solution(theta, s, active, lam_used, estimate, message, details)
 
 
 def _check_well_posed(system: LinearSystem, regular: Regularization | None) -> None:
@@ -351,10 +398,13 @@ def _solve_cvxpy(
         values["upper"] = ((fit.upper - fit.theta0) * fit.norms)[has_upper]
     if lmi is not None:
         values["lmi_slope"], values["lmi_offset"] = lmi.slope, lmi.offset
+    weights = l1_weights(fit.norms, fit.theta0) if fit.penalty == "l1" else None
 
     def run(lam: float) -> np.ndarray:
         if program.lam is not None:
             values["lam"] = np.asarray(lam)
+        if weights is not None:
+            values["l1_weights"] = lam * weights
         return _run(program, values, solver, options, fit, lmi)
 
     lam, curve = fit.lam, None
@@ -368,7 +418,7 @@ def _solve_cvxpy(
             residual = float(np.linalg.norm(fit.matrix @ z - fit.rhs))
             return residual, float(np.abs(z).sum()), int((changed & ~on_bound).sum())
 
-        largest = 2.0 * float(np.abs(fit.matrix.T @ fit.rhs).max())
+        largest = 2.0 * float(np.abs(fit.matrix.T @ fit.rhs / weights).max())
         lam, curve = l1_lam(evaluate, largest, fit.matrix.shape[0], fit.regular.lam, known_scale)
     z = run(lam)
     stats = program.problem.solver_stats
@@ -460,10 +510,14 @@ class _Program:
         else:
             self.linear = cp.Parameter(p)
             objective = cp.quad_form(z, cp.psd_wrap(gram)) - 2 * self.linear @ z
-        if shape.penalty is not None:
+        self.l1_weights = None
+        if shape.penalty == "tikhonov":
             self.lam = cp.Parameter(nonneg=True)
-            penalty = cp.sum_squares(z) if shape.penalty == "tikhonov" else cp.norm1(z)
-            objective = objective + self.lam * penalty
+            objective = objective + self.lam * cp.sum_squares(z)
+        elif shape.penalty == "l1":
+            # lam is folded into the weights: lam * norm1(w * z) with both as Parameters is not DPP.
+            self.l1_weights = cp.Parameter(p, nonneg=True)
+            objective = objective + cp.norm1(cp.multiply(self.l1_weights, z))
         constraints = []
         lower_index = np.flatnonzero(shape.has_lower)
         upper_index = np.flatnonzero(shape.has_upper)
@@ -520,8 +574,8 @@ class _LinearMatrixInequality:
     @classmethod
     def build(cls, system: LinearSystem, fit: _Fit, eps: float) -> _LinearMatrixInequality:
         reduction, model = system.reduction, system.model
-        groups = tuple(reduction.apply(group) for group in model.groups)
-        fixed = reduction.apply(model.fixed)
+        groups = tuple(reduced_dense(reduction.transform, group) for group in model.groups)
+        fixed = reduced_dense(reduction.transform, model.fixed)
         nominal = fixed + sum(value * group for value, group in zip(fit.theta0, groups, strict=True))
         scale = float(np.abs(nominal).max()) or 1.0
         size = fixed.shape[0]
@@ -546,6 +600,22 @@ class _LinearMatrixInequality:
             warnings.simplefilter("ignore", UserWarning)
             problem.solve(solver=cp.CLARABEL)
         return problem.status == cp.OPTIMAL
+
+
+def l1_weights(norms: np.ndarray, theta0: np.ndarray) -> np.ndarray:
+    """Weights ``w`` of ``lam sum_j w_j |z_j|`` that make the L1 penalty ``lam c ||s / theta0||_1``.
+
+    ``w_j = c / (D_j |theta0_j|)`` with ``c`` normalizing the mean of ``w`` to 1, so
+    that ``lam`` stays on the scale of the column-scaled problem; groups with
+    ``theta0_j = 0`` get ``w_j = 1`` (their change counts in scaled units).
+    """
+    scale = norms * np.abs(theta0)
+    relative = scale > 0
+    weights = np.ones_like(norms)
+    if relative.any():
+        inverse = 1.0 / scale[relative]
+        weights[relative] = inverse / inverse.mean()
+    return weights
 
 
 def _safe_norms(matrix: np.ndarray) -> np.ndarray:

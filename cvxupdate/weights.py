@@ -25,12 +25,17 @@ import numpy as np
 import scipy.linalg
 
 from ._checks import finite_vector, readonly
+from ._dense import reduced_dense
 from .errors import DataError
 
 if TYPE_CHECKING:
     from .system import LinearSystem
 
-__all__ = ["Weights", "covariance", "per_dof", "per_equation", "per_mode", "whiten"]
+__all__ = ["Weights", "covariance", "measurement_noise", "per_dof", "per_equation", "per_mode", "whiten"]
+
+#: Added to the diagonal of a covariance from :func:`measurement_noise`, relative
+#: to its mean diagonal, so that its Cholesky factor exists when ``K - lambda M`` is singular.
+NOISE_JITTER = 1e-10
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,18 +45,22 @@ class Weights:
 
     Attributes
     ----------
-    kind : {"per mode", "per test DOF", "per equation", "covariance"}
+    kind : {"per mode", "per test DOF", "per equation", "covariance", "measurement noise"}
     values : numpy.ndarray
-        The weights (1-D), or the (q, q) covariance of the errors in ``r``.
+        The weights (1-D), the (q, q) covariance of the errors in ``r``, or the
+        noise levels ``(shapes, frequencies)``.
+    data : ModalData or None
+        The modes a measurement-noise covariance is computed from.
     """
 
     kind: str
     values: np.ndarray
+    data: Any = None
 
     @property
     def known_scale(self) -> bool:
         """True for a covariance: the whitened errors have unit variance."""
-        return self.kind == "covariance"
+        return self.kind in ("covariance", "measurement noise")
 
 
 def per_mode(weights: Any) -> Weights:
@@ -95,6 +104,41 @@ def covariance(matrix: Any) -> Weights:
     return Weights("covariance", readonly(values))
 
 
+def measurement_noise(data: Any, shapes: float, frequencies: float = 0.0) -> Weights:
+    """The covariance of ``r`` implied by noise on the measured modes, to first order.
+
+    With shape errors ``E`` (independent, standard deviation ``shapes x`` each
+    mode's largest entry) and frequency errors of relative standard deviation
+    ``frequencies`` (``delta lambda = 2 lambda delta omega / omega``), the
+    equations of mode ``i`` err by ``(K_R - lambda_i M_R) e_i + M_R phi_i delta lambda_i``
+    (Eq. 16 linearized, with the nominal ``K_R``), so their covariance is
+    ``sigma_i^2 (K_R - lambda_i M_R)^2 + (2 f lambda_i)^2 (M_R phi_i)(M_R phi_i)^T``,
+    one block per mode. The shape noise enters ``r`` amplified by the stiffness:
+    whitening by this covariance (generalized least squares) is what keeps noisy
+    shapes from swamping a local change.
+
+    Parameters
+    ----------
+    data : ModalData
+        The measured modes the system is built from.
+    shapes : float
+        Standard deviation of the shape noise, as a fraction of each mode's peak.
+    frequencies : float, default 0
+        Relative standard deviation of the natural frequencies.
+
+    Returns
+    -------
+    Weights
+        Resolved against the system (its reduction and model) when it is solved.
+    """
+    from .modal import ModalData
+
+    if not isinstance(data, ModalData):
+        raise DataError(f"measurement_noise needs the ModalData of the fit, got {type(data).__name__}")
+    levels = _nonnegative([shapes, frequencies], "measurement_noise (shapes, frequencies)")
+    return Weights("measurement noise", levels, data)
+
+
 def resolve_weights(weights: Any) -> Weights | None:
     """Turn a ``weights=`` argument into :class:`Weights` (or None); a 1-D array is per equation."""
     if weights is None or isinstance(weights, Weights):
@@ -120,11 +164,12 @@ def whiten(system: LinearSystem, weights: Weights | None) -> tuple[np.ndarray, n
     if weights is None:
         return matrix, rhs
     q = system.n_equations
-    if weights.kind == "covariance":
-        if weights.values.shape != (q, q):
-            raise DataError(f"the covariance has shape {weights.values.shape}; the system has q = {q} equations")
+    if weights.kind in ("covariance", "measurement noise"):
+        values = weights.values if weights.kind == "covariance" else _noise_covariance(system, weights)
+        if values.shape != (q, q):
+            raise DataError(f"the covariance has shape {values.shape}; the system has q = {q} equations")
         try:
-            factor = scipy.linalg.cholesky(weights.values, lower=True)
+            factor = scipy.linalg.cholesky(values, lower=True)
         except np.linalg.LinAlgError:
             raise DataError("the covariance is not positive definite (its Cholesky factorization failed)") from None
         solve = scipy.linalg.solve_triangular
@@ -132,6 +177,27 @@ def whiten(system: LinearSystem, weights: Weights | None) -> tuple[np.ndarray, n
     row_weights = _row_weights(system, weights)
     root = np.sqrt(row_weights)
     return matrix * root[:, None], rhs * root
+
+
+def _noise_covariance(system: LinearSystem, weights: Weights) -> np.ndarray:
+    data = weights.data
+    shape_noise, frequency_noise = weights.values
+    if data.n_rows != system.reduction.n_test_dofs or data.n_modes != system.n_modes:
+        raise DataError("measurement_noise was given other modes than the system was built from")
+    transform, model = system.reduction.transform, system.model
+    mass, stiffness = reduced_dense(transform, model.mass), reduced_dense(transform, model.stiffness())
+    blocks = []
+    for i in range(data.n_modes):
+        eigenvalue, shape = data.eigenvalues[i], data.shapes[:, i]
+        dynamic = stiffness - eigenvalue * mass
+        inertia = mass @ shape
+        sigma = shape_noise * np.abs(shape).max()
+        blocks.append(
+            sigma**2 * dynamic @ dynamic.T + (2 * frequency_noise * eigenvalue) ** 2 * np.outer(inertia, inertia)
+        )
+    values = scipy.linalg.block_diag(*blocks)
+    jitter = NOISE_JITTER * max(float(np.trace(values)) / values.shape[0], 1e-300)
+    return values + jitter * np.eye(values.shape[0])
 
 
 def _row_weights(system: LinearSystem, weights: Weights) -> np.ndarray:

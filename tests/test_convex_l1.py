@@ -1,0 +1,102 @@
+"""L1 damage localization with sign constraints (issue 5 target).
+
+Set-up (also the README's): the box-girder space truss of
+``examples/damage_localization.py`` with 4 bays (47 members, one group each,
+EA = 1000, unit masses, both ends pinned; 36 free DOFs). Members 3, 8 and 36
+lose 30, 20 and 40 % of EA. One mode of the damaged truss is measured at every
+DOF, so q = 36 < p = 47 and plain least squares is underdetermined. Noise per
+trial: 1 % (relative standard deviation) on the natural frequency and 0.1 % of
+the mode's peak on every shape entry. The equations are whitened by the
+covariance this noise implies (``cu.weights.measurement_noise``); lam is chosen
+by GCV on the first trial and kept for all 100 seeded trials (the compiled
+problem is re-solved).
+
+At 1 % noise on the *shapes* the localization fails on this truss (the shape
+noise enters r through K E, an error larger than the damage's signature):
+``test_l1_shape_noise_limit`` records that too.
+"""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cvxupdate as cu
+
+SPEC = importlib.util.spec_from_file_location(
+    "damage_localization", Path(__file__).resolve().parent.parent / "examples" / "damage_localization.py"
+)
+damage_localization = importlib.util.module_from_spec(SPEC)
+SPEC.loader.exec_module(damage_localization)
+
+DAMAGED = np.array([3, 8, 36])
+LOSS = (0.30, 0.20, 0.40)
+
+
+@pytest.fixture(scope="module")
+def truss():
+    model = damage_localization.box_truss(4)
+    theta = np.array(model.nominal)
+    theta[DAMAGED] *= 1.0 - np.array(LOSS)
+    return model, cu.normal_modes(model.with_nominal(theta), n_modes=1)
+
+
+def noisy(clean, rng, shape_noise=0.001, frequency_noise=0.01):
+    peaks = np.abs(clean.shapes).max(axis=0)
+    shapes = clean.shapes + shape_noise * peaks * rng.standard_normal(clean.shapes.shape)
+    omega = clean.omega * (1.0 + frequency_noise * rng.standard_normal(clean.n_modes))
+    return cu.ModalData.from_omega(shapes, omega)
+
+
+def localize(model, data, lam, shape_noise=0.001, frequency_noise=0.01):
+    weights = cu.weights.measurement_noise(data, shapes=shape_noise, frequencies=frequency_noise)
+    return cu.update(model, data, method="cvxpy", regularization="l1", lam=lam, sign="nonpositive", weights=weights)
+
+
+def test_least_squares_is_underdetermined(truss):
+    model, clean = truss
+    assert clean.n_rows * clean.n_modes < model.n_groups
+    with pytest.raises(cu.IdentifiabilityError):
+        cu.update(model, clean)
+
+
+def test_l1_finds_the_damaged_members_in_95_of_100_trials(truss):
+    model, clean = truss
+    rng = np.random.default_rng(2026)
+    first = localize(model, noisy(clean, rng), "gcv")
+    assert first.lam > 0 and "lam_curve" in first.details
+    hits = int(damage_localization.found(first.s / model.nominal, DAMAGED))
+    for _ in range(99):
+        result = localize(model, noisy(clean, rng), first.lam)
+        assert np.all(result.s <= 0)  # the sign constraint holds
+        hits += damage_localization.found(result.s / model.nominal, DAMAGED)
+    assert hits >= 95, f"damaged members found in {hits} of 100 trials"
+
+
+def test_l1_exact_data_recovers_the_damage(truss):
+    model, clean = truss
+    result = localize(model, clean, 1e-4)
+    np.testing.assert_allclose(result.s[DAMAGED] / model.nominal[DAMAGED], -np.array(LOSS), atol=0.02)
+    others = np.setdiff1d(np.arange(model.n_groups), DAMAGED)
+    assert np.abs(result.s[others] / model.nominal[others]).max() < 0.02
+
+
+def test_l1_shape_noise_limit(truss):
+    """1 % of the peak on the shapes: the L1 fit no longer localizes (q < p); recorded, not hidden."""
+    model, clean = truss
+    rng = np.random.default_rng(7)
+    lam = localize(model, noisy(clean, rng, 0.01, 0.0), "gcv", 0.01, 0.0).lam
+    hits = sum(
+        damage_localization.found(
+            localize(model, noisy(clean, rng, 0.01, 0.0), lam, 0.01, 0.0).s / model.nominal, DAMAGED
+        )
+        for _ in range(10)
+    )
+    assert hits <= 5
+
+
+def test_l1_needs_cvxpy(truss):
+    model, clean = truss
+    with pytest.raises(cu.SolverError, match="l1"):
+        cu.update(model, clean, method="normal", regularization="l1", lam=1.0)
