@@ -62,10 +62,10 @@ def test_lmi_infeasible_within_bounds_names_the_bounds(kabe):
         cu.update(kabe.model, kabe.simulated, method="cvxpy", bounds=(None, upper), psd=5.0)
 
 
-def test_lmi_infeasible_without_bounds(kabe):
-    # Mass-spring DOF 0 is tied to the rest only by k5 springs; eps = 1e9 I is still reachable
-    # by stiffening, so constrain every group from above to make it impossible.
-    with pytest.raises(cu.BoundsError, match="psd=1e\\+06"):
+def test_lmi_infeasible_with_every_group_bounded(kabe):
+    # Without bounds, stiffening reaches any eps; with every group below 1000 it cannot reach 1e6.
+    names = r"\['k1', 'k2', 'k3', 'k4', 'k5', 'k6'\]"
+    with pytest.raises(cu.BoundsError, match=r"psd=1e\+06 .*within the bounds on groups " + names):
         cu.update(kabe.model, kabe.simulated, method="cvxpy", bounds=(None, 1e3), psd=1e6)
 
 

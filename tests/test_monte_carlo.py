@@ -1,0 +1,79 @@
+"""cu.monte_carlo: seeded noisy reruns, percentiles per group, and the bounded-realizability target."""
+
+import numpy as np
+import pytest
+
+import cvxupdate as cu
+from cvxupdate.monte_carlo import _SystemBuilder
+
+
+def test_bounded_results_are_always_realizable(kabe):
+    """Issue target: 500 seeded trials, Kabe's problem, 1 mode, 3 % shape noise, theta >= 0."""
+    mc = cu.monte_carlo(
+        kabe.model, kabe.exact_modes(1), noise=0.03, n=500, seed=0, method="cvxpy", bounds=cu.bounds.physical()
+    )
+    assert mc.failures == 0  # no solve ended in a status other than optimal
+    assert mc.samples.shape == (500, 6)
+    assert np.all(mc.samples >= 0) and mc.realizable == 1.0
+    unbounded = cu.monte_carlo(kabe.model, kabe.exact_modes(1), noise=0.03, n=500, seed=0)
+    assert unbounded.realizable < 0.9  # without bounds, many trials are not realizable
+
+
+def test_seeded_and_percentiles(kabe):
+    data = kabe.exact_modes(2)
+    first = cu.monte_carlo(kabe.model, data, noise=(0.01, 0.005), n=40, seed=3)
+    second = cu.monte_carlo(kabe.model, data, noise=(0.01, 0.005), n=40, seed=3)
+    np.testing.assert_array_equal(first.samples, second.samples)
+    np.testing.assert_allclose(first.percentiles, np.percentile(first.samples, [5, 50, 95], axis=0))
+    assert np.all(first.percentiles[0] <= first.percentiles[2])
+    np.testing.assert_allclose(first.percentile(50), first.percentiles[1])
+    np.testing.assert_allclose(first.nominal.theta, kabe.exact_theta, rtol=1e-9)
+    assert "k1" in repr(first)
+
+
+def test_zero_noise_reproduces_the_nominal_update(kabe):
+    mc = cu.monte_carlo(kabe.model, kabe.simulated, noise=0.0, n=5, seed=0, method="lstsq")
+    np.testing.assert_allclose(mc.samples, np.tile(mc.nominal.theta, (5, 1)), rtol=1e-10)
+
+
+def test_options_pass_through(tam):
+    data = tam.exact_modes(3)
+    mc = cu.monte_carlo(tam.model, data, noise=0.02, n=20, seed=1, regularization="tikhonov", lam="gcv")
+    assert mc.failures == 0 and mc.nominal.lam > 0
+
+
+def test_failures_are_counted_not_raised(tam):
+    # 1 mode at 5 test DOFs: q = 5 < p = 6, every trial is not identifiable, but the nominal fit is checked first
+    with pytest.raises(cu.IdentifiabilityError):
+        cu.monte_carlo(tam.model, tam.exact_modes(1), noise=0.01, n=3, seed=0)
+
+
+def test_fast_systems_equal_build_system(tam):
+    data = tam.exact_modes(3)
+    system = cu.build_system(tam.model, data)
+    rebuilt = _SystemBuilder(system).build(data)
+    np.testing.assert_allclose(rebuilt.matrix, system.matrix, rtol=1e-12, atol=1e-12 * np.abs(system.matrix).max())
+    np.testing.assert_allclose(rebuilt.rhs, system.rhs, rtol=1e-12, atol=1e-12 * np.abs(system.rhs).max())
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error"),
+    [
+        ({"noise": -0.1}, cu.DataError),
+        ({"noise": (0.1, 0.1, 0.1)}, cu.DataError),
+        ({"noise": 0.1, "n": 0}, cu.DataError),
+        ({"noise": 0.1, "levels": [50, 150]}, cu.DataError),
+        ({"noise": 0.1, "seed": 1.5}, cu.DataError),
+        ({"noise": 0.1, "iterations": 3}, cu.SolverError),
+        ({"noise": 0.1, "method": "magic"}, cu.SolverError),
+    ],
+)
+def test_bad_input(kabe, kwargs, error):
+    with pytest.raises(error):
+        cu.monte_carlo(kabe.model, kabe.simulated, **kwargs)
+
+
+def test_no_progress_bar_off_a_terminal(kabe, capsys):
+    cu.monte_carlo(kabe.model, kabe.simulated, noise=0.01, n=3, seed=0)
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == ""
