@@ -1,14 +1,22 @@
-"""Noisy modes: unbounded (normal equations) against bounded (cvxpy, theta >= 0) updates.
+"""Noisy modes: unbounded, bounded, Tikhonov (GCV) and bounded + Tikhonov updates compared.
 
 Kabe's 8-DOF problem (the paper's Problem 1). Each trial takes the exact model's
 first m modes (m = 1, 2, 3), adds Gaussian noise to the shapes (standard
 deviation = level x the largest entry of each mode) and to the frequencies
 (relative standard deviation --frequency-noise), and updates the analytical
-model twice: by the paper's normal equations (Eq. 22) and by cvxpy/Clarabel with
-the bound theta >= 0. It reports, per noise level and number of modes, the
-median parameter error (the mean over the six springs of |theta_j / exact_j - 1|,
-so that the small springs k5, k6 count as much as k1), its 90th percentile, and
-the fraction of physically realizable results (every spring constant >= 0).
+model four ways:
+
+- LS: the paper's normal equations (Eq. 22), unbounded;
+- Tik: Tikhonov toward the nominal model, lam by GCV (normal equations);
+- B+Tik: cvxpy/Clarabel with theta >= 0 and Tikhonov, lam by GCV;
+- B: cvxpy/Clarabel with theta >= 0 (cu.bounds.physical()).
+
+It reports, per noise level and number of modes, the median parameter error
+(the mean over the six springs of |theta_j / exact_j - 1|, so that the small
+springs k5, k6 count as much as k1), its 90th percentile, the median frequency
+error of the updated model (mean over the m modes of |f_j / exact f_j - 1|; a
+model that is not positive definite has no frequencies and counts as missing),
+and the fraction of physically realizable results (every spring constant >= 0).
 Seeded: the same command prints the same table.
 
 Run:  python examples/noisy_modes.py [--trials 300] [--seed 0] [--plot noisy_modes.png]
@@ -23,6 +31,14 @@ import numpy as np
 
 import cvxupdate as cu
 
+#: The four updates, in the table's column order (the bounded fit last).
+VARIANTS = {
+    "LS": {"method": "normal"},
+    "Tik": {"method": "normal", "regularization": "tikhonov", "lam": "gcv"},
+    "B+Tik": {"method": "cvxpy", "bounds": cu.bounds.physical(), "regularization": "tikhonov", "lam": "gcv"},
+    "B": {"method": "cvxpy", "bounds": cu.bounds.physical()},
+}
+
 
 def perturb(data: cu.ModalData, level: float, frequency_noise: float, rng: np.random.Generator) -> cu.ModalData:
     """Additive shape noise scaled to each mode's peak, relative noise on the frequencies."""
@@ -30,6 +46,19 @@ def perturb(data: cu.ModalData, level: float, frequency_noise: float, rng: np.ra
     shapes = data.shapes + level * peaks * rng.standard_normal(data.shapes.shape)
     omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))
     return cu.ModalData.from_omega(shapes, np.abs(omega), data.dofs)
+
+
+def frequency_error(result: cu.UpdateResult, exact_hz: np.ndarray) -> float:
+    """Mean relative error of the updated model's first frequencies; NaN if it has none (not definite)."""
+    if np.any(result.theta < 0):
+        eigenvalues = np.linalg.eigvalsh(result.stiffness.toarray())
+        if eigenvalues[0] <= 0:
+            return float("nan")
+    try:
+        modes = cu.normal_modes(result.model, n_modes=exact_hz.size)
+    except cu.ModelError:
+        return float("nan")
+    return float(np.mean(np.abs(modes.frequencies_hz / exact_hz - 1.0)))
 
 
 def study(levels, mode_counts, trials, frequency_noise, seed):
@@ -40,21 +69,21 @@ def study(levels, mode_counts, trials, frequency_noise, seed):
     rows = []
     for level in levels:
         for m in mode_counts:
-            errors = {"normal": [], "bounded": []}
-            realizable = {"normal": 0, "bounded": 0}
+            errors = {key: [] for key in VARIANTS}
+            frequencies = {key: [] for key in VARIANTS}
+            realizable = dict.fromkeys(VARIANTS, 0)
             failures = 0
+            exact_hz = modes.frequencies_hz[:m]
             for _ in range(trials):
                 data = perturb(modes.select(list(range(m))), level, frequency_noise, rng)
                 try:
-                    fits = {
-                        "normal": cu.update(kabe.model, data, method="normal"),
-                        "bounded": cu.update(kabe.model, data, method="cvxpy", bounds=(0.0, None)),
-                    }
+                    fits = {key: cu.update(kabe.model, data, **options) for key, options in VARIANTS.items()}
                 except cu.CvxUpdateError:
                     failures += 1
                     continue
                 for key, fit in fits.items():
                     errors[key].append(float(np.mean(np.abs(fit.theta / exact - 1.0))))
+                    frequencies[key].append(frequency_error(fit, exact_hz))
                     realizable[key] += bool(np.all(fit.theta >= 0))
             done = trials - failures
             if done == 0:
@@ -65,29 +94,39 @@ def study(levels, mode_counts, trials, frequency_noise, seed):
                     "modes": m,
                     "trials": done,
                     "failures": failures,
-                    **{f"median_{k}": float(np.median(v)) for k, v in errors.items()},
-                    **{f"p90_{k}": float(np.percentile(v, 90)) for k, v in errors.items()},
-                    **{f"realizable_{k}": realizable[k] / done for k in realizable},
-                    "errors": {k: np.array(v) for k, v in errors.items()},
+                    "median": {k: float(np.median(v)) for k, v in errors.items()},
+                    "p90": {k: float(np.percentile(v, 90)) for k, v in errors.items()},
+                    "frequency": {k: _median_of_finite(v) for k, v in frequencies.items()},
+                    "realizable": {k: realizable[k] / done for k in realizable},
                 }
             )
     return rows
 
 
+def _median_of_finite(values) -> float:
+    finite = np.asarray(values)[np.isfinite(values)]
+    return float(np.median(finite)) if finite.size else float("nan")
+
+
+def _cell(value: float, digits: int) -> str:
+    return f"{'-':>7}" if not np.isfinite(value) else f"{value:>7.{digits}%}"
+
+
 def print_table(rows) -> None:
-    print(f"{'noise':>6} {'modes':>5} {'trials':>6} | {'median err':>21} | {'90th pct err':>21} | {'realizable':>19}")
-    print(
-        f"{'':>6} {'':>5} {'':>6} | {'normal':>10} {'bounded':>10} | {'normal':>10} {'bounded':>10} | "
-        f"{'normal':>9} {'bounded':>9}"
-    )
+    keys = list(VARIANTS)
+    width = 7 * len(keys)
+    groups = ("median param err", "90th pct param err", "median freq err", "realizable")
+    print(f"{'noise':>5} {'modes':>5} {'trials':>6} | " + " | ".join(f"{g:>{width - 1}}" for g in groups))
+    print(f"{'':>5} {'':>5} {'':>6} | " + " | ".join("".join(f"{k:>7}" for k in keys)[1:] for _ in groups))
     for row in rows:
-        print(
-            f"{row['level']:>6.0%} {row['modes']:>5} {row['trials']:>6} | "
-            f"{row['median_normal']:>10.2%} {row['median_bounded']:>10.2%} | "
-            f"{row['p90_normal']:>10.2%} {row['p90_bounded']:>10.2%} | "
-            f"{row['realizable_normal']:>9.1%} {row['realizable_bounded']:>9.1%}"
-            + (f"  ({row['failures']} not identifiable)" if row["failures"] else "")
-        )
+        cells = [
+            "".join(f"{row['median'][k]:>7.1%}" for k in keys)[1:],
+            "".join(f"{row['p90'][k]:>7.1%}" for k in keys)[1:],
+            "".join(_cell(row["frequency"][k], 2) for k in keys)[1:],
+            "".join(f"{row['realizable'][k]:>7.1%}" for k in keys)[1:],
+        ]
+        note = f"  ({row['failures']} not identifiable)" if row["failures"] else ""
+        print(f"{row['level']:>5.0%} {row['modes']:>5} {row['trials']:>6} | " + " | ".join(cells) + note)
 
 
 def plot(rows, path: str) -> None:
@@ -98,40 +137,27 @@ def plot(rows, path: str) -> None:
 
     levels = sorted({row["level"] for row in rows})
     modes = sorted({row["modes"] for row in rows})
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    styles = {"LS": "-", "Tik": ":", "B+Tik": "-.", "B": "--"}
     for index, m in enumerate(modes):
         sel = [r for r in rows if r["modes"] == m]
-        marker, color = "osd^v"[index % 5], f"C{index}"
-        for key, style in (("normal", "-"), ("bounded", "--")):
-            axes[0].plot(
-                [100 * r["level"] for r in sel],
-                [100 * r[f"median_{key}"] for r in sel],
-                style,
-                marker=marker,
-                color=color,
-                label=f"{m} mode(s), {key}",
-            )
-            axes[1].plot(
-                [100 * r["level"] for r in sel],
-                [100 * r[f"realizable_{key}"] for r in sel],
-                style,
-                marker=marker,
-                color=color,
-                label=f"{m} mode(s), {key}",
-            )
-    axes[0].set(
-        xlabel="shape noise, % of mode peak", ylabel="median of mean |theta_j/exact_j - 1|, %", title="Parameter error"
-    )
-    axes[1].set(
-        xlabel="shape noise, % of mode peak",
-        ylabel="% of trials with every k >= 0",
-        title="Physically realizable results",
-        ylim=(0, 105),
-    )
-    axes[0].set_xticks([100 * x for x in levels])
-    axes[1].set_xticks([100 * x for x in levels])
-    axes[1].legend(fontsize=7, loc="lower left")
-    fig.suptitle("Kabe's 8-DOF problem: normal equations vs cvxpy with theta >= 0")
+        x = [100 * r["level"] for r in sel]
+        for key, style in styles.items():
+            label = f"{m} mode(s), {key}"
+            color, marker = f"C{index}", "osd^v"[index % 5]
+            axes[0].plot(x, [100 * r["median"][key] for r in sel], style, marker=marker, color=color, label=label)
+            axes[1].plot(x, [100 * r["frequency"][key] for r in sel], style, marker=marker, color=color, label=label)
+            axes[2].plot(x, [100 * r["realizable"][key] for r in sel], style, marker=marker, color=color, label=label)
+    axes[0].set(xlabel="shape noise, % of mode peak", ylabel="median of mean |theta_j/exact_j - 1|, %")
+    axes[0].set_title("Parameter error")
+    axes[1].set(xlabel="shape noise, % of mode peak", ylabel="median mean |f/f_exact - 1|, %", yscale="log")
+    axes[1].set_title("Frequency error of the updated model")
+    axes[2].set(xlabel="shape noise, % of mode peak", ylabel="% of trials with every k >= 0", ylim=(0, 105))
+    axes[2].set_title("Physically realizable results")
+    for axis in axes:
+        axis.set_xticks([100 * x for x in levels])
+    axes[2].legend(fontsize=6, loc="lower left", ncol=2)
+    fig.suptitle("Kabe's 8-DOF problem: least squares, Tikhonov (GCV), theta >= 0, and both")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
