@@ -3,18 +3,22 @@
 A 3D space truss (a box girder of ``--bays`` bays, pinned at both ends), one
 group per member (p = 13 per bay - 5, 112 for the default 9 bays), every member
 EA = 1000 and unit nodal masses. Three members lose 20-40 % of their stiffness.
-A few modes of the damaged truss are "measured" at a subset of DOFs (the
-lateral and vertical DOFs of the top chord nodes) with Gaussian noise on the
-shapes, so that q = r m < p: plain least squares is underdetermined (it raises
-IdentifiabilityError, and its minimum-norm solution smears the change over
-many members). L1 with ``sign="nonpositive"`` (damage only lowers stiffness)
-picks the damaged members.
+The first mode of the damaged truss is "measured" at a subset of DOFs (the
+lateral and vertical DOFs of every free node, 64 of the 96 DOFs for 9 bays)
+with Gaussian noise: 0.1 % of each mode's peak on the shapes, 1 % on the
+frequency, so that q = r m = 64 < p: plain least squares is underdetermined
+(it raises IdentifiabilityError, and its minimum-norm solution smears the
+change over many members). L1 with ``sign="nonpositive"`` (damage only lowers
+stiffness), on equations whitened by the covariance this noise implies
+(``cu.weights.measurement_noise``), picks the damaged members. At 1 % shape
+noise it no longer does (printed too): the shape noise enters ``r`` through
+``K E``, which here outweighs the damage's signature.
 
 The measured modes are those of the damaged truss's test-analysis model (the
 Guyan reduction built from the undamaged truss, as the update uses), so that
 the example shows the localization itself, not the reduction error.
 
-Run:  python examples/damage_localization.py [--bays 9] [--noise 0.01] [--trials 20] [--plot damage.png]
+Run:  python examples/damage_localization.py [--bays 9] [--shape-noise 0.001] [--trials 20] [--plot damage.png]
 """
 
 from __future__ import annotations
@@ -61,9 +65,9 @@ def box_truss(bays: int = 9, length: float = 1.0, width: float = 1.0, height: fl
 
 
 def test_dofs(model: cu.ParameterizedModel, bays: int) -> np.ndarray:
-    """The y and z DOFs of the top nodes (corners 2, 3) of the inner stations, in the reduced numbering."""
-    # The model keeps the DOFs of stations 1..bays-1 in order: 12 per station.
-    return np.array([12 * (i - 1) + 3 * c + d for i in range(1, bays) for c in (2, 3) for d in (1, 2)])
+    """The y and z DOFs of every free node (stations 1..bays-1, in the model's numbering); x is not measured."""
+    # The model keeps the DOFs of stations 1..bays-1 in order: 12 per station, 3 per node.
+    return np.array([12 * (i - 1) + 3 * c + d for i in range(1, bays) for c in range(4) for d in (1, 2)])
 
 
 def tam_modes(model: cu.ParameterizedModel, theta: np.ndarray, dofs: np.ndarray, n_modes: int) -> cu.ModalData:
@@ -82,16 +86,27 @@ def damaged_theta(model: cu.ParameterizedModel, damage=DAMAGE) -> np.ndarray:
     return theta
 
 
-def perturb(data: cu.ModalData, noise: float, rng: np.random.Generator) -> cu.ModalData:
+def perturb(data: cu.ModalData, noise: tuple[float, float], rng: np.random.Generator) -> cu.ModalData:
+    """Shape noise (fraction of each mode's peak) and relative frequency noise."""
     peaks = np.abs(data.shapes).max(axis=0)
-    return cu.ModalData(
-        data.shapes + noise * peaks * rng.standard_normal(data.shapes.shape), data.eigenvalues, data.dofs
+    shapes = data.shapes + noise[0] * peaks * rng.standard_normal(data.shapes.shape)
+    omega = data.omega * (1.0 + noise[1] * rng.standard_normal(data.n_modes))
+    return cu.ModalData.from_omega(shapes, omega, data.dofs)
+
+
+def localize(model, data, reduction, lam, noise):
+    """L1 + sign fit, whitened by the noise's covariance; return the relative changes s_j / theta0_j and the result."""
+    weights = cu.weights.measurement_noise(data, shapes=noise[0], frequencies=noise[1])
+    res = cu.update(
+        model,
+        data,
+        reduction=reduction,
+        method="cvxpy",
+        regularization="l1",
+        lam=lam,
+        sign="nonpositive",
+        weights=weights,
     )
-
-
-def localize(model, data, reduction, lam):
-    """L1 + sign fit; return the relative changes s_j / theta0_j and the result."""
-    res = cu.update(model, data, reduction=reduction, method="cvxpy", regularization="l1", lam=lam, sign="nonpositive")
     return res.s / model.nominal, res
 
 
@@ -101,11 +116,22 @@ def found(change: np.ndarray, damaged: np.ndarray) -> bool:
     return set(top.tolist()) == set(damaged.tolist())
 
 
+def trials(model, clean, reduction, damaged, noise, count, rng):
+    """lam by GCV on the first trial, then kept; return the hit count, the first fit and its lam."""
+    first = perturb(clean, noise, rng)
+    change, res = localize(model, first, reduction, "gcv", noise)
+    hits = int(found(change, damaged))
+    for _ in range(count - 1):
+        hits += found(localize(model, perturb(clean, noise, rng), reduction, res.lam, noise)[0], damaged)
+    return hits, first, change, res
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--bays", type=int, default=9)
-    parser.add_argument("--modes", type=int, default=6)
-    parser.add_argument("--noise", type=float, default=0.01)
+    parser.add_argument("--modes", type=int, default=1)
+    parser.add_argument("--shape-noise", type=float, default=0.001)
+    parser.add_argument("--frequency-noise", type=float, default=0.01)
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--plot", default="damage_localization.png")
@@ -122,30 +148,27 @@ def main() -> None:
     print(
         f"space truss: {model.n_dof} DOFs, p = {p} groups (one per member), {dofs.size} test DOFs x {args.modes} modes"
     )
-    print(f"q = {q} equations < p = {p}: damaged {', '.join(f'{k} -{v:.0%}' for k, v in DAMAGE.items())}")
-
-    first = perturb(clean, args.noise, rng)
+    print(f"q = {q} equations, p = {p}; damaged {', '.join(f'{k} -{v:.0%}' for k, v in DAMAGE.items())}")
+    noise = (args.shape_noise, args.frequency_noise)
+    start = time.perf_counter()
+    hits, first, change, res = trials(model, clean, reduction, damaged, noise, args.trials, rng)
+    elapsed = time.perf_counter() - start
     try:
         cu.update(model, first, reduction=reduction, method="lstsq")
     except cu.IdentifiabilityError as exc:
-        print(f"plain least squares: IdentifiabilityError: {str(exc)[:90]}...")
+        print(f"plain least squares: IdentifiabilityError: {str(exc)[:80]}...")
     system = cu.build_system(model, first, reduction, check=False)
     minimum_norm = np.linalg.lstsq(system.matrix, system.rhs, rcond=None)[0] / model.nominal
-    start = time.perf_counter()
-    change, res = localize(model, first, reduction, "gcv")
-    print(f"L1, lam by GCV on trial 1: lam = {res.lam:.3g} ({time.perf_counter() - start:.2f} s for the lam curve)")
-    hits, start = 0, time.perf_counter()
-    for trial in range(args.trials):
-        data = first if trial == 0 else perturb(clean, args.noise, rng)
-        trial_change = change if trial == 0 else localize(model, data, reduction, res.lam)[0]
-        hits += found(trial_change, damaged)
-    elapsed = time.perf_counter() - start
     print(
-        f"{args.noise:.0%} shape noise: the damaged members are the {damaged.size} largest L1 reductions "
-        f"in {hits}/{args.trials} trials ({elapsed:.1f} s); minimum-norm least squares: "
+        f"noise {noise[0]:.1%} on shapes, {noise[1]:.0%} on frequencies; L1 + sign, lam by GCV on trial 1 "
+        f"(lam = {res.lam:.3g}): the damaged members are the {damaged.size} largest reductions in "
+        f"{hits}/{args.trials} trials ({elapsed:.1f} s); minimum-norm least squares: "
         f"{'yes' if found(minimum_norm, damaged) else 'no'} on trial 1"
     )
-    print(f"\n{'member':>7} {'true':>8} {'L1+sign':>8} {'min-norm LS':>12}")
+    heavy = (0.01, args.frequency_noise)
+    heavy_hits = trials(model, clean, reduction, damaged, heavy, args.trials, rng)[0]
+    print(f"noise 1.0% on shapes: {heavy_hits}/{args.trials} trials (the shape noise, through K E, swamps the damage)")
+    print(f"\ntrial 1:\n{'member':>7} {'true':>8} {'L1+sign':>8} {'min-norm LS':>12}")
     order = np.argsort(change)[:6]
     for j in sorted(set(order.tolist()) | set(damaged.tolist())):
         true = theta[j] / model.nominal[j] - 1.0
