@@ -10,11 +10,11 @@ Three parts, each compared in one run:
    theta >= 0): against a plain loop over cu.update (that rebuilds the
    reduction, the system and the result in every trial), per trial.
 3. Many groups (q = 1000 random equations with unit columns, bounds z >= -1,
-   Tikhonov lam as a Parameter): the formulations cvxupdate uses, the p x p
-   triangular factor as a Parameter (p <= 200) and the QP form
-   quad_form(z, psd_wrap(A^T A)) - 2 (A^T b)^T z with the linear term as a
-   Parameter (p > 200), against cvxpy's sum_squares(A z - b) with A constant;
-   first solve (compile + solve) and re-solve with a new lam.
+   Tikhonov lam as a Parameter): the two formulations cvxupdate uses, the p x p
+   triangular factor as a Parameter (up to solvers.PARAMETER_FACTOR_LIMIT
+   groups) and the QP form quad_form(z, psd_wrap(A^T A)) - 2 (A^T b)^T z with
+   the linear term as a Parameter (above), against cvxpy's sum_squares(A z - b)
+   with A constant; first solve (compile + solve) and re-solve with a new lam.
 
 Run:  python benchmarks/bench_convex.py [--repeat 50] [--large 100 1000]
 """
@@ -57,6 +57,7 @@ def kabe_part(repeat: int) -> None:
     data = kabe.simulated.select([0])
     system = cu.build_system(kabe.model, data)
     other = cu.build_system(kabe.model, kabe.orthogonalized.select([0]))
+    cu.solve(other, "cvxpy", bounds=(None, 1e9))  # warm up: import cvxpy and Clarabel outside the timings
     seen = _record_programs()
     print("1. Kabe's problem, method='cvxpy' (p = 6): first solve (compiles) vs re-solve with new data\n")
     print("| option | first solve | cvxpy compile | re-solve | first / re-solve |\n|---|---:|---:|---:|---:|")
@@ -111,9 +112,8 @@ def monte_carlo_part(trials: int) -> None:
     print("\n2. Monte Carlo, Kabe, 1 mode, 3 % noise, theta >= 0 (cvxpy)\n")
     print("| loop | per trial | total for 1000 | / monte_carlo |\n|---|---:|---:|---:|")
     print(f"| cu.monte_carlo ({trials} trials) | {1e3 * fast:.2f} ms | {1000 * fast:.1f} s | 1.0 |")
-    print(
-        f"| cu.update in a loop ({naive_trials} trials) | {1e3 * naive:.2f} ms | {1000 * naive:.1f} s | {naive / fast:.1f} |"
-    )
+    loop = f"| cu.update in a loop ({naive_trials} trials) | {1e3 * naive:.2f} ms | {1000 * naive:.1f} s"
+    print(f"{loop} | {naive / fast:.1f} |")
 
 
 def large_part(sizes: list[int], q: int = 1000) -> None:
@@ -130,20 +130,19 @@ def large_part(sizes: list[int], q: int = 1000) -> None:
         rhs = rng.standard_normal(q)
         shape = _Shape(p, p, (True,) * p, (False,) * p, "tikhonov", 0)
         rows = []
-        # cvxupdate: the factor as a Parameter (p <= 200) or the QP form (p > 200)
-        start = time.perf_counter()
-        if p <= cu.solvers.PARAMETER_FACTOR_LIMIT:
+        if p <= 200:  # the factor as a Parameter compiles in minutes at p = 1000
+            start = time.perf_counter()
             program = _Program(shape)
             q_factor, r_factor = np.linalg.qr(matrix)
             program.factor.value, program.target.value = r_factor, q_factor.T @ rhs
-            label = "cvxupdate: p x p factor as Parameter"
-        else:
-            gram = matrix.T @ matrix
-            program = _Program(shape, (gram + gram.T) / 2)
-            program.linear.value = matrix.T @ rhs
-            label = "cvxupdate: QP form, A^T A constant"
+            program.lower.value = -np.ones(p)
+            rows.append(("p x p factor as Parameter", *_first_and_resolve(program.problem, program.lam, start)))
+        start = time.perf_counter()
+        gram = matrix.T @ matrix
+        program = _Program(shape, (gram + gram.T) / 2)
+        program.linear.value = matrix.T @ rhs
         program.lower.value = -np.ones(p)
-        rows.append((label, *_first_and_resolve(program.problem, program.lam, start)))
+        rows.append(("QP form, A^T A constant", *_first_and_resolve(program.problem, program.lam, start)))
         # the direct form
         start = time.perf_counter()
         z = cp.Variable(p)
