@@ -67,7 +67,7 @@ def kabe_part(repeat: int) -> None:
         start = time.perf_counter()
         cu.solve(system, "cvxpy", **options)
         first = time.perf_counter() - start
-        compile_time = seen[0].problem.compilation_time or 0.0
+        compile_time = seen[0]  # of the first solve: a lam curve re-solves the same program
         resolve = median_time(_alternate([system, other], options), repeat)
         print(
             f"| {label} | {1e3 * first:.1f} ms | {1e3 * compile_time:.1f} ms | {1e3 * resolve:.2f} ms "
@@ -82,13 +82,14 @@ def _alternate(systems: list, options: dict):
 
 
 def _record_programs() -> list:
-    """Instrument cvxupdate's solve loop to see the compiled programs (benchmark only)."""
+    """Instrument cvxupdate's solve loop to record cvxpy's compilation time of each solve (benchmark only)."""
     seen: list = []
     original = solvers._run
 
     def spy(program, *args):
-        seen.append(program)
-        return original(program, *args)
+        value = original(program, *args)
+        seen.append(program.problem.compilation_time or 0.0)
+        return value
 
     solvers._run = spy
     return seen

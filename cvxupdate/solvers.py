@@ -65,8 +65,8 @@ ACTIVE_RTOL = 1e-8
 #: Up to this many groups the convex program keeps its whole data (the p x p
 #: triangular factor of ``A``) as cvxpy Parameters: compiled once per shape and
 #: re-solved for new data without recompiling (Monte Carlo trials). Above it the
-#: factor as a Parameter compiles too slowly (0.8 s at p = 100, measured by
-#: benchmarks/bench_convex.py, against 0.1 s for the QP form); the program is the QP
+#: factor as a Parameter compiles ever more slowly (about 15 s at p = 1000 against
+#: 1.8 s for the QP form; at p = 100-200 the two are within a factor of 2); the program is the QP
 #: ``z^T (A^T A) z - 2 (A^T b)^T z`` with the Gram matrix as a constant and only
 #: the linear term, ``lam`` and the bounds as Parameters, compiled once per system.
 PARAMETER_FACTOR_LIMIT = 64
