@@ -32,8 +32,9 @@ import scipy.linalg
 import cvxupdate as cu
 from cvxupdate.elements import Bar, assemble
 
-#: The damaged members and their stiffness loss (fraction of EA).
-DAMAGE = {"m017": 0.30, "m040": 0.20, "m074": 0.40}
+#: The damaged members, as fractions of the member list (m017, m040, m074 for
+#: 9 bays), and their stiffness loss (fraction of EA).
+DAMAGE = ((0.152, 0.30), (0.357, 0.20), (0.661, 0.40))
 
 
 def box_truss(bays: int = 9, length: float = 1.0, width: float = 1.0, height: float = 1.0) -> cu.ParameterizedModel:
@@ -79,9 +80,14 @@ def tam_modes(model: cu.ParameterizedModel, theta: np.ndarray, dofs: np.ndarray,
     return cu.ModalData(vectors, values, dofs)
 
 
-def damaged_theta(model: cu.ParameterizedModel, damage=DAMAGE) -> np.ndarray:
+def damage(model: cu.ParameterizedModel) -> dict[str, float]:
+    """The damaged member names and their losses, for a truss of any size."""
+    return {model.names[round(at * model.n_groups)]: loss for at, loss in DAMAGE}
+
+
+def damaged_theta(model: cu.ParameterizedModel) -> np.ndarray:
     theta = np.array(model.nominal)
-    for name, loss in damage.items():
+    for name, loss in damage(model).items():
         theta[model.group_index(name)] *= 1.0 - loss
     return theta
 
@@ -140,7 +146,7 @@ def main() -> None:
     model = box_truss(args.bays)
     dofs = test_dofs(model, args.bays)
     theta = damaged_theta(model)
-    damaged = np.array([model.group_index(name) for name in DAMAGE])
+    damaged = np.array([model.group_index(name) for name in damage(model)])
     clean = tam_modes(model, theta, dofs, args.modes)
     reduction = cu.guyan(model, dofs)
     rng = np.random.default_rng(args.seed)
@@ -148,7 +154,7 @@ def main() -> None:
     print(
         f"space truss: {model.n_dof} DOFs, p = {p} groups (one per member), {dofs.size} test DOFs x {args.modes} modes"
     )
-    print(f"q = {q} equations, p = {p}; damaged {', '.join(f'{k} -{v:.0%}' for k, v in DAMAGE.items())}")
+    print(f"q = {q} equations, p = {p}; damaged {', '.join(f'{k} -{v:.0%}' for k, v in damage(model).items())}")
     noise = (args.shape_noise, args.frequency_noise)
     start = time.perf_counter()
     hits, first, change, res = trials(model, clean, reduction, damaged, noise, args.trials, rng)

@@ -137,7 +137,7 @@ def plot(rows, path: str) -> None:
 
     levels = sorted({row["level"] for row in rows})
     modes = sorted({row["modes"] for row in rows})
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    fig, axes = plt.subplots(1, 4, figsize=(20, 4.4))
     styles = {"LS": "-", "Tik": ":", "B+Tik": "-.", "B": "--"}
     for index, m in enumerate(modes):
         sel = [r for r in rows if r["modes"] == m]
@@ -157,9 +157,25 @@ def plot(rows, path: str) -> None:
     for axis in axes:
         axis.set_xticks([100 * x for x in levels])
     axes[2].legend(fontsize=6, loc="lower left", ncol=2)
+    lam_curve(axes[3])
     fig.suptitle("Kabe's 8-DOF problem: least squares, Tikhonov (GCV), theta >= 0, and both")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+
+
+def lam_curve(axis) -> None:
+    """The GCV function of one trial (3 % noise, 2 modes, seed 0) with the lam that GCV and the L-curve pick."""
+    kabe = cu.problems.kabe_8dof()
+    data = perturb(kabe.exact_modes(2), 0.03, 0.005, np.random.default_rng(0))
+    gcv = cu.update(kabe.model, data, regularization="tikhonov", lam="gcv")
+    corner = cu.update(kabe.model, data, regularization="tikhonov", lam="lcurve")
+    curve = gcv.details["lam_curve"]
+    axis.loglog(curve["lam"], curve["gcv"], "k-", label="GCV(lam)")
+    axis.axvline(gcv.lam, color="C0", linestyle="--", label=f"GCV: lam = {gcv.lam:.2g}")
+    axis.axvline(corner.lam, color="C1", linestyle=":", label=f"L-curve corner: lam = {corner.lam:.2g}")
+    axis.set(xlabel="lam (column-scaled problem)", ylabel="||A z - b||^2 / (q - df)^2")
+    axis.set_title("Choosing lam (one trial)")
+    axis.legend(fontsize=7)
 
 
 def main() -> None:

@@ -100,3 +100,17 @@ def test_l1_needs_cvxpy(truss):
     model, clean = truss
     with pytest.raises(cu.SolverError, match="l1"):
         cu.update(model, clean, method="normal", regularization="l1", lam=1.0)
+
+
+def test_damage_localization_example_runs(tmp_path):
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parent.parent / "examples" / "damage_localization.py"
+    figure = tmp_path / "damage.png"
+    args = [sys.executable, str(script), "--bays", "5", "--trials", "2", "--plot", str(figure)]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "IdentifiabilityError" in done.stdout and "largest reductions in" in done.stdout
+    if "matplotlib is not installed" not in done.stdout:
+        assert figure.stat().st_size > 10_000
