@@ -4,8 +4,12 @@ Each trial adds Gaussian noise to the measured shapes (standard deviation
 ``noise x`` the largest entry of each mode) and, optionally, relative noise to
 the frequencies, and reruns :func:`cvxupdate.update` with the same options.
 Everything that does not depend on the noise is built once: the reduction
-(``T`` comes from the analytical model, Eq. 11) and, for ``method="cvxpy"``,
-the compiled convex program, which each trial re-solves with new Parameters.
+(``T`` comes from the analytical model, Eq. 11), the reduced group matrices
+``K_jR`` from which each trial's ``L s = r`` is formed (Eq. 15-16), and, for
+``method="cvxpy"`` with up to ``solvers.PARAMETER_FACTOR_LIMIT`` groups, the
+compiled convex program, which each trial re-solves with new Parameters (above
+that, each trial compiles the QP form for its own Gram matrix). No updated
+stiffness is assembled per trial.
 The spread of the samples covers what the first-order covariance
 (:mod:`cvxupdate.uncertainty`) leaves out: the noise in ``L`` itself, bounds,
 and the L1 penalty.
