@@ -27,8 +27,28 @@ from .system import LinearSystem, build_system, check_identifiable
 from .update import update
 
 # correlation and peer methods (issue 3)
+# isort: split
+from . import methods
+from .correlation import (
+    FrequencyComparison,
+    ModePairing,
+    Orthogonality,
+    compare_frequencies,
+    mac,
+    mass_normalize,
+    modal_scale_factor,
+    orthogonality,
+    orthogonalize,
+    pair_modes,
+)
 
 # reductions, expansions, identifiability (issue 4)
+# isort: split
+from . import iterated
+from .expansion import expand_dynamic, expand_guyan, expand_serep
+from .identifiability import Identifiability, identifiability
+from .irs import irs
+from .serep import serep
 
 # convex variants and uncertainty (issue 5)
 # isort: split
@@ -39,6 +59,10 @@ from .monte_carlo import MonteCarloResult, monte_carlo
 
 # files and problem files (issue 7)
 
+# input checks and plausibility of measured modes (issue 8)
+# isort: split
+from . import validation
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -47,11 +71,15 @@ __all__ = [
     "BoundsError",
     "CvxUpdateError",
     "DataError",
+    "FrequencyComparison",
+    "Identifiability",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
+    "ModePairing",
     "ModelError",
     "MonteCarloResult",
+    "Orthogonality",
     "ParameterizedModel",
     "Reduction",
     "ReductionError",
@@ -63,16 +91,32 @@ __all__ = [
     "bounds",
     "build_system",
     "check_identifiable",
+    "compare_frequencies",
     "elements",
     "errors",
+    "expand_dynamic",
+    "expand_guyan",
+    "expand_serep",
     "guyan",
+    "identifiability",
+    "irs",
+    "iterated",
+    "mac",
+    "mass_normalize",
+    "methods",
+    "modal_scale_factor",
     "monte_carlo",
     "normal_modes",
+    "orthogonality",
+    "orthogonalize",
+    "pair_modes",
     "problems",
     "regularization",
     "resolve_bounds",
+    "serep",
     "solve",
     "uncertainty",
     "update",
+    "validation",
     "weights",
 ]

@@ -97,6 +97,13 @@ def check_psd(psd: Any) -> float | None:
     raise SolverError(f"psd must be False, True, or eps >= 0 (K_R(theta) >= eps I), got {psd!r}")
 
 
+def reject_convex_options(method: str, **options: Any) -> None:
+    """Raise SolverError if any convex-variant option is set for a method that does not take it."""
+    given = sorted(name for name, value in options.items() if value is not None and value is not False)
+    if given:
+        raise SolverError(f"{given} are options of the stacked-system methods {list(METHODS)}, not of {method!r}")
+
+
 def solve(
     system: LinearSystem,
     method: str = "normal",
@@ -340,7 +347,10 @@ def _solve_normal(fit: _Fit) -> tuple[np.ndarray, str]:
             f"scaling exceeds {NORMAL_CONDITION_LIMIT:g}, so fewer than four digits would be right; use "
             "method='lstsq' (an orthogonal factorization) or method='cvxpy'"
         )
-    factor = scipy.linalg.cho_factor(gram)
+    try:
+        factor = scipy.linalg.cho_factor(gram)
+    except np.linalg.LinAlgError:
+        raise SolverError("L^T L is not positive definite in floating point; use method='lstsq'") from None
     z = scipy.linalg.cho_solve(factor, fit.matrix.T @ fit.rhs)
     what = "normal equations (Eq. 22)" if fit.penalty is None else f"Tikhonov normal equations, lam = {fit.lam:.3g}"
     return z, f"{what} by Cholesky; cond(L^T L) = {condition:.3g} after column scaling"
@@ -393,10 +403,16 @@ def _solve_cvxpy(
         gram = fit.matrix.T @ fit.matrix
         program = _gram_program(shape, (gram + gram.T) / 2.0)
         values["linear"] = fit.matrix.T @ fit.rhs
+    with np.errstate(over="ignore", invalid="ignore"):
+        scaled_lower, scaled_upper = (fit.lower - fit.theta0) * fit.norms, (fit.upper - fit.theta0) * fit.norms
+    if not (np.all(np.isfinite(scaled_lower[has_lower])) and np.all(np.isfinite(scaled_upper[has_upper]))):
+        raise BoundsError(
+            "a finite bound is too large to scale (|bound - theta0| * ||L_j|| overflows); use None for a free side"
+        )
     if has_lower.any():
-        values["lower"] = ((fit.lower - fit.theta0) * fit.norms)[has_lower]
+        values["lower"] = scaled_lower[has_lower]
     if has_upper.any():
-        values["upper"] = ((fit.upper - fit.theta0) * fit.norms)[has_upper]
+        values["upper"] = scaled_upper[has_upper]
     if lmi is not None:
         values["lmi_slope"], values["lmi_offset"] = lmi.slope, lmi.offset
     weights = l1_weights(fit.norms, fit.theta0) if fit.penalty == "l1" else None
