@@ -388,8 +388,12 @@ def _solve_cvxpy(
     has_upper = np.isfinite(fit.upper)
     solver = str(options.pop("solver", cp.CLARABEL)).upper()
     options.pop("warm_start", None)
+    fallback = None
     if solver == cp.CLARABEL:
-        options = {**(CLARABEL_TOLERANCES if eps is None else CLARABEL_PSD_TOLERANCES), **options}
+        tight = CLARABEL_TOLERANCES if eps is None else CLARABEL_PSD_TOLERANCES
+        if not set(tight) & set(options):
+            fallback = dict(options)  # Clarabel's own tolerances (1e-8), if ours prove too tight
+        options = {**tight, **options}
     lmi = None if eps is None else _LinearMatrixInequality.build(system, fit, eps)
     lmi_size = 0 if lmi is None else lmi.size
     shape = _Shape(p, min(fit.matrix.shape), tuple(has_lower), tuple(has_upper), fit.penalty, lmi_size)
@@ -422,7 +426,7 @@ def _solve_cvxpy(
             values["lam"] = np.asarray(lam)
         if weights is not None:
             values["l1_weights"] = lam * weights
-        return _run(program, values, solver, options, fit, lmi)
+        return _run(program, values, solver, options, fit, lmi, fallback)
 
     lam, curve = fit.lam, None
     if fit.regular is not None and fit.regular.kind == "l1" and fit.regular.automatic:
@@ -450,22 +454,37 @@ def _solve_cvxpy(
     return z, (lam if fit.regular is not None else None), curve, message, smallest
 
 
-def _run(program: _Program, values: dict[str, np.ndarray], solver: str, options: dict, fit: _Fit, lmi) -> np.ndarray:
+def _run(
+    program: _Program,
+    values: dict[str, np.ndarray],
+    solver: str,
+    options: dict,
+    fit: _Fit,
+    lmi: _LinearMatrixInequality | None,
+    fallback: dict | None = None,
+) -> np.ndarray:
+    """Set the Parameters and solve; when Clarabel only nearly meets the tight default
+    tolerances, solve again with its own (``fallback``) before giving up."""
     import cvxpy as cp
 
     with _PROGRAM_LOCK:
         for name, value in values.items():
             getattr(program, name).value = value
-        try:
-            with warnings.catch_warnings():
-                # An inaccurate solve is reported below as a SolverError, not as a warning.
-                warnings.simplefilter("ignore", UserWarning)
-                # warm_start=False: a reused Clarabel instance would keep the settings of an earlier call.
-                program.problem.solve(solver=solver, warm_start=False, **options)
-        except cp.error.SolverError as exc:
-            raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None
-        except (TypeError, ValueError) as exc:
-            raise SolverError(f"{solver} rejected solver_options {sorted(options)}: {exc}") from None
+        for attempt in (options, fallback):
+            if attempt is None:
+                break
+            try:
+                with warnings.catch_warnings():
+                    # An inaccurate solve is reported below as a SolverError, not as a warning.
+                    warnings.simplefilter("ignore", UserWarning)
+                    # warm_start=False: a reused Clarabel instance would keep the settings of an earlier call.
+                    program.problem.solve(solver=solver, warm_start=False, **attempt)
+            except cp.error.SolverError as exc:
+                raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None
+            except (TypeError, ValueError) as exc:
+                raise SolverError(f"{solver} rejected solver_options {sorted(attempt)}: {exc}") from None
+            if program.problem.status != cp.OPTIMAL_INACCURATE:
+                break
         status = program.problem.status
         value = program.variable.value
         stats = program.problem.solver_stats
