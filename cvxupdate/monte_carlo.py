@@ -26,7 +26,6 @@ from typing import Any
 import numpy as np
 
 from ._checks import readonly
-from ._dense import reduced_dense
 from .errors import CvxUpdateError, DataError, SolverError
 from .modal import ModalData
 from .model import ParameterizedModel, require_model
@@ -230,13 +229,13 @@ class _SystemBuilder:
 
     def __init__(self, system: LinearSystem) -> None:
         self.system = system
-        model, transform = system.model, system.reduction.transform
+        model, reduction = system.model, system.reduction
         r = system.reduction.n_test_dofs
         self.reduced = model.n_groups * r * r <= REDUCED_TENSOR_LIMIT
         if self.reduced:
-            self.groups = np.stack([reduced_dense(transform, group) for group in model.groups])
-            self.mass = reduced_dense(transform, model.mass)
-            self.stiffness = reduced_dense(transform, model.stiffness())
+            self.groups = np.stack([reduction.apply(group) for group in model.groups])
+            self.mass = reduction.apply(model.mass)
+            self.stiffness = reduction.apply(model.stiffness())
 
     def build(self, data: ModalData) -> LinearSystem:
         system = self.system

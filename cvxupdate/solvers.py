@@ -32,7 +32,6 @@ import numpy as np
 import scipy.linalg
 
 from ._checks import readonly, readonly_sparse
-from ._dense import reduced_dense
 from .bounds import Bounds, active_bounds, apply_sign, resolve_bounds
 from .errors import BoundsError, IdentifiabilityError, SolverError
 from .regularization import Regularization, l1_lam, resolve_regularization, tikhonov_lam
@@ -610,8 +609,8 @@ class _LinearMatrixInequality:
     @classmethod
     def build(cls, system: LinearSystem, fit: _Fit, eps: float) -> _LinearMatrixInequality:
         reduction, model = system.reduction, system.model
-        groups = tuple(reduced_dense(reduction.transform, group) for group in model.groups)
-        fixed = reduced_dense(reduction.transform, model.fixed)
+        groups = tuple(reduction.apply(group) for group in model.groups)
+        fixed = reduction.apply(model.fixed)
         nominal = fixed + sum(value * group for value, group in zip(fit.theta0, groups, strict=True))
         scale = float(np.abs(nominal).max()) or 1.0
         size = fixed.shape[0]

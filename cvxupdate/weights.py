@@ -25,7 +25,6 @@ import numpy as np
 import scipy.linalg
 
 from ._checks import finite_vector, readonly
-from ._dense import reduced_dense
 from .errors import DataError
 
 if TYPE_CHECKING:
@@ -185,8 +184,8 @@ def _noise_covariance(system: LinearSystem, weights: Weights) -> np.ndarray:
     shape_noise, frequency_noise = weights.values
     if data.n_rows != system.reduction.n_test_dofs or data.n_modes != system.n_modes:
         raise DataError("measurement_noise was given other modes than the system was built from")
-    transform, model = system.reduction.transform, system.model
-    mass, stiffness = reduced_dense(transform, model.mass), reduced_dense(transform, model.stiffness())
+    reduction, model = system.reduction, system.model
+    mass, stiffness = reduction.apply(model.mass), reduction.apply(model.stiffness())
     blocks = []
     for i in range(data.n_modes):
         eigenvalue, shape = data.eigenvalues[i], data.shapes[:, i]
