@@ -41,6 +41,7 @@ from .correlation import (
     orthogonalize,
     pair_modes,
 )
+from .energy import strain_energy_distribution
 
 # reductions, expansions, identifiability (issue 4)
 
@@ -90,5 +91,6 @@ __all__ = [
     "problems",
     "resolve_bounds",
     "solve",
+    "strain_energy_distribution",
     "update",
 ]

@@ -7,5 +7,11 @@ the ones the paper compares against and the ones commercial tools use.
 __all__: list[str] = []
 
 # White and Maytum, Kabe, Baruch / Berman-Nagy, sensitivity (issue 3)
+from .baruch import baruch, berman_nagy, count_new_nonzeros
+from .kabe import kabe
+from .sensitivity import sensitivity
+from .white_maytum import white_maytum
+
+__all__ += ["baruch", "berman_nagy", "count_new_nonzeros", "kabe", "sensitivity", "white_maytum"]
 
 # dynamic residual (issue 4)
