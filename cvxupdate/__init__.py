@@ -29,6 +29,7 @@ from .update import update
 # correlation and peer methods (issue 3)
 # isort: split
 from . import methods
+from .consistency import Consistency, consistency
 from .correlation import (
     FrequencyComparison,
     ModePairing,
@@ -57,6 +58,7 @@ __all__ = [
     "METHODS",
     "Bar",
     "BoundsError",
+    "Consistency",
     "CvxUpdateError",
     "DataError",
     "FrequencyComparison",
@@ -77,6 +79,7 @@ __all__ = [
     "build_system",
     "check_identifiable",
     "compare_frequencies",
+    "consistency",
     "elements",
     "errors",
     "guyan",

@@ -1,0 +1,93 @@
+"""Iterative sensitivity updating (Levenberg-Marquardt on eigenvalue and shape residuals)."""
+
+import numpy as np
+import pytest
+
+import cvxupdate as cu
+from cvxupdate.errors import BoundsError, DataError, IdentifiabilityError
+from cvxupdate.methods.sensitivity import _Problem
+
+
+def test_converges_on_problem_1_from_the_analytical_model_with_exact_modes(kabe):
+    res = cu.methods.sensitivity(kabe.model, kabe.exact_modes(2))
+    assert res.converged and res.status == "optimal"
+    assert np.allclose(res.theta, kabe.exact_theta, rtol=1e-7)
+    norms = [step.residual_norm for step in res.history]
+    assert np.all(np.diff(norms) < 0)
+    assert res.residual_norm < 1e-9
+    assert res.details["n_eigensolutions"] >= len(res.history) + 1
+    assert res.details["pairs"].tolist() == [0, 1]
+    assert res.method == "sensitivity" and res.active_bounds.tolist() == [0] * 6
+
+
+def test_eigenvalues_alone_need_as_many_modes_as_groups(kabe):
+    res = cu.methods.sensitivity(kabe.model, kabe.exact_modes(8), shapes=False)
+    assert res.converged and np.allclose(res.theta, kabe.exact_theta, rtol=1e-7)
+    with pytest.raises(IdentifiabilityError, match="cannot determine"):
+        cu.methods.sensitivity(kabe.model, kabe.exact_modes(2), shapes=False)
+
+
+def test_bounds_are_kept_and_help_three_modes_converge(kabe):
+    data = kabe.exact_modes(3)
+    free = cu.methods.sensitivity(kabe.model, data)
+    assert free.theta.min() < 1e-6  # a local minimum with k2 <= 0
+    bounded = cu.methods.sensitivity(kabe.model, data, bounds=(0, None))
+    assert bounded.converged and np.allclose(bounded.theta, kabe.exact_theta, rtol=1e-6)
+    upper = cu.methods.sensitivity(kabe.model, kabe.simulated.select([0]), bounds=(0, 1200.0), max_iter=10)
+    assert np.all(upper.theta >= 0) and np.all(upper.theta <= 1200.0)
+
+
+@pytest.mark.parametrize("derivative", ["modal", "nelson"])
+def test_jacobian_matches_finite_differences(kabe, derivative):
+    data = kabe.exact_modes(2)
+    scale = np.abs(kabe.model.nominal)
+    problem = _Problem(kabe.model, data, np.arange(8), True, 1.0, derivative, 8, scale)
+    theta = np.array([1200.0, 12.0, 700.0, 150.0, 1.8, 3.0])
+    state = problem.evaluate(theta)
+    for j in range(6):
+        h = 1e-6 * theta[j]
+        up = problem.evaluate(theta + h * np.eye(6)[j]).residual
+        down = problem.evaluate(theta - h * np.eye(6)[j]).residual
+        numeric = -(up - down) / (2 * h)  # the Jacobian is that of the model side: r = data - model
+        assert np.allclose(state.jacobian[:, j] / scale[j], numeric, rtol=1e-5, atol=1e-8)
+
+
+def test_measured_at_a_subset_of_dofs(tam):
+    res = cu.methods.sensitivity(tam.model, tam.exact_modes(3))
+    assert res.converged and np.allclose(res.theta, tam.exact_theta, rtol=1e-6)
+
+
+def test_sparse_model_through_shift_invert():
+    n = 2500  # above the dense eigensolution limit: eigsh shift-invert
+    groups = ("a", "b", "c")
+    springs = [cu.Spring(groups[(3 * i) // n], i, i + 1) for i in range(n - 1)]
+    springs += [cu.Spring("end", 0), cu.Spring("end", n - 1)]
+    model = cu.assemble(springs, np.ones(n), {"a": 1000.0, "b": 1200.0, "c": 900.0, "end": 500.0})
+    exact = model.nominal * np.array([1.1, 0.9, 1.05, 1.0])
+    dofs = np.arange(0, n, 50)
+    data = cu.normal_modes(model, exact, n_modes=4).at_dofs(dofs)
+    res = cu.methods.sensitivity(model, data.select([0, 1, 2]), n_modes=6)
+    assert res.converged
+    assert np.allclose(res.theta[:3], exact[:3], rtol=1e-4)
+
+
+def test_history_records_each_iteration(kabe):
+    res = cu.methods.sensitivity(kabe.model, kabe.exact_modes(2), max_iter=3)
+    assert len(res.history) == 3 and not res.converged and res.status == "max_iter"
+    assert any("stopping rule" in text for text in res.warnings)
+    step = res.history[0]
+    assert step.iteration == 1 and step.theta.shape == (6,) and 0 < step.min_mac <= 1
+
+
+def test_bad_input_is_rejected_before_any_eigensolution(kabe):
+    data = kabe.exact_modes(2)
+    with pytest.raises(DataError, match="ModalData"):
+        cu.methods.sensitivity(kabe.model, np.ones((8, 2)))
+    with pytest.raises(DataError, match="derivative"):
+        cu.methods.sensitivity(kabe.model, data, derivative="finite")
+    with pytest.raises(DataError, match="tol"):
+        cu.methods.sensitivity(kabe.model, data, tol=-1.0)
+    with pytest.raises(DataError, match="n_modes"):
+        cu.methods.sensitivity(kabe.model, data, n_modes=1)
+    with pytest.raises(BoundsError):
+        cu.methods.sensitivity(kabe.model, data, bounds=(1.0, 0.0))
