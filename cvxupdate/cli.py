@@ -35,6 +35,17 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument(
         "--summary", action="store_true", help="print only the per-table summary and the bounded comparison"
     )
+    compare = commands.add_parser(
+        "compare",
+        help="compare the submatrix method with its peers on a built-in problem",
+        description=(
+            "Run the submatrix method, White-Maytum, Kabe, Baruch, Berman-Nagy and iterative sensitivity "
+            "updating on a built-in problem's data sets; print each one's parameter and stiffness error, "
+            "consistency, new nonzeros, frequency errors and wall time."
+        ),
+    )
+    compare.add_argument("--problem", default="kabe_8dof", help="built-in problem (default: kabe_8dof)")
+    compare.add_argument("--repeats", type=int, default=3, help="runs per method; the best time is kept")
     return parser
 
 
@@ -44,6 +55,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "paper":
             return _paper(args)
+        if args.command == "compare":
+            return _compare(args.problem, args.repeats)
     except CvxUpdateError as exc:
         print(f"cvxupdate: error: {exc}", file=sys.stderr)
         return 2
@@ -60,7 +73,15 @@ def _paper(args: argparse.Namespace) -> int:
         print(format_summary(tables) + "\n\n" + format_bounded(cases))
     else:
         print(format_report(tables, cases), end="")
+    _compare("kabe_8dof", 2)
     return 0 if all(table.ok for table in tables) else 1
+
+
+def _compare(problem: str, repeats: int) -> int:
+    from .paper.compare import compare_methods, format_comparison
+
+    print(format_comparison(compare_methods(problem, repeats=repeats), problem))
+    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
