@@ -45,12 +45,22 @@ from .correlation import (
 from .energy import strain_energy_distribution
 
 # reductions, expansions, identifiability (issue 4)
+# isort: split
+from . import iterated
+from .expansion import expand_dynamic, expand_guyan, expand_serep
+from .identifiability import Identifiability, identifiability
+from .irs import irs
+from .serep import serep
 
 # convex variants and uncertainty (issue 5)
 
 # large models (issue 6)
 
 # files and problem files (issue 7)
+
+# input checks and plausibility of measured modes (issue 8)
+# isort: split
+from . import validation
 
 __version__ = "0.1.0"
 
@@ -62,6 +72,7 @@ __all__ = [
     "CvxUpdateError",
     "DataError",
     "FrequencyComparison",
+    "Identifiability",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
@@ -82,7 +93,13 @@ __all__ = [
     "consistency",
     "elements",
     "errors",
+    "expand_dynamic",
+    "expand_guyan",
+    "expand_serep",
     "guyan",
+    "identifiability",
+    "irs",
+    "iterated",
     "mac",
     "mass_normalize",
     "methods",
@@ -93,7 +110,9 @@ __all__ = [
     "pair_modes",
     "problems",
     "resolve_bounds",
+    "serep",
     "solve",
     "strain_energy_distribution",
     "update",
+    "validation",
 ]

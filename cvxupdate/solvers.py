@@ -154,7 +154,10 @@ def _solve_normal(system: LinearSystem) -> tuple[np.ndarray, str]:
             f"scaling exceeds {NORMAL_CONDITION_LIMIT:g}, so fewer than four digits would be right; use "
             "method='lstsq' (an orthogonal factorization) or method='cvxpy'"
         )
-    factor = scipy.linalg.cho_factor(gram)
+    try:
+        factor = scipy.linalg.cho_factor(gram)
+    except np.linalg.LinAlgError:
+        raise SolverError("L^T L is not positive definite in floating point; use method='lstsq'") from None
     z = scipy.linalg.cho_solve(factor, scaled.T @ system.rhs)
     return z / norms, f"normal equations (Eq. 22) by Cholesky; cond(L^T L) = {condition:.3g} after column scaling"
 
@@ -185,6 +188,12 @@ def _solve_cvxpy(
     target = q_factor.T @ system.rhs
     has_lower = np.isfinite(lower)
     has_upper = np.isfinite(upper)
+    with np.errstate(over="ignore", invalid="ignore"):
+        scaled_lower, scaled_upper = (lower - theta0) * norms, (upper - theta0) * norms
+    if not (np.all(np.isfinite(scaled_lower[has_lower])) and np.all(np.isfinite(scaled_upper[has_upper]))):
+        raise BoundsError(
+            "a finite bound is too large to scale (|bound - theta0| * ||L_j|| overflows); use None for a free side"
+        )
     solver = str(options.pop("solver", cp.CLARABEL)).upper()
     options.pop("warm_start", None)
     if solver == cp.CLARABEL:
@@ -194,9 +203,9 @@ def _solve_cvxpy(
         program.r_factor.value = r_factor
         program.target.value = target
         if program.lower is not None:
-            program.lower.value = ((lower - theta0) * norms)[has_lower]
+            program.lower.value = scaled_lower[has_lower]
         if program.upper is not None:
-            program.upper.value = ((upper - theta0) * norms)[has_upper]
+            program.upper.value = scaled_upper[has_upper]
         try:
             with warnings.catch_warnings():
                 # An inaccurate solve is reported below as a SolverError, not as a warning.

@@ -4,7 +4,15 @@ The submatrix method itself is :func:`cvxupdate.update`; the methods here are
 the ones the paper compares against and the ones commercial tools use.
 """
 
-__all__: list[str] = []
+__all__: list[str] = [
+    "baruch",
+    "berman_nagy",
+    "count_new_nonzeros",
+    "dynamic_residual",
+    "kabe",
+    "sensitivity",
+    "white_maytum",
+]
 
 # White and Maytum, Kabe, Baruch / Berman-Nagy, sensitivity (issue 3)
 from .baruch import baruch, berman_nagy, count_new_nonzeros
@@ -12,6 +20,6 @@ from .kabe import kabe
 from .sensitivity import sensitivity
 from .white_maytum import white_maytum
 
-__all__ += ["baruch", "berman_nagy", "count_new_nonzeros", "kabe", "sensitivity", "white_maytum"]
-
 # dynamic residual (issue 4)
+# isort: split
+from .dynamic_residual import dynamic_residual

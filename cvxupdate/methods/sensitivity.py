@@ -13,10 +13,10 @@ from .._checks import index_scalar, readonly
 from ..bounds import Bounds, active_bounds, resolve_bounds
 from ..correlation import mac
 from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
+from ..identifiability import RANK_RTOL
 from ..modal import ModalData, normal_modes
 from ..model import ParameterizedModel, require_model
 from ..result import UpdateResult
-from ..system import RANK_RTOL
 from ._common import group_result, require_data
 
 __all__ = ["DERIVATIVES", "Iteration", "sensitivity"]

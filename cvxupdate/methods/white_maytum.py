@@ -10,10 +10,11 @@ import numpy as np
 from .._checks import finite_vector, index_vector
 from ..energy import group_modal_stiffness
 from ..errors import DataError, IdentifiabilityError
+from ..identifiability import RANK_RTOL
 from ..modal import ModalData, normal_modes
 from ..model import ParameterizedModel, require_model
 from ..result import UpdateResult
-from ..system import RANK_RTOL, unit_columns
+from ..system import unit_columns
 from ._common import group_result
 
 __all__ = ["white_maytum"]
