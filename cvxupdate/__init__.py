@@ -29,6 +29,7 @@ from .update import update
 # correlation and peer methods (issue 3)
 # isort: split
 from . import methods
+from .consistency import Consistency, consistency
 from .correlation import (
     FrequencyComparison,
     ModePairing,
@@ -41,6 +42,7 @@ from .correlation import (
     orthogonalize,
     pair_modes,
 )
+from .energy import strain_energy_distribution
 
 # reductions, expansions, identifiability (issue 4)
 # isort: split
@@ -69,6 +71,7 @@ __all__ = [
     "METHODS",
     "Bar",
     "BoundsError",
+    "Consistency",
     "CvxUpdateError",
     "DataError",
     "FrequencyComparison",
@@ -92,6 +95,7 @@ __all__ = [
     "build_system",
     "check_identifiable",
     "compare_frequencies",
+    "consistency",
     "elements",
     "errors",
     "expand_dynamic",
@@ -115,6 +119,7 @@ __all__ = [
     "resolve_bounds",
     "serep",
     "solve",
+    "strain_energy_distribution",
     "uncertainty",
     "update",
     "validation",
