@@ -29,6 +29,7 @@ from .update import update
 # correlation and peer methods (issue 3)
 # isort: split
 from . import methods
+from .consistency import Consistency, consistency
 from .correlation import (
     FrequencyComparison,
     ModePairing,
@@ -41,6 +42,7 @@ from .correlation import (
     orthogonalize,
     pair_modes,
 )
+from .energy import strain_energy_distribution
 
 # reductions, expansions, identifiability (issue 4)
 # isort: split
@@ -51,6 +53,9 @@ from .irs import irs
 from .serep import serep
 
 # convex variants and uncertainty (issue 5)
+# isort: split
+from . import bounds, regularization, uncertainty, weights
+from .monte_carlo import MonteCarloResult, monte_carlo
 
 # large models (issue 6)
 
@@ -66,6 +71,7 @@ __all__ = [
     "METHODS",
     "Bar",
     "BoundsError",
+    "Consistency",
     "CvxUpdateError",
     "DataError",
     "FrequencyComparison",
@@ -75,6 +81,7 @@ __all__ = [
     "ModalData",
     "ModePairing",
     "ModelError",
+    "MonteCarloResult",
     "Orthogonality",
     "ParameterizedModel",
     "Reduction",
@@ -84,9 +91,11 @@ __all__ = [
     "UpdateResult",
     "__version__",
     "assemble",
+    "bounds",
     "build_system",
     "check_identifiable",
     "compare_frequencies",
+    "consistency",
     "elements",
     "errors",
     "expand_dynamic",
@@ -100,14 +109,19 @@ __all__ = [
     "mass_normalize",
     "methods",
     "modal_scale_factor",
+    "monte_carlo",
     "normal_modes",
     "orthogonality",
     "orthogonalize",
     "pair_modes",
     "problems",
+    "regularization",
     "resolve_bounds",
     "serep",
     "solve",
+    "strain_energy_distribution",
+    "uncertainty",
     "update",
     "validation",
+    "weights",
 ]

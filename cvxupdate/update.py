@@ -13,7 +13,7 @@ from .modal import ModalData
 from .model import ParameterizedModel
 from .reduction import Reduction, ReductionSpec
 from .result import UpdateResult
-from .solvers import METHODS, solve
+from .solvers import METHODS, reject_convex_options, solve
 from .system import build_system
 from .validation import check_modes
 
@@ -35,6 +35,11 @@ def update(
     iterate: bool = False,
     tol: float = 1e-10,
     max_iter: int = 50,
+    weights: Any = None,
+    regularization: str | None = None,
+    lam: Any = None,
+    sign: str | None = None,
+    psd: bool | float = False,
 ) -> UpdateResult:
     """Correct the group values of ``model`` so that it reproduces the measured modes.
 
@@ -58,7 +63,7 @@ def update(
         ``"dynamic-residual"`` keeps the unmeasured mode components as
         unknowns instead of reducing the model
         (:func:`cvxupdate.methods.dynamic_residual`).
-    bounds : None or (lower, upper)
+    bounds : None, (lower, upper), cu.bounds.relative(...) or cu.bounds.physical()
         Bounds on ``theta`` (``method="cvxpy"`` or ``"dynamic-residual"``);
         e.g. ``(0, None)`` keeps every group value non-negative.
     solver_options : mapping, optional
@@ -72,6 +77,11 @@ def update(
         change of theta falls to ``tol`` or below.
     max_iter : int, default 50
         For ``iterate=True`` and the dynamic residual: at most this many fits or steps.
+    weights, regularization, lam, sign, psd
+        The convex variants (the first three methods): weights of the
+        equations, Tikhonov or L1 regularization with ``lam`` a number or a rule
+        ("gcv", "lcurve", "discrepancy"), the sign of the changes, and the
+        definiteness of the reduced stiffness; see :func:`cvxupdate.solve`.
 
     Returns
     -------
@@ -109,6 +119,7 @@ def update(
     if not (isinstance(method, str) and method in UPDATE_METHODS):
         raise SolverError(f"unknown method {method!r}; choose one of {list(UPDATE_METHODS)}")
     if method == "dynamic-residual":
+        reject_convex_options(method, weights=weights, regularization=regularization, lam=lam, sign=sign, psd=psd)
         return _dynamic_residual(model, data, iterate, bounds, solver_options, tol, max_iter)
     if isinstance(model, ParameterizedModel):
         # Reject bad bounds before the reduction does any work.
@@ -117,7 +128,17 @@ def update(
     def fit(reduction_: ReductionSpec | Reduction) -> UpdateResult:
         system = build_system(model, data, reduction_, check=False)
         notes = check_modes(system.model, data, system.reduction)  # warnings: eigenvalue units, look-alike modes
-        result = solve(system, method, bounds=bounds, solver_options=solver_options)
+        result = solve(
+            system,
+            method,
+            bounds=bounds,
+            solver_options=solver_options,
+            weights=weights,
+            regularization=regularization,
+            lam=lam,
+            sign=sign,
+            psd=psd,
+        )
         return replace(result, warnings=result.warnings + notes) if notes else result
 
     if iterate:
