@@ -40,6 +40,8 @@ def update(
     lam: Any = None,
     sign: str | None = None,
     psd: bool | float = False,
+    assembly: str = "auto",
+    backend: str = "auto",
 ) -> UpdateResult:
     """Correct the group values of ``model`` so that it reproduces the measured modes.
 
@@ -82,6 +84,11 @@ def update(
         equations, Tikhonov or L1 regularization with ``lam`` a number or a rule
         ("gcv", "lcurve", "discrepancy"), the sign of the changes, and the
         definiteness of the reduced stiffness; see :func:`cvxupdate.solve`.
+    assembly : {"auto", "elements", "columns", "adjoint"}, default "auto"
+        How ``L`` is formed; see :func:`cvxupdate.build_system`.
+    backend : {"auto", "cholmod", "pardiso", "superlu"}, default "auto"
+        The sparse factorization of ``K_dd`` for the Guyan reduction
+        (:func:`cvxupdate.factorization.factorize`).
 
     Returns
     -------
@@ -126,7 +133,7 @@ def update(
         resolve_bounds(bounds, model.nominal, model.names)
 
     def fit(reduction_: ReductionSpec | Reduction) -> UpdateResult:
-        system = build_system(model, data, reduction_, check=False)
+        system = build_system(model, data, reduction_, check=False, assembly=assembly, backend=backend)
         notes = check_modes(system.model, data, system.reduction)  # warnings: eigenvalue units, look-alike modes
         result = solve(
             system,
