@@ -1,8 +1,10 @@
-"""One sparse factorization, reused for many right-hand sides.
+"""One sparse LU factorization of a symmetric *indefinite* matrix, many solves.
 
-IRS, the dynamic expansion and the modal dynamic residual factorize sparse
-matrices through :func:`factorize` alone, so that the backend (SuperLU today)
-is chosen in one place.
+The dynamic expansion (``K_dd - lambda M_dd``) and the modal dynamic residual
+(its augmented system) factor matrices that are not positive definite, which
+Cholesky backends refuse; they go through :func:`lu_solver` (SciPy's SuperLU).
+Positive definite blocks (``K_dd`` of Guyan and IRS) go through
+:func:`cvxupdate.factorization.factorize` and its faster backends.
 """
 
 from __future__ import annotations
@@ -14,13 +16,13 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["PIVOT_RTOL", "factorize"]
+__all__ = ["PIVOT_RTOL", "lu_solver"]
 
 #: A pivot below this fraction of the largest entry counts as singular.
 PIVOT_RTOL = 1e-12
 
 
-def factorize(matrix: Any, scale: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
+def lu_solver(matrix: Any, scale: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """LU-factorize a square sparse matrix once and return its solve.
 
     Parameters

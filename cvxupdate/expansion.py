@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from ._factor import factorize
+from ._factor import lu_solver
 from .errors import DataError, ReductionError
 from .modal import ModalData
 from .model import ParameterizedModel, require_model
@@ -111,7 +111,7 @@ def expand_dynamic(model: ParameterizedModel, data: ModalData, theta: Any = None
         dynamic = sp.csr_array(stiffness - eigenvalue * model.mass)
         rows = dynamic[dependent]
         try:
-            solve = factorize(rows[:, dependent], scale=terms)
+            solve = lu_solver(rows[:, dependent], scale=terms)
         except np.linalg.LinAlgError:
             raise ReductionError(
                 f"mode {i}: K_dd - lambda M_dd is singular at lambda = {eigenvalue:.6g} (an eigenvalue of the "

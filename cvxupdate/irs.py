@@ -20,22 +20,21 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from ._factor import factorize
 from .errors import ReductionError
 from .model import ParameterizedModel
-from .reduction import Reduction, guyan
+from .reduction import Reduction, identity, static_condensation
 
 __all__ = ["irs"]
 
 
-def irs(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
+def irs(model: ParameterizedModel, dofs: Any, theta: Any = None, *, backend: str = "auto") -> Reduction:
     """IRS reduction to the test DOFs (O'Callahan 1989), built on Guyan's (Eq. 11).
 
     Its TAM frequencies lie between Guyan's and the full model's for the
     lower modes, so a fit through it inherits less of the reduction error the
-    paper warns about (Table 10). It costs the Guyan reduction plus one more
-    factorization of ``K_dd`` with ``r`` solves; the transformation is a dense
-    ``(n, r)`` array.
+    paper warns about (Table 10). It costs the Guyan reduction plus ``r`` more
+    solves with the same factorization of ``K_dd``; the transformation is a
+    dense ``(n, r)`` array.
 
     Parameters
     ----------
@@ -44,6 +43,8 @@ def irs(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
         The test (active) DOFs, 0-based.
     theta : (p,) array_like, optional
         Group values of the stiffness the reduction is built from; nominal when None.
+    backend : {"auto", "cholmod", "pardiso", "superlu"}, default "auto"
+        The sparse factorization of ``K_dd`` (:func:`cvxupdate.factorization.factorize`).
 
     Returns
     -------
@@ -58,11 +59,11 @@ def irs(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
         If ``K_dd`` is singular (see :func:`cvxupdate.guyan`) or the Guyan
         mass matrix ``M_G`` on the test DOFs is singular (test DOFs without mass).
     """
-    static = guyan(model, dofs, theta)
-    if static.kind == "none":
-        return static
-    active = static.dofs
-    dependent = np.setdiff1d(np.arange(model.n_dof), active)
+    condensation = static_condensation(model, dofs, theta, backend=backend)
+    if condensation is None:
+        return identity(model, dofs)
+    active, dependent = condensation.active, condensation.dependent
+    static = Reduction("guyan", active, condensation.transform())
     stiffness = model.stiffness(theta)
     try:
         mass_factor = scipy.linalg.cho_factor(static.apply(model.mass))
@@ -73,10 +74,7 @@ def irs(model: ParameterizedModel, dofs: Any, theta: Any = None) -> Reduction:
         ) from None
     dynamic = scipy.linalg.cho_solve(mass_factor, static.apply(stiffness))
     inertia = _dense(model.mass @ static.transform)[dependent] @ dynamic
-    try:
-        correction = factorize(stiffness[dependent][:, dependent])(inertia)
-    except np.linalg.LinAlgError as exc:  # pragma: no cover - guyan() has factorized the same block
-        raise ReductionError(f"the dependent-DOF stiffness block K_dd is singular: {exc}") from None
+    correction = condensation.factor.solve(inertia)  # K_dd^{-1}, factored once for Guyan and IRS
     transform = _dense(static.transform).copy()
     transform[dependent] += correction
     return Reduction("irs", active, transform)

@@ -38,7 +38,7 @@ import scipy.optimize
 import scipy.sparse as sp
 
 from .._checks import readonly, readonly_sparse
-from .._factor import factorize
+from .._factor import lu_solver
 from ..bounds import Bounds, active_bounds, resolve_bounds
 from ..errors import DataError, IdentifiabilityError
 from ..identifiability import Identifiability, diagnose_matrix
@@ -90,7 +90,7 @@ class _Residual:
             scale = float(abs(block).max()) or 1.0
             augmented = sp.block_array([[sp.eye_array(n), block / scale], [(block / scale).T, None]], format="csc")
             try:
-                solve = factorize(augmented)
+                solve = lu_solver(augmented)
             except np.linalg.LinAlgError:
                 raise IdentifiabilityError(
                     f"mode {i}: the unmeasured components are not determined at this eigenvalue "
