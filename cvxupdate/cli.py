@@ -35,6 +35,24 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument(
         "--summary", action="store_true", help="print only the per-table summary and the bounded comparison"
     )
+    run = commands.add_parser(
+        "run",
+        help="update a model from a TOML problem file; write result.json, report.md and plots",
+        description=(
+            "Read the problem file (matrices, modes, groups, method), update the model, print the "
+            "frequencies, MAC and parameter tables, and write result.json, report.md and PNG plots."
+        ),
+    )
+    run.add_argument("problem", help="the TOML problem file")
+    run.add_argument("--out", help="output folder (default: [output] dir, else <problem>-results beside the file)")
+    run.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
+    check = commands.add_parser(
+        "check",
+        help="validate a TOML problem file and diagnose identifiability without solving",
+        description="Read and check every file the problem names and tell whether the data identify every group. "
+        "Exits with status 1 if they do not.",
+    )
+    check.add_argument("problem", help="the TOML problem file")
     return parser
 
 
@@ -44,6 +62,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "paper":
             return _paper(args)
+        if args.command == "run":
+            return _run(args)
+        if args.command == "check":
+            return _check(args)
     except CvxUpdateError as exc:
         print(f"cvxupdate: error: {exc}", file=sys.stderr)
         return 2
@@ -61,6 +83,25 @@ def _paper(args: argparse.Namespace) -> int:
     else:
         print(format_report(tables, cases), end="")
     return 0 if all(table.ok for table in tables) else 1
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .runner import run_problem
+
+    outcome = run_problem(args.problem, args.out, plots=False if args.no_plots else None)
+    print(outcome.summary, end="")
+    if outcome.plots_skipped:
+        print(f"plots skipped: {outcome.plots_skipped}")
+    print("wrote " + ", ".join(str(path) for path in outcome.files.values()))
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from .runner import check_problem
+
+    outcome = check_problem(args.problem)
+    print(outcome.text, end="")
+    return 0 if outcome.identifiable else 1
 
 
 if __name__ == "__main__":  # pragma: no cover

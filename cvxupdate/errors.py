@@ -14,6 +14,7 @@ __all__ = [
     "DataError",
     "IdentifiabilityError",
     "ModelError",
+    "ProblemFileError",
     "ReductionError",
     "SolverError",
 ]
@@ -29,6 +30,10 @@ class ModelError(CvxUpdateError):
 
 class DataError(CvxUpdateError):
     """The measured modal data are invalid or do not fit the model."""
+
+
+class ProblemFileError(CvxUpdateError):
+    """A problem file (TOML) is malformed: a missing or unknown key, a wrong type or value."""
 
 
 class ReductionError(CvxUpdateError):

@@ -1,0 +1,349 @@
+"""The problem file: one TOML file that names the matrices, the modes, the groups and the method.
+
+::
+
+    [model]
+    mass = "M.mtx"            # paths relative to the TOML file
+    fixed = "K0.mtx"          # optional
+    dofs = "dofs.csv"         # optional DOF labels (node, component), for UFF files and named test DOFs
+    [[model.group]]
+    name = "k1"
+    matrix = "K1.mtx"         # also .npz, .npz#KEY, .op4#NAME
+    nominal = 1500.0
+    [data]
+    modes = "modes.csv"       # or a .uff / .unv file (dataset 55)
+    test_dofs = [1, 4, 5]     # 0-based indices, or labels "node:component"
+    use_modes = [0, 1]        # optional: 0-based modes of the file to use
+    [update]
+    method = "cvxpy"          # any keyword of cvxupdate.update
+    reduction = "guyan"       # "none" for modes at every DOF
+    bounds = [0.0, "inf"]     # each side a number, "inf"/"-inf", a list (one per group) or a table by group name
+    [output]
+    dir = "results"           # optional; `cvxupdate run --out` overrides
+    plots = true
+
+Every key of ``[update]`` is passed to :func:`cvxupdate.update` as a keyword, so
+new options of ``update`` work here without change; unknown keys are refused.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .errors import DataError, ModelError, ProblemFileError
+from .io.labels import DofLabels, read_labels
+from .io.matrices import read_matrix, split_key
+from .io.modes import ModeFile, read_modes
+from .modal import ModalData
+from .model import ParameterizedModel
+from .result import UpdateResult
+from .update import update
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+__all__ = ["Problem", "load_problem", "update_options"]
+
+_TABLES = {
+    "model": {"mass", "fixed", "dofs", "group"},
+    "data": {"modes", "test_dofs", "use_modes"},
+    "update": None,  # checked against cvxupdate.update's keywords
+    "output": {"dir", "plots"},
+}
+_GROUP_KEYS = {"name", "matrix", "nominal"}
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A problem file, read and checked.
+
+    Attributes
+    ----------
+    path : Path
+        The TOML file.
+    model : ParameterizedModel
+    data : ModalData
+    options : mapping
+        The keywords for :func:`cvxupdate.update` from ``[update]``.
+    labels : DofLabels or None
+        The model's DOF labels, when ``[model] dofs`` gives them.
+    modes : ModeFile
+        The mode file as read, with the measured DOFs that were not used.
+    files : mapping
+        ``"mass"``, ``"fixed"``, ``"dofs"`` (Path or None) and ``"groups"`` (tuple of Path specs):
+        the files the model was read from.
+    output : mapping
+        The ``[output]`` table.
+    """
+
+    path: Path
+    model: ParameterizedModel
+    data: ModalData
+    options: Mapping[str, Any]
+    labels: DofLabels | None
+    modes: ModeFile
+    files: Mapping[str, Any]
+    output: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+
+    def update(self) -> UpdateResult:
+        """Run :func:`cvxupdate.update` with the file's model, data and options."""
+        return update(self.model, self.data, **self.options)
+
+
+def update_options() -> tuple[str, ...]:
+    """The keywords of :func:`cvxupdate.update` that ``[update]`` may hold."""
+    parameters = inspect.signature(update).parameters
+    return tuple(name for name, p in parameters.items() if p.kind is inspect.Parameter.KEYWORD_ONLY)
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read a problem file and everything it names; check it all before any work.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file. Paths inside it are relative to its folder.
+
+    Returns
+    -------
+    Problem
+
+    Raises
+    ------
+    ProblemFileError
+        On TOML syntax, a missing or unknown key, or a value of the wrong type,
+        naming the file and the key.
+    ModelError
+        On a matrix file that is missing, unreadable or of the wrong size, naming
+        the file and the key.
+    DataError
+        On a mode file with a bad unit, a bad cell, or test DOFs that it does not
+        hold or the model does not have.
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as handle:
+            document = tomllib.load(handle)
+    except OSError as exc:
+        raise ProblemFileError(f"{path}: cannot read the problem file: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemFileError(f"{path}: not valid TOML: {exc}") from None
+    base = path.parent
+    _known(document, set(_TABLES), path, "the top level")
+    model_table = _table(document, "model", path, required=True)
+    data_table = _table(document, "data", path, required=True)
+    update_table = _table(document, "update", path)
+    output_table = _table(document, "output", path)
+    _known(model_table, _TABLES["model"], path, "[model]")
+    _known(data_table, _TABLES["data"], path, "[data]")
+    _known(output_table, _TABLES["output"], path, "[output]")
+    _known(update_table, set(update_options()), path, "[update] (the keywords of cvxupdate.update)")
+
+    model, files = _model(model_table, base, path)
+    labels = _labels(model_table, base, path, model.n_dof)
+    files["dofs"] = None if "dofs" not in model_table else base / model_table["dofs"]
+    modes = _modes(data_table, base, path, model.n_dof, labels)
+    options = _options(update_table, model, path)
+    _output(output_table, path)
+    return Problem(
+        path=path,
+        model=model,
+        data=modes.data,
+        options=MappingProxyType(options),
+        labels=labels,
+        modes=modes,
+        files=MappingProxyType(files),
+        output=MappingProxyType(dict(output_table)),
+    )
+
+
+def _known(table: Mapping[str, Any], allowed: set[str], path: Path, where: str) -> None:
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ProblemFileError(f"{path}: {where}: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
+
+
+def _table(document: Mapping[str, Any], name: str, path: Path, *, required: bool = False) -> Mapping[str, Any]:
+    if name not in document:
+        if required:
+            raise ProblemFileError(f"{path}: missing table [{name}]")
+        return {}
+    value = document[name]
+    if not isinstance(value, Mapping):
+        raise ProblemFileError(f"{path}: [{name}] must be a table, got {type(value).__name__}")
+    return value
+
+
+def _string(table: Mapping[str, Any], key: str, path: Path, where: str, *, required: bool = True) -> str | None:
+    if key not in table:
+        if required:
+            raise ProblemFileError(f"{path}: {where}: missing key {key!r}")
+        return None
+    value = table[key]
+    if not isinstance(value, str) or not value:
+        raise ProblemFileError(f"{path}: {where} {key}: must be a file name (a string), got {value!r}")
+    return value
+
+
+def _model(table: Mapping[str, Any], base: Path, path: Path) -> tuple[ParameterizedModel, dict[str, Any]]:
+    mass_file = _string(table, "mass", path, "[model]")
+    fixed_file = _string(table, "fixed", path, "[model]", required=False)
+    groups = table.get("group")
+    if groups is None:
+        raise ProblemFileError(f"{path}: [model]: missing [[model.group]] (one table per group: name, matrix, nominal)")
+    if not isinstance(groups, list) or not groups or not all(isinstance(g, Mapping) for g in groups):
+        raise ProblemFileError(f"{path}: [model] group: write one [[model.group]] table per group")
+    mass = read_matrix(base / mass_file, f"{path}: [model] mass")
+    if mass.shape[0] != mass.shape[1]:
+        raise ModelError(f"{path}: [model] mass ({mass_file}): must be square, got shape {mass.shape}")
+    n = mass.shape[0]
+    fixed = None
+    if fixed_file is not None:
+        fixed = _sized(
+            read_matrix(base / fixed_file, f"{path}: [model] fixed"), n, f"{path}: [model] fixed ({fixed_file})"
+        )
+    names, matrices, nominal, specs = [], [], [], []
+    for number, group in enumerate(groups, start=1):
+        where = f"[[model.group]] {number}"
+        _known(group, _GROUP_KEYS, path, where)
+        name = group.get("name")
+        if not isinstance(name, str) or not name:
+            raise ProblemFileError(f"{path}: {where}: 'name' must be a non-empty string, got {name!r}")
+        where = f"{where} ({name!r})"
+        if name in names:
+            raise ProblemFileError(f"{path}: {where}: the group name {name!r} is used twice")
+        matrix_file = _string(group, "matrix", path, where)
+        value = group.get("nominal")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ProblemFileError(f"{path}: {where} nominal: must be a finite number, got {value!r}")
+        label = f"{path}: {where} matrix"
+        matrices.append(_sized(read_matrix(base / matrix_file, label), n, f"{label} ({matrix_file})"))
+        names.append(name)
+        nominal.append(float(value))
+        specs.append(base / matrix_file)
+    try:
+        model = ParameterizedModel(mass, matrices, nominal, fixed=fixed, names=names)
+    except ModelError as exc:
+        raise ModelError(f"{path}: [model]: {exc}") from None
+    files = {
+        "mass": base / mass_file,
+        "fixed": None if fixed_file is None else base / fixed_file,
+        "groups": tuple(specs),
+    }
+    return model, files
+
+
+def _sized(matrix: Any, n: int, where: str) -> Any:
+    if matrix.shape != (n, n):
+        raise ModelError(f"{where}: shape {matrix.shape}, expected ({n}, {n}) like [model] mass")
+    return matrix
+
+
+def _labels(table: Mapping[str, Any], base: Path, path: Path, n_dof: int) -> DofLabels | None:
+    spec = _string(table, "dofs", path, "[model]", required=False)
+    if spec is None:
+        return None
+    where = f"{path}: [model] dofs ({spec})"
+    file, key = split_key(base / spec)
+    if file.suffix.lower() == ".npz":
+        from .io.matrices import read_array
+
+        array = np.asarray(read_array(file, key, where))
+        if array.ndim != 2 or array.shape != (n_dof, 2) or array.dtype.kind not in "iu":
+            raise ModelError(f"{where}: expected an integer (n_dof, 2) = ({n_dof}, 2) array of node, component")
+        try:
+            return DofLabels(array[:, 0], array[:, 1])
+        except ModelError as exc:
+            raise ModelError(f"{where}: {exc}") from None
+    if key is not None:
+        raise ModelError(f"{where}: '#{key}' selects an array of an .npz file; a CSV labels file has no keys")
+    try:
+        return read_labels(file, n_dof)
+    except ModelError as exc:
+        raise ModelError(f"{path}: [model] dofs: {exc}") from None
+
+
+def _modes(table: Mapping[str, Any], base: Path, path: Path, n_dof: int, labels: DofLabels | None) -> ModeFile:
+    modes_file = _string(table, "modes", path, "[data]")
+    test_dofs = table.get("test_dofs")
+    if test_dofs is not None and (not isinstance(test_dofs, list) or not test_dofs):
+        raise ProblemFileError(f"{path}: [data] test_dofs: must be a non-empty list, got {test_dofs!r}")
+    if test_dofs is not None and any(isinstance(d, (bool, float)) for d in test_dofs):
+        raise ProblemFileError(f"{path}: [data] test_dofs: give 0-based integers or labels 'node:component'")
+    try:
+        mode_file = read_modes(
+            base / modes_file, n_dof=n_dof, labels=labels, test_dofs=test_dofs, field=f"{path}: [data] modes"
+        )
+    except DataError as exc:
+        message = str(exc)
+        raise DataError(message if message.startswith(str(path)) else f"{path}: [data]: {message}") from None
+    use = table.get("use_modes")
+    if use is None:
+        return mode_file
+    if not isinstance(use, list) or not use or not all(isinstance(k, int) and not isinstance(k, bool) for k in use):
+        raise ProblemFileError(f"{path}: [data] use_modes: must be a non-empty list of 0-based mode numbers")
+    try:
+        data = mode_file.data.select(use)
+    except DataError as exc:
+        raise DataError(f"{path}: [data] use_modes: {exc}") from None
+    return ModeFile(data, mode_file.path, mode_file.measured, mode_file.unmatched, mode_file.unused)
+
+
+def _options(table: Mapping[str, Any], model: ParameterizedModel, path: Path) -> dict[str, Any]:
+    options = dict(table)
+    if "method" in options and not isinstance(options["method"], str):
+        raise ProblemFileError(f"{path}: [update] method: must be a string, got {options['method']!r}")
+    if "reduction" in options:
+        reduction = options["reduction"]
+        if not isinstance(reduction, str):
+            raise ProblemFileError(f"{path}: [update] reduction: must be a string, got {reduction!r}")
+        options["reduction"] = None if reduction.lower() == "none" else reduction
+    if "bounds" in options:
+        options["bounds"] = _bounds(options["bounds"], model, path)
+    return options
+
+
+def _bounds(value: Any, model: ParameterizedModel, path: Path) -> tuple[Any, Any]:
+    where = f"{path}: [update] bounds"
+    if not isinstance(value, list) or len(value) != 2:
+        raise ProblemFileError(f"{where}: must be [lower, upper], got {value!r}")
+    return tuple(_side(side, model, f"{where}[{k}]", ("-inf", "inf")[k]) for k, side in enumerate(value))
+
+
+def _side(value: Any, model: ParameterizedModel, where: str, free: str) -> Any:
+    if isinstance(value, Mapping):
+        unknown = sorted(set(value) - set(model.names))
+        if unknown:
+            raise ProblemFileError(f"{where}: unknown group(s) {unknown}; groups are {list(model.names)}")
+        return [_number(value.get(name, free), f"{where} {name}") for name in model.names]
+    if isinstance(value, list):
+        if len(value) != model.n_groups:
+            raise ProblemFileError(f"{where}: {len(value)} values for {model.n_groups} groups")
+        return [_number(v, f"{where}[{j}]") for j, v in enumerate(value)]
+    return _number(value, where)
+
+
+def _number(value: Any, where: str) -> float:
+    if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "-inf"):
+        return float(value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+        raise ProblemFileError(f"{where}: must be a number, 'inf' or '-inf', got {value!r}")
+    return float(value)
+
+
+def _output(table: Mapping[str, Any], path: Path) -> None:
+    if "dir" in table and (not isinstance(table["dir"], str) or not table["dir"]):
+        raise ProblemFileError(f"{path}: [output] dir: must be a folder name (a string), got {table['dir']!r}")
+    if "plots" in table and not isinstance(table["plots"], bool):
+        raise ProblemFileError(f"{path}: [output] plots: must be true or false, got {table['plots']!r}")

@@ -1,0 +1,396 @@
+"""What `cvxupdate run` writes: a terminal summary, a JSON result, a Markdown report.
+
+The JSON result (schema ``cvxupdate-result/1``) holds everything needed to
+rebuild the updated model (:func:`rebuild_model`): the matrix files with their
+SHA-256, relative to the JSON file, and ``theta`` keyed by group name.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from .errors import CvxUpdateError, ModelError
+from .io.matrices import read_matrix, split_key
+from .modal import ModalData, normal_modes
+from .model import ParameterizedModel
+from .problem_file import Problem
+from .reduction import guyan
+from .result import UpdateResult
+
+__all__ = ["SCHEMA", "Report", "format_markdown", "format_summary", "make_report", "rebuild_model", "result_json"]
+
+#: The schema name written into (and required from) every JSON result.
+SCHEMA = "cvxupdate-result/1"
+
+
+@dataclass(frozen=True, eq=False)
+class Report:
+    """A solved problem with the correlation of the initial and updated models against the test.
+
+    Attributes
+    ----------
+    problem : Problem
+    result : UpdateResult
+    measured_hz, initial_hz, updated_hz : (m,) numpy.ndarray
+        Natural frequencies: measured, and of the lowest ``m`` modes of the
+        initial and updated models, in order (mode ``k`` against mode ``k``).
+    mac_initial, mac_updated : (m, m) numpy.ndarray or None
+        MAC between measured (rows) and model modes (columns) at the test DOFs;
+        None when :func:`cvxupdate.correlation.mac` is not available.
+    model_modes : str
+        ``"FE"`` when the model modes are the full model's, ``"TAM"`` when the
+        mass matrix is singular (massless DOFs) and the Guyan test-analysis
+        model's modes are used instead.
+    """
+
+    problem: Problem
+    result: UpdateResult
+    measured_hz: np.ndarray
+    initial_hz: np.ndarray
+    updated_hz: np.ndarray
+    mac_initial: np.ndarray | None
+    mac_updated: np.ndarray | None
+    model_modes: str
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The group names."""
+        return self.problem.model.names
+
+    def test_dof_names(self) -> list[str]:
+        """The test DOFs, as labels when the model has them, else as 0-based indices."""
+        dofs = self.problem.data.model_dofs(self.problem.model.n_dof)
+        labels = self.problem.labels
+        return [labels.name(int(d)) if labels is not None else str(int(d)) for d in dofs]
+
+
+def make_report(problem: Problem, result: UpdateResult) -> Report:
+    """Correlate the initial and updated models with the measured modes.
+
+    The model modes are the lowest ``m`` of the full model (``K phi = lambda M phi``,
+    Eq. 2), or of the Guyan TAM (Eq. 12-13) when the mass matrix is singular.
+    """
+    data = problem.data
+    dofs = data.model_dofs(problem.model.n_dof)
+    initial, kind = _model_modes(problem.model, dofs, data.n_modes)
+    updated, _ = _model_modes(result.model, dofs, data.n_modes, kind)
+    mac = _mac_function()
+    mac_initial = None if mac is None else np.asarray(mac(data.shapes, initial.shapes))
+    mac_updated = None if mac is None else np.asarray(mac(data.shapes, updated.shapes))
+    return Report(
+        problem=problem,
+        result=result,
+        measured_hz=data.frequencies_hz,
+        initial_hz=_padded(initial.frequencies_hz, data.n_modes),
+        updated_hz=_padded(updated.frequencies_hz, data.n_modes),
+        mac_initial=mac_initial,
+        mac_updated=mac_updated,
+        model_modes=kind,
+    )
+
+
+def _mac_function():
+    try:
+        from .correlation import mac
+    except ImportError:  # the correlation module is not part of this build
+        return None
+    return mac
+
+
+def _padded(values: np.ndarray, m: int) -> np.ndarray:
+    out = np.full(m, np.nan)
+    out[: min(m, values.size)] = values[:m]
+    return out
+
+
+def _model_modes(model: ParameterizedModel, dofs: np.ndarray, m: int, kind: str | None = None) -> tuple[ModalData, str]:
+    """The lowest ``m`` modes of the model at ``dofs``: the full model's, else the Guyan TAM's."""
+    if kind != "TAM":
+        try:
+            modes = normal_modes(model, n_modes=min(m, model.n_dof))
+            return ModalData(modes.shapes[dofs], modes.eigenvalues, dofs), "FE"
+        except CvxUpdateError:
+            if kind == "FE":
+                raise
+    tam = guyan(model, dofs).reduced_model(model)
+    modes = normal_modes(tam, n_modes=min(m, tam.n_dof))
+    return ModalData(modes.shapes, modes.eigenvalues, dofs), "TAM"
+
+
+def _percent(value: float, reference: float) -> float:
+    return 100.0 * (value - reference) / reference
+
+
+def _bound_names(result: UpdateResult) -> list[str]:
+    return [{-1: "lower", 1: "upper"}.get(int(a), "") for a in result.active_bounds]
+
+
+def _frequency_rows(report: Report) -> list[list[str]]:
+    rows = []
+    for k in range(report.measured_hz.size):
+        measured, initial, updated = report.measured_hz[k], report.initial_hz[k], report.updated_hz[k]
+        row = [
+            str(k + 1),
+            f"{measured:.4f}",
+            f"{initial:.4f}",
+            f"{_percent(initial, measured):+.2f}",
+            f"{updated:.4f}",
+            f"{_percent(updated, measured):+.2f}",
+        ]
+        if report.mac_initial is not None:
+            row += [f"{report.mac_initial[k, k]:.3f}", f"{report.mac_updated[k, k]:.3f}"]
+        rows.append(row)
+    return rows
+
+
+def _frequency_header(report: Report) -> list[str]:
+    header = ["mode", "measured Hz", "initial Hz", "error %", "updated Hz", "error %"]
+    if report.mac_initial is not None:
+        header += ["MAC initial", "MAC updated"]
+    return header
+
+
+def _parameter_rows(report: Report) -> list[list[str]]:
+    result = report.result
+    model = report.problem.model
+    rows = []
+    for name, theta0, theta, bound in zip(model.names, model.nominal, result.theta, _bound_names(result), strict=True):
+        change = f"{_percent(theta, theta0):+.2f}" if theta0 != 0 else "n/a"
+        rows.append([name, f"{theta0:.6g}", f"{theta:.6g}", change, bound])
+    return rows
+
+
+_PARAMETER_HEADER = ["group", "nominal", "updated", "change %", "active bound"]
+
+
+def _text_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    widths = [max(len(header[i]), *(len(row[i]) for row in rows)) for i in range(len(header))]
+    lines = ["  ".join(h.rjust(w) if i else h.ljust(w) for i, (h, w) in enumerate(zip(header, widths, strict=True)))]
+    for row in rows:
+        lines.append(
+            "  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(row, widths, strict=True)))
+        )
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = [
+        "| " + " | ".join(header) + " |",
+        "|" + "|".join("---" if i == 0 else "---:" for i in range(len(header))) + "|",
+    ]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _headline(report: Report) -> list[str]:
+    problem, result = report.problem, report.result
+    data = problem.data
+    reduction = result.system.reduction.kind if result.system is not None else "?"
+    lines = [
+        f"model: {problem.model.n_dof} DOFs, {problem.model.n_groups} groups; "
+        f"data: {data.n_modes} modes at {data.n_rows} test DOFs; reduction: {reduction}",
+        f"method: {result.method}, status: {result.status}, relative residual ||L s - r|| / ||r|| = "
+        f"{_relative(result):.3g}",
+        f"model modes: {'full FE model' if report.model_modes == 'FE' else 'Guyan TAM (the mass matrix is singular)'}",
+    ]
+    if problem.modes.unmatched:
+        lines.append(f"measured DOFs with no model DOF (not used): {', '.join(problem.modes.unmatched)}")
+    if problem.modes.unused:
+        lines.append(f"measured DOFs not among the test DOFs (not used): {len(problem.modes.unused)}")
+    lines += [f"warning: {w}" for w in result.warnings]
+    return lines
+
+
+def _relative(result: UpdateResult) -> float:
+    value = result.relative_residual
+    return float("nan") if value is None else value
+
+
+def format_summary(report: Report) -> str:
+    """The terminal summary: frequencies measured / initial / updated, MAC diagonal, parameters."""
+    parts = [
+        f"cvxupdate run: {report.problem.path}",
+        *_headline(report),
+        "",
+        _text_table(_frequency_header(report), _frequency_rows(report)),
+        "",
+        _text_table(_PARAMETER_HEADER, _parameter_rows(report)),
+    ]
+    return "\n".join(parts) + "\n"
+
+
+def format_markdown(report: Report, plots: Mapping[str, str] | None = None) -> str:
+    """The Markdown report; ``plots`` maps a caption to a PNG file name beside the report."""
+    parts = [
+        f"# Model update: {report.problem.path.name}",
+        "",
+        *(f"- {line}" for line in _headline(report)),
+        f"- test DOFs: {', '.join(report.test_dof_names())}",
+        "",
+        "## Natural frequencies and MAC",
+        "",
+        _markdown_table(_frequency_header(report), _frequency_rows(report)),
+        "",
+        "## Group parameters",
+        "",
+        _markdown_table(_PARAMETER_HEADER, _parameter_rows(report)),
+        "",
+    ]
+    for caption, file in (plots or {}).items():
+        parts += [f"![{caption}]({file})", ""]
+    parts.append(f"cvxupdate {__version__}")
+    return "\n".join(parts) + "\n"
+
+
+def _number(value: float) -> float | str:
+    return value if math.isfinite(value) else ("inf" if value > 0 else "-inf" if value < 0 else "nan")
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return [_jsonable(v) for v in value.tolist()]
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return _number(float(value))
+    return repr(value)
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _file_entry(spec: Path | None, folder: Path) -> dict[str, str] | None:
+    if spec is None:
+        return None
+    file, key = split_key(spec)
+    relative = os.path.relpath(file.resolve(), folder.resolve())
+    return {"file": relative + (f"#{key}" if key else ""), "sha256": _sha256(file)}
+
+
+def result_json(report: Report, folder: str | Path) -> dict[str, Any]:
+    """The JSON result (schema :data:`SCHEMA`) as a dict, with file paths relative to ``folder``.
+
+    Keys: ``schema``, ``cvxupdate``, ``problem``, ``method``, ``status``, ``message``,
+    ``residual_norm``, ``relative_residual``, ``theta``, ``s``, ``nominal``,
+    ``active_bounds`` (objects keyed by group name), ``options``, ``model``
+    (``mass``, ``fixed``, ``dofs``: ``{file, sha256}`` or null; ``groups``: list of
+    ``{name, file, sha256, nominal, theta}``), ``data`` (``modes``, ``test_dofs``,
+    ``test_dof_labels``), ``frequencies_hz`` (``measured``, ``initial``,
+    ``updated``), ``model_modes``, ``mac_diagonal`` (``initial``, ``updated``, or
+    null), ``warnings``. Infinite values are written as the strings ``"inf"``, ``"-inf"``.
+    """
+    folder = Path(folder)
+    problem, result = report.problem, report.result
+    names = problem.model.names
+    files = problem.files
+    groups = []
+    for name, spec, theta0, theta in zip(names, files["groups"], problem.model.nominal, result.theta, strict=True):
+        entry = _file_entry(spec, folder)
+        groups.append({"name": name, **entry, "nominal": float(theta0), "theta": float(theta)})
+    dofs = problem.data.model_dofs(problem.model.n_dof)
+    mac = None
+    if report.mac_initial is not None:
+        mac = {"initial": np.diag(report.mac_initial).tolist(), "updated": np.diag(report.mac_updated).tolist()}
+    return _jsonable(
+        {
+            "schema": SCHEMA,
+            "cvxupdate": __version__,
+            "problem": os.path.relpath(problem.path.resolve(), folder.resolve()),
+            "method": result.method,
+            "status": result.status,
+            "message": result.message,
+            "residual_norm": result.residual_norm,
+            "relative_residual": result.relative_residual,
+            "theta": dict(zip(names, result.theta.tolist(), strict=True)),
+            "s": dict(zip(names, result.s.tolist(), strict=True)),
+            "nominal": dict(zip(names, problem.model.nominal.tolist(), strict=True)),
+            "active_bounds": dict(zip(names, result.active_bounds.tolist(), strict=True)),
+            "options": dict(problem.options),
+            "model": {
+                "mass": _file_entry(files["mass"], folder),
+                "fixed": _file_entry(files["fixed"], folder),
+                "dofs": _file_entry(files["dofs"], folder),
+                "groups": groups,
+            },
+            "data": {
+                "modes": _file_entry(problem.modes.path, folder),
+                "test_dofs": dofs.tolist(),
+                "test_dof_labels": None if problem.labels is None else report.test_dof_names(),
+            },
+            "frequencies_hz": {
+                "measured": report.measured_hz,
+                "initial": report.initial_hz,
+                "updated": report.updated_hz,
+            },
+            "model_modes": report.model_modes,
+            "mac_diagonal": mac,
+            "warnings": list(result.warnings),
+        }
+    )
+
+
+def rebuild_model(path: str | Path, *, verify: bool = True) -> ParameterizedModel:
+    """Rebuild the updated model from a JSON result written by ``cvxupdate run``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The JSON file; the matrix files are found relative to its folder.
+    verify : bool, default True
+        Check every matrix file against the SHA-256 recorded in the result.
+
+    Returns
+    -------
+    ParameterizedModel
+        The model's matrices with the updated ``theta`` as nominal values.
+
+    Raises
+    ------
+    ModelError
+        If the file is not a cvxupdate result, a matrix file is missing, or
+        (``verify``) a file changed since the run.
+    """
+    path = Path(path)
+    try:
+        document = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ModelError(f"{path}: cannot read the JSON result: {exc}") from None
+    if not isinstance(document, dict) or document.get("schema") != SCHEMA:
+        raise ModelError(f"{path}: not a cvxupdate result (schema {SCHEMA!r} expected)")
+    folder = path.parent
+    model = document["model"]
+
+    def load(entry: Mapping[str, str], field: str):
+        file, _ = split_key(folder / entry["file"])
+        if verify and file.is_file() and _sha256(file) != entry["sha256"]:
+            raise ModelError(f"{path}: {field} ({file}) changed since the run (SHA-256 differs)")
+        return read_matrix(folder / entry["file"], f"{path}: {field}")
+
+    groups = model["groups"]
+    return ParameterizedModel(
+        mass=load(model["mass"], "model.mass"),
+        groups=[load(g, f"model.groups[{j}] ({g['name']!r})") for j, g in enumerate(groups)],
+        nominal=[float(g["theta"]) for g in groups],
+        fixed=None if model["fixed"] is None else load(model["fixed"], "model.fixed"),
+        names=[g["name"] for g in groups],
+    )
+
