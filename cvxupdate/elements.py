@@ -110,13 +110,14 @@ class Bar:
         if points is None:
             raise ModelError(f"{label} is a Bar; pass the node coordinates to assemble()")
         n_nodes, dim = points.shape
+        stride = n_dof // n_nodes  # DOFs per node: the translations come first
         a, b = (index_scalar(node, f"{label}: node", ModelError, upper=n_nodes) for node in (self.a, self.b))
         delta = points[b] - points[a]
         length = float(np.linalg.norm(delta))
         if length == 0.0:
             raise ModelError(f"{label} has zero length")
         cosines = delta / length
-        dofs = [dim * a + c for c in range(dim)] + [dim * b + c for c in range(dim)]
+        dofs = [stride * a + c for c in range(dim)] + [stride * b + c for c in range(dim)]
         return Deformation(np.array(dofs), np.concatenate([-cosines, cosines])[None, :], np.array([1.0 / length]))
 
 
@@ -127,6 +128,7 @@ def assemble(
     *,
     coordinates: np.ndarray | Sequence[Sequence[float]] | None = None,
     constrained: Iterable[int] = (),
+    dofs_per_node: int | None = None,
 ) -> ParameterizedModel:
     """Assemble springs and bars into a parameterized model (Eq. 3).
 
@@ -141,11 +143,16 @@ def assemble(
         The nominal value of every group. Its order is the order of the groups
         in the model.
     coordinates : (n_nodes, dim) array_like, optional
-        Node coordinates, needed by bars. DOF ``dim * node + c`` is the
-        translation of ``node`` along axis ``c``, so ``n_dof = dim * n_nodes``.
+        Node coordinates, needed by bars and frames. DOF ``d * node + c`` is
+        component ``c`` of ``node``, with ``d = dofs_per_node``: the translations
+        along the axes first, then the rotations, so ``n_dof = d * n_nodes``.
     constrained : iterable of int, optional
         DOFs fixed to ground (supports). They are removed from the model; the
         remaining DOFs keep their order (see :func:`free_dofs`).
+    dofs_per_node : int, optional
+        DOFs per node ``d``; ``dim`` (translations only) when None. Plane
+        frames have 3 (x, y, rotation z), space frames 6 (x, y, z, rotations
+        about x, y, z); see :mod:`cvxupdate.frames`.
 
     Returns
     -------
@@ -163,7 +170,7 @@ def assemble(
         raise ModelError(f"nominal must map each group name to its nominal value, got {type(nominal).__name__}")
     names = list(nominal)
     index = {name: j for j, name in enumerate(names)}
-    points = _coordinates(coordinates, n_dof)
+    points = _coordinates(coordinates, n_dof, dofs_per_node)
     triplets: list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = [[] for _ in range(len(names) + 1)]
     for number, element in enumerate(elements):
         if not callable(getattr(element, "deformation", None)) or not hasattr(element, "group"):
@@ -204,8 +211,10 @@ def free_dofs(n_dof: int, constrained: Iterable[int] = ()) -> np.ndarray:
     return np.setdiff1d(np.arange(n_dof), removed)
 
 
-def _coordinates(coordinates: Any, n_dof: int) -> np.ndarray | None:
+def _coordinates(coordinates: Any, n_dof: int, dofs_per_node: int | None = None) -> np.ndarray | None:
     if coordinates is None:
+        if dofs_per_node is not None:
+            raise ModelError("dofs_per_node needs the node coordinates")
         return None
     try:
         points = np.array(coordinates, dtype=np.float64)
@@ -215,10 +224,13 @@ def _coordinates(coordinates: Any, n_dof: int) -> np.ndarray | None:
         points = points[:, None]
     if points.ndim != 2 or points.shape[1] not in (1, 2, 3):
         raise ModelError(f"coordinates must have shape (n_nodes, 1|2|3), got {points.shape}")
-    if points.shape[0] * points.shape[1] != n_dof:
+    per_node = points.shape[1] if dofs_per_node is None else dofs_per_node
+    if isinstance(per_node, bool) or not isinstance(per_node, (int, np.integer)) or per_node < points.shape[1]:
+        raise ModelError(f"dofs_per_node must be an integer >= the {points.shape[1]} coordinates, got {per_node!r}")
+    if points.shape[0] * per_node != n_dof:
         raise ModelError(
-            f"coordinates give {points.shape[0]} nodes x {points.shape[1]} DOFs = "
-            f"{points.shape[0] * points.shape[1]} DOFs, but masses has {n_dof} entries"
+            f"coordinates give {points.shape[0]} nodes x {per_node} DOFs = "
+            f"{points.shape[0] * per_node} DOFs, but masses has {n_dof} entries"
         )
     if not np.all(np.isfinite(points)):
         raise ModelError("coordinates contain NaN or inf")
