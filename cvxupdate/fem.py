@@ -74,6 +74,11 @@ def subdomain_elements(basis: Any, subdomain: Any, name: str) -> np.ndarray:
     return np.unique(array)
 
 
+def _restricted(basis: Any, elements: np.ndarray) -> Any:
+    """The same basis on some elements only (what ``CellBasis.with_elements`` does in recent scikit-fem)."""
+    return type(basis)(basis.mesh, basis.elem, mapping=basis.mapping, quadrature=basis.quadrature, elements=elements)
+
+
 def from_skfem(
     basis: Any,
     stiffness: Any,
@@ -132,7 +137,7 @@ def from_skfem(
                 f"group {name!r} shares elements {overlap[:5].tolist()} with group {names[owner[overlap[0]]]!r}"
             )
         owner[elements] = j
-        groups.append(skfem.asm(stiffness, basis.with_elements(elements)))
+        groups.append(skfem.asm(stiffness, _restricted(basis, elements)))
     rest = np.flatnonzero(owner < 0)
     fixed = None
     if rest.size:
@@ -141,7 +146,7 @@ def from_skfem(
                 f"{rest.size} elements (first {rest[:5].tolist()}) are in no subdomain; "
                 "add them to a group or give others= (their fixed material value)"
             )
-        fixed = float(others) * skfem.asm(stiffness, basis.with_elements(rest))
+        fixed = float(others) * skfem.asm(stiffness, _restricted(basis, rest))
     keep = free_dofs(basis.N, constrained)
 
     def restrict(matrix):

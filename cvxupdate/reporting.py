@@ -393,4 +393,3 @@ def rebuild_model(path: str | Path, *, verify: bool = True) -> ParameterizedMode
         fixed=None if model["fixed"] is None else load(model["fixed"], "model.fixed"),
         names=[g["name"] for g in groups],
     )
-
