@@ -53,7 +53,9 @@ class ModeFile:
     measured : tuple of str
         Every measured DOF in the file, as a label ``node:component`` or an index.
     unmatched : tuple of str
-        Measured DOFs that no model DOF carries (not used).
+        Measured DOFs that no model DOF carries (not used). In UFF files, which
+        write every direction of a node, directions that are zero in every mode
+        are not listed.
     unused : tuple of str
         Measured DOFs of the model that are not used: not among the test DOFs,
         or (UFF files read without test DOFs) zero in every mode, as UFF writes
@@ -167,7 +169,7 @@ def _match(path, where, keys, shapes, eigenvalues, wanted, n_dof, labels, *, dro
             dof = None if labels is None else labels.find(*key)
         else:
             dof = key if 0 <= key < n_dof else None
-        if dof is None:
+        if dof is None and (shapes[len(dofs)].any() or not drop_zero):
             unmatched.append(name)
         dofs.append(dof)
     if labels is None and any(isinstance(key, tuple) for key in keys):
@@ -213,6 +215,9 @@ def _read_csv(path: Path, where: str):
     if m == 0:
         raise DataError(f"{where}: row 1 has no frequencies after {head[0]!r}")
     values = _numbers(head[1:], where, 1, 2)
+    bad = np.flatnonzero(values <= 0)
+    if bad.size:
+        raise DataError(f"{where}: row 1, column {bad[0] + 2}: {head[0]} must be positive, got {head[bad[0] + 1]!r}")
     keys: list[Key] = []
     shapes = []
     for number, row in enumerate(rows[1:], start=2):

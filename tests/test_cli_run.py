@@ -1,0 +1,82 @@
+"""`cvxupdate run` and `cvxupdate check` on a problem directory written by the test."""
+
+import json
+
+import numpy as np
+import pytest
+from problem_dir import write_problem
+
+import cvxupdate as cu
+from cvxupdate.cli import main
+from cvxupdate.reporting import rebuild_model
+
+
+def test_run_reproduces_the_library_call_exactly(tmp_path, capsys):
+    toml, model, data = write_problem(tmp_path / "problem")
+    out = tmp_path / "out"
+    assert main(["run", str(toml), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    expected = cu.update(model, data, method="cvxpy", reduction="guyan", bounds=(0.0, None))
+    result = json.loads((out / "result.json").read_text())
+    assert result["schema"] == "cvxupdate-result/1"
+    assert result["status"] == "optimal" and result["method"] == "cvxpy"
+    assert [result["theta"][name] for name in model.names] == expected.theta.tolist()  # bit for bit
+    assert [result["s"][name] for name in model.names] == expected.s.tolist()
+    assert result["residual_norm"] == expected.residual_norm
+    assert result["options"]["bounds"] == [0.0, "inf"]
+    # The terminal summary holds the frequency and parameter tables.
+    assert "measured Hz" in printed and "updated Hz" in printed and "change %" in printed
+    for name, value in zip(model.names, expected.theta, strict=True):
+        assert f"{value:.6g}" in printed, name
+    # The JSON rebuilds the updated model.
+    rebuilt = rebuild_model(out / "result.json")
+    assert rebuilt.names == model.names
+    assert np.array_equal(rebuilt.nominal, expected.theta)
+    assert abs(rebuilt.stiffness() - expected.stiffness).max() == 0.0
+    assert (out / "report.md").read_text().startswith("# Model update: problem.toml")
+    for png in ("frequencies.png", "parameters.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_run_frequencies_match_the_model_modes(tmp_path):
+    toml, model, data = write_problem(tmp_path, update='[update]\nmethod = "lstsq"\n')
+    assert main(["run", str(toml), "--no-plots"]) == 0
+    result = json.loads((tmp_path / "problem-results" / "result.json").read_text())
+    expected = cu.update(model, data, method="lstsq")
+    updated = cu.normal_modes(expected.model, n_modes=3).frequencies_hz
+    initial = cu.normal_modes(model, n_modes=3).frequencies_hz
+    assert np.allclose(result["frequencies_hz"]["measured"], data.frequencies_hz, rtol=1e-14)
+    assert np.allclose(result["frequencies_hz"]["initial"], initial, rtol=1e-12)
+    assert np.allclose(result["frequencies_hz"]["updated"], updated, rtol=1e-12)
+    assert result["model_modes"] == "FE"
+    assert not (tmp_path / "problem-results" / "frequencies.png").exists()
+
+
+def test_rebuild_refuses_a_changed_matrix_file(tmp_path):
+    toml, _, _ = write_problem(tmp_path)
+    assert main(["run", str(toml), "--no-plots"]) == 0
+    (tmp_path / "k2.mtx").write_text((tmp_path / "k3.mtx").read_text())
+    with pytest.raises(cu.ModelError, match=r"k2\.mtx\) changed since the run"):
+        rebuild_model(tmp_path / "problem-results" / "result.json")
+
+
+def test_check_reports_identifiable(tmp_path, capsys):
+    toml, _, _ = write_problem(tmp_path)
+    assert main(["check", str(toml)]) == 0
+    text = capsys.readouterr().out
+    assert "q = r*m = 5*3 = 15 for p = 6" in text
+    assert "identifiable: L has full column rank 6" in text
+    assert not (tmp_path / "problem-results").exists()  # check solves nothing and writes nothing
+
+
+def test_check_reports_too_few_equations_and_exits_1(tmp_path, capsys):
+    toml, _, _ = write_problem(tmp_path, n_modes=1)
+    assert main(["check", str(toml)]) == 1
+    assert "NOT identifiable" in capsys.readouterr().out
+
+
+def test_run_error_names_file_and_field(tmp_path, capsys):
+    toml, _, _ = write_problem(tmp_path, test_dofs="[1, 4, 5, 6, 9]")
+    assert main(["run", str(toml)]) == 2
+    err = capsys.readouterr().err
+    assert str(toml) in err and "test_dofs" in err and "[9]" in err
