@@ -99,27 +99,31 @@ def plot_parameters(
 ):
     """Change of every group value from nominal, in percent, with its bounds.
 
-    Bounds are drawn as short bars at the change they allow; groups whose
-    value sits on a bound (``active`` non-zero) are drawn in red.
+    Bounds are drawn as short black bars at the change they allow, when they
+    lie within twice the largest change (a bound far away does not squash
+    the view); groups whose value sits on a bound (``active`` non-zero) are
+    drawn in red.
     """
     nominal, updated = np.asarray(nominal, dtype=float), np.asarray(updated, dtype=float)
     p = nominal.size
     safe = np.where(nominal != 0, nominal, 1.0)
     change = 100.0 * (updated - nominal) / safe
     active = np.zeros(p) if active is None else np.asarray(active)
+    span = max(2.0 * float(np.max(np.abs(change))), 5.0)
     figure = _figure(max(4.8, 0.6 * p + 2.0), 3.6)
     ax = figure.subplots()
     x = np.arange(p)
-    ax.bar(x, change, 0.6, color=np.where(active != 0, "#d62728", "#1f77b4"))
-    for side, values, marker in (("lower bound", lower, "_"), ("upper bound", upper, "_")):
+    bars = ax.bar(x, change, 0.6, color=np.where(active != 0, "#d62728", "#1f77b4"))
+    ax.bar_label(bars, labels=[f"{c:+.1f} %" for c in change], fontsize=8, padding=2)
+    for side, values in (("lower bound", lower), ("upper bound", upper)):
         if values is None:
             continue
-        bound = np.broadcast_to(np.asarray(values, dtype=float), (p,))
-        finite = np.isfinite(bound)
-        if finite.any():
-            ax.scatter(x[finite], (100.0 * (bound - nominal) / safe)[finite], marker=marker, s=400,
-                       color="black", label=side, zorder=3)  # fmt: skip
+        bound = 100.0 * (np.broadcast_to(np.asarray(values, dtype=float), (p,)) - nominal) / safe
+        shown = np.isfinite(bound) & (np.abs(bound) <= span)
+        if shown.any():
+            ax.scatter(x[shown], bound[shown], marker="_", s=400, color="black", label=side, zorder=3)
     ax.axhline(0.0, color="black", linewidth=0.8)
+    ax.set_ylim(-span * 1.1, span * 1.1)
     ax.set_xticks(x, list(names))
     ax.set_ylabel("change from nominal (%)")
     ax.set_title(title + ("  (red: on a bound)" if np.any(active != 0) else ""))

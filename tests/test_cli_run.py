@@ -80,3 +80,24 @@ def test_run_error_names_file_and_field(tmp_path, capsys):
     assert main(["run", str(toml)]) == 2
     err = capsys.readouterr().err
     assert str(toml) in err and "test_dofs" in err and "[9]" in err
+
+
+def test_frame_demo_from_matrix_market_and_uff(tmp_path, capsys):
+    """The README's walk-through: Matrix Market export, DOF labels, UFF 55 file, one TOML, one command."""
+    import runpy
+    from pathlib import Path
+
+    example = runpy.run_path(str(Path(__file__).resolve().parents[1] / "examples" / "problem_files.py"))
+    toml = example["write"](tmp_path / "frame_demo")
+    assert main(["run", str(toml), "--no-plots"]) == 0
+    printed = capsys.readouterr().out
+    result = json.loads((tmp_path / "frame_demo" / "problem-results" / "result.json").read_text())
+    assert result["data"]["test_dof_labels"][:3] == ["21:1", "21:2", "22:1"]
+    theta = result["theta"]
+    # Columns 15 % softer, braces 10 % stiffer in the test; 0.2 % shape noise leaves a few percent.
+    assert theta["columns"] / 210e9 == pytest.approx(0.85, abs=0.02)
+    assert theta["beams"] / 210e9 == pytest.approx(1.0, abs=0.03)
+    assert theta["braces"] / 210e9 == pytest.approx(1.10, abs=0.05)
+    measured, initial, updated = (np.array(result["frequencies_hz"][k]) for k in ("measured", "initial", "updated"))
+    assert np.max(np.abs(updated / measured - 1)) < np.max(np.abs(initial / measured - 1)) / 3
+    assert "columns" in printed
