@@ -35,6 +35,13 @@ from .update import update
 # large models (issue 6)
 
 # files and problem files (issue 7)
+# isort: split
+from . import io
+from .errors import ProblemFileError
+from .frames import Frame2D, Frame3D
+from .io import DofLabels, read_matrix, read_modes
+from .problem_file import Problem, load_problem
+from .reporting import rebuild_model
 
 __version__ = "0.1.0"
 
@@ -44,11 +51,16 @@ __all__ = [
     "BoundsError",
     "CvxUpdateError",
     "DataError",
+    "DofLabels",
+    "Frame2D",
+    "Frame3D",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
     "ModelError",
     "ParameterizedModel",
+    "Problem",
+    "ProblemFileError",
     "Reduction",
     "ReductionError",
     "SolverError",
@@ -61,8 +73,13 @@ __all__ = [
     "elements",
     "errors",
     "guyan",
+    "io",
+    "load_problem",
     "normal_modes",
     "problems",
+    "read_matrix",
+    "read_modes",
+    "rebuild_model",
     "resolve_bounds",
     "solve",
     "update",

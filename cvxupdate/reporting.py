@@ -18,7 +18,6 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
 from .errors import CvxUpdateError, ModelError
 from .io.matrices import read_matrix, split_key
 from .modal import ModalData, normal_modes
@@ -248,6 +247,8 @@ def format_markdown(report: Report, plots: Mapping[str, str] | None = None) -> s
     ]
     for caption, file in (plots or {}).items():
         parts += [f"![{caption}]({file})", ""]
+    from . import __version__
+
     parts.append(f"cvxupdate {__version__}")
     return "\n".join(parts) + "\n"
 
@@ -298,6 +299,8 @@ def result_json(report: Report, folder: str | Path) -> dict[str, Any]:
     ``updated``), ``model_modes``, ``mac_diagonal`` (``initial``, ``updated``, or
     null), ``warnings``. Infinite values are written as the strings ``"inf"``, ``"-inf"``.
     """
+    from . import __version__
+
     folder = Path(folder)
     problem, result = report.problem, report.result
     names = problem.model.names
