@@ -27,6 +27,20 @@ from .system import LinearSystem, build_system, check_identifiable
 from .update import update
 
 # correlation and peer methods (issue 3)
+# isort: split
+from . import methods
+from .correlation import (
+    FrequencyComparison,
+    ModePairing,
+    Orthogonality,
+    compare_frequencies,
+    mac,
+    mass_normalize,
+    modal_scale_factor,
+    orthogonality,
+    orthogonalize,
+    pair_modes,
+)
 
 # reductions, expansions, identifiability (issue 4)
 
@@ -43,6 +57,10 @@ from .io import DofLabels, read_matrix, read_modes
 from .problem_file import Problem, load_problem
 from .reporting import rebuild_model
 
+# input checks and plausibility of measured modes (issue 8)
+# isort: split
+from . import validation
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -54,10 +72,13 @@ __all__ = [
     "DofLabels",
     "Frame2D",
     "Frame3D",
+    "FrequencyComparison",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
+    "ModePairing",
     "ModelError",
+    "Orthogonality",
     "ParameterizedModel",
     "Problem",
     "ProblemFileError",
@@ -70,12 +91,20 @@ __all__ = [
     "assemble",
     "build_system",
     "check_identifiable",
+    "compare_frequencies",
     "elements",
     "errors",
     "guyan",
     "io",
     "load_problem",
+    "mac",
+    "mass_normalize",
+    "methods",
+    "modal_scale_factor",
     "normal_modes",
+    "orthogonality",
+    "orthogonalize",
+    "pair_modes",
     "problems",
     "read_matrix",
     "read_modes",
@@ -83,4 +112,5 @@ __all__ = [
     "resolve_bounds",
     "solve",
     "update",
+    "validation",
 ]
