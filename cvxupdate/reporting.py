@@ -18,18 +18,58 @@ from typing import Any
 
 import numpy as np
 
+from .correlation import pair_modes
 from .errors import CvxUpdateError, ModelError
 from .io.matrices import read_matrix, split_key
-from .modal import ModalData, normal_modes
+from .modal import DENSE_EIGEN_LIMIT, ModalData, normal_modes
 from .model import ParameterizedModel
 from .problem_file import Problem
 from .reduction import guyan
 from .result import UpdateResult
 
-__all__ = ["SCHEMA", "Report", "format_markdown", "format_summary", "make_report", "rebuild_model", "result_json"]
+__all__ = [
+    "EXTRA_MODES",
+    "SCHEMA",
+    "Correlation",
+    "Report",
+    "format_markdown",
+    "format_summary",
+    "make_report",
+    "rebuild_model",
+    "result_json",
+]
 
 #: The schema name written into (and required from) every JSON result.
 SCHEMA = "cvxupdate-result/1"
+
+
+#: Model modes compared beyond the measured number, so that swapped modes still find their partner.
+EXTRA_MODES = 4
+
+
+@dataclass(frozen=True, eq=False)
+class Correlation:
+    """Measured modes paired with one model's modes by MAC (:func:`cvxupdate.pair_modes`).
+
+    Attributes
+    ----------
+    hz : (m,) numpy.ndarray
+        The frequency of each measured mode's partner; NaN when it has none.
+    modes : (m,) numpy.ndarray of int
+        The partner's index among the model's modes (0-based); -1 when none.
+    mac : (m,) numpy.ndarray
+        The MAC of each pair; NaN when unpaired.
+    matrix : (m, k) numpy.ndarray
+        MAC of every measured mode (rows) against the model's lowest ``k`` modes.
+    warnings : tuple of str
+        The pairing's warnings (unpaired or ambiguous modes).
+    """
+
+    hz: np.ndarray
+    modes: np.ndarray
+    mac: np.ndarray
+    matrix: np.ndarray
+    warnings: tuple[str, ...]
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,12 +80,10 @@ class Report:
     ----------
     problem : Problem
     result : UpdateResult
-    measured_hz, initial_hz, updated_hz : (m,) numpy.ndarray
-        Natural frequencies: measured, and of the lowest ``m`` modes of the
-        initial and updated models, in order (mode ``k`` against mode ``k``).
-    mac_initial, mac_updated : (m, m) numpy.ndarray or None
-        MAC between measured (rows) and model modes (columns) at the test DOFs;
-        None when :func:`cvxupdate.correlation.mac` is not available.
+    measured_hz : (m,) numpy.ndarray
+        The measured natural frequencies.
+    initial, updated : Correlation
+        The measured modes paired with the initial and the updated model's modes.
     model_modes : str
         ``"FE"`` when the model modes are the full model's, ``"TAM"`` when the
         mass matrix is singular (massless DOFs) and the Guyan test-analysis
@@ -55,10 +93,8 @@ class Report:
     problem: Problem
     result: UpdateResult
     measured_hz: np.ndarray
-    initial_hz: np.ndarray
-    updated_hz: np.ndarray
-    mac_initial: np.ndarray | None
-    mac_updated: np.ndarray | None
+    initial: Correlation
+    updated: Correlation
     model_modes: str
 
     @property
@@ -76,47 +112,45 @@ class Report:
 def make_report(problem: Problem, result: UpdateResult) -> Report:
     """Correlate the initial and updated models with the measured modes.
 
-    The model modes are the lowest ``m`` of the full model (``K phi = lambda M phi``,
-    Eq. 2), or of the Guyan TAM (Eq. 12-13) when the mass matrix is singular.
+    The model modes are the lowest ``m + EXTRA_MODES`` of the full model
+    (``K phi = lambda M phi``, Eq. 2), or of the Guyan TAM (Eq. 12-13) when the
+    mass matrix is singular; each measured mode is paired with one of them by
+    MAC (:func:`cvxupdate.pair_modes`, threshold 0.7).
     """
     data = problem.data
     dofs = data.model_dofs(problem.model.n_dof)
-    initial, kind = _model_modes(problem.model, dofs, data.n_modes)
-    updated, _ = _model_modes(result.model, dofs, data.n_modes, kind)
-    mac = _mac_function()
-    mac_initial = None if mac is None else np.asarray(mac(data.shapes, initial.shapes))
-    mac_updated = None if mac is None else np.asarray(mac(data.shapes, updated.shapes))
+    count = data.n_modes + EXTRA_MODES
+    initial, kind = _model_modes(problem.model, dofs, count)
+    updated, _ = _model_modes(result.model, dofs, count, kind)
     return Report(
         problem=problem,
         result=result,
         measured_hz=data.frequencies_hz,
-        initial_hz=_padded(initial.frequencies_hz, data.n_modes),
-        updated_hz=_padded(updated.frequencies_hz, data.n_modes),
-        mac_initial=mac_initial,
-        mac_updated=mac_updated,
+        initial=_correlate(data, initial),
+        updated=_correlate(data, updated),
         model_modes=kind,
     )
 
 
-def _mac_function():
-    try:
-        from .correlation import mac
-    except ImportError:  # the correlation module is not part of this build
-        return None
-    return mac
-
-
-def _padded(values: np.ndarray, m: int) -> np.ndarray:
-    out = np.full(m, np.nan)
-    out[: min(m, values.size)] = values[:m]
-    return out
+def _correlate(data: ModalData, modes: ModalData) -> Correlation:
+    pairing = pair_modes(data, modes)
+    m = data.n_modes
+    partner = np.full(m, -1, dtype=np.int64)
+    partner[pairing.measured] = pairing.analytical
+    paired = partner >= 0
+    hz = np.full(m, np.nan)
+    hz[paired] = modes.frequencies_hz[partner[paired]]
+    values = np.full(m, np.nan)
+    values[paired] = pairing.matrix[np.flatnonzero(paired), partner[paired]]
+    return Correlation(hz, partner, values, np.asarray(pairing.matrix), tuple(pairing.warnings))
 
 
 def _model_modes(model: ParameterizedModel, dofs: np.ndarray, m: int, kind: str | None = None) -> tuple[ModalData, str]:
     """The lowest ``m`` modes of the model at ``dofs``: the full model's, else the Guyan TAM's."""
     if kind != "TAM":
         try:
-            modes = normal_modes(model, n_modes=min(m, model.n_dof))
+            largest = model.n_dof if model.n_dof <= DENSE_EIGEN_LIMIT else model.n_dof - 1
+            modes = normal_modes(model, n_modes=min(m, largest))
             return ModalData(modes.shapes[dofs], modes.eigenvalues, dofs), "FE"
         except CvxUpdateError:
             if kind == "FE":
@@ -134,29 +168,27 @@ def _bound_names(result: UpdateResult) -> list[str]:
     return [{-1: "lower", 1: "upper"}.get(int(a), "") for a in result.active_bounds]
 
 
+def _paired(correlation: Correlation, k: int) -> str:
+    j = int(correlation.modes[k])
+    if j < 0:
+        return "unpaired"
+    return f"{correlation.hz[k]:.4f}" + ("" if j == k else f" ({j + 1})")
+
+
 def _frequency_rows(report: Report) -> list[list[str]]:
     rows = []
-    for k in range(report.measured_hz.size):
-        measured, initial, updated = report.measured_hz[k], report.initial_hz[k], report.updated_hz[k]
-        row = [
-            str(k + 1),
-            f"{measured:.4f}",
-            f"{initial:.4f}",
-            f"{_percent(initial, measured):+.2f}",
-            f"{updated:.4f}",
-            f"{_percent(updated, measured):+.2f}",
-        ]
-        if report.mac_initial is not None:
-            row += [f"{report.mac_initial[k, k]:.3f}", f"{report.mac_updated[k, k]:.3f}"]
+    for k, measured in enumerate(report.measured_hz):
+        row = [str(k + 1), f"{measured:.4f}"]
+        for correlation in (report.initial, report.updated):
+            error = _percent(correlation.hz[k], measured)
+            row += [_paired(correlation, k), "" if np.isnan(error) else f"{error:+.2f}"]
+        row += ["" if np.isnan(c.mac[k]) else f"{c.mac[k]:.3f}" for c in (report.initial, report.updated)]
         rows.append(row)
     return rows
 
 
 def _frequency_header(report: Report) -> list[str]:
-    header = ["mode", "measured Hz", "initial Hz", "error %", "updated Hz", "error %"]
-    if report.mac_initial is not None:
-        header += ["MAC initial", "MAC updated"]
-    return header
+    return ["mode", "measured Hz", "initial Hz", "error %", "updated Hz", "error %", "MAC initial", "MAC updated"]
 
 
 def _parameter_rows(report: Report) -> list[list[str]]:
@@ -206,6 +238,13 @@ def _headline(report: Report) -> list[str]:
         lines.append(f"measured DOFs with no model DOF (not used): {', '.join(problem.modes.unmatched)}")
     if problem.modes.unused:
         lines.append(f"measured DOFs not among the test DOFs (not used): {len(problem.modes.unused)}")
+    swapped = any(j >= 0 and j != k for c in (report.initial, report.updated) for k, j in enumerate(c.modes.tolist()))
+    if swapped:
+        lines.append(
+            "(j) after a model frequency: the model mode paired by MAC when it is not the measured mode's number"
+        )
+    for key, correlation in (("initial", report.initial), ("updated", report.updated)):
+        lines += [f"pairing with the {key} model: {w}" for w in correlation.warnings]
     lines += [f"warning: {w}" for w in result.warnings]
     return lines
 
@@ -296,8 +335,10 @@ def result_json(report: Report, folder: str | Path) -> dict[str, Any]:
     (``mass``, ``fixed``, ``dofs``: ``{file, sha256}`` or null; ``groups``: list of
     ``{name, file, sha256, nominal, theta}``), ``data`` (``modes``, ``test_dofs``,
     ``test_dof_labels``), ``frequencies_hz`` (``measured``, ``initial``,
-    ``updated``), ``model_modes``, ``mac_diagonal`` (``initial``, ``updated``, or
-    null), ``warnings``. Infinite values are written as the strings ``"inf"``, ``"-inf"``.
+    ``updated``: the paired model modes' frequencies), ``model_modes``,
+    ``paired_model_modes`` and ``mac`` (``initial``, ``updated``: the partner of
+    each measured mode, 0-based, and the pair's MAC; null / ``"nan"`` when
+    unpaired), ``warnings``. Infinite values are written as the strings ``"inf"``, ``"-inf"``.
     """
     from . import __version__
 
@@ -310,9 +351,10 @@ def result_json(report: Report, folder: str | Path) -> dict[str, Any]:
         entry = _file_entry(spec, folder)
         groups.append({"name": name, **entry, "nominal": float(theta0), "theta": float(theta)})
     dofs = problem.data.model_dofs(problem.model.n_dof)
-    mac = None
-    if report.mac_initial is not None:
-        mac = {"initial": np.diag(report.mac_initial).tolist(), "updated": np.diag(report.mac_updated).tolist()}
+    partners = {
+        key: [None if j < 0 else int(j) for j in correlation.modes]
+        for key, correlation in (("initial", report.initial), ("updated", report.updated))
+    }
     return _jsonable(
         {
             "schema": SCHEMA,
@@ -341,11 +383,12 @@ def result_json(report: Report, folder: str | Path) -> dict[str, Any]:
             },
             "frequencies_hz": {
                 "measured": report.measured_hz,
-                "initial": report.initial_hz,
-                "updated": report.updated_hz,
+                "initial": report.initial.hz,
+                "updated": report.updated.hz,
             },
             "model_modes": report.model_modes,
-            "mac_diagonal": mac,
+            "paired_model_modes": partners,
+            "mac": {"initial": report.initial.mac, "updated": report.updated.mac},
             "warnings": list(result.warnings),
         }
     )

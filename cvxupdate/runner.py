@@ -92,14 +92,13 @@ def _write_plots(report: Report, folder: Path) -> dict[str, str]:
     result, model = report.result, report.problem.model
     lower, upper = resolve_bounds(report.problem.options.get("bounds"), model.nominal, model.names)
     figures = {
-        "natural frequencies": ("frequencies.png", plots.plot_frequencies(report.measured_hz, report.initial_hz,
-                                                                          report.updated_hz)),
+        "natural frequencies": ("frequencies.png", plots.plot_frequencies(report.measured_hz, report.initial.hz,
+                                                                          report.updated.hz)),
         "group parameters": ("parameters.png", plots.plot_parameters(model.names, model.nominal, result.theta,
                                                                      lower=lower, upper=upper,
                                                                      active=result.active_bounds)),
     }  # fmt: skip
-    if report.mac_initial is not None:
-        figures["MAC"] = ("mac.png", plots.plot_mac(report.mac_initial, report.mac_updated))
+    figures["MAC"] = ("mac.png", plots.plot_mac(report.initial.matrix, report.updated.matrix))
     for name, figure in figures.values():
         plots.save(figure, folder / name)
     return {caption: name for caption, (name, _) in figures.items()}

@@ -101,3 +101,22 @@ def test_frame_demo_from_matrix_market_and_uff(tmp_path, capsys):
     measured, initial, updated = (np.array(result["frequencies_hz"][k]) for k in ("measured", "initial", "updated"))
     assert np.max(np.abs(updated / measured - 1)) < np.max(np.abs(initial / measured - 1)) / 3
     assert "columns" in printed
+
+
+def test_modes_are_paired_by_mac_not_by_order(tmp_path, capsys):
+    """Measured modes listed out of order are compared with their MAC partners, and the table says so."""
+    toml, model, data = write_problem(tmp_path, update='[update]\nmethod = "lstsq"\n')
+    swapped = data.select([2, 0, 1])
+    lines = ["eigenvalue_rad2_s2," + ",".join(repr(float(e)) for e in swapped.eigenvalues)]
+    lines += [",".join(repr(float(v)) for v in row) for row in swapped.shapes]
+    (tmp_path / "modes.csv").write_text("\n".join(lines) + "\n")
+    assert main(["run", str(toml), "--no-plots"]) == 0
+    printed = capsys.readouterr().out
+    result = json.loads((tmp_path / "problem-results" / "result.json").read_text())
+    assert result["paired_model_modes"]["updated"] == [2, 0, 1]
+    updated = cu.update(model, swapped, method="lstsq").model
+    modes = cu.normal_modes(updated, n_modes=3)
+    assert np.allclose(result["frequencies_hz"]["updated"], modes.frequencies_hz[[2, 0, 1]], rtol=1e-12)
+    expected_mac = np.diag(cu.mac(swapped.shapes, modes.shapes[swapped.dofs][:, [2, 0, 1]]))
+    assert np.allclose(result["mac"]["updated"], expected_mac, rtol=1e-12)
+    assert " (3) " in printed and "model mode paired by MAC" in printed
