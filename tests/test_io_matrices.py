@@ -30,7 +30,9 @@ def test_npz_dense_named_and_scipy_sparse(tmp_path):
     assert np.array_equal(read_matrix(tmp_path / "sparse.npz").toarray(), A)
     with pytest.raises(ModelError, match=r"holds \['M', 'K'\]; name one as 'many.npz#KEY'"):
         read_matrix(tmp_path / "many.npz", "[model] mass")
-    with pytest.raises(ModelError, match=r"\[model\] mass \(.*many.npz#X\): no array 'X'"):
+    with pytest.raises(
+        ModelError, match=r"\[model\] mass \(.*many.npz#X\): no matrix 'X' in the file; it holds \['M', 'K'\]"
+    ):
         read_matrix(f"{tmp_path / 'many.npz'}#X", "[model] mass")
 
 

@@ -112,13 +112,7 @@ def _read_npz(path: Path, key: str | None, where: str) -> Any:
             if key is not None:
                 raise ModelError(f"{where}: a scipy save_npz file holds one matrix; remove '#{key}'")
             return sp.load_npz(path)
-        if key is None:
-            if len(names) != 1:
-                raise ModelError(f"{where}: the archive holds {names}; name one as '{path.name}#KEY'")
-            key = names[0]
-        if key not in names:
-            raise ModelError(f"{where}: no array {key!r} in the archive; it holds {names}")
-        return archive[key]
+        return archive[_pick(names, key, where, f"the archive holds {names}; name one as '{path.name}#KEY'")]
 
 
 def _read_op4(path: Path, key: str | None, where: str) -> Any:
@@ -131,10 +125,15 @@ def _read_op4(path: Path, key: str | None, where: str) -> Any:
     except Exception as exc:  # pyNastran raises many types on malformed files
         raise ModelError(f"{where}: not a readable OP4 file: {exc}") from None
     names = list(matrices)
+    return matrices[_pick(names, key, where, f"the OP4 file holds {names}; name one as '{path.name}#NAME'")].data
+
+
+def _pick(names: list[str], key: str | None, where: str, several: str) -> str:
+    """The key of the one matrix wanted: ``key``, or the only one when ``key`` is None."""
     if key is None:
         if len(names) != 1:
-            raise ModelError(f"{where}: the OP4 file holds {names}; name one as '{path.name}#NAME'")
-        key = names[0]
+            raise ModelError(f"{where}: {several}")
+        return names[0]
     if key not in names:
-        raise ModelError(f"{where}: no matrix {key!r} in the OP4 file")
-    return matrices[key].data
+        raise ModelError(f"{where}: no matrix {key!r} in the file; it holds {names}")
+    return key
