@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from ._checks import square_sparse
 from .errors import DataError, ModelError, ProblemFileError
 from .io.labels import DofLabels, read_labels
 from .io.matrices import read_matrix, split_key
@@ -204,15 +205,9 @@ def _model(table: Mapping[str, Any], base: Path, path: Path) -> tuple[Parameteri
         raise ProblemFileError(f"{path}: [model]: missing [[model.group]] (one table per group: name, matrix, nominal)")
     if not isinstance(groups, list) or not groups or not all(isinstance(g, Mapping) for g in groups):
         raise ProblemFileError(f"{path}: [model] group: write one [[model.group]] table per group")
-    mass = read_matrix(base / mass_file, f"{path}: [model] mass")
-    if mass.shape[0] != mass.shape[1]:
-        raise ModelError(f"{path}: [model] mass ({mass_file}): must be square, got shape {mass.shape}")
+    mass = _matrix(base, mass_file, f"{path}: [model] mass", None)
     n = mass.shape[0]
-    fixed = None
-    if fixed_file is not None:
-        fixed = _sized(
-            read_matrix(base / fixed_file, f"{path}: [model] fixed"), n, f"{path}: [model] fixed ({fixed_file})"
-        )
+    fixed = None if fixed_file is None else _matrix(base, fixed_file, f"{path}: [model] fixed", n)
     names, matrices, nominal, specs = [], [], [], []
     for number, group in enumerate(groups, start=1):
         where = f"[[model.group]] {number}"
@@ -227,8 +222,7 @@ def _model(table: Mapping[str, Any], base: Path, path: Path) -> tuple[Parameteri
         value = group.get("nominal")
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ProblemFileError(f"{path}: {where} nominal: must be a finite number, got {value!r}")
-        label = f"{path}: {where} matrix"
-        matrices.append(_sized(read_matrix(base / matrix_file, label), n, f"{label} ({matrix_file})"))
+        matrices.append(_matrix(base, matrix_file, f"{path}: {where} matrix", n))
         names.append(name)
         nominal.append(float(value))
         specs.append(base / matrix_file)
@@ -244,10 +238,9 @@ def _model(table: Mapping[str, Any], base: Path, path: Path) -> tuple[Parameteri
     return model, files
 
 
-def _sized(matrix: Any, n: int, where: str) -> Any:
-    if matrix.shape != (n, n):
-        raise ModelError(f"{where}: shape {matrix.shape}, expected ({n}, {n}) like [model] mass")
-    return matrix
+def _matrix(base: Path, spec: str, field: str, n: int | None) -> Any:
+    """Read a matrix file and check it (square, ``n x n``, real, finite, symmetric), naming the key and file."""
+    return square_sparse(read_matrix(base / spec, field), f"{field} ({spec})", ModelError, size=n)
 
 
 def _labels(table: Mapping[str, Any], base: Path, path: Path, n_dof: int) -> DofLabels | None:

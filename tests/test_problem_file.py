@@ -121,6 +121,18 @@ def test_wrong_matrix_size_and_missing_file(tmp_path):
 
     error(tmp_path / "c", ModelError, r"\('k1'\) matrix .*unknown matrix format '.txt'", change=text_file)
 
+    def asymmetric(folder, toml):
+        matrix = np.zeros((8, 8))
+        matrix[0, 1] = 1.0
+        scipy.io.mmwrite(folder / "k4.mtx", matrix)
+
+    error(
+        tmp_path / "d",
+        ModelError,
+        r"\[\[model.group\]\] 4 \('k4'\) matrix \(k4.mtx\) is not symmetric",
+        change=asymmetric,
+    )
+
 
 def test_unknown_dof_label_and_out_of_range_dof(tmp_path):
     def labels(folder, toml):
