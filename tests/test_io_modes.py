@@ -41,11 +41,11 @@ def test_uff55_round_trip_is_identical(tmp_path):
 
 def write_pyuff(path, nodes, per_node, shapes_by_mode, freqs, analysis_type=2, **extra):
     for k, (values, freq) in enumerate(zip(shapes_by_mode, freqs, strict=True)):
-        dataset = pyuff.prepare_55(
-            model_type=1, id1="t", id2="NONE", id3="NONE", id4="NONE", id5="NONE", analysis_type=analysis_type,
-            data_ch=2, spec_data_type=8, data_type=2, n_data_per_node=per_node, node_nums=np.array(nodes),
-            load_case=1, mode_n=k + 1, modal_m=0.0, freq=freq, modal_damp_vis=0.0, modal_damp_his=0.0,
-            **{f"r{c + 1}": values[:, c] for c in range(per_node)}, **extra,
+        dataset = dict(  # the fields pyuff.prepare_55 checks, built directly (older pyuff rejects complex r1)
+            type=55, model_type=1, id1="t", id2="NONE", id3="NONE", id4="NONE", id5="NONE",
+            analysis_type=analysis_type, data_ch=2, spec_data_type=8, data_type=2 if analysis_type == 2 else 5,
+            n_data_per_node=per_node, node_nums=np.array(nodes), load_case=1, mode_n=k + 1, modal_m=0.0, freq=freq,
+            modal_damp_vis=0.0, modal_damp_his=0.0, **{f"r{c + 1}": values[:, c] for c in range(per_node)}, **extra,
         )  # fmt: skip
         pyuff.UFF(str(path)).write_sets(dataset, mode="add")
     return path
