@@ -43,6 +43,12 @@ from .correlation import (
 )
 
 # reductions, expansions, identifiability (issue 4)
+# isort: split
+from . import iterated
+from .expansion import expand_dynamic, expand_guyan, expand_serep
+from .identifiability import Identifiability, identifiability
+from .irs import irs
+from .serep import serep
 
 # convex variants and uncertainty (issue 5)
 
@@ -73,6 +79,7 @@ __all__ = [
     "Frame2D",
     "Frame3D",
     "FrequencyComparison",
+    "Identifiability",
     "IdentifiabilityError",
     "LinearSystem",
     "ModalData",
@@ -94,8 +101,14 @@ __all__ = [
     "compare_frequencies",
     "elements",
     "errors",
+    "expand_dynamic",
+    "expand_guyan",
+    "expand_serep",
     "guyan",
+    "identifiability",
     "io",
+    "irs",
+    "iterated",
     "load_problem",
     "mac",
     "mass_normalize",
@@ -110,6 +123,7 @@ __all__ = [
     "read_modes",
     "rebuild_model",
     "resolve_bounds",
+    "serep",
     "solve",
     "update",
     "validation",
