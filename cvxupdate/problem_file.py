@@ -16,7 +16,7 @@
     use_modes = [0, 1]        # optional: 0-based modes of the file to use
     [update]
     method = "cvxpy"          # any keyword of cvxupdate.update
-    reduction = "guyan"       # "none" for modes at every DOF
+    reduction = "guyan"       # "none" for modes at every DOF; a table {name = "...", option = ...} passes options
     bounds = [0.0, "inf"]     # each side a number, "inf"/"-inf", a list (one per group) or a table by group name
     [output]
     dir = "results"           # optional; `cvxupdate run --out` overrides
@@ -298,13 +298,23 @@ def _options(table: Mapping[str, Any], model: ParameterizedModel, path: Path) ->
     if "method" in options and not isinstance(options["method"], str):
         raise ProblemFileError(f"{path}: [update] method: must be a string, got {options['method']!r}")
     if "reduction" in options:
-        reduction = options["reduction"]
-        if not isinstance(reduction, str):
-            raise ProblemFileError(f"{path}: [update] reduction: must be a string, got {reduction!r}")
-        options["reduction"] = None if reduction.lower() == "none" else reduction
+        options["reduction"] = _reduction(options["reduction"], path)
     if "bounds" in options:
         options["bounds"] = _bounds(options["bounds"], model, path)
     return options
+
+
+def _reduction(value: Any, path: Path) -> Any:
+    """``"guyan"`` -> "guyan", ``"none"`` -> None, ``{name = "irs", ...}`` -> ("irs", {...options})."""
+    if isinstance(value, str):
+        return None if value.lower() == "none" else value
+    if isinstance(value, Mapping) and isinstance(value.get("name"), str):
+        options = {k: v for k, v in value.items() if k != "name"}
+        return (value["name"], options) if options else value["name"]
+    raise ProblemFileError(
+        f'{path}: [update] reduction: give a name ("guyan", "none", ...) or a table with its name and '
+        f'options, e.g. {{name = "irs", ...}}; got {value!r}'
+    )
 
 
 def _bounds(value: Any, model: ParameterizedModel, path: Path) -> tuple[Any, Any]:

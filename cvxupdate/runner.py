@@ -7,13 +7,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from .bounds import resolve_bounds
-from .errors import IdentifiabilityError
+from .identifiability import identifiability
 from .problem_file import Problem, load_problem
 from .reporting import Report, format_markdown, format_summary, make_report, result_json
-from .system import build_system, check_identifiable
 
 __all__ = ["Check", "Run", "check_problem", "output_folder", "run_problem"]
 
@@ -130,18 +127,20 @@ def check_problem(path: str | Path) -> Check:
     if modes.unused:
         lines.append(f"measured DOFs not among the test DOFs (not used): {', '.join(modes.unused)}")
     lines.append("update: " + ", ".join(f"{k} = {v!r}" for k, v in options.items()) if options else "update: defaults")
-    system = build_system(model, data, reduction, check=False)
-    q, p = system.matrix.shape
-    lines.append(f"equations: q = r*m = {data.n_rows}*{data.n_modes} = {q} for p = {p} parameters (Eq. 21: q >= p)")
-    lines.append(f"reduction: {system.reduction.kind}")
-    try:
-        check_identifiable(system)
-    except IdentifiabilityError as exc:
-        lines.append(f"NOT identifiable: {exc}")
-        return Check(problem, "\n".join(lines) + "\n", False)
-    values = system.scaled_singular_values()
+    method = options.get("method")
+    report = identifiability(
+        model, data, reduction, method="dynamic-residual" if method == "dynamic-residual" else None
+    )
     lines.append(
-        f"identifiable: L has full column rank {p}; condition number of the column-scaled L = "
-        f"{values[0] / values[-1]:.3g}; smallest relative group influence = {np.min(system.influence()):.3g}"
+        f"equations: q = r*m = {data.n_rows}*{data.n_modes} = {data.n_rows * data.n_modes} "
+        f"for p = {model.n_groups} parameters (Eq. 21: q >= p)"
+    )
+    subject = "the dynamic-residual Jacobian J" if report.subject == "J" else "L"
+    if not report.identifiable:
+        lines.append(f"NOT identifiable: {report.explain()}")
+        return Check(problem, "\n".join(lines) + "\n", False)
+    lines.append(
+        f"identifiable: {subject} has full column rank {report.rank}; condition number of the column-scaled "
+        f"{subject} = {report.condition_number:.3g}"
     )
     return Check(problem, "\n".join(lines) + "\n", True)

@@ -169,3 +169,15 @@ def test_bad_bounds_and_types(tmp_path):
           update='[update]\nbounds = [0.0, "big"]\n')  # fmt: skip
     error(tmp_path / "d", ProblemFileError, r"\[update\] method: must be a string", update="[update]\nmethod = 3\n")
     error(tmp_path / "e", ProblemFileError, r"\[data\] test_dofs: give 0-based integers", test_dofs="[1.0, 4, 5, 6, 7]")
+
+
+def test_reduction_table_passes_its_options(tmp_path):
+    update = '[update]\nreduction = {name = "serep", n_modes = 4}\n'
+    toml, model, data = write_problem(tmp_path, update=update)
+    problem = load_problem(toml)
+    spec = ("serep", {"n_modes": 4})
+    assert problem.options["reduction"] == spec
+    assert problem.update().theta.tolist() == cu.update(model, data, reduction=spec).theta.tolist()
+    edit(toml, 'reduction = {name = "serep", n_modes = 4}', "reduction = 3")
+    with pytest.raises(ProblemFileError, match=r"\[update\] reduction: give a name"):
+        load_problem(toml)
