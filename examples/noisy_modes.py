@@ -22,7 +22,6 @@ import time
 import numpy as np
 
 import cvxupdate as cu
-from cvxupdate.progress import progress
 
 
 def perturb(data: cu.ModalData, level: float, frequency_noise: float, rng: np.random.Generator) -> cu.ModalData:
@@ -44,7 +43,7 @@ def study(levels, mode_counts, trials, frequency_noise, seed):
             errors = {"normal": [], "bounded": []}
             realizable = {"normal": 0, "bounded": 0}
             failures = 0
-            for _ in progress(range(trials), description=f"noise {level:.0%}, {m} mode(s)"):
+            for _ in range(trials):
                 data = perturb(modes.select(list(range(m))), level, frequency_noise, rng)
                 try:
                     fits = {
