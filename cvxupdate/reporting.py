@@ -226,14 +226,20 @@ def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str
 def _headline(report: Report) -> list[str]:
     problem, result = report.problem, report.result
     data = problem.data
-    reduction = result.system.reduction.kind if result.system is not None else "?"
+    if result.system is not None:
+        reduction = result.system.reduction.kind
+        fit = f"relative residual ||L s - r|| / ||r|| = {_relative(result):.3g}"
+    else:  # e.g. the dynamic residual: no stacked system, no reduction
+        reduction = "none"
+        fit = f"residual norm = {result.residual_norm:.3g}"
     lines = [
         f"model: {problem.model.n_dof} DOFs, {problem.model.n_groups} groups; "
         f"data: {data.n_modes} modes at {data.n_rows} test DOFs; reduction: {reduction}",
-        f"method: {result.method}, status: {result.status}, relative residual ||L s - r|| / ||r|| = "
-        f"{_relative(result):.3g}",
+        f"method: {result.method}, status: {result.status}, {fit}",
         f"model modes: {'full FE model' if report.model_modes == 'FE' else 'Guyan TAM (the mass matrix is singular)'}",
     ]
+    if result.converged is not None:
+        lines.append(f"iterations: {len(result.history)}, converged: {'yes' if result.converged else 'no'}")
     if problem.modes.unmatched:
         lines.append(f"measured DOFs with no model DOF (not used): {', '.join(problem.modes.unmatched)}")
     if problem.modes.unused:

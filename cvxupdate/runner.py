@@ -141,6 +141,6 @@ def check_problem(path: str | Path) -> Check:
         return Check(problem, "\n".join(lines) + "\n", False)
     lines.append(
         f"identifiable: {subject} has full column rank {report.rank}; condition number of the column-scaled "
-        f"{subject} = {report.condition_number:.3g}"
+        f"{report.subject} = {report.condition_number:.3g}"
     )
     return Check(problem, "\n".join(lines) + "\n", True)

@@ -120,3 +120,17 @@ def test_modes_are_paired_by_mac_not_by_order(tmp_path, capsys):
     expected_mac = np.diag(cu.mac(swapped.shapes, modes.shapes[swapped.dofs][:, [2, 0, 1]]))
     assert np.allclose(result["mac"]["updated"], expected_mac, rtol=1e-12)
     assert " (3) " in printed and "model mode paired by MAC" in printed
+
+
+@pytest.mark.parametrize("update", ['method = "dynamic-residual"', 'method = "lstsq"\niterate = true'])
+def test_run_passes_new_update_keywords(tmp_path, capsys, update):
+    """Methods and keywords of cu.update beyond the issue's schema go through [update] unchanged."""
+    toml, model, data = write_problem(tmp_path, update=f"[update]\n{update}\n")
+    assert main(["run", str(toml), "--no-plots"]) == 0
+    printed = capsys.readouterr().out
+    options = {"method": "dynamic-residual"} if "dynamic" in update else {"method": "lstsq", "iterate": True}
+    expected = cu.update(model, data, **options)
+    result = json.loads((tmp_path / "problem-results" / "result.json").read_text())
+    assert [result["theta"][name] for name in model.names] == expected.theta.tolist()
+    assert f"iterations: {len(expected.history)}, converged: yes" in printed
+    assert main(["check", str(toml)]) == 0
