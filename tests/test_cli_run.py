@@ -134,3 +134,15 @@ def test_run_passes_new_update_keywords(tmp_path, capsys, update):
     assert [result["theta"][name] for name in model.names] == expected.theta.tolist()
     assert f"iterations: {len(expected.history)}, converged: yes" in printed
     assert main(["check", str(toml)]) == 0
+
+
+def test_run_without_matplotlib_skips_the_plots_and_says_so(tmp_path, capsys, monkeypatch):
+    import sys
+
+    toml, _, _ = write_problem(tmp_path)
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)  # import fails as if not installed
+    assert main(["run", str(toml)]) == 0
+    assert "plots skipped: cvxupdate's plots need matplotlib" in capsys.readouterr().out
+    assert (tmp_path / "problem-results" / "result.json").exists()
+    assert not (tmp_path / "problem-results" / "frequencies.png").exists()
+    assert "![" not in (tmp_path / "problem-results" / "report.md").read_text()
