@@ -87,7 +87,8 @@ class Report:
     model_modes : str
         ``"FE"`` when the model modes are the full model's, ``"TAM"`` when the
         mass matrix is singular (massless DOFs) and the Guyan test-analysis
-        model's modes are used instead.
+        model's modes are used instead, ``"not computed: <reason>"`` when
+        neither can be (e.g. rigid-body modes): then nothing is paired.
     """
 
     problem: Problem
@@ -121,7 +122,7 @@ def make_report(problem: Problem, result: UpdateResult) -> Report:
     dofs = data.model_dofs(problem.model.n_dof)
     count = data.n_modes + EXTRA_MODES
     initial, kind = _model_modes(problem.model, dofs, count)
-    updated, _ = _model_modes(result.model, dofs, count, kind)
+    updated, _ = _model_modes(result.model, dofs, count, kind if initial is not None else None)
     return Report(
         problem=problem,
         result=result,
@@ -132,9 +133,11 @@ def make_report(problem: Problem, result: UpdateResult) -> Report:
     )
 
 
-def _correlate(data: ModalData, modes: ModalData) -> Correlation:
-    pairing = pair_modes(data, modes)
+def _correlate(data: ModalData, modes: ModalData | None) -> Correlation:
     m = data.n_modes
+    if modes is None:
+        return Correlation(np.full(m, np.nan), np.full(m, -1, dtype=np.int64), np.full(m, np.nan), np.zeros((m, 0)), ())
+    pairing = pair_modes(data, modes)
     partner = np.full(m, -1, dtype=np.int64)
     partner[pairing.measured] = pairing.analytical
     paired = partner >= 0
@@ -145,19 +148,31 @@ def _correlate(data: ModalData, modes: ModalData) -> Correlation:
     return Correlation(hz, partner, values, np.asarray(pairing.matrix), tuple(pairing.warnings))
 
 
-def _model_modes(model: ParameterizedModel, dofs: np.ndarray, m: int, kind: str | None = None) -> tuple[ModalData, str]:
-    """The lowest ``m`` modes of the model at ``dofs``: the full model's, else the Guyan TAM's."""
-    if kind != "TAM":
+def _model_modes(
+    model: ParameterizedModel, dofs: np.ndarray, m: int, kind: str | None = None
+) -> tuple[ModalData | None, str]:
+    """The lowest ``m`` modes of the model at ``dofs``: the full model's, else the Guyan TAM's.
+
+    Returns ``(None, reason)`` when neither can be computed (e.g. a free-free model with
+    rigid-body modes): the update stands, only the comparison is left out.
+    """
+    if kind in (None, "FE"):
         try:
             largest = model.n_dof if model.n_dof <= DENSE_EIGEN_LIMIT else model.n_dof - 1
             modes = normal_modes(model, n_modes=min(m, largest))
             return ModalData(modes.shapes[dofs], modes.eigenvalues, dofs), "FE"
-        except CvxUpdateError:
+        except CvxUpdateError as exc:
             if kind == "FE":
-                raise
-    tam = guyan(model, dofs).reduced_model(model)
-    modes = normal_modes(tam, n_modes=min(m, tam.n_dof))
+                return None, f"not computed: {exc}"
+    try:
+        tam = guyan(model, dofs).reduced_model(model)
+        modes = normal_modes(tam, n_modes=min(m, tam.n_dof))
+    except CvxUpdateError as exc:
+        return None, f"not computed: {exc}"
     return ModalData(modes.shapes, modes.eigenvalues, dofs), "TAM"
+
+
+_MODEL_MODES = {"FE": "full FE model", "TAM": "Guyan TAM (the mass matrix is singular)"}
 
 
 def _percent(value: float, reference: float) -> float:
@@ -236,7 +251,7 @@ def _headline(report: Report) -> list[str]:
         f"model: {problem.model.n_dof} DOFs, {problem.model.n_groups} groups; "
         f"data: {data.n_modes} modes at {data.n_rows} test DOFs; reduction: {reduction}",
         f"method: {result.method}, status: {result.status}, {fit}",
-        f"model modes: {'full FE model' if report.model_modes == 'FE' else 'Guyan TAM (the mass matrix is singular)'}",
+        f"model modes: {_MODEL_MODES.get(report.model_modes, report.model_modes)}",
     ]
     if result.converged is not None:
         lines.append(f"iterations: {len(result.history)}, converged: {'yes' if result.converged else 'no'}")

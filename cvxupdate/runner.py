@@ -95,7 +95,8 @@ def _write_plots(report: Report, folder: Path) -> dict[str, str]:
                                                                      lower=lower, upper=upper,
                                                                      active=result.active_bounds)),
     }  # fmt: skip
-    figures["MAC"] = ("mac.png", plots.plot_mac(report.initial.matrix, report.updated.matrix))
+    if report.initial.matrix.size and report.updated.matrix.size:
+        figures["MAC"] = ("mac.png", plots.plot_mac(report.initial.matrix, report.updated.matrix))
     for name, figure in figures.values():
         plots.save(figure, folder / name)
     return {caption: name for caption, (name, _) in figures.items()}

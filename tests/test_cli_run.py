@@ -146,3 +146,31 @@ def test_run_without_matplotlib_skips_the_plots_and_says_so(tmp_path, capsys, mo
     assert (tmp_path / "problem-results" / "result.json").exists()
     assert not (tmp_path / "problem-results" / "frequencies.png").exists()
     assert "![" not in (tmp_path / "problem-results" / "report.md").read_text()
+
+
+def test_free_free_model_updates_and_reports_no_model_modes(tmp_path, capsys):
+    """A free-free model (rigid-body mode) updates; its modes cannot be computed, and the report says so."""
+    import scipy.io
+    import scipy.linalg
+
+    from cvxupdate.elements import Spring, assemble
+
+    model = assemble([Spring("a", 0, 1), Spring("b", 1, 2)], masses=[1.0, 2.0, 1.0], nominal={"a": 10.0, "b": 20.0})
+    values, vectors = scipy.linalg.eigh(model.stiffness([12.0, 18.0]).toarray(), model.mass.toarray())
+    scipy.io.mmwrite(tmp_path / "M.mtx", model.mass)
+    for name, group in zip(model.names, model.groups, strict=True):
+        scipy.io.mmwrite(tmp_path / f"{name}.mtx", group)
+    rows = ["eigenvalue_rad2_s2," + ",".join(repr(float(v)) for v in values[1:])]
+    rows += [",".join(repr(float(v)) for v in row) for row in vectors[:, 1:]]
+    (tmp_path / "modes.csv").write_text("\n".join(rows) + "\n")
+    groups = "".join(
+        f'[[model.group]]\nname = "{n}"\nmatrix = "{n}.mtx"\nnominal = {v}\n' for n, v in (("a", 10), ("b", 20))
+    )
+    (tmp_path / "free.toml").write_text(f'[model]\nmass = "M.mtx"\n{groups}[data]\nmodes = "modes.csv"\n')
+    assert main(["run", str(tmp_path / "free.toml")]) == 0
+    printed = capsys.readouterr().out
+    assert "model modes: not computed: the model has 1 rigid-body mode" in printed
+    result = json.loads((tmp_path / "free-results" / "result.json").read_text())
+    assert result["theta"]["a"] == pytest.approx(12.0, rel=1e-10) and result["theta"]["b"] == pytest.approx(18.0)
+    assert result["paired_model_modes"]["updated"] == [None, None]
+    assert not (tmp_path / "free-results" / "mac.png").exists()
