@@ -137,7 +137,8 @@ def monte_carlo(
     seed : int, optional
         Seed of ``numpy.random.default_rng``: the same seed gives the same samples.
     method : str, default "normal"
-        As in :func:`cvxupdate.update`.
+        One of the stacked-system methods of :func:`cvxupdate.solve` (``"normal"``,
+        ``"lstsq"``, ``"cvxpy"``); not the dynamic residual, which has no fixed reduction to reuse.
     reduction : None, "guyan", Reduction or callable, default "guyan"
         Built once, from the analytical model, and reused by every trial.
     levels : sequence of float, default (5, 50, 95)

@@ -44,7 +44,9 @@ class UpdateResult:
     message : str
         What the solver said.
     method : str
-        ``"normal"``, ``"lstsq"``, ``"cvxpy"`` or ``"dynamic-residual"``.
+        ``"normal"``, ``"lstsq"``, ``"cvxpy"`` or ``"dynamic-residual"`` from
+        :func:`cvxupdate.update`; the peer method's name for :mod:`cvxupdate.methods`
+        (``"white_maytum"``, ``"kabe"``, ``"baruch"``, ``"berman_nagy"``, ``"sensitivity"``).
     active_bounds : (p,) numpy.ndarray of int8
         ``-1`` on the lower bound, ``+1`` on the upper bound, ``0`` free (as in
         ``scipy.optimize.lsq_linear``).

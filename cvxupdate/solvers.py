@@ -157,7 +157,8 @@ def solve(
         in ``details``: ``"weights"``, ``"weighted_residual_norm"``, the lam
         curve ``"lam_curve"`` (``lam``, ``residual_norm``, ``solution_norm``,
         ``df``, ``gcv``) when ``lam`` was chosen by a rule, and
-        ``"psd_min_eigenvalue"`` with ``psd``.
+        ``"psd_min_eigenvalue"`` with ``psd``; when regularized, ``"regularization"``
+        (the kind) and ``"lam_rule"`` (the rule, or the type of a numeric ``lam``).
 
     Raises
     ------

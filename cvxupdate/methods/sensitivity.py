@@ -146,8 +146,9 @@ def sensitivity(
     -------
     UpdateResult
         ``method="sensitivity"``; ``status`` is ``"optimal"`` when the stopping
-        rule was met and ``"max_iter"`` otherwise (with ``converged=False`` and
-        a warning). ``history`` holds one :class:`Iteration` per step;
+        rule was met, ``"stalled"`` when no damped step lowers the residual and
+        ``"max_iter"`` otherwise (both with ``converged=False`` and a warning).
+        ``history`` holds one :class:`Iteration` per step;
         ``residual_norm`` is the final weighted residual norm. ``details``:
         ``"pairs"`` (the model mode paired with each measured mode), ``"mac"``,
         ``"eigenvalues"`` (of the paired model modes), ``"n_eigensolutions"``,
