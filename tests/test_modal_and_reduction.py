@@ -137,9 +137,15 @@ def test_sparse_eigensolution_path_matches_dense():
     springs = [Spring("ground", 0)] + [Spring("chain", i, i + 1) for i in range(n - 1)]
     model = assemble(springs, masses=np.linspace(1.0, 2.0, n), nominal={"ground": 5.0, "chain": 1e4})
     sparse = cu.normal_modes(model, n_modes=3)
-    dense_values, dense_vectors = scipy.linalg.eigh(
-        model.stiffness().toarray(), model.mass.toarray(), subset_by_index=(0, 2)
+    # Reference by LAPACK's tridiagonal eigensolver: with the diagonal mass, M^-1/2 K M^-1/2 of a chain
+    # is tridiagonal (the dense generalized eigh of 2100 DOFs took 10-17 s for the same numbers).
+    scale = 1.0 / np.sqrt(model.mass.diagonal())
+    symmetric = (model.stiffness().toarray() * scale[:, None]) * scale[None, :]
+    assert np.count_nonzero(np.triu(symmetric, 2)) == 0  # tridiagonal
+    dense_values, vectors = scipy.linalg.eigh_tridiagonal(
+        np.diag(symmetric), np.diag(symmetric, 1), select="i", select_range=(0, 2)
     )
+    dense_vectors = vectors * scale[:, None]
     np.testing.assert_allclose(sparse.eigenvalues, dense_values, rtol=1e-9)
     np.testing.assert_allclose(np.abs(sparse.shapes.T @ model.mass @ dense_vectors), np.eye(3), atol=1e-8)
     again = cu.normal_modes(model, n_modes=3)
