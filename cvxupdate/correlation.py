@@ -539,7 +539,7 @@ def _shapes(value: Any, name: str) -> np.ndarray:
         raise DataError(f"{name} contains NaN or inf")
     zero = np.flatnonzero(~array.any(axis=0))
     if zero.size:
-        raise DataError(f"{name} column {zero[0]} is all zero; MAC is undefined for a zero mode")
+        raise DataError(f"{name} column {zero[0]} is all zero: a zero vector is not a mode shape; drop that column")
     return array
 
 

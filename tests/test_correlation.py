@@ -146,3 +146,11 @@ def test_frequency_comparison_of_the_corrected_model(kabe):
     before = cu.compare_frequencies(kabe.model, data)
     assert np.abs(before.error_percent).max() > 10
     assert "error %" in table.format() and len(table.rows()) == 3
+
+
+def test_a_zero_mode_is_named_without_blaming_mac():
+    mass = np.eye(3)
+    for call in (lambda: cu.mass_normalize(np.zeros((3, 1)), mass), lambda: cu.orthogonality(np.zeros((3, 1)), mass)):
+        with pytest.raises(DataError, match="shapes column 0 is all zero") as caught:
+            call()
+        assert "MAC" not in str(caught.value)
