@@ -146,7 +146,11 @@ def iterate_reduction(
         history=tuple(history),
         converged=converged,
         details=MappingProxyType(details),
-        message=f"{result.message}; iterated {built.kind} TAM, {iteration} fit(s), last relative change {change:.3g}",
+        message=(
+            f"{result.message}; modes at every DOF: no reduction to iterate, one fit"
+            if built.kind == "none"
+            else f"{result.message}; iterated {built.kind} TAM, {iteration} fit(s), last relative change {change:.3g}"
+        ),
     )
     if converged:
         return changes

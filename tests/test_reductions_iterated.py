@@ -62,6 +62,8 @@ def test_iterate_with_options_callables_bounds_and_cvxpy(tam):
 def test_all_dofs_measured_needs_one_fit(kabe):
     res = cu.update(kabe.model, kabe.simulated, reduction="serep", iterate=True)
     assert res.converged and len(res.history) == 1 and res.details["reduction"] == "none"
+    assert "no reduction to iterate" in res.message and "none TAM" not in res.message
+    np.testing.assert_array_equal(res.theta, cu.update(kabe.model, kabe.simulated).theta)
 
 
 def test_max_iter_reached_is_reported_not_hidden(tam):
