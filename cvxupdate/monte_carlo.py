@@ -244,9 +244,11 @@ class _SystemBuilder:
             return build_system(system.model, data, system.reduction, check=False)
         shapes = data.shapes
         r, m = shapes.shape
-        matrix = np.einsum("jab,bm->amj", self.groups, shapes).reshape(r * m, -1, order="F")
-        rhs = (self.mass @ shapes * data.eigenvalues - self.stiffness @ shapes).ravel(order="F")
-        if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs))):
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported just below, as build_system does
+            matrix = np.einsum("jab,bm->amj", self.groups, shapes).reshape(r * m, -1, order="F")
+            rhs = (self.mass @ shapes * data.eigenvalues - self.stiffness @ shapes).ravel(order="F")
+            scales = np.append(np.linalg.norm(matrix, axis=0), np.linalg.norm(rhs))
+        if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(scales))):
             raise DataError("L or r overflowed to inf in a trial: the noise is too large for these shapes")
         return LinearSystem(readonly(matrix), readonly(rhs), system.rows, system.model, system.reduction)
 

@@ -77,3 +77,10 @@ def test_no_progress_bar_off_a_terminal(kabe, capsys):
     cu.monte_carlo(kabe.model, kabe.simulated, noise=0.01, n=3, seed=0)
     captured = capsys.readouterr()
     assert captured.out == "" and captured.err == ""
+
+
+def test_a_trial_whose_system_overflows_is_a_counted_failure(kabe):
+    # L's entries stay finite at this noise but their column norms overflow: refused as build_system does
+    mc = cu.monte_carlo(kabe.model, kabe.exact_modes(1), noise=1e300, n=2, seed=0)
+    assert mc.failures == 2 and mc.samples.shape == (0, 6)
+    assert all("overflowed" in message for message in mc.messages)
