@@ -139,6 +139,11 @@ def resolve_bounds(bounds: Bounds, nominal: Any, names: Sequence[str] | None = N
     names : sequence of str, optional
         Group names for error messages; ``k1 ... kp`` when omitted.
 
+    Returns
+    -------
+    lower, upper : (p,) numpy.ndarray
+        ``-inf`` and ``inf`` on free sides.
+
     Raises
     ------
     BoundsError

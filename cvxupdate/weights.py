@@ -63,17 +63,68 @@ class Weights:
 
 
 def per_mode(weights: Any) -> Weights:
-    """One weight per measured mode (every equation of mode ``i`` gets ``weights[i]``)."""
+    """One weight per measured mode (every equation of mode ``i`` gets ``weights[i]``).
+
+    Parameters
+    ----------
+    weights : (m,) array_like
+        Non-negative, not all zero.
+
+    Returns
+    -------
+    Weights
+        For ``weights=`` of :func:`cvxupdate.update` and :func:`cvxupdate.solve`.
+
+    Raises
+    ------
+    DataError
+        If the weights are not finite, negative or all zero (their count is
+        checked against the system when it is solved).
+    """
     return Weights("per mode", _nonnegative(weights, "weights per mode"))
 
 
 def per_dof(weights: Any) -> Weights:
-    """One weight per test DOF, in the order of the data's rows (``ModalData.dofs``)."""
+    """One weight per test DOF, in the order of the data's rows (``ModalData.dofs``).
+
+    Parameters
+    ----------
+    weights : (r,) array_like
+        Non-negative, not all zero.
+
+    Returns
+    -------
+    Weights
+        For ``weights=`` of :func:`cvxupdate.update` and :func:`cvxupdate.solve`.
+
+    Raises
+    ------
+    DataError
+        If the weights are not finite, negative or all zero (their count is
+        checked against the system when it is solved).
+    """
     return Weights("per test DOF", _nonnegative(weights, "weights per test DOF"))
 
 
 def per_equation(weights: Any) -> Weights:
-    """One weight per row of ``L s = r`` (``q = r m`` values, in the order of ``LinearSystem.rows``)."""
+    """One weight per row of ``L s = r`` (``q = r m`` values, in the order of ``LinearSystem.rows``).
+
+    Parameters
+    ----------
+    weights : (q,) array_like
+        Non-negative, not all zero.
+
+    Returns
+    -------
+    Weights
+        For ``weights=`` of :func:`cvxupdate.update` and :func:`cvxupdate.solve`.
+
+    Raises
+    ------
+    DataError
+        If the weights are not finite, negative or all zero (their count is
+        checked against the system when it is solved).
+    """
     return Weights("per equation", _nonnegative(weights, "weights per equation"))
 
 
@@ -82,6 +133,16 @@ def covariance(matrix: Any) -> Weights:
 
     With a covariance the scale of the errors is known, so the first-order
     covariance of ``theta`` uses it instead of estimating it from the residual.
+
+    Parameters
+    ----------
+    matrix : (q, q) array_like
+        Symmetric positive definite (checked when the system is whitened).
+
+    Returns
+    -------
+    Weights
+        ``kind="covariance"``.
 
     Raises
     ------
