@@ -190,7 +190,9 @@ def main() -> None:
         default=0.005,
         help="relative standard deviation of the frequency noise (default 0.5%%)",
     )
-    parser.add_argument("--plot", default="noisy_modes.png", help="where to save the figure (needs matplotlib)")
+    parser.add_argument(
+        "--plot", default="noisy_modes.png", help="where to save the figure (needs matplotlib); '' for none"
+    )
     args = parser.parse_args()
 
     start = time.perf_counter()
@@ -200,6 +202,8 @@ def main() -> None:
     print(
         f"\n{args.trials} trials per row, seed {args.seed}, frequency noise {args.frequency_noise:.1%}, {elapsed:.1f} s"
     )
+    if not args.plot:
+        return
     try:
         plot(rows, args.plot)
     except ImportError:

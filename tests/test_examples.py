@@ -35,7 +35,8 @@ def test_noisy_modes_example(tmp_path):
 
 
 def test_noisy_modes_is_seeded(tmp_path):
-    args = ("--trials", "5", "--levels", "0.03", "--modes", "1", "--plot", str(tmp_path / "a.png"))
-    first = run("noisy_modes.py", *args).splitlines()[:3]
-    second = run("noisy_modes.py", *args).splitlines()[:3]
-    assert first == second
+    args = ("--trials", "5", "--levels", "0.03", "--modes", "1", "--plot", "")  # the table only: no figure
+    first = run("noisy_modes.py", *args, cwd=tmp_path).splitlines()
+    second = run("noisy_modes.py", *args, cwd=tmp_path).splitlines()
+    assert first[:3] == second[:3] and len(first) >= 3
+    assert not list(tmp_path.iterdir())  # --plot '' saves nothing
