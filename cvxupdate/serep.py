@@ -73,9 +73,9 @@ def serep(model: ParameterizedModel, dofs: Any, theta: Any = None, *, n_modes: i
         raise DataError("dofs is empty; give the test DOFs")
     if r == n:
         return identity(model, active)
-    k = r if n_modes is None else index_scalar(n_modes, "n_modes", DataError, upper=r + 1)
-    if k == 0:
-        raise DataError(f"n_modes must be at least 1 (and at most the {r} test DOFs)")
+    k = r if n_modes is None else index_scalar(n_modes, "n_modes", DataError)
+    if not 1 <= k <= r:
+        raise DataError(f"n_modes {k} is not valid: SEREP retains at least 1 and at most {r} modes (the test DOFs)")
     try:
         shapes = normal_modes(model, theta, n_modes=k).shapes
     except ModelError as exc:

@@ -88,8 +88,9 @@ def test_serep_default_keeps_as_many_modes_as_test_dofs(tam):
 
 
 def test_serep_bad_inputs(tam):
-    with pytest.raises(cu.DataError, match="n_modes 6"):
+    with pytest.raises(cu.DataError, match="n_modes 6") as caught:
         cu.serep(tam.model, tam.test_dofs, n_modes=6)
+    assert "at most 5" in str(caught.value) and "0.." not in str(caught.value)  # 0 is not allowed either
     with pytest.raises(cu.DataError, match="at least 1"):
         cu.serep(tam.model, tam.test_dofs, n_modes=0)
     with pytest.raises(cu.DataError, match="empty"):
