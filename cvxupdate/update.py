@@ -46,7 +46,8 @@ def update(
     The submatrix method: reduce the model to the test DOFs (Eq. 7-13), stack
     ``L s = r`` (Eq. 14-20), check identifiability (Eq. 21), solve in the
     least-squares sense (Eq. 22 or its alternatives) and return
-    ``K = K_a + sum_j s_j K_j`` (Eq. 3). No eigensolution, no iteration.
+    ``K = K_a + sum_j s_j K_j`` (Eq. 3). No eigensolution, no iteration (unless
+    ``iterate=True`` rebuilds the reduction, or ``method="dynamic-residual"``).
 
     Parameters
     ----------
