@@ -162,6 +162,5 @@ def _dynamic_residual(
         raise SolverError("iterate=True rebuilds a reduction; method='dynamic-residual' uses none (it iterates itself)")
     if solver_options:
         raise SolverError("solver_options are for method='cvxpy', not 'dynamic-residual'")
-    result = dynamic_residual(model, data, bounds=bounds, tol=tol, max_iter=max_iter)
-    notes = check_modes(model, data, expanded=result.details["expanded"].shapes)  # after the fit: it expands
-    return replace(result, warnings=result.warnings + notes) if notes else result
+    # dynamic_residual checks the measured modes itself (check_modes' tests, on the shapes it expands at its start)
+    return dynamic_residual(model, data, bounds=bounds, tol=tol, max_iter=max_iter)

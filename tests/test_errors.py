@@ -475,7 +475,8 @@ def test_the_dynamic_residual_gets_the_same_mode_checks(tam):
     modes = tam.exact_modes(3)
     hz_squared = cu.ModalData(modes.shapes, (modes.omega / (2 * np.pi)) ** 2, dofs=modes.dofs)
     res = cu.update(tam.model, hz_squared, method="dynamic-residual")
-    assert any("Hz squared" in note for note in res.warnings), res.warnings
+    assert sum("Hz squared" in note for note in res.warnings) == 1, res.warnings  # once, not once per check
+    assert res.warnings == cu.methods.dynamic_residual(tam.model, hz_squared).warnings
     assert cu.update(tam.model, modes, method="dynamic-residual").warnings == ()
     twice = cu.ModalData(
         np.column_stack([modes.shapes, modes.shapes[:, 0]]), [*modes.eigenvalues, 40.0], dofs=modes.dofs
