@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -32,6 +32,7 @@ from .model import ParameterizedModel, require_model
 from .reduction import ReductionSpec, resolve_reduction
 from .solvers import solve, solve_parameters
 from .system import LinearSystem, build_system
+from .validation import check_modes
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
 
@@ -61,7 +62,7 @@ class MonteCarloResult:
     names : tuple of str
         The group names.
     nominal : UpdateResult
-        The update from the unperturbed data.
+        The update from the unperturbed data, with the warnings :func:`cvxupdate.update` gives.
     n_trials : int
         Trials run.
     failures : int
@@ -187,6 +188,9 @@ def monte_carlo(
     fixed_reduction = resolve_reduction(reduction, model, data.model_dofs(model.n_dof))
     system = build_system(model, data, fixed_reduction, check=False)
     nominal = solve(system, method, **update_options)
+    notes = check_modes(model, data, fixed_reduction)  # as update() does: eigenvalue units, look-alike modes
+    if notes:
+        nominal = replace(nominal, warnings=nominal.warnings + notes)
     systems = _SystemBuilder(system)
     rng = np.random.default_rng(seed)
     peaks = np.abs(data.shapes).max(axis=0)

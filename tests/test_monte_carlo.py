@@ -84,3 +84,11 @@ def test_a_trial_whose_system_overflows_is_a_counted_failure(kabe):
     mc = cu.monte_carlo(kabe.model, kabe.exact_modes(1), noise=1e300, n=2, seed=0)
     assert mc.failures == 2 and mc.samples.shape == (0, 6)
     assert all("overflowed" in message for message in mc.messages)
+
+
+def test_the_nominal_update_carries_the_warnings_of_update(tam):
+    modes = tam.exact_modes(2)
+    hz_squared = cu.ModalData(modes.shapes, modes.frequencies_hz**2, dofs=modes.dofs)
+    mc = cu.monte_carlo(tam.model, hz_squared, noise=0.0, n=1, seed=0)
+    assert mc.nominal.warnings == cu.update(tam.model, hz_squared).warnings
+    assert any("Hz squared" in note for note in mc.nominal.warnings)
