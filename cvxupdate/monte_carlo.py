@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -32,6 +32,7 @@ from .model import ParameterizedModel, require_model
 from .reduction import ReductionSpec, resolve_reduction
 from .solvers import solve, solve_parameters
 from .system import LinearSystem, build_system
+from .validation import check_modes
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
 
@@ -61,7 +62,7 @@ class MonteCarloResult:
     names : tuple of str
         The group names.
     nominal : UpdateResult
-        The update from the unperturbed data.
+        The update from the unperturbed data, with the warnings :func:`cvxupdate.update` gives.
     n_trials : int
         Trials run.
     failures : int
@@ -137,7 +138,8 @@ def monte_carlo(
     seed : int, optional
         Seed of ``numpy.random.default_rng``: the same seed gives the same samples.
     method : str, default "normal"
-        As in :func:`cvxupdate.update`.
+        One of the stacked-system methods of :func:`cvxupdate.solve` (``"normal"``,
+        ``"lstsq"``, ``"cvxpy"``); not the dynamic residual, which has no fixed reduction to reuse.
     reduction : None, "guyan", Reduction or callable, default "guyan"
         Built once, from the analytical model, and reused by every trial.
     levels : sequence of float, default (5, 50, 95)
@@ -186,6 +188,9 @@ def monte_carlo(
     fixed_reduction = resolve_reduction(reduction, model, data.model_dofs(model.n_dof))
     system = build_system(model, data, fixed_reduction, check=False)
     nominal = solve(system, method, **update_options)
+    notes = check_modes(model, data, fixed_reduction)  # as update() does: eigenvalue units, look-alike modes
+    if notes:
+        nominal = replace(nominal, warnings=nominal.warnings + notes)
     systems = _SystemBuilder(system)
     rng = np.random.default_rng(seed)
     peaks = np.abs(data.shapes).max(axis=0)
@@ -243,9 +248,11 @@ class _SystemBuilder:
             return build_system(system.model, data, system.reduction, check=False)
         shapes = data.shapes
         r, m = shapes.shape
-        matrix = np.einsum("jab,bm->amj", self.groups, shapes).reshape(r * m, -1, order="F")
-        rhs = (self.mass @ shapes * data.eigenvalues - self.stiffness @ shapes).ravel(order="F")
-        if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs))):
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported just below, as build_system does
+            matrix = np.einsum("jab,bm->amj", self.groups, shapes).reshape(r * m, -1, order="F")
+            rhs = (self.mass @ shapes * data.eigenvalues - self.stiffness @ shapes).ravel(order="F")
+            scales = np.append(np.linalg.norm(matrix, axis=0), np.linalg.norm(rhs))
+        if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(scales))):
             raise DataError("L or r overflowed to inf in a trial: the noise is too large for these shapes")
         return LinearSystem(readonly(matrix), readonly(rhs), system.rows, system.model, system.reduction)
 

@@ -48,7 +48,8 @@ def update(
     The submatrix method: reduce the model to the test DOFs (Eq. 7-13), stack
     ``L s = r`` (Eq. 14-20), check identifiability (Eq. 21), solve in the
     least-squares sense (Eq. 22 or its alternatives) and return
-    ``K = K_a + sum_j s_j K_j`` (Eq. 3). No eigensolution, no iteration.
+    ``K = K_a + sum_j s_j K_j`` (Eq. 3). No eigensolution, no iteration (unless
+    ``iterate=True`` rebuilds the reduction, or ``method="dynamic-residual"``).
 
     Parameters
     ----------
@@ -168,6 +169,5 @@ def _dynamic_residual(
         raise SolverError("iterate=True rebuilds a reduction; method='dynamic-residual' uses none (it iterates itself)")
     if solver_options:
         raise SolverError("solver_options are for method='cvxpy', not 'dynamic-residual'")
-    result = dynamic_residual(model, data, bounds=bounds, tol=tol, max_iter=max_iter)
-    notes = check_modes(model, data, expanded=result.details["expanded"].shapes)  # after the fit: it expands
-    return replace(result, warnings=result.warnings + notes) if notes else result
+    # dynamic_residual checks the measured modes itself (check_modes' tests, on the shapes it expands at its start)
+    return dynamic_residual(model, data, bounds=bounds, tol=tol, max_iter=max_iter)
