@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from ._checks import readonly
+from ._checks import readonly, real_array
 from .errors import CvxUpdateError, DataError, SolverError
 from .modal import ModalData
 from .model import ParameterizedModel, require_model
@@ -178,11 +178,11 @@ def monte_carlo(
     shape_noise, frequency_noise = _check_noise(noise)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise DataError(f"n must be a positive integer number of trials, got {n!r}")
-    levels_ = np.array(levels, dtype=np.float64)
+    levels_ = real_array(levels, "levels", DataError, "must be percentiles in [0, 100]")
     if levels_.ndim != 1 or levels_.size == 0 or not np.all((levels_ >= 0) & (levels_ <= 100)):
         raise DataError(f"levels must be percentiles in [0, 100], got {levels!r}")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
-        raise DataError(f"seed must be an integer or None, got {seed!r}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise DataError(f"seed must be a non-negative integer or None, got {seed!r}")
     fixed_reduction = resolve_reduction(reduction, model, data.model_dofs(model.n_dof))
     system = build_system(model, data, fixed_reduction, check=False)
     nominal = solve(system, method, **update_options)

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import scipy.linalg
 
-from ._checks import finite_vector, readonly
+from ._checks import finite_vector, readonly, real_array
 from .errors import DataError
 
 if TYPE_CHECKING:
@@ -88,12 +88,13 @@ def covariance(matrix: Any) -> Weights:
     DataError
         If the matrix is not square, real, finite and symmetric.
     """
-    if np.iscomplexobj(matrix):
-        raise DataError("the covariance is complex; give a real symmetric positive definite matrix")
-    try:
-        values = np.array(matrix, dtype=np.float64, copy=True)
-    except (TypeError, ValueError) as exc:
-        raise DataError(f"the covariance must be a real (q, q) matrix: {exc}") from None
+    values = real_array(
+        matrix,
+        "the covariance",
+        DataError,
+        "must be a real (q, q) matrix",
+        "give a real symmetric positive definite matrix",
+    )
     if values.ndim != 2 or values.shape[0] != values.shape[1] or values.size == 0:
         raise DataError(f"the covariance must be a square (q, q) matrix, got shape {values.shape}")
     if not np.all(np.isfinite(values)):

@@ -713,6 +713,177 @@ def corpus() -> list[Case]:
         "iterate|solver_options",
     )
 
+    # peer methods, consistency, strain energy, Monte Carlo (issue 3, issue 5)
+    from cvxupdate.methods import baruch, berman_nagy, kabe, sensitivity, white_maytum
+
+    for name, function in (
+        ("baruch", baruch),
+        ("berman_nagy", berman_nagy),
+        ("kabe", kabe),
+        ("sensitivity", sensitivity),
+    ):
+        add(name, "model", TYPE_MUTATIONS, lambda v, f=function: f(v, DATA), "model")
+        add(name, "data", TYPE_MUTATIONS, lambda v, f=function: f(KABE.model, v), "data")
+    add("sensitivity", "bounds", bound_cases[:6], lambda v: sensitivity(KABE.model, DATA, bounds=v), "bound")
+    add(
+        "sensitivity",
+        "max_iter",
+        iteration,  # max_iter=0 is legal here: no step, converged=False
+        lambda v: sensitivity(KABE.model, DATA, max_iter=v),
+        "max_iter",
+    )
+    add("sensitivity", "tol", iteration, lambda v: sensitivity(KABE.model, DATA, tol=v), "tol")
+    add(
+        "sensitivity",
+        "derivative",
+        [("unknown", "exact"), ("none", None)],
+        lambda v: sensitivity(KABE.model, DATA, derivative=v),
+        "derivative",
+    )
+    add(
+        "sensitivity",
+        "shape_weight",
+        [("nan", np.nan), ("negative", -1.0), ("string", "x")],
+        lambda v: sensitivity(KABE.model, DATA, shape_weight=v),
+        "shape_weight",
+    )
+    add("white_maytum", "model", TYPE_MUTATIONS, lambda v: white_maytum(v, EIGENVALUES, [0, 1]), "model")
+    add(
+        "white_maytum",
+        "eigenvalues",
+        array_mutations(EIGENVALUES, rng),
+        lambda v: white_maytum(KABE.model, v, [0, 1]),
+        "eigenvalues",
+    )
+    add(
+        "white_maytum",
+        "modes",
+        index_mutations(np.array([0, 1]), 8),
+        lambda v: white_maytum(KABE.model, EIGENVALUES, v),
+        "modes",
+    )
+    add(
+        "white_maytum",
+        "exclude",
+        [("unknown", ["k9"]), ("out-of-range", [6]), ("object", [object()])],
+        lambda v: white_maytum(KABE.model, EIGENVALUES, [0, 1], exclude=v),
+        "group",
+    )
+    add("consistency", "model", TYPE_MUTATIONS, lambda v: cu.consistency(v, KABE.model.stiffness()), "model")
+    add(
+        "consistency",
+        "stiffness",
+        matrix_mutations(KABE.model.stiffness().toarray(), rng),
+        lambda v: cu.consistency(KABE.model, v),
+        "stiffness",
+    )
+    add("strain_energy_distribution", "model", TYPE_MUTATIONS, cu.strain_energy_distribution, "model")
+    add(
+        "strain_energy_distribution",
+        "theta",
+        array_mutations(NOMINAL, rng),
+        lambda v: cu.strain_energy_distribution(KABE.model, v),
+        "theta",
+    )
+    add(
+        "strain_energy_distribution",
+        "n_modes",
+        [("zero", 0), ("too-many", 9), ("fraction", 1.5)],
+        lambda v: cu.strain_energy_distribution(KABE.model, n_modes=v),
+        "n_modes",
+    )
+    add(
+        "monte_carlo",
+        "noise",
+        [("nan", np.nan), ("negative", -0.1), ("string", "x"), ("triple", (0.1, 0.1, 0.1))],
+        lambda v: cu.monte_carlo(KABE.model, DATA, noise=v, n=2, seed=0),
+        "noise",
+    )
+    add(
+        "monte_carlo",
+        "n",
+        [("zero", 0), ("fraction", 2.5), ("string", "2"), ("bool", True)],
+        lambda v: cu.monte_carlo(KABE.model, DATA, noise=0.01, n=v, seed=0),
+        "n",
+    )
+    add(
+        "monte_carlo",
+        "levels",
+        [("above-100", [50.0, 150.0]), ("nan", [np.nan]), ("string", "x")],
+        lambda v: cu.monte_carlo(KABE.model, DATA, noise=0.01, n=2, seed=0, levels=v),
+        "levels",
+    )
+    add(
+        "monte_carlo",
+        "seed",
+        [("string", "x"), ("negative", -1), ("fraction", 0.5)],
+        lambda v: cu.monte_carlo(KABE.model, DATA, noise=0.01, n=2, seed=v),
+        "seed",
+    )
+
+    # convex variants (issue 5): weights, regularization, lam, sign, psd, relative bounds
+    add(
+        "update",
+        "weights",
+        [
+            ("string", "x"),
+            ("short-per-mode", cu.weights.per_mode([1.0])),
+            ("short-per-dof", cu.weights.per_dof(np.ones(3))),
+            ("array", np.ones(3)),
+        ],
+        lambda v: cu.update(KABE.model, DATA, weights=v),
+        "weight",
+    )
+    for name in ("per_mode", "per_dof", "per_equation"):
+        function = getattr(cu.weights, name)
+        add(
+            f"weights.{name}", "weights", [m for m in array_mutations(np.ones(2), rng, shape=False)], function, "weight"
+        )
+    sized = ("one-short", "one-long", "empty")  # any (q, q) size is a covariance until it meets a system
+    add(
+        "weights.covariance",
+        "matrix",
+        [m for m in matrix_mutations(np.eye(16), rng) if not m[0].endswith(sized)],
+        cu.weights.covariance,
+        "covariance",
+    )
+    add(
+        "update",
+        "regularization",
+        [("unknown", "ridge"), ("number", 1)],
+        lambda v: cu.update(KABE.model, DATA, method="cvxpy", regularization=v, lam=1.0),
+        "regularization",
+    )
+    add(
+        "update",
+        "lam",
+        [("nan", np.nan), ("negative", -1.0), ("unknown-rule", "aic"), ("array", np.ones(2))],
+        lambda v: cu.update(KABE.model, DATA, method="cvxpy", regularization="tikhonov", lam=v),
+        "lam",
+    )
+    add(
+        "update",
+        "sign",
+        [("unknown", "up"), ("number", 1)],
+        lambda v: cu.update(KABE.model, DATA, method="cvxpy", sign=v),
+        "sign",
+    )
+    add(
+        "update",
+        "psd",
+        [("string", "yes"), ("nan", np.nan), ("negative", -1.0)],
+        lambda v: cu.update(KABE.model, DATA, method="cvxpy", psd=v),
+        "psd",
+    )
+    add(
+        "bounds.relative",
+        "fraction",
+        [("nan", np.nan), ("negative", -0.5), ("string", "x")],
+        cu.bounds.relative,
+        "relative bound",
+    )
+    add("bounds.physical", "minimum", [("nan", np.nan), ("string", "x")], cu.bounds.physical, "minimum")
+
     # inputs that are well-formed one by one but wrong together (the rest of the issue's list)
     floating = assemble([Spring("k", 0), Spring("k", 0, 1), Spring("c", 2, 3)], np.ones(4), {"k": 1.0, "c": 1.0})
     doubled = cu.ParameterizedModel(MASS, [*GROUPS, GROUPS[0]], [*NOMINAL, 1.0])
@@ -773,6 +944,16 @@ def test_the_corpus_covers_every_public_entry_point():
         "expand_dynamic",
         "identifiability",
         "dynamic_residual",
+        "baruch",
+        "berman_nagy",
+        "kabe",
+        "sensitivity",
+        "white_maytum",
+        "consistency",
+        "strain_energy_distribution",
+        "monte_carlo",
+        "weights",
+        "bounds",
     }
     assert entry_points <= covered
-    assert len(CORPUS) > 1400
+    assert len(CORPUS) > 1700

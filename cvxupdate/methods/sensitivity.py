@@ -182,7 +182,8 @@ def sensitivity(
         ("shape_weight", shape_weight),
         ("damping", damping),
     ):
-        if not (isinstance(value, (int, float, np.floating, np.integer)) and np.isfinite(value) and value >= 0):
+        number = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+        if not (number and np.isfinite(value) and value >= 0):
             raise DataError(f"{name} must be a non-negative number, got {value!r}")
     if derivative not in DERIVATIVES:
         raise DataError(f"unknown derivative {derivative!r}; choose one of {list(DERIVATIVES)}")
