@@ -24,10 +24,18 @@ from ._checks import operand
 from .correlation import mac, orthogonality
 from .errors import DataError
 from .modal import ModalData
-from .model import ParameterizedModel
+from .model import ParameterizedModel, require_model
 from .reduction import Reduction
 
-__all__ = ["COLLINEAR_MAC", "UNIT_MISMATCH", "check_modes"]
+__all__ = [
+    "COLLINEAR_MAC",
+    "UNIT_FAR",
+    "UNIT_MISMATCH",
+    "UNIT_NEAR",
+    "check_modes",
+    "collinear_warnings",
+    "unit_warnings",
+]
 
 #: Two measured modes with a MAC above this are "the same mode" to the update.
 COLLINEAR_MAC = 0.99
@@ -78,9 +86,14 @@ def check_modes(
         mode twice, or two modes that the test DOFs cannot tell apart (they
         cannot both be modes of any model with this mass matrix).
     """
+    require_model(model)
+    if not isinstance(data, ModalData):
+        raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     if (reduction is None) == (expanded is None):
         raise DataError("check_modes needs either a reduction or the expanded shapes")
     if reduction is not None:
+        if not isinstance(reduction, Reduction) or reduction.n_dof != model.n_dof:
+            raise DataError(f"reduction must be a Reduction of the model's {model.n_dof} DOFs")
         psi = reduction.expand(data.shapes)
     else:
         psi = operand(expanded, model.n_dof, "expanded", DataError)

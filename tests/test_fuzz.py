@@ -884,6 +884,25 @@ def corpus() -> list[Case]:
     )
     add("bounds.physical", "minimum", [("nan", np.nan), ("string", "x")], cu.bounds.physical, "minimum")
 
+    # the plausibility checks themselves
+    check_modes = cu.validation.check_modes
+    add("validation.check_modes", "model", TYPE_MUTATIONS, lambda v: check_modes(v, TAM_DATA, GUYAN), "model")
+    add("validation.check_modes", "data", TYPE_MUTATIONS, lambda v: check_modes(TAM.model, v, GUYAN), "data")
+    add(
+        "validation.check_modes",
+        "reduction",
+        [*TYPE_MUTATIONS[1:], ("none-and-no-shapes", None)],
+        lambda v: check_modes(TAM.model, TAM_DATA, v),
+        "reduction",
+    )
+    add(
+        "validation.check_modes",
+        "expanded",
+        array_mutations(GUYAN.expand(TAM_DATA.shapes), rng),
+        lambda v: check_modes(TAM.model, TAM_DATA, expanded=v),
+        "expanded",
+    )
+
     # inputs that are well-formed one by one but wrong together (the rest of the list)
     floating = assemble([Spring("k", 0), Spring("k", 0, 1), Spring("c", 2, 3)], np.ones(4), {"k": 1.0, "c": 1.0})
     doubled = cu.ParameterizedModel(MASS, [*GROUPS, GROUPS[0]], [*NOMINAL, 1.0])
