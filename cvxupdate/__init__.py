@@ -58,6 +58,9 @@ from . import bounds, regularization, uncertainty, weights
 from .monte_carlo import MonteCarloResult, monte_carlo
 
 # large models (issue 6)
+# isort: split
+from . import factorization
+from .factorization import factorize
 
 # files and problem files (issue 7)
 
@@ -101,6 +104,8 @@ __all__ = [
     "expand_dynamic",
     "expand_guyan",
     "expand_serep",
+    "factorization",
+    "factorize",
     "guyan",
     "identifiability",
     "irs",

@@ -10,7 +10,8 @@ import scipy.linalg
 import scipy.sparse.linalg as spla
 
 from ._checks import finite_vector, index_scalar, index_vector, readonly, real_array
-from .errors import DataError, ModelError
+from .errors import DataError, ModelError, ReductionError
+from .factorization import factorize
 from .model import ParameterizedModel, require_model
 
 __all__ = ["ModalData", "normal_modes"]
@@ -259,12 +260,22 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
     else:
         if n_modes is None:
             raise ModelError(f"the model has {n} DOFs; pass n_modes for a sparse eigensolution")
-        shift = -1e-6 * abs(stiffness.diagonal()).max()
         start = np.random.default_rng(0).standard_normal(n)  # fixed start vector: reproducible modes
         if n_modes >= n:
             raise ModelError(f"the sparse eigensolver finds at most {n - 1} of the {n} modes; lower n_modes")
         try:
-            values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
+            try:
+                # Shift-invert about 0 with one sparse Cholesky of K (issue 6): a shift of a fixed
+                # fraction of K does not separate the low modes of a large, flexible structure.
+                factor = factorize(stiffness, name="the stiffness matrix")
+            except ReductionError:  # K singular: rigid-body modes, reported below
+                shift = -1e-6 * abs(stiffness.diagonal()).max()
+                values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
+            else:
+                inverse = spla.LinearOperator((n, n), matvec=factor.solve, dtype=np.float64)
+                values, vectors = spla.eigsh(
+                    stiffness, k=n_modes, M=model.mass, sigma=0.0, which="LM", v0=start, OPinv=inverse
+                )
         except (spla.ArpackError, RuntimeError) as exc:  # ArpackNoConvergence is an ArpackError
             raise ModelError(f"the sparse eigensolution of K(theta) phi = lambda M phi failed: {exc}") from None
         order = np.argsort(values)
