@@ -235,6 +235,8 @@ def from_deformations(
     if not isinstance(nominal, Mapping):
         raise ModelError(f"nominal must map each group name to its nominal value, got {type(nominal).__name__}")
     names = list(nominal)
+    if not isinstance(deformations, Mapping):
+        raise ModelError(f"deformations must map each group name to (B, k), got {type(deformations).__name__}")
     missing = [name for name in names if name not in deformations]
     if missing:
         raise ModelError(f"groups {missing} have no deformations")

@@ -42,6 +42,7 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ._checks import index_vector, square_sparse
 from .errors import ReductionError
 
 __all__ = ["AUTO_ORDER", "BACKENDS", "Factorization", "available_backends", "factorize"]
@@ -165,11 +166,11 @@ def factorize(
     vectors, which name the rows that move freely.
     """
     chosen = _choose(backend)
-    matrix = sp.csc_array(matrix, dtype=np.float64)
+    matrix = sp.csc_array(square_sparse(matrix, name, ReductionError))  # square, real, finite, symmetric
     n = matrix.shape[0]
-    if matrix.ndim != 2 or matrix.shape[1] != n:
-        raise ReductionError(f"{name} must be square, got shape {matrix.shape}")
-    labels = np.arange(n) if labels is None else np.asarray(labels)
+    labels = np.arange(n) if labels is None else index_vector(labels, "labels", ReductionError, unique=False)
+    if labels.shape != (n,):
+        raise ReductionError(f"labels has {labels.size} entries for the {n} rows of {name}")
     diagonal = matrix.diagonal()
     scale = float(np.abs(diagonal).max()) if n else 0.0
     if n == 0:

@@ -199,6 +199,10 @@ def space_truss(
     _positive_int(bays, "bays")
     _positive_int(cells, "cells")
     _positive_int(booms, "booms")
+    if isinstance(bay_length, bool) or not isinstance(bay_length, (int, float, np.integer, np.floating)):
+        raise ModelError(f"bay_length must be a positive number, got {bay_length!r}")
+    if not 0.0 < bay_length < np.inf:
+        raise ModelError(f"bay_length must be a positive number, got {bay_length!r}")
     side = cells + 1
     per_boom = (bays + 1) * side * side
     x, y, z = np.meshgrid(np.arange(bays + 1.0), np.arange(side), np.arange(side), indexing="ij")

@@ -884,6 +884,99 @@ def corpus() -> list[Case]:
     )
     add("bounds.physical", "minimum", [("nan", np.nan), ("string", "x")], cu.bounds.physical, "minimum")
 
+    # large models (issue 6): factorization backends, assembly forms, generators, deformation form
+    from cvxupdate.elements import from_deformations
+
+    stiffness = KABE.model.stiffness()
+    any_size = ("one-short", "one-long")  # an SPD matrix of any size can be factored
+    factorizable = [m for m in matrix_mutations(stiffness.toarray(), rng) if not m[0].endswith(any_size)]
+    add("factorize", "matrix", factorizable, cu.factorize, "matrix")
+    add(
+        "factorize",
+        "matrix",
+        [("singular", KABE.model.groups[0]), ("indefinite", -stiffness)],
+        cu.factorize,
+        "singular|positive|definite|pivot",
+    )
+    add(
+        "factorize",
+        "backend",
+        [("unknown", "mumps"), ("none", None), ("number", 1)],
+        lambda v: cu.factorize(stiffness, v),
+        "backend",
+    )
+    add(
+        "factorize",
+        "labels",
+        [("short", np.arange(3)), ("object", object())],
+        lambda v: cu.factorize(stiffness, labels=v),
+        "labels",
+    )
+    add(
+        "update",
+        "assembly",
+        [("unknown", "rows"), ("number", 1), ("adjoint-with-all-dofs", "adjoint")],
+        lambda v: cu.update(KABE.model, DATA, assembly=v),
+        "assembly",
+    )
+    add(
+        "update",
+        "backend",
+        [("unknown", "mumps"), ("number", 1)],
+        lambda v: cu.update(TAM.model, TAM_DATA, backend=v),
+        "backend",
+    )
+    add(
+        "build_system",
+        "assembly",
+        [("elements-without-element-data", "elements")],
+        lambda v: cu.build_system(_model(), DATA, assembly=v),
+        "assembly",
+    )
+    add(
+        "guyan",
+        "backend",
+        [("unknown", "mumps"), ("none", None)],
+        lambda v: cu.guyan(TAM.model, TEST_DOFS, backend=v),
+        "backend",
+    )
+    sizes = [("zero", 0), ("negative", -1), ("fraction", 1.5), ("string", "2"), ("bool", True), ("none", None)]
+    add("problems.space_truss", "bays", sizes, cu.problems.space_truss, "bays")
+    add("problems.space_truss", "groups", sizes, lambda v: cu.problems.space_truss(2, groups=v), "groups")
+    add(
+        "problems.space_truss",
+        "bay_length",
+        [("nan", np.nan), ("negative", -1.0), ("string", "x")],
+        lambda v: cu.problems.space_truss(2, bay_length=v),
+        "bay_length",
+    )
+    add("problems.plate_lattice", "nx", sizes, cu.problems.plate_lattice, "nx")
+    add("problems.plate_lattice", "groups", sizes, lambda v: cu.problems.plate_lattice(3, groups=v), "groups")
+    chain = sp.csr_array(np.array([[1.0, 0.0, 0.0], [-1.0, 1.0, 0.0], [0.0, -1.0, 1.0]]))
+    good = {"a": (chain, np.ones(3))}
+    add(
+        "from_deformations",
+        "masses",
+        array_mutations(np.ones(3), rng, shape=False),
+        lambda v: from_deformations(v, good, {"a": 1.0}),
+        "masses",
+    )
+    add(
+        "from_deformations",
+        "deformations",
+        [
+            ("missing", {}),
+            ("k-short", {"a": (chain, np.ones(2))}),
+            ("k-nan", {"a": (chain, np.array([1.0, np.nan, 1.0]))}),
+            ("B-nan", {"a": (sp.csr_array(np.where(chain.toarray() == 1.0, np.nan, 0.0)), np.ones(3))}),
+            ("B-wrong-width", {"a": (chain[:, :2], np.ones(3))}),
+            ("not-a-pair", {"a": chain}),
+            ("string", "a"),
+        ],
+        lambda v: from_deformations(np.ones(3), v, {"a": 1.0}),
+        "deformation|group|B|k",
+    )
+
     # the plausibility checks themselves
     check_modes = cu.validation.check_modes
     add("validation.check_modes", "model", TYPE_MUTATIONS, lambda v: check_modes(v, TAM_DATA, GUYAN), "model")
@@ -973,6 +1066,10 @@ def test_the_corpus_covers_every_public_entry_point():
         "monte_carlo",
         "weights",
         "bounds",
+        "factorize",
+        "problems",
+        "from_deformations",
+        "validation",
     }
     assert entry_points <= covered
-    assert len(CORPUS) > 1700
+    assert len(CORPUS) > 1900
