@@ -63,6 +63,13 @@ from . import factorization
 from .factorization import factorize
 
 # files and problem files (issue 7)
+# isort: split
+from . import io
+from .errors import ProblemFileError
+from .frames import Frame2D, Frame3D
+from .io import DofLabels, read_matrix, read_modes
+from .problem_file import Problem, load_problem
+from .reporting import rebuild_model
 
 # input checks and plausibility of measured modes (issue 8)
 # isort: split
@@ -77,6 +84,9 @@ __all__ = [
     "Consistency",
     "CvxUpdateError",
     "DataError",
+    "DofLabels",
+    "Frame2D",
+    "Frame3D",
     "FrequencyComparison",
     "Identifiability",
     "IdentifiabilityError",
@@ -87,6 +97,8 @@ __all__ = [
     "MonteCarloResult",
     "Orthogonality",
     "ParameterizedModel",
+    "Problem",
+    "ProblemFileError",
     "Reduction",
     "ReductionError",
     "SolverError",
@@ -108,8 +120,10 @@ __all__ = [
     "factorize",
     "guyan",
     "identifiability",
+    "io",
     "irs",
     "iterated",
+    "load_problem",
     "mac",
     "mass_normalize",
     "methods",
@@ -120,6 +134,9 @@ __all__ = [
     "orthogonalize",
     "pair_modes",
     "problems",
+    "read_matrix",
+    "read_modes",
+    "rebuild_model",
     "regularization",
     "resolve_bounds",
     "serep",
