@@ -40,14 +40,16 @@ from typing import Any
 import numpy as np
 
 from ._checks import square_sparse
-from .errors import DataError, ModelError, ProblemFileError
+from .bounds import resolve_bounds
+from .errors import BoundsError, DataError, ModelError, ProblemFileError
 from .io.labels import DofLabels, read_labels
 from .io.matrices import read_matrix, split_key
 from .io.modes import ModeFile, read_modes
 from .modal import ModalData
 from .model import ParameterizedModel
+from .reduction import REDUCTIONS
 from .result import UpdateResult
-from .update import update
+from .update import UPDATE_METHODS, update
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -297,10 +299,24 @@ def _options(table: Mapping[str, Any], model: ParameterizedModel, path: Path) ->
     options = dict(table)
     if "method" in options and not isinstance(options["method"], str):
         raise ProblemFileError(f"{path}: [update] method: must be a string, got {options['method']!r}")
+    if "method" in options and options["method"] not in UPDATE_METHODS:
+        raise ProblemFileError(
+            f"{path}: [update] method: unknown {options['method']!r}; choose one of {list(UPDATE_METHODS)}"
+        )
     if "reduction" in options:
         options["reduction"] = _reduction(options["reduction"], path)
+        spec = options["reduction"]
+        name = spec[0] if isinstance(spec, tuple) else spec
+        if name is not None and name not in REDUCTIONS:
+            raise ProblemFileError(
+                f"{path}: [update] reduction: unknown {name!r}; choose one of {[*REDUCTIONS, 'none']}"
+            )
     if "bounds" in options:
         options["bounds"] = _bounds(options["bounds"], model, path)
+        try:
+            resolve_bounds(options["bounds"], model.nominal, model.names)
+        except BoundsError as exc:
+            raise ProblemFileError(f"{path}: [update] bounds: {exc}") from None
     return options
 
 

@@ -74,12 +74,17 @@ def read_matrix(spec: str | Path, field: str = "matrix") -> sp.csr_array:
         array = np.asarray(value)
         if array.ndim != 2:
             raise ModelError(f"{where}: expected a 2-D matrix, got an array of shape {array.shape}")
+        if not (np.issubdtype(array.dtype, np.number) or array.dtype == bool):
+            raise ModelError(f"{where}: the matrix has non-numeric dtype {array.dtype}")
         matrix = sp.csr_array(array)
     if np.iscomplexobj(matrix.data):
         raise ModelError(f"{where}: the matrix is complex; cvxupdate works with real symmetric matrices")
     if not np.issubdtype(matrix.dtype, np.number):
         raise ModelError(f"{where}: the matrix has non-numeric dtype {matrix.dtype}")
-    return sp.csr_array(matrix, dtype=np.float64)
+    matrix = sp.csr_array(matrix, dtype=np.float64)
+    if not np.all(np.isfinite(matrix.data)):
+        raise ModelError(f"{where}: the matrix contains NaN or inf")
+    return matrix
 
 
 def read_array(path: Path, key: str | None, where: str) -> Any:
