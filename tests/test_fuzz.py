@@ -713,6 +713,289 @@ def corpus() -> list[Case]:
         "iterate|solver_options",
     )
 
+    # peer methods, consistency, strain energy, Monte Carlo (issue 3, issue 5)
+    from cvxupdate.methods import baruch, berman_nagy, kabe, sensitivity, white_maytum
+
+    for name, function in (
+        ("baruch", baruch),
+        ("berman_nagy", berman_nagy),
+        ("kabe", kabe),
+        ("sensitivity", sensitivity),
+    ):
+        add(name, "model", TYPE_MUTATIONS, lambda v, f=function: f(v, DATA), "model")
+        add(name, "data", TYPE_MUTATIONS, lambda v, f=function: f(KABE.model, v), "data")
+    add("sensitivity", "bounds", bound_cases[:6], lambda v: sensitivity(KABE.model, DATA, bounds=v), "bound")
+    add(
+        "sensitivity",
+        "max_iter",
+        iteration,  # max_iter=0 is legal here: no step, converged=False
+        lambda v: sensitivity(KABE.model, DATA, max_iter=v),
+        "max_iter",
+    )
+    add("sensitivity", "tol", iteration, lambda v: sensitivity(KABE.model, DATA, tol=v), "tol")
+    add(
+        "sensitivity",
+        "derivative",
+        [("unknown", "exact"), ("none", None)],
+        lambda v: sensitivity(KABE.model, DATA, derivative=v),
+        "derivative",
+    )
+    add(
+        "sensitivity",
+        "shape_weight",
+        [("nan", np.nan), ("negative", -1.0), ("string", "x")],
+        lambda v: sensitivity(KABE.model, DATA, shape_weight=v),
+        "shape_weight",
+    )
+    add("white_maytum", "model", TYPE_MUTATIONS, lambda v: white_maytum(v, EIGENVALUES, [0, 1]), "model")
+    add(
+        "white_maytum",
+        "eigenvalues",
+        array_mutations(EIGENVALUES, rng),
+        lambda v: white_maytum(KABE.model, v, [0, 1]),
+        "eigenvalues",
+    )
+    add(
+        "white_maytum",
+        "modes",
+        index_mutations(np.array([0, 1]), 8),
+        lambda v: white_maytum(KABE.model, EIGENVALUES, v),
+        "modes",
+    )
+    add(
+        "white_maytum",
+        "exclude",
+        [("unknown", ["k9"]), ("out-of-range", [6]), ("object", [object()])],
+        lambda v: white_maytum(KABE.model, EIGENVALUES, [0, 1], exclude=v),
+        "group",
+    )
+    add("consistency", "model", TYPE_MUTATIONS, lambda v: cu.consistency(v, KABE.model.stiffness()), "model")
+    add(
+        "consistency",
+        "stiffness",
+        matrix_mutations(KABE.model.stiffness().toarray(), rng),
+        lambda v: cu.consistency(KABE.model, v),
+        "stiffness",
+    )
+    add("strain_energy_distribution", "model", TYPE_MUTATIONS, cu.strain_energy_distribution, "model")
+    add(
+        "strain_energy_distribution",
+        "theta",
+        array_mutations(NOMINAL, rng),
+        lambda v: cu.strain_energy_distribution(KABE.model, v),
+        "theta",
+    )
+    add(
+        "strain_energy_distribution",
+        "n_modes",
+        [("zero", 0), ("too-many", 9), ("fraction", 1.5)],
+        lambda v: cu.strain_energy_distribution(KABE.model, n_modes=v),
+        "n_modes",
+    )
+    add(
+        "monte_carlo",
+        "noise",
+        [("nan", np.nan), ("negative", -0.1), ("string", "x"), ("triple", (0.1, 0.1, 0.1))],
+        lambda v: cu.monte_carlo(KABE.model, DATA, noise=v, n=2, seed=0),
+        "noise",
+    )
+    add(
+        "monte_carlo",
+        "n",
+        [("zero", 0), ("fraction", 2.5), ("string", "2"), ("bool", True)],
+        lambda v: cu.monte_carlo(KABE.model, DATA, noise=0.01, n=v, seed=0),
+        "n",
+    )
+    add(
+        "monte_carlo",
+        "levels",
+        [("above-100", [50.0, 150.0]), ("nan", [np.nan]), ("string", "x")],
+        lambda v: cu.monte_carlo(KABE.model, DATA, noise=0.01, n=2, seed=0, levels=v),
+        "levels",
+    )
+    add(
+        "monte_carlo",
+        "seed",
+        [("string", "x"), ("negative", -1), ("fraction", 0.5)],
+        lambda v: cu.monte_carlo(KABE.model, DATA, noise=0.01, n=2, seed=v),
+        "seed",
+    )
+
+    # convex variants (issue 5): weights, regularization, lam, sign, psd, relative bounds
+    add(
+        "update",
+        "weights",
+        [
+            ("string", "x"),
+            ("short-per-mode", cu.weights.per_mode([1.0])),
+            ("short-per-dof", cu.weights.per_dof(np.ones(3))),
+            ("array", np.ones(3)),
+        ],
+        lambda v: cu.update(KABE.model, DATA, weights=v),
+        "weight",
+    )
+    for name in ("per_mode", "per_dof", "per_equation"):
+        function = getattr(cu.weights, name)
+        add(
+            f"weights.{name}", "weights", [m for m in array_mutations(np.ones(2), rng, shape=False)], function, "weight"
+        )
+    sized = ("one-short", "one-long", "empty")  # any (q, q) size is a covariance until it meets a system
+    add(
+        "weights.covariance",
+        "matrix",
+        [m for m in matrix_mutations(np.eye(16), rng) if not m[0].endswith(sized)],
+        cu.weights.covariance,
+        "covariance",
+    )
+    add(
+        "update",
+        "regularization",
+        [("unknown", "ridge"), ("number", 1)],
+        lambda v: cu.update(KABE.model, DATA, method="cvxpy", regularization=v, lam=1.0),
+        "regularization",
+    )
+    add(
+        "update",
+        "lam",
+        [("nan", np.nan), ("negative", -1.0), ("unknown-rule", "aic"), ("array", np.ones(2))],
+        lambda v: cu.update(KABE.model, DATA, method="cvxpy", regularization="tikhonov", lam=v),
+        "lam",
+    )
+    add(
+        "update",
+        "sign",
+        [("unknown", "up"), ("number", 1)],
+        lambda v: cu.update(KABE.model, DATA, method="cvxpy", sign=v),
+        "sign",
+    )
+    add(
+        "update",
+        "psd",
+        [("string", "yes"), ("nan", np.nan), ("negative", -1.0)],
+        lambda v: cu.update(KABE.model, DATA, method="cvxpy", psd=v),
+        "psd",
+    )
+    add(
+        "bounds.relative",
+        "fraction",
+        [("nan", np.nan), ("negative", -0.5), ("string", "x")],
+        cu.bounds.relative,
+        "relative bound",
+    )
+    add("bounds.physical", "minimum", [("nan", np.nan), ("string", "x")], cu.bounds.physical, "minimum")
+
+    # large models (issue 6): factorization backends, assembly forms, generators, deformation form
+    from cvxupdate.elements import from_deformations
+
+    stiffness = KABE.model.stiffness()
+    any_size = ("one-short", "one-long")  # an SPD matrix of any size can be factored
+    factorizable = [m for m in matrix_mutations(stiffness.toarray(), rng) if not m[0].endswith(any_size)]
+    add("factorize", "matrix", factorizable, cu.factorize, "matrix")
+    add(
+        "factorize",
+        "matrix",
+        [("singular", KABE.model.groups[0]), ("indefinite", -stiffness)],
+        cu.factorize,
+        "singular|positive|definite|pivot",
+    )
+    add(
+        "factorize",
+        "backend",
+        [("unknown", "mumps"), ("none", None), ("number", 1)],
+        lambda v: cu.factorize(stiffness, v),
+        "backend",
+    )
+    add(
+        "factorize",
+        "labels",
+        [("short", np.arange(3)), ("object", object())],
+        lambda v: cu.factorize(stiffness, labels=v),
+        "labels",
+    )
+    add(
+        "update",
+        "assembly",
+        [("unknown", "rows"), ("number", 1), ("adjoint-with-all-dofs", "adjoint")],
+        lambda v: cu.update(KABE.model, DATA, assembly=v),
+        "assembly",
+    )
+    add(
+        "update",
+        "backend",
+        [("unknown", "mumps"), ("number", 1)],
+        lambda v: cu.update(TAM.model, TAM_DATA, backend=v),
+        "backend",
+    )
+    add(
+        "build_system",
+        "assembly",
+        [("elements-without-element-data", "elements")],
+        lambda v: cu.build_system(_model(), DATA, assembly=v),
+        "assembly",
+    )
+    add(
+        "guyan",
+        "backend",
+        [("unknown", "mumps"), ("none", None)],
+        lambda v: cu.guyan(TAM.model, TEST_DOFS, backend=v),
+        "backend",
+    )
+    sizes = [("zero", 0), ("negative", -1), ("fraction", 1.5), ("string", "2"), ("bool", True), ("none", None)]
+    add("problems.space_truss", "bays", sizes, cu.problems.space_truss, "bays")
+    add("problems.space_truss", "groups", sizes, lambda v: cu.problems.space_truss(2, groups=v), "groups")
+    add(
+        "problems.space_truss",
+        "bay_length",
+        [("nan", np.nan), ("negative", -1.0), ("string", "x")],
+        lambda v: cu.problems.space_truss(2, bay_length=v),
+        "bay_length",
+    )
+    add("problems.plate_lattice", "nx", sizes, cu.problems.plate_lattice, "nx")
+    add("problems.plate_lattice", "groups", sizes, lambda v: cu.problems.plate_lattice(3, groups=v), "groups")
+    chain = sp.csr_array(np.array([[1.0, 0.0, 0.0], [-1.0, 1.0, 0.0], [0.0, -1.0, 1.0]]))
+    good = {"a": (chain, np.ones(3))}
+    add(
+        "from_deformations",
+        "masses",
+        array_mutations(np.ones(3), rng, shape=False),
+        lambda v: from_deformations(v, good, {"a": 1.0}),
+        "masses",
+    )
+    add(
+        "from_deformations",
+        "deformations",
+        [
+            ("missing", {}),
+            ("k-short", {"a": (chain, np.ones(2))}),
+            ("k-nan", {"a": (chain, np.array([1.0, np.nan, 1.0]))}),
+            ("B-nan", {"a": (sp.csr_array(np.where(chain.toarray() == 1.0, np.nan, 0.0)), np.ones(3))}),
+            ("B-wrong-width", {"a": (chain[:, :2], np.ones(3))}),
+            ("not-a-pair", {"a": chain}),
+            ("string", "a"),
+        ],
+        lambda v: from_deformations(np.ones(3), v, {"a": 1.0}),
+        "deformation|group|B|k",
+    )
+
+    # the plausibility checks themselves
+    check_modes = cu.validation.check_modes
+    add("validation.check_modes", "model", TYPE_MUTATIONS, lambda v: check_modes(v, TAM_DATA, GUYAN), "model")
+    add("validation.check_modes", "data", TYPE_MUTATIONS, lambda v: check_modes(TAM.model, v, GUYAN), "data")
+    add(
+        "validation.check_modes",
+        "reduction",
+        [*TYPE_MUTATIONS[1:], ("none-and-no-shapes", None)],
+        lambda v: check_modes(TAM.model, TAM_DATA, v),
+        "reduction",
+    )
+    add(
+        "validation.check_modes",
+        "expanded",
+        array_mutations(GUYAN.expand(TAM_DATA.shapes), rng),
+        lambda v: check_modes(TAM.model, TAM_DATA, expanded=v),
+        "expanded",
+    )
+
     # inputs that are well-formed one by one but wrong together (the rest of the issue's list)
     floating = assemble([Spring("k", 0), Spring("k", 0, 1), Spring("c", 2, 3)], np.ones(4), {"k": 1.0, "c": 1.0})
     doubled = cu.ParameterizedModel(MASS, [*GROUPS, GROUPS[0]], [*NOMINAL, 1.0])
@@ -773,6 +1056,119 @@ def test_the_corpus_covers_every_public_entry_point():
         "expand_dynamic",
         "identifiability",
         "dynamic_residual",
+        "baruch",
+        "berman_nagy",
+        "kabe",
+        "sensitivity",
+        "white_maytum",
+        "consistency",
+        "strain_energy_distribution",
+        "monte_carlo",
+        "weights",
+        "bounds",
+        "factorize",
+        "problems",
+        "from_deformations",
+        "validation",
     }
     assert entry_points <= covered
-    assert len(CORPUS) > 1400
+    assert len(CORPUS) > 1900
+
+
+# ---- malformed files (issue 7): matrices, measured modes, problem files ------------------------------------------
+
+MATRIX_FILES = {
+    "missing.mtx": None,
+    "empty.mtx": "",
+    "garbage.mtx": "this is not a matrix\n1 2 3\n",
+    "truncated.mtx": "%%MatrixMarket matrix coordinate real general\n3 3 4\n1 1 1.0\n",
+    "nan.mtx": "%%MatrixMarket matrix array real general\n2 2\n1.0\nnan\nnan\n1.0\n",
+    "complex.mtx": "%%MatrixMarket matrix coordinate complex general\n2 2 1\n1 1 1.0 2.0\n",
+    "unknown.txt": "1 0\n0 1\n",
+    "garbage.npz": "not a zip archive",
+    "garbage.op4": "not an op4 file\n",
+}
+
+
+def _write_npz(folder):
+    np.savez(folder / "two.npz", A=np.eye(2), B=np.eye(3))
+    np.savez(folder / "cube.npz", A=np.ones((2, 2, 2)))
+    np.savez(folder / "words.npz", A=np.array([["a", "b"], ["c", "d"]]))
+    return ["two.npz", "two.npz#C", "cube.npz", "words.npz"]
+
+
+MODE_FILES = {
+    "empty.csv": "",
+    "unit.csv": "frequency_khz,1.0\n0.5\n1.0\n",
+    "header.csv": "eigenvalue_rad2_s2,one\n0.5\n1.0\n",
+    "ragged.csv": "eigenvalue_rad2_s2,1.0,2.0\n0.5,1.0\n1.0\n",
+    "nan.csv": "eigenvalue_rad2_s2,1.0\nnan\n1.0\n",
+    "negative.csv": "frequency_hz,-1.0\n0.5\n1.0\n",
+    "dof-repeated.csv": "eigenvalue_rad2_s2,1.0\n0,0.5\n0,1.0\n",
+    "dof-fraction.csv": "eigenvalue_rad2_s2,1.0\n0.5,0.5\n1,1.0\n",
+    "number-words.csv": "eigenvalue_rad2_s2,1.0\nhalf\none\n",
+    "garbage.uff": "not a universal file\n",
+    "unknown.txt": "eigenvalue_rad2_s2,1.0\n0.5\n1.0\n",
+}
+
+#: (label, the text in problem.toml to replace, its replacement)
+TOML_MUTATIONS = [
+    ("not-toml", "[model]", "[model"),
+    ("no-mass", 'mass = "M.mtx"\n', ""),
+    ("missing-matrix-file", 'mass = "M.mtx"', 'mass = "nothing.mtx"'),
+    ("mass-not-a-string", 'mass = "M.mtx"', "mass = 3"),
+    ("unknown-key", "[model]\n", "[model]\nstiffnes = 1\n"),
+    ("unknown-table", "[data]\n", "[dat]\n"),
+    ("nominal-string", "nominal = 40.0", 'nominal = "forty"'),
+    ("nominal-nan", "nominal = 40.0", "nominal = nan"),
+    ("group-without-name", 'name = "k1"\n', ""),
+    ("duplicate-group", 'name = "k2"', 'name = "k1"'),
+    ("modes-missing", 'modes = "modes.csv"', 'modes = "none.csv"'),
+    ("test-dofs-out-of-range", "test_dofs = [1, 4, 5, 6, 7]", "test_dofs = [1, 4, 5, 6, 70]"),
+    ("test-dofs-repeated", "test_dofs = [1, 4, 5, 6, 7]", "test_dofs = [1, 4, 5, 6, 6]"),
+    ("test-dofs-short", "test_dofs = [1, 4, 5, 6, 7]", "test_dofs = [1, 4, 5, 6]"),
+    ("unknown-method", 'method = "cvxpy"', 'method = "magic"'),
+    ("unknown-reduction", 'reduction = "guyan"', 'reduction = "gyuan"'),
+    ("bounds-not-a-pair", 'bounds = [0.0, "inf"]', "bounds = [0.0]"),
+    ("bounds-inverted", 'bounds = [0.0, "inf"]', "bounds = [100.0, 1.0]"),
+    ("bounds-word", 'bounds = [0.0, "inf"]', 'bounds = ["zero", "inf"]'),
+]
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("malformed")
+    for name, text in {**MATRIX_FILES, **MODE_FILES}.items():
+        if text is not None:
+            (folder / name).write_text(text)
+    return folder
+
+
+@pytest.mark.parametrize("name", [*MATRIX_FILES, "two.npz", "two.npz#C", "cube.npz", "words.npz", "."])
+def test_malformed_matrix_files_raise_a_package_error(files, name):
+    _write_npz(files)
+    with pytest.raises(cu.CvxUpdateError) as caught:
+        cu.read_matrix(files / name if name != "." else files)
+    assert name.split("#")[0].strip(".") in str(caught.value) or name == ".", str(caught.value)
+
+
+@pytest.mark.parametrize("name", list(MODE_FILES))
+def test_malformed_mode_files_raise_a_package_error(files, name):
+    with pytest.raises(cu.CvxUpdateError) as caught:
+        cu.read_modes(
+            files / name, n_dof=8, test_dofs=[0, 1] if name.startswith(("unit", "nan", "neg", "num")) else None
+        )
+    assert name in str(caught.value), str(caught.value)
+
+
+@pytest.mark.parametrize("label, old, new", TOML_MUTATIONS, ids=[m[0] for m in TOML_MUTATIONS])
+def test_malformed_problem_files_raise_a_package_error(tmp_path, label, old, new):
+    from problem_dir import write_problem
+
+    toml, _, _ = write_problem(tmp_path)
+    text = toml.read_text()
+    assert old in text, f"the mutation {label!r} does not apply"
+    toml.write_text(text.replace(old, new, 1))
+    with pytest.raises(cu.CvxUpdateError) as caught:
+        cu.load_problem(toml)
+    assert "problem.toml" in str(caught.value), str(caught.value)
