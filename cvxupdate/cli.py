@@ -82,6 +82,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CvxUpdateError as exc:
         print(f"cvxupdate: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `cvxupdate paper | head`: the reader left; stop quietly
+        sys.stderr.close()
+        return 0
     return 2  # pragma: no cover - argparse rejects unknown commands
 
 

@@ -162,6 +162,8 @@ def monte_carlo(
     CvxUpdateError
         Whatever :func:`cvxupdate.update` raises on the unperturbed data
         (checked first, before any trial).
+    SolverError
+        If every trial failed (the messages of the first failures are quoted).
 
     Examples
     --------
@@ -207,11 +209,10 @@ def monte_carlo(
                 messages.append(str(exc))
             continue
         samples.append(result.theta)
+    if not samples:
+        raise SolverError(f"every one of the {int(n)} Monte Carlo trials failed; the first: {messages[0]}")
     matrix = np.array(samples, dtype=np.float64).reshape(len(samples), model.n_groups)
-    if matrix.shape[0]:
-        table = np.percentile(matrix, levels_, axis=0)
-    else:
-        table = np.full((levels_.size, model.n_groups), np.nan)
+    table = np.percentile(matrix, levels_, axis=0)
     return MonteCarloResult(
         samples=readonly(matrix),
         levels=readonly(levels_),

@@ -176,6 +176,13 @@ def tikhonov_lam(
     lams = largest * np.logspace(-12, 1, TIKHONOV_CURVE_POINTS)
     curve = tikhonov_curve(matrix, rhs, lams)
     if rule == "gcv":
+        q, p = matrix.shape
+        if q <= p:
+            # With no spare equation the GCV function is flat at round-off: its minimum means nothing.
+            raise SolverError(
+                f"lam='gcv' needs more equations than groups (q = {q}, p = {p}): generalized cross-validation "
+                "has no spare equation to validate with; give lam as a number, 'lcurve' or a discrepancy"
+            )
         best = int(np.argmin(curve["gcv"]))
         low, high = np.log(lams[max(best - 1, 0)]), np.log(lams[min(best + 1, lams.size - 1)])
 

@@ -113,7 +113,9 @@ def test_regularized_fit_does_not_need_identifiability(tam):
     data = tam.exact_modes(1)  # q = 5 < p = 6: plain least squares refuses
     with pytest.raises(cu.IdentifiabilityError):
         cu.update(tam.model, data)
-    res = cu.update(tam.model, data, regularization="tikhonov", lam="gcv")
+    with pytest.raises(cu.SolverError, match="lam='gcv' needs more equations than groups"):
+        cu.update(tam.model, data, regularization="tikhonov", lam="gcv")  # GCV is flat without spare equations
+    res = cu.update(tam.model, data, regularization="tikhonov", lam="lcurve")
     assert np.all(np.isfinite(res.theta)) and res.lam > 0
     with pytest.raises(cu.IdentifiabilityError):  # lam = 0 is plain least squares again
         cu.update(tam.model, data, regularization="tikhonov", lam=0.0)
@@ -151,3 +153,11 @@ def test_resolving_reuses_the_compiled_program(kabe):
     )
     assert _least_squares_program.cache_info().hits == hits + 1
     assert not np.allclose(first.theta, second.theta)
+
+
+def test_gcv_refuses_a_system_without_spare_equations():
+    """With q <= p the GCV function is flat at round-off; choosing lam by it would mean nothing."""
+    kabe = cu.problems.kabe_8dof()
+    data = kabe.exact_modes(1).at_dofs([0, 1, 2, 3, 4, 5])  # q = 6 equations for p = 6 groups
+    with pytest.raises(cu.SolverError, match="lam='gcv' needs more equations than groups"):
+        cu.update(kabe.model, data, regularization="tikhonov", lam="gcv")

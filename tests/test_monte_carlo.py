@@ -80,10 +80,10 @@ def test_no_progress_bar_off_a_terminal(kabe, capsys):
 
 
 def test_a_trial_whose_system_overflows_is_a_counted_failure(kabe):
-    # L's entries stay finite at this noise but their column norms overflow: refused as build_system does
-    mc = cu.monte_carlo(kabe.model, kabe.exact_modes(1), noise=1e300, n=2, seed=0)
-    assert mc.failures == 2 and mc.samples.shape == (0, 6)
-    assert all("overflowed" in message for message in mc.messages)
+    # L's entries stay finite at this noise but their column norms overflow: refused as build_system does;
+    # with every trial failing, the run raises and quotes the failure instead of returning NaN percentiles
+    with pytest.raises(cu.SolverError, match=r"every one of the 2 Monte Carlo trials failed.*overflowed"):
+        cu.monte_carlo(kabe.model, kabe.exact_modes(1), noise=1e300, n=2, seed=0)
 
 
 def test_the_nominal_update_carries_the_warnings_of_update(tam):
@@ -92,3 +92,18 @@ def test_the_nominal_update_carries_the_warnings_of_update(tam):
     mc = cu.monte_carlo(tam.model, hz_squared, noise=0.0, n=1, seed=0)
     assert mc.nominal.warnings == cu.update(tam.model, hz_squared).warnings
     assert any("Hz squared" in note for note in mc.nominal.warnings)
+
+
+def test_monte_carlo_raises_when_every_trial_fails(monkeypatch):
+    """No NaN percentiles: a run in which no trial succeeds is an error that quotes the failures."""
+    import sys
+
+    mc_module = sys.modules["cvxupdate.monte_carlo"]  # cu.monte_carlo is the function
+
+    def always_fails(*args, **kwargs):
+        raise cu.SolverError("synthetic failure")
+
+    kabe = cu.problems.kabe_8dof()
+    monkeypatch.setattr(mc_module, "solve_parameters", always_fails)
+    with pytest.raises(cu.SolverError, match="every one of the 3 Monte Carlo trials failed; the first: synthetic"):
+        mc_module.monte_carlo(kabe.model, kabe.simulated.select([0]), noise=0.01, n=3, seed=0)
