@@ -18,7 +18,6 @@ and the L1 penalty.
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -29,6 +28,7 @@ from ._checks import readonly, real_array
 from .errors import CvxUpdateError, DataError, SolverError
 from .modal import ModalData
 from .model import ParameterizedModel, require_model
+from .progress import progress as progress_bar
 from .reduction import ReductionSpec, resolve_reduction
 from .solvers import solve, solve_parameters
 from .system import LinearSystem, build_system
@@ -197,7 +197,7 @@ def monte_carlo(
     rng = np.random.default_rng(seed)
     peaks = np.abs(data.shapes).max(axis=0)
     samples, messages, failures = [], [], 0
-    for _ in _progress(range(int(n)), progress):
+    for _ in progress_bar(range(int(n)), description="monte carlo", enabled=progress):
         shapes = data.shapes + shape_noise * peaks * rng.standard_normal(data.shapes.shape)
         omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))
         try:
@@ -270,16 +270,3 @@ def _check_noise(noise: Any) -> tuple[float, float]:
             raise DataError(f"{name} must be finite and >= 0, got {value!r}")
         values.append(float(value))
     return values[0], values[1]
-
-
-def _progress(trials: range, progress: bool | None):
-    """Wrap the trials in a tqdm bar when asked, or by default on a terminal with tqdm installed."""
-    if progress is False:
-        return trials
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return trials
-    if progress is None and not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()):
-        return trials
-    return tqdm(trials, desc="monte carlo", unit="trial", leave=False)
