@@ -29,6 +29,7 @@ from .update import update
 # correlation and peer methods (issue 3)
 # isort: split
 from . import methods
+from .consistency import Consistency, consistency
 from .correlation import (
     FrequencyComparison,
     ModePairing,
@@ -41,6 +42,7 @@ from .correlation import (
     orthogonalize,
     pair_modes,
 )
+from .energy import strain_energy_distribution
 
 # reductions, expansions, identifiability (issue 4)
 # isort: split
@@ -51,6 +53,9 @@ from .irs import irs
 from .serep import serep
 
 # convex variants and uncertainty (issue 5)
+# isort: split
+from . import bounds, regularization, uncertainty, weights
+from .monte_carlo import MonteCarloResult, monte_carlo
 
 # large models (issue 6)
 # isort: split
@@ -58,6 +63,13 @@ from . import factorization
 from .factorization import factorize
 
 # files and problem files (issue 7)
+# isort: split
+from . import io
+from .errors import ProblemFileError
+from .frames import Frame2D, Frame3D
+from .io import DofLabels, read_matrix, read_modes
+from .problem_file import Problem, load_problem
+from .reporting import rebuild_model
 
 # input checks and plausibility of measured modes (issue 8)
 # isort: split
@@ -69,8 +81,12 @@ __all__ = [
     "METHODS",
     "Bar",
     "BoundsError",
+    "Consistency",
     "CvxUpdateError",
     "DataError",
+    "DofLabels",
+    "Frame2D",
+    "Frame3D",
     "FrequencyComparison",
     "Identifiability",
     "IdentifiabilityError",
@@ -78,8 +94,11 @@ __all__ = [
     "ModalData",
     "ModePairing",
     "ModelError",
+    "MonteCarloResult",
     "Orthogonality",
     "ParameterizedModel",
+    "Problem",
+    "ProblemFileError",
     "Reduction",
     "ReductionError",
     "SolverError",
@@ -87,9 +106,11 @@ __all__ = [
     "UpdateResult",
     "__version__",
     "assemble",
+    "bounds",
     "build_system",
     "check_identifiable",
     "compare_frequencies",
+    "consistency",
     "elements",
     "errors",
     "expand_dynamic",
@@ -99,20 +120,30 @@ __all__ = [
     "factorize",
     "guyan",
     "identifiability",
+    "io",
     "irs",
     "iterated",
+    "load_problem",
     "mac",
     "mass_normalize",
     "methods",
     "modal_scale_factor",
+    "monte_carlo",
     "normal_modes",
     "orthogonality",
     "orthogonalize",
     "pair_modes",
     "problems",
+    "read_matrix",
+    "read_modes",
+    "rebuild_model",
+    "regularization",
     "resolve_bounds",
     "serep",
     "solve",
+    "strain_energy_distribution",
+    "uncertainty",
     "update",
     "validation",
+    "weights",
 ]

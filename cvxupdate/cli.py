@@ -35,6 +35,35 @@ def _parser() -> argparse.ArgumentParser:
     paper.add_argument(
         "--summary", action="store_true", help="print only the per-table summary and the bounded comparison"
     )
+    compare = commands.add_parser(
+        "compare",
+        help="compare the submatrix method with its peers on a built-in problem",
+        description=(
+            "Run the submatrix method, White-Maytum, Kabe, Baruch, Berman-Nagy and iterative sensitivity "
+            "updating on a built-in problem's data sets; print each one's parameter and stiffness error, "
+            "consistency, new nonzeros, frequency errors and wall time."
+        ),
+    )
+    compare.add_argument("--problem", default="kabe_8dof", help="built-in problem (default: kabe_8dof)")
+    compare.add_argument("--repeats", type=int, default=3, help="runs per method; the best time is kept")
+    run = commands.add_parser(
+        "run",
+        help="update a model from a TOML problem file; write result.json, report.md and plots",
+        description=(
+            "Read the problem file (matrices, modes, groups, method), update the model, print the "
+            "frequencies, MAC and parameter tables, and write result.json, report.md and PNG plots."
+        ),
+    )
+    run.add_argument("problem", help="the TOML problem file")
+    run.add_argument("--out", help="output folder (default: [output] dir, else <problem>-results beside the file)")
+    run.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
+    check = commands.add_parser(
+        "check",
+        help="validate a TOML problem file and diagnose identifiability without solving",
+        description="Read and check every file the problem names and tell whether the data identify every group. "
+        "Exits with status 1 if they do not.",
+    )
+    check.add_argument("problem", help="the TOML problem file")
     return parser
 
 
@@ -44,9 +73,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "paper":
             return _paper(args)
+        if args.command == "compare":
+            return _compare(args.problem, args.repeats)
+        if args.command == "run":
+            return _run(args)
+        if args.command == "check":
+            return _check(args)
     except CvxUpdateError as exc:
         print(f"cvxupdate: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `cvxupdate paper | head`: the reader left; stop quietly
+        sys.stderr.close()
+        return 0
     return 2  # pragma: no cover - argparse rejects unknown commands
 
 
@@ -63,7 +101,35 @@ def _paper(args: argparse.Namespace) -> int:
     from .paper.incomplete import format_incomplete, incomplete_comparison
 
     print("\n" + format_incomplete(incomplete_comparison(method=args.method)))
+    print()
+    _compare("kabe_8dof", 2)
     return 0 if all(table.ok for table in tables) else 1
+
+
+def _compare(problem: str, repeats: int) -> int:
+    from .paper.compare import compare_methods, format_comparison
+
+    print(format_comparison(compare_methods(problem, repeats=repeats), problem))
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .runner import run_problem
+
+    outcome = run_problem(args.problem, args.out, plots=False if args.no_plots else None)
+    print(outcome.summary, end="")
+    if outcome.plots_skipped:
+        print(f"plots skipped: {outcome.plots_skipped}")
+    print("wrote " + ", ".join(str(path) for path in outcome.files.values()))
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from .runner import check_problem
+
+    outcome = check_problem(args.problem)
+    print(outcome.text, end="")
+    return 0 if outcome.identifiable else 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -525,7 +525,10 @@ def _shapes(value: Any, name: str) -> np.ndarray:
     if isinstance(value, ModalData):
         return np.array(value.shapes)
     try:
-        array = np.array(value, dtype=np.complex128 if np.iscomplexobj(value) else np.float64, copy=True)
+        raw = np.asarray(value)
+        if raw.dtype == bool or raw.dtype.kind in "USV":  # never parse strings or cast booleans to shapes
+            raise TypeError(f"got dtype {raw.dtype}")
+        array = np.array(raw, dtype=np.complex128 if np.iscomplexobj(raw) else np.float64, copy=True)
     except (TypeError, ValueError) as exc:
         raise DataError(f"{name} must be an (n, m) array of mode shapes: {exc}") from None
     if array.ndim == 1:
@@ -536,7 +539,7 @@ def _shapes(value: Any, name: str) -> np.ndarray:
         raise DataError(f"{name} contains NaN or inf")
     zero = np.flatnonzero(~array.any(axis=0))
     if zero.size:
-        raise DataError(f"{name} column {zero[0]} is all zero; MAC is undefined for a zero mode")
+        raise DataError(f"{name} column {zero[0]} is all zero: a zero vector is not a mode shape; drop that column")
     return array
 
 

@@ -16,16 +16,26 @@ Both use the measured shapes expanded to all DOFs by the reduction,
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
+from ._checks import operand
 from .correlation import mac, orthogonality
 from .errors import DataError
 from .modal import ModalData
-from .model import ParameterizedModel
+from .model import ParameterizedModel, require_model
 from .reduction import Reduction
 
-__all__ = ["COLLINEAR_MAC", "UNIT_MISMATCH", "check_modes"]
+__all__ = [
+    "COLLINEAR_MAC",
+    "UNIT_FAR",
+    "UNIT_MISMATCH",
+    "UNIT_NEAR",
+    "check_modes",
+    "collinear_warnings",
+    "unit_warnings",
+]
 
 #: Two measured modes with a MAC above this are "the same mode" to the update.
 COLLINEAR_MAC = 0.99
@@ -45,7 +55,9 @@ UNIT_FAR = 8.0
 UNIT_NEAR = 2.0
 
 
-def check_modes(model: ParameterizedModel, data: ModalData, reduction: Reduction) -> tuple[str, ...]:
+def check_modes(
+    model: ParameterizedModel, data: ModalData, reduction: Reduction | None = None, *, expanded: Any = None
+) -> tuple[str, ...]:
     """Check measured modes against the model; raise on collinear modes, return warnings.
 
     Parameters
@@ -54,8 +66,11 @@ def check_modes(model: ParameterizedModel, data: ModalData, reduction: Reduction
         The analytical model (nominal ``theta0``).
     data : ModalData
         Measured shapes at ``reduction.dofs`` (rows in that order) and eigenvalues.
-    reduction : Reduction
-        The map ``T`` from the test DOFs to all DOFs (Eq. 10).
+    reduction : Reduction, optional
+        The map ``T`` from the test DOFs to all DOFs (Eq. 10): ``psi = T phi``.
+    expanded : (n, m) array_like, optional
+        The measured shapes at every DOF, instead of ``reduction`` (e.g. the
+        dynamic residual's expanded shapes).
 
     Returns
     -------
@@ -71,7 +86,19 @@ def check_modes(model: ParameterizedModel, data: ModalData, reduction: Reduction
         mode twice, or two modes that the test DOFs cannot tell apart (they
         cannot both be modes of any model with this mass matrix).
     """
-    psi = reduction.expand(data.shapes)
+    require_model(model)
+    if not isinstance(data, ModalData):
+        raise DataError(f"data must be a ModalData, got {type(data).__name__}")
+    if (reduction is None) == (expanded is None):
+        raise DataError("check_modes needs either a reduction or the expanded shapes")
+    if reduction is not None:
+        if not isinstance(reduction, Reduction) or reduction.n_dof != model.n_dof:
+            raise DataError(f"reduction must be a Reduction of the model's {model.n_dof} DOFs")
+        psi = reduction.expand(data.shapes)
+    else:
+        psi = operand(expanded, model.n_dof, "expanded", DataError)
+        if psi.shape != (model.n_dof, data.n_modes):
+            raise DataError(f"expanded has shape {psi.shape}; expected ({model.n_dof}, {data.n_modes})")
     return collinear_warnings(data, psi, model) + unit_warnings(data, psi, model)
 
 

@@ -469,3 +469,25 @@ def test_unsquared_omega_of_a_slow_structure_is_not_flagged(tam):
     modes = tam.exact_modes(3)
     res = cu.update(tam.model, cu.ModalData(modes.shapes, modes.omega, dofs=modes.dofs), method="lstsq")
     assert res.warnings == ()
+
+
+def test_the_dynamic_residual_gets_the_same_mode_checks(tam):
+    modes = tam.exact_modes(3)
+    hz_squared = cu.ModalData(modes.shapes, (modes.omega / (2 * np.pi)) ** 2, dofs=modes.dofs)
+    res = cu.update(tam.model, hz_squared, method="dynamic-residual")
+    assert sum("Hz squared" in note for note in res.warnings) == 1, res.warnings  # once, not once per check
+    assert res.warnings == cu.methods.dynamic_residual(tam.model, hz_squared).warnings
+    assert cu.update(tam.model, modes, method="dynamic-residual").warnings == ()
+    twice = cu.ModalData(
+        np.column_stack([modes.shapes, modes.shapes[:, 0]]), [*modes.eigenvalues, 40.0], dofs=modes.dofs
+    )
+    with pytest.raises(cu.DataError, match="modes 0 and 3 are nearly collinear"):
+        cu.update(tam.model, twice, method="dynamic-residual")
+
+
+@pytest.mark.parametrize("reduction", ["irs", "serep"])
+@pytest.mark.parametrize("iterate", [False, True])
+def test_no_unit_warning_through_the_other_reductions(tam, reduction, iterate):
+    for m in (2, 3, 8):
+        res = cu.update(tam.model, tam.exact_modes(m), reduction=reduction, iterate=iterate, method="lstsq")
+        assert res.warnings == ()
