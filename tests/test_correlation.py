@@ -12,7 +12,7 @@ from cvxupdate.errors import DataError
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(settings.get_profile("pinned"), max_examples=40)
 @given(arrays(np.float64, (6, 3), elements=finite), st.floats(-1e3, 1e3).filter(lambda c: abs(c) > 1e-3))
 def test_mac_in_unit_interval_and_one_for_a_scaled_copy(phi, factor):
     phi = phi + np.eye(6, 3)  # no zero column

@@ -16,20 +16,14 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import cvxupdate as cu
 from cvxupdate.elements import Bar, Spring, assemble
 
-#: Pinned profile: the same examples on every run and machine, no example database, no deadline.
-PINNED = settings(
-    derandomize=True,
-    max_examples=40,
-    deadline=None,
-    database=None,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
-)
+#: The suite's pinned profile (registered and loaded in conftest.py), spelled out where it is used.
+PINNED = settings.get_profile("pinned")
 
 RECOVERY_RTOL = 1e-8
 INVARIANCE_RTOL = 1e-9
