@@ -138,6 +138,9 @@ def test_bounds_keep_a_far_start_out_of_an_unphysical_local_minimum(tam):
     data = tam.exact_modes(2)
     free = cu.update(far, data, method="dynamic-residual", max_iter=200)
     assert free.converged and free.theta.min() < 0 and free.residual_norm > 1.0
+    # no start reaches the exact values, and the result says so
+    assert [record.start for record in free.details["starts"]] == ["nominal", "irs", "serep"]
+    assert any("different stationary points" in note for note in free.warnings), free.warnings
     bounded = cu.update(far, data, method="dynamic-residual", bounds=(0.1, None))
     np.testing.assert_allclose(bounded.theta, tam.exact_theta, rtol=1e-8)
 
@@ -152,3 +155,35 @@ def test_measured_modes_are_checked_as_on_the_stacked_path(tam):
     in_hz = cu.ModalData.from_omega(modes.shapes, modes.omega / (2 * np.pi), modes.dofs)  # Hz taken for rad/s
     res = cu.update(tam.model, in_hz, method="dynamic-residual", max_iter=3)
     assert any("eigenvalues" in note and "Rayleigh" in note for note in res.warnings), res.warnings
+
+
+def one_bay_truss():
+    """The 4-DOF one-group structure hypothesis found (one braced bay): nominal 1, exact 2, measured at DOFs 0, 1."""
+    c = np.sqrt(2) / 4
+    unit = np.array([[1 + c, -c, 0, 0], [-c, 1 + c, 0, -1], [0, 0, 1 + c, c], [0, -1, c, 1 + c]])
+    model = cu.ParameterizedModel(np.diag([0.5, 1.0, 1.0, 1.0]), [unit], [1.0])
+    return model, cu.normal_modes(model.with_nominal([2.0]), n_modes=2).at_dofs([0, 1])
+
+
+def test_a_local_minimum_from_the_nominal_start_is_left_for_a_stacked_system_start():
+    """Non-convex: from theta0 = 1 Gauss-Newton settles at a genuine local minimum; the SEREP start reaches 2."""
+    model, data = one_bay_truss()
+    residual = _Residual(model, data)
+    norm = {t: np.linalg.norm(residual.evaluate(np.array([t]))[0]) for t in np.linspace(1.0, 2.0, 41)}
+    once = cu.methods.dynamic_residual(model, data, bounds=(0.01, None), starts=("nominal",))
+    assert once.converged and len(once.details["starts"]) == 1
+    np.testing.assert_allclose(once.theta, [1.17931261], rtol=1e-7)
+    errors, jacobian, _ = residual.evaluate(once.theta)
+    assert abs(jacobian[:, 0] @ errors) <= 1e-8 * np.linalg.norm(jacobian) * np.linalg.norm(errors)  # stationary
+    assert 0.22 < once.residual_norm <= min(v for t, v in norm.items() if t <= 1.5)  # the lowest on [1, 1.5] ...
+    assert max(v for t, v in norm.items() if 1.2 < t < 1.9) > 0.3  # ... behind a ridge from the zero at 2
+    assert norm[2.0] < 1e-12
+    res = cu.update(model, data, method="dynamic-residual", bounds=(0.01, None))
+    np.testing.assert_allclose(res.theta, [2.0], rtol=1e-8)
+    assert res.converged and res.residual_norm < 1e-12 and res.warnings == ()
+    starts = res.details["starts"]
+    assert [record.start for record in starts] == ["nominal", "irs", "serep"]
+    np.testing.assert_allclose(starts[0].theta, once.theta)
+    assert starts[-1].residual_norm == res.residual_norm and "serep" in res.message
+    with pytest.raises(cu.SolverError, match="starts must be 'nominal' followed by"):
+        cu.methods.dynamic_residual(model, data, starts=("irs",))

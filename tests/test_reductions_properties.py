@@ -9,8 +9,13 @@ measured at a random subset of their DOFs:
   eigenvalues exactly, and the exact parameters are its fixed point (one fit
   through the exact model's SEREP returns them);
 - the dynamic expansion of an exact mode under the exact model is that mode;
-- the dynamic residual recovers the exact parameters whenever its Jacobian has
-  full rank, starting from the analytical values (within a factor 2).
+- the dynamic residual recovers the exact parameters, starting from the
+  analytical values (within a factor 2), whenever its Jacobian has full rank,
+  unless it says it may not have (not converged, or a warning that its
+  starts ended at different stationary points or could not be formed) or
+  other values reproduce the measured modes exactly (full rank is local
+  identifiability only). Not guaranteed: all starts can end at one local
+  minimum (a few in a thousand random cases); the pinned examples have none.
 """
 
 from __future__ import annotations
@@ -33,6 +38,21 @@ def measured(draw):
     count = draw(st.integers(2, n - 1))
     dofs = np.sort(np.array(draw(st.permutations(range(n)))[:count]))
     return structure, dofs
+
+
+def reproduces(model, data):
+    """Whether ``model`` has the measured eigenvalues, with modes that are the measured shapes at the test DOFs."""
+    try:
+        modes = cu.normal_modes(model)
+    except cu.ModelError:  # a mechanism
+        return False
+    for shape, eigenvalue in zip(data.shapes.T, data.eigenvalues, strict=True):
+        k = np.argmin(np.abs(modes.eigenvalues - eigenvalue))
+        if abs(modes.eigenvalues[k] - eigenvalue) > 1e-7 * eigenvalue:
+            return False
+        if cu.mac(modes.shapes[data.model_dofs(model.n_dof), k], shape)[0, 0] < 1 - 1e-9:
+            return False
+    return True
 
 
 def tam_omega(reduction, model):
@@ -72,8 +92,19 @@ def test_exact_parameters_are_the_fixed_point_of_serep_and_the_dynamic_residual_
     np.testing.assert_allclose(expanded.shapes, cu.normal_modes(exact, n_modes=n_modes).shapes, atol=1e-8)
     report = cu.identifiability(structure.model, data, method="dynamic-residual")
     assume(report.identifiable)
-    res = cu.update(structure.model, data, method="dynamic-residual", bounds=(0.01 * structure.model.nominal, None))
-    assert res.converged
-    assert_close(res.theta, structure.exact_theta, 1e3 * RECOVERY_RTOL)
+    try:
+        res = cu.update(structure.model, data, method="dynamic-residual", bounds=(0.01 * structure.model.nominal, None))
+    except cu.DataError as error:  # modes the test DOFs cannot tell apart: rejected as input, for any method
+        assume("collinear" not in str(error))
+        raise
+    error = np.abs(res.theta - structure.exact_theta).max() / np.abs(structure.exact_theta).max()
+    if error > 1e3 * RECOVERY_RTOL:
+        # The objective is not convex and a full-rank Jacobian is only local identifiability: the
+        # result must either say so (not converged, or starts that ended apart) or fit the data
+        # exactly with other values, which then reproduce the measured modes.
+        reported = not res.converged or any("not convex" in note for note in res.warnings)
+        assert reported or reproduces(res.model, data), (res.theta, structure.exact_theta, res.details["starts"])
+    else:
+        assert res.converged
     if cu.identifiability(exact, data, reduction="serep").identifiable:
         assert_close(cu.update(exact, data, reduction="serep").theta, structure.exact_theta, 1e3 * RECOVERY_RTOL)

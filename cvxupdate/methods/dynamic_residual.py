@@ -14,7 +14,9 @@ squares problem, solved through the augmented system
 ``[[I, D_i], [D_i^T, 0]]`` with ``D_i = (K - lambda_i M)[:, d]``; the reduced
 problem in ``theta`` alone is solved by Gauss-Newton with Kaufman's Jacobian
 ``P_i^perp K_j psi_i`` and a backtracking line search, with bounds on
-``theta`` enforced in every step.
+``theta`` enforced in every step. The problem is not convex: when the fit
+from the nominal values is not exact, Gauss-Newton starts again from
+stacked-system estimates and the lowest residual is kept.
 
 No test-analysis model is built, so no reduction error enters: with exact
 modes the exact parameters make the residual zero. Each evaluation costs one
@@ -30,6 +32,7 @@ dynamic residual of Y. Zhu, Y. Wang et al. for structural model updating.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from types import MappingProxyType
 from typing import Any
 
@@ -40,7 +43,7 @@ import scipy.sparse as sp
 from .._checks import readonly, readonly_sparse
 from .._factor import lu_solver
 from ..bounds import Bounds, active_bounds, resolve_bounds
-from ..errors import DataError, IdentifiabilityError
+from ..errors import DataError, IdentifiabilityError, ReductionError, SolverError
 from ..identifiability import Identifiability, diagnose_matrix
 from ..iterated import IterationRecord, check_iteration, relative_change
 from ..modal import ModalData
@@ -48,13 +51,26 @@ from ..model import ParameterizedModel, require_model
 from ..result import UpdateResult
 from ..validation import collinear_warnings, unit_warnings
 
-__all__ = ["dynamic_residual", "dynamic_residual_jacobian"]
+__all__ = ["StartRecord", "dynamic_residual", "dynamic_residual_jacobian"]
 
 #: Step halvings of the line search before the iteration is declared stalled.
 MAX_HALVINGS = 30
 
 #: A group value within this relative distance of a bound is put on it and reported active.
 ACTIVE_RTOL = 1e-10
+
+#: The starts: the nominal values, then one-shot stacked-system estimates through these reductions.
+START_NAMES = ("nominal", "guyan", "irs", "serep")
+
+#: Default starts: IRS and SEREP estimates (Eq. 22) after the nominal values, tried only when the
+#: nominal start's fit is not exact.
+DEFAULT_STARTS = ("nominal", "irs", "serep")
+
+#: A residual norm at most this fraction of ``||K(theta) psi||`` is an exact fit: no other start is tried.
+EXACT_FIT_RTOL = 1e-9
+
+#: Two runs whose ends differ by more than this relative change ended at different stationary points.
+STARTS_APART_RTOL = 1e-6
 
 
 class _Residual:
@@ -134,6 +150,7 @@ def dynamic_residual(
     bounds: Bounds = None,
     tol: float = 1e-10,
     max_iter: int = 50,
+    starts: Sequence[str] = DEFAULT_STARTS,
 ) -> UpdateResult:
     """Update ``theta`` by the modal dynamic residual, keeping the unmeasured mode components as unknowns.
 
@@ -152,7 +169,15 @@ def dynamic_residual(
     tol : float, default 1e-10
         Stop when the relative change of theta falls to ``tol`` or below.
     max_iter : int, default 50
-        At most this many Gauss-Newton steps.
+        At most this many Gauss-Newton steps (per start).
+    starts : sequence of str, default ("nominal", "irs", "serep")
+        Where Gauss-Newton starts: ``"nominal"`` (always first), then the
+        one-shot submatrix estimates (Eq. 22) through the named reductions
+        (``"guyan"``, ``"irs"``, ``"serep"``), moved into the bounds. The
+        later starts run only when the nominal start's fit is not exact, and
+        the lowest residual wins; a start whose estimate cannot be formed
+        (rank-deficient stacked system, failed reduction) is skipped.
+        ``("nominal",)`` runs once.
 
     Returns
     -------
@@ -163,10 +188,13 @@ def dynamic_residual(
         step; ``details["expanded"]`` is the :class:`~cvxupdate.ModalData` of
         the shapes ``psi_i`` at every DOF (the measured part and the fitted
         unmeasured part), ``details["identifiability"]`` the diagnosis of the
-        Jacobian at the solution and ``details["iterations"]`` the step count.
+        Jacobian at the solution, ``details["iterations"]`` the step count
+        and ``details["starts"]`` one :class:`StartRecord` per start tried.
         A run that stops at ``max_iter`` has ``status="max_iter"``, one whose
         line search cannot reduce the residual ``status="stalled"``; both have
-        ``converged=False`` and a warning.
+        ``converged=False`` and a warning. Starts that end at different
+        stationary points give a warning too, and so does an inexact fit
+        whose later starts could not be formed.
 
     Raises
     ------
@@ -178,6 +206,20 @@ def dynamic_residual(
         If the Jacobian at the start is rank-deficient (too few modes, or
         groups the data cannot separate), or the unmeasured components of a
         mode are not determined by the measured ones.
+
+    Notes
+    -----
+    The objective is not convex in ``theta``: Gauss-Newton finds a stationary
+    point near its start, and a model a factor 2 off can sit in the basin of
+    a local minimum (on a generated 4-DOF spring network with one group,
+    nominal 1 and exact 2, the residual from the nominal start falls to a
+    local minimum 0.225 at theta = 1.179, behind a ridge 0.37 near 1.5, while
+    it is zero at 2). The extra starts catch most such cases (in a survey of
+    292 generated structures the nominal start missed the exact values in 25,
+    the default starts in 9, of which 5 fit the data exactly with other
+    values, the data cannot tell them apart), but none is a guarantee: a
+    residual well above the data's noise, or the warning that the starts
+    disagree, calls for better starts (``bounds``, a closer model).
 
     Examples
     --------
@@ -192,12 +234,111 @@ def dynamic_residual(
     """
     residual = _Residual(model, data)
     tol, max_iter = check_iteration(tol, max_iter)
+    names = _check_starts(starts)
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
-    theta = np.clip(model.nominal, lower, upper)
-    errors, jacobian, shapes = residual.evaluate(theta)
+    first = _Run("nominal", np.clip(model.nominal, lower, upper))
+    errors, jacobian, shapes = residual.evaluate(first.theta0)
     # The measured modes checked at the start's fitted shapes, as build_system checks the expanded ones.
     notes = collinear_warnings(data, shapes, model) + unit_warnings(data, shapes, model)
     residual.diagnose(jacobian).require()
+    runs = [first]
+    first.finish(*_gauss_newton(residual, first.theta0, (errors, jacobian, shapes), lower, upper, tol, max_iter))
+    # Not an exact fit: the objective is not convex, so the stacked-system estimates are starts too.
+    for name in names[1:]:
+        if any(run.exact(model) for run in runs if run.theta is not None):
+            break
+        runs.append(_Run(name, None))
+        try:
+            runs[-1].theta0 = np.clip(_stacked_estimate(model, data, name), lower, upper)
+            runs[-1].finish(*_gauss_newton(residual, runs[-1].theta0, None, lower, upper, tol, max_iter))
+        except (DataError, IdentifiabilityError, ReductionError) as error:
+            runs[-1].note = str(error)
+    best = min((run for run in runs if run.theta is not None), key=lambda run: run.residual_norm)
+    result = _result(residual, best, lower, upper, tol, runs)
+    return dataclasses.replace(result, warnings=notes + result.warnings) if notes else result
+
+
+@dataclasses.dataclass
+class _Run:
+    """One Gauss-Newton run of the dynamic residual from one start."""
+
+    start: str
+    theta0: np.ndarray | None
+    theta: np.ndarray | None = None
+    errors: np.ndarray | None = None
+    jacobian: np.ndarray | None = None
+    shapes: np.ndarray | None = None
+    history: list[IterationRecord] = dataclasses.field(default_factory=list)
+    status: str = "skipped"
+    note: str = ""
+
+    def finish(self, theta, errors, jacobian, shapes, history, status) -> None:
+        self.theta, self.errors, self.jacobian, self.shapes = theta, errors, jacobian, shapes
+        self.history, self.status = history, status
+
+    @property
+    def residual_norm(self) -> float:
+        return float(np.linalg.norm(self.errors))
+
+    def exact(self, model: ParameterizedModel) -> bool:
+        """Whether the fit is exact to round-off (no start can lower the residual)."""
+        forces = model.stiffness(self.theta) @ self.shapes
+        return self.residual_norm <= EXACT_FIT_RTOL * float(np.linalg.norm(forces))
+
+    def record(self) -> StartRecord:
+        theta0 = None if self.theta0 is None else readonly(self.theta0.copy())
+        theta = None if self.theta is None else readonly(self.theta.copy())
+        norm = float("nan") if self.theta is None else self.residual_norm
+        return StartRecord(self.start, theta0, theta, norm, self.status, len(self.history), self.note)
+
+
+@dataclasses.dataclass(frozen=True)
+class StartRecord:
+    """What one start of :func:`dynamic_residual` gave (``details["starts"]``).
+
+    ``start`` is ``"nominal"`` or the stacked-system estimate's reduction;
+    ``theta0`` the start (None when its estimate could not be formed, ``note``
+    then says why), ``theta`` and ``residual_norm`` where its Gauss-Newton run
+    ended, ``status`` ("optimal", "max_iter", "stalled" or "skipped") and
+    ``iterations`` its steps.
+    """
+
+    start: str
+    theta0: np.ndarray | None
+    theta: np.ndarray | None
+    residual_norm: float
+    status: str
+    iterations: int
+    note: str = ""
+
+
+def _check_starts(starts: Any) -> tuple[str, ...]:
+    names = (starts,) if isinstance(starts, str) else tuple(starts)
+    if not names or names[0] != "nominal" or any(name not in START_NAMES for name in names):
+        raise SolverError(
+            f"starts must be 'nominal' followed by any of {START_NAMES[1:]} (stacked-system estimates), got {starts!r}"
+        )
+    return names
+
+
+def _stacked_estimate(model: ParameterizedModel, data: ModalData, reduction: str) -> np.ndarray:
+    """The one-shot submatrix estimate through ``reduction`` (Eq. 22), a start for the dynamic residual."""
+    from ..update import update  # update() dispatches to this module
+
+    return np.asarray(update(model, data, reduction=reduction).theta)
+
+
+def _gauss_newton(
+    residual: _Residual,
+    theta: np.ndarray,
+    evaluated: tuple | None,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+    max_iter: int,
+) -> tuple:
+    """Gauss-Newton with backtracking from ``theta``; returns theta, e, J, psi, the history and the status."""
+    errors, jacobian, shapes = evaluated if evaluated is not None else residual.evaluate(theta)
     history: list[IterationRecord] = []
     status = "max_iter"
     for iteration in range(1, max_iter + 1):
@@ -206,7 +347,12 @@ def dynamic_residual(
         cost = float(errors @ errors)
         for _ in range(MAX_HALVINGS):
             trial = np.clip(theta + step, lower, upper)
-            trial_errors, trial_jacobian, trial_shapes = residual.evaluate(trial)
+            try:
+                trial_errors, trial_jacobian, trial_shapes = residual.evaluate(trial)
+            except IdentifiabilityError:
+                # A trial where (K - lambda M)[:, d] loses rank: the residual is undefined there, step back.
+                step = step / 2.0
+                continue
             # A step below tol is taken as it is: its change of the cost is round-off.
             if settled or float(trial_errors @ trial_errors) <= cost:
                 break
@@ -220,8 +366,7 @@ def dynamic_residual(
         if change <= tol:
             status = "optimal"
             break
-    result = _result(residual, theta, errors, jacobian, shapes, history, status, lower, upper, tol)
-    return dataclasses.replace(result, warnings=notes + result.warnings) if notes else result
+    return theta, errors, jacobian, shapes, history, status
 
 
 def _gauss_newton_step(
@@ -239,17 +384,14 @@ def _gauss_newton_step(
 
 def _result(
     residual: _Residual,
-    theta: np.ndarray,
-    errors: np.ndarray,
-    jacobian: np.ndarray,
-    shapes: np.ndarray,
-    history: list[IterationRecord],
-    status: str,
+    run: _Run,
     lower: np.ndarray,
     upper: np.ndarray,
     tol: float,
+    runs: list[_Run],
 ) -> UpdateResult:
     model = residual.model
+    theta, history, status = run.theta, run.history, run.status
     scale = ACTIVE_RTOL * np.maximum(np.abs(theta), 1.0)
     active = active_bounds(theta, lower, upper, scale)
     theta = theta.copy()
@@ -260,23 +402,40 @@ def _result(
     converged = status == "optimal"
     steps = len(history)
     last = history[-1].relative_change if history else float("nan")
-    message = f"variable-projection Gauss-Newton, {steps} step(s), last relative change {last:.3g}"
+    message = (
+        f"variable-projection Gauss-Newton from the {run.start} start, {steps} step(s), last relative change {last:.3g}"
+    )
     warnings: tuple[str, ...] = ()
     if status == "max_iter":
         warnings = (f"the dynamic residual did not settle within max_iter = {steps} steps (tol = {tol:g})",)
     elif status == "stalled":
         warnings = ("the line search could not reduce the dynamic residual; theta is the last accepted step",)
+    others = [other for other in runs if other is not run and other.theta is not None]
+    apart = [other for other in others if relative_change(other.theta, run.theta) > STARTS_APART_RTOL]
+    if len(runs) > 1 and not others and not run.exact(model):
+        warnings += (
+            "only the nominal start ran (no stacked-system estimate could be formed, see details['starts']): "
+            "the dynamic residual is not convex, and a residual norm above the data's noise may be a local minimum",
+        )
+    if apart and not run.exact(model):
+        ends = ", ".join(f"{other.start}: {other.residual_norm:.3g}" for other in [run, *apart])
+        warnings += (
+            "the starts ended at different stationary points of the dynamic residual (residual norms "
+            f"{ends}): it is not convex and the lowest found, from the {run.start} start, may still be a local "
+            "minimum",
+        )
     details = {
-        "expanded": ModalData(shapes, residual.data.eigenvalues),
-        "identifiability": residual.diagnose(jacobian),
+        "expanded": ModalData(run.shapes, residual.data.eigenvalues),
+        "identifiability": residual.diagnose(run.jacobian),
         "iterations": steps,
+        "starts": tuple(each.record() for each in runs),
     }
     return UpdateResult(
         theta=theta,
         s=readonly(theta - model.nominal),
         model=updated,
         stiffness=readonly_sparse(updated.stiffness()),
-        residual_norm=float(np.linalg.norm(errors)),
+        residual_norm=run.residual_norm,
         status=status,
         message=message,
         method="dynamic-residual",
