@@ -211,15 +211,16 @@ def dynamic_residual(
     -----
     The objective is not convex in ``theta``: Gauss-Newton finds a stationary
     point near its start, and a model a factor 2 off can sit in the basin of
-    a local minimum (on a generated 4-DOF spring network with one group,
-    nominal 1 and exact 2, the residual from the nominal start falls to a
-    local minimum 0.225 at theta = 1.179, behind a ridge 0.37 near 1.5, while
-    it is zero at 2). The extra starts catch most such cases (in a survey of
-    292 generated structures the nominal start missed the exact values in 25,
-    the default starts in 9, of which 5 fit the data exactly with other
-    values, the data cannot tell them apart), but none is a guarantee: a
-    residual well above the data's noise, or the warning that the starts
-    disagree, calls for better starts (``bounds``, a closer model).
+    a local minimum. On a 4-DOF truss bay with one group (nominal 1, exact 2,
+    modes 1-2 at DOFs 0 and 1) the residual is 0.315 at the nominal value,
+    has a local minimum 0.225 at theta = 1.179, a ridge 0.373 near 1.5 and
+    is zero at 2: the nominal start converges to 1.179, the SEREP start to 2.
+    The extra starts catch most such cases (on 1,117 generated structures
+    the nominal start alone ended silently at a local minimum in 22, the
+    default starts in 1; ``benchmarks/survey_dynamic_residual_starts.py``),
+    but none is a guarantee: a residual well above the data's noise, or a
+    warning that the problem is not convex, calls for better starts
+    (``bounds``, a closer model).
 
     Examples
     --------
