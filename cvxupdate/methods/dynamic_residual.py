@@ -213,7 +213,7 @@ def dynamic_residual(
     point near its start, and a model a factor 2 off can sit in the basin of
     a local minimum. On a 4-DOF truss bay with one group (nominal 1, exact 2,
     modes 1-2 at DOFs 0 and 1) the residual is 0.315 at the nominal value,
-    has a local minimum 0.225 at theta = 1.179, a ridge 0.373 near 1.5 and
+    has a local minimum 0.225 at theta = 1.179, a ridge 0.38 near 1.6 and
     is zero at 2: the nominal start converges to 1.179, the SEREP start to 2.
     The extra starts catch most such cases (on 1,117 generated structures
     the nominal start alone ended silently at a local minimum in 22, the
