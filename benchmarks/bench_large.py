@@ -25,8 +25,9 @@ Results go to stdout and, with --out, to a Markdown file.
 Run:  python benchmarks/bench_large.py [--truss 1e4 1e5] [--plate 1e4 1e5]
       [--groups 6 100 1000] [--r 300] [--m 10] [--out benchmarks/RESULTS.md]
 
-The defaults (10^4 and 10^5 DOF) take under 15 minutes here; add 1e6 to --truss
-(or --plate) for the million-DOF cases (about 15 minutes more for the truss).
+The defaults (10^4 and 10^5 DOF) took about 19 minutes on the shared 2-core box
+(load 5-7); add 1e6 to --truss (or --plate) for the million-DOF cases (about 14
+minutes more for the truss).
 """
 
 from __future__ import annotations
