@@ -190,11 +190,18 @@ def diagnose_matrix(
     influence = effects / total if total > 0 else effects
     silent = influence <= INFLUENCE_RTOL
     scaled = np.where(silent, 0.0, matrix / np.where(norms > 0, norms, 1.0))
-    # vt must span R^p: the full factorization when q < p, else the thin one (never a q x q U).
-    _, values, vt = np.linalg.svd(scaled, full_matrices=q < p)
+    # The singular values alone decide the rank; the right singular vectors (the null space) are
+    # computed only when it is deficient. vt must span R^p: the full factorization when q < p,
+    # else the thin one (never a q x q U).
+    values = np.linalg.svd(scaled, compute_uv=False)
     largest = values[0] if values.size and values[0] > 0 else 1.0
     rank = int(np.sum(values > RANK_RTOL * largest))
-    null = vt[rank:].T  # (p, p - rank), orthonormal, column-scaled coordinates
+    if rank < p:
+        _, values, vt = np.linalg.svd(scaled, full_matrices=q < p)
+        rank = int(np.sum(values > RANK_RTOL * largest))
+        null = vt[rank:].T  # (p, p - rank), orthonormal, column-scaled coordinates
+    else:
+        null = np.zeros((p, 0))
     combinations: list[tuple[str, ...]] = []
     directions: list[np.ndarray] = []
     for block in _null_blocks(null):

@@ -37,7 +37,7 @@ from .errors import BoundsError, IdentifiabilityError, SolverError
 from .regularization import Regularization, l1_lam, resolve_regularization, tikhonov_lam
 from .result import UpdateResult
 from .system import LinearSystem, check_identifiable, unit_columns
-from .uncertainty import first_order_covariance
+from .uncertainty import first_order_covariance, symmetric_condition
 from .weights import resolve_weights, whiten
 
 __all__ = ["METHODS", "Solution", "solve", "solve_parameters"]
@@ -340,7 +340,7 @@ class _Fit:
 
 def _solve_normal(fit: _Fit) -> tuple[np.ndarray, str]:
     gram = fit.matrix.T @ fit.matrix + fit.lam * np.eye(fit.matrix.shape[1])
-    condition = float(np.linalg.cond(gram))
+    condition = symmetric_condition(gram)
     if not condition <= NORMAL_CONDITION_LIMIT:
         raise SolverError(
             f"the normal equations (Eq. 22) are too ill-conditioned: cond(L^T L) = {condition:.3g} after column "

@@ -17,11 +17,25 @@ definiteness constraint: :func:`cvxupdate.monte_carlo` covers both.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._checks import readonly
 
-__all__ = ["first_order_covariance"]
+__all__ = ["first_order_covariance", "symmetric_condition"]
+
+
+def symmetric_condition(matrix: np.ndarray) -> float:
+    """The 2-norm condition number of a symmetric positive semidefinite matrix, from its eigenvalues.
+
+    ``inf`` when the smallest eigenvalue is not positive. A third of the cost of
+    ``numpy.linalg.cond`` (an SVD) for the Gram matrices of Eq. (22).
+    """
+    values = np.linalg.eigvalsh(matrix)
+    if values.size == 0:
+        return 1.0
+    return float(values[-1] / values[0]) if values[0] > 0 else math.inf
 
 
 def first_order_covariance(
@@ -66,7 +80,7 @@ def first_order_covariance(
         inverse = np.linalg.inv(hessian)
     except np.linalg.LinAlgError:
         return None
-    if not np.all(np.isfinite(inverse)) or np.linalg.cond(hessian) > 1e14:
+    if not np.all(np.isfinite(inverse)) or symmetric_condition(hessian) > 1e14:
         return None
     if known_scale:
         variance = 1.0
