@@ -135,27 +135,36 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
     out["factor_s"], out["factor_mib"], _ = timed(lambda: factorize(k_dd), repeat)
     out["T_mib"] = 8 * model.n_dof * r / 2**20
     del held["block"]
+    options: dict = {}  # what the update needs beyond the defaults (regularization when unidentifiable)
     try:
         out["update_s"], out["update_mib"], result = timed(lambda: cu.update(model, data), repeat)
     except cu.IdentifiabilityError as exc:
-        # The data cannot determine every group: time what the update does before it finds out.
-        out["unidentifiable"] = str(exc).split(":")[0]
-        out["update_s"], out["update_mib"], _ = timed(lambda: cu.build_system(model, data, check=False), repeat)
-        if model.n_dof <= naive_max:
-            out.update(naive(model, data, repeat))
-        return out
+        # The data cannot determine every group: what a user does then is regularize toward the
+        # nominal model (Tikhonov, lam by GCV; by QR, since groups the modes do not strain leave the
+        # Gram matrix as ill-conditioned as lam is small); time that update end to end instead.
+        out["update_s"], out["update_mib"], result = timed(
+            lambda: cu.update(model, data, method="lstsq", regularization="tikhonov", lam="gcv"), repeat
+        )
+        out["regularized"] = f"Tikhonov by QR, lam = {result.lam:.3g} by GCV"
+        options = {"regularization": "tikhonov", "lam": result.lam}
+        diagnosis = cu.check_identifiable(result.system, allow_rank_deficient=True)
+        out["unidentifiable"] = (
+            f"L has rank {diagnosis.rank} < {p}; {len(diagnosis.silent)} groups unstrained by the modes"
+            if diagnosis.rank < p or diagnosis.silent
+            else str(exc).split(";")[0][:100]
+        )
     out["theta_err"] = float(np.abs(result.theta - exact).max())
     held["system"] = result.system
     matrix = result.system.matrix
     del result
     if (p + 2) * m < r:
         out["adjoint_s"], out["adjoint_mib"], adjoint = timed(
-            lambda: cu.update(model, data, assembly="adjoint"), repeat
+            lambda: cu.update(model, data, assembly="adjoint", **options), repeat
         )
         out["adjoint_dL"] = float(np.abs(adjoint.system.matrix - matrix).max() / np.abs(matrix).max())
         del adjoint
     bounds = (0.5 * model.nominal, 2.0 * model.nominal)
-    out["cvxpy_s"], _, bounded = timed(lambda: cu.solve(held["system"], "cvxpy", bounds=bounds), repeat)
+    out["cvxpy_s"], _, bounded = timed(lambda: cu.solve(held["system"], "cvxpy", bounds=bounds, **options), repeat)
     out["cvxpy_active"] = int(np.count_nonzero(bounded.active_bounds))
     del held["system"], bounded
     if model.n_dof <= naive_max:
@@ -276,7 +285,10 @@ def format_row(row: dict) -> str:
     converged = "-" if "sens_s" not in row else f"{row['sens_s']:.3g} ({row['sens_iter']})"
     memory = row["update_mib"]
     multiple = memory / (row["factor_mib"] + row["T_mib"]) if row["factor_mib"] + row["T_mib"] > 0 else float("nan")
-    label = f"{row['kind']} (L and r only: {row['unidentifiable']})" if "unidentifiable" in row else row["kind"]
+    label = row["kind"]
+    if "unidentifiable" in row:
+        label += f" ({row['unidentifiable']}; {row['regularized']})" if "regularized" in row else " (L and r only)"
+
     return (
         f"| {label} | {row['n']:,} | {row['p']} | {f('floor_s')} | {f('update_s')} | {ratio:.2f} "
         f"| {adjoint_cell} | {adjoint_ratio} | {f('cvxpy_s')} "
