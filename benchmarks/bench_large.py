@@ -200,7 +200,13 @@ def sensitivity(model: cu.ParameterizedModel, data: cu.ModalData, m: int, repeat
     if importlib.util.find_spec("cvxupdate.methods.sensitivity") is not None:
         from cvxupdate.methods.sensitivity import sensitivity as peer
 
-        seconds, mib, result = timed(lambda: peer(model, data), 1)
+        try:
+            seconds, mib, result = timed(lambda: peer(model, data), 1)
+        except cu.CvxUpdateError:
+            # The peer refuses what its data cannot identify (a rank-deficient sensitivity matrix):
+            # time one eigensolution instead, a lower bound of one of its iterations.
+            seconds, mib, _ = timed(lambda: cu.normal_modes(model, n_modes=2 * m + 6), 1)
+            return {"sens_iter_s": seconds, "sens_lower_bound": True, "sens_mib": mib}
         iterations = max(1, len(result.history))
         return {"sens_s": seconds, "sens_iter": iterations, "sens_iter_s": seconds / iterations, "sens_mib": mib}
     seconds, mib, _ = timed(lambda: cu.normal_modes(model, n_modes=2 * m + 6), 1)
