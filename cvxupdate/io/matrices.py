@@ -98,7 +98,7 @@ def read_array(path: Path, key: str | None, where: str) -> Any:
         if key is not None:
             raise ModelError(f"{where}: a Matrix Market file holds one matrix; remove '#{key}'")
         try:
-            return scipy.io.mmread(path)
+            return _mmread(path)
         except (ValueError, OSError, IndexError) as exc:
             raise ModelError(f"{where}: not a readable Matrix Market file: {exc}") from None
     if suffix == ".npz":
@@ -142,3 +142,11 @@ def _pick(names: list[str], key: str | None, where: str, several: str) -> str:
     if key not in names:
         raise ModelError(f"{where}: no matrix {key!r} in the file; it holds {names}")
     return key
+
+
+def _mmread(path: Path) -> Any:
+    """``scipy.io.mmread`` returning a sparse array (SciPy >= 1.15 takes ``spmatrix=False``; older ones do not)."""
+    try:
+        return scipy.io.mmread(path, spmatrix=False)
+    except TypeError:  # SciPy < 1.15: no such keyword
+        return scipy.io.mmread(path)
