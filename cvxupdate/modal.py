@@ -242,6 +242,21 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
         If the mass matrix is singular (massless DOFs: reduce them first) or
         ``n_modes`` is out of range.
     """
+    return lowest_modes(model, theta, n_modes)
+
+
+def lowest_modes(
+    model: ParameterizedModel, theta: Any = None, n_modes: int | None = None, *, definite: bool = False
+) -> ModalData:
+    """:func:`normal_modes`, and with ``definite=True`` a fast refusal of a K(theta) that is not positive definite.
+
+    An iterative method's trial point with a mechanism (a group value driven to
+    zero) fails the sparse Cholesky factorization of K(theta) at once; by
+    default the eigensolution then goes on, with an LU of a shifted K, to count
+    the rigid-body modes for the error message, which costs hundreds of LU
+    solves on a large model. With ``definite=True`` it raises :class:`ModelError`
+    as soon as the factorization fails.
+    """
     model = require_model(model)
     stiffness = model.stiffness(theta)
     n = model.n_dof
@@ -268,7 +283,9 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
                 # Shift-invert about 0 with one sparse Cholesky of K (issue 6): a shift of a fixed
                 # fraction of K does not separate the low modes of a large, flexible structure.
                 factor = factorize(stiffness, name="the stiffness matrix")
-            except ReductionError:  # K singular: rigid-body modes, reported below
+            except ReductionError as exc:  # K singular: rigid-body modes, reported below
+                if definite:
+                    raise ModelError(f"K(theta) is not positive definite: {exc}") from None
                 shift = -1e-6 * abs(stiffness.diagonal()).max()
                 values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
             else:
@@ -281,7 +298,10 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
         order = np.argsort(values)
         values, vectors = values[order], vectors[:, order]
         vectors = vectors / np.sqrt(np.einsum("ij,ij->j", vectors, model.mass @ vectors))
-    rigid = np.flatnonzero(values <= 1e-10 * max(abs(values).max(), 1e-300))
+    # Zero to round-off: relative to the largest computed eigenvalue and, when only the lowest are
+    # computed (and all of them may be mechanisms), to max K_ii / max M_ii, a lower bound of lambda_max.
+    scale = abs(stiffness.diagonal()).max() / max(abs(model.mass.diagonal()).max(), 1e-300)
+    rigid = np.flatnonzero(values <= max(1e-10 * abs(values).max(), 1e-12 * scale, 1e-300))
     if rigid.size:
         raise ModelError(
             f"the model has {rigid.size} rigid-body mode(s) or mechanism(s) (eigenvalue ~ 0); "

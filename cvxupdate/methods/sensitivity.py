@@ -14,7 +14,7 @@ from ..bounds import Bounds, active_bounds, resolve_bounds
 from ..correlation import mac
 from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
 from ..identifiability import RANK_RTOL
-from ..modal import ModalData, normal_modes
+from ..modal import ModalData, lowest_modes
 from ..model import ParameterizedModel, require_model
 from ..result import UpdateResult
 from ._common import group_result, require_data
@@ -287,7 +287,7 @@ class _Problem:
     def evaluate(self, theta: np.ndarray, reject_failure: bool = False) -> _State | None:
         model = self.model
         try:
-            modes = normal_modes(model, theta, n_modes=self.n_modes)
+            modes = lowest_modes(model, theta, n_modes=self.n_modes, definite=reject_failure)
         except ModelError as exc:
             if reject_failure:  # a trial point with a mechanism: the step was too long
                 return None
