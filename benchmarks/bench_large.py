@@ -57,7 +57,7 @@ def make_model(kind: str, n: float, p: int) -> cu.ParameterizedModel:
     """The model of about n DOFs."""
     if kind == "truss":
         booms = max(1, round(n / (3 * (CELLS + 1) ** 2 * BAYS)))
-        return cu.problems.space_truss(BAYS, CELLS, p, booms=booms)
+        return cu.problems.space_truss(BAYS, CELLS, p, booms=booms, tied=True)
     return cu.problems.plate_lattice(max(2, round(np.sqrt(n / 2))), groups=p)
 
 

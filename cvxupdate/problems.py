@@ -156,7 +156,13 @@ def kabe_tam() -> PaperProblem:
 
 
 def space_truss(
-    bays: int, cells: int = 1, groups: int = 3, *, booms: int = 1, bay_length: float = 1.0
+    bays: int,
+    cells: int = 1,
+    groups: int = 3,
+    *,
+    booms: int = 1,
+    bay_length: float = 1.0,
+    tied: bool = False,
 ) -> ParameterizedModel:
     """Cantilevered space-truss booms of square bays, the paper's motivating structure.
 
@@ -171,7 +177,14 @@ def space_truss(
     to the largest falls like ``bays**-4``; at 10^5 bays it is below round-off).
     For large models use ``booms`` side-by-side booms of moderate length (boom
     ``b`` has bays ``1 + 0.2 b / booms`` times ``bay_length`` long, so that no
-    two booms share a frequency) or a stockier section. Nodal masses are half
+    two booms share a frequency) or a stockier section. Separate booms have
+    local low modes: each of the lowest modes moves one or two booms, so the
+    modes strain few members and many groups cannot be identified from them.
+    With ``tied=True`` the booms have equal bays and their tips are joined by
+    braced strips (straight bars as battens, diagonals across the gap), so that
+    the lowest modes are global (the tip strip bends across the booms and every
+    boom moves) while the factor stays that of separate booms plus a thin tip
+    strip. Nodal masses are half
     the length of the bars meeting there (unit mass per length); every bar has
     ``EA = 1`` times its group value.
 
@@ -190,6 +203,10 @@ def space_truss(
         Number of booms, side by side along y (>= 1).
     bay_length : float, default 1.0
         Bay length of the first boom, in cross-section cell widths.
+    tied : bool, default False
+        Join the tips of neighbouring booms: at the tip, each node on a boom's
+        +y side gets a batten to the facing node of the next boom and diagonals
+        to that node's neighbours, across the gap and one bay back.
 
     Returns
     -------
@@ -204,13 +221,15 @@ def space_truss(
         raise ModelError(f"bay_length must be a positive number, got {bay_length!r}")
     if not 0.0 < bay_length < np.inf:
         raise ModelError(f"bay_length must be a positive number, got {bay_length!r}")
+    if not isinstance(tied, (bool, np.bool_)):
+        raise ModelError(f"tied must be True or False, got {tied!r}")
     side = cells + 1
     per_boom = (bays + 1) * side * side
     x, y, z = np.meshgrid(np.arange(bays + 1.0), np.arange(side), np.arange(side), indexing="ij")
     parts, fixed_nodes = [], []
     bars: dict[str, list[np.ndarray]] = {"longeron": [], "batten": [], "diagonal": []}
     for b in range(booms):
-        stretch = bay_length * (1.0 + 0.2 * b / booms)
+        stretch = bay_length * (1.0 if tied else 1.0 + 0.2 * b / booms)
         parts.append(np.column_stack([stretch * x.ravel(), y.ravel() + b * (side + 1.0), z.ravel()]))
         node = b * per_boom + np.arange(per_boom).reshape(bays + 1, side, side)
         fixed_nodes.append(node[0].ravel())
@@ -223,6 +242,14 @@ def space_truss(
             ("diagonal", node[:, :-1, :-1], node[:, 1:, 1:]),  # cross-section cells
         ):
             bars[kind].append(np.column_stack([a.ravel(), c.ravel()]))
+        if tied and b > 0:
+            # The tips of neighbouring booms, joined by a braced strip across the gap between them.
+            left, right = node - per_boom, node  # boom b - 1 and boom b
+            near, far = left[:, -1, :], right[:, 0, :]  # their facing sides, (bays + 1, side)
+            bars["batten"].append(np.column_stack([near[-1], far[-1]]))
+            crossing = ((near[-1, :-1], far[-1, 1:]), (near[-1, 1:], far[-1, :-1]))
+            for a, c in (*crossing, (near[-1], far[-2]), (near[-2], far[-1])):
+                bars["diagonal"].append(np.column_stack([a, c]))
     coordinates = np.vstack(parts)
     ends = {kind: np.vstack(pieces) for kind, pieces in bars.items()}
     return _bar_model(coordinates, ends, groups, np.concatenate(fixed_nodes))
