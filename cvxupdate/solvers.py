@@ -50,6 +50,9 @@ CLARABEL_TOLERANCES = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1
 #: earlier; these tolerances it reaches reliably.
 CLARABEL_PSD_TOLERANCES = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
 
+#: The cvxpy path rescales the problem so that ||b|| (the scaled right-hand side) lies in this range.
+RHS_RANGE = (1.0, 1e4)
+
 #: The solve methods :func:`solve` and :func:`cvxupdate.update` accept.
 METHODS = ("normal", "lstsq", "cvxpy")
 
@@ -398,15 +401,21 @@ def _solve_cvxpy(
     lmi_size = 0 if lmi is None else lmi.size
     shape = _Shape(p, min(fit.matrix.shape), tuple(has_lower), tuple(has_upper), fit.penalty, lmi_size)
     values: dict[str, np.ndarray] = {}
+    # Clarabel's tolerances are partly absolute and its infeasibility test needs data of moderate
+    # size: with ||b|| ~ 1e-6 (a large model) any point of a flat valley meets the tolerances, and
+    # with ||b|| ~ 1e6 (stiffness in N/m) feasible bounds were declared infeasible. So the problem is
+    # posed in units y = z / unit that bring ||b|| into [RHS_RANGE[0], RHS_RANGE[1]].
+    norm = float(np.linalg.norm(fit.rhs))
+    unit = norm / float(np.clip(norm, *RHS_RANGE)) if norm > 0 else 1.0
     if p <= PARAMETER_FACTOR_LIMIT:
         program = _least_squares_program(shape)
         q_factor, r_factor = np.linalg.qr(fit.matrix, mode="reduced")
         values["factor"] = r_factor
-        values["target"] = q_factor.T @ fit.rhs
+        values["target"] = q_factor.T @ fit.rhs / unit
     else:
         gram = fit.matrix.T @ fit.matrix
         program = _gram_program(shape, (gram + gram.T) / 2.0)
-        values["linear"] = fit.matrix.T @ fit.rhs
+        values["linear"] = fit.matrix.T @ fit.rhs / unit
     with np.errstate(over="ignore", invalid="ignore"):
         scaled_lower, scaled_upper = (fit.lower - fit.theta0) * fit.norms, (fit.upper - fit.theta0) * fit.norms
     if not (np.all(np.isfinite(scaled_lower[has_lower])) and np.all(np.isfinite(scaled_upper[has_upper]))):
@@ -414,19 +423,19 @@ def _solve_cvxpy(
             "a finite bound is too large to scale (|bound - theta0| * ||L_j|| overflows); use None for a free side"
         )
     if has_lower.any():
-        values["lower"] = scaled_lower[has_lower]
+        values["lower"] = scaled_lower[has_lower] / unit
     if has_upper.any():
-        values["upper"] = scaled_upper[has_upper]
+        values["upper"] = scaled_upper[has_upper] / unit
     if lmi is not None:
-        values["lmi_slope"], values["lmi_offset"] = lmi.slope, lmi.offset
+        values["lmi_slope"], values["lmi_offset"] = lmi.slope * unit, lmi.offset
     weights = l1_weights(fit.norms, fit.theta0) if fit.penalty == "l1" else None
 
     def run(lam: float) -> np.ndarray:
         if program.lam is not None:
             values["lam"] = np.asarray(lam)
         if weights is not None:
-            values["l1_weights"] = lam * weights
-        return _run(program, values, solver, options, fit, lmi, fallback)
+            values["l1_weights"] = lam * weights / unit
+        return unit * _run(program, values, solver, options, fit, lmi, fallback)
 
     lam, curve = fit.lam, None
     if fit.regular is not None and fit.regular.kind == "l1" and fit.regular.automatic:

@@ -97,3 +97,26 @@ def test_crossed_bounds_name_the_groups(kabe):
         cu.update(
             kabe.model, kabe.simulated, method="cvxpy", bounds=([0, 0, 500, 0, 0, 0], [9e9, 9e9, 400, 9e9, 9e9, 9e9])
         )
+
+
+@pytest.mark.parametrize("units", [1e-8, 1.0, 1e4, 1e8])
+def test_bounded_cvxpy_solution_does_not_depend_on_the_units_of_the_data(kabe, units):
+    # Clarabel's tolerances are partly absolute: on a system whose ||r|| is tiny (as on large models) a
+    # solve in the data's own units stopped anywhere in a flat valley, and with a large ||r|| (stiffness
+    # in N/m) feasible bounds were called infeasible. The bounded solution must be the one BVLS finds,
+    # in any units.
+    import dataclasses
+
+    import scipy.optimize
+
+    system = cu.build_system(kabe.model, kabe.simulated.select([0, 1]))
+    scaled = dataclasses.replace(system, matrix=system.matrix * units, rhs=system.rhs * units)
+    lower = np.zeros(kabe.model.n_groups)
+    upper = 0.8 * np.asarray(kabe.model.nominal)
+    result = cu.solve(scaled, "cvxpy", bounds=(lower, upper))
+    theta0 = np.asarray(kabe.model.nominal)  # L s = r is posed for the change s = theta - theta0
+    shifted = (lower - theta0, upper - theta0)
+    change = scipy.optimize.lsq_linear(system.matrix, system.rhs, bounds=shifted, method="bvls")
+    reference = theta0 + change.x
+    np.testing.assert_allclose(result.theta, reference, rtol=1e-6, atol=1e-6 * np.abs(reference).max())
+    assert np.any(result.active_bounds != 0)

@@ -157,5 +157,6 @@ def test_bound_snapping_is_relative_to_the_data_not_to_theta0():
     model = cu.ParameterizedModel(np.eye(2), [np.diag([1.0, 0.0]), np.diag([0.0, 1.0])], [1e6, 5.0])
     data = cu.ModalData(np.eye(2), [0.1, 7.0])  # exact: theta = (0.1, 7.0)
     res = cu.update(model, data, method="cvxpy", bounds=(0.0, None))
-    np.testing.assert_allclose(res.theta, [0.1, 7.0], rtol=1e-8)
+    # The change of group 0 is -1e6, so 1e-6 of its 0.1 is 1e-13 of the step the solver takes.
+    np.testing.assert_allclose(res.theta, [0.1, 7.0], rtol=1e-6)
     assert res.active_bounds.tolist() == [0, 0]
