@@ -1,39 +1,38 @@
 """Large models: cvxupdate against the floor, the naive path and the sensitivity peer.
 
-In one run, on the same models and data, for 3-D space trusses (booms of 100
-square bays, ``cu.problems.space_truss``) and 2-D plate-like lattices
-(``cu.problems.plate_lattice``, more fill) of 10^4 to 10^6 DOF, with r test
-DOFs, m measured modes and p groups, it reports median wall times and peak
-memory of:
+In one run, on the same models and data, for 3-D space trusses (booms of 200
+square bays with tied tips, ``cu.problems.space_truss(..., tied=True)``) and
+2-D plate-like lattices (``cu.problems.plate_lattice``, more fill) of 10^4 to
+10^6 DOF, with r test DOFs, m measured modes and p groups, it reports median
+wall times and peak memory of:
 
 1. floor: one factorization of K_dd (fastest backend installed) plus the
    solves no method can avoid: m for Psi and min(r, p*m) for T^T (K_j Psi);
 2. cvxupdate: ``cu.update`` end to end (Guyan, L, the normal equations), with
-   the default assembly (the element-deformation form: r solves) and, where it
-   needs fewer solves, ``assembly="adjoint"``; and the bounded cvxpy solve
-   (theta in [0.5, 2] theta0) of the same system;
+   the default assembly and, where it needs fewer solves,
+   ``assembly="adjoint"``; and the bounded cvxpy solve (theta in
+   [0.5, 2] theta0) of the same system;
 3. naive: the paper's path as written, dense T and every T^T K_j T formed
-   (timed on a few groups and scaled to p when p is large: each costs the same);
-4. sensitivity: ``cvxupdate.methods.sensitivity`` when it exists (to
-   convergence, and per iteration); otherwise only its unavoidable part, one
-   shift-invert eigensolution of the 2m + 6 lowest modes (the method's default).
+   (timed on 3 groups and scaled to p: each costs the same);
+4. sensitivity: ``cvxupdate.methods.sensitivity``, to convergence for small p
+   and for its first iterations otherwise (per iteration: a shift-invert
+   eigensolution of the 2m + 6 lowest modes plus the sensitivities).
 
 Each (model, p) runs in a fresh process, so that the peak memory (resident set
 above the model and data, sampled every 2 ms) belongs to that case alone.
 Results go to stdout and, with --out, to a Markdown file.
 
 Run:  python benchmarks/bench_large.py [--truss 1e4 1e5] [--plate 1e4 1e5]
-      [--groups 6 100 1000] [--r 300] [--m 10] [--out benchmarks/RESULTS.md]
+      [--groups 6 100 1000] [--r 300] [--m 10] [--no-peer] [--out benchmarks/RESULTS.md]
 
-The defaults (10^4 and 10^5 DOF) took about 19 minutes on the shared 2-core box
-(load 5-7); add 1e6 to --truss (or --plate) for the million-DOF cases (about 14
-minutes more for the truss).
+The defaults (10^4 and 10^5 DOF, both models, p = 6, 100, 1000) take about 12
+minutes on the quiet 2-core box; ``--truss 1e6 --plate --groups 1000`` adds the
+million-DOF truss at p = 1000 (about 6 minutes more).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import os
 import platform
@@ -51,6 +50,8 @@ from cvxupdate.factorization import available_backends, factorize
 
 HERE = Path(__file__).resolve().parent
 BAYS, CELLS = 200, 3  # booms of 200 bays, 3 x 3 cells: lowest / largest eigenvalue ~ 1e-9
+PEER_CONVERGED_MAX_P = 6  # the sensitivity peer runs to convergence for p <= this
+PEER_ITERATIONS = 3  # and for larger p, its first iterations (the cost per iteration)
 
 
 def make_model(kind: str, n: float, p: int) -> cu.ParameterizedModel:
@@ -132,12 +133,18 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
         factor.solve(held["block"])
 
     out["floor_s"], out["floor_mib"], _ = timed(floor, repeat)
-    out["factor_s"], out["factor_mib"], _ = timed(lambda: factorize(k_dd), repeat)
+    out["factor_s"], out["factor_mib"], _ = timed(lambda: factorize(k_dd), 1)  # for its memory
     out["T_mib"] = 8 * model.n_dof * r / 2**20
     del held["block"]
-    options: dict = {}  # what the update needs beyond the defaults (regularization when unidentifiable)
+    options: dict = {}  # what the update needs beyond the defaults (QR, or regularization when unidentifiable)
+    solve_options: dict = {}  # and what the bounded cvxpy solve needs of those
     try:
         out["update_s"], out["update_mib"], result = timed(lambda: cu.update(model, data), repeat)
+    except cu.SolverError as exc:
+        # The normal equations refuse an ill-conditioned L^T L (and say to use QR): time that update.
+        out["update_s"], out["update_mib"], result = timed(lambda: cu.update(model, data, method="lstsq"), repeat)
+        out["method"] = "lstsq: " + str(exc).split(":")[1].split("after")[0].strip()
+        options = {"method": "lstsq"}
     except cu.IdentifiabilityError as exc:
         # The data cannot determine every group: what a user does then is regularize toward the
         # nominal model (Tikhonov, lam by GCV; by QR, since groups the modes do not strain leave the
@@ -146,7 +153,7 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
             lambda: cu.update(model, data, method="lstsq", regularization="tikhonov", lam="gcv"), repeat
         )
         out["regularized"] = f"Tikhonov by QR, lam = {result.lam:.3g} by GCV"
-        options = {"regularization": "tikhonov", "lam": result.lam}
+        options = solve_options = {"regularization": "tikhonov", "lam": result.lam}
         diagnosis = cu.check_identifiable(result.system, allow_rank_deficient=True)
         out["unidentifiable"] = (
             f"L has rank {diagnosis.rank} < {p}; {len(diagnosis.silent)} groups unstrained by the modes"
@@ -164,13 +171,16 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
         out["adjoint_dL"] = float(np.abs(adjoint.system.matrix - matrix).max() / np.abs(matrix).max())
         del adjoint
     bounds = (0.5 * model.nominal, 2.0 * model.nominal)
-    out["cvxpy_s"], _, bounded = timed(lambda: cu.solve(held["system"], "cvxpy", bounds=bounds, **options), repeat)
+    out["cvxpy_s"], _, bounded = timed(
+        lambda: cu.solve(held["system"], "cvxpy", bounds=bounds, **solve_options), repeat
+    )
     out["cvxpy_active"] = int(np.count_nonzero(bounded.active_bounds))
+    out["cvxpy_theta_err"] = float(np.abs(bounded.theta - exact).max())
     del held["system"], bounded
     if model.n_dof <= naive_max:
         out.update(naive(model, data, repeat))
     if peer:
-        out.update(sensitivity(model, data, m, repeat))
+        out.update(sensitivity(model, data, m, converge=p <= PEER_CONVERGED_MAX_P))
     return out
 
 
@@ -196,21 +206,25 @@ def naive(model: cu.ParameterizedModel, data: cu.ModalData, repeat: int) -> dict
     }
 
 
-def sensitivity(model: cu.ParameterizedModel, data: cu.ModalData, m: int, repeat: int) -> dict:
-    if importlib.util.find_spec("cvxupdate.methods.sensitivity") is not None:
-        from cvxupdate.methods.sensitivity import sensitivity as peer
+def sensitivity(model: cu.ParameterizedModel, data: cu.ModalData, m: int, converge: bool) -> dict:
+    """The peer, once: to convergence (its defaults), or its first PEER_ITERATIONS iterations."""
+    from cvxupdate.methods.sensitivity import sensitivity as peer
 
-        try:
-            seconds, mib, result = timed(lambda: peer(model, data), 1)
-        except cu.CvxUpdateError:
-            # The peer refuses what its data cannot identify (a rank-deficient sensitivity matrix):
-            # time one eigensolution instead, a lower bound of one of its iterations.
-            seconds, mib, _ = timed(lambda: cu.normal_modes(model, n_modes=2 * m + 6), 1)
-            return {"sens_iter_s": seconds, "sens_lower_bound": True, "sens_mib": mib}
-        iterations = max(1, len(result.history))
-        return {"sens_s": seconds, "sens_iter": iterations, "sens_iter_s": seconds / iterations, "sens_mib": mib}
-    seconds, mib, _ = timed(lambda: cu.normal_modes(model, n_modes=2 * m + 6), 1)
-    return {"sens_iter_s": seconds, "sens_mib": mib, "sens_lower_bound": True}
+    options = {} if converge else {"max_iter": PEER_ITERATIONS}
+    try:
+        seconds, mib, result = timed(lambda: peer(model, data, **options), 1)
+    except cu.CvxUpdateError:
+        # The peer refuses what its data cannot identify (a rank-deficient sensitivity matrix):
+        # time one eigensolution instead, a lower bound of one of its iterations.
+        seconds, mib, _ = timed(lambda: cu.normal_modes(model, n_modes=2 * m + 6), 1)
+        return {"sens_iter_s": seconds, "sens_lower_bound": True, "sens_mib": mib}
+    iterations = max(1, len(result.history))
+    out = {"sens_iter_s": seconds / iterations, "sens_mib": mib, "sens_evaluations": result.details["n_eigensolutions"]}
+    if converge:
+        out.update(sens_s=seconds, sens_iter=iterations, sens_status=result.status)
+    else:
+        out["sens_first"] = iterations
+    return out
 
 
 # ---- the parent: run the cases, print and write the table --------------------------------------
@@ -227,7 +241,7 @@ def main() -> None:
     parser.add_argument("--naive-max", type=float, default=2e5, help="largest model the naive path runs on")
     parser.add_argument("--out", type=Path, default=None, help="write the Markdown results here")
     parser.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
-    parser.add_argument("--no-peer", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--no-peer", action="store_true", help="skip the sensitivity peer")
     args = parser.parse_args()
     if args.case:
         kind, n, p = args.case
@@ -236,16 +250,14 @@ def main() -> None:
         print(json.dumps(case))
         return
     started = time.perf_counter()
+    load_before = os.getloadavg()[0]
     rows = []
-    peer_is_iterative = importlib.util.find_spec("cvxupdate.methods.sensitivity") is not None
     for kind, sizes in (("truss", args.truss), ("plate", args.plate)):
         for n in sizes:
-            peer_row = None
             for p in args.groups:
                 command = [sys.executable, __file__, "--case", kind, str(n), str(p), "--r", str(args.r)]
                 command += ["--m", str(args.m), "--repeat", str(args.repeat), "--naive-max", str(args.naive_max)]
-                if peer_row is not None and not peer_is_iterative:
-                    # K(theta0) does not depend on the grouping: one eigensolution per model serves every p.
+                if args.no_peer:
                     command.append("--no-peer")
                 done = subprocess.run(command, capture_output=True, text=True)
                 if done.returncode != 0:
@@ -253,11 +265,8 @@ def main() -> None:
                     rows.append({"kind": kind, "n": int(n), "p": p, "error": reason})
                 else:
                     rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
-                    if peer_row is None and "sens_iter_s" in rows[-1]:
-                        peer_row = rows[-1]
-                    elif peer_row is not None and "sens_iter_s" not in rows[-1]:
-                        rows[-1].update({key: value for key, value in peer_row.items() if key.startswith("sens_")})
                 print(format_row(rows[-1]), flush=True)
+    args.load = (load_before, os.getloadavg()[0])
     total = time.perf_counter() - started
     text = report(rows, args, total)
     print(text)
@@ -267,8 +276,8 @@ def main() -> None:
 
 COLUMNS = (
     "| model | DOFs | p | floor s | cvxupdate s | / floor | adjoint s | / floor | cvxpy bounded s "
-    "| naive s | naive / cvxupdate | sens. iteration s | / cvxupdate | sens. converged s (iter.) "
-    "| peak MiB (factor, T) | peak / (factor + T) |"
+    "| max theta err (unbounded, bounded) | naive s | naive / cvxupdate | sens. iteration s | / cvxupdate "
+    "| sens. converged s (iter.) | peak MiB (factor, T) | peak / (factor + T) |"
 )
 
 
@@ -284,21 +293,32 @@ def format_row(row: dict) -> str:
     adjoint = row.get("adjoint_s")
     adjoint_cell = "-" if adjoint is None else f"{adjoint:.3g}"
     adjoint_ratio = "-" if adjoint is None else f"{adjoint / row['floor_s']:.2f}"
+    errors = f"{f('theta_err', 2)}, {f('cvxpy_theta_err', 2)} ({row.get('cvxpy_active', 0)} active)"
     naive_cell = f("naive_s") + (" (scaled)" if row.get("naive_sampled") else "")
     naive_ratio = "-" if "naive_s" not in row else f"{row['naive_s'] / row['update_s']:.1f}"
-    lower = " (eigensolution only)" if row.get("sens_lower_bound") and "sens_iter_s" in row else ""
+    if row.get("sens_lower_bound"):
+        iteration = f"{f('sens_iter_s')} (eigensolution only)"
+    elif "sens_first" in row:
+        iteration = f"{f('sens_iter_s')} (first {row['sens_first']})"
+    else:
+        iteration = f("sens_iter_s")
     sens_ratio = f"{row['sens_iter_s'] / row['update_s']:.2f}" if "sens_iter_s" in row else "-"
-    converged = "-" if "sens_s" not in row else f"{row['sens_s']:.3g} ({row['sens_iter']})"
+    converged = "-"
+    if "sens_s" in row:
+        status = "" if row.get("sens_status", "optimal") == "optimal" else f", {row['sens_status']}"
+        converged = f"{row['sens_s']:.3g} ({row['sens_iter']}{status})"
     memory = row["update_mib"]
     multiple = memory / (row["factor_mib"] + row["T_mib"]) if row["factor_mib"] + row["T_mib"] > 0 else float("nan")
     label = row["kind"]
     if "unidentifiable" in row:
         label += f" ({row['unidentifiable']}; {row['regularized']})" if "regularized" in row else " (L and r only)"
+    if "method" in row:
+        label += f" (normal equations refused, {row['method']}; by QR)"
 
     return (
         f"| {label} | {row['n']:,} | {row['p']} | {f('floor_s')} | {f('update_s')} | {ratio:.2f} "
-        f"| {adjoint_cell} | {adjoint_ratio} | {f('cvxpy_s')} "
-        f"| {naive_cell} | {naive_ratio} | {f('sens_iter_s')}{lower} | {sens_ratio} | {converged} "
+        f"| {adjoint_cell} | {adjoint_ratio} | {f('cvxpy_s')} | {errors} "
+        f"| {naive_cell} | {naive_ratio} | {iteration} | {sens_ratio} | {converged} "
         f"| {memory:.0f} ({row['factor_mib']:.0f}, {row['T_mib']:.0f}) | {multiple:.1f} |"
     )
 
@@ -323,8 +343,9 @@ def verdicts(rows: list[dict]) -> list[str]:
     big = [row for row in good if row["kind"] == "truss" and row["n"] >= 9e5 and row["p"] >= 999]
     if big:
         row = big[0]
+        how = " (by QR: the normal equations refuse it)" if "method" in row else ""
         lines.append(
-            f"- 10^6-DOF truss, r = {row['r']}, m = {row['m']}, p = {row['p']}, end to end: holds, "
+            f"- 10^6-DOF truss, r = {row['r']}, m = {row['m']}, p = {row['p']}, end to end{how}: holds, "
             f"{row['update_s']:.3g} s, peak {row['update_mib']:.0f} MiB above the model."
         )
     naive_rows = [row for row in good if "naive_s" in row and row["n"] >= 9e4 and row["p"] == 100]
@@ -344,13 +365,10 @@ def verdicts(rows: list[dict]) -> list[str]:
         converged = [row for row in sens if "sens_s" in row]
         if converged:
             worst = min(row["sens_s"] / row["update_s"] for row in converged)
+            sizes = ", ".join(sorted({f"{row['kind']} {row['n']:,}" for row in converged}))
             lines.append(
-                f"- >= 5x faster than a converged sensitivity update: {holds(worst >= 5)} (worst {worst:.1f}x)."
-            )
-        else:
-            lines.append(
-                "- >= 5x faster than a converged sensitivity update: pending "
-                "(cvxupdate.methods.sensitivity has not landed)."
+                f"- >= 5x faster than a converged sensitivity update: {holds(worst >= 5)} "
+                f"(worst {worst:.1f}x; run to convergence for p <= {PEER_CONVERGED_MAX_P}: {sizes})."
             )
     return lines
 
@@ -364,10 +382,20 @@ def report(rows: list[dict], args, total: float) -> str:
     lines = [
         "# Large models: measured",
         "",
-        f"Command: `{command}` ({total / 60:.1f} min in all). Machine: {machine}; the 24 GiB, 2-core",
-        "development box, shared with other jobs while this ran, so times carry their noise.",
-        f"r = {args.r} test DOFs, m = {args.m} modes; medians of {args.repeat} runs below 5e5 DOF, one run above.",
+        f"Command: `{command}` ({total / 60:.1f} min in all). Machine: {machine}, 24 GiB;",
+        f"load average {args.load[0]:.2f} before the run and {args.load[1]:.2f} after it.",
+        f"r = {args.r} test DOFs, m = {args.m} modes. Floor, cvxupdate, adjoint and cvxpy: medians of "
+        f"{args.repeat} runs below 5e5 DOF, one run above; the naive path and the peer run once.",
         "Peak memory is the resident set above the model and data during the call.",
+        "",
+        "- truss: `cu.problems.space_truss(200, 3, p, booms=b, tied=True)`, booms of 200 bays whose tips are",
+        "  joined, so the 10 lowest modes move every boom; plate: `cu.problems.plate_lattice(nx, groups=p)`.",
+        "- data: the m lowest modes of the model with theta = theta0 (1 + 0.1 sin(1.7 j)), at r DOFs drawn",
+        "  where the modes move; max theta err is max |theta - theta_exact| (the Guyan reduction's error).",
+        "- naive: dense T, every T^T K_j T formed, timed on 3 groups and scaled to p (each costs the same).",
+        f"- sens.: `cvxupdate.methods.sensitivity`, to convergence for p <= {PEER_CONVERGED_MAX_P}; for larger p "
+        f"its first {PEER_ITERATIONS} iterations, per iteration; one eigensolution of 2m + 6 modes where it",
+        "  refuses the case (a rank-deficient sensitivity matrix).",
         "",
         COLUMNS,
         "|" + "---|" * (COLUMNS.count("|") - 1),
