@@ -51,7 +51,7 @@ from cvxupdate.factorization import available_backends, factorize
 HERE = Path(__file__).resolve().parent
 BAYS, CELLS = 200, 3  # booms of 200 bays, 3 x 3 cells: lowest / largest eigenvalue ~ 1e-9
 PEER_CONVERGED_MAX_P = 6  # the sensitivity peer runs to convergence for p <= this
-PEER_ITERATIONS = 3  # and for larger p, its first iterations (the cost per iteration)
+PEER_ITERATIONS = 1  # and for larger p, its first iteration (with the starting eigensolution)
 
 
 def make_model(kind: str, n: float, p: int) -> cu.ParameterizedModel:
@@ -299,7 +299,7 @@ def format_row(row: dict) -> str:
     if row.get("sens_lower_bound"):
         iteration = f"{f('sens_iter_s')} (eigensolution only)"
     elif "sens_first" in row:
-        iteration = f"{f('sens_iter_s')} (first {row['sens_first']})"
+        iteration = f"{f('sens_iter_s')} (first {row['sens_first']} only)"
     else:
         iteration = f("sens_iter_s")
     sens_ratio = f"{row['sens_iter_s'] / row['update_s']:.2f}" if "sens_iter_s" in row else "-"
@@ -393,9 +393,9 @@ def report(rows: list[dict], args, total: float) -> str:
         "- data: the m lowest modes of the model with theta = theta0 (1 + 0.1 sin(1.7 j)), at r DOFs drawn",
         "  where the modes move; max theta err is max |theta - theta_exact| (the Guyan reduction's error).",
         "- naive: dense T, every T^T K_j T formed, timed on 3 groups and scaled to p (each costs the same).",
-        f"- sens.: `cvxupdate.methods.sensitivity`, to convergence for p <= {PEER_CONVERGED_MAX_P}; for larger p "
-        f"its first {PEER_ITERATIONS} iterations, per iteration; one eigensolution of 2m + 6 modes where it",
-        "  refuses the case (a rank-deficient sensitivity matrix).",
+        f"- sens.: `cvxupdate.methods.sensitivity`, to convergence for p <= {PEER_CONVERGED_MAX_P}; for larger p",
+        f"  its first {PEER_ITERATIONS} iteration(s), with the starting eigensolution; one eigensolution of 2m + 6",
+        "  modes where it refuses the case (a rank-deficient sensitivity matrix).",
         "",
         COLUMNS,
         "|" + "---|" * (COLUMNS.count("|") - 1),

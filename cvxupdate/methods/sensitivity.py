@@ -325,6 +325,9 @@ class _Problem:
         """Unit-norm shape differences at the test DOFs and their derivatives."""
         p = len(k_phi)
         residuals, jacobians = [], []
+        # phi_k^T K_j phi_i for every computed mode k, paired mode i and group j: (modes, m, p), with
+        # no (n, p) block per mode (the modal method needs only these and the shapes at the test DOFs).
+        coupling = np.stack([phi.T @ kp for kp in k_phi], axis=2) if self.derivative == "modal" else None
         for i, mode in enumerate(partners):
             at_dofs = phi[self.dofs, mode]
             norm = np.linalg.norm(at_dofs)
@@ -332,26 +335,24 @@ class _Problem:
             target = self.measured_shapes[:, i]
             sign = 1.0 if unit @ target >= 0 else -1.0
             residuals.append(sign * target - unit)
-            derivs = self._eigenvector_derivatives(theta, phi, lam, mode, i, k_phi, d_lambda)  # (n, p)
-            d_at = derivs[self.dofs]
+            d_at = self._eigenvector_derivatives(theta, phi, lam, mode, i, k_phi, d_lambda, coupling)  # (r, p)
             # d(unit) = (I - u u^T) d(phi_d) / ||phi_d||; the Jacobian is that of the model side.
             jacobians.append((d_at - np.outer(unit, unit @ d_at)) / norm)
         return np.concatenate(residuals), np.vstack(jacobians).reshape(-1, p)
 
-    def _eigenvector_derivatives(self, theta, phi, lam, mode, i, k_phi, d_lambda) -> np.ndarray:
-        """``d phi_mode / d theta_j`` for every group j, as an (n, p) array."""
-        forces = np.column_stack([kp[:, i] for kp in k_phi])  # K_j phi_i
+    def _eigenvector_derivatives(self, theta, phi, lam, mode, i, k_phi, d_lambda, coupling) -> np.ndarray:
+        """``d phi_mode / d theta_j`` at the test DOFs for every group j, as an (r, p) array."""
         if self.derivative == "modal":
             others = np.array([k for k in range(phi.shape[1]) if k != mode])
             if others.size == 0:
-                return np.zeros_like(forces)
-            basis = phi[:, others]
+                return np.zeros((self.dofs.size, len(k_phi)))
             gaps = lam[mode] - lam[others]
             # A repeated eigenvalue has no unique eigenvector derivative: leave that partner out.
             close = np.abs(gaps) <= 1e-10 * abs(lam[mode])
             inverse = np.divide(1.0, gaps, out=np.zeros_like(gaps), where=~close)
-            return basis @ ((basis.T @ forces) * inverse[:, None])
-        return self._nelson(theta, phi[:, mode], lam[mode], forces, d_lambda[i])
+            return phi[np.ix_(self.dofs, others)] @ (coupling[others, i, :] * inverse[:, None])
+        forces = np.column_stack([kp[:, i] for kp in k_phi])  # K_j phi_i
+        return self._nelson(theta, phi[:, mode], lam[mode], forces, d_lambda[i])[self.dofs]
 
     def _nelson(self, theta, vector, value, forces, d_value) -> np.ndarray:
         """Nelson's method (AIAA J. 14, 1976) for a mass-normalized mode and constant mass."""
