@@ -128,6 +128,20 @@ def update(
         raise SolverError(f"unknown method {method!r}; choose one of {list(UPDATE_METHODS)}")
     if method == "dynamic-residual":
         reject_convex_options(method, weights=weights, regularization=regularization, lam=lam, sign=sign, psd=psd)
+        unused = [
+            f"{name}={value!r}"
+            for name, value, default in (
+                ("reduction", reduction, "guyan"),
+                ("assembly", assembly, "auto"),
+                ("backend", backend, "auto"),
+            )
+            if not (isinstance(value, str) and value == default)
+        ]
+        if unused:
+            raise SolverError(
+                f"{', '.join(unused)}: method='dynamic-residual' builds no TAM and no L (it expands the modes "
+                "dynamically and factors K - lambda M with SuperLU); leave these at their defaults"
+            )
         return _dynamic_residual(model, data, iterate, bounds, solver_options, tol, max_iter)
     if isinstance(model, ParameterizedModel):
         # Reject bad bounds before the reduction does any work.

@@ -187,3 +187,9 @@ def test_a_local_minimum_from_the_nominal_start_is_left_for_a_stacked_system_sta
     assert starts[-1].residual_norm == res.residual_norm and "serep" in res.message
     with pytest.raises(cu.SolverError, match="starts must be 'nominal' followed by"):
         cu.methods.dynamic_residual(model, data, starts=("irs",))
+
+
+@pytest.mark.parametrize("option", [{"reduction": "serep"}, {"assembly": "adjoint"}, {"backend": "superlu"}])
+def test_options_the_dynamic_residual_does_not_use_are_refused(tam, option):
+    with pytest.raises(cu.SolverError, match="method='dynamic-residual' builds no TAM"):
+        cu.update(tam.model, tam.exact_modes(2), method="dynamic-residual", **option)
