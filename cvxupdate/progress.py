@@ -15,6 +15,7 @@ Examples
 from __future__ import annotations
 
 import sys
+import warnings
 from collections.abc import Iterable, Iterator
 from typing import TypeVar
 
@@ -37,8 +38,10 @@ def progress(
         The bar's label.
     enabled : bool, optional
         Force the bar on or off; by default on only when standard error is a
-        terminal. Without tqdm there is never a bar.
+        terminal. Without tqdm there is never a bar (``enabled=True`` then
+        warns).
     """
+    asked = enabled is True
     if enabled is None:
         enabled = bool(getattr(sys.stderr, "isatty", lambda: False)())
     if not enabled:
@@ -46,5 +49,7 @@ def progress(
     try:
         from tqdm import tqdm
     except ImportError:
+        if asked:  # an explicit request that cannot be met is said, not dropped
+            warnings.warn("progress=True needs tqdm: pip install 'cvxupdate[progress]'", stacklevel=3)
         return iterable
     return tqdm(iterable, total=total, desc=description, leave=False, file=sys.stderr, dynamic_ncols=True)

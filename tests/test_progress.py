@@ -19,3 +19,11 @@ def test_bar_when_enabled(monkeypatch):
     monkeypatch.setattr("sys.stderr", stream)
     assert list(progress(range(3), description="trials", enabled=True)) == [0, 1, 2]
     assert "trials" in stream.getvalue()
+
+
+def test_asking_for_a_bar_without_tqdm_warns(monkeypatch):
+    monkeypatch.setitem(__import__("sys").modules, "tqdm", None)  # import tqdm now raises ImportError
+    items = [1, 2]
+    with pytest.warns(UserWarning, match="needs tqdm"):
+        assert progress(items, enabled=True) is items
+    assert progress(items) is items  # the default (a terminal or not) stays silent
