@@ -109,10 +109,7 @@ class Factorization:
         if rhs.ndim == 1:
             return self._solve_block(np.asarray(rhs.toarray() if sp.issparse(rhs) else rhs)[:, None])[:, 0]
         k = rhs.shape[1]
-        if k <= BLOCK_COLUMNS:
-            return self._solve_block(rhs.toarray(order="F") if sp.issparse(rhs) else rhs)
-        # Column-major, as the backends return their blocks: each block is copied in whole columns.
-        out = np.empty((self.size, k), order="F")
+        out = np.empty((self.size, k))
         for start in range(0, k, BLOCK_COLUMNS):
             block = rhs[:, start : start + BLOCK_COLUMNS]
             block = block.toarray(order="F") if sp.issparse(block) else block
@@ -122,10 +119,14 @@ class Factorization:
     def _solve_block(self, block: np.ndarray) -> np.ndarray:
         block = np.asfortranarray(block, dtype=np.float64)
         if self.backend == "cholmod":
-            return self._solver.solve_A(block)
-        if self.backend == "pardiso":
-            return self._solver.solve(self._matrix, block)
-        return self._solver.solve(block)
+            solution = self._solver.solve_A(block)
+        elif self.backend == "pardiso":
+            solution = self._solver.solve(self._matrix, block)
+        else:
+            solution = self._solver.solve(block)
+        # Row-major, like the (n, k) results they are copied into (a column-major block
+        # scattered into row-major rows is ten times slower).
+        return np.ascontiguousarray(solution)
 
 
 def factorize(

@@ -264,6 +264,7 @@ def lowest_modes(
         n_modes = index_scalar(n_modes, "n_modes", ModelError, upper=n + 1)
         if n_modes == 0:
             raise ModelError("n_modes must be at least 1")
+    singular = False
     if n <= DENSE_EIGEN_LIMIT:
         last = n - 1 if n_modes is None else n_modes - 1
         try:
@@ -272,6 +273,11 @@ def lowest_modes(
             raise ModelError(
                 "mass is singular (massless DOFs); normal_modes needs a positive definite mass matrix"
             ) from None
+        if n_modes is not None and n_modes < n:  # only the lowest: are they all mechanisms?
+            try:
+                np.linalg.cholesky(stiffness.toarray())
+            except np.linalg.LinAlgError:
+                singular = True
     else:
         if n_modes is None:
             raise ModelError(f"the model has {n} DOFs; pass n_modes for a sparse eigensolution")
@@ -286,6 +292,7 @@ def lowest_modes(
             except ReductionError as exc:  # K singular: rigid-body modes, reported below
                 if definite:
                     raise ModelError(f"K(theta) is not positive definite: {exc}") from None
+                singular = True
                 shift = -1e-6 * abs(stiffness.diagonal()).max()
                 values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
             else:
@@ -298,10 +305,14 @@ def lowest_modes(
         order = np.argsort(values)
         values, vectors = values[order], vectors[:, order]
         vectors = vectors / np.sqrt(np.einsum("ij,ij->j", vectors, model.mass @ vectors))
-    # Zero to round-off: relative to the largest computed eigenvalue and, when only the lowest are
-    # computed (and all of them may be mechanisms), to max K_ii / max M_ii, a lower bound of lambda_max.
-    scale = abs(stiffness.diagonal()).max() / max(abs(model.mass.diagonal()).max(), 1e-300)
-    rigid = np.flatnonzero(values <= max(1e-10 * abs(values).max(), 1e-12 * scale, 1e-300))
+    # Zero to round-off, relative to the largest computed eigenvalue. When K failed its Cholesky
+    # factorization, all of the lowest computed modes may be mechanisms (then that test sees nothing),
+    # so zero is also judged against a few round-offs of max K_ii / max M_ii, a lower bound of
+    # lambda_max; a slender boom's lambda_1 (1.5e-14 of it at 3,000 bays) stays above that.
+    floor = 0.0
+    if singular:
+        floor = 1e-15 * abs(stiffness.diagonal()).max() / max(abs(model.mass.diagonal()).max(), 1e-300)
+    rigid = np.flatnonzero(values <= max(1e-10 * abs(values).max(), floor, 1e-300))
     if rigid.size:
         raise ModelError(
             f"the model has {rigid.size} rigid-body mode(s) or mechanism(s) (eigenvalue ~ 0); "

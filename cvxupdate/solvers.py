@@ -405,8 +405,10 @@ def _solve_cvxpy(
     # size: with ||b|| ~ 1e-6 (a large model) any point of a flat valley meets the tolerances, and
     # with ||b|| ~ 1e6 (stiffness in N/m) feasible bounds were declared infeasible. So the problem is
     # posed in units y = z / unit that bring ||b|| into [RHS_RANGE[0], RHS_RANGE[1]].
+    # The LMI path keeps the data's units: its feasibility test and its conditioning depend on them
+    # (README, Limits), and rescaling moved which units it solves in rather than removing that.
     norm = float(np.linalg.norm(fit.rhs))
-    unit = norm / float(np.clip(norm, *RHS_RANGE)) if norm > 0 else 1.0
+    unit = norm / float(np.clip(norm, *RHS_RANGE)) if norm > 0 and lmi is None else 1.0
     if p <= PARAMETER_FACTOR_LIMIT:
         program = _least_squares_program(shape)
         q_factor, r_factor = np.linalg.qr(fit.matrix, mode="reduced")
@@ -417,15 +419,16 @@ def _solve_cvxpy(
         program = _gram_program(shape, (gram + gram.T) / 2.0)
         values["linear"] = fit.matrix.T @ fit.rhs / unit
     with np.errstate(over="ignore", invalid="ignore"):
-        scaled_lower, scaled_upper = (fit.lower - fit.theta0) * fit.norms, (fit.upper - fit.theta0) * fit.norms
+        scaled_lower = (fit.lower - fit.theta0) * fit.norms / unit
+        scaled_upper = (fit.upper - fit.theta0) * fit.norms / unit
     if not (np.all(np.isfinite(scaled_lower[has_lower])) and np.all(np.isfinite(scaled_upper[has_upper]))):
         raise BoundsError(
             "a finite bound is too large to scale (|bound - theta0| * ||L_j|| overflows); use None for a free side"
         )
     if has_lower.any():
-        values["lower"] = scaled_lower[has_lower] / unit
+        values["lower"] = scaled_lower[has_lower]
     if has_upper.any():
-        values["upper"] = scaled_upper[has_upper] / unit
+        values["upper"] = scaled_upper[has_upper]
     if lmi is not None:
         values["lmi_slope"], values["lmi_offset"] = lmi.slope * unit, lmi.offset
     weights = l1_weights(fit.norms, fit.theta0) if fit.penalty == "l1" else None

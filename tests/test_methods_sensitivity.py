@@ -105,3 +105,18 @@ def test_a_trial_point_with_a_mechanism_is_refused_without_an_eigensolution():
         lowest_modes(model, without_diagonals, n_modes=4, definite=True)
     with pytest.raises(ModelError, match="rigid-body mode"):
         cu.normal_modes(model, without_diagonals, n_modes=4)
+
+
+def test_a_positive_definite_model_with_a_tiny_lowest_eigenvalue_is_not_called_a_mechanism():
+    # A stiff penalty support: lambda_1 / max K_ii ~ 1e-14, yet K is positive definite. (With every
+    # mode computed the test is relative to lambda_max = 1e13 and refuses it, as it always did.)
+    n = 10
+    springs = [np.zeros((n, n)) for _ in range(2)]
+    for i in range(n - 1):
+        springs[0][i : i + 2, i : i + 2] += [[1.0, -1.0], [-1.0, 1.0]]
+    springs[1][0, 0] = 1.0
+    model = cu.ParameterizedModel(np.eye(n), springs, [1.0, 1e13])
+    import scipy.linalg
+
+    lowest = scipy.linalg.eigh(model.stiffness().toarray(), eigvals_only=True, subset_by_index=(0, 0))[0]
+    assert cu.normal_modes(model, n_modes=3).eigenvalues[0] == pytest.approx(lowest, rel=1e-6)

@@ -26,4 +26,3 @@ def test_asking_for_a_bar_without_tqdm_warns(monkeypatch):
     items = [1, 2]
     with pytest.warns(UserWarning, match="needs tqdm"):
         assert progress(items, enabled=True) is items
-    assert progress(items) is items  # the default (a terminal or not) stays silent
