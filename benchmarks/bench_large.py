@@ -9,14 +9,16 @@ wall times and peak memory of:
 1. floor: one factorization of K_dd (fastest backend installed) plus the
    solves no method can avoid: m for Psi and min(r, p*m) for T^T (K_j Psi);
 2. cvxupdate: ``cu.update`` end to end (Guyan, L, the normal equations), with
-   the default assembly and, where it needs fewer solves,
-   ``assembly="adjoint"``; and the bounded cvxpy solve (theta in
+   the default assembly (``"adjoint"`` when (p + 2) m < r / 2) and, where the
+   adjoint needs fewer solves than r but the default does not choose it,
+   ``assembly="adjoint"`` too; and the bounded cvxpy solve (theta in
    [0.5, 2] theta0) of the same system;
 3. naive: the paper's path as written, dense T and every T^T K_j T formed
    (timed on 3 groups and scaled to p: each costs the same);
-4. sensitivity: ``cvxupdate.methods.sensitivity``, to convergence for small p
-   and for its first iterations otherwise (per iteration: a shift-invert
-   eigensolution of the 2m + 6 lowest modes plus the sensitivities).
+4. sensitivity: ``cvxupdate.methods.sensitivity``, to convergence for small p,
+   and one evaluation otherwise (a shift-invert eigensolution of the 2m + 6
+   lowest modes plus the sensitivities: the cost of an iteration without its
+   rejected trial steps).
 
 Each (model, p) runs in a fresh process, so that the peak memory (resident set
 above the model and data, sampled every 2 ms) belongs to that case alone.
@@ -51,7 +53,7 @@ from cvxupdate.factorization import available_backends, factorize
 HERE = Path(__file__).resolve().parent
 BAYS, CELLS = 200, 3  # booms of 200 bays, 3 x 3 cells: lowest / largest eigenvalue ~ 1e-9
 PEER_CONVERGED_MAX_P = 6  # the sensitivity peer runs to convergence for p <= this
-PEER_ITERATIONS = 1  # and for larger p, its first iteration (with the starting eigensolution)
+PEER_ITERATIONS = 0  # and for larger p, max_iter=0: one evaluation (eigensolution + sensitivities)
 
 
 def make_model(kind: str, n: float, p: int) -> cu.ParameterizedModel:
@@ -127,13 +129,17 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
     unavoidable = min(r, p * m)
     held = {"block": np.random.default_rng(1).standard_normal((dependent.size, unavoidable))}
 
+    factor_peaks = []  # the factorization's own peak memory, for peak / (factor + T)
+
     def floor():
-        factor = factorize(k_dd)
+        with PeakMemory() as memory:
+            factor = factorize(k_dd)
+        factor_peaks.append(memory.mib)
         factor.solve(k_da @ data.shapes)
         factor.solve(held["block"])
 
     out["floor_s"], out["floor_mib"], _ = timed(floor, repeat)
-    out["factor_s"], out["factor_mib"], _ = timed(lambda: factorize(k_dd), 1)  # for its memory
+    out["factor_mib"] = max(factor_peaks)
     out["T_mib"] = 8 * model.n_dof * r / 2**20
     del held["block"]
     options: dict = {}  # what the update needs beyond the defaults (QR, or regularization when unidentifiable)
@@ -164,7 +170,7 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
     held["system"] = result.system
     matrix = result.system.matrix
     del result
-    if (p + 2) * m < r:
+    if r / 2 <= (p + 2) * m < r:  # below r / 2 the default ("auto") already is the adjoint assembly
         out["adjoint_s"], out["adjoint_mib"], adjoint = timed(
             lambda: cu.update(model, data, assembly="adjoint", **options), repeat
         )
@@ -223,7 +229,7 @@ def sensitivity(model: cu.ParameterizedModel, data: cu.ModalData, m: int, conver
     if converge:
         out.update(sens_s=seconds, sens_iter=iterations, sens_status=result.status)
     else:
-        out["sens_first"] = iterations
+        out["sens_first"] = PEER_ITERATIONS
     return out
 
 
@@ -299,7 +305,8 @@ def format_row(row: dict) -> str:
     if row.get("sens_lower_bound"):
         iteration = f"{f('sens_iter_s')} (eigensolution only)"
     elif "sens_first" in row:
-        iteration = f"{f('sens_iter_s')} (first {row['sens_first']} only)"
+        first = row["sens_first"]
+        iteration = f"{f('sens_iter_s')} " + ("(one evaluation)" if first == 0 else f"(first {first} only)")
     else:
         iteration = f("sens_iter_s")
     sens_ratio = f"{row['sens_iter_s'] / row['update_s']:.2f}" if "sens_iter_s" in row else "-"
@@ -393,9 +400,10 @@ def report(rows: list[dict], args, total: float) -> str:
         "- data: the m lowest modes of the model with theta = theta0 (1 + 0.1 sin(1.7 j)), at r DOFs drawn",
         "  where the modes move; max theta err is max |theta - theta_exact| (the Guyan reduction's error).",
         "- naive: dense T, every T^T K_j T formed, timed on 3 groups and scaled to p (each costs the same).",
-        f"- sens.: `cvxupdate.methods.sensitivity`, to convergence for p <= {PEER_CONVERGED_MAX_P}; for larger p",
-        f"  its first {PEER_ITERATIONS} iteration(s), with the starting eigensolution; one eigensolution of 2m + 6",
-        "  modes where it refuses the case (a rank-deficient sensitivity matrix).",
+        f"- sens.: `cvxupdate.methods.sensitivity`, to convergence for p <= {PEER_CONVERGED_MAX_P} (per iteration:",
+        "  its time over its iterations, rejected trial steps included); for larger p one evaluation",
+        f"  (`max_iter={PEER_ITERATIONS}`: a shift-invert eigensolution of 2m + 6 modes and the sensitivities); one",
+        "  eigensolution where it refuses the case (a rank-deficient sensitivity matrix).",
         "",
         COLUMNS,
         "|" + "---|" * (COLUMNS.count("|") - 1),
