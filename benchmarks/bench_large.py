@@ -27,7 +27,7 @@ Results go to stdout and, with --out, to a Markdown file.
 Run:  python benchmarks/bench_large.py [--truss 1e4 1e5] [--plate 1e4 1e5]
       [--groups 6 100 1000] [--r 300] [--m 10] [--no-peer] [--out benchmarks/RESULTS.md]
 
-The defaults (10^4 and 10^5 DOF, both models, p = 6, 100, 1000) took 14.1
+The defaults (10^4 and 10^5 DOF, both models, p = 6, 100, 1000) took 14.1-15.2
 minutes on the quiet 2-core box; ``--truss 1e6 --plate --groups 1000 --no-peer`` runs the
 million-DOF truss at p = 1000 (about 5 minutes, 10.5 GiB peak).
 """
