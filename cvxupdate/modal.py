@@ -273,11 +273,6 @@ def lowest_modes(
             raise ModelError(
                 "mass is singular (massless DOFs); normal_modes needs a positive definite mass matrix"
             ) from None
-        if n_modes is not None and n_modes < n:  # only the lowest: are they all mechanisms?
-            try:
-                np.linalg.cholesky(stiffness.toarray())
-            except np.linalg.LinAlgError:
-                singular = True
     else:
         if n_modes is None:
             raise ModelError(f"the model has {n} DOFs; pass n_modes for a sparse eigensolution")
@@ -309,9 +304,11 @@ def lowest_modes(
     # factorization, all of the lowest computed modes may be mechanisms (then that test sees nothing),
     # so zero is also judged against a few round-offs of max K_ii / max M_ii, a lower bound of
     # lambda_max; a slender boom's lambda_1 (1.5e-14 of it at 3,000 bays) stays above that.
-    floor = 0.0
-    if singular:
-        floor = 1e-15 * abs(stiffness.diagonal()).max() / max(abs(model.mass.diagonal()).max(), 1e-300)
+    floor = 1e-15 * abs(stiffness.diagonal()).max() / max(abs(model.mass.diagonal()).max(), 1e-300)
+    if n <= DENSE_EIGEN_LIMIT and n_modes is not None and n_modes < n and values.min() <= floor:
+        singular = not _positive_definite(stiffness)  # dense subset: factor only when the floor matters
+    if not singular:
+        floor = 0.0
     rigid = np.flatnonzero(values <= max(1e-10 * abs(values).max(), floor, 1e-300))
     if rigid.size:
         raise ModelError(
@@ -321,6 +318,15 @@ def lowest_modes(
     peak = vectors[np.argmax(np.abs(vectors), axis=0), np.arange(vectors.shape[1])]
     vectors = vectors * np.sign(peak)
     return ModalData(vectors, values)
+
+
+def _positive_definite(matrix: Any) -> bool:
+    """Whether a small (dense-path) symmetric matrix has a Cholesky factorization."""
+    try:
+        np.linalg.cholesky(matrix.toarray())
+    except np.linalg.LinAlgError:
+        return False
+    return True
 
 
 def _positive(values: Any, name: str, unit: str = "") -> np.ndarray:

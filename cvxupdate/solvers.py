@@ -430,7 +430,7 @@ def _solve_cvxpy(
     if has_upper.any():
         values["upper"] = scaled_upper[has_upper]
     if lmi is not None:
-        values["lmi_slope"], values["lmi_offset"] = lmi.slope * unit, lmi.offset
+        values["lmi_slope"], values["lmi_offset"] = lmi.slope, lmi.offset  # unit is 1 with the LMI
     weights = l1_weights(fit.norms, fit.theta0) if fit.penalty == "l1" else None
 
     def run(lam: float) -> np.ndarray:
