@@ -33,8 +33,16 @@ def test_backends_solve_vectors_dense_and_sparse_blocks(backend):
     expected = np.linalg.solve(A.toarray(), dense)
     np.testing.assert_allclose(factor.solve(dense), expected, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(factor.solve(dense[:, 0]), expected[:, 0], rtol=1e-10, atol=1e-12)
-    block = sp.random_array((200, 5), density=0.1, random_state=1, format="csc")
-    np.testing.assert_allclose(factor.solve(block), np.linalg.solve(A.toarray(), block.toarray()), atol=1e-10)
+    np.testing.assert_allclose(factor.solve(np.asfortranarray(dense)), expected, rtol=1e-10, atol=1e-12)
+    # Sparse blocks wider than one block of columns, and a partial last block, in either format.
+    width = 2 * factorization.BLOCK_COLUMNS + 5
+    block = sp.random_array((200, width), density=0.1, random_state=1, format="csc")
+    kept = block.copy()
+    reference = np.linalg.solve(A.toarray(), block.toarray())
+    np.testing.assert_allclose(factor.solve(block), reference, atol=1e-10)
+    np.testing.assert_allclose(factor.solve(sp.csr_array(block)), reference, atol=1e-10)
+    assert (block != kept).nnz == 0  # the caller's block is untouched
+    assert factor.solve(dense).flags.c_contiguous  # row-major, like every (n, k) result
 
 
 def test_unknown_or_missing_backend(monkeypatch):
