@@ -380,11 +380,23 @@ def verdicts(rows: list[dict]) -> list[str]:
     return lines
 
 
+def cholmod_blas() -> str:
+    """The BLAS library CHOLMOD runs on (the system's, not numpy's): its path as loaded in this process."""
+    try:
+        import sksparse.cholmod  # noqa: F401
+    except ImportError:
+        return "CHOLMOD not installed"
+    with open("/proc/self/maps") as maps:
+        paths = {line.split()[-1] for line in maps if "blas" in line.rsplit("/", 1)[-1] and "/" in line}
+    system = sorted(path for path in paths if "site-packages" not in path)
+    return ", ".join(os.path.realpath(path) for path in system) or "unknown"
+
+
 def report(rows: list[dict], args, total: float) -> str:
     command = "python benchmarks/bench_large.py " + " ".join(sys.argv[1:])
     machine = (
         f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-        f"factorization backends installed: {', '.join(available_backends())}"
+        f"factorization backends installed: {', '.join(available_backends())} (CHOLMOD's BLAS: {cholmod_blas()})"
     )
     lines = [
         "# Large models: measured",
