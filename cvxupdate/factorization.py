@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import importlib.util
 import weakref
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -101,32 +102,66 @@ class Factorization:
         """Return ``A^{-1} rhs`` for a vector, a dense ``(n, k)`` block or a sparse ``(n, k)`` matrix.
 
         Sparse right-hand sides are densified :data:`BLOCK_COLUMNS` columns at a
-        time, so the workspace beyond the ``(n, k)`` result stays small.
+        time, so the workspace beyond the row-major ``(n, k)`` result stays small.
         """
-        if sp.issparse(rhs):
-            rhs = sp.csc_array(rhs)
-        else:
-            rhs = np.asarray(rhs, dtype=np.float64)
-        if rhs.shape[0] != self.size or rhs.ndim not in (1, 2):
-            raise ValueError(f"right-hand side has shape {rhs.shape}; expected ({self.size},) or ({self.size}, k)")
+        rhs = self._right_hand_sides(rhs, None)
         if rhs.ndim == 1:
             dense = rhs.toarray() if sp.issparse(rhs) else rhs
             return self._solve_block(np.asfortranarray(dense, dtype=np.float64)[:, None])[:, 0]
+        out = np.empty((self.size, rhs.shape[1]))
+        for columns, solution in self.solve_blocks(rhs):
+            out[:, columns] = solution  # straight into the row-major result, no copy in between
+        return out
+
+    def solve_blocks(self, rhs: Any, rows: Any = None) -> Iterator[tuple[slice, np.ndarray]]:
+        """``A^{-1} rhs`` a block of at most :data:`BLOCK_COLUMNS` columns at a time.
+
+        For callers that put the solution somewhere else than an ``(n, k)``
+        array (the dependent rows of Guyan's ``T``, a product with ``K_ad``):
+        no ``(n, k)`` result is allocated.
+
+        Parameters
+        ----------
+        rhs : (n, k) array_like or sparse matrix, or (N, k) with ``rows``
+        rows : (n,) array of int, optional
+            Take the right-hand sides from these rows of ``rhs`` (e.g. the
+            dependent DOFs of model-sized vectors), a block at a time.
+
+        Yields
+        ------
+        columns : slice
+            The columns of ``rhs`` solved in this block.
+        solution : (n, w) numpy.ndarray
+            ``A^{-1} rhs[:, columns]``, column-major; read it before the next block.
+        """
+        rhs = self._right_hand_sides(rhs, rows)
+        if rhs.ndim != 2:
+            raise ValueError(f"right-hand sides have shape {rhs.shape}; expected a 2-D block")
+        if sp.issparse(rhs) and rows is not None:
+            rhs, rows = sp.csc_array(rhs[rows]), None
         k = rhs.shape[1]
-        out = np.empty((self.size, k))
         # One column-major workspace for every block: the backends want columns
         # contiguous, and a fresh block per step costs more than the copy into it.
         workspace = np.empty((self.size, min(k, BLOCK_COLUMNS)), order="F")
         for start in range(0, k, BLOCK_COLUMNS):
-            stop = min(start + BLOCK_COLUMNS, k)
-            block = workspace[:, : stop - start]
+            columns = slice(start, min(start + BLOCK_COLUMNS, k))
+            block = workspace[:, : columns.stop - start]
             if sp.issparse(rhs):
-                rhs[:, start:stop].toarray(out=block)
+                rhs[:, columns].toarray(out=block)
+            elif rows is None:
+                block[...] = rhs[:, columns]
             else:
-                block[...] = rhs[:, start:stop]
-            # Straight into the row-major result: no row-major copy of each solution.
-            out[:, start:stop] = self._solve_block(block)
-        return out
+                block[...] = rhs[rows, columns]
+            yield columns, self._solve_block(block)
+
+    def _right_hand_sides(self, rhs: Any, rows: Any) -> Any:
+        rhs = sp.csc_array(rhs) if sp.issparse(rhs) else np.asarray(rhs, dtype=np.float64)
+        height = self.size if rows is None else None
+        if rhs.ndim not in (1, 2) or (height is not None and rhs.shape[0] != height):
+            raise ValueError(f"right-hand side has shape {rhs.shape}; expected ({self.size},) or ({self.size}, k)")
+        if rows is not None and np.shape(rows) != (self.size,):
+            raise ValueError(f"rows has shape {np.shape(rows)}; expected ({self.size},)")
+        return rhs
 
     def _solve_block(self, block: np.ndarray) -> np.ndarray:
         """``A^{-1} block`` for a column-major ``(n, k)`` block, in the backend's own layout."""

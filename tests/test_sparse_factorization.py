@@ -81,3 +81,21 @@ def test_singular_dependent_block_names_the_dofs_on_every_backend(backend, n_cha
 def test_negative_diagonal_is_not_positive_definite():
     with pytest.raises(cu.ReductionError, match=r"not positive definite.*DOFs \[7\]"):
         factorize(sp.diags_array([1.0, -1.0]), labels=[3, 7])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_solve_blocks_take_rows_of_taller_right_hand_sides(backend):
+    A = laplacian(150) + sp.eye_array(150) * 0.01
+    factor = factorize(A, backend)
+    rows = np.sort(np.random.default_rng(2).choice(200, 150, replace=False))
+    tall = np.random.default_rng(3).standard_normal((200, factorization.BLOCK_COLUMNS + 7))
+    expected = np.linalg.solve(A.toarray(), tall[rows])
+    for rhs in (tall, sp.csr_array(tall)):
+        pieces = list(factor.solve_blocks(rhs, rows=rows))
+        assert [columns.stop - columns.start for columns, _ in pieces] == [factorization.BLOCK_COLUMNS, 7]
+        solved = np.column_stack([solution.copy() for _, solution in pieces])
+        np.testing.assert_allclose(solved, expected, rtol=1e-10, atol=1e-12)
+    with pytest.raises(ValueError, match="rows has shape"):
+        next(factor.solve_blocks(tall, rows=rows[:-1]))
+    with pytest.raises(ValueError, match="right-hand side has shape"):
+        next(factor.solve_blocks(tall))
