@@ -7,7 +7,8 @@ square bays with tied tips, ``cu.problems.space_truss(..., tied=True)``) and
 wall times and peak memory of:
 
 1. floor: one factorization of K_dd (fastest backend installed) plus the
-   solves no method can avoid: m for Psi and min(r, p*m) for T^T (K_j Psi);
+   solves no method can avoid: m for Psi and min(r, p*m) for T^T (K_j Psi),
+   in blocks of ``BLOCK_COLUMNS`` whose solutions are dropped (no storage);
 2. cvxupdate: ``cu.update`` end to end (Guyan, L, the normal equations), with
    the default assembly (``"adjoint"`` when (p + 2) m < r / 2) and, where the
    adjoint needs fewer solves than r but the default does not choose it,
@@ -27,9 +28,9 @@ Results go to stdout and, with --out, to a Markdown file.
 Run:  python benchmarks/bench_large.py [--truss 1e4 1e5] [--plate 1e4 1e5]
       [--groups 6 100 1000] [--r 300] [--m 10] [--no-peer] [--out benchmarks/RESULTS.md]
 
-The defaults (10^4 and 10^5 DOF, both models, p = 6, 100, 1000) took 14.1-15.2
-minutes on the quiet 2-core box; ``--truss 1e6 --plate --groups 1000 --no-peer`` runs the
-million-DOF truss at p = 1000 (about 5 minutes, 10.5 GiB peak).
+The defaults (10^4 and 10^5 DOF, both models, p = 6, 100, 1000) took 10.7-11.0
+minutes on the quiet 2-core box (CHOLMOD on OpenBLAS); ``--case truss 1e6 1000 --no-peer``
+runs the million-DOF truss at p = 1000 alone.
 """
 
 from __future__ import annotations
@@ -135,8 +136,11 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
         with PeakMemory() as memory:
             factor = factorize(k_dd)
         factor_peaks.append(memory.mib)
-        factor.solve(k_da @ data.shapes)
-        factor.solve(held["block"])
+        # The solves alone: each block is solved and dropped, so storing the results is not charged.
+        for _ in factor.solve_blocks(k_da @ data.shapes):
+            pass
+        for _ in factor.solve_blocks(held["block"]):
+            pass
 
     out["floor_s"], out["floor_mib"], _ = timed(floor, repeat)
     out["factor_mib"] = max(factor_peaks)

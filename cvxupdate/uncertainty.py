@@ -76,21 +76,25 @@ def first_order_covariance(
     columns = matrix[:, index]
     gram = columns.T @ columns
     hessian = gram + lam * np.eye(index.size)
+    # One symmetric eigendecomposition gives both the condition number and H^{-1}.
     try:
-        inverse = np.linalg.inv(hessian)
+        values, vectors = np.linalg.eigh(hessian)
     except np.linalg.LinAlgError:
         return None
-    if not np.all(np.isfinite(inverse)) or symmetric_condition(hessian) > 1e14:
+    if not (np.all(np.isfinite(values)) and values[0] > 0 and values[-1] / values[0] <= 1e14):
         return None
+    inverse = (vectors / values) @ vectors.T
+    # Without regularization H = A^T A, so H^{-1} A^T A H^{-1} = H^{-1} and df = p.
+    sandwich = inverse if lam == 0 else inverse @ gram @ inverse
     if known_scale:
         variance = 1.0
     else:
-        df = float(np.trace(inverse @ gram))
+        df = float(index.size) if lam == 0 else float(np.trace(inverse @ gram))
         spare = matrix.shape[0] - df
         if spare <= 1e-9:
             return None
         variance = float(residual @ residual) / spare
-    scaled = variance * inverse @ gram @ inverse
+    scaled = variance * sandwich
     covariance = np.zeros((p, p))
     covariance[np.ix_(index, index)] = scaled / np.outer(norms[index], norms[index])
     return readonly((covariance + covariance.T) / 2.0)
