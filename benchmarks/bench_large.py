@@ -22,7 +22,8 @@ wall times and peak memory of:
    rejected trial steps).
 
 Each (model, p) runs in a fresh process, so that the peak memory (resident set
-above the model and data, sampled every 2 ms) belongs to that case alone.
+above the model and data, sampled every 2 ms) belongs to that case alone, with
+NUMPY_MADVISE_HUGEPAGE=0 (see HUGE_PAGES_NOTE; ``--huge-pages`` keeps numpy's default).
 Results go to stdout and, with --out, to a Markdown file.
 
 Run:  python benchmarks/bench_large.py [--truss 1e4 1e5] [--plate 1e4 1e5]
@@ -239,6 +240,34 @@ def sensitivity(model: cu.ParameterizedModel, data: cu.ModalData, m: int, conver
 
 # ---- the parent: run the cases, print and write the table --------------------------------------
 
+HUGE_PAGES_NOTE = (
+    "numpy asks for transparent huge pages on large arrays (madvise); with this VM's THP setting "
+    "(enabled=madvise, defrag=madvise) the first touch of a fresh 2.2 GiB array took 9-20 s instead "
+    "of 1 s, so the cases run with NUMPY_MADVISE_HUGEPAGE=0 unless --huge-pages is given"
+)
+
+
+def case_environment(args) -> dict:
+    """The environment of each case's process: numpy's huge-page advice off unless asked for."""
+    env = dict(os.environ)
+    if not args.huge_pages:
+        env["NUMPY_MADVISE_HUGEPAGE"] = "0"
+    return env
+
+
+def transparent_huge_pages() -> str:
+    """The kernel's THP policy, e.g. "enabled=madvise, defrag=madvise"."""
+    values = []
+    for name in ("enabled", "defrag"):
+        try:
+            with open(f"/sys/kernel/mm/transparent_hugepage/{name}") as f:
+                text = f.read()
+        except OSError:
+            return "unknown"
+        chosen = text[text.find("[") + 1 : text.find("]")] if "[" in text else text.strip()
+        values.append(f"{name}={chosen}")
+    return ", ".join(values)
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -252,6 +281,11 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None, help="write the Markdown results here")
     parser.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument("--no-peer", action="store_true", help="skip the sensitivity peer")
+    parser.add_argument(
+        "--huge-pages",
+        action="store_true",
+        help="keep numpy's madvise(MADV_HUGEPAGE) on large arrays (off by default: see HUGE_PAGES_NOTE)",
+    )
     args = parser.parse_args()
     if args.case:
         kind, n, p = args.case
@@ -269,7 +303,7 @@ def main() -> None:
                 command += ["--m", str(args.m), "--repeat", str(args.repeat), "--naive-max", str(args.naive_max)]
                 if args.no_peer:
                     command.append("--no-peer")
-                done = subprocess.run(command, capture_output=True, text=True)
+                done = subprocess.run(command, capture_output=True, text=True, env=case_environment(args))
                 if done.returncode != 0:
                     reason = done.stderr.strip().splitlines()[-1][:200] if done.stderr.strip() else "failed"
                     rows.append({"kind": kind, "n": int(n), "p": p, "error": reason})
@@ -407,9 +441,12 @@ def report(rows: list[dict], args, total: float) -> str:
         "",
         f"Command: `{command}` ({total / 60:.1f} min in all). Machine: {machine}, 24 GiB;",
         f"load average {args.load[0]:.2f} before the run and {args.load[1]:.2f} after it.",
+        f"Transparent huge pages: {transparent_huge_pages()}; numpy's huge-page advice "
+        + ("on (--huge-pages)." if args.huge_pages else "off (NUMPY_MADVISE_HUGEPAGE=0 in each case's process)."),
         f"r = {args.r} test DOFs, m = {args.m} modes. Floor, cvxupdate, adjoint and cvxpy: medians of "
         f"{args.repeat} runs below 5e5 DOF, one run above; the naive path and the peer run once.",
         "Peak memory is the resident set above the model and data during the call.",
+        f"Huge pages: {HUGE_PAGES_NOTE}.",
         "",
         "- truss: `cu.problems.space_truss(200, 3, p, booms=b, tied=True)`, booms of 200 bays whose tips are",
         "  joined, so the 10 lowest modes move every boom; plate: `cu.problems.plate_lattice(nx, groups=p)`.",
