@@ -61,9 +61,8 @@ PIVOT_RTOL = 1e-12
 DENSE_DIAGNOSIS_LIMIT = 3000
 
 #: Right-hand sides are solved in blocks of this many columns (bounds the dense workspace).
-#: Measured on CHOLMOD and SuperLU at 10^5 and 10^6 DOF (300 right-hand sides): 16-32
-#: columns were fastest, 64 took 1.4-1.7 times as long (its blocks no longer fit
-#: the allocator's reused memory, so every block is fresh pages) and 8 up to 1.8 times.
+#: Measured on CHOLMOD and SuperLU at 10^5 and 10^6 DOF (300 sparse right-hand sides):
+#: 16-32 columns were fastest; 64 took 1.4-1.7 times as long and 8 up to 1.8 times.
 BLOCK_COLUMNS = 32
 
 #: At most this many row labels are listed in a singularity message.

@@ -265,8 +265,8 @@ class StaticCondensation:
 
         Each block of solutions goes straight into the dependent rows of ``T``:
         no second ``(n, r)`` array. (Solving into a row-major block first and
-        copying whole rows took 1.3-17 times as long on the 10^5-DOF models,
-        for the fresh memory of that block.)
+        copying whole rows took 1.3-37 times as long at 10^5 DOF and r = 300,
+        mostly for the fresh memory of that second array.)
         """
         r = self.active.size
         out = np.empty((self.n_dof, r))
