@@ -242,8 +242,9 @@ def sensitivity(model: cu.ParameterizedModel, data: cu.ModalData, m: int, conver
 
 HUGE_PAGES_NOTE = (
     "numpy asks for transparent huge pages on large arrays (madvise); with this VM's THP setting "
-    "(enabled=madvise, defrag=madvise) the first touch of a fresh 2.2 GiB array took 9-20 s instead "
-    "of 1 s, so the cases run with NUMPY_MADVISE_HUGEPAGE=0 unless --huge-pages is given"
+    "(enabled=madvise, defrag=madvise) filling a fresh 2.2 GiB array took a median 5.2 s (0.6-20 s) with that advice "
+    "and 1.1 s (1.0-3.2 s) without (benchmarks/bench_huge_pages.py), so the cases run with NUMPY_MADVISE_HUGEPAGE=0 "
+    "unless --huge-pages is given"
 )
 
 
