@@ -16,6 +16,8 @@ import statistics
 import subprocess
 import sys
 
+from common import transparent_huge_pages
+
 FILL = (
     "import time, numpy as np; t = time.perf_counter(); a = np.empty({n}); a.fill(1.0); print(time.perf_counter() - t)"
 )
@@ -37,13 +39,10 @@ def main() -> None:
     for _ in range(args.repeat):
         for advise in (True, False):
             times[advise].append(first_touch(args.gib, advise))
-    try:
-        with open("/sys/kernel/mm/transparent_hugepage/defrag") as f:
-            defrag = f.read().strip()
-    except OSError:
-        defrag = "unknown"
     on, off = statistics.median(times[True]), statistics.median(times[False])
-    print(f"fill a fresh {args.gib} GiB array, medians of {args.repeat} fresh processes; THP defrag: {defrag}")
+    print(
+        f"fill a fresh {args.gib} GiB array, medians of {args.repeat} fresh processes; THP: {transparent_huge_pages()}"
+    )
     print(f"huge-page advice on : {on:.2f} s  ({', '.join(f'{t:.2f}' for t in times[True])})")
     print(f"huge-page advice off: {off:.2f} s  ({', '.join(f'{t:.2f}' for t in times[False])})")
     print(f"on / off: {on / off:.1f}")

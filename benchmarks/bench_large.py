@@ -29,7 +29,7 @@ Results go to stdout and, with --out, to a Markdown file.
 Run:  python benchmarks/bench_large.py [--truss 1e4 1e5] [--plate 1e4 1e5]
       [--groups 6 100 1000] [--r 300] [--m 10] [--no-peer] [--out benchmarks/RESULTS.md]
 
-The defaults (10^4 and 10^5 DOF, both models, p = 6, 100, 1000) took 10.7-11.0
+The defaults (10^4 and 10^5 DOF, both models, p = 6, 100, 1000) took 9.4-11.1
 minutes on the quiet 2-core box (CHOLMOD on OpenBLAS); ``--case truss 1e6 1000 --no-peer``
 runs the million-DOF truss at p = 1000 alone.
 """
@@ -48,6 +48,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from common import transparent_huge_pages
 
 import cvxupdate as cu
 from cvxupdate.factorization import available_backends, factorize
@@ -254,20 +255,6 @@ def case_environment(args) -> dict:
     if not args.huge_pages:
         env["NUMPY_MADVISE_HUGEPAGE"] = "0"
     return env
-
-
-def transparent_huge_pages() -> str:
-    """The kernel's THP policy, e.g. "enabled=madvise, defrag=madvise"."""
-    values = []
-    for name in ("enabled", "defrag"):
-        try:
-            with open(f"/sys/kernel/mm/transparent_hugepage/{name}") as f:
-                text = f.read()
-        except OSError:
-            return "unknown"
-        chosen = text[text.find("[") + 1 : text.find("]")] if "[" in text else text.strip()
-        values.append(f"{name}={chosen}")
-    return ", ".join(values)
 
 
 def main() -> None:

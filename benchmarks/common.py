@@ -1,4 +1,4 @@
-"""Shared by the benchmarks: a plane-truss lattice of any size, test DOFs, and a median timer."""
+"""Shared by the benchmarks: a plane-truss lattice of any size, test DOFs, a median timer, the THP policy."""
 
 from __future__ import annotations
 
@@ -57,3 +57,17 @@ def median_time(function: Callable[[], object], repeat: int, warmup: bool = True
         function()
         times.append(time.perf_counter() - start)
     return statistics.median(times)
+
+
+def transparent_huge_pages() -> str:
+    """The kernel's THP policy, e.g. "enabled=madvise, defrag=madvise"."""
+    values = []
+    for name in ("enabled", "defrag"):
+        try:
+            with open(f"/sys/kernel/mm/transparent_hugepage/{name}") as f:
+                text = f.read()
+        except OSError:
+            return "unknown"
+        chosen = text[text.find("[") + 1 : text.find("]")] if "[" in text else text.strip()
+        values.append(f"{name}={chosen}")
+    return ", ".join(values)

@@ -155,8 +155,7 @@ class Factorization:
 
     def _right_hand_sides(self, rhs: Any, rows: Any) -> Any:
         rhs = sp.csc_array(rhs) if sp.issparse(rhs) else np.asarray(rhs, dtype=np.float64)
-        height = self.size if rows is None else None
-        if rhs.ndim not in (1, 2) or (height is not None and rhs.shape[0] != height):
+        if rhs.ndim not in (1, 2) or (rows is None and rhs.shape[0] != self.size):
             raise ValueError(f"right-hand side has shape {rhs.shape}; expected ({self.size},) or ({self.size}, k)")
         if rows is not None and np.shape(rows) != (self.size,):
             raise ValueError(f"rows has shape {np.shape(rows)}; expected ({self.size},)")

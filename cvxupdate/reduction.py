@@ -241,24 +241,21 @@ class StaticCondensation:
     def expand(self, shapes: np.ndarray) -> np.ndarray:
         """``T phi_a`` (Eq. 10): (r, k) shapes at the test DOFs to (n, k), with k solves."""
         shapes = np.asarray(shapes, dtype=np.float64)
-        out = np.empty((self.n_dof, *shapes.shape[1:]))
-        out[self.active] = shapes
-        if shapes.ndim == 1:
-            out[self.dependent] = -self.factor.solve(self.coupling @ shapes)
-            return out
-        for columns, solution in self.factor.solve_blocks(self.coupling @ shapes):
+        block = shapes.reshape(shapes.shape[0], -1)  # a vector as one column
+        out = np.empty((self.n_dof, block.shape[1]))
+        out[self.active] = block
+        for columns, solution in self.factor.solve_blocks(self.coupling @ block):
             out[self.dependent, columns] = -solution
-        return out
+        return out.reshape(self.n_dof, *shapes.shape[1:])
 
     def project(self, vectors: np.ndarray) -> np.ndarray:
         """``T^T Y = Y_a - K_ad K_dd^{-1} Y_d`` for (n, k) vectors, with k solves."""
         vectors = np.asarray(vectors, dtype=np.float64)
-        if vectors.ndim == 1:
-            return vectors[self.active] - self.coupling.T @ self.factor.solve(vectors[self.dependent])
-        out = vectors[self.active]
-        for columns, solution in self.factor.solve_blocks(vectors, rows=self.dependent):
+        block = vectors.reshape(vectors.shape[0], -1)  # a vector as one column
+        out = block[self.active]
+        for columns, solution in self.factor.solve_blocks(block, rows=self.dependent):
             out[:, columns] -= self.coupling.T @ solution
-        return out
+        return out.reshape(self.active.size, *vectors.shape[1:])
 
     def transform(self) -> np.ndarray:
         """The dense ``(n, r)`` Guyan transformation ``T`` (Eq. 11), with r solves in blocks.
