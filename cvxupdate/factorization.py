@@ -132,10 +132,15 @@ class Factorization:
             The columns of ``rhs`` solved in this block.
         solution : (n, w) numpy.ndarray
             ``A^{-1} rhs[:, columns]``, column-major; read it before the next block.
+
+        Raises
+        ------
+        ReductionError
+            If ``rhs`` is not a 2-D block of ``n`` rows (or ``rows`` not ``n`` indices).
         """
         rhs = self._right_hand_sides(rhs, rows)
         if rhs.ndim != 2:
-            raise ValueError(f"right-hand sides have shape {rhs.shape}; expected a 2-D block")
+            raise ReductionError(f"right-hand sides have shape {rhs.shape}; expected a 2-D block")
         if sp.issparse(rhs) and rows is not None:
             rhs, rows = sp.csc_array(rhs[rows]), None
         k = rhs.shape[1]
@@ -156,9 +161,9 @@ class Factorization:
     def _right_hand_sides(self, rhs: Any, rows: Any) -> Any:
         rhs = sp.csc_array(rhs) if sp.issparse(rhs) else np.asarray(rhs, dtype=np.float64)
         if rhs.ndim not in (1, 2) or (rows is None and rhs.shape[0] != self.size):
-            raise ValueError(f"right-hand side has shape {rhs.shape}; expected ({self.size},) or ({self.size}, k)")
+            raise ReductionError(f"right-hand side has shape {rhs.shape}; expected ({self.size},) or ({self.size}, k)")
         if rows is not None and np.shape(rows) != (self.size,):
-            raise ValueError(f"rows has shape {np.shape(rows)}; expected ({self.size},)")
+            raise ReductionError(f"rows has shape {np.shape(rows)}; expected ({self.size},)")
         return rhs
 
     def _solve_block(self, block: np.ndarray) -> np.ndarray:

@@ -95,7 +95,7 @@ def test_solve_blocks_take_rows_of_taller_right_hand_sides(backend):
         assert [columns.stop - columns.start for columns, _ in pieces] == [factorization.BLOCK_COLUMNS, 7]
         solved = np.column_stack([solution.copy() for _, solution in pieces])
         np.testing.assert_allclose(solved, expected, rtol=1e-10, atol=1e-12)
-    with pytest.raises(ValueError, match="rows has shape"):
+    with pytest.raises(cu.ReductionError, match="rows has shape"):
         next(factor.solve_blocks(tall, rows=rows[:-1]))
-    with pytest.raises(ValueError, match="right-hand side has shape"):
+    with pytest.raises(cu.ReductionError, match="right-hand side has shape"):
         next(factor.solve_blocks(tall))
