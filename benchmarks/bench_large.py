@@ -51,7 +51,7 @@ import numpy as np
 from common import transparent_huge_pages
 
 import cvxupdate as cu
-from cvxupdate.factorization import available_backends, factorize
+from cvxupdate._linalg.factorization import available_backends, factorize
 
 HERE = Path(__file__).resolve().parent
 BAYS, CELLS = 200, 3  # booms of 200 bays, 3 x 3 cells: lowest / largest eigenvalue ~ 1e-9
@@ -220,7 +220,7 @@ def naive(model: cu.ParameterizedModel, data: cu.ModalData, repeat: int) -> dict
 
 def sensitivity(model: cu.ParameterizedModel, data: cu.ModalData, m: int, converge: bool) -> dict:
     """The peer, once: to convergence (its defaults), or its first PEER_ITERATIONS iterations."""
-    from cvxupdate.methods.sensitivity import sensitivity as peer
+    from cvxupdate.methods import sensitivity as peer
 
     options = {} if converge else {"max_iter": PEER_ITERATIONS}
     try:

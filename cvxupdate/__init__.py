@@ -4,78 +4,92 @@
 one stacked least-squares problem ``L s = r`` built from measured modes, solved
 by the paper's normal equations, an orthogonal factorization, or cvxpy with
 Clarabel and bounds that keep the model physically realizable.
+
+The namespace follows the pipeline, one stage package each:
+model -> modal data -> reduction -> stacked system -> solve -> result ->
+update (the entry points) -> peer methods; beside them correlation, files
+(``io``) and the command line (``app``). Importing runs nothing.
 """
 
-from . import elements, errors, problems
-from .bounds import resolve_bounds
-from .elements import Bar, Spring, assemble
+# errors and the version: every stage raises these
+from . import errors
+from ._version import __version__
 from .errors import (
     BoundsError,
     CvxUpdateError,
     DataError,
     IdentifiabilityError,
     ModelError,
+    ProblemFileError,
     ReductionError,
     SolverError,
 )
-from .modal import ModalData, normal_modes
-from .model import ParameterizedModel
-from .reduction import Reduction, guyan
-from .result import UpdateResult
-from .solvers import METHODS, solve
-from .system import LinearSystem, build_system, check_identifiable
-from .update import update
 
-# correlation and peer methods (issue 3)
 # isort: split
-from . import methods
-from .consistency import Consistency, consistency
+# numerical kernels
+from ._linalg import factorization
+from ._linalg.factorization import factorize
+
+# isort: split
+# 1. the model
+from . import elements
+from .model import Bar, Frame2D, Frame3D, ParameterizedModel, Spring, assemble
+
+# isort: split
+# 2. modal data
+from .modal import ModalData, normal_modes
+
+# isort: split
+# correlation of modes and checks of models
 from .correlation import (
+    Consistency,
     FrequencyComparison,
     ModePairing,
     Orthogonality,
     compare_frequencies,
+    consistency,
     mac,
     mass_normalize,
     modal_scale_factor,
     orthogonality,
     orthogonalize,
     pair_modes,
+    strain_energy_distribution,
 )
-from .energy import strain_energy_distribution
 
-# reductions, expansions, identifiability (issue 4)
 # isort: split
-from . import iterated
-from .expansion import expand_dynamic, expand_guyan, expand_serep
-from .identifiability import Identifiability, identifiability
-from .irs import irs
-from .serep import serep
+# the paper's problems and model generators
+from . import problems
 
-# convex variants and uncertainty (issue 5)
 # isort: split
-from . import bounds, regularization, uncertainty, weights
-from .monte_carlo import MonteCarloResult, monte_carlo
+# 3. reduction to the test DOFs
+from .reduction import Reduction, expand_dynamic, expand_guyan, expand_serep, guyan, irs, serep
 
-# large models (issue 6)
 # isort: split
-from . import factorization
-from .factorization import factorize
+# 4. the stacked system and what it determines
+from .system import Identifiability, LinearSystem, build_system, check_identifiable, validation
 
-# files and problem files (issue 7)
 # isort: split
+# 5. the result type
+from .result import UpdateResult
+
+# isort: split
+# 6. solvers and their options
+from .solve import METHODS, bounds, regularization, solve, uncertainty, weights
+from .solve.bounds import resolve_bounds
+
+# isort: split
+# 7. the entry points
+from .updating import MonteCarloResult, identifiability, iterated, monte_carlo, update
+
+# isort: split
+# 8. peer methods
+from . import methods
+
+# isort: split
+# files in and out
 from . import io
-from .errors import ProblemFileError
-from .frames import Frame2D, Frame3D
-from .io import DofLabels, read_matrix, read_modes
-from .problem_file import Problem, load_problem
-from .reporting import rebuild_model
-
-# input checks and plausibility of measured modes (issue 8)
-# isort: split
-from . import validation
-
-__version__ = "0.1.0"
+from .io import DofLabels, Problem, load_problem, read_matrix, read_modes, rebuild_model
 
 __all__ = [
     "METHODS",

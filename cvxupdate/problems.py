@@ -17,11 +17,12 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from ._checks import readonly
-from .elements import Spring, assemble, from_deformations
+from ._linalg._checks import readonly
 from .errors import ModelError
-from .modal import ModalData, normal_modes
-from .model import ParameterizedModel
+from .modal._modal_data import ModalData
+from .modal._normal_modes import normal_modes
+from .model._elements import Spring, assemble, from_deformations
+from .model._parameterized import ParameterizedModel
 
 __all__ = ["PaperProblem", "kabe_8dof", "kabe_springs", "kabe_tam", "plate_lattice", "space_truss"]
 

@@ -5,15 +5,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 
-from .model import ParameterizedModel
-
-if TYPE_CHECKING:
-    from .system import LinearSystem
+from .model._parameterized import ParameterizedModel
+from .system._linear_system import LinearSystem
 
 __all__ = ["UpdateResult"]
 

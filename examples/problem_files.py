@@ -24,7 +24,7 @@ import scipy.io
 
 import cvxupdate as cu
 from cvxupdate.elements import Bar, assemble, free_dofs
-from cvxupdate.frames import Frame2D
+from cvxupdate.model import Frame2D
 from cvxupdate.io import DofLabels, write_modes_uff
 
 E = 210e9

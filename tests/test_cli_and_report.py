@@ -17,7 +17,7 @@ from paper_values import (
 )
 
 import cvxupdate.paper as paper
-from cvxupdate.cli import main
+from cvxupdate.app import main
 from cvxupdate.paper import reference
 
 

@@ -7,8 +7,8 @@ import pytest
 from problem_dir import write_problem
 
 import cvxupdate as cu
-from cvxupdate.cli import main
-from cvxupdate.reporting import rebuild_model
+from cvxupdate.app import main
+from cvxupdate.io import rebuild_model
 
 
 def test_run_reproduces_the_library_call_exactly(tmp_path, capsys):

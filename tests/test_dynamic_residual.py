@@ -9,7 +9,7 @@ import scipy.sparse as sp
 from test_identifiability import EXACT_SHEAR, shear_building, shear_data
 
 import cvxupdate as cu
-from cvxupdate.methods.dynamic_residual import _Residual
+from cvxupdate.updating._dynamic_residual import _Residual
 
 
 def test_problem_2_recovers_the_exact_springs(tam):

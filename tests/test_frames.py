@@ -6,7 +6,7 @@ import pytest
 import cvxupdate as cu
 from cvxupdate.elements import Bar, assemble
 from cvxupdate.errors import ModelError
-from cvxupdate.frames import Frame2D, Frame3D
+from cvxupdate.model import Frame2D, Frame3D
 
 E, A, I = 210e9, 3e-3, 2e-5  # noqa: E741 - I is the second moment of area
 

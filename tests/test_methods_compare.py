@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cvxupdate.cli import main
+from cvxupdate.app import main
 from cvxupdate.errors import DataError
 from cvxupdate.paper.compare import compare_methods, format_comparison
 

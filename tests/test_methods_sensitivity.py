@@ -5,7 +5,7 @@ import pytest
 
 import cvxupdate as cu
 from cvxupdate.errors import BoundsError, DataError, IdentifiabilityError
-from cvxupdate.methods.sensitivity import _Problem
+from cvxupdate.methods._sensitivity import _Problem
 
 
 def test_converges_on_problem_1_from_the_analytical_model_with_exact_modes(kabe):

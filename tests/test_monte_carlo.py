@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
-from cvxupdate.monte_carlo import _SystemBuilder
+from cvxupdate.updating._monte_carlo import _SystemBuilder
 
 
 def test_bounded_results_are_always_realizable(kabe):
@@ -98,7 +98,7 @@ def test_monte_carlo_raises_when_every_trial_fails(monkeypatch):
     """No NaN percentiles: a run in which no trial succeeds is an error that quotes the failures."""
     import sys
 
-    mc_module = sys.modules["cvxupdate.monte_carlo"]  # cu.monte_carlo is the function
+    mc_module = sys.modules["cvxupdate.updating._monte_carlo"]  # cu.monte_carlo is the function
 
     def always_fails(*args, **kwargs):
         raise cu.SolverError("synthetic failure")

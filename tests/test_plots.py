@@ -7,14 +7,14 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from cvxupdate import plots
+from cvxupdate.app import plots
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def test_no_matplotlib_at_import_and_no_pyplot_ever():
     code = (
-        "import sys, cvxupdate, cvxupdate.plots as p\n"
+        "import sys, cvxupdate, cvxupdate.app.plots as p\n"
         "print('matplotlib' in sys.modules)\n"
         "p.save(p.plot_frequencies([1.0], [1.1], [1.0]), sys.argv[1])\n"
         "print('matplotlib.pyplot' in sys.modules)\n"

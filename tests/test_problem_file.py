@@ -9,7 +9,7 @@ from problem_dir import write_problem
 
 import cvxupdate as cu
 from cvxupdate.errors import DataError, ModelError, ProblemFileError
-from cvxupdate.problem_file import load_problem, update_options
+from cvxupdate.io import load_problem, update_options
 
 
 def edit(path, old, new):

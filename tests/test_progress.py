@@ -4,7 +4,7 @@ import io
 
 import pytest
 
-from cvxupdate.progress import progress
+from cvxupdate._progress import progress
 
 
 def test_silent_when_not_a_terminal():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
-from cvxupdate.iterated import IterationRecord
+from cvxupdate.updating.iterated import IterationRecord
 
 
 def test_iterated_serep_recovers_the_exact_springs_problem_2(tam):
@@ -87,7 +87,7 @@ def test_bad_iteration_arguments(tam):
 
 
 def test_paper_report_sets_the_three_problem_2_paths_side_by_side(capsys):
-    from cvxupdate.cli import main
+    from cvxupdate.app import main
     from cvxupdate.paper.incomplete import PATHS, format_incomplete, incomplete_comparison
 
     paths = incomplete_comparison()

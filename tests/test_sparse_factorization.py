@@ -7,7 +7,7 @@ import scipy.sparse as sp
 import cvxupdate as cu
 from cvxupdate import factorization
 from cvxupdate.elements import from_deformations
-from cvxupdate.factorization import available_backends, factorize
+from cvxupdate._linalg.factorization import available_backends, factorize
 
 BACKENDS = available_backends()
 

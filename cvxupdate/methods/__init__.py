@@ -1,10 +1,19 @@
 """Peer updating methods, each returning a :class:`~cvxupdate.UpdateResult`.
 
 The submatrix method itself is :func:`cvxupdate.update`; the methods here are
-the ones the paper compares against and the ones commercial tools use.
+the ones the paper compares against and the ones commercial tools use. They
+build on the system and solve stages, never on :func:`cvxupdate.update`.
+:func:`dynamic_residual` is the exact incomplete-DOF path of
+:func:`cvxupdate.update` (``method="dynamic-residual"``), listed here too.
 """
 
-__all__: list[str] = [
+from ..updating import dynamic_residual
+from ._baruch import baruch, berman_nagy, count_new_nonzeros
+from ._kabe import kabe
+from ._sensitivity import sensitivity
+from ._white_maytum import white_maytum
+
+__all__ = [
     "baruch",
     "berman_nagy",
     "count_new_nonzeros",
@@ -13,13 +22,3 @@ __all__: list[str] = [
     "sensitivity",
     "white_maytum",
 ]
-
-# White and Maytum, Kabe, Baruch / Berman-Nagy, sensitivity (issue 3)
-from .baruch import baruch, berman_nagy, count_new_nonzeros
-from .kabe import kabe
-from .sensitivity import sensitivity
-from .white_maytum import white_maytum
-
-# dynamic residual (issue 4)
-# isort: split
-from .dynamic_residual import dynamic_residual

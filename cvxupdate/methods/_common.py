@@ -9,10 +9,10 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .._checks import readonly, readonly_sparse
+from .._linalg._checks import readonly, readonly_sparse
 from ..errors import DataError
-from ..modal import ModalData
-from ..model import ParameterizedModel
+from ..modal._modal_data import ModalData
+from ..model._parameterized import ParameterizedModel
 from ..result import UpdateResult
 
 #: The matrix methods (Kabe, Baruch, Berman-Nagy) refuse models larger than this:

@@ -14,13 +14,15 @@ import numpy as np
 import scipy.linalg
 
 from .. import methods, problems
-from ..consistency import consistency
-from ..correlation import orthogonalize, pair_modes
-from ..energy import strain_energy_distribution
+from ..correlation._consistency import consistency
+from ..correlation._energy import strain_energy_distribution
+from ..correlation._orthogonality import orthogonalize
+from ..correlation._pairing import pair_modes
 from ..errors import CvxUpdateError, DataError
-from ..modal import ModalData, normal_modes
+from ..modal._modal_data import ModalData
+from ..modal._normal_modes import normal_modes
 from ..result import UpdateResult
-from ..update import update
+from ..updating._update import update
 
 __all__ = ["PROBLEMS", "MethodRun", "compare_methods", "format_comparison"]
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import problems
 from ..result import UpdateResult
-from ..update import update
+from ..updating._update import update
 
 __all__ = ["IncompletePath", "format_incomplete", "incomplete_comparison"]
 

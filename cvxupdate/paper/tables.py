@@ -8,10 +8,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import problems
-from ..modal import ModalData, normal_modes
-from ..reduction import guyan
+from ..modal._modal_data import ModalData
+from ..modal._normal_modes import normal_modes
+from ..reduction._guyan import guyan
 from ..result import UpdateResult
-from ..update import update
+from ..updating._update import update
 from . import reference
 
 __all__ = [

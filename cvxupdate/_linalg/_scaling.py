@@ -1,0 +1,12 @@
+"""Column scaling of a least-squares matrix (the scaling of Eq. 22's normal equations)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def unit_columns(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Scale the columns of ``matrix`` to unit norm; return it and the norms (zero columns stay zero)."""
+    norms = np.linalg.norm(matrix, axis=0)
+    safe = np.where(norms > 0, norms, 1.0)
+    return matrix / safe, norms

@@ -1,0 +1,132 @@
+"""The modal assurance criterion and the modal scale factor, and the shape checks they share."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..errors import DataError
+from ..modal._modal_data import ModalData
+
+__all__ = ["mac", "modal_scale_factor"]
+
+
+def mac(phi_a: Any, phi_b: Any) -> np.ndarray:
+    """The modal assurance criterion matrix ``MAC_ij = |a_i^H b_j|^2 / ((a_i^H a_i)(b_j^H b_j))``.
+
+    Allemang and Brown (1982). Complex modes are compared through the modulus,
+    so a mode and the same mode scaled by any nonzero (complex) factor have MAC 1.
+
+    Parameters
+    ----------
+    phi_a : (n, m_a) array_like
+        Mode shapes, one column per mode; a 1-D array is one mode.
+    phi_b : (n, m_b) array_like
+        Mode shapes at the same DOFs.
+
+    Returns
+    -------
+    (m_a, m_b) numpy.ndarray
+        Always 2-D, every entry in [0, 1].
+
+    Raises
+    ------
+    DataError
+        If the shapes are not 1-D or 2-D, not finite, have different numbers of
+        rows, or contain an all-zero mode.
+
+    Examples
+    --------
+    >>> import numpy as np, cvxupdate as cu
+    >>> phi = np.array([[1.0, 1.0], [1.0, -1.0]])
+    >>> cu.mac(phi, -3.0 * phi).round(12)
+    array([[1., 0.],
+           [0., 1.]])
+    """
+    a = checked_shapes(phi_a, "phi_a")
+    b = checked_shapes(phi_b, "phi_b")
+    if a.shape[0] != b.shape[0]:
+        raise DataError(f"phi_a has {a.shape[0]} rows and phi_b has {b.shape[0]}; MAC compares shapes at the same DOFs")
+    cross = np.abs(a.conj().T @ b) ** 2
+    norm_a = np.real(np.einsum("ij,ij->j", a.conj(), a))
+    norm_b = np.real(np.einsum("ij,ij->j", b.conj(), b))
+    return np.clip(cross / np.outer(norm_a, norm_b), 0.0, 1.0)
+
+
+def modal_scale_factor(phi_ref: Any, phi: Any) -> np.ndarray:
+    """The modal scale factor ``msf_j = phi_ref_j^T phi_j / (phi_j^T phi_j)`` of paired modes.
+
+    ``msf_j * phi_j`` is the multiple of ``phi_j`` closest (least squares) to
+    ``phi_ref_j``: the factor that puts a measured mode on the scale and sign
+    of its analytical partner.
+
+    Parameters
+    ----------
+    phi_ref, phi : (n, m) array_like
+        Paired modes, column by column, at the same DOFs.
+
+    Returns
+    -------
+    (m,) numpy.ndarray
+
+    Raises
+    ------
+    DataError
+        If the shapes do not have the same shape, or as :func:`mac`.
+    """
+    ref = checked_shapes(phi_ref, "phi_ref")
+    other = checked_shapes(phi, "phi")
+    if ref.shape != other.shape:
+        raise DataError(f"phi_ref has shape {ref.shape} and phi {other.shape}; give paired modes column by column")
+    return np.einsum("ij,ij->j", other.conj(), ref) / np.einsum("ij,ij->j", other.conj(), other)
+
+
+def checked_shapes(value: Any, name: str) -> np.ndarray:
+    if isinstance(value, ModalData):
+        return np.array(value.shapes)
+    try:
+        raw = np.asarray(value)
+        if raw.dtype == bool or raw.dtype.kind in "USV":  # never parse strings or cast booleans to shapes
+            raise TypeError(f"got dtype {raw.dtype}")
+        array = np.array(raw, dtype=np.complex128 if np.iscomplexobj(raw) else np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise DataError(f"{name} must be an (n, m) array of mode shapes: {exc}") from None
+    if array.ndim == 1:
+        array = array[:, None]
+    if array.ndim != 2 or 0 in array.shape:
+        raise DataError(f"{name} must be a non-empty (n, m) array of mode shapes, got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise DataError(f"{name} contains NaN or inf")
+    zero = np.flatnonzero(~array.any(axis=0))
+    if zero.size:
+        raise DataError(f"{name} column {zero[0]} is all zero: a zero vector is not a mode shape; drop that column")
+    return array
+
+
+def real_shapes(value: Any, name: str) -> np.ndarray:
+    array = checked_shapes(value, name)
+    if np.iscomplexobj(array):
+        raise DataError(f"{name} are complex; mass orthogonality needs real (normal) modes")
+    return array
+
+
+def modes_of(value: Any, name: str) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    if isinstance(value, ModalData):
+        return np.array(value.shapes), np.array(value.eigenvalues), value.dofs
+    return checked_shapes(value, name), None, None
+
+
+def at_dofs(shapes: np.ndarray, own: np.ndarray | None, wanted: np.ndarray | None, rows: int) -> np.ndarray:
+    """The rows of ``shapes`` (with DOFs ``own``) at the DOFs ``wanted`` of the measured modes."""
+    if wanted is None and own is None:
+        if shapes.shape[0] != rows:
+            raise DataError(f"measured modes have {rows} rows and analytical ones {shapes.shape[0]}")
+        return shapes
+    own_dofs = np.arange(shapes.shape[0]) if own is None else own
+    wanted_dofs = np.arange(rows) if wanted is None else wanted
+    position = {int(d): i for i, d in enumerate(own_dofs)}
+    missing = [int(d) for d in wanted_dofs if int(d) not in position]
+    if missing:
+        raise DataError(f"the analytical modes have no rows for the measured DOFs {missing[:10]}")
+    return shapes[[position[int(d)] for d in wanted_dofs]]

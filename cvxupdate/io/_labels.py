@@ -1,0 +1,197 @@
+"""DOF labels: which node and direction every model DOF is.
+
+A label is a node id and a component, numbered as in Nastran and in the UFF
+datasets: 1, 2, 3 the translations x, y, z and 4, 5, 6 the rotations about x,
+y, z. Labels let test DOFs be named ``"12:3"`` (node 12, z) instead of by
+their 0-based index.
+
+Examples
+--------
+>>> from cvxupdate.io import DofLabels
+>>> labels = DofLabels.grid(n_nodes=3, components=(1, 2))   # a plane model
+>>> labels.index(["2:y", "1:1"]).tolist()        # node 2 along y, node 1 along x
+[5, 2]
+>>> labels.name(3)
+'1:2'
+"""
+
+from __future__ import annotations
+
+import csv
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._linalg._checks import readonly
+from ..errors import DataError, ModelError
+
+__all__ = ["COMPONENTS", "DofLabels", "parse_label", "read_labels"]
+
+#: Component names and their numbers (Nastran / UFF convention).
+COMPONENTS = {"x": 1, "y": 2, "z": 3, "rx": 4, "ry": 5, "rz": 6}
+
+
+_LABEL = re.compile(r"^\s*(-?\d+)\s*[:.]\s*(\w+)\s*$")
+
+
+def parse_label(value: Any, name: str = "label") -> tuple[int, int]:
+    """Return ``(node, component)`` from ``"12:3"``, ``"12:z"``, ``[12, 3]`` or ``(12, "z")``.
+
+    Raises
+    ------
+    DataError
+        If ``value`` is not a node id with a component 1-6 or x, y, z, rx, ry, rz.
+    """
+    if isinstance(value, str):
+        match = _LABEL.match(value)
+        if match is None:
+            raise DataError(f"{name} {value!r} is not a DOF label; write node:component, e.g. '12:3' or '12:z'")
+        node, component = match.group(1), match.group(2)
+    elif isinstance(value, Sequence) and len(value) == 2:
+        node, component = value
+    else:
+        raise DataError(f"{name} {value!r} is not a DOF label; write node:component, e.g. '12:3' or [12, 3]")
+    return _node(node, name, value), _component(component, name, value)
+
+
+def _node(node: Any, name: str, value: Any) -> int:
+    try:
+        number = int(node)
+    except (TypeError, ValueError):
+        number = None
+    if number is None or isinstance(node, bool) or (isinstance(node, float) and node != number):
+        raise DataError(f"{name} {value!r}: the node id must be an integer")
+    return number
+
+
+def _component(component: Any, name: str, value: Any) -> int:
+    if isinstance(component, str) and component.lower() in COMPONENTS:
+        return COMPONENTS[component.lower()]
+    try:
+        number = int(component)
+    except (TypeError, ValueError):
+        number = 0
+    if isinstance(component, bool) or not 1 <= number <= 6:
+        raise DataError(f"{name} {value!r}: the component must be 1-6 or one of {list(COMPONENTS)}")
+    return number
+
+
+@dataclass(frozen=True, eq=False)
+class DofLabels:
+    """The node and component of every model DOF, in DOF order.
+
+    Parameters
+    ----------
+    nodes : (n,) array_like of int
+        Node id of every DOF.
+    components : (n,) array_like of int
+        Component 1-6 of every DOF.
+
+    Raises
+    ------
+    ModelError
+        If the arrays differ in length, a component is outside 1-6, or a label repeats.
+    """
+
+    nodes: Any
+    components: Any
+
+    def __post_init__(self) -> None:
+        nodes = np.array(self.nodes, dtype=np.int64, copy=True).reshape(-1)
+        components = np.array(self.components, dtype=np.int64, copy=True).reshape(-1)
+        if nodes.shape != components.shape:
+            raise ModelError(f"DOF labels: {nodes.size} nodes but {components.size} components")
+        bad = np.flatnonzero((components < 1) | (components > 6))
+        if bad.size:
+            raise ModelError(f"DOF labels: DOF {bad[0]} has component {components[bad[0]]}; components are 1-6")
+        lookup: dict[tuple[int, int], int] = {}
+        for dof, key in enumerate(zip(nodes.tolist(), components.tolist(), strict=True)):
+            if key in lookup:
+                raise ModelError(f"DOF labels: {key[0]}:{key[1]} labels both DOF {lookup[key]} and DOF {dof}")
+            lookup[key] = dof
+        object.__setattr__(self, "nodes", readonly(nodes))
+        object.__setattr__(self, "components", readonly(components))
+        object.__setattr__(self, "_lookup", lookup)
+
+    @classmethod
+    def grid(
+        cls, n_nodes: int, components: Sequence[int] = (1, 2, 3), node_ids: Iterable[int] | None = None
+    ) -> DofLabels:
+        """Labels of a model with the same components at every node, node-major.
+
+        This is the numbering of :func:`cvxupdate.elements.assemble` (DOF
+        ``len(components) * node + c``): ``(1, 2)`` for plane trusses, ``(1, 2, 6)``
+        for plane frames, ``(1, ..., 6)`` for space frames. Node ids default to 0, 1, ...
+        """
+        ids = np.arange(n_nodes) if node_ids is None else np.array(list(node_ids), dtype=np.int64)
+        if ids.size != n_nodes:
+            raise ModelError(f"node_ids has {ids.size} entries for {n_nodes} nodes")
+        comps = np.array([_component(c, "components", components) for c in components], dtype=np.int64)
+        return cls(np.repeat(ids, comps.size), np.tile(comps, n_nodes))
+
+    def __len__(self) -> int:
+        return self.nodes.size
+
+    def name(self, dof: int) -> str:
+        """The label ``"node:component"`` of a DOF."""
+        return f"{self.nodes[dof]}:{self.components[dof]}"
+
+    def find(self, node: int, component: int) -> int | None:
+        """The DOF of a label, or None when the model has no such DOF."""
+        return self._lookup.get((int(node), int(component)))
+
+    def index(self, labels: Iterable[Any], name: str = "test_dofs") -> np.ndarray:
+        """Return the 0-based DOFs of labels (strings ``"12:3"`` or pairs).
+
+        Raises
+        ------
+        DataError
+            Naming every label that no model DOF carries.
+        """
+        pairs = [parse_label(label, f"{name}[{i}]") for i, label in enumerate(labels)]
+        dofs = [self.find(*pair) for pair in pairs]
+        unknown = [f"{n}:{c}" for (n, c), dof in zip(pairs, dofs, strict=True) if dof is None]
+        if unknown:
+            raise DataError(f"{name}: no model DOF has the label(s) {unknown}")
+        return readonly(np.array(dofs, dtype=np.int64))
+
+
+def read_labels(path: str | Path, n_dof: int | None = None) -> DofLabels:
+    """Read DOF labels from a CSV file: one row per DOF, ``node, component``.
+
+    A first row ``node, component`` (a header) is skipped; components may be
+    1-6 or x, y, z, rx, ry, rz.
+
+    Raises
+    ------
+    ModelError
+        If the file is missing or malformed, or has other than ``n_dof`` rows.
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="") as handle:
+            rows = [row for row in csv.reader(handle) if row and any(cell.strip() for cell in row)]
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read the DOF labels: {exc.strerror}") from None
+    if rows and rows[0][0].strip().lower() == "node":
+        rows = rows[1:]
+    nodes, components = [], []
+    for number, row in enumerate(rows, start=1):
+        if len(row) != 2:
+            raise ModelError(f"{path}: row {number} has {len(row)} cells; give node, component")
+        try:
+            node, component = parse_label(tuple(cell.strip() for cell in row), f"{path}: row {number}")
+        except DataError as exc:
+            raise ModelError(str(exc)) from None
+        nodes.append(node)
+        components.append(component)
+    if n_dof is not None and len(nodes) != n_dof:
+        raise ModelError(f"{path}: {len(nodes)} DOF labels for a model with {n_dof} DOFs")
+    try:
+        return DofLabels(nodes, components)
+    except ModelError as exc:
+        raise ModelError(f"{path}: {exc}") from None

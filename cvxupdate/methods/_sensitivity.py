@@ -1,0 +1,416 @@
+"""Iterative sensitivity updating: Gauss-Newton on eigenvalue and mode-shape residuals."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import scipy.optimize
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .._linalg._checks import index_scalar, readonly
+from ..correlation._mac import mac
+from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
+from ..modal._modal_data import ModalData
+from ..modal._normal_modes import lowest_modes
+from ..model._parameterized import ParameterizedModel, require_model
+from ..result import UpdateResult
+from ..solve.bounds import Bounds, active_bounds, resolve_bounds
+from ..system._identifiability import RANK_RTOL
+from ._common import group_result, require_data
+
+__all__ = ["DERIVATIVES", "Iteration", "sensitivity"]
+
+#: How eigenvector derivatives are computed for the mode-shape residuals.
+DERIVATIVES = ("modal", "nelson")
+
+
+#: Levenberg-Marquardt damping: divided after a successful step, multiplied after
+#: a rejected one (never below MIN_DAMPING then); above MAX_DAMPING the run has stalled.
+DAMPING_DECREASE = 3.0
+
+
+DAMPING_INCREASE = 4.0
+
+
+MIN_DAMPING = 1e-8
+
+
+MAX_DAMPING = 1e12
+
+
+#: The relative-step stopping test applies only to steps damped by at most this.
+STEP_TEST_DAMPING = 1e-2
+
+
+class Iteration(NamedTuple):
+    """One Gauss-Newton iteration of :func:`sensitivity`.
+
+    Attributes
+    ----------
+    iteration : int
+        1-based.
+    theta : numpy.ndarray
+        The group values after the step.
+    residual_norm : float
+        The weighted residual norm after the step.
+    step_norm : float
+        ``||delta theta / |theta0| ||`` of the accepted step (relative units).
+    damping : float
+        The Levenberg-Marquardt damping ``mu`` after the step.
+    min_mac : float
+        The smallest MAC of the paired modes after the step.
+    """
+
+    iteration: int
+    theta: np.ndarray
+    residual_norm: float
+    step_norm: float
+    damping: float
+    min_mac: float
+
+
+class _State(NamedTuple):
+    theta: np.ndarray
+    residual: np.ndarray
+    jacobian: np.ndarray  # with respect to x = theta / scale
+    partners: np.ndarray
+    macs: np.ndarray
+    eigenvalues: np.ndarray
+
+    @property
+    def norm(self) -> float:
+        return float(np.linalg.norm(self.residual))
+
+
+def sensitivity(
+    model: ParameterizedModel,
+    data: ModalData,
+    *,
+    bounds: Bounds = None,
+    max_iter: int = 50,
+    tol: float = 1e-8,
+    residual_tol: float = 1e-10,
+    shapes: bool = True,
+    shape_weight: float = 1.0,
+    derivative: str = "modal",
+    n_modes: int | None = None,
+    damping: float = 1e-3,
+) -> UpdateResult:
+    """Update the group values by Gauss-Newton on eigenvalue (and mode-shape) residuals.
+
+    The iterative penalty method of commercial updating tools (Friswell and
+    Mottershead, *Finite Element Model Updating in Structural Dynamics*, 1995,
+    ch. 7; Collins et al., AIAA J. 12, 1974, without the statistical weights).
+    Each iteration solves the model's eigenproblem once
+    (:func:`cvxupdate.normal_modes`; shift-invert Lanczos for sparse models),
+    pairs its modes with the measured ones by MAC at the test DOFs, and takes
+    a Gauss-Newton step on
+
+    - the relative eigenvalue residuals ``(lambda_i - lambda_i(theta)) / lambda_i``,
+      with ``d lambda_i / d theta_j = phi_i^T K_j phi_i`` (mass-normalized modes);
+    - when ``shapes``, the differences of the unit-norm measured and model
+      shapes at the test DOFs, with eigenvector derivatives from the modal
+      method (the computed modes, truncated) or Nelson's method (exact, one
+      sparse factorization per mode and iteration).
+
+    The Gauss-Newton step is damped (Levenberg-Marquardt, Marquardt's scaling
+    ``mu diag(J^T J)``; ``mu`` shrinks after a step that lowers the residual
+    and grows until one does), and bounded (``scipy.optimize.lsq_linear``)
+    when bounds are given. It stops when the relative step
+    ``||delta theta / |theta0| ||`` falls below ``tol`` or the residual norm
+    below ``residual_tol``.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+        The analytical model; iterations start from its nominal values.
+    data : ModalData
+        Measured modes (at any subset of DOFs) and their eigenvalues.
+    bounds : None or (lower, upper)
+        Bounds on ``theta``, as for :func:`cvxupdate.update`. The start is
+        projected onto them.
+    max_iter : int, default 50
+        Most iterations (eigensolutions after the first).
+    tol : float, default 1e-8
+        Stop when the relative step is below this.
+    residual_tol : float, default 1e-10
+        Stop when the residual norm is below this.
+    shapes : bool, default True
+        Include mode-shape residuals. Without them there are only ``m``
+        equations, so ``m >= p`` eigenvalues are needed.
+    shape_weight : float, default 1
+        Weight of the shape residuals against the eigenvalue residuals.
+    derivative : {"modal", "nelson"}, default "modal"
+        Eigenvector derivative for the shape residuals.
+    n_modes : int, optional
+        How many model modes each eigensolution computes (the pairing and the
+        modal derivative use them); ``min(n, 2 m + 6)`` when None.
+    damping : float, default 1e-3
+        The initial Levenberg-Marquardt damping ``mu`` (0 starts with a plain
+        Gauss-Newton step).
+
+    Returns
+    -------
+    UpdateResult
+        ``method="sensitivity"``; ``status`` is ``"optimal"`` when the stopping
+        rule was met, ``"stalled"`` when no damped step lowers the residual and
+        ``"max_iter"`` otherwise (both with ``converged=False`` and a warning).
+        ``history`` holds one :class:`Iteration` per step;
+        ``residual_norm`` is the final weighted residual norm. ``details``:
+        ``"pairs"`` (the model mode paired with each measured mode), ``"mac"``,
+        ``"eigenvalues"`` (of the paired model modes), ``"n_eigensolutions"``,
+        ``"jacobian"`` (at the solution, with respect to ``theta``).
+
+    Raises
+    ------
+    DataError
+        On bad options or data that do not fit the model.
+    BoundsError
+        On malformed bounds.
+    IdentifiabilityError
+        If the residuals cannot determine every group at the start.
+    SolverError
+        If an eigensolution or a Nelson solve fails.
+
+    Examples
+    --------
+    >>> import cvxupdate as cu
+    >>> problem = cu.problems.kabe_8dof()
+    >>> res = cu.methods.sensitivity(problem.model, problem.exact_modes(2))
+    >>> res.converged, res.theta.round(6).tolist()
+    (True, [1000.0, 10.0, 900.0, 100.0, 1.5, 2.0])
+    """
+    model = require_model(model)
+    data = require_data(data)
+    dofs = data.model_dofs(model.n_dof)
+    max_iter = index_scalar(max_iter, "max_iter", DataError)
+    for name, value in (
+        ("tol", tol),
+        ("residual_tol", residual_tol),
+        ("shape_weight", shape_weight),
+        ("damping", damping),
+    ):
+        number = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
+        if not (number and np.isfinite(value) and value >= 0):
+            raise DataError(f"{name} must be a non-negative number, got {value!r}")
+    if derivative not in DERIVATIVES:
+        raise DataError(f"unknown derivative {derivative!r}; choose one of {list(DERIVATIVES)}")
+    m = data.n_modes
+    n = model.n_dof
+    if n_modes is None:
+        n_modes = min(n, 2 * m + 6)
+    n_modes = index_scalar(n_modes, "n_modes", DataError, upper=n + 1)
+    if n_modes < m:
+        raise DataError(f"n_modes = {n_modes} is fewer than the {m} measured modes")
+    if n > 2000 and n_modes >= n:
+        n_modes = n - 1
+    lower, upper = resolve_bounds(bounds, model.nominal, model.names)
+    scale = np.where(model.nominal != 0, np.abs(model.nominal), 1.0)
+    problem = _Problem(model, data, dofs, shapes, float(shape_weight), derivative, n_modes, scale)
+
+    theta = np.clip(np.array(model.nominal, dtype=np.float64), lower, upper)
+    state = problem.evaluate(theta)
+    _check_identifiable(state.jacobian, model.names, shapes)
+    history: list[Iteration] = []
+    mu = float(damping)
+    converged = state.norm <= residual_tol
+    stalled = False
+    while not converged and len(history) < max_iter:
+        while True:
+            step = _damped_step(state, mu, (lower - theta) / scale, (upper - theta) / scale)
+            trial_theta = np.clip(theta + step * scale, lower, upper)
+            trial = problem.evaluate(trial_theta, reject_failure=True)
+            if trial is not None and trial.norm < state.norm:
+                mu /= DAMPING_DECREASE
+                break
+            mu = max(mu * DAMPING_INCREASE, MIN_DAMPING)
+            if mu > MAX_DAMPING:
+                break
+        if mu > MAX_DAMPING:
+            stalled = True  # no step, however short, reduces the residual
+            break
+        step_norm = float(np.linalg.norm((trial_theta - theta) / scale))
+        theta, state = trial_theta, trial
+        history.append(
+            Iteration(len(history) + 1, readonly(theta.copy()), state.norm, step_norm, mu, float(state.macs.min()))
+        )
+        # A short step counts only when it is (nearly) the Gauss-Newton step, not one shortened by damping.
+        small = step_norm <= tol * max(1.0, float(np.linalg.norm(theta / scale))) and mu <= STEP_TEST_DAMPING
+        converged = small or state.norm <= residual_tol
+
+    warnings = ()
+    if stalled:
+        warnings = (
+            f"sensitivity stalled after {len(history)} iterations: no step reduces the residual "
+            f"{state.norm:.3g} (a local minimum, or modes that swap partners)",
+        )
+    elif not converged:
+        warnings = (f"sensitivity did not meet its stopping rule in {len(history)} iterations (max_iter={max_iter})",)
+    if state.macs.min() < 0.5:
+        warnings += (f"a measured mode pairs with MAC {state.macs.min():.3f} < 0.5; check the pairing",)
+    tolerance = 1e-9 * np.maximum(np.abs(theta), scale)
+    active = active_bounds(theta, lower, upper, tolerance)
+    theta = np.where(active == -1, lower, np.where(active == 1, upper, theta))
+    return group_result(
+        model,
+        theta,
+        method="sensitivity",
+        message=(
+            f"Gauss-Newton on {m} eigenvalue{' and mode-shape' if shapes else ''} residuals ({derivative} "
+            f"derivatives), {len(history)} iterations, {problem.eigensolutions} eigensolutions"
+        ),
+        residual_norm=state.norm,
+        active_bounds=active,
+        status="optimal" if converged else ("stalled" if stalled else "max_iter"),
+        history=tuple(history),
+        converged=bool(converged),
+        warnings=warnings,
+        details={
+            "pairs": readonly(state.partners.copy()),
+            "mac": readonly(state.macs.copy()),
+            "eigenvalues": readonly(state.eigenvalues.copy()),
+            "n_eigensolutions": problem.eigensolutions,
+            "jacobian": readonly(state.jacobian / scale),
+        },
+    )
+
+
+class _Problem:
+    """Residuals and Jacobian of the measured data against the model at ``theta``."""
+
+    def __init__(self, model, data, dofs, shapes, shape_weight, derivative, n_modes, scale) -> None:
+        self.model = model
+        self.measured = data.eigenvalues
+        measured = np.array(data.shapes)
+        self.measured_shapes = measured / np.linalg.norm(measured, axis=0)
+        self.dofs = dofs
+        self.shapes = shapes
+        self.shape_weight = shape_weight
+        self.derivative = derivative
+        self.n_modes = n_modes
+        self.scale = scale
+        self.eigensolutions = 0
+
+    def evaluate(self, theta: np.ndarray, reject_failure: bool = False) -> _State | None:
+        model = self.model
+        try:
+            modes = lowest_modes(model, theta, n_modes=self.n_modes, definite=reject_failure)
+        except ModelError as exc:
+            if reject_failure:  # a trial point with a mechanism: the step was too long
+                return None
+            raise SolverError(
+                f"the eigensolution at theta = {np.array2string(theta, precision=6)} failed: {exc}"
+            ) from None
+        except (RuntimeError, spla.ArpackError) as exc:
+            raise SolverError(f"the eigensolution did not converge: {exc}") from None
+        self.eigensolutions += 1
+        phi = np.array(modes.shapes)
+        lam = np.array(modes.eigenvalues)
+        macs_all = mac(self.measured_shapes, phi[self.dofs])
+        rows, cols = scipy.optimize.linear_sum_assignment(macs_all, maximize=True)
+        partners = cols[np.argsort(rows)]
+        macs = macs_all[np.arange(partners.size), partners]
+        paired = phi[:, partners]
+        k_phi = [group @ paired for group in model.groups]  # K_j phi_i for the paired modes
+        d_lambda = np.column_stack([np.einsum("ij,ij->j", paired, kp) for kp in k_phi])  # (m, p)
+        residual = [(self.measured - lam[partners]) / self.measured]
+        jacobian = [d_lambda / self.measured[:, None]]
+        if self.shapes:
+            shape_res, shape_jac = self._shape_terms(theta, phi, lam, partners, k_phi, d_lambda)
+            residual.append(self.shape_weight * shape_res)
+            jacobian.append(self.shape_weight * shape_jac)
+        return _State(
+            theta=theta,
+            residual=np.concatenate(residual),
+            jacobian=np.vstack(jacobian) * self.scale,
+            partners=partners,
+            macs=macs,
+            eigenvalues=lam[partners],
+        )
+
+    def _shape_terms(self, theta, phi, lam, partners, k_phi, d_lambda):
+        """Unit-norm shape differences at the test DOFs and their derivatives."""
+        p = len(k_phi)
+        residuals, jacobians = [], []
+        # phi_k^T K_j phi_i for every computed mode k, paired mode i and group j: (modes, m, p), with
+        # no (n, p) block per mode (the modal method needs only these and the shapes at the test DOFs).
+        coupling = np.stack([phi.T @ kp for kp in k_phi], axis=2) if self.derivative == "modal" else None
+        for i, mode in enumerate(partners):
+            at_dofs = phi[self.dofs, mode]
+            norm = np.linalg.norm(at_dofs)
+            unit = at_dofs / norm
+            target = self.measured_shapes[:, i]
+            sign = 1.0 if unit @ target >= 0 else -1.0
+            residuals.append(sign * target - unit)
+            d_at = self._eigenvector_derivatives(theta, phi, lam, mode, i, k_phi, d_lambda, coupling)  # (r, p)
+            # d(unit) = (I - u u^T) d(phi_d) / ||phi_d||; the Jacobian is that of the model side.
+            jacobians.append((d_at - np.outer(unit, unit @ d_at)) / norm)
+        return np.concatenate(residuals), np.vstack(jacobians).reshape(-1, p)
+
+    def _eigenvector_derivatives(self, theta, phi, lam, mode, i, k_phi, d_lambda, coupling) -> np.ndarray:
+        """``d phi_mode / d theta_j`` at the test DOFs for every group j, as an (r, p) array."""
+        if self.derivative == "modal":
+            others = np.array([k for k in range(phi.shape[1]) if k != mode])
+            if others.size == 0:
+                return np.zeros((self.dofs.size, len(k_phi)))
+            gaps = lam[mode] - lam[others]
+            # A repeated eigenvalue has no unique eigenvector derivative: leave that partner out.
+            close = np.abs(gaps) <= 1e-10 * abs(lam[mode])
+            inverse = np.divide(1.0, gaps, out=np.zeros_like(gaps), where=~close)
+            return phi[np.ix_(self.dofs, others)] @ (coupling[others, i, :] * inverse[:, None])
+        forces = np.column_stack([kp[:, i] for kp in k_phi])  # K_j phi_i
+        return self._nelson(theta, phi[:, mode], lam[mode], forces, d_lambda[i])[self.dofs]
+
+    def _nelson(self, theta, vector, value, forces, d_value) -> np.ndarray:
+        """Nelson's method (AIAA J. 14, 1976) for a mass-normalized mode and constant mass."""
+        model = self.model
+        pivot = int(np.argmax(np.abs(vector)))
+        operator = sp.lil_array(model.stiffness(theta) - value * model.mass)
+        operator[pivot, :] = 0
+        operator[:, pivot] = 0
+        operator[pivot, pivot] = 1.0
+        rhs = -(forces - (model.mass @ vector)[:, None] * d_value)
+        rhs[pivot] = 0
+        try:
+            solution = spla.splu(sp.csc_array(operator)).solve(rhs)
+        except RuntimeError as exc:
+            raise SolverError(f"Nelson's method: K - lambda M is singular with DOF {pivot} removed ({exc})") from None
+        if solution.ndim == 1:
+            solution = solution[:, None]
+        weight = vector @ (model.mass @ solution)  # c_j = -phi^T M v_j
+        return solution - np.outer(vector, weight)
+
+
+def _damped_step(state: _State, mu: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """The Levenberg-Marquardt step ``min ||J d - r||^2 + mu ||diag(J^T J)^1/2 d||^2`` within bounds."""
+    jacobian = state.jacobian
+    p = jacobian.shape[1]
+    matrix = np.vstack([jacobian, np.sqrt(mu) * np.diag(np.linalg.norm(jacobian, axis=0))])
+    rhs = np.concatenate([state.residual, np.zeros(p)])
+    if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
+        return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+    lower = np.minimum(lower, 0.0)
+    upper = np.maximum(upper, 0.0)
+    method = "bvls" if p <= 200 else "trf"
+    return scipy.optimize.lsq_linear(matrix, rhs, bounds=(lower, upper), method=method).x
+
+
+def _check_identifiable(jacobian: np.ndarray, names: tuple[str, ...], shapes: bool) -> None:
+    rows, p = jacobian.shape
+    if rows < p:
+        raise IdentifiabilityError(
+            f"{rows} residuals cannot determine {p} groups; measure more modes"
+            + ("" if shapes else " or use shapes=True")
+        )
+    norms = np.linalg.norm(jacobian, axis=0)
+    dead = np.flatnonzero(norms == 0)
+    if dead.size:
+        raise IdentifiabilityError(f"groups {[names[j] for j in dead]} do not affect the residuals")
+    singular = np.linalg.svd(jacobian / norms, compute_uv=False)
+    if singular[-1] <= RANK_RTOL * singular[0]:
+        raise IdentifiabilityError(
+            f"the sensitivity matrix has rank < {p}: the residuals cannot tell every group apart"
+            + ("" if shapes else "; use shapes=True")
+        )

@@ -1,0 +1,87 @@
+"""The ``reduction=`` argument: names, ``(name, options)``, a Reduction or a callable."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from ..errors import DataError
+from ..model._parameterized import ParameterizedModel
+from ._base import Reduction, ReductionSpec, identity
+from ._guyan import guyan
+from ._irs import irs
+from ._serep import serep
+
+__all__ = ["REDUCTIONS", "resolve_reduction"]
+
+#: The reductions ``reduction=`` accepts by name.
+REDUCTIONS = ("guyan", "irs", "serep")
+
+
+def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray) -> Reduction:
+    """Turn a ``reduction=`` argument into a :class:`Reduction` for these test DOFs.
+
+    Names and callables build the reduction from ``model``'s nominal stiffness
+    (so ``resolve_reduction(spec, model.with_nominal(theta), dofs)`` rebuilds it
+    at ``theta``). When ``dofs`` covers every DOF, no reduction is done whatever
+    ``spec`` says.
+
+    Raises
+    ------
+    DataError
+        On an unknown name, malformed options, or a reduction built for other
+        test DOFs or another model.
+    """
+    name, options = _split_spec(spec)
+    if dofs.size == model.n_dof:
+        return identity(model, dofs)
+    if spec is None:
+        raise DataError(
+            f"the modes are measured at {dofs.size} of {model.n_dof} DOFs; "
+            "pass reduction='guyan' (or 'irs', 'serep') to reduce the model to the test DOFs"
+        )
+    if isinstance(spec, Reduction):
+        reduction = spec
+    elif name is not None:
+        try:
+            reduction = _builders()[name](model, dofs, **options)
+        except TypeError as exc:
+            raise DataError(f"reduction {name!r} does not take options {sorted(options)}: {exc}") from None
+    else:
+        reduction = spec(model, dofs)
+        if not isinstance(reduction, Reduction):
+            raise DataError(f"the reduction callable returned {type(reduction).__name__}, not a Reduction")
+    if reduction.n_dof != model.n_dof or not np.array_equal(reduction.dofs, dofs):
+        raise DataError("the reduction was built for other test DOFs or another model than the data")
+    return reduction
+
+
+def _split_spec(spec: ReductionSpec) -> tuple[str | None, dict[str, Any]]:
+    """Check the form of a ``reduction=`` argument; return its name and options (None for the other forms)."""
+    if isinstance(spec, tuple):
+        if len(spec) != 2 or not isinstance(spec[0], str) or not isinstance(spec[1], Mapping):
+            raise DataError(
+                f"a reduction with options is a pair (name, mapping), e.g. ('serep', {{'n_modes': 3}}); got {spec!r}"
+            )
+        name, options = spec[0], dict(spec[1])
+        if "theta" in options:
+            raise DataError(
+                "reduction options may not set theta; the reduction is built from the model's nominal values"
+            )
+    elif isinstance(spec, str):
+        name, options = spec, {}
+    elif spec is None or isinstance(spec, Reduction) or callable(spec):
+        return None, {}
+    else:
+        raise DataError(f"reduction must be None, a name, (name, options), a Reduction or a callable, got {spec!r}")
+    if name not in REDUCTIONS:
+        raise DataError(f"unknown reduction {name!r}; choose one of {list(REDUCTIONS)} or None")
+    return name, options
+
+
+def _builders() -> dict[str, Callable[..., Reduction]]:
+    # IRS and SEREP build on this module's Reduction (and IRS on guyan), so they are imported here.
+
+    return {"guyan": guyan, "irs": irs, "serep": serep}

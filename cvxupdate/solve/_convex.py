@@ -1,0 +1,346 @@
+"""The convex path: ``min ||L s - r||^2`` in cvxpy, solved by Clarabel, with bounds and penalties."""
+
+from __future__ import annotations
+
+import hashlib
+import threading
+import warnings
+from collections import OrderedDict
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+
+from ..errors import BoundsError, SolverError
+from ..system._linear_system import LinearSystem
+from ._fit import Fit
+from .regularization import l1_lam
+
+#: Clarabel tolerances used unless ``solver_options`` overrides them: tighter
+#: than Clarabel's defaults (1e-8), which the p-sized problem affords.
+CLARABEL_TOLERANCES = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11}
+
+
+#: With the semidefinite cone of ``psd=``, Clarabel's interior point stops
+#: earlier; these tolerances it reaches reliably.
+CLARABEL_PSD_TOLERANCES = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
+
+
+#: The cvxpy path rescales the problem so that ||b|| (the scaled right-hand side) lies in this range.
+RHS_RANGE = (1.0, 1e4)
+
+
+#: Up to this many groups the convex program keeps its whole data (the p x p
+#: triangular factor of ``A``) as cvxpy Parameters: compiled once per shape and
+#: re-solved for new data without recompiling (Monte Carlo trials). Above it the
+#: factor as a Parameter compiles ever more slowly (about 15 s at p = 1000 against
+#: 1.8 s for the QP form; at p = 100-200 the two are within a factor of 2); the program is the QP
+#: ``z^T (A^T A) z - 2 (A^T b)^T z`` with the Gram matrix as a constant and only
+#: the linear term, ``lam`` and the bounds as Parameters, compiled once per system.
+PARAMETER_FACTOR_LIMIT = 64
+
+
+#: An L1 change below this fraction of the largest one counts as zero in the
+#: degrees of freedom of GCV.
+L1_ZERO_RTOL = 1e-6
+
+
+# The compiled cvxpy problems are shared; one solve at a time sets their parameters.
+_PROGRAM_LOCK = threading.Lock()
+
+
+def solve_cvxpy(
+    system: LinearSystem, fit: Fit, eps: float | None, options: dict[str, Any], known_scale: bool
+) -> tuple[np.ndarray, float | None, dict | None, str, float | None]:
+    """Pose ``min ||A z - b||^2 + lam P(z)`` with bounds (and the LMI) in cvxpy; solve with Clarabel.
+
+    Up to :data:`PARAMETER_FACTOR_LIMIT` groups the objective is compressed
+    exactly by the thin QR factorization ``A = Q R``:
+    ``||A z - b||^2 = ||R z - Q^T b||^2 + const``, with ``R`` and ``Q^T b`` as
+    Parameters; above it, the QP form with the Gram matrix ``A^T A`` as a constant.
+    Returns ``z``, ``lam``, the lam curve, the message and the smallest
+    eigenvalue of ``K_R(theta)`` (with ``psd``).
+    """
+
+    p = fit.matrix.shape[1]
+    has_lower = np.isfinite(fit.lower)
+    has_upper = np.isfinite(fit.upper)
+    solver = str(options.pop("solver", cp.CLARABEL)).upper()
+    options.pop("warm_start", None)
+    fallback = None
+    if solver == cp.CLARABEL:
+        tight = CLARABEL_TOLERANCES if eps is None else CLARABEL_PSD_TOLERANCES
+        if not set(tight) & set(options):
+            fallback = dict(options)  # Clarabel's own tolerances (1e-8), if ours prove too tight
+        options = {**tight, **options}
+    lmi = None if eps is None else _LinearMatrixInequality.build(system, fit, eps)
+    lmi_size = 0 if lmi is None else lmi.size
+    shape = _Shape(p, min(fit.matrix.shape), tuple(has_lower), tuple(has_upper), fit.penalty, lmi_size)
+    values: dict[str, np.ndarray] = {}
+    # Clarabel's tolerances are partly absolute and its infeasibility test needs data of moderate
+    # size: with ||b|| ~ 1e-6 (a large model) any point of a flat valley meets the tolerances, and
+    # with ||b|| ~ 1e6 (stiffness in N/m) feasible bounds were declared infeasible. So the problem is
+    # posed in units y = z / unit that bring ||b|| into [RHS_RANGE[0], RHS_RANGE[1]].
+    # The LMI path keeps the data's units: its feasibility test and its conditioning depend on them
+    # (README, Limits), and rescaling moved which units it solves in rather than removing that.
+    norm = float(np.linalg.norm(fit.rhs))
+    unit = norm / float(np.clip(norm, *RHS_RANGE)) if norm > 0 and lmi is None else 1.0
+    if p <= PARAMETER_FACTOR_LIMIT:
+        program = _least_squares_program(shape)
+        q_factor, r_factor = np.linalg.qr(fit.matrix, mode="reduced")
+        values["factor"] = r_factor
+        values["target"] = q_factor.T @ fit.rhs / unit
+    else:
+        gram = fit.matrix.T @ fit.matrix
+        program = _gram_program(shape, (gram + gram.T) / 2.0)
+        values["linear"] = fit.matrix.T @ fit.rhs / unit
+    with np.errstate(over="ignore", invalid="ignore"):
+        scaled_lower = (fit.lower - fit.theta0) * fit.norms / unit
+        scaled_upper = (fit.upper - fit.theta0) * fit.norms / unit
+    if not (np.all(np.isfinite(scaled_lower[has_lower])) and np.all(np.isfinite(scaled_upper[has_upper]))):
+        raise BoundsError(
+            "a finite bound is too large to scale (|bound - theta0| * ||L_j|| overflows); use None for a free side"
+        )
+    if has_lower.any():
+        values["lower"] = scaled_lower[has_lower]
+    if has_upper.any():
+        values["upper"] = scaled_upper[has_upper]
+    if lmi is not None:
+        values["lmi_slope"], values["lmi_offset"] = lmi.slope, lmi.offset  # unit is 1 with the LMI
+    weights = l1_weights(fit.norms, fit.theta0) if fit.penalty == "l1" else None
+
+    def run(lam: float) -> np.ndarray:
+        if program.lam is not None:
+            values["lam"] = np.asarray(lam)
+        if weights is not None:
+            values["l1_weights"] = lam * weights / unit
+        return unit * _run(program, values, solver, options, fit, lmi, fallback)
+
+    lam, curve = fit.lam, None
+    if fit.regular is not None and fit.regular.kind == "l1" and fit.regular.automatic:
+
+        def evaluate(lam: float) -> tuple[float, float, int]:
+            z = run(lam)
+            changed = np.abs(z) > L1_ZERO_RTOL * max(float(np.abs(z).max()), 1e-300)
+            theta = fit.theta0 + z / fit.norms
+            on_bound = np.isclose(theta, fit.lower, rtol=1e-9, atol=0) | np.isclose(theta, fit.upper, rtol=1e-9, atol=0)
+            residual = float(np.linalg.norm(fit.matrix @ z - fit.rhs))
+            return residual, float(np.abs(z).sum()), int((changed & ~on_bound).sum())
+
+        largest = 2.0 * float(np.abs(fit.matrix.T @ fit.rhs / weights).max())
+        lam, curve = l1_lam(evaluate, largest, fit.matrix.shape[0], fit.regular.lam, known_scale)
+    z = run(lam)
+    stats = program.problem.solver_stats
+    message = (
+        f"cvxpy status 'optimal' from {stats.solver_name} after {stats.num_iters} iterations"
+        f" ({int(has_lower.sum())} lower and {int(has_upper.sum())} upper bounds"
+        + ("" if fit.penalty is None else f", {fit.penalty} lam = {lam:.3g}")
+        + ("" if lmi is None else f", K_R(theta) >= {eps:g} I")
+        + ")"
+    )
+    smallest = None if lmi is None else lmi.smallest_eigenvalue(fit.theta0 + z / fit.norms)
+    return z, (lam if fit.regular is not None else None), curve, message, smallest
+
+
+def _run(
+    program: _Program,
+    values: dict[str, np.ndarray],
+    solver: str,
+    options: dict,
+    fit: Fit,
+    lmi: _LinearMatrixInequality | None,
+    fallback: dict | None = None,
+) -> np.ndarray:
+    """Set the Parameters and solve; when Clarabel only nearly meets the tight default
+    tolerances, solve again with its own (``fallback``) before giving up."""
+
+    with _PROGRAM_LOCK:
+        for name, value in values.items():
+            getattr(program, name).value = value
+        for attempt in (options, fallback):
+            if attempt is None:
+                break
+            try:
+                with warnings.catch_warnings():
+                    # An inaccurate solve is reported below as a SolverError, not as a warning.
+                    warnings.simplefilter("ignore", UserWarning)
+                    # warm_start=False: a reused Clarabel instance would keep the settings of an earlier call.
+                    program.problem.solve(solver=solver, warm_start=False, **attempt)
+            except cp.error.SolverError as exc:
+                raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None
+            except (TypeError, ValueError) as exc:
+                raise SolverError(f"{solver} rejected solver_options {sorted(attempt)}: {exc}") from None
+            if program.problem.status != cp.OPTIMAL_INACCURATE:
+                break
+        status = program.problem.status
+        value = program.variable.value
+        stats = program.problem.solver_stats
+    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        _raise_infeasible(fit, lmi)
+    if status != cp.OPTIMAL or value is None:
+        raise SolverError(
+            f"cvxpy/{solver} ended with status {status!r} after {stats.num_iters} iterations; "
+            "the result is not reliable (raise max_iter, loosen the tolerances, or check the data)"
+        )
+    return np.array(value, dtype=np.float64)
+
+
+def _raise_infeasible(fit: Fit, lmi: _LinearMatrixInequality | None) -> None:
+    bounded = [fit.names[j] for j in np.flatnonzero(np.isfinite(fit.lower) | np.isfinite(fit.upper))]
+    if lmi is None:
+        raise BoundsError(f"the bounds on groups {bounded} are infeasible")
+    if not bounded or not lmi.feasible_without_bounds():
+        raise BoundsError(
+            f"psd={lmi.eps:g}: no theta makes K_R(theta) >= {lmi.eps:g} I (lower eps, or check the groups)"
+        )
+    raise BoundsError(
+        f"psd={lmi.eps:g} (K_R(theta) >= {lmi.eps:g} I) cannot hold within the bounds on groups {bounded}; "
+        "widen those bounds, or lower eps"
+    )
+
+
+@dataclass(frozen=True)
+class _Shape:
+    """What fixes the structure of a compiled convex program."""
+
+    p: int
+    rows: int
+    has_lower: tuple[bool, ...]
+    has_upper: tuple[bool, ...]
+    penalty: str | None
+    lmi_size: int
+
+
+class _Program:
+    """A compiled, parameterized convex problem: re-solved without recompiling.
+
+    With ``gram=None`` the data term is ``||R z - t||^2`` with ``R`` (``rows x p``)
+    and ``t`` as Parameters; with a Gram matrix ``G`` it is
+    ``z^T G z - 2 c^T z`` with the constant ``G`` and the Parameter ``c``.
+    """
+
+    def __init__(self, shape: _Shape, gram: np.ndarray | None = None) -> None:
+
+        p = shape.p
+        z = self.variable = cp.Variable(p)
+        self.factor = self.target = self.linear = self.lam = None
+        self.lower = self.upper = self.lmi_slope = self.lmi_offset = None
+        if gram is None:
+            self.factor = cp.Parameter((shape.rows, p))
+            self.target = cp.Parameter(shape.rows)
+            objective = cp.sum_squares(self.factor @ z - self.target)
+        else:
+            self.linear = cp.Parameter(p)
+            objective = cp.quad_form(z, cp.psd_wrap(gram)) - 2 * self.linear @ z
+        self.l1_weights = None
+        if shape.penalty == "tikhonov":
+            self.lam = cp.Parameter(nonneg=True)
+            objective = objective + self.lam * cp.sum_squares(z)
+        elif shape.penalty == "l1":
+            # lam is folded into the weights: lam * norm1(w * z) with both as Parameters is not DPP.
+            self.l1_weights = cp.Parameter(p, nonneg=True)
+            objective = objective + cp.norm1(cp.multiply(self.l1_weights, z))
+        constraints = []
+        lower_index = np.flatnonzero(shape.has_lower)
+        upper_index = np.flatnonzero(shape.has_upper)
+        if lower_index.size:
+            self.lower = cp.Parameter(lower_index.size)
+            constraints.append(z[lower_index] >= self.lower)
+        if upper_index.size:
+            self.upper = cp.Parameter(upper_index.size)
+            constraints.append(z[upper_index] <= self.upper)
+        if shape.lmi_size:
+            size = shape.lmi_size
+            self.lmi_slope = cp.Parameter((size * size, p))
+            self.lmi_offset = cp.Parameter((size, size), symmetric=True)
+            stiffness = cp.reshape(self.lmi_slope @ z, (size, size), order="F") + self.lmi_offset
+            constraints.append((stiffness + stiffness.T) / 2 >> 0)
+        self.problem = cp.Problem(cp.Minimize(objective), constraints)
+
+
+@lru_cache(maxsize=16)
+def _least_squares_program(shape: _Shape) -> _Program:
+    return _Program(shape)
+
+
+_GRAM_PROGRAMS: OrderedDict[tuple, _Program] = OrderedDict()
+
+
+def _gram_program(shape: _Shape, gram: np.ndarray) -> _Program:
+    """The QP form for many groups, cached for the last two Gram matrices (re-solves for lam, bounds)."""
+    key = (shape, hashlib.blake2b(np.ascontiguousarray(gram).tobytes(), digest_size=16).hexdigest())
+    with _PROGRAM_LOCK:
+        program = _GRAM_PROGRAMS.get(key)
+        if program is None:
+            program = _GRAM_PROGRAMS[key] = _Program(shape, gram)
+            while len(_GRAM_PROGRAMS) > 2:
+                _GRAM_PROGRAMS.popitem(last=False)
+        return program
+
+
+@dataclass(frozen=True, eq=False)
+class _LinearMatrixInequality:
+    """``K_R(theta) = T^T K(theta) T >= eps I`` in the scaled unknowns, divided by ``||K_R(theta0)||``.
+
+    ``K_R(theta0 + z / D) = K_R(theta0) + sum_j z_j K_jR / D_j`` (Eq. 12-13 for each group).
+    """
+
+    size: int
+    slope: np.ndarray
+    offset: np.ndarray
+    eps: float
+    scale: float
+    reduced: tuple[np.ndarray, ...]
+    fixed: np.ndarray
+
+    @classmethod
+    def build(cls, system: LinearSystem, fit: Fit, eps: float) -> _LinearMatrixInequality:
+        reduction, model = system.reduction, system.model
+        groups = tuple(reduction.apply(group) for group in model.groups)
+        fixed = reduction.apply(model.fixed)
+        nominal = fixed + sum(value * group for value, group in zip(fit.theta0, groups, strict=True))
+        scale = float(np.abs(nominal).max()) or 1.0
+        size = fixed.shape[0]
+        columns = [group.ravel(order="F") / (norm * scale) for group, norm in zip(groups, fit.norms, strict=True)]
+        slope = np.column_stack(columns)
+        offset = (nominal - eps * np.eye(size)) / scale
+        return cls(size, slope, (offset + offset.T) / 2, eps, scale, groups, fixed)
+
+    def smallest_eigenvalue(self, theta: np.ndarray) -> float:
+        """Smallest eigenvalue of ``K_R(theta)``."""
+        stiffness = self.fixed + sum(value * group for value, group in zip(theta, self.reduced, strict=True))
+        return float(np.linalg.eigvalsh((stiffness + stiffness.T) / 2)[0])
+
+    def feasible_without_bounds(self) -> bool:
+        """Whether some ``theta`` meets the LMI when the bounds are dropped."""
+
+        z = cp.Variable(self.slope.shape[1])
+        stiffness = cp.reshape(self.slope @ z, (self.size, self.size), order="F") + self.offset
+        problem = cp.Problem(cp.Minimize(0), [(stiffness + stiffness.T) / 2 >> 0])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=cp.CLARABEL)
+        return problem.status == cp.OPTIMAL
+
+
+def l1_weights(norms: np.ndarray, theta0: np.ndarray) -> np.ndarray:
+    """Weights ``w`` of ``lam sum_j w_j |z_j|`` that make the L1 penalty ``lam c ||s / theta0||_1``.
+
+    ``w_j = c / (D_j |theta0_j|)`` with ``c`` normalizing the mean of ``w`` to 1, so
+    that ``lam`` stays on the scale of the column-scaled problem; groups with
+    ``theta0_j = 0`` get ``w_j = 1`` (their change counts in scaled units).
+    """
+    scale = norms * np.abs(theta0)
+    relative = scale > 0
+    weights = np.ones_like(norms)
+    if relative.any():
+        inverse = 1.0 / scale[relative]
+        weights[relative] = inverse / inverse.mean()
+    return weights
+
+
+def safe_norms(matrix: np.ndarray) -> np.ndarray:
+    norms = np.linalg.norm(matrix, axis=0)
+    return np.where(norms > 0, norms, 1.0)

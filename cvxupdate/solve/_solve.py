@@ -1,0 +1,290 @@
+"""Solvers for the stacked system ``L s = r``.
+
+Three paths share one result type:
+
+- ``"normal"``: the paper's normal equations ``s = (L^T L)^{-1} L^T r`` (Eq. 22),
+  the baseline, with the columns of ``L`` equilibrated before the Cholesky solve;
+- ``"lstsq"``: least squares by QR with column pivoting (LAPACK ``gelsy``),
+  which never squares the condition number;
+- ``"cvxpy"``: the same least-squares problem posed in cvxpy and solved by
+  Clarabel, with optional bounds on ``theta``, sign constraints on ``s``, an L1
+  penalty and the definiteness constraint ``K_R(theta) >= eps I``.
+
+Every path takes weights (:mod:`cvxupdate.weights`) and Tikhonov regularization
+(:mod:`cvxupdate.regularization`); all options are posed on the weighted,
+column-scaled system ``A z = b`` with ``A = W^(1/2) L D^{-1}``, ``z = D s``,
+``D = diag(||W^(1/2) L_j||)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .._linalg._checks import readonly, readonly_sparse
+from .._linalg._scaling import unit_columns
+from ..errors import BoundsError, SolverError
+from ..result import UpdateResult
+from ..system._diagnosis import check_identifiable
+from ..system._linear_system import LinearSystem
+from ._convex import safe_norms, solve_cvxpy
+from ._direct import solve_lstsq, solve_normal
+from ._fit import Fit
+from .bounds import Bounds, active_bounds, apply_sign, resolve_bounds
+from .regularization import Regularization, resolve_regularization, tikhonov_lam
+from .uncertainty import first_order_covariance
+from .weights import resolve_weights, whiten
+
+__all__ = ["METHODS", "Solution", "solve", "solve_parameters"]
+
+#: The solve methods :func:`solve` and :func:`cvxupdate.update` accept.
+METHODS = ("normal", "lstsq", "cvxpy")
+
+
+#: A bounded value whose distance to its bound changes ``L s`` by less than this
+#: fraction of ``||r||`` is put on the bound and reported active.
+ACTIVE_RTOL = 1e-8
+
+
+def check_method(method: Any) -> str:
+    """Return ``method`` if it names a solve method, else raise SolverError."""
+    if not isinstance(method, str) or method not in METHODS:
+        raise SolverError(f"unknown method {method!r}; choose one of {list(METHODS)}")
+    return method
+
+
+def check_psd(psd: Any) -> float | None:
+    """Return the ``eps`` of ``psd=`` (``True`` is 0), or None when the constraint is off."""
+    if psd is False or psd is None:
+        return None
+    if psd is True:
+        return 0.0
+    if isinstance(psd, (int, float, np.integer, np.floating)) and np.isfinite(psd) and psd >= 0:
+        return float(psd)
+    raise SolverError(f"psd must be False, True, or eps >= 0 (K_R(theta) >= eps I), got {psd!r}")
+
+
+def reject_convex_options(method: str, **options: Any) -> None:
+    """Raise SolverError if any convex-variant option is set for a method that does not take it."""
+    given = sorted(name for name, value in options.items() if value is not None and value is not False)
+    if given:
+        raise SolverError(f"{given} are options of the stacked-system methods {list(METHODS)}, not of {method!r}")
+
+
+def solve(
+    system: LinearSystem,
+    method: str = "normal",
+    *,
+    bounds: Bounds = None,
+    solver_options: Mapping[str, Any] | None = None,
+    weights: Any = None,
+    regularization: str | None = None,
+    lam: Any = None,
+    sign: str | None = None,
+    psd: bool | float = False,
+) -> UpdateResult:
+    """Solve ``L s = r`` in the least-squares sense and return the updated model.
+
+    Parameters
+    ----------
+    system : LinearSystem
+        From :func:`cvxupdate.build_system`.
+    method : {"normal", "lstsq", "cvxpy"}, default "normal"
+        ``"normal"`` is the paper's Eq. (22); ``"lstsq"`` an orthogonal
+        factorization; ``"cvxpy"`` the problem ``min ||L s - r||^2`` with
+        ``lower <= theta0 + s <= upper`` and the options below, solved by Clarabel.
+    bounds : None, (lower, upper), or cu.bounds.relative / cu.bounds.physical
+        Bounds on ``theta``; scalars or (p,) arrays, None or inf for a free side.
+        Only ``method="cvxpy"`` takes finite bounds.
+    solver_options : mapping, optional
+        Keyword arguments for ``cvxpy.Problem.solve`` (e.g. Clarabel's
+        ``tol_gap_rel``); ``method="cvxpy"`` only.
+    weights : None, (q,) array or cu.weights.Weights
+        Minimize ``||W^(1/2) (L s - r)||^2``: one weight per equation, or
+        ``cu.weights.per_mode``, ``per_dof``, ``covariance`` (every method).
+    regularization : None, "tikhonov" or "l1"
+        Add ``lam ||D s||^2`` (toward the nominal model; every method), with
+        ``D = diag(||W^(1/2) L_j||)``, or ``lam c ||s / theta0||_1`` (few changed
+        groups; ``method="cvxpy"``); see :mod:`cvxupdate.regularization`. A regularized fit does not need
+        ``q >= p`` or full rank.
+    lam : float, "gcv", "lcurve", "discrepancy" or cu.regularization.discrepancy(sigma)
+        The regularization weight or the rule that chooses it (default "gcv");
+        see :mod:`cvxupdate.regularization`.
+    sign : None, "nonpositive" or "nonnegative"
+        Constrain every change ``s = theta - theta0`` (damage only lowers
+        stiffness: "nonpositive"); ``method="cvxpy"``.
+    psd : bool or float, default False
+        Keep the reduced stiffness definite, ``T^T K(theta) T >= eps I`` (a
+        linear matrix inequality); True is ``eps = 0``; ``method="cvxpy"``.
+
+    Returns
+    -------
+    UpdateResult
+        With ``lam`` when regularized, ``covariance`` when it can be estimated
+        (:func:`cvxupdate.uncertainty.first_order_covariance`; not for L1), and
+        in ``details``: ``"weights"``, ``"weighted_residual_norm"``, the lam
+        curve ``"lam_curve"`` (``lam``, ``residual_norm``, ``solution_norm``,
+        ``df``, ``gcv``) when ``lam`` was chosen by a rule, and
+        ``"psd_min_eigenvalue"`` with ``psd``; when regularized, ``"regularization"``
+        (the kind) and ``"lam_rule"`` (the rule, or the type of a numeric ``lam``).
+
+    Raises
+    ------
+    BoundsError
+        On malformed or infeasible bounds (named per group, also against
+        ``sign`` and ``psd``), or constraints with a method that cannot honour them.
+    DataError
+        If the weights do not fit the system.
+    IdentifiabilityError
+        If the fit is not regularized and ``L`` does not have full column rank
+        (see :func:`cvxupdate.check_identifiable`).
+    SolverError
+        If cvxpy/Clarabel ends with any status other than optimal, the
+        solution is not finite, the normal equations are too ill-conditioned
+        (``cond(L^T L) > NORMAL_CONDITION_LIMIT``), or an option is invalid
+        (``solver_options``, ``regularization``, ``lam``, ``psd``).
+    """
+    solution = solve_parameters(
+        system,
+        method,
+        bounds=bounds,
+        solver_options=solver_options,
+        weights=weights,
+        regularization=regularization,
+        lam=lam,
+        sign=sign,
+        psd=psd,
+    )
+    updated = system.model.with_nominal(solution.theta)
+    return UpdateResult(
+        theta=solution.theta,
+        s=solution.s,
+        model=updated,
+        stiffness=readonly_sparse(updated.stiffness()),
+        residual_norm=float(np.linalg.norm(system.residual(solution.s))),
+        status="optimal",
+        message=solution.message,
+        method=method,
+        active_bounds=solution.active,
+        system=system,
+        lam=solution.lam,
+        covariance=solution.covariance,
+        details=MappingProxyType(solution.details),
+    )
+
+
+class Solution(NamedTuple):
+    """What :func:`solve_parameters` returns: the parts of an UpdateResult that need no assembly."""
+
+    theta: np.ndarray
+    s: np.ndarray
+    active: np.ndarray
+    lam: float | None
+    covariance: np.ndarray | None
+    message: str
+    details: dict[str, Any]
+
+
+def solve_parameters(
+    system: LinearSystem,
+    method: str = "normal",
+    *,
+    bounds: Bounds = None,
+    solver_options: Mapping[str, Any] | None = None,
+    weights: Any = None,
+    regularization: str | None = None,
+    lam: Any = None,
+    sign: str | None = None,
+    psd: bool | float = False,
+    covariance: bool = True,
+) -> Solution:
+    """:func:`solve` without assembling the updated model: theta, s, active bounds, lam, covariance.
+
+    For loops over many systems (:func:`cvxupdate.monte_carlo`); ``covariance=False``
+    skips the first-order covariance. Same parameters and errors as :func:`solve`.
+    """
+
+    check_method(method)
+    if not isinstance(system, LinearSystem):
+        raise SolverError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
+    model = system.model
+    theta0 = model.nominal
+    lower, upper = resolve_bounds(bounds, theta0, model.names)
+    lower, upper = apply_sign(sign, lower, upper, theta0, model.names)
+    weighting = resolve_weights(weights)
+    regular = resolve_regularization(regularization, lam)
+    eps = check_psd(psd)
+    bounded = bool(np.any(np.isfinite(lower)) or np.any(np.isfinite(upper)))
+    if method != "cvxpy":
+        if bounded:
+            raise BoundsError(
+                f"method {method!r} does not take bounds or sign=; use method='cvxpy' for bounded updates"
+            )
+        if regular is not None and regular.kind == "l1":
+            raise SolverError(f"regularization='l1' needs method='cvxpy', not {method!r}")
+        if eps is not None:
+            raise SolverError(f"psd= (the LMI K_R(theta) >= eps I) needs method='cvxpy', not {method!r}")
+    if solver_options is not None and not isinstance(solver_options, Mapping):
+        raise SolverError(f"solver_options must be a mapping of keyword arguments, got {type(solver_options).__name__}")
+    if method != "cvxpy" and solver_options:
+        raise SolverError(f"solver_options are for method='cvxpy', not {method!r}")
+    _check_well_posed(system, regular)
+    weighted_matrix, rhs = whiten(system, weighting)
+    matrix, norms = unit_columns(weighted_matrix)
+    norms = np.where(norms > 0, norms, 1.0)
+    known_scale = weighting is not None and weighting.known_scale
+    details: dict[str, Any] = {"weights": "none" if weighting is None else weighting.kind}
+    lam_value = curve = None
+    if regular is not None:
+        details["regularization"] = regular.kind
+        if not regular.automatic:
+            lam_value = regular.lam
+        elif regular.kind == "tikhonov":
+            lam_value, curve = tikhonov_lam(matrix, rhs, regular.lam, known_scale)
+    fit = Fit(matrix, rhs, norms, theta0, lower, upper, regular, lam_value or 0.0, model.names)
+    if method == "normal":
+        z, message = solve_normal(fit)
+    elif method == "lstsq":
+        z, message = solve_lstsq(fit)
+    else:
+        z, lam_value, l1_curve, message, lmi = solve_cvxpy(system, fit, eps, dict(solver_options or {}), known_scale)
+        curve = curve if l1_curve is None else l1_curve
+        if lmi is not None:
+            details["psd_min_eigenvalue"] = lmi
+    if regular is not None:
+        details["lam_rule"] = regular.lam if isinstance(regular.lam, str) else type(regular.lam).__name__
+    if curve is not None:
+        details["lam_curve"] = MappingProxyType({key: readonly(np.array(value)) for key, value in curve.items()})
+    if not np.all(np.isfinite(z)):
+        raise SolverError(f"method {method!r} returned a non-finite solution; the system is too ill-conditioned")
+    theta = np.clip(theta0 + z / norms, lower, upper)
+    # An interior-point solution approaches an active bound from inside: put it on the bound.
+    tolerance = ACTIVE_RTOL * (float(np.linalg.norm(system.rhs)) or 1.0) / safe_norms(system.matrix)
+    active = active_bounds(theta, lower, upper, tolerance)
+    theta[active == -1] = lower[active == -1]
+    theta[active == 1] = upper[active == 1]
+    s = theta - theta0
+    theta.setflags(write=False)
+    s.setflags(write=False)
+    weighted_residual = matrix @ (s * norms) - rhs
+    details["weighted_residual_norm"] = float(np.linalg.norm(weighted_residual))
+    estimate = None
+    if covariance and (regular is None or regular.kind == "tikhonov"):
+        free = active == 0
+        estimate = first_order_covariance(matrix, weighted_residual, norms, free, lam_value or 0.0, known_scale)
+    lam_used = None if regular is None else float(lam_value)
+    return Solution(theta, s, active, lam_used, estimate, message, details)
+
+
+def _check_well_posed(system: LinearSystem, regular: Regularization | None) -> None:
+    """The one place that decides whether ``L`` must have full column rank.
+
+    Plain least squares (also with ``lam = 0``) needs it (Eq. 21); a regularized
+    fit with ``lam > 0`` or a rule is well posed without it (L1 damage
+    localization has ``q < p``).
+    """
+    if regular is None or regular.lam == 0.0:
+        check_identifiable(system)

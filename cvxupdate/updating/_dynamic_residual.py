@@ -1,0 +1,455 @@
+"""The modal dynamic residual: update from incomplete modes without a reduction.
+
+The unmeasured components of every mode are unknowns beside ``theta``. With
+the test DOFs ``a`` and the others ``d``, mode ``i`` has the measured part
+``phi_a,i`` (fixed) and the unknown part ``u_i``; the method solves
+
+    min over theta, u_1..u_m of  sum_i || (K(theta) - lambda_i M) psi_i ||^2,
+    psi_i = [phi_a,i; u_i],
+
+the residual of Eq. (2), which is linear in ``u_i`` for fixed ``theta`` and
+linear in ``theta`` for fixed ``u_i`` (bilinear). Variable projection
+eliminates the ``u_i``: for given ``theta`` each is a sparse linear least
+squares problem, solved through the augmented system
+``[[I, D_i], [D_i^T, 0]]`` with ``D_i = (K - lambda_i M)[:, d]``; the reduced
+problem in ``theta`` alone is solved by Gauss-Newton with Kaufman's Jacobian
+``P_i^perp K_j psi_i`` and a backtracking line search, with bounds on
+``theta`` enforced in every step. The problem is not convex: when the fit
+from the nominal values is not exact, Gauss-Newton starts again from
+stacked-system estimates and the lowest residual is kept.
+
+No test-analysis model is built, so no reduction error enters: with exact
+modes the exact parameters make the residual zero. Each evaluation costs one
+sparse factorization per mode.
+
+References: G. H. Golub and V. Pereyra, "The differentiation of pseudo-inverses
+and nonlinear least squares problems whose variables separate", SIAM J. Numer.
+Anal. 10 (1973) 413-432; L. Kaufman, "A variable projection method for solving
+separable nonlinear least squares problems", BIT 15 (1975) 49-57; the modal
+dynamic residual of Y. Zhu, Y. Wang et al. for structural model updating.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import scipy.optimize
+import scipy.sparse as sp
+
+from .._linalg._checks import readonly, readonly_sparse
+from .._linalg.factorization import lu_solver
+from ..errors import DataError, IdentifiabilityError, ReductionError, SolverError
+from ..modal._modal_data import ModalData
+from ..model._parameterized import ParameterizedModel, require_model
+from ..result import UpdateResult
+from ..solve._solve import solve
+from ..solve.bounds import Bounds, active_bounds, resolve_bounds
+from ..system._build import build_system
+from ..system._identifiability import Identifiability, diagnose_matrix
+from ..system.validation import collinear_warnings, unit_warnings
+from .iterated import IterationRecord, check_iteration, relative_change
+
+__all__ = ["StartRecord", "dynamic_residual", "dynamic_residual_jacobian"]
+
+#: Step halvings of the line search before the iteration is declared stalled.
+MAX_HALVINGS = 30
+
+
+#: A group value within this relative distance of a bound is put on it and reported active.
+ACTIVE_RTOL = 1e-10
+
+
+#: The starts: the nominal values, then one-shot stacked-system estimates through these reductions.
+START_NAMES = ("nominal", "guyan", "irs", "serep")
+
+
+#: Default starts: IRS and SEREP estimates (Eq. 22) after the nominal values, tried only when the
+#: nominal start's fit is not exact.
+DEFAULT_STARTS = ("nominal", "irs", "serep")
+
+
+#: A residual norm at most this fraction of ``||K(theta) psi||`` is an exact fit: no other start is tried.
+EXACT_FIT_RTOL = 1e-9
+
+
+#: Two runs whose ends differ by more than this relative change ended at different stationary points.
+STARTS_APART_RTOL = 1e-6
+
+
+class _Residual:
+    """The projected dynamic residual of one model and one data set, evaluated at any ``theta``."""
+
+    def __init__(self, model: ParameterizedModel, data: ModalData) -> None:
+        require_model(model)
+        if not isinstance(data, ModalData):
+            raise DataError(f"data must be a ModalData, got {type(data).__name__}")
+        self.model = model
+        self.data = data
+        n = model.n_dof
+        self.active = data.model_dofs(n)
+        self.dependent = np.setdiff1d(np.arange(n), self.active)
+
+    def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the residual ``e`` (n m,), Kaufman's Jacobian ``J`` (n m, p) and the shapes ``psi`` (n, m)."""
+        model, data = self.model, self.data
+        n, d = model.n_dof, self.dependent
+        stiffness = model.stiffness(theta)
+        residuals, jacobians = [], []
+        shapes = np.zeros((n, data.n_modes))
+        shapes[self.active] = data.shapes
+        for i, eigenvalue in enumerate(data.eigenvalues):
+            dynamic = sp.csc_array(stiffness - eigenvalue * model.mass)
+            measured = dynamic[:, self.active] @ data.shapes[:, i]
+            if d.size == 0:
+                effects = np.column_stack([group @ shapes[:, i] for group in model.groups])
+                residuals.append(measured)
+                jacobians.append(effects)
+                continue
+            block = dynamic[:, d]
+            scale = float(abs(block).max()) or 1.0
+            augmented = sp.block_array([[sp.eye_array(n), block / scale], [(block / scale).T, None]], format="csc")
+            try:
+                solve = lu_solver(augmented)
+            except np.linalg.LinAlgError:
+                raise IdentifiabilityError(
+                    f"mode {i}: the unmeasured components are not determined at this eigenvalue "
+                    f"({eigenvalue:.6g}): (K - lambda M) restricted to the unmeasured DOFs is rank-deficient; "
+                    "measure more DOFs"
+                ) from None
+            solution = solve(np.concatenate([measured, np.zeros(d.size)]))
+            residuals.append(solution[:n])
+            shapes[d, i] = -solution[n:] / scale
+            effects = np.column_stack([group @ shapes[:, i] for group in model.groups])
+            jacobians.append(solve(np.vstack([effects, np.zeros((d.size, model.n_groups))]))[:n])
+        return np.concatenate(residuals), np.vstack(jacobians), shapes
+
+    def diagnose(self, jacobian: np.ndarray) -> Identifiability:
+        return diagnose_matrix(
+            jacobian,
+            self.model.nominal,
+            self.model.names,
+            n_test_dofs=self.active.size,
+            n_modes=self.data.n_modes,
+            subject="J",
+        )
+
+
+def dynamic_residual_jacobian(model: ParameterizedModel, data: ModalData, theta: Any = None) -> Identifiability:
+    """Diagnose the Jacobian of the modal dynamic residual at ``theta`` (nominal when None).
+
+    The local counterpart of the stacked system's diagnosis: its rank tells
+    whether the data determine every group once the unmeasured mode
+    components are unknowns too. See :func:`cvxupdate.identifiability`.
+    """
+    residual = _Residual(model, data)
+    _, jacobian, _ = residual.evaluate(model.parameters(theta))
+    return residual.diagnose(jacobian)
+
+
+def dynamic_residual(
+    model: ParameterizedModel,
+    data: ModalData,
+    *,
+    bounds: Bounds = None,
+    tol: float = 1e-10,
+    max_iter: int = 50,
+    starts: Sequence[str] = DEFAULT_STARTS,
+) -> UpdateResult:
+    """Update ``theta`` by the modal dynamic residual, keeping the unmeasured mode components as unknowns.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+        The analytical model; the iteration starts from its nominal values
+        (moved into the bounds).
+    data : ModalData
+        Measured shapes at the test DOFs and their eigenvalues; any subset of
+        DOFs, no reduction needed. The measured part is kept as given, so the
+        shapes' scale (mass-normalized or not) only weights the modes.
+    bounds : None or (lower, upper)
+        Bounds on ``theta``, enforced in every Gauss-Newton step; e.g.
+        ``(0, None)`` keeps every group value non-negative.
+    tol : float, default 1e-10
+        Stop when the relative change of theta falls to ``tol`` or below.
+    max_iter : int, default 50
+        At most this many Gauss-Newton steps (per start).
+    starts : sequence of str, default ("nominal", "irs", "serep")
+        Where Gauss-Newton starts: ``"nominal"`` (always first), then the
+        one-shot submatrix estimates (Eq. 22) through the named reductions
+        (``"guyan"``, ``"irs"``, ``"serep"``), moved into the bounds. The
+        later starts run only when the nominal start's fit is not exact, and
+        the lowest residual wins; a start whose estimate cannot be formed
+        (rank-deficient stacked system, failed reduction) is skipped.
+        ``("nominal",)`` runs once.
+
+    Returns
+    -------
+    UpdateResult
+        ``method="dynamic-residual"``, ``system=None``; ``residual_norm`` is
+        the dynamic residual ``sqrt(sum_i ||(K - lambda_i M) psi_i||^2)``;
+        ``history`` has one :class:`~cvxupdate.iterated.IterationRecord` per
+        step; ``details["expanded"]`` is the :class:`~cvxupdate.ModalData` of
+        the shapes ``psi_i`` at every DOF (the measured part and the fitted
+        unmeasured part), ``details["identifiability"]`` the diagnosis of the
+        Jacobian at the solution, ``details["iterations"]`` the step count
+        and ``details["starts"]`` one :class:`StartRecord` per start tried.
+        A run that stops at ``max_iter`` has ``status="max_iter"``, one whose
+        line search cannot reduce the residual ``status="stalled"``; both have
+        ``converged=False`` and a warning. Starts that end at different
+        stationary points give a warning too, and so does an inexact fit
+        whose later starts could not be formed.
+
+    Raises
+    ------
+    DataError, ModelError, BoundsError, SolverError
+        On bad input, before any work; DataError also for the same mode twice
+        (see :func:`cvxupdate.validation.check_modes`, whose warnings land in
+        ``warnings``).
+    IdentifiabilityError
+        If the Jacobian at the start is rank-deficient (too few modes, or
+        groups the data cannot separate), or the unmeasured components of a
+        mode are not determined by the measured ones.
+
+    Notes
+    -----
+    The objective is not convex in ``theta``: Gauss-Newton finds a stationary
+    point near its start, and a model a factor 2 off can sit in the basin of
+    a local minimum. On a 4-DOF truss bay with one group (nominal 1, exact 2,
+    modes 1-2 at DOFs 0 and 1) the residual is 0.315 at the nominal value,
+    has a local minimum 0.225 at theta = 1.179, a ridge 0.38 near 1.6 and
+    is zero at 2: the nominal start converges to 1.179, the SEREP start to 2.
+    The extra starts catch most such cases (on 1,117 generated structures
+    the nominal start alone ended silently at a local minimum in 22, the
+    default starts in 1; ``benchmarks/survey_dynamic_residual_starts.py``),
+    but none is a guarantee: a residual well above the data's noise, or a
+    warning that the problem is not convex, calls for better starts
+    (``bounds``, a closer model).
+
+    Examples
+    --------
+    Paper Problem 2, exact modes 1 and 2 at DOFs 2, 5, 6, 7, 8: no reduction
+    error is left.
+
+    >>> import cvxupdate as cu
+    >>> tam = cu.problems.kabe_tam()
+    >>> res = cu.methods.dynamic_residual(tam.model, tam.exact_modes(2))
+    >>> res.theta.round(8).tolist(), res.converged
+    ([50.0, 40.0, 60.0, 20.0, 30.0, 10.0], True)
+    """
+    residual = _Residual(model, data)
+    tol, max_iter = check_iteration(tol, max_iter)
+    names = _check_starts(starts)
+    lower, upper = resolve_bounds(bounds, model.nominal, model.names)
+    first = _Run("nominal", np.clip(model.nominal, lower, upper))
+    errors, jacobian, shapes = residual.evaluate(first.theta0)
+    # The measured modes checked at the start's fitted shapes, as build_system checks the expanded ones.
+    notes = collinear_warnings(data, shapes, model) + unit_warnings(data, shapes, model)
+    residual.diagnose(jacobian).require()
+    runs = [first]
+    first.finish(*_gauss_newton(residual, first.theta0, (errors, jacobian, shapes), lower, upper, tol, max_iter))
+    # Not an exact fit: the objective is not convex, so the stacked-system estimates are starts too.
+    for name in names[1:]:
+        if any(run.exact(model) for run in runs if run.theta is not None):
+            break
+        runs.append(_Run(name, None))
+        try:
+            runs[-1].theta0 = np.clip(_stacked_estimate(model, data, name), lower, upper)
+            runs[-1].finish(*_gauss_newton(residual, runs[-1].theta0, None, lower, upper, tol, max_iter))
+        except (DataError, IdentifiabilityError, ReductionError) as error:
+            runs[-1].note = str(error)
+    best = min((run for run in runs if run.theta is not None), key=lambda run: run.residual_norm)
+    result = _result(residual, best, lower, upper, tol, runs)
+    return dataclasses.replace(result, warnings=notes + result.warnings) if notes else result
+
+
+@dataclasses.dataclass
+class _Run:
+    """One Gauss-Newton run of the dynamic residual from one start."""
+
+    start: str
+    theta0: np.ndarray | None
+    theta: np.ndarray | None = None
+    errors: np.ndarray | None = None
+    jacobian: np.ndarray | None = None
+    shapes: np.ndarray | None = None
+    history: list[IterationRecord] = dataclasses.field(default_factory=list)
+    status: str = "skipped"
+    note: str = ""
+
+    def finish(self, theta, errors, jacobian, shapes, history, status) -> None:
+        self.theta, self.errors, self.jacobian, self.shapes = theta, errors, jacobian, shapes
+        self.history, self.status = history, status
+
+    @property
+    def residual_norm(self) -> float:
+        return float(np.linalg.norm(self.errors))
+
+    def exact(self, model: ParameterizedModel) -> bool:
+        """Whether the fit is exact to round-off (no start can lower the residual)."""
+        forces = model.stiffness(self.theta) @ self.shapes
+        return self.residual_norm <= EXACT_FIT_RTOL * float(np.linalg.norm(forces))
+
+    def record(self) -> StartRecord:
+        theta0 = None if self.theta0 is None else readonly(self.theta0.copy())
+        theta = None if self.theta is None else readonly(self.theta.copy())
+        norm = float("nan") if self.theta is None else self.residual_norm
+        return StartRecord(self.start, theta0, theta, norm, self.status, len(self.history), self.note)
+
+
+@dataclasses.dataclass(frozen=True)
+class StartRecord:
+    """What one start of :func:`dynamic_residual` gave (``details["starts"]``).
+
+    ``start`` is ``"nominal"`` or the stacked-system estimate's reduction;
+    ``theta0`` the start (None when its estimate could not be formed, ``note``
+    then says why), ``theta`` and ``residual_norm`` where its Gauss-Newton run
+    ended, ``status`` ("optimal", "max_iter", "stalled" or "skipped") and
+    ``iterations`` its steps.
+    """
+
+    start: str
+    theta0: np.ndarray | None
+    theta: np.ndarray | None
+    residual_norm: float
+    status: str
+    iterations: int
+    note: str = ""
+
+
+def _check_starts(starts: Any) -> tuple[str, ...]:
+    names = (starts,) if isinstance(starts, str) else tuple(starts)
+    if not names or names[0] != "nominal" or any(name not in START_NAMES for name in names):
+        raise SolverError(
+            f"starts must be 'nominal' followed by any of {START_NAMES[1:]} (stacked-system estimates), got {starts!r}"
+        )
+    return names
+
+
+def _stacked_estimate(model: ParameterizedModel, data: ModalData, reduction: str) -> np.ndarray:
+    """The one-shot submatrix estimate through ``reduction`` (Eq. 22), a start for the dynamic residual."""
+    system = build_system(model, data, reduction, check=False)
+    return np.asarray(solve(system, "normal").theta)
+
+
+def _gauss_newton(
+    residual: _Residual,
+    theta: np.ndarray,
+    evaluated: tuple | None,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+    max_iter: int,
+) -> tuple:
+    """Gauss-Newton with backtracking from ``theta``; returns theta, e, J, psi, the history and the status."""
+    errors, jacobian, shapes = evaluated if evaluated is not None else residual.evaluate(theta)
+    history: list[IterationRecord] = []
+    status = "max_iter"
+    for iteration in range(1, max_iter + 1):
+        step = _gauss_newton_step(jacobian, errors, theta, lower, upper)
+        settled = relative_change(np.clip(theta + step, lower, upper), theta) <= tol
+        cost = float(errors @ errors)
+        for _ in range(MAX_HALVINGS):
+            trial = np.clip(theta + step, lower, upper)
+            try:
+                trial_errors, trial_jacobian, trial_shapes = residual.evaluate(trial)
+            except IdentifiabilityError:
+                # A trial where (K - lambda M)[:, d] loses rank: the residual is undefined there, step back.
+                step = step / 2.0
+                continue
+            # A step below tol is taken as it is: its change of the cost is round-off.
+            if settled or float(trial_errors @ trial_errors) <= cost:
+                break
+            step = step / 2.0
+        else:
+            status = "stalled"
+            break
+        change = relative_change(trial, theta)
+        theta, errors, jacobian, shapes = trial, trial_errors, trial_jacobian, trial_shapes
+        history.append(IterationRecord(iteration, readonly(theta.copy()), change, float(np.linalg.norm(errors))))
+        if change <= tol:
+            status = "optimal"
+            break
+    return theta, errors, jacobian, shapes, history, status
+
+
+def _gauss_newton_step(
+    jacobian: np.ndarray, errors: np.ndarray, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray:
+    """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated."""
+    norms = np.linalg.norm(jacobian, axis=0)
+    norms = np.where(norms > 0, norms, 1.0)
+    scaled = jacobian / norms
+    if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
+        return np.linalg.lstsq(scaled, -errors, rcond=None)[0] / norms
+    box = ((lower - theta) * norms, (upper - theta) * norms)
+    return scipy.optimize.lsq_linear(scaled, -errors, bounds=box, method="bvls").x / norms
+
+
+def _result(
+    residual: _Residual,
+    run: _Run,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+    runs: list[_Run],
+) -> UpdateResult:
+    model = residual.model
+    theta, history, status = run.theta, run.history, run.status
+    scale = ACTIVE_RTOL * np.maximum(np.abs(theta), 1.0)
+    active = active_bounds(theta, lower, upper, scale)
+    theta = theta.copy()
+    theta[active == -1] = lower[active == -1]
+    theta[active == 1] = upper[active == 1]
+    theta = readonly(theta)
+    updated = model.with_nominal(theta)
+    converged = status == "optimal"
+    steps = len(history)
+    last = history[-1].relative_change if history else float("nan")
+    message = (
+        f"variable-projection Gauss-Newton from the {run.start} start, {steps} step(s), last relative change {last:.3g}"
+    )
+    warnings: tuple[str, ...] = ()
+    if status == "max_iter":
+        warnings = (f"the dynamic residual did not settle within max_iter = {steps} steps (tol = {tol:g})",)
+    elif status == "stalled":
+        warnings = ("the line search could not reduce the dynamic residual; theta is the last accepted step",)
+    others = [other for other in runs if other is not run and other.theta is not None]
+    apart = [other for other in others if relative_change(other.theta, run.theta) > STARTS_APART_RTOL]
+    if len(runs) > 1 and not others and not run.exact(model):
+        warnings += (
+            "only the nominal start ran (no stacked-system estimate could be formed, see details['starts']): "
+            "the dynamic residual is not convex, and a residual norm above the data's noise may be a local minimum",
+        )
+    if apart and not run.exact(model):
+        ends = ", ".join(f"{other.start}: {other.residual_norm:.3g}" for other in [run, *apart])
+        warnings += (
+            "the starts ended at different stationary points of the dynamic residual (residual norms "
+            f"{ends}): it is not convex and the lowest found, from the {run.start} start, may still be a local "
+            "minimum",
+        )
+    details = {
+        "expanded": ModalData(run.shapes, residual.data.eigenvalues),
+        "identifiability": residual.diagnose(run.jacobian),
+        "iterations": steps,
+        "starts": tuple(each.record() for each in runs),
+    }
+    return UpdateResult(
+        theta=theta,
+        s=readonly(theta - model.nominal),
+        model=updated,
+        stiffness=readonly_sparse(updated.stiffness()),
+        residual_norm=run.residual_norm,
+        status=status,
+        message=message,
+        method="dynamic-residual",
+        active_bounds=active,
+        system=None,
+        history=tuple(history),
+        converged=converged,
+        warnings=warnings,
+        details=MappingProxyType(details),
+    )

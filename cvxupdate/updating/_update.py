@@ -1,0 +1,186 @@
+"""One call from model and measured modes to the updated model."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import replace
+from typing import Any
+
+from ..errors import SolverError
+from ..modal._modal_data import ModalData
+from ..model._parameterized import ParameterizedModel
+from ..reduction._base import Reduction, ReductionSpec
+from ..result import UpdateResult
+from ..solve._solve import METHODS, reject_convex_options, solve
+from ..solve.bounds import Bounds, resolve_bounds
+from ..system._build import build_system
+from ..system.validation import check_modes
+from ._dynamic_residual import dynamic_residual
+from .iterated import check_iteration, iterate_reduction
+
+__all__ = ["UPDATE_METHODS", "update"]
+
+#: The methods :func:`update` accepts: the stacked-system solves of
+#: :func:`cvxupdate.solve`, and the modal dynamic residual.
+UPDATE_METHODS = (*METHODS, "dynamic-residual")
+
+
+def update(
+    model: ParameterizedModel,
+    data: ModalData,
+    *,
+    reduction: ReductionSpec = "guyan",
+    method: str = "normal",
+    bounds: Bounds = None,
+    solver_options: Mapping[str, Any] | None = None,
+    iterate: bool = False,
+    tol: float = 1e-10,
+    max_iter: int = 50,
+    weights: Any = None,
+    regularization: str | None = None,
+    lam: Any = None,
+    sign: str | None = None,
+    psd: bool | float = False,
+    assembly: str = "auto",
+    backend: str = "auto",
+) -> UpdateResult:
+    """Correct the group values of ``model`` so that it reproduces the measured modes.
+
+    The submatrix method: reduce the model to the test DOFs (Eq. 7-13), stack
+    ``L s = r`` (Eq. 14-20), check identifiability (Eq. 21), solve in the
+    least-squares sense (Eq. 22 or its alternatives) and return
+    ``K = K_a + sum_j s_j K_j`` (Eq. 3). No eigensolution, no iteration (unless
+    ``iterate=True`` rebuilds the reduction, or ``method="dynamic-residual"``).
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+        The analytical model; its nominal values are ``theta0``.
+    data : ModalData
+        Measured shapes at the test DOFs and eigenvalues.
+    reduction : None, "guyan", "irs", "serep", (name, options), Reduction or callable, default "guyan"
+        The test-analysis model (:func:`cvxupdate.guyan`, :func:`cvxupdate.irs`,
+        :func:`cvxupdate.serep`; options as ``("serep", {"n_modes": 3})``).
+        Ignored when the modes cover every DOF, and by the dynamic residual.
+    method : {"normal", "lstsq", "cvxpy", "dynamic-residual"}, default "normal"
+        The first three solve the stacked system (see :func:`cvxupdate.solve`);
+        ``"dynamic-residual"`` keeps the unmeasured mode components as
+        unknowns instead of reducing the model
+        (:func:`cvxupdate.methods.dynamic_residual`).
+    bounds : None, (lower, upper), cu.bounds.relative(...) or cu.bounds.physical()
+        Bounds on ``theta`` (``method="cvxpy"`` or ``"dynamic-residual"``);
+        e.g. ``(0, None)`` keeps every group value non-negative.
+    solver_options : mapping, optional
+        Passed to ``cvxpy.Problem.solve`` (``method="cvxpy"``).
+    iterate : bool, default False
+        Iterated TAM: rebuild the reduction from the corrected stiffness and
+        fit again until theta settles (:func:`cvxupdate.iterated.iterate_reduction`);
+        the result's ``history`` and ``converged`` record the iteration.
+    tol : float, default 1e-10
+        For ``iterate=True`` and the dynamic residual: stop when the relative
+        change of theta falls to ``tol`` or below.
+    max_iter : int, default 50
+        For ``iterate=True`` and the dynamic residual: at most this many fits or steps.
+    weights, regularization, lam, sign, psd
+        The convex variants (the first three methods): weights of the
+        equations, Tikhonov or L1 regularization with ``lam`` a number or a rule
+        ("gcv", "lcurve", "discrepancy"), the sign of the changes, and the
+        definiteness of the reduced stiffness; see :func:`cvxupdate.solve`.
+    assembly : {"auto", "elements", "columns", "adjoint"}, default "auto"
+        How ``L`` is formed; see :func:`cvxupdate.build_system`.
+    backend : {"auto", "cholmod", "pardiso", "superlu"}, default "auto"
+        The sparse factorization of ``K_dd`` for the Guyan reduction
+        (:func:`cvxupdate.factorization.factorize`).
+
+    Returns
+    -------
+    UpdateResult
+
+    Raises
+    ------
+    DataError, ReductionError, IdentifiabilityError, BoundsError, SolverError
+        Before any solve, on bad input; see each stage. IdentifiabilityError
+        when the data cannot determine every group (see :func:`cvxupdate.identifiability`).
+
+    Examples
+    --------
+    >>> import cvxupdate as cu
+    >>> problem = cu.problems.kabe_8dof()
+    >>> data = problem.simulated.select([0])
+    >>> res = cu.update(problem.model, data)
+    >>> round(float(res.theta[5]), 1)        # k6 < 0: physically unrealizable
+    -2.5
+    >>> res = cu.update(problem.model, data, method="cvxpy", bounds=(0, None))
+    >>> float(res.theta[5]), int(res.active_bounds[5])
+    (0.0, -1)
+
+    Problem 2 (five of eight DOFs measured): the iterated SEREP TAM and the
+    dynamic residual leave no reduction error.
+
+    >>> tam = cu.problems.kabe_tam()
+    >>> res = cu.update(tam.model, tam.exact_modes(2), reduction="serep", iterate=True)
+    >>> res.theta.round(8).tolist(), res.converged
+    ([50.0, 40.0, 60.0, 20.0, 30.0, 10.0], True)
+    """
+    check_iteration(tol, max_iter)
+    if not isinstance(iterate, bool):
+        raise SolverError(f"iterate must be True or False, got {iterate!r}")
+    if not (isinstance(method, str) and method in UPDATE_METHODS):
+        raise SolverError(f"unknown method {method!r}; choose one of {list(UPDATE_METHODS)}")
+    if method == "dynamic-residual":
+        reject_convex_options(method, weights=weights, regularization=regularization, lam=lam, sign=sign, psd=psd)
+        unused = [
+            f"{name}={value!r}"
+            for name, value, default in (
+                ("reduction", reduction, "guyan"),
+                ("assembly", assembly, "auto"),
+                ("backend", backend, "auto"),
+            )
+            if not (isinstance(value, str) and value == default)
+        ]
+        if unused:
+            raise SolverError(
+                f"{', '.join(unused)}: method='dynamic-residual' builds no TAM and no L (it expands the modes "
+                "dynamically and factors K - lambda M with SuperLU); leave these at their defaults"
+            )
+        return _dynamic_residual(model, data, iterate, bounds, solver_options, tol, max_iter)
+    if isinstance(model, ParameterizedModel):
+        # Reject bad bounds before the reduction does any work.
+        resolve_bounds(bounds, model.nominal, model.names)
+
+    def fit(reduction_: ReductionSpec | Reduction) -> UpdateResult:
+        system = build_system(model, data, reduction_, check=False, assembly=assembly, backend=backend)
+        notes = check_modes(system.model, data, system.reduction)  # warnings: eigenvalue units, look-alike modes
+        result = solve(
+            system,
+            method,
+            bounds=bounds,
+            solver_options=solver_options,
+            weights=weights,
+            regularization=regularization,
+            lam=lam,
+            sign=sign,
+            psd=psd,
+        )
+        return replace(result, warnings=result.warnings + notes) if notes else result
+
+    if iterate:
+        return iterate_reduction(fit, model, data, reduction, tol=tol, max_iter=max_iter)
+    return fit(reduction)
+
+
+def _dynamic_residual(
+    model: ParameterizedModel,
+    data: ModalData,
+    iterate: bool,
+    bounds: Bounds,
+    solver_options: Mapping[str, Any] | None,
+    tol: float,
+    max_iter: int,
+) -> UpdateResult:
+    if iterate:
+        raise SolverError("iterate=True rebuilds a reduction; method='dynamic-residual' uses none (it iterates itself)")
+    if solver_options:
+        raise SolverError("solver_options are for method='cvxpy', not 'dynamic-residual'")
+    # dynamic_residual checks the measured modes itself (check_modes' tests, on the shapes it expands at its start)
+    return dynamic_residual(model, data, bounds=bounds, tol=tol, max_iter=max_iter)

@@ -1,0 +1,178 @@
+"""Iterated test-analysis models: rebuild the reduction from the corrected stiffness, solve again.
+
+A one-shot fit through a TAM inherits the reduction's error (the paper's
+caveat under Table 10): the Guyan TAM is built from the analytical stiffness
+and is static. Iterating ``T_k = T(theta_k)``, ``theta_{k+1} = argmin ||L(T_k) s - r(T_k)||``
+removes the dependence on the analytical stiffness. With SEREP the exact
+parameters are a fixed point: at ``theta_exact`` the retained modes span the
+measured ones, so ``T Phi_a`` is the exact mode and the residual vanishes.
+Iterated Guyan and IRS settle at parameters that carry what is left of their
+reduction error (static, or first-order inertia).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from types import MappingProxyType
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..errors import DataError, ModelError, ReductionError, SolverError
+from ..modal._modal_data import ModalData
+from ..model._parameterized import ParameterizedModel, require_model
+from ..reduction._base import Reduction, ReductionSpec
+from ..reduction._lookup import resolve_reduction
+from ..result import UpdateResult
+
+__all__ = ["IterationRecord", "check_iteration", "iterate_reduction"]
+
+
+class IterationRecord(NamedTuple):
+    """One step of an iterative update (an entry of :attr:`UpdateResult.history`).
+
+    Attributes
+    ----------
+    iteration : int
+        1 for the first solve.
+    theta : (p,) numpy.ndarray
+        The group values after this step.
+    relative_change : float
+        ``||theta_k - theta_{k-1}|| / ||theta_k||`` (``theta_0`` = nominal).
+    residual_norm : float
+        The residual norm of this step's fit: ``||L s - r||`` of its stacked
+        system for the iterated TAM, the dynamic residual for that method.
+    """
+
+    iteration: int
+    theta: np.ndarray
+    relative_change: float
+    residual_norm: float
+
+
+def check_iteration(tol: Any, max_iter: Any) -> tuple[float, int]:
+    """Validate the stopping rule of an iterative update; return ``(tol, max_iter)``.
+
+    Raises
+    ------
+    SolverError
+        If ``tol`` is not a positive finite number or ``max_iter`` not a positive integer.
+    """
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating, np.integer)) or not 0 < tol < math.inf:
+        raise SolverError(f"tol must be a positive number (a relative change of theta), got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise SolverError(f"max_iter must be a positive integer, got {max_iter!r}")
+    return float(tol), int(max_iter)
+
+
+def relative_change(new: np.ndarray, old: np.ndarray) -> float:
+    """``||new - old|| / ||new||`` (the absolute change when ``new`` is zero)."""
+    size = float(np.linalg.norm(new))
+    change = float(np.linalg.norm(new - old))
+    return change / size if size > 0 else change
+
+
+def iterate_reduction(
+    fit: Callable[[Reduction], UpdateResult],
+    model: ParameterizedModel,
+    data: ModalData,
+    reduction: ReductionSpec,
+    *,
+    tol: float = 1e-10,
+    max_iter: int = 50,
+) -> UpdateResult:
+    """Iterate the TAM: rebuild ``reduction`` at the last corrected ``theta`` and fit again until theta settles.
+
+    Every fit is the submatrix method (Eq. 14-22) through a reduction built
+    from ``K(theta_k)`` (instead of the analytical ``K(theta0)`` of Eq. 11),
+    so ``s`` stays relative to ``theta0`` and bounds apply to every fit.
+
+    Parameters
+    ----------
+    fit : callable
+        ``fit(reduction) -> UpdateResult``: one solve through a ready reduction.
+    model : ParameterizedModel
+    data : ModalData
+    reduction : "guyan", "irs", "serep", (name, options) or callable
+        How to build the reduction; a callable gets ``model.with_nominal(theta_k)``.
+    tol : float, default 1e-10
+        Stop when the relative change of theta falls to ``tol`` or below.
+    max_iter : int, default 50
+        At most this many fits.
+
+    Returns
+    -------
+    UpdateResult
+        The last fit, with :attr:`~UpdateResult.history` (one
+        :class:`IterationRecord` per fit), :attr:`~UpdateResult.converged`, and
+        ``details["iterations"]`` and ``details["reduction"]``. When the change
+        is still above ``tol`` after ``max_iter`` fits, ``status`` is
+        ``"max_iter"``, ``converged`` is False and ``warnings`` says so.
+
+    Raises
+    ------
+    DataError
+        If ``reduction`` is a ready :class:`Reduction` (it cannot be rebuilt).
+    ReductionError
+        If the reduction cannot be rebuilt from a corrected stiffness (for
+        example a spring driven negative: bound theta with method="cvxpy").
+    """
+    tol, max_iter = check_iteration(tol, max_iter)
+    require_model(model)
+    if isinstance(reduction, Reduction):
+        raise DataError(
+            "iterate=True rebuilds the reduction from each corrected stiffness; pass its name "
+            "('guyan', 'irs', 'serep'), (name, options) or a callable, not a ready Reduction"
+        )
+    if not isinstance(data, ModalData):
+        raise DataError(f"data must be a ModalData, got {type(data).__name__}")
+    dofs = data.model_dofs(model.n_dof)
+    theta = model.nominal
+    history: list[IterationRecord] = []
+    converged = False
+    for iteration in range(1, max_iter + 1):
+        built = _rebuild(reduction, model, theta, dofs, iteration)
+        result = fit(built)
+        change = relative_change(result.theta, theta)
+        history.append(IterationRecord(iteration, result.theta, change, result.residual_norm))
+        theta = result.theta
+        if change <= tol or built.kind == "none":
+            converged = True
+            break
+    details = {**result.details, "iterations": iteration, "reduction": built.kind}
+    changes = dataclasses.replace(
+        result,
+        history=tuple(history),
+        converged=converged,
+        details=MappingProxyType(details),
+        message=(
+            f"{result.message}; modes at every DOF: no reduction to iterate, one fit"
+            if built.kind == "none"
+            else f"{result.message}; iterated {built.kind} TAM, {iteration} fit(s), last relative change {change:.3g}"
+        ),
+    )
+    if converged:
+        return changes
+    warning = (
+        f"the iterated {built.kind} TAM did not settle: the relative change of theta is {change:.3g} > tol = {tol:g} "
+        f"after {max_iter} fits; raise max_iter, loosen tol, or look at res.history"
+    )
+    return dataclasses.replace(changes, status="max_iter", warnings=(*result.warnings, warning))
+
+
+def _rebuild(
+    reduction: ReductionSpec, model: ParameterizedModel, theta: np.ndarray, dofs: np.ndarray, iteration: int
+) -> Reduction:
+    if iteration == 1:
+        return resolve_reduction(reduction, model, dofs)
+    try:
+        return resolve_reduction(reduction, model.with_nominal(theta), dofs)
+    except (ReductionError, ModelError) as exc:
+        values = ", ".join(f"{value:.6g}" for value in theta)
+        raise ReductionError(
+            f"iteration {iteration}: the reduction cannot be rebuilt from the corrected theta = [{values}]: {exc}; "
+            "the fixed-point iteration is diverging: start from a closer model, "
+            "bound theta (method='cvxpy', bounds=...), or use method='dynamic-residual'"
+        ) from None
