@@ -88,7 +88,7 @@ class PaperProblem(NamedTuple):
 
 def kabe_springs() -> list[Spring]:
     """The springs of Fig. 2 (0-based DOFs), grouped as in Table 3."""
-    layout = {
+    layout: dict[str, list[tuple[int, ...]]] = {
         "k1": [(1,), (2,), (5,), (6,)],
         "k2": [(1, 2), (5, 6)],
         "k3": [(3,), (4,)],

@@ -151,7 +151,8 @@ def test_no_lower_stage_imports_io_or_app():
         f"{module} imports {target}"
         for module, targets in graph().items()
         for target in targets
-        if target.split(".")[1:2] in (["io"], ["app"]) and module.split(".")[1:2] not in (["io"], ["app"], [], ["__main__"])
+        if target.split(".")[1:2] in (["io"], ["app"])
+        and module.split(".")[1:2] not in (["io"], ["app"], [], ["__main__"])
     ]
     assert offenders == []
 
@@ -190,9 +191,5 @@ def test_public_namespace_is_unchanged():
 
 def test_public_functions_do_not_hide_their_modules():
     # A public function named like the module it lives in makes that module unreachable as an attribute.
-    hidden = [
-        name
-        for name in cu.__all__
-        if callable(getattr(cu, name)) and (PACKAGE / f"{name}.py").exists()
-    ]
+    hidden = [name for name in cu.__all__ if callable(getattr(cu, name)) and (PACKAGE / f"{name}.py").exists()]
     assert hidden == []

@@ -130,8 +130,8 @@ def test_reduced_model_is_the_tam(tam):
 
 def test_sparse_eigensolution_path_matches_dense():
     """Above DENSE_EIGEN_LIMIT DOFs, normal_modes uses shift-invert eigsh; it must agree with eigh."""
+    from cvxupdate._defaults import DENSE_EIGEN_LIMIT
     from cvxupdate.elements import Spring, assemble
-    from cvxupdate.modal import DENSE_EIGEN_LIMIT
 
     n = DENSE_EIGEN_LIMIT + 100
     springs = [Spring("ground", 0)] + [Spring("chain", i, i + 1) for i in range(n - 1)]

@@ -13,14 +13,11 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from .._defaults import SYMMETRY_RTOL
 from ..errors import CvxUpdateError
 
 # numpy >= 1.25 has it in np.exceptions; older ones at the top level.
 _ComplexWarning = getattr(np, "exceptions", np).ComplexWarning
-
-
-#: Relative tolerance for symmetry: ``max|A - A^T| <= SYMMETRY_RTOL * max|A|``.
-SYMMETRY_RTOL = 1e-8
 
 
 def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int | None = None) -> sp.csr_array:

@@ -43,10 +43,11 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._defaults import BLOCK_COLUMNS, DENSE_DIAGNOSIS_LIMIT, MAX_LISTED, SINGULAR_PIVOT_RTOL
 from ..errors import ReductionError
 from ._checks import index_vector, square_sparse
 
-__all__ = ["AUTO_ORDER", "BACKENDS", "PIVOT_RTOL", "Factorization", "available_backends", "factorize", "lu_solver"]
+__all__ = ["AUTO_ORDER", "BACKENDS", "Factorization", "available_backends", "factorize", "lu_solver"]
 
 #: Every backend name :func:`factorize` knows.
 BACKENDS = ("cholmod", "pardiso", "superlu")
@@ -54,24 +55,6 @@ BACKENDS = ("cholmod", "pardiso", "superlu")
 
 #: The order in which ``backend="auto"`` tries the backends.
 AUTO_ORDER = ("cholmod", "pardiso", "superlu")
-
-
-#: A matrix whose estimated condition number exceeds ``1 / PIVOT_RTOL`` counts as singular.
-PIVOT_RTOL = 1e-12
-
-
-#: Matrices up to this size get a dense null-space search when they are singular.
-DENSE_DIAGNOSIS_LIMIT = 3000
-
-
-#: Right-hand sides are solved in blocks of this many columns (bounds the dense workspace).
-#: Measured on CHOLMOD and SuperLU at 10^5 and 10^6 DOF (300 sparse right-hand sides):
-#: 16-32 columns were fastest; 64 took 1.4-1.7 times as long and 8 up to 1.8 times.
-BLOCK_COLUMNS = 32
-
-
-#: At most this many row labels are listed in a singularity message.
-MAX_LISTED = 30
 
 
 _MODULES = {"cholmod": "sksparse", "pardiso": "pypardiso", "superlu": "scipy"}
@@ -215,9 +198,9 @@ def factorize(
     Notes
     -----
     Singularity is judged the same way for every backend: a pivot (SuperLU's
-    ``U``, CHOLMOD's ``D``) below ``PIVOT_RTOL`` times the largest diagonal
+    ``U``, CHOLMOD's ``D``) below ``SINGULAR_PIVOT_RTOL`` times the largest diagonal
     entry, a failed factorization, or a probe solve ``x = A^{-1} b`` with
-    ``||x|| max|diag A| / ||b|| > 1 / PIVOT_RTOL`` (a lower bound of the
+    ``||x|| max|diag A| / ||b|| > 1 / SINGULAR_PIVOT_RTOL`` (a lower bound of the
     condition number). The probe's solution is dominated by the near-null
     vectors, which name the rows that move freely.
     """
@@ -242,7 +225,7 @@ def factorize(
         _raise_singular(matrix, labels, name, chosen)
     probe = np.random.default_rng(0).standard_normal(n)
     x = factor.solve(probe)
-    if not np.all(np.isfinite(x)) or np.linalg.norm(x) * scale > np.linalg.norm(probe) / PIVOT_RTOL:
+    if not np.all(np.isfinite(x)) or np.linalg.norm(x) * scale > np.linalg.norm(probe) / SINGULAR_PIVOT_RTOL:
         _raise_singular(matrix, labels, name, chosen, probe_solution=x)
     return factor
 
@@ -272,7 +255,7 @@ def _superlu(matrix: sp.csc_array, scale: float) -> Factorization:
         factor = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     except RuntimeError:
         raise _Singular from None
-    if np.abs(factor.U.diagonal()).min() <= PIVOT_RTOL * scale:
+    if np.abs(factor.U.diagonal()).min() <= SINGULAR_PIVOT_RTOL * scale:
         raise _Singular
     return Factorization("superlu", matrix.shape[0], int(factor.L.nnz + factor.U.nnz), factor, None)
 
@@ -285,7 +268,7 @@ def _cholmod(matrix: sp.csc_array, scale: float) -> Factorization:
     except CholmodNotPositiveDefiniteError:
         raise _Singular from None
     pivots = factor.D()
-    if pivots.min() <= PIVOT_RTOL * scale:
+    if pivots.min() <= SINGULAR_PIVOT_RTOL * scale:
         raise _Singular
     nnz = int(factor.L().nnz) if matrix.shape[0] <= 20000 else None
     return Factorization("cholmod", matrix.shape[0], nnz, factor, None)
@@ -361,10 +344,6 @@ def _moving_rows(
     return np.flatnonzero(magnitude > 1e-3 * magnitude.max())
 
 
-#: A pivot below this fraction of the largest entry counts as singular.
-PIVOT_RTOL = 1e-12
-
-
 def lu_solver(matrix: Any, scale: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """LU-factorize a square sparse matrix once and return its solve.
 
@@ -385,7 +364,7 @@ def lu_solver(matrix: Any, scale: float | None = None) -> Callable[[np.ndarray],
     ------
     numpy.linalg.LinAlgError
         If the matrix is singular to working precision (a pivot below
-        ``PIVOT_RTOL`` times ``scale``, or a non-finite solution);
+        ``SINGULAR_PIVOT_RTOL`` times ``scale``, or a non-finite solution);
         callers turn it into the package error that names their input.
     """
     csc = sp.csc_array(matrix, dtype=np.float64)
@@ -397,7 +376,7 @@ def lu_solver(matrix: Any, scale: float | None = None) -> Callable[[np.ndarray],
         lu = spla.splu(csc)
     except RuntimeError as exc:
         raise np.linalg.LinAlgError(str(exc)) from None
-    if np.abs(lu.U.diagonal()).min() <= PIVOT_RTOL * scale:
+    if np.abs(lu.U.diagonal()).min() <= SINGULAR_PIVOT_RTOL * scale:
         raise np.linalg.LinAlgError("a pivot is below round-off")
 
     def solve(rhs: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._defaults import DENSE_EIGEN_LIMIT, EXTRA_MODES
 from .._version import __version__
 from ..correlation._pairing import pair_modes
 from ..errors import CvxUpdateError
@@ -23,15 +24,12 @@ from ..io._matrices import split_key
 from ..io._problem_file import Problem
 from ..io._result_file import SCHEMA, sha256
 from ..modal._modal_data import ModalData
-from ..modal._normal_modes import DENSE_EIGEN_LIMIT, normal_modes
+from ..modal._normal_modes import normal_modes
 from ..model._parameterized import ParameterizedModel
 from ..reduction._guyan import guyan
 from ..result import UpdateResult
 
-__all__ = ["EXTRA_MODES", "Correlation", "Report", "format_markdown", "format_summary", "make_report", "result_json"]
-
-#: Model modes compared beyond the measured number, so that swapped modes still find their partner.
-EXTRA_MODES = 4
+__all__ = ["Correlation", "Report", "format_markdown", "format_summary", "make_report", "result_json"]
 
 
 @dataclass(frozen=True, eq=False)

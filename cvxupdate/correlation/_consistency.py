@@ -8,14 +8,12 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from .._defaults import CONSISTENCY_RTOL
 from .._linalg._checks import readonly, square_sparse
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel, require_model
 
 __all__ = ["Consistency", "consistency"]
-
-#: A relative defect below this counts as consistent (round-off).
-CONSISTENCY_RTOL = 1e-9
 
 
 @dataclass(frozen=True, eq=False)

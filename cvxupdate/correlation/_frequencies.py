@@ -7,12 +7,13 @@ from typing import Any
 
 import numpy as np
 
+from .._defaults import DENSE_EIGEN_LIMIT, PAIRING_THRESHOLD
 from .._linalg._checks import readonly
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..modal._normal_modes import normal_modes
 from ..model._parameterized import ParameterizedModel, require_model
-from ._pairing import PAIRING_THRESHOLD, ModePairing, pair_modes
+from ._pairing import ModePairing, pair_modes
 
 __all__ = ["FrequencyComparison", "compare_frequencies"]
 
@@ -101,7 +102,7 @@ def compare_frequencies(
     model = require_model(model)
     if not isinstance(data, ModalData):
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
-    count = None if model.n_dof <= 2000 else min(model.n_dof - 1, 2 * data.n_modes + 4)
+    count = None if model.n_dof <= DENSE_EIGEN_LIMIT else min(model.n_dof - 1, 2 * data.n_modes + 4)
     modes = normal_modes(model, theta, n_modes=count)
     pairing = pair_modes(data, modes, threshold=threshold)
     return FrequencyComparison(

@@ -10,16 +10,12 @@ import scipy.linalg
 import scipy.optimize
 import scipy.sparse as sp
 
+from .._defaults import ORTHOGONALITY_LIMIT
 from .._linalg._checks import readonly, square_sparse
 from ..errors import DataError, ModelError
 from ._mac import real_shapes
 
 __all__ = ["Orthogonality", "mass_normalize", "orthogonality", "orthogonalize"]
-
-#: Kabe's acceptance check on measured modes: the largest off-diagonal term of
-#: the normalized generalized mass matrix should stay below this (the paper's
-#: simulated modes are built to it).
-ORTHOGONALITY_LIMIT = 0.1
 
 
 ORTHOGONALIZATION_METHODS = ("symmetric", "baruch", "gram-schmidt")

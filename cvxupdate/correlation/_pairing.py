@@ -9,6 +9,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from .._defaults import DENSE_EIGEN_LIMIT, PAIRING_THRESHOLD
 from .._linalg._checks import readonly
 from ..errors import DataError
 from ..modal._normal_modes import normal_modes
@@ -16,9 +17,6 @@ from ..model._parameterized import ParameterizedModel
 from ._mac import at_dofs, mac, modes_of
 
 __all__ = ["ModePairing", "pair_modes"]
-
-#: Default MAC below which a measured and an analytical mode are not paired.
-PAIRING_THRESHOLD = 0.7
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,7 +110,11 @@ def pair_modes(measured: Any, analytical: Any, *, threshold: float = PAIRING_THR
         raise DataError(f"threshold must be a number in [0, 1], got {threshold!r}")
     measured_shapes, measured_values, dofs = modes_of(measured, "measured")
     if isinstance(analytical, ParameterizedModel):
-        count = None if analytical.n_dof <= 2000 else min(analytical.n_dof - 1, 2 * measured_shapes.shape[1] + 4)
+        count = (
+            None
+            if analytical.n_dof <= DENSE_EIGEN_LIMIT
+            else min(analytical.n_dof - 1, 2 * measured_shapes.shape[1] + 4)
+        )
         analytical = normal_modes(analytical, n_modes=count)
     analytical_shapes, analytical_values, analytical_dofs = modes_of(analytical, "analytical")
     analytical_shapes = at_dofs(analytical_shapes, analytical_dofs, dofs, measured_shapes.shape[0])

@@ -163,7 +163,8 @@ def _match(path, where, keys, shapes, eigenvalues, wanted, n_dof, labels, *, dro
             raise DataError(f"{where}: {len(keys)} measured rows but {wanted.size} test_dofs; give one per row")
         data = ModalData(shapes, eigenvalues, wanted)
         return ModeFile(data, path, measured)
-    dofs, unmatched = [], []
+    dofs: list[int | None] = []
+    unmatched: list[str] = []
     for key, name in zip(keys, measured, strict=True):
         if isinstance(key, tuple):
             dof = None if labels is None else labels.find(*key)

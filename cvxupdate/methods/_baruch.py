@@ -2,25 +2,21 @@
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
+from .._defaults import DENSE_METHOD_LIMIT, NONZERO_RTOL, ORTHONORMAL_TOL
 from ..correlation._orthogonality import orthogonality, orthogonalize
 from ..errors import DataError, ModelError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import UpdateResult
-from ._common import DENSE_METHOD_LIMIT, eigen_residual, full_shapes, matrix_result, require_data
+from ._common import eigen_residual, full_shapes, matrix_result, require_data
 
 __all__ = ["baruch", "berman_nagy", "count_new_nonzeros"]
-
-#: An entry of the corrected K counts as nonzero above this fraction of max|K|.
-NONZERO_RTOL = 1e-10
-
-
-#: Mass-orthonormality the formula needs when ``orthogonalize=False``.
-ORTHONORMAL_TOL = 1e-6
 
 
 def baruch(model: ParameterizedModel, data: ModalData, *, orthogonalize_modes: bool = True) -> UpdateResult:
@@ -137,8 +133,9 @@ def count_new_nonzeros(reference: sp.sparray | np.ndarray, stiffness: sp.sparray
     An entry counts as nonzero above ``NONZERO_RTOL * max|stiffness|``; both
     triangles are counted.
     """
-    ref = reference.toarray() if sp.issparse(reference) else np.asarray(reference)
-    new = stiffness.toarray() if sp.issparse(stiffness) else np.asarray(stiffness)
+    # issparse narrows to a sparse matrix, which mypy cannot see: scipy ships no type information.
+    ref = cast("sp.sparray", reference).toarray() if sp.issparse(reference) else np.asarray(reference)
+    new = cast("sp.sparray", stiffness).toarray() if sp.issparse(stiffness) else np.asarray(stiffness)
     threshold = NONZERO_RTOL * np.abs(new).max()
     return int(np.count_nonzero((ref == 0) & (np.abs(new) > threshold)))
 

@@ -15,10 +15,6 @@ from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..result import UpdateResult
 
-#: The matrix methods (Kabe, Baruch, Berman-Nagy) refuse models larger than this:
-#: their unknowns or their result are dense in the number of DOFs.
-DENSE_METHOD_LIMIT = 5000
-
 
 def require_data(data: Any) -> ModalData:
     """Return ``data`` if it is a ModalData, else raise DataError."""

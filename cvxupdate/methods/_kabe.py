@@ -6,17 +6,14 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._defaults import DENSE_CONSTRAINT_LIMIT, DENSE_METHOD_LIMIT
 from ..errors import ModelError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import UpdateResult
-from ._common import DENSE_METHOD_LIMIT, eigen_residual, full_shapes, matrix_result, require_data
+from ._common import eigen_residual, full_shapes, matrix_result, require_data
 
 __all__ = ["kabe"]
-
-#: Above this many entries in the constraint matrix, the minimum-norm solution
-#: is found iteratively (LSMR) instead of by a dense SVD.
-DENSE_CONSTRAINT_LIMIT = 4_000_000
 
 
 def kabe(model: ParameterizedModel, data: ModalData) -> UpdateResult:

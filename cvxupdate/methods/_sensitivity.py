@@ -9,6 +9,15 @@ import scipy.optimize
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .._defaults import (
+    DAMPING_DECREASE,
+    DAMPING_INCREASE,
+    DENSE_EIGEN_LIMIT,
+    MAX_DAMPING,
+    MIN_DAMPING,
+    RANK_RTOL,
+    STEP_TEST_DAMPING,
+)
 from .._linalg._checks import index_scalar, readonly
 from ..correlation._mac import mac
 from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
@@ -16,32 +25,13 @@ from ..modal._modal_data import ModalData
 from ..modal._normal_modes import lowest_modes
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import UpdateResult
-from ..solve.bounds import Bounds, active_bounds, resolve_bounds
-from ..system._identifiability import RANK_RTOL
+from ..solve.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ._common import group_result, require_data
 
 __all__ = ["DERIVATIVES", "Iteration", "sensitivity"]
 
 #: How eigenvector derivatives are computed for the mode-shape residuals.
 DERIVATIVES = ("modal", "nelson")
-
-
-#: Levenberg-Marquardt damping: divided after a successful step, multiplied after
-#: a rejected one (never below MIN_DAMPING then); above MAX_DAMPING the run has stalled.
-DAMPING_DECREASE = 3.0
-
-
-DAMPING_INCREASE = 4.0
-
-
-MIN_DAMPING = 1e-8
-
-
-MAX_DAMPING = 1e12
-
-
-#: The relative-step stopping test applies only to steps damped by at most this.
-STEP_TEST_DAMPING = 1e-2
 
 
 class Iteration(NamedTuple):
@@ -204,7 +194,7 @@ def sensitivity(
     n_modes = index_scalar(n_modes, "n_modes", DataError, upper=n + 1)
     if n_modes < m:
         raise DataError(f"n_modes = {n_modes} is fewer than the {m} measured modes")
-    if n > 2000 and n_modes >= n:
+    if n > DENSE_EIGEN_LIMIT and n_modes >= n:
         n_modes = n - 1
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     scale = np.where(model.nominal != 0, np.abs(model.nominal), 1.0)
@@ -250,9 +240,7 @@ def sensitivity(
         warnings = (f"sensitivity did not meet its stopping rule in {len(history)} iterations (max_iter={max_iter})",)
     if state.macs.min() < 0.5:
         warnings += (f"a measured mode pairs with MAC {state.macs.min():.3f} < 0.5; check the pairing",)
-    tolerance = 1e-9 * np.maximum(np.abs(theta), scale)
-    active = active_bounds(theta, lower, upper, tolerance)
-    theta = np.where(active == -1, lower, np.where(active == 1, upper, theta))
+    theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, scale))
     return group_result(
         model,
         theta,

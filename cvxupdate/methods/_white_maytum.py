@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._defaults import RANK_RTOL
 from .._linalg._checks import finite_vector, index_vector
 from .._linalg._scaling import unit_columns
 from ..correlation._energy import group_modal_stiffness
@@ -15,7 +16,6 @@ from ..modal._modal_data import ModalData
 from ..modal._normal_modes import normal_modes
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import UpdateResult
-from ..system._identifiability import RANK_RTOL
 from ._common import group_result
 
 __all__ = ["white_maytum"]
@@ -24,7 +24,7 @@ __all__ = ["white_maytum"]
 def white_maytum(
     model: ParameterizedModel,
     eigenvalues: Any,
-    modes: Sequence[int],
+    modes: Sequence[int] | np.ndarray,
     *,
     exclude: Sequence[int | str] = (),
 ) -> UpdateResult:

@@ -8,7 +8,8 @@ Workflow:
    Eq. 1), e.g. to simulate a test or to compare with one.
 """
 
+from .._defaults import DENSE_EIGEN_LIMIT
 from ._modal_data import ModalData
-from ._normal_modes import DENSE_EIGEN_LIMIT, lowest_modes, normal_modes
+from ._normal_modes import lowest_modes, normal_modes
 
 __all__ = ["DENSE_EIGEN_LIMIT", "ModalData", "lowest_modes", "normal_modes"]

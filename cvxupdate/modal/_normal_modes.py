@@ -8,6 +8,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
 
+from .._defaults import DENSE_EIGEN_LIMIT
 from .._linalg._checks import index_scalar
 from .._linalg.factorization import factorize
 from ..errors import ModelError, ReductionError
@@ -15,9 +16,6 @@ from ..model._parameterized import ParameterizedModel, require_model
 from ._modal_data import ModalData
 
 __all__ = ["normal_modes"]
-
-#: Models up to this many DOFs get a dense eigensolution in :func:`normal_modes`.
-DENSE_EIGEN_LIMIT = 2000
 
 
 def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | None = None) -> ModalData:

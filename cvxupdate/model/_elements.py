@@ -50,10 +50,20 @@ class Element(Protocol):
     and the unit stiffness ``k`` of each deformation. Keeping ``B`` and ``k``
     lets a group's stiffness be applied as ``B^T (k * (B x))``, which does not
     cancel for smooth displacements the way ``K_j x`` does.
+
+    ``group`` and ``scale`` are read-only members, so that frozen dataclasses
+    such as :class:`Spring` and :class:`Bar` follow the protocol.
     """
 
-    group: str | None
-    scale: float
+    @property
+    def group(self) -> str | None:
+        """The element's group name; None for the fixed, non-updated part."""
+        ...
+
+    @property
+    def scale(self) -> float:
+        """The factor on the element's contribution ``B^T diag(k) B``."""
+        ...
 
     def deformation(self, points: np.ndarray | None, n_dof: int, label: str) -> Deformation:
         """Return ``(dofs, B, k)``: ``(d,)`` DOFs, ``(n_def, d)`` and ``(n_def,)`` arrays."""

@@ -163,7 +163,7 @@ class Frame3D:
     up: tuple[float, float, float] | None = None
     scale: float = 1.0
 
-    def axes(self, points: np.ndarray, n_dof: int, label: str = "Frame3D") -> tuple[np.ndarray, float]:
+    def axes(self, points: np.ndarray | None, n_dof: int, label: str = "Frame3D") -> tuple[np.ndarray, float]:
         """The local axes (rows x, y, z) and the length."""
         _, _, x, length = _geometry(points, n_dof, self.a, self.b, 3, 6, label)
         if self.up is None:
@@ -171,7 +171,7 @@ class Frame3D:
         else:
             up = np.asarray(self.up, dtype=float).reshape(3)
         y = np.cross(up, x)
-        if not np.linalg.norm(y) > 1e-8 * max(np.linalg.norm(up), 1e-300):
+        if not np.linalg.norm(y) > 1e-8 * max(float(np.linalg.norm(up)), 1e-300):
             raise ModelError(f"{label}: up {self.up!r} is parallel to the element; give a vector across it")
         y = y / np.linalg.norm(y)
         return np.vstack([x, y, np.cross(x, y)]), length

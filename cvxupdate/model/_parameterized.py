@@ -10,22 +10,11 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from .._linalg._checks import SYMMETRY_RTOL, finite_vector, readonly, readonly_sparse, square_sparse
+from .._defaults import COMPACT_GROUPS_LIMIT, DEFORMATION_RTOL, DENSE_MASS_CHECK_LIMIT, SYMMETRY_RTOL
+from .._linalg._checks import finite_vector, readonly, readonly_sparse, square_sparse
 from ..errors import ModelError
 
 __all__ = ["ParameterizedModel", "require_model"]
-
-#: Groups are stored as COO (no length-n row pointers) when ``p * (n + 1)`` exceeds this.
-COMPACT_GROUPS_LIMIT = 10_000_000
-
-
-#: Relative tolerance of the check ``B_j^T diag(k_j) B_j == K_j``.
-DEFORMATION_RTOL = 1e-10
-
-
-#: Above this many DOFs, a non-diagonal mass matrix is not checked for
-#: positive semidefiniteness (the check would need a dense eigensolution).
-DENSE_MASS_CHECK_LIMIT = 2000
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,6 +128,12 @@ class ParameterizedModel:
             ("deformations", deformations),
         ):
             object.__setattr__(self, field, value)
+        # Not a field: every group's COO entries with their owner, for stiffness(); frozen, so set by object.__setattr__.
+        self._stacked: tuple[np.ndarray, ...]
+        # Not a field: every group's COO entries with their owner, for stiffness(); frozen, so set by object.__setattr__.
+        self._stacked: tuple[np.ndarray, ...]
+        # Not a field: every group's COO entries with their owner, for stiffness(); frozen, so set by object.__setattr__.
+        self._stacked: tuple[np.ndarray, ...]
         object.__setattr__(self, "_stacked", _stack(groups, fixed))
 
     @property

@@ -50,6 +50,8 @@ def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.n
         except TypeError as exc:
             raise DataError(f"reduction {name!r} does not take options {sorted(options)}: {exc}") from None
     else:
+        # _split_spec gives every name and (name, options) pair a name: what is left is the callable.
+        assert callable(spec), f"reduction spec {spec!r} has no name and is not callable"
         reduction = spec(model, dofs)
         if not isinstance(reduction, Reduction):
             raise DataError(f"the reduction callable returned {type(reduction).__name__}, not a Reduction")

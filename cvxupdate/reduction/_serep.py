@@ -22,17 +22,14 @@ from typing import Any
 
 import numpy as np
 
+from .._defaults import SEREP_RCOND
 from .._linalg._checks import index_scalar, index_vector
 from ..errors import DataError, ModelError, ReductionError
 from ..modal._normal_modes import normal_modes
 from ..model._parameterized import ParameterizedModel, require_model
 from ._base import Reduction, identity
 
-__all__ = ["SEREP_RCOND", "serep"]
-
-#: ``Phi_a`` whose smallest singular value is below this fraction of its
-#: largest cannot tell the retained modes apart at the test DOFs.
-SEREP_RCOND = 1e-10
+__all__ = ["serep"]
 
 
 def serep(model: ParameterizedModel, dofs: Any, theta: Any = None, *, n_modes: int | None = None) -> Reduction:

@@ -13,39 +13,11 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
+from .._defaults import CLARABEL_PSD_TOLERANCES, CLARABEL_TOLERANCES, L1_ZERO_RTOL, PARAMETER_FACTOR_LIMIT, RHS_RANGE
 from ..errors import BoundsError, SolverError
 from ..system._linear_system import LinearSystem
 from ._fit import Fit
 from .regularization import l1_lam
-
-#: Clarabel tolerances used unless ``solver_options`` overrides them: tighter
-#: than Clarabel's defaults (1e-8), which the p-sized problem affords.
-CLARABEL_TOLERANCES = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11}
-
-
-#: With the semidefinite cone of ``psd=``, Clarabel's interior point stops
-#: earlier; these tolerances it reaches reliably.
-CLARABEL_PSD_TOLERANCES = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
-
-
-#: The cvxpy path rescales the problem so that ||b|| (the scaled right-hand side) lies in this range.
-RHS_RANGE = (1.0, 1e4)
-
-
-#: Up to this many groups the convex program keeps its whole data (the p x p
-#: triangular factor of ``A``) as cvxpy Parameters: compiled once per shape and
-#: re-solved for new data without recompiling (Monte Carlo trials). Above it the
-#: factor as a Parameter compiles ever more slowly (about 15 s at p = 1000 against
-#: 1.8 s for the QP form; at p = 100-200 the two are within a factor of 2); the program is the QP
-#: ``z^T (A^T A) z - 2 (A^T b)^T z`` with the Gram matrix as a constant and only
-#: the linear term, ``lam`` and the bounds as Parameters, compiled once per system.
-PARAMETER_FACTOR_LIMIT = 64
-
-
-#: An L1 change below this fraction of the largest one counts as zero in the
-#: degrees of freedom of GCV.
-L1_ZERO_RTOL = 1e-6
-
 
 # The compiled cvxpy problems are shared; one solve at a time sets their parameters.
 _PROGRAM_LOCK = threading.Lock()

@@ -5,13 +5,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from .._defaults import NORMAL_CONDITION_LIMIT
 from ..errors import IdentifiabilityError, SolverError
 from ._fit import Fit
 from .uncertainty import symmetric_condition
-
-#: The normal equations refuse a system whose ``cond(L^T L)`` (columns scaled)
-#: exceeds this: fewer than about four correct digits would be left. Use "lstsq".
-NORMAL_CONDITION_LIMIT = 1e12
 
 
 def solve_normal(fit: Fit) -> tuple[np.ndarray, str]:

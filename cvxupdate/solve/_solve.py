@@ -24,6 +24,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .._defaults import ACTIVE_RESIDUAL_RTOL
 from .._linalg._checks import readonly, readonly_sparse
 from .._linalg._scaling import unit_columns
 from ..errors import BoundsError, SolverError
@@ -33,7 +34,7 @@ from ..system._linear_system import LinearSystem
 from ._convex import safe_norms, solve_cvxpy
 from ._direct import solve_lstsq, solve_normal
 from ._fit import Fit
-from .bounds import Bounds, active_bounds, apply_sign, resolve_bounds
+from .bounds import Bounds, apply_sign, resolve_bounds, snap_to_bounds
 from .regularization import Regularization, resolve_regularization, tikhonov_lam
 from .uncertainty import first_order_covariance
 from .weights import resolve_weights, whiten
@@ -42,11 +43,6 @@ __all__ = ["METHODS", "Solution", "solve", "solve_parameters"]
 
 #: The solve methods :func:`solve` and :func:`cvxupdate.update` accept.
 METHODS = ("normal", "lstsq", "cvxpy")
-
-
-#: A bounded value whose distance to its bound changes ``L s`` by less than this
-#: fraction of ``||r||`` is put on the bound and reported active.
-ACTIVE_RTOL = 1e-8
 
 
 def check_method(method: Any) -> str:
@@ -262,13 +258,9 @@ def solve_parameters(
         raise SolverError(f"method {method!r} returned a non-finite solution; the system is too ill-conditioned")
     theta = np.clip(theta0 + z / norms, lower, upper)
     # An interior-point solution approaches an active bound from inside: put it on the bound.
-    tolerance = ACTIVE_RTOL * (float(np.linalg.norm(system.rhs)) or 1.0) / safe_norms(system.matrix)
-    active = active_bounds(theta, lower, upper, tolerance)
-    theta[active == -1] = lower[active == -1]
-    theta[active == 1] = upper[active == 1]
-    s = theta - theta0
-    theta.setflags(write=False)
-    s.setflags(write=False)
+    tolerance = ACTIVE_RESIDUAL_RTOL * (float(np.linalg.norm(system.rhs)) or 1.0) / safe_norms(system.matrix)
+    theta, active = snap_to_bounds(theta, lower, upper, tolerance)
+    s = readonly(theta - theta0)
     weighted_residual = matrix @ (s * norms) - rhs
     details["weighted_residual_norm"] = float(np.linalg.norm(weighted_residual))
     estimate = None

@@ -23,10 +23,22 @@ from typing import Any
 
 import numpy as np
 
+from .._defaults import ACTIVE_VALUE_RTOL
 from .._linalg._checks import finite_vector, readonly, real_array
 from ..errors import BoundsError
 
-__all__ = ["SIGNS", "Bounds", "RelativeBounds", "active_bounds", "apply_sign", "physical", "relative", "resolve_bounds"]
+__all__ = [
+    "SIGNS",
+    "Bounds",
+    "RelativeBounds",
+    "active_bounds",
+    "apply_sign",
+    "physical",
+    "relative",
+    "resolve_bounds",
+    "snap_to_bounds",
+    "value_tolerance",
+]
 
 #: What ``sign=`` accepts (besides None): the sign of every change ``s = theta - theta0``.
 SIGNS = ("nonpositive", "nonnegative")
@@ -232,6 +244,35 @@ def active_bounds(theta: np.ndarray, lower: np.ndarray, upper: np.ndarray, toler
     mask[theta <= lower + tolerance] = -1
     mask[theta >= upper - tolerance] = 1
     return readonly(mask)
+
+
+def snap_to_bounds(
+    theta: np.ndarray, lower: np.ndarray, upper: np.ndarray, tolerance: Any
+) -> tuple[np.ndarray, np.ndarray]:
+    """Put every value within ``tolerance`` of a bound on that bound; return it and :func:`active_bounds`.
+
+    The one rule by which every path reports an active bound: an interior-point
+    or iterative solution approaches an active bound from inside, and a value
+    that close to it is reported on it. The caller states what "close" means in
+    its own terms: :func:`cvxupdate.solve` by the change of ``L s`` against
+    ``||r||`` (``ACTIVE_RESIDUAL_RTOL``), the iterative methods by
+    :func:`value_tolerance`.
+
+    Returns
+    -------
+    theta : (p,) numpy.ndarray
+        A new array, read-only.
+    active : (p,) numpy.ndarray of int8
+        ``-1`` on a lower bound, ``+1`` on an upper bound, ``0`` elsewhere.
+    """
+    active = active_bounds(theta, lower, upper, tolerance)
+    snapped = np.where(active == -1, lower, np.where(active == 1, upper, theta))
+    return readonly(snapped), active
+
+
+def value_tolerance(theta: np.ndarray, scale: Any = 1.0) -> np.ndarray:
+    """``ACTIVE_VALUE_RTOL * max(|theta|, scale)``: how close to a bound an iterative method's value counts as on it."""
+    return ACTIVE_VALUE_RTOL * np.maximum(np.abs(theta), scale)
 
 
 def _side(spec: Any, side: str, free: float, p: int) -> np.ndarray:

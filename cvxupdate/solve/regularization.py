@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
+from .._defaults import L1_CURVE_POINTS, TIKHONOV_CURVE_POINTS
 from ..errors import SolverError
 
 __all__ = ["LAM_RULES", "REGULARIZATIONS", "Discrepancy", "discrepancy"]
@@ -51,14 +52,6 @@ REGULARIZATIONS = ("tikhonov", "l1")
 
 #: The automatic choices of ``lam``.
 LAM_RULES = ("gcv", "lcurve", "discrepancy")
-
-
-#: Points of the lam curve of an L1 fit (each one a convex solve).
-L1_CURVE_POINTS = 25
-
-
-#: Points of the closed-form Tikhonov lam curve.
-TIKHONOV_CURVE_POINTS = 121
 
 
 @dataclass(frozen=True)

@@ -24,16 +24,13 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
+from .._defaults import NOISE_JITTER
 from .._linalg._checks import finite_vector, readonly, real_array
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..system._linear_system import LinearSystem
 
 __all__ = ["Weights", "covariance", "measurement_noise", "per_dof", "per_equation", "per_mode", "whiten"]
-
-#: Added to the diagonal of a covariance from :func:`measurement_noise`, relative
-#: to its mean diagonal, so that its Cholesky factor exists when ``K - lambda M`` is singular.
-NOISE_JITTER = 1e-10
 
 
 @dataclass(frozen=True, eq=False)

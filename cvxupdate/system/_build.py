@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from .._defaults import ELEMENT_CHUNK
 from .._linalg._checks import readonly
 from ..errors import DataError
 from ..modal._modal_data import ModalData
@@ -22,10 +23,6 @@ __all__ = ["build_system"]
 
 #: How :func:`build_system` may form ``L``.
 ASSEMBLIES = ("auto", "elements", "columns", "adjoint")
-
-
-#: Element deformations are multiplied in chunks of this many rows (bounds the workspace).
-ELEMENT_CHUNK = 20_000
 
 
 def build_system(
@@ -171,7 +168,7 @@ def _adjoint_columns(model: ParameterizedModel, reduction: Reduction, psi: np.nd
     """Every ``vec(T^T K_j Psi)`` with ``T^T`` applied by solves: ``p*m`` of them, in blocks of groups."""
     m = psi.shape[1]
     per_block = max(1, 256 // m)
-    columns = []
+    columns: list[np.ndarray] = []
     for start in range(0, model.n_groups, per_block):
         groups = model.groups[start : start + per_block]
         forces = np.column_stack([np.asarray(group @ psi) for group in groups])

@@ -17,29 +17,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._defaults import INFLUENCE_RTOL, NULL_PARTICIPATION, RANK_RTOL
 from .._linalg._checks import readonly
 from ..errors import IdentifiabilityError
 
-__all__ = ["INFLUENCE_RTOL", "RANK_RTOL", "Identifiability", "diagnose_matrix"]
-
-#: A column-scaled singular value below this fraction of the largest one
-#: counts as zero when the rank is judged.
-RANK_RTOL = 1e-10
-
-
-#: A group whose effect ``|theta0_j| ||L_j||`` on the equations is below this
-#: fraction of the nominal forces ``||L diag(theta0)||`` is lost in round-off
-#: (and in any measurement error): it is not identifiable.
-INFLUENCE_RTOL = 1e-10
+__all__ = ["Identifiability", "diagnose_matrix"]
 
 
 #: How the examined matrices are named in messages.
 SUBJECTS = {"L": "L", "J": "the dynamic-residual Jacobian J"}
-
-
-#: A group takes part in a null-space block when its row of the orthonormal
-#: null-space basis (in column-scaled coordinates) is longer than this.
-NULL_PARTICIPATION = 1e-6
 
 
 @dataclass(frozen=True, eq=False)

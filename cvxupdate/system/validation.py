@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from .._defaults import COLLINEAR_MAC, UNIT_FAR, UNIT_NEAR
 from .._linalg._checks import operand
 from ..correlation._mac import mac
 from ..correlation._orthogonality import orthogonality
@@ -38,9 +39,6 @@ __all__ = [
     "unit_warnings",
 ]
 
-#: Two measured modes with a MAC above this are "the same mode" to the update.
-COLLINEAR_MAC = 0.99
-
 
 #: The unit mistakes looked for, as ``(description, eigenvalue the user meant)``
 #: for a given ``lambda``. Every one makes the given eigenvalues too *small*.
@@ -49,15 +47,6 @@ UNIT_MISMATCH = (
     ("circular frequencies omega in rad/s were given as eigenvalues omega**2", lambda x: x**2),
     ("frequencies in Hz were given as eigenvalues omega**2", lambda x: (2 * math.pi * x) ** 2),
 )
-
-
-#: A unit mistake is reported when the given eigenvalues are, on the median over
-#: the modes, more than ``UNIT_FAR`` times below the model's Rayleigh quotients
-#: while the corrected ones are within a factor ``UNIT_NEAR`` of them.
-UNIT_FAR = 8.0
-
-
-UNIT_NEAR = 2.0
 
 
 def check_modes(

@@ -40,6 +40,7 @@ import numpy as np
 import scipy.optimize
 import scipy.sparse as sp
 
+from .._defaults import EXACT_FIT_RTOL, MAX_HALVINGS, STARTS_APART_RTOL
 from .._linalg._checks import readonly, readonly_sparse
 from .._linalg.factorization import lu_solver
 from ..errors import DataError, IdentifiabilityError, ReductionError, SolverError
@@ -47,20 +48,13 @@ from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import UpdateResult
 from ..solve._solve import solve
-from ..solve.bounds import Bounds, active_bounds, resolve_bounds
+from ..solve.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
 from ..system._identifiability import Identifiability, diagnose_matrix
 from ..system.validation import collinear_warnings, unit_warnings
 from .iterated import IterationRecord, check_iteration, relative_change
 
 __all__ = ["StartRecord", "dynamic_residual", "dynamic_residual_jacobian"]
-
-#: Step halvings of the line search before the iteration is declared stalled.
-MAX_HALVINGS = 30
-
-
-#: A group value within this relative distance of a bound is put on it and reported active.
-ACTIVE_RTOL = 1e-10
 
 
 #: The starts: the nominal values, then one-shot stacked-system estimates through these reductions.
@@ -70,14 +64,6 @@ START_NAMES = ("nominal", "guyan", "irs", "serep")
 #: Default starts: IRS and SEREP estimates (Eq. 22) after the nominal values, tried only when the
 #: nominal start's fit is not exact.
 DEFAULT_STARTS = ("nominal", "irs", "serep")
-
-
-#: A residual norm at most this fraction of ``||K(theta) psi||`` is an exact fit: no other start is tried.
-EXACT_FIT_RTOL = 1e-9
-
-
-#: Two runs whose ends differ by more than this relative change ended at different stationary points.
-STARTS_APART_RTOL = 1e-6
 
 
 class _Residual:
@@ -399,12 +385,7 @@ def _result(
 ) -> UpdateResult:
     model = residual.model
     theta, history, status = run.theta, run.history, run.status
-    scale = ACTIVE_RTOL * np.maximum(np.abs(theta), 1.0)
-    active = active_bounds(theta, lower, upper, scale)
-    theta = theta.copy()
-    theta[active == -1] = lower[active == -1]
-    theta[active == 1] = upper[active == 1]
-    theta = readonly(theta)
+    theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta))
     updated = model.with_nominal(theta)
     converged = status == "optimal"
     steps = len(history)

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from .._defaults import KEPT_MESSAGES, REDUCED_TENSOR_LIMIT
 from .._linalg._checks import readonly, real_array
 from .._progress import progress as progress_bar
 from ..errors import CvxUpdateError, DataError, SolverError
@@ -37,14 +38,6 @@ from ..system._linear_system import LinearSystem
 from ..system.validation import check_modes
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
-
-#: How many distinct failure messages a result keeps.
-KEPT_MESSAGES = 5
-
-
-#: Up to this many entries (p r^2) the reduced group matrices are kept, and each
-#: trial's system is formed from them directly (Eq. 15-16); above, build_system.
-REDUCED_TENSOR_LIMIT = 20_000_000
 
 
 #: The keyword arguments of :func:`cvxupdate.update` a Monte Carlo run passes on.
