@@ -11,6 +11,8 @@ update (the entry points) -> peer methods; beside them correlation, files
 (``io``) and the command line (``app``). Importing runs nothing.
 """
 
+import sys as _sys
+
 # errors and the version: every stage raises these
 from . import errors
 from ._version import __version__
@@ -90,6 +92,22 @@ from . import methods
 # files in and out
 from . import io
 from .io import DofLabels, Problem, load_problem, read_matrix, read_modes, rebuild_model
+
+# isort: split
+# The public modules that live inside a stage package are importable by their short path too
+# (``import cvxupdate.bounds``, ``from cvxupdate.factorization import factorize``): the same
+# module objects, so that ``cu.bounds is sys.modules["cvxupdate.bounds"]``.
+for _alias, _module in {
+    "bounds": bounds,
+    "factorization": factorization,
+    "iterated": iterated,
+    "regularization": regularization,
+    "uncertainty": uncertainty,
+    "validation": validation,
+    "weights": weights,
+}.items():
+    _sys.modules.setdefault(f"{__name__}.{_alias}", _module)
+del _alias, _module
 
 __all__ = [
     "METHODS",

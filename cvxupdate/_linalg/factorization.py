@@ -244,7 +244,7 @@ def _choose(backend: Any) -> str:
         extra = {"cholmod": "cholmod", "pardiso": "sparse"}[backend]
         raise ReductionError(
             f"factorization backend {backend!r} needs {_MODULES[backend]}, which is not installed; "
-            f"pip install 'cvxupdate[{extra}]' (see the README, 'Large models') or use backend='auto'"
+            f"pip install 'cvxupdate[{extra}]' (see the documentation, 'Large models') or use backend='auto'"
         )
     return backend
 

@@ -56,7 +56,7 @@ def solve_cvxpy(
     # with ||b|| ~ 1e6 (stiffness in N/m) feasible bounds were declared infeasible. So the problem is
     # posed in units y = z / unit that bring ||b|| into [RHS_RANGE[0], RHS_RANGE[1]].
     # The LMI path keeps the data's units: its feasibility test and its conditioning depend on them
-    # (README, Limits), and rescaling moved which units it solves in rather than removing that.
+    # (the documentation's 'Checks and limits'), and rescaling moved which units it solves in rather than removing that.
     norm = float(np.linalg.norm(fit.rhs))
     unit = norm / float(np.clip(norm, *RHS_RANGE)) if norm > 0 and lmi is None else 1.0
     if p <= PARAMETER_FACTOR_LIMIT:
