@@ -103,6 +103,7 @@ def make_report(problem: Problem, result: UpdateResult) -> Report:
     mass matrix is singular; each measured mode is paired with one of them by
     MAC (:func:`cvxupdate.pair_modes`, threshold 0.7).
     """
+    assert result.model is not None, f"a report needs a cvxupdate.update result; {result.method} has no updated model"
     data = problem.data
     dofs = data.model_dofs(problem.model.n_dof)
     count = data.n_modes + EXTRA_MODES
@@ -194,6 +195,7 @@ def _frequency_header(report: Report) -> list[str]:
 def _parameter_rows(report: Report) -> list[list[str]]:
     result = report.result
     model = report.problem.model
+    assert result.theta is not None, "a cvxupdate.update result has group values"
     rows = []
     for name, theta0, theta, bound in zip(model.names, model.nominal, result.theta, _bound_names(result), strict=True):
         change = f"{_percent(theta, theta0):+.2f}" if theta0 != 0 else "n/a"
@@ -344,11 +346,13 @@ def result_json(report: Report, folder: str | Path) -> dict[str, Any]:
 
     folder = Path(folder)
     problem, result = report.problem, report.result
+    assert result.theta is not None and result.s is not None, "a cvxupdate.update result has group values"
     names = problem.model.names
     files = problem.files
     groups = []
     for name, spec, theta0, theta in zip(names, files["groups"], problem.model.nominal, result.theta, strict=True):
         entry = _file_entry(spec, folder)
+        assert entry is not None, "every group is read from a matrix file"
         groups.append({"name": name, **entry, "nominal": float(theta0), "theta": float(theta)})
     dofs = problem.data.model_dofs(problem.model.n_dof)
     partners = {

@@ -115,11 +115,7 @@ class DofLabels:
             lookup[key] = dof
         object.__setattr__(self, "nodes", readonly(nodes))
         object.__setattr__(self, "components", readonly(components))
-        # Not a field: the DOF of each (node, component), for find(); frozen, so set by object.__setattr__.
-        self._lookup: dict[tuple[int, int], int]
-        # Not a field: the DOF of each (node, component), for find(); frozen, so set by object.__setattr__.
-        self._lookup: dict[tuple[int, int], int]
-        # Not a field: the DOF of each (node, component), for find(); frozen, so set by object.__setattr__.
+        # Not a field: the DOF of each (node, component), for find(); frozen: set by object.__setattr__.
         self._lookup: dict[tuple[int, int], int]
         object.__setattr__(self, "_lookup", lookup)
 

@@ -128,11 +128,7 @@ class ParameterizedModel:
             ("deformations", deformations),
         ):
             object.__setattr__(self, field, value)
-        # Not a field: every group's COO entries with their owner, for stiffness(); frozen, so set by object.__setattr__.
-        self._stacked: tuple[np.ndarray, ...]
-        # Not a field: every group's COO entries with their owner, for stiffness(); frozen, so set by object.__setattr__.
-        self._stacked: tuple[np.ndarray, ...]
-        # Not a field: every group's COO entries with their owner, for stiffness(); frozen, so set by object.__setattr__.
+        # Not a field: all groups' COO entries with their owner, for stiffness(); frozen: set by object.__setattr__.
         self._stacked: tuple[np.ndarray, ...]
         object.__setattr__(self, "_stacked", _stack(groups, fixed))
 

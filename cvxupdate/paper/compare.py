@@ -120,6 +120,7 @@ def compare_methods(problem: str = "kabe_8dof", *, repeats: int = 3) -> tuple[Me
 def _data_sets(case: problems.PaperProblem) -> list[tuple[str, ModalData]]:
     if case.simulated is None:
         return [("exact modes 1-3", case.exact_modes(3))]
+    assert case.orthogonalized is not None, "a problem with simulated modes has Kabe's orthogonalized ones too"
     mass = case.model.mass
     symmetric = ModalData(orthogonalize(case.simulated, mass), case.simulated.eigenvalues)
     return [

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -21,14 +22,14 @@ from ..updating._update import update
 __all__ = ["IncompletePath", "format_incomplete", "incomplete_comparison"]
 
 #: The paths ``cvxupdate paper`` shows: label, then the keywords of :func:`cvxupdate.update`.
-PATHS = (
+PATHS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("Guyan, one shot (paper)", {"reduction": "guyan"}),
     ("SEREP, iterated", {"reduction": "serep", "iterate": True}),
     ("dynamic residual", {"method": "dynamic-residual"}),
 )
 
 #: The other reductions, for reference (shown as one line each).
-OTHERS = (
+OTHERS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("IRS, one shot", {"reduction": "irs"}),
     ("SEREP, one shot", {"reduction": "serep"}),
     ("Guyan, iterated", {"reduction": "guyan", "iterate": True}),
@@ -76,18 +77,25 @@ def incomplete_comparison(modes: Sequence[int] = (0, 1), method: str = "normal")
 def format_incomplete(paths: Sequence[IncompletePath]) -> str:
     """The three paths side by side (spring constants, largest error, steps), then the other reductions."""
     main = paths[: len(PATHS)]
+    # Every path is a cvxupdate.update fit: it has an updated model and group values.
+    assert main[0].result.model is not None, "an update has an updated model"
     names = main[0].result.model.names
+    thetas = [_theta(path.result) for path in main]
     lines = [
         "Incomplete test DOFs: Problem 2, exact modes 1 and 2 at DOFs 2, 5, 6, 7, 8",
         f"  {'group':8}{'exact':>8}" + "".join(f"{path.label:>26}" for path in main),
     ]
     for j, name in enumerate(names):
-        lines.append(
-            f"  {name:8}{main[0].exact[j]:>8.4g}" + "".join(f"{path.result.theta[j]:>26.10f}" for path in main)
-        )
+        lines.append(f"  {name:8}{main[0].exact[j]:>8.4g}" + "".join(f"{theta[j]:>26.10f}" for theta in thetas))
     lines.append(f"  {'max err':16}" + "".join(f"{path.error:>26.3g}" for path in main))
     lines.append(f"  {'fits/steps':16}" + "".join(f"{path.steps:>26d}" for path in main))
     lines += ["", "  other reductions (largest relative error of a spring, fits):"]
     for path in paths[len(PATHS) :]:
         lines.append(f"  {path.label:24}{path.error:>12.3g}{path.steps:>6d}")
     return "\n".join(lines)
+
+
+def _theta(result: UpdateResult) -> np.ndarray:
+    """The group values of a :func:`cvxupdate.update` fit, which always has them."""
+    assert result.theta is not None, f"{result.method} gave no group values"
+    return result.theta

@@ -63,29 +63,32 @@ def format_summary(tables: Sequence[TableComparison]) -> str:
 def format_bounded(cases: Sequence[BoundedCase]) -> str:
     """Unbounded (normal equations) against bounded (cvxpy, theta >= 0) fits."""
     first = cases[0]
+    # Both fits of every case are submatrix updates (normal equations, cvxpy): they have a model and theta.
+    assert first.unbounded.model is not None, "the unbounded fit has an updated model"
     names = first.unbounded.model.names
     lines = [
         f"Bounded vs unbounded: Kabe's {first.label} mode fit, theta >= 0 (cvxpy + Clarabel)",
         f"  {'group':6}{'exact':>10}{'unbounded':>12}{'bounded':>12}  active",
     ]
+    first_unbounded, first_bounded = first.unbounded.theta, first.bounded.theta
+    assert first_unbounded is not None and first_bounded is not None, "both fits have group values"
     for j, name in enumerate(names):
         active = {-1: "lower", 1: "upper"}.get(int(first.bounded.active_bounds[j]), "")
-        lines.append(
-            f"  {name:6}{first.exact[j]:>10.4g}{first.unbounded.theta[j]:>12.4f}"
-            f"{first.bounded.theta[j]:>12.4f}  {active}"
-        )
+        lines.append(f"  {name:6}{first.exact[j]:>10.4g}{first_unbounded[j]:>12.4f}{first_bounded[j]:>12.4f}  {active}")
     lines += [
         "",
         f"  {'data':8}{'min theta (unb.)':>17}{'realizable':>12}{'active':>8}"
         f"{'||Ls-r|| unb.':>15}{'bounded':>10}{'err unb.':>10}{'err bnd.':>10}",
     ]
     for case in cases:
-        realizable = bool(np.all(case.unbounded.theta >= 0))
+        unbounded, bounded = case.unbounded.theta, case.bounded.theta
+        assert unbounded is not None and bounded is not None, "both fits have group values"
+        realizable = bool(np.all(unbounded >= 0))
         lines.append(
-            f"  {case.label:8}{case.unbounded.theta.min():>17.4f}{'yes' if realizable else 'no':>12}"
+            f"  {case.label:8}{unbounded.min():>17.4f}{'yes' if realizable else 'no':>12}"
             f"{int(np.count_nonzero(case.bounded.active_bounds)):>8}"
             f"{case.unbounded.residual_norm:>15.4g}{case.bounded.residual_norm:>10.4g}"
-            f"{_error(case.unbounded.theta, case.exact):>10.2%}{_error(case.bounded.theta, case.exact):>10.2%}"
+            f"{_error(unbounded, case.exact):>10.2%}{_error(bounded, case.exact):>10.2%}"
         )
     lines.append("  err: ||theta - theta_exact|| / ||theta_exact||")
     return "\n".join(lines)

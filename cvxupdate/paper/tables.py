@@ -155,11 +155,23 @@ def bounded_comparison() -> tuple[BoundedCase, ...]:
 
 
 def _imperfect_data(kabe: problems.PaperProblem) -> list[tuple[str, ModalData]]:
-    return [
-        (f"{kind} {m}", data.select(list(range(m))))
-        for kind, data in (("sim", kabe.simulated), ("orth", kabe.orthogonalized))
-        for m in (1, 2)
-    ]
+    sets = []
+    for kind, data in (("sim", kabe.simulated), ("orth", kabe.orthogonalized)):
+        assert data is not None, "Problem 1 has simulated and orthogonalized modes"
+        sets += [(f"{kind} {m}", data.select(list(range(m)))) for m in (1, 2)]
+    return sets
+
+
+def _theta(fit: UpdateResult) -> np.ndarray:
+    """The group values of a fit: every fit here is a submatrix update, which has them."""
+    assert fit.theta is not None, f"{fit.method} gave no group values"
+    return fit.theta
+
+
+def _s(fit: UpdateResult) -> np.ndarray:
+    """The scaling factors of a fit: every fit here is a submatrix update, which has them."""
+    assert fit.s is not None, f"{fit.method} gave no scaling factors"
+    return fit.s
 
 
 def _coefficients(stiffness) -> np.ndarray:
@@ -169,7 +181,7 @@ def _coefficients(stiffness) -> np.ndarray:
 
 def _cells(
     printed_column: str,
-    computed: Sequence[float],
+    computed: Sequence[float] | np.ndarray,
     row_labels: Sequence[str],
     column: str | None = None,
     tolerance: Callable[[str], float] = printed_tolerance,
@@ -206,21 +218,23 @@ def _problem_1_tables(kabe: problems.PaperProblem, method: str) -> list[TableCom
 
     table_2: list[Cell] = _cells(reference.TABLE_2["analytical"], kabe.model.nominal, GROUPS, "analytical")
     for m, fit in exact_fits.items():
-        table_2 += _cells(reference.TABLE_2["corrected"], fit.theta, GROUPS, f"{m} exact mode(s)")
+        table_2 += _cells(reference.TABLE_2["corrected"], _theta(fit), GROUPS, f"{m} exact mode(s)")
     table_2 += _cells(reference.TABLE_2["exact"], kabe.exact_theta, GROUPS, "exact")
 
     scaling_labels = tuple(f"s{j + 1}" for j in range(len(GROUPS)))
     table_6: list[Cell] = []
     for m, fit in exact_fits.items():
-        table_6 += _cells(reference.TABLE_6["present"], fit.s, scaling_labels, f"present, {m} exact mode(s)")
+        table_6 += _cells(reference.TABLE_6["present"], _s(fit), scaling_labels, f"present, {m} exact mode(s)")
 
     fits = {label: update(kabe.model, data, method=method) for label, data in _imperfect_data(kabe)}
     table_7 = _cells(reference.TABLE_7["analytical"], analytical_k, COEFFICIENT_LABELS, "analytical")
     for label, fit in fits.items():
         table_7 += _cells(reference.TABLE_7[label], _coefficients(fit.stiffness), COEFFICIENT_LABELS, label)
     table_7 += _cells(reference.TABLE_7["exact"], exact_k, COEFFICIENT_LABELS, "exact")
-    table_8 = [c for label, fit in fits.items() for c in _cells(reference.TABLE_8[label], fit.theta, GROUPS, label)]
-    table_9 = [c for label, fit in fits.items() for c in _cells(reference.TABLE_9[label], fit.s, scaling_labels, label)]
+    table_8 = [c for label, fit in fits.items() for c in _cells(reference.TABLE_8[label], _theta(fit), GROUPS, label)]
+    table_9 = [
+        c for label, fit in fits.items() for c in _cells(reference.TABLE_9[label], _s(fit), scaling_labels, label)
+    ]
     return [
         TableComparison("Table 1", "Stiffness coefficients from exact normal modes", tuple(table_1), rule),
         TableComparison("Table 2", "Spring constants from exact normal modes", tuple(table_2), rule),
