@@ -6,8 +6,10 @@ and the cvxpy/Clarabel path (plus the orthogonal factorization).
 
 import numpy as np
 import pytest
-from conftest import assert_printed, coefficients
-from paper_values import (
+
+import cvxupdate as cu
+from tests.helpers import assert_printed, coefficients
+from tests.paper_values import (
     TABLE_1_ROWS,
     TABLE_2_ROWS,
     TABLE_6_ROWS,
@@ -17,8 +19,6 @@ from paper_values import (
     TABLE_9_ROWS,
     column,
 )
-
-import cvxupdate as cu
 
 METHODS = ["normal", "lstsq", "cvxpy"]
 IMPERFECT = ["sim 1", "sim 2", "orth 1", "orth 2"]

@@ -6,8 +6,8 @@ import scipy.sparse as sp
 
 import cvxupdate as cu
 from cvxupdate import factorization
-from cvxupdate.elements import from_deformations
 from cvxupdate._linalg.factorization import available_backends, factorize
+from cvxupdate.elements import from_deformations
 
 BACKENDS = available_backends()
 

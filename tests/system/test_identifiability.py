@@ -4,22 +4,7 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
-from cvxupdate.elements import Spring, assemble
-
-EXACT_SHEAR = (120.0, 90.0, 110.0, 80.0, 95.0, 70.0)
-MEASURED_FLOORS = [1, 3, 5]  # floors 2, 4, 6: each unmeasured floor sits between two springs in series
-
-
-def shear_building(floors=6):
-    """A shear-building chain: floor i is joined to floor i-1 (or the ground) by its own storey spring k_i."""
-    springs = [Spring("k1", 0)] + [Spring(f"k{i + 1}", i - 1, i) for i in range(1, floors)]
-    masses = [1.0, 1.2, 0.9, 1.1, 1.0, 0.8][:floors]
-    return assemble(springs, masses=masses, nominal={f"k{i + 1}": 100.0 for i in range(floors)})
-
-
-def shear_data(n_modes):
-    model = shear_building()
-    return cu.normal_modes(model.with_nominal(EXACT_SHEAR), n_modes=n_modes).at_dofs(MEASURED_FLOORS)
+from tests.helpers import shear_building, shear_data
 
 
 def test_full_rank_report_problem_2(tam):

@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
-from conftest import coefficients
-from paper_values import half_unit
 
 import cvxupdate as cu
 from cvxupdate.errors import DataError
+from tests.helpers import coefficients
+from tests.paper_values import half_unit
 
 LOCATIONS = (
     (1, 1), (1, 2), (2, 2), (2, 3), (3, 3), (3, 5), (4, 4), (4, 5),

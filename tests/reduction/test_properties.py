@@ -1,6 +1,6 @@
 """Properties of the reductions and of the dynamic residual on generated structures (hypothesis, pinned).
 
-Random spring networks and plane trusses (the generators of ``test_properties``)
+Random spring networks and plane trusses (the generators of ``tests/strategies.py``)
 measured at a random subset of their DOFs:
 
 - Guyan and IRS are Rayleigh-Ritz projections: their TAM frequencies are never
@@ -24,20 +24,9 @@ import numpy as np
 import scipy.linalg
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from test_properties import PINNED, RECOVERY_RTOL, assert_close, structures
 
 import cvxupdate as cu
-
-
-@st.composite
-def measured(draw):
-    """A structure and a random set of at least two test DOFs, not all of them."""
-    structure = draw(structures)
-    n = structure.model.n_dof
-    assume(n >= 3)
-    count = draw(st.integers(2, n - 1))
-    dofs = np.sort(np.array(draw(st.permutations(range(n)))[:count]))
-    return structure, dofs
+from tests.strategies import PINNED, RECOVERY_RTOL, assert_close, measured
 
 
 def reproduces(model, data):

@@ -1163,7 +1163,7 @@ def test_malformed_mode_files_raise_a_package_error(files, name):
 
 @pytest.mark.parametrize("label, old, new", TOML_MUTATIONS, ids=[m[0] for m in TOML_MUTATIONS])
 def test_malformed_problem_files_raise_a_package_error(tmp_path, label, old, new):
-    from problem_dir import write_problem
+    from tests.problem_dir import write_problem
 
     toml, _, _ = write_problem(tmp_path)
     text = toml.read_text()

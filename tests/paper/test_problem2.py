@@ -14,10 +14,10 @@ not tune anything to hit the printed digits.
 import numpy as np
 import pytest
 import scipy.linalg
-from conftest import assert_printed, coefficients
-from paper_values import TABLE_10_ROWS, TABLE_11_ROWS, column
 
 import cvxupdate as cu
+from tests.helpers import assert_printed, coefficients
+from tests.paper_values import TABLE_10_ROWS, TABLE_11_ROWS, column
 
 MODE_SETS = {"modes 1,2": [0, 1], "modes 2,3": [1, 2], "modes 1,2,3": [0, 1, 2]}
 TABLE_10_RTOL = 0.03

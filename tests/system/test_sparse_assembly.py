@@ -6,8 +6,8 @@ import scipy.linalg
 import scipy.sparse as sp
 
 import cvxupdate as cu
-from cvxupdate.model import _parameterized as model_module
 from cvxupdate._linalg.factorization import available_backends
+from cvxupdate.model import _parameterized as model_module
 
 
 def dense_reference(model, data):

@@ -17,16 +17,14 @@ noise enters r through K E, an error larger than the damage's signature):
 """
 
 import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import cvxupdate as cu
+from tests.helpers import EXAMPLES
 
-SPEC = importlib.util.spec_from_file_location(
-    "damage_localization", Path(__file__).resolve().parent.parent / "examples" / "damage_localization.py"
-)
+SPEC = importlib.util.spec_from_file_location("damage_localization", EXAMPLES / "damage_localization.py")
 damage_localization = importlib.util.module_from_spec(SPEC)
 SPEC.loader.exec_module(damage_localization)
 
@@ -106,7 +104,7 @@ def test_damage_localization_example_runs(tmp_path):
     import subprocess
     import sys
 
-    script = Path(__file__).resolve().parent.parent / "examples" / "damage_localization.py"
+    script = EXAMPLES / "damage_localization.py"
     figure = tmp_path / "damage.png"
     args = [sys.executable, str(script), "--bays", "5", "--trials", "2", "--plot", str(figure)]
     done = subprocess.run(args, capture_output=True, text=True, timeout=300)

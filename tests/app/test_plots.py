@@ -8,6 +8,7 @@ import pytest
 pytest.importorskip("matplotlib")
 
 from cvxupdate.app import plots
+from tests.helpers import ROOT
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -20,9 +21,8 @@ def test_no_matplotlib_at_import_and_no_pyplot_ever():
         "print('matplotlib.pyplot' in sys.modules)\n"
     )
     import subprocess
-    from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
+    root = ROOT
     out = subprocess.run([sys.executable, "-c", code, "/dev/null"], capture_output=True, text=True, cwd=root,
                          env={"PYTHONPATH": str(root), "PATH": ""}, check=True)  # fmt: skip
     assert out.stdout.split() == ["False", "False"]

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import scipy.optimize
 import scipy.sparse as sp
-from test_identifiability import EXACT_SHEAR, shear_building, shear_data
 
 import cvxupdate as cu
 from cvxupdate.updating._dynamic_residual import _Residual
+from tests.helpers import EXACT_SHEAR, shear_building, shear_data
 
 
 def test_problem_2_recovers_the_exact_springs(tam):

@@ -6,7 +6,11 @@ import sys
 from pathlib import Path
 
 import pytest
-from paper_values import (
+
+import cvxupdate.paper as paper
+from cvxupdate.app import main
+from cvxupdate.paper import reference
+from tests.paper_values import (
     TABLE_7_COLUMNS,
     TABLE_7_ROWS,
     TABLE_8_ROWS,
@@ -15,10 +19,6 @@ from paper_values import (
     TABLE_11_ROWS,
     column,
 )
-
-import cvxupdate.paper as paper
-from cvxupdate.app import main
-from cvxupdate.paper import reference
 
 
 def test_reference_transcriptions_agree():

@@ -4,11 +4,12 @@ import json
 
 import numpy as np
 import pytest
-from problem_dir import write_problem
 
 import cvxupdate as cu
 from cvxupdate.app import main
 from cvxupdate.io import rebuild_model
+from tests.helpers import EXAMPLES
+from tests.problem_dir import write_problem
 
 
 def test_run_reproduces_the_library_call_exactly(tmp_path, capsys):
@@ -85,9 +86,8 @@ def test_run_error_names_file_and_field(tmp_path, capsys):
 def test_frame_demo_from_matrix_market_and_uff(tmp_path, capsys):
     """The README's walk-through: Matrix Market export, DOF labels, UFF 55 file, one TOML, one command."""
     import runpy
-    from pathlib import Path
 
-    example = runpy.run_path(str(Path(__file__).resolve().parents[1] / "examples" / "problem_files.py"))
+    example = runpy.run_path(str(EXAMPLES / "problem_files.py"))
     toml = example["write"](tmp_path / "frame_demo")
     assert main(["run", str(toml), "--no-plots"]) == 0
     printed = capsys.readouterr().out

@@ -5,11 +5,11 @@ import re
 import numpy as np
 import pytest
 import scipy.io
-from problem_dir import write_problem
 
 import cvxupdate as cu
 from cvxupdate.errors import DataError, ModelError, ProblemFileError
 from cvxupdate.io import load_problem, update_options
+from tests.problem_dir import write_problem
 
 
 def edit(path, old, new):

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from conftest import assert_printed
 
 import cvxupdate as cu
 from cvxupdate.errors import DataError, IdentifiabilityError, ModelError
+from tests.helpers import assert_printed
 
 # Table 5: fractional modal strain energy (%), analytical modes 1-8, groups K1..K6.
 TABLE_5 = (
