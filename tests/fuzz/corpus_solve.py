@@ -1,0 +1,92 @@
+"""Malformed inputs to cvxupdate.solve: solve, resolve_bounds, the weights and bounds helpers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import cvxupdate as cu
+from tests.fuzz.mutations import (
+    NAMES,
+    NOMINAL,
+    SYSTEM,
+    TYPE_MUTATIONS,
+    Case,
+    Corpus,
+    array_mutations,
+    bound_mutations,
+    matrix_mutations,
+)
+
+
+def cases(rng: np.random.Generator) -> list[Case]:
+    corpus = Corpus()
+    add = corpus.add
+
+    bound_cases = bound_mutations(rng)
+    # solve, update, bounds
+    add("solve", "system", TYPE_MUTATIONS, cu.solve)
+    add(
+        "solve",
+        "method",
+        [("unknown", "qr"), ("none", None), ("number", 1), ("array", np.array(["normal"]))],
+        lambda v: cu.solve(SYSTEM, v),
+    )
+    add(
+        "solve",
+        "solver_options",
+        [
+            ("list", [1]),
+            ("string", "x"),
+            ("unknown-key", {"foo": 1}),
+            ("bad-type", {"tol_gap_abs": "x"}),
+            ("unknown-solver", {"solver": "NOPE"}),
+        ],
+        lambda v: cu.solve(SYSTEM, "cvxpy", solver_options=v),
+        "solver_options|solver",
+    )
+    add(
+        "solve",
+        "solver_options",
+        [("with-normal", {"tol_gap_abs": 1e-9})],
+        lambda v: cu.solve(SYSTEM, "normal", solver_options=v),
+    )
+
+    add("resolve_bounds", "bounds", bound_cases[:6], lambda v: cu.resolve_bounds(v, NOMINAL), "bound")
+    add(
+        "resolve_bounds",
+        "nominal",
+        array_mutations(NOMINAL, rng, shape=False),
+        lambda v: cu.resolve_bounds(None, v),
+        "nominal",
+    )
+    add(
+        "resolve_bounds",
+        "names",
+        [("number", 3.0), ("short", NAMES[:2]), ("object", object())],
+        lambda v: cu.resolve_bounds(None, NOMINAL, v),
+        "names",
+    )
+
+    for name in ("per_mode", "per_dof", "per_equation"):
+        function = getattr(cu.weights, name)
+        add(
+            f"weights.{name}", "weights", [m for m in array_mutations(np.ones(2), rng, shape=False)], function, "weight"
+        )
+    sized = ("one-short", "one-long", "empty")  # any (q, q) size is a covariance until it meets a system
+    add(
+        "weights.covariance",
+        "matrix",
+        [m for m in matrix_mutations(np.eye(16), rng) if not m[0].endswith(sized)],
+        cu.weights.covariance,
+        "covariance",
+    )
+
+    add(
+        "bounds.relative",
+        "fraction",
+        [("nan", np.nan), ("negative", -0.5), ("string", "x")],
+        cu.bounds.relative,
+        "relative bound",
+    )
+    add("bounds.physical", "minimum", [("nan", np.nan), ("string", "x")], cu.bounds.physical, "minimum")
+    return corpus.cases

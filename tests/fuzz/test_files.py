@@ -1,0 +1,53 @@
+"""Malformed files raise a package error that names the file (the io stage of the fuzz corpus)."""
+
+import pytest
+
+import cvxupdate as cu
+from tests.fuzz.corpus_io import MATRIX_FILES, MODE_FILES, RESULT_FILES, TOML_MUTATIONS, write_npz
+from tests.problem_dir import write_problem
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("malformed")
+    for name, text in {**MATRIX_FILES, **MODE_FILES}.items():
+        if text is not None:
+            (folder / name).write_text(text)
+    return folder
+
+
+@pytest.mark.parametrize("name", [*MATRIX_FILES, "two.npz", "two.npz#C", "cube.npz", "words.npz", "."])
+def test_malformed_matrix_files_raise_a_package_error(files, name):
+    write_npz(files)
+    with pytest.raises(cu.CvxUpdateError) as caught:
+        cu.read_matrix(files / name if name != "." else files)
+    assert name.split("#")[0].strip(".") in str(caught.value) or name == ".", str(caught.value)
+
+
+@pytest.mark.parametrize("name", list(MODE_FILES))
+def test_malformed_mode_files_raise_a_package_error(files, name):
+    with pytest.raises(cu.CvxUpdateError) as caught:
+        cu.read_modes(
+            files / name, n_dof=8, test_dofs=[0, 1] if name.startswith(("unit", "nan", "neg", "num")) else None
+        )
+    assert name in str(caught.value), str(caught.value)
+
+
+@pytest.mark.parametrize("label, old, new", TOML_MUTATIONS, ids=[m[0] for m in TOML_MUTATIONS])
+def test_malformed_problem_files_raise_a_package_error(tmp_path, label, old, new):
+    toml, _, _ = write_problem(tmp_path)
+    text = toml.read_text()
+    assert old in text, f"the mutation {label!r} does not apply"
+    toml.write_text(text.replace(old, new, 1))
+    with pytest.raises(cu.CvxUpdateError) as caught:
+        cu.load_problem(toml)
+    assert "problem.toml" in str(caught.value), str(caught.value)
+
+
+@pytest.mark.parametrize("name", list(RESULT_FILES))
+def test_malformed_result_files_raise_a_package_error(tmp_path, name):
+    if RESULT_FILES[name] is not None:
+        (tmp_path / name).write_text(RESULT_FILES[name])
+    with pytest.raises(cu.CvxUpdateError) as caught:
+        cu.rebuild_model(tmp_path / name)
+    assert name in str(caught.value), str(caught.value)
