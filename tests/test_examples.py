@@ -1,12 +1,20 @@
-"""The example scripts run and print what they promise (small trial counts)."""
+"""The example scripts: every one runs (small sizes, in a temporary folder), and prints what it promises."""
 
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+from tests.helpers import EXAMPLES
+
+#: Arguments that keep a script quick (a few seconds at most); a script not listed runs as it is.
+QUICK = {
+    "damage_localization.py": ("--bays", "2", "--trials", "2", "--plot", "damage.png"),
+    "noisy_modes.py": ("--trials", "5", "--levels", "0.03", "--modes", "1", "--plot", ""),
+    "problem_files.py": ("frame_demo",),
+}
+#: The optional package a script needs (with these arguments): skipped without it.
+NEEDS = {"damage_localization.py": "matplotlib", "skfem_plate.py": "skfem"}
 
 
 def run(script, *args, cwd=None):
@@ -40,3 +48,15 @@ def test_noisy_modes_is_seeded(tmp_path):
     second = run("noisy_modes.py", *args, cwd=tmp_path).splitlines()
     assert first[:3] == second[:3] and len(first) >= 3
     assert not list(tmp_path.iterdir())  # --plot '' saves nothing
+
+
+@pytest.mark.parametrize("script", sorted(path.name for path in EXAMPLES.glob("*.py")))
+def test_every_example_runs(script, tmp_path):
+    """Every script in examples/, exit code 0, whatever it writes kept in a temporary folder."""
+    if script in NEEDS:
+        pytest.importorskip(NEEDS[script])
+    run(script, *QUICK.get(script, ()), cwd=tmp_path)
+
+
+def test_the_quick_arguments_name_existing_examples():
+    assert set(QUICK) | set(NEEDS) <= {path.name for path in EXAMPLES.glob("*.py")}
