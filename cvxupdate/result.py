@@ -1,11 +1,11 @@
-"""The result of a stiffness update."""
+"""The result of a stiffness update: one result type, its history record, its status and method names."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -13,7 +13,87 @@ import scipy.sparse as sp
 from .model._parameterized import ParameterizedModel
 from .system._linear_system import LinearSystem
 
-__all__ = ["UpdateResult"]
+__all__ = [
+    "DYNAMIC_RESIDUAL",
+    "MAX_ITER",
+    "METHOD_ALIASES",
+    "OPTIMAL",
+    "STALLED",
+    "STATUSES",
+    "IterationRecord",
+    "UpdateResult",
+    "canonical_method",
+    "relative_change",
+]
+
+#: An update that met its stopping rule (or a direct solve that succeeded).
+OPTIMAL = "optimal"
+#: An iterative update that used up ``max_iter`` before its stopping rule was met.
+MAX_ITER = "max_iter"
+#: An iterative update whose line search or damping could not lower the residual.
+STALLED = "stalled"
+#: Every status an :class:`UpdateResult` carries.
+STATUSES = (OPTIMAL, MAX_ITER, STALLED)
+
+#: The method name of the modal dynamic residual (:func:`cvxupdate.methods.dynamic_residual`).
+DYNAMIC_RESIDUAL = "dynamic-residual"
+
+#: The one spelling of each method name (hyphens, as ``method="dynamic-residual"``), keyed by
+#: the other spellings that are accepted wherever a method is named (underscores, as in 0.1's
+#: ``"white_maytum"`` and ``"berman_nagy"`` results and the Python function names).
+METHOD_ALIASES = {
+    "dynamic_residual": DYNAMIC_RESIDUAL,
+    "white_maytum": "white-maytum",
+    "berman_nagy": "berman-nagy",
+}
+
+
+def canonical_method(name: Any) -> Any:
+    """The one spelling of a method name (see :data:`METHOD_ALIASES`); anything else is returned as it is."""
+    return METHOD_ALIASES.get(name, name) if isinstance(name, str) else name
+
+
+def relative_change(new: np.ndarray, old: np.ndarray) -> float:
+    """``||new - old|| / ||new||`` (the absolute change when ``new`` is zero): the ``relative_change`` of a record."""
+    size = float(np.linalg.norm(new))
+    change = float(np.linalg.norm(new - old))
+    return change / size if size > 0 else change
+
+
+class IterationRecord(NamedTuple):
+    """One step of an iterative update: the one entry type of :attr:`UpdateResult.history`.
+
+    Every iterative path records it: the iterated TAM (one fit per entry), the
+    dynamic residual and sensitivity updating (one accepted Gauss-Newton step
+    per entry).
+
+    Attributes
+    ----------
+    iteration : int
+        1 for the first step.
+    theta : (p,) numpy.ndarray
+        The group values after this step.
+    relative_change : float
+        ``||theta_k - theta_{k-1}|| / ||theta_k||`` (``theta_0`` = nominal).
+    residual_norm : float
+        The residual norm after this step: ``||L s - r||`` of its stacked
+        system for the iterated TAM, the dynamic residual for that method, the
+        weighted eigen-residual for sensitivity updating.
+    step_norm : float or None
+        Sensitivity updating: ``||delta theta / |theta0| ||`` of the accepted step.
+    damping : float or None
+        Sensitivity updating: the Levenberg-Marquardt damping ``mu`` after the step.
+    min_mac : float or None
+        Sensitivity updating: the smallest MAC of the paired modes after the step.
+    """
+
+    iteration: int
+    theta: np.ndarray
+    relative_change: float
+    residual_norm: float
+    step_norm: float | None = None
+    damping: float | None = None
+    min_mac: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,7 +157,7 @@ class UpdateResult:
     system: LinearSystem | None = None
     lam: float | None = None
     covariance: np.ndarray | None = None
-    history: tuple = ()
+    history: tuple[IterationRecord, ...] = ()
     converged: bool | None = None
     warnings: tuple[str, ...] = ()
     details: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))

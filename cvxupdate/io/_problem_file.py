@@ -28,7 +28,6 @@ new options of ``update`` work here without change; unknown keys are refused.
 
 from __future__ import annotations
 
-import inspect
 import math
 import sys
 from collections.abc import Mapping
@@ -44,9 +43,10 @@ from ..errors import BoundsError, DataError, ModelError, ProblemFileError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..reduction._lookup import REDUCTIONS
-from ..result import UpdateResult
+from ..result import UpdateResult, canonical_method
 from ..solve.bounds import resolve_bounds
-from ..updating._update import UPDATE_METHODS, update
+from ..updating._options import UPDATE_KEYWORDS, UPDATE_METHODS
+from ..updating._update import update
 from ._labels import DofLabels, read_labels
 from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
@@ -108,9 +108,8 @@ class Problem:
 
 
 def update_options() -> tuple[str, ...]:
-    """The keywords of :func:`cvxupdate.update` that ``[update]`` may hold."""
-    parameters = inspect.signature(update).parameters
-    return tuple(name for name, p in parameters.items() if p.kind is inspect.Parameter.KEYWORD_ONLY)
+    """The keywords of :func:`cvxupdate.update` that ``[update]`` may hold (``UPDATE_KEYWORDS``)."""
+    return UPDATE_KEYWORDS
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -300,6 +299,8 @@ def _options(table: Mapping[str, Any], model: ParameterizedModel, path: Path) ->
     options = dict(table)
     if "method" in options and not isinstance(options["method"], str):
         raise ProblemFileError(f"{path}: [update] method: must be a string, got {options['method']!r}")
+    if "method" in options:
+        options["method"] = canonical_method(options["method"])
     if "method" in options and options["method"] not in UPDATE_METHODS:
         raise ProblemFileError(
             f"{path}: [update] method: unknown {options['method']!r}; choose one of {list(UPDATE_METHODS)}"

@@ -13,7 +13,7 @@ from .._linalg._checks import readonly, readonly_sparse
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
-from ..result import UpdateResult
+from ..result import OPTIMAL, UpdateResult
 
 
 def require_data(data: Any) -> ModalData:
@@ -57,7 +57,7 @@ def group_result(
         model=updated,
         stiffness=readonly_sparse(updated.stiffness()),
         residual_norm=float(residual_norm),
-        status=fields.pop("status", "optimal"),
+        status=fields.pop("status", OPTIMAL),
         message=message,
         method=method,
         active_bounds=readonly(np.asarray(active, dtype=np.int8)),
@@ -78,7 +78,7 @@ def matrix_result(
         model=None,
         stiffness=readonly_sparse(matrix),
         residual_norm=float(residual_norm),
-        status="optimal",
+        status=OPTIMAL,
         message=message,
         method=method,
         active_bounds=readonly(np.zeros(0, dtype=np.int8)),

@@ -24,41 +24,14 @@ from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
 from ..modal._modal_data import ModalData
 from ..modal._normal_modes import lowest_modes
 from ..model._parameterized import ParameterizedModel, require_model
-from ..result import UpdateResult
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
 from ..solve.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ._common import group_result, require_data
 
-__all__ = ["DERIVATIVES", "Iteration", "sensitivity"]
+__all__ = ["DERIVATIVES", "sensitivity"]
 
 #: How eigenvector derivatives are computed for the mode-shape residuals.
 DERIVATIVES = ("modal", "nelson")
-
-
-class Iteration(NamedTuple):
-    """One Gauss-Newton iteration of :func:`sensitivity`.
-
-    Attributes
-    ----------
-    iteration : int
-        1-based.
-    theta : numpy.ndarray
-        The group values after the step.
-    residual_norm : float
-        The weighted residual norm after the step.
-    step_norm : float
-        ``||delta theta / |theta0| ||`` of the accepted step (relative units).
-    damping : float
-        The Levenberg-Marquardt damping ``mu`` after the step.
-    min_mac : float
-        The smallest MAC of the paired modes after the step.
-    """
-
-    iteration: int
-    theta: np.ndarray
-    residual_norm: float
-    step_norm: float
-    damping: float
-    min_mac: float
 
 
 class _State(NamedTuple):
@@ -147,7 +120,7 @@ def sensitivity(
         ``method="sensitivity"``; ``status`` is ``"optimal"`` when the stopping
         rule was met, ``"stalled"`` when no damped step lowers the residual and
         ``"max_iter"`` otherwise (both with ``converged=False`` and a warning).
-        ``history`` holds one :class:`Iteration` per step;
+        ``history`` holds one :class:`~cvxupdate.iterated.IterationRecord` per step;
         ``residual_norm`` is the final weighted residual norm. ``details``:
         ``"pairs"`` (the model mode paired with each measured mode), ``"mac"``,
         ``"eigenvalues"`` (of the paired model modes), ``"n_eigensolutions"``,
@@ -175,7 +148,7 @@ def sensitivity(
     model = require_model(model)
     data = require_data(data)
     dofs = data.model_dofs(model.n_dof)
-    max_iter = index_scalar(max_iter, "max_iter", DataError)
+    max_iter = index_scalar(max_iter, MAX_ITER, DataError)
     for name, value in (
         ("tol", tol),
         ("residual_tol", residual_tol),
@@ -203,7 +176,7 @@ def sensitivity(
     theta = np.clip(np.array(model.nominal, dtype=np.float64), lower, upper)
     state = problem.evaluate(theta)
     _check_identifiable(state.jacobian, model.names, shapes)
-    history: list[Iteration] = []
+    history: list[IterationRecord] = []
     mu = float(damping)
     converged = state.norm <= residual_tol
     stalled = False
@@ -222,9 +195,17 @@ def sensitivity(
             stalled = True  # no step, however short, reduces the residual
             break
         step_norm = float(np.linalg.norm((trial_theta - theta) / scale))
-        theta, state = trial_theta, trial
+        previous, theta, state = theta, trial_theta, trial
         history.append(
-            Iteration(len(history) + 1, readonly(theta.copy()), state.norm, step_norm, mu, float(state.macs.min()))
+            IterationRecord(
+                len(history) + 1,
+                readonly(theta.copy()),
+                relative_change(trial_theta, previous),
+                state.norm,
+                step_norm=step_norm,
+                damping=mu,
+                min_mac=float(state.macs.min()),
+            )
         )
         # A short step counts only when it is (nearly) the Gauss-Newton step, not one shortened by damping.
         small = step_norm <= tol * max(1.0, float(np.linalg.norm(theta / scale))) and mu <= STEP_TEST_DAMPING
@@ -251,7 +232,7 @@ def sensitivity(
         ),
         residual_norm=state.norm,
         active_bounds=active,
-        status="optimal" if converged else ("stalled" if stalled else "max_iter"),
+        status=OPTIMAL if converged else (STALLED if stalled else MAX_ITER),
         history=tuple(history),
         converged=bool(converged),
         warnings=warnings,

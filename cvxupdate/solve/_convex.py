@@ -14,7 +14,7 @@ import cvxpy as cp
 import numpy as np
 
 from .._defaults import CLARABEL_PSD_TOLERANCES, CLARABEL_TOLERANCES, L1_ZERO_RTOL, PARAMETER_FACTOR_LIMIT, RHS_RANGE
-from ..errors import BoundsError, SolverError
+from ..errors import BoundsError, OptionError, SolverError
 from ..system._linear_system import LinearSystem
 from ._fit import Fit
 from .regularization import l1_lam
@@ -143,7 +143,7 @@ def _run(
             except cp.error.SolverError as exc:
                 raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None
             except (TypeError, ValueError) as exc:
-                raise SolverError(f"{solver} rejected solver_options {sorted(attempt)}: {exc}") from None
+                raise OptionError(f"{solver} rejected solver_options {sorted(attempt)}: {exc}") from None
             if program.problem.status != cp.OPTIMAL_INACCURATE:
                 break
         status = program.problem.status

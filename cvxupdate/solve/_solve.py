@@ -27,47 +27,20 @@ import numpy as np
 from .._defaults import ACTIVE_RESIDUAL_RTOL
 from .._linalg._checks import readonly, readonly_sparse
 from .._linalg._scaling import unit_columns
-from ..errors import BoundsError, SolverError
-from ..result import UpdateResult
+from ..errors import BoundsError, OptionError, SolverError
+from ..result import OPTIMAL, UpdateResult
 from ..system._diagnosis import check_identifiable
 from ..system._linear_system import LinearSystem
 from ._convex import safe_norms, solve_cvxpy
 from ._direct import solve_lstsq, solve_normal
 from ._fit import Fit
+from ._options import METHODS, SolveOptions, solve_options
 from .bounds import Bounds, apply_sign, resolve_bounds, snap_to_bounds
-from .regularization import Regularization, resolve_regularization, tikhonov_lam
+from .regularization import Regularization, tikhonov_lam
 from .uncertainty import first_order_covariance
-from .weights import resolve_weights, whiten
+from .weights import whiten
 
-__all__ = ["METHODS", "Solution", "solve", "solve_parameters"]
-
-#: The solve methods :func:`solve` and :func:`cvxupdate.update` accept.
-METHODS = ("normal", "lstsq", "cvxpy")
-
-
-def check_method(method: Any) -> str:
-    """Return ``method`` if it names a solve method, else raise SolverError."""
-    if not isinstance(method, str) or method not in METHODS:
-        raise SolverError(f"unknown method {method!r}; choose one of {list(METHODS)}")
-    return method
-
-
-def check_psd(psd: Any) -> float | None:
-    """Return the ``eps`` of ``psd=`` (``True`` is 0), or None when the constraint is off."""
-    if psd is False or psd is None:
-        return None
-    if psd is True:
-        return 0.0
-    if isinstance(psd, (int, float, np.integer, np.floating)) and np.isfinite(psd) and psd >= 0:
-        return float(psd)
-    raise SolverError(f"psd must be False, True, or eps >= 0 (K_R(theta) >= eps I), got {psd!r}")
-
-
-def reject_convex_options(method: str, **options: Any) -> None:
-    """Raise SolverError if any convex-variant option is set for a method that does not take it."""
-    given = sorted(name for name, value in options.items() if value is not None and value is not False)
-    if given:
-        raise SolverError(f"{given} are options of the stacked-system methods {list(METHODS)}, not of {method!r}")
+__all__ = ["METHODS", "Solution", "solve", "solve_options", "solve_parameters", "solve_system"]
 
 
 def solve(
@@ -143,8 +116,7 @@ def solve(
         (``cond(L^T L) > NORMAL_CONDITION_LIMIT``), or an option is invalid
         (``solver_options``, ``regularization``, ``lam``, ``psd``).
     """
-    solution = solve_parameters(
-        system,
+    options = solve_options(
         method,
         bounds=bounds,
         solver_options=solver_options,
@@ -154,6 +126,12 @@ def solve(
         sign=sign,
         psd=psd,
     )
+    return solve_system(system, options)
+
+
+def solve_system(system: LinearSystem, options: SolveOptions) -> UpdateResult:
+    """:func:`solve` with options already checked by :func:`solve_options` (what :func:`cvxupdate.update` calls)."""
+    solution = solve_parameters(system, options=options)
     updated = system.model.with_nominal(solution.theta)
     return UpdateResult(
         theta=solution.theta,
@@ -161,9 +139,9 @@ def solve(
         model=updated,
         stiffness=readonly_sparse(updated.stiffness()),
         residual_norm=float(np.linalg.norm(system.residual(solution.s))),
-        status="optimal",
+        status=OPTIMAL,
         message=solution.message,
-        method=method,
+        method=options.method,
         active_bounds=solution.active,
         system=system,
         lam=solution.lam,
@@ -188,45 +166,34 @@ def solve_parameters(
     system: LinearSystem,
     method: str = "normal",
     *,
-    bounds: Bounds = None,
-    solver_options: Mapping[str, Any] | None = None,
-    weights: Any = None,
-    regularization: str | None = None,
-    lam: Any = None,
-    sign: str | None = None,
-    psd: bool | float = False,
     covariance: bool = True,
+    options: SolveOptions | None = None,
+    **keywords: Any,
 ) -> Solution:
     """:func:`solve` without assembling the updated model: theta, s, active bounds, lam, covariance.
 
     For loops over many systems (:func:`cvxupdate.monte_carlo`); ``covariance=False``
-    skips the first-order covariance. Same parameters and errors as :func:`solve`.
+    skips the first-order covariance. Pass the options either as the keywords of
+    :func:`solve` (checked here) or, in a loop, once checked as ``options``
+    (:func:`solve_options`). Same errors as :func:`solve`.
     """
-
-    check_method(method)
+    if options is None:
+        options = solve_options(method, **keywords)
+    elif keywords:
+        raise OptionError(f"give the options either as keywords or as options=, not both ({sorted(keywords)})")
     if not isinstance(system, LinearSystem):
-        raise SolverError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
+        raise OptionError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
+    method = options.method
     model = system.model
     theta0 = model.nominal
-    lower, upper = resolve_bounds(bounds, theta0, model.names)
-    lower, upper = apply_sign(sign, lower, upper, theta0, model.names)
-    weighting = resolve_weights(weights)
-    regular = resolve_regularization(regularization, lam)
-    eps = check_psd(psd)
+    lower, upper = resolve_bounds(options.bounds, theta0, model.names)
+    lower, upper = apply_sign(options.sign, lower, upper, theta0, model.names)
+    weighting = options.weights
+    regular = options.regularization
+    eps = options.psd
     bounded = bool(np.any(np.isfinite(lower)) or np.any(np.isfinite(upper)))
-    if method != "cvxpy":
-        if bounded:
-            raise BoundsError(
-                f"method {method!r} does not take bounds or sign=; use method='cvxpy' for bounded updates"
-            )
-        if regular is not None and regular.kind == "l1":
-            raise SolverError(f"regularization='l1' needs method='cvxpy', not {method!r}")
-        if eps is not None:
-            raise SolverError(f"psd= (the LMI K_R(theta) >= eps I) needs method='cvxpy', not {method!r}")
-    if solver_options is not None and not isinstance(solver_options, Mapping):
-        raise SolverError(f"solver_options must be a mapping of keyword arguments, got {type(solver_options).__name__}")
-    if method != "cvxpy" and solver_options:
-        raise SolverError(f"solver_options are for method='cvxpy', not {method!r}")
+    if method != "cvxpy" and bounded:
+        raise BoundsError(f"method {method!r} does not take bounds or sign=; use method='cvxpy' for bounded updates")
     _check_well_posed(system, regular)
     weighted_matrix, rhs = whiten(system, weighting)
     matrix, norms = unit_columns(weighted_matrix)
@@ -246,7 +213,7 @@ def solve_parameters(
     elif method == "lstsq":
         z, message = solve_lstsq(fit)
     else:
-        z, lam_value, l1_curve, message, lmi = solve_cvxpy(system, fit, eps, dict(solver_options or {}), known_scale)
+        z, lam_value, l1_curve, message, lmi = solve_cvxpy(system, fit, eps, dict(options.solver_options), known_scale)
         curve = curve if l1_curve is None else l1_curve
         if lmi is not None:
             details["psd_min_eigenvalue"] = lmi

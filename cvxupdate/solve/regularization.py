@@ -42,7 +42,7 @@ import numpy as np
 import scipy.optimize
 
 from .._defaults import L1_CURVE_POINTS, TIKHONOV_CURVE_POINTS
-from ..errors import SolverError
+from ..errors import OptionError
 
 __all__ = ["LAM_RULES", "REGULARIZATIONS", "Discrepancy", "discrepancy"]
 
@@ -79,9 +79,9 @@ def discrepancy(noise: float, tau: float = 1.0) -> Discrepancy:
     """
     for name, value in (("noise", noise), ("tau", tau)):
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise SolverError(f"discrepancy {name} must be a positive number, got {value!r}")
+            raise OptionError(f"discrepancy {name} must be a positive number, got {value!r}")
         if not (math.isfinite(value) and value > 0):
-            raise SolverError(f"discrepancy {name} must be positive and finite, got {value!r}")
+            raise OptionError(f"discrepancy {name} must be positive and finite, got {value!r}")
     return Discrepancy(float(noise), float(tau))
 
 
@@ -111,24 +111,24 @@ def resolve_regularization(regularization: Any, lam: Any) -> Regularization | No
     """
     if regularization is None:
         if lam is not None:
-            raise SolverError(f"lam={lam!r} needs regularization='tikhonov' or 'l1'")
+            raise OptionError(f"lam={lam!r} needs regularization='tikhonov' or 'l1'")
         return None
     if not isinstance(regularization, str) or regularization not in REGULARIZATIONS:
-        raise SolverError(f"unknown regularization {regularization!r}; choose None or one of {list(REGULARIZATIONS)}")
+        raise OptionError(f"unknown regularization {regularization!r}; choose None or one of {list(REGULARIZATIONS)}")
     if lam is None:
         lam = "gcv"
     if isinstance(lam, str):
         if lam not in LAM_RULES:
-            raise SolverError(f"unknown lam rule {lam!r}; give a number >= 0 or one of {list(LAM_RULES)}")
+            raise OptionError(f"unknown lam rule {lam!r}; give a number >= 0 or one of {list(LAM_RULES)}")
         return Regularization(regularization, lam)
     if isinstance(lam, Discrepancy):
         return Regularization(regularization, lam)
     if isinstance(lam, bool) or not isinstance(lam, (int, float, np.integer, np.floating)):
-        raise SolverError(
+        raise OptionError(
             f"lam must be a number >= 0, a rule {list(LAM_RULES)} or cu.regularization.discrepancy(...), got {lam!r}"
         )
     if not (math.isfinite(lam) and lam >= 0):
-        raise SolverError(f"lam must be finite and >= 0, got {lam!r}")
+        raise OptionError(f"lam must be finite and >= 0, got {lam!r}")
     return Regularization(regularization, float(lam))
 
 
@@ -137,7 +137,7 @@ def discrepancy_target(rule: str | Discrepancy, n_equations: int, known_scale: b
     if isinstance(rule, Discrepancy):
         return rule.tau * rule.noise * math.sqrt(n_equations)
     if not known_scale:
-        raise SolverError(
+        raise OptionError(
             "lam='discrepancy' needs the noise level: pass lam=cu.regularization.discrepancy(sigma) with the "
             "standard deviation of each equation's error, or weights=cu.weights.covariance(C)"
         )
@@ -175,7 +175,7 @@ def tikhonov_lam(
         q, p = matrix.shape
         if q <= p:
             # With no spare equation the GCV function is flat at round-off: its minimum means nothing.
-            raise SolverError(
+            raise OptionError(
                 f"lam='gcv' needs more equations than groups (q = {q}, p = {p}): generalized cross-validation "
                 "has no spare equation to validate with; give lam as a number, 'lcurve' or a discrepancy"
             )
@@ -215,7 +215,7 @@ def l1_lam(
     curve = {"lam": lams, "residual_norm": residual, "solution_norm": penalty, "df": df, "gcv": gcv}
     if rule == "gcv":
         if not np.any(np.isfinite(gcv)):
-            raise SolverError(
+            raise OptionError(
                 "GCV is undefined: every lam of the curve leaves no spare equations (df >= q); give lam as a number"
             )
         lam = float(lams[int(np.argmin(gcv))])

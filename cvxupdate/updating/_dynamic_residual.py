@@ -43,16 +43,16 @@ import scipy.sparse as sp
 from .._defaults import EXACT_FIT_RTOL, MAX_HALVINGS, STARTS_APART_RTOL
 from .._linalg._checks import readonly, readonly_sparse
 from .._linalg.factorization import lu_solver
-from ..errors import DataError, IdentifiabilityError, ReductionError, SolverError
+from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
-from ..result import UpdateResult
+from ..result import DYNAMIC_RESIDUAL, MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
 from ..solve._solve import solve
 from ..solve.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
 from ..system._identifiability import Identifiability, diagnose_matrix
 from ..system.validation import collinear_warnings, unit_warnings
-from .iterated import IterationRecord, check_iteration, relative_change
+from .iterated import check_iteration
 
 __all__ = ["StartRecord", "dynamic_residual", "dynamic_residual_jacobian"]
 
@@ -309,7 +309,7 @@ class StartRecord:
 def _check_starts(starts: Any) -> tuple[str, ...]:
     names = (starts,) if isinstance(starts, str) else tuple(starts)
     if not names or names[0] != "nominal" or any(name not in START_NAMES for name in names):
-        raise SolverError(
+        raise OptionError(
             f"starts must be 'nominal' followed by any of {START_NAMES[1:]} (stacked-system estimates), got {starts!r}"
         )
     return names
@@ -333,7 +333,7 @@ def _gauss_newton(
     """Gauss-Newton with backtracking from ``theta``; returns theta, e, J, psi, the history and the status."""
     errors, jacobian, shapes = evaluated if evaluated is not None else residual.evaluate(theta)
     history: list[IterationRecord] = []
-    status = "max_iter"
+    status = MAX_ITER
     for iteration in range(1, max_iter + 1):
         step = _gauss_newton_step(jacobian, errors, theta, lower, upper)
         settled = relative_change(np.clip(theta + step, lower, upper), theta) <= tol
@@ -351,13 +351,13 @@ def _gauss_newton(
                 break
             step = step / 2.0
         else:
-            status = "stalled"
+            status = STALLED
             break
         change = relative_change(trial, theta)
         theta, errors, jacobian, shapes = trial, trial_errors, trial_jacobian, trial_shapes
         history.append(IterationRecord(iteration, readonly(theta.copy()), change, float(np.linalg.norm(errors))))
         if change <= tol:
-            status = "optimal"
+            status = OPTIMAL
             break
     return theta, errors, jacobian, shapes, history, status
 
@@ -387,16 +387,16 @@ def _result(
     theta, history, status = run.theta, run.history, run.status
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta))
     updated = model.with_nominal(theta)
-    converged = status == "optimal"
+    converged = status == OPTIMAL
     steps = len(history)
     last = history[-1].relative_change if history else float("nan")
     message = (
         f"variable-projection Gauss-Newton from the {run.start} start, {steps} step(s), last relative change {last:.3g}"
     )
     warnings: tuple[str, ...] = ()
-    if status == "max_iter":
+    if status == MAX_ITER:
         warnings = (f"the dynamic residual did not settle within max_iter = {steps} steps (tol = {tol:g})",)
-    elif status == "stalled":
+    elif status == STALLED:
         warnings = ("the line search could not reduce the dynamic residual; theta is the last accepted step",)
     others = [other for other in runs if other is not run and other.theta is not None]
     apart = [other for other in others if relative_change(other.theta, run.theta) > STARTS_APART_RTOL]
@@ -426,7 +426,7 @@ def _result(
         residual_norm=run.residual_norm,
         status=status,
         message=message,
-        method="dynamic-residual",
+        method=DYNAMIC_RESIDUAL,
         active_bounds=active,
         system=None,
         history=tuple(history),

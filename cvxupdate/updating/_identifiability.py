@@ -8,6 +8,7 @@ from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import ReductionSpec
+from ..result import DYNAMIC_RESIDUAL, canonical_method
 from ..system import Identifiability, diagnose
 from ..system._build import build_system
 from ._dynamic_residual import dynamic_residual_jacobian
@@ -70,7 +71,7 @@ def identifiability(
     []
     """
     require_model(model)
-    if method == "dynamic-residual":
+    if canonical_method(method) == DYNAMIC_RESIDUAL:
         return dynamic_residual_jacobian(model, data, theta)
     if method is not None:
         raise DataError(f"method must be None (the stacked system L) or 'dynamic-residual', got {method!r}")

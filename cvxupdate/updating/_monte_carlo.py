@@ -27,21 +27,18 @@ import numpy as np
 from .._defaults import KEPT_MESSAGES, REDUCED_TENSOR_LIMIT
 from .._linalg._checks import readonly, real_array
 from .._progress import progress as progress_bar
-from ..errors import CvxUpdateError, DataError, SolverError
+from ..errors import CvxUpdateError, DataError, OptionError, SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import ReductionSpec
 from ..reduction._lookup import resolve_reduction
-from ..solve._solve import solve, solve_parameters
+from ..solve._options import SOLVE_KEYWORDS, solve_options
+from ..solve._solve import solve_parameters, solve_system
 from ..system._build import build_system
 from ..system._linear_system import LinearSystem
 from ..system.validation import check_modes
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
-
-
-#: The keyword arguments of :func:`cvxupdate.update` a Monte Carlo run passes on.
-UPDATE_OPTIONS = ("bounds", "lam", "psd", "regularization", "sign", "solver_options", "weights")
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,9 +168,10 @@ def monte_carlo(
     ((3, 6), 0)
     """
     require_model(model)
-    unknown = sorted(set(update_options) - set(UPDATE_OPTIONS))
+    unknown = sorted(set(update_options) - set(SOLVE_KEYWORDS))
     if unknown:
-        raise SolverError(f"unknown update options {unknown}; monte_carlo passes on {list(UPDATE_OPTIONS)}")
+        raise OptionError(f"unknown update options {unknown}; monte_carlo passes on {list(SOLVE_KEYWORDS)}")
+    options = solve_options(method, **update_options)  # checked once, before any trial
     if not isinstance(data, ModalData):
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     shape_noise, frequency_noise = _check_noise(noise)
@@ -186,7 +184,7 @@ def monte_carlo(
         raise DataError(f"seed must be a non-negative integer or None, got {seed!r}")
     fixed_reduction = resolve_reduction(reduction, model, data.model_dofs(model.n_dof))
     system = build_system(model, data, fixed_reduction, check=False)
-    nominal = solve(system, method, **update_options)
+    nominal = solve_system(system, options)
     notes = check_modes(model, data, fixed_reduction)  # as update() does: eigenvalue units, look-alike modes
     if notes:
         nominal = replace(nominal, warnings=nominal.warnings + notes)
@@ -199,7 +197,7 @@ def monte_carlo(
         omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))
         try:
             noisy = systems.build(ModalData.from_omega(shapes, np.abs(omega), data.dofs))
-            result = solve_parameters(noisy, method, covariance=False, **update_options)
+            result = solve_parameters(noisy, covariance=False, options=options)
         except CvxUpdateError as exc:
             failures += 1
             if len(messages) < KEPT_MESSAGES and str(exc) not in messages:

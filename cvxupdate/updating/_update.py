@@ -6,23 +6,19 @@ from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from ..errors import SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..reduction._base import Reduction, ReductionSpec
 from ..result import UpdateResult
-from ..solve._solve import METHODS, reject_convex_options, solve
+from ..solve._solve import solve_system
 from ..solve.bounds import Bounds, resolve_bounds
 from ..system._build import build_system
 from ..system.validation import check_modes
 from ._dynamic_residual import dynamic_residual
-from .iterated import check_iteration, iterate_reduction
+from ._options import UPDATE_METHODS, update_options
+from .iterated import iterate_reduction
 
 __all__ = ["UPDATE_METHODS", "update"]
-
-#: The methods :func:`update` accepts: the stacked-system solves of
-#: :func:`cvxupdate.solve`, and the modal dynamic residual.
-UPDATE_METHODS = (*METHODS, "dynamic-residual")
 
 
 def update(
@@ -122,65 +118,36 @@ def update(
     >>> res.theta.round(8).tolist(), res.converged
     ([50.0, 40.0, 60.0, 20.0, 30.0, 10.0], True)
     """
-    check_iteration(tol, max_iter)
-    if not isinstance(iterate, bool):
-        raise SolverError(f"iterate must be True or False, got {iterate!r}")
-    if not (isinstance(method, str) and method in UPDATE_METHODS):
-        raise SolverError(f"unknown method {method!r}; choose one of {list(UPDATE_METHODS)}")
-    if method == "dynamic-residual":
-        reject_convex_options(method, weights=weights, regularization=regularization, lam=lam, sign=sign, psd=psd)
-        unused = [
-            f"{name}={value!r}"
-            for name, value, default in (
-                ("reduction", reduction, "guyan"),
-                ("assembly", assembly, "auto"),
-                ("backend", backend, "auto"),
-            )
-            if not (isinstance(value, str) and value == default)
-        ]
-        if unused:
-            raise SolverError(
-                f"{', '.join(unused)}: method='dynamic-residual' builds no TAM and no L (it expands the modes "
-                "dynamically and factors K - lambda M with SuperLU); leave these at their defaults"
-            )
-        return _dynamic_residual(model, data, iterate, bounds, solver_options, tol, max_iter)
+    options = update_options(
+        reduction=reduction,
+        method=method,
+        bounds=bounds,
+        solver_options=solver_options,
+        iterate=iterate,
+        tol=tol,
+        max_iter=max_iter,
+        weights=weights,
+        regularization=regularization,
+        lam=lam,
+        sign=sign,
+        psd=psd,
+        assembly=assembly,
+        backend=backend,
+    )
+    if options.solve is None:
+        # dynamic_residual checks the measured modes itself (check_modes' tests, on the shapes it expands at its start)
+        return dynamic_residual(model, data, bounds=options.bounds, tol=options.tol, max_iter=options.max_iter)
+    solve = options.solve
     if isinstance(model, ParameterizedModel):
         # Reject bad bounds before the reduction does any work.
-        resolve_bounds(bounds, model.nominal, model.names)
+        resolve_bounds(solve.bounds, model.nominal, model.names)
 
     def fit(reduction_: ReductionSpec | Reduction) -> UpdateResult:
-        system = build_system(model, data, reduction_, check=False, assembly=assembly, backend=backend)
+        system = build_system(model, data, reduction_, check=False, assembly=options.assembly, backend=options.backend)
         notes = check_modes(system.model, data, system.reduction)  # warnings: eigenvalue units, look-alike modes
-        result = solve(
-            system,
-            method,
-            bounds=bounds,
-            solver_options=solver_options,
-            weights=weights,
-            regularization=regularization,
-            lam=lam,
-            sign=sign,
-            psd=psd,
-        )
+        result = solve_system(system, solve)
         return replace(result, warnings=result.warnings + notes) if notes else result
 
-    if iterate:
-        return iterate_reduction(fit, model, data, reduction, tol=tol, max_iter=max_iter)
-    return fit(reduction)
-
-
-def _dynamic_residual(
-    model: ParameterizedModel,
-    data: ModalData,
-    iterate: bool,
-    bounds: Bounds,
-    solver_options: Mapping[str, Any] | None,
-    tol: float,
-    max_iter: int,
-) -> UpdateResult:
-    if iterate:
-        raise SolverError("iterate=True rebuilds a reduction; method='dynamic-residual' uses none (it iterates itself)")
-    if solver_options:
-        raise SolverError("solver_options are for method='cvxpy', not 'dynamic-residual'")
-    # dynamic_residual checks the measured modes itself (check_modes' tests, on the shapes it expands at its start)
-    return dynamic_residual(model, data, bounds=bounds, tol=tol, max_iter=max_iter)
+    if options.iterate:
+        return iterate_reduction(fit, model, data, options.reduction, tol=options.tol, max_iter=options.max_iter)
+    return fit(options.reduction)

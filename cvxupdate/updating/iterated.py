@@ -13,65 +13,20 @@ reduction error (static, or first-order inertia).
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable
 from types import MappingProxyType
-from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..errors import DataError, ModelError, ReductionError, SolverError
+from ..errors import DataError, ModelError, ReductionError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import Reduction, ReductionSpec
 from ..reduction._lookup import resolve_reduction
-from ..result import UpdateResult
+from ..result import MAX_ITER, IterationRecord, UpdateResult, relative_change
+from ._options import check_iteration
 
 __all__ = ["IterationRecord", "check_iteration", "iterate_reduction"]
-
-
-class IterationRecord(NamedTuple):
-    """One step of an iterative update (an entry of :attr:`UpdateResult.history`).
-
-    Attributes
-    ----------
-    iteration : int
-        1 for the first solve.
-    theta : (p,) numpy.ndarray
-        The group values after this step.
-    relative_change : float
-        ``||theta_k - theta_{k-1}|| / ||theta_k||`` (``theta_0`` = nominal).
-    residual_norm : float
-        The residual norm of this step's fit: ``||L s - r||`` of its stacked
-        system for the iterated TAM, the dynamic residual for that method.
-    """
-
-    iteration: int
-    theta: np.ndarray
-    relative_change: float
-    residual_norm: float
-
-
-def check_iteration(tol: Any, max_iter: Any) -> tuple[float, int]:
-    """Validate the stopping rule of an iterative update; return ``(tol, max_iter)``.
-
-    Raises
-    ------
-    SolverError
-        If ``tol`` is not a positive finite number or ``max_iter`` not a positive integer.
-    """
-    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating, np.integer)) or not 0 < tol < math.inf:
-        raise SolverError(f"tol must be a positive number (a relative change of theta), got {tol!r}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise SolverError(f"max_iter must be a positive integer, got {max_iter!r}")
-    return float(tol), int(max_iter)
-
-
-def relative_change(new: np.ndarray, old: np.ndarray) -> float:
-    """``||new - old|| / ||new||`` (the absolute change when ``new`` is zero)."""
-    size = float(np.linalg.norm(new))
-    change = float(np.linalg.norm(new - old))
-    return change / size if size > 0 else change
 
 
 def iterate_reduction(
@@ -159,7 +114,7 @@ def iterate_reduction(
         f"the iterated {built.kind} TAM did not settle: the relative change of theta is {change:.3g} > tol = {tol:g} "
         f"after {max_iter} fits; raise max_iter, loosen tol, or look at res.history"
     )
-    return dataclasses.replace(changes, status="max_iter", warnings=(*result.warnings, warning))
+    return dataclasses.replace(changes, status=MAX_ITER, warnings=(*result.warnings, warning))
 
 
 def _rebuild(

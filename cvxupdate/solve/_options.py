@@ -1,0 +1,137 @@
+"""The options of one solve of ``L s = r``, read and checked once.
+
+:func:`cvxupdate.solve`, :func:`cvxupdate.update` and :func:`cvxupdate.monte_carlo`
+take the same keywords; each turns them into one :class:`SolveOptions` through
+:func:`solve_options` before any work, and the solve paths receive only that
+object. The keyword names are those of :func:`solve_options` itself
+(:data:`SOLVE_KEYWORDS`), so no list of them is kept anywhere else.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from ..errors import BoundsError, OptionError
+from .bounds import SIGNS, Bounds
+from .regularization import Regularization, resolve_regularization
+from .weights import Weights, resolve_weights
+
+__all__ = ["METHODS", "SOLVE_KEYWORDS", "SolveOptions", "check_method", "check_psd", "solve_options"]
+
+#: The solve methods :func:`cvxupdate.solve` and :func:`cvxupdate.update` accept.
+METHODS = ("normal", "lstsq", "cvxpy")
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """Checked options of one solve (see :func:`cvxupdate.solve` for their meaning).
+
+    Attributes
+    ----------
+    method : {"normal", "lstsq", "cvxpy"}
+    bounds : Bounds
+        As given: bounds are resolved against the model's nominal values and
+        names when the system is solved.
+    solver_options : mapping
+        Keyword arguments for ``cvxpy.Problem.solve`` (read-only; empty for the
+        other methods).
+    weights : Weights or None
+    regularization : Regularization or None
+        The kind and ``lam`` (a number or a rule).
+    sign : {None, "nonpositive", "nonnegative"}
+    psd : float or None
+        The ``eps`` of ``K_R(theta) >= eps I``; None when the constraint is off.
+    """
+
+    method: str = "normal"
+    bounds: Bounds = None
+    solver_options: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    weights: Weights | None = None
+    regularization: Regularization | None = None
+    sign: str | None = None
+    psd: float | None = None
+
+
+def solve_options(
+    method: str = "normal",
+    *,
+    bounds: Bounds = None,
+    solver_options: Mapping[str, Any] | None = None,
+    weights: Any = None,
+    regularization: str | None = None,
+    lam: Any = None,
+    sign: str | None = None,
+    psd: bool | float = False,
+) -> SolveOptions:
+    """Check the keywords of a solve and return them as one :class:`SolveOptions`.
+
+    Each option is checked here and nowhere else, except ``bounds``, which
+    needs the model's nominal values (see :func:`cvxupdate.bounds.resolve_bounds`).
+
+    Raises
+    ------
+    OptionError
+        On an unknown method, a bad ``solver_options``, ``regularization``,
+        ``lam`` or ``psd``, or an option the method does not take.
+    DataError
+        On malformed weights.
+    BoundsError
+        On an unknown ``sign``.
+    """
+    check_method(method)
+    weighting = resolve_weights(weights)
+    regular = resolve_regularization(regularization, lam)
+    eps = check_psd(psd)
+    if sign is not None and (not isinstance(sign, str) or sign not in SIGNS):
+        raise BoundsError(f"unknown sign {sign!r}; choose None or one of {list(SIGNS)}")
+    if method != "cvxpy":
+        if regular is not None and regular.kind == "l1":
+            raise OptionError(f"regularization='l1' needs method='cvxpy', not {method!r}")
+        if eps is not None:
+            raise OptionError(f"psd= (the LMI K_R(theta) >= eps I) needs method='cvxpy', not {method!r}")
+    if solver_options is not None and not isinstance(solver_options, Mapping):
+        raise OptionError(f"solver_options must be a mapping of keyword arguments, got {type(solver_options).__name__}")
+    if method != "cvxpy" and solver_options:
+        raise OptionError(f"solver_options are for method='cvxpy', not {method!r}")
+    return SolveOptions(
+        method=method,
+        bounds=bounds,
+        solver_options=MappingProxyType(dict(solver_options or {})),
+        weights=weighting,
+        regularization=regular,
+        sign=sign,
+        psd=eps,
+    )
+
+
+#: The keywords of a solve besides ``method``: what :func:`cvxupdate.monte_carlo`
+#: passes on and what :func:`cvxupdate.update` hands to the solve stage.
+SOLVE_KEYWORDS = tuple(
+    name
+    for name, parameter in inspect.signature(solve_options).parameters.items()
+    if parameter.kind is inspect.Parameter.KEYWORD_ONLY
+)
+
+
+def check_method(method: Any) -> str:
+    """Return ``method`` if it names a solve method, else raise OptionError."""
+    if not isinstance(method, str) or method not in METHODS:
+        raise OptionError(f"unknown method {method!r}; choose one of {list(METHODS)}")
+    return method
+
+
+def check_psd(psd: Any) -> float | None:
+    """Return the ``eps`` of ``psd=`` (``True`` is 0), or None when the constraint is off."""
+    if psd is False or psd is None:
+        return None
+    if psd is True:
+        return 0.0
+    if isinstance(psd, (int, float, np.integer, np.floating)) and np.isfinite(psd) and psd >= 0:
+        return float(psd)
+    raise OptionError(f"psd must be False, True, or eps >= 0 (K_R(theta) >= eps I), got {psd!r}")
