@@ -15,7 +15,6 @@ from .._defaults import (
     DENSE_EIGEN_LIMIT,
     MAX_DAMPING,
     MIN_DAMPING,
-    RANK_RTOL,
     STEP_TEST_DAMPING,
 )
 from .._linalg._checks import index_scalar, readonly
@@ -26,6 +25,7 @@ from ..modal._normal_modes import lowest_modes
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
 from ..solve.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
+from ..system._identifiability import diagnose_matrix
 from ._common import group_result, require_data
 
 __all__ = ["DERIVATIVES", "sensitivity"]
@@ -175,7 +175,7 @@ def sensitivity(
 
     theta = np.clip(np.array(model.nominal, dtype=np.float64), lower, upper)
     state = problem.evaluate(theta)
-    _check_identifiable(state.jacobian, model.names, shapes)
+    _check_identifiable(state.jacobian, model.names, shapes, data)
     history: list[IterationRecord] = []
     mu = float(damping)
     converged = state.norm <= residual_tol
@@ -366,19 +366,18 @@ def _damped_step(state: _State, mu: float, lower: np.ndarray, upper: np.ndarray)
     return scipy.optimize.lsq_linear(matrix, rhs, bounds=(lower, upper), method=method).x
 
 
-def _check_identifiable(jacobian: np.ndarray, names: tuple[str, ...], shapes: bool) -> None:
+def _check_identifiable(jacobian: np.ndarray, names: tuple[str, ...], shapes: bool, data: ModalData) -> None:
+    """The package's one identifiability diagnosis, on the Jacobian of the residuals (columns in theta0 units)."""
     rows, p = jacobian.shape
     if rows < p:
         raise IdentifiabilityError(
             f"{rows} residuals cannot determine {p} groups; measure more modes"
             + ("" if shapes else " or use shapes=True")
         )
-    norms = np.linalg.norm(jacobian, axis=0)
-    dead = np.flatnonzero(norms == 0)
-    if dead.size:
-        raise IdentifiabilityError(f"groups {[names[j] for j in dead]} do not affect the residuals")
-    singular = np.linalg.svd(jacobian / norms, compute_uv=False)
-    if singular[-1] <= RANK_RTOL * singular[0]:
+    diagnosis = diagnose_matrix(jacobian, np.ones(p), names, n_test_dofs=data.n_rows, n_modes=data.n_modes, subject="S")
+    if diagnosis.silent:
+        raise IdentifiabilityError(f"groups {list(diagnosis.silent)} do not affect the residuals")
+    if not diagnosis.identifiable:
         raise IdentifiabilityError(
             f"the sensitivity matrix has rank < {p}: the residuals cannot tell every group apart"
             + ("" if shapes else "; use shapes=True")

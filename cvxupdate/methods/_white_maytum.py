@@ -7,7 +7,6 @@ from typing import Any
 
 import numpy as np
 
-from .._defaults import RANK_RTOL
 from .._linalg._checks import finite_vector, index_vector
 from .._linalg._scaling import unit_columns
 from ..correlation._energy import group_modal_stiffness
@@ -16,6 +15,7 @@ from ..modal._modal_data import ModalData
 from ..modal._normal_modes import normal_modes
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import UpdateResult
+from ..system._identifiability import diagnose_matrix
 from ._common import group_result
 
 __all__ = ["white_maytum"]
@@ -104,12 +104,14 @@ def white_maytum(
             f"{index.size} eigenvalues cannot determine {free.size} groups; use at least {free.size} modes "
             "or exclude groups with little strain energy (cvxupdate.strain_energy_distribution)"
         )
-    scaled, norms = unit_columns(matrix)
-    singular = np.linalg.svd(scaled, compute_uv=False)
-    if singular[-1] <= RANK_RTOL * singular[0]:
+    diagnosis = diagnose_matrix(
+        matrix, model.nominal[free], [model.names[j] for j in free], n_test_dofs=1, n_modes=index.size, subject="E"
+    )
+    if not diagnosis.identifiable:
         raise IdentifiabilityError(
             "the chosen modes' eigenvalue sensitivities are collinear; choose other modes or exclude groups"
         )
+    scaled, norms = unit_columns(matrix)
     solution = np.linalg.lstsq(scaled, rhs, rcond=None)[0] / norms
     s = np.zeros(model.n_groups)
     s[free] = solution

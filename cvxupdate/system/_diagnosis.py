@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..errors import IdentifiabilityError
-from ._identifiability import Identifiability, diagnose_matrix
+from ._identifiability import Identifiability
 from ._linear_system import LinearSystem
 
 __all__ = ["check_identifiable", "diagnose"]
@@ -11,13 +11,7 @@ __all__ = ["check_identifiable", "diagnose"]
 
 def diagnose(system: LinearSystem) -> Identifiability:
     """Diagnose the stacked system ``L s = r`` of :func:`cvxupdate.build_system` (Eq. 21 and the rank of ``L``)."""
-    return diagnose_matrix(
-        system.matrix,
-        system.model.nominal,
-        system.names,
-        n_test_dofs=system.reduction.n_test_dofs,
-        n_modes=system.n_modes,
-    )
+    return system.diagnosis()
 
 
 def check_identifiable(system: LinearSystem, *, allow_rank_deficient: bool = False) -> Identifiability:

@@ -21,11 +21,16 @@ from .._defaults import INFLUENCE_RTOL, NULL_PARTICIPATION, RANK_RTOL
 from .._linalg._checks import readonly
 from ..errors import IdentifiabilityError
 
-__all__ = ["Identifiability", "diagnose_matrix"]
+__all__ = ["Identifiability", "diagnose_matrix", "influence"]
 
 
 #: How the examined matrices are named in messages.
-SUBJECTS = {"L": "L", "J": "the dynamic-residual Jacobian J"}
+SUBJECTS = {
+    "L": "L",
+    "J": "the dynamic-residual Jacobian J",
+    "S": "the sensitivity matrix",
+    "E": "the eigenvalue-sensitivity matrix",
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,6 +141,19 @@ class Identifiability:
         )
 
 
+def influence(matrix: np.ndarray, nominal: np.ndarray) -> np.ndarray:
+    """Relative effect of each group on the equations: ``|theta0_j| ||L_j|| / ||L diag(theta0)||``.
+
+    A group at or below ``INFLUENCE_RTOL`` changes the equations less than
+    round-off or measurement error can: the diagnosis counts it as silent.
+    Groups with a zero nominal value are measured by ``||L_j||`` alone.
+    """
+    weights = np.where(nominal != 0, np.abs(nominal), 1.0)
+    effects = np.linalg.norm(matrix, axis=0) * weights
+    total = float(np.linalg.norm(effects))
+    return effects / total if total > 0 else effects
+
+
 def diagnose_matrix(
     matrix: np.ndarray,
     nominal: np.ndarray,
@@ -166,11 +184,7 @@ def diagnose_matrix(
     names = tuple(names)
     q, p = matrix.shape
     norms = np.linalg.norm(matrix, axis=0)
-    weights = np.where(nominal != 0, np.abs(nominal), 1.0)
-    effects = norms * weights
-    total = float(np.linalg.norm(effects))
-    influence = effects / total if total > 0 else effects
-    silent = influence <= INFLUENCE_RTOL
+    silent = influence(matrix, nominal) <= INFLUENCE_RTOL
     scaled = np.where(silent, 0.0, matrix / np.where(norms > 0, norms, 1.0))
     # The singular values alone decide the rank; the right singular vectors (the null space) are
     # computed only when it is deficient. vt must span R^p: the full factorization when q < p,

@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._linalg._checks import finite_vector, index_vector, readonly, real_array
-from .._linalg._scaling import unit_columns
 from ..errors import DataError
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import Reduction
+from ._identifiability import Identifiability, diagnose_matrix, influence
 
 __all__ = ["LinearSystem"]
 
@@ -76,16 +75,8 @@ class LinearSystem:
         return int(self.rows[:, 1].max()) + 1
 
     def influence(self) -> np.ndarray:
-        """Relative effect of each group on the equations: ``|theta0_j| ||L_j|| / ||L diag(theta0)||``.
-
-        A group with a tiny influence changes the equations less than round-off
-        or measurement error can: its value cannot be identified from the data.
-        Groups with a zero nominal value are measured by ``||L_j||`` alone.
-        """
-        weights = np.where(self.model.nominal != 0, np.abs(self.model.nominal), 1.0)
-        effects = np.linalg.norm(self.matrix, axis=0) * weights
-        total = float(np.linalg.norm(effects))
-        return effects / total if total > 0 else effects
+        """Relative effect of each group on the equations (see :func:`diagnosis`: the one rule)."""
+        return influence(self.matrix, self.model.nominal)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -106,15 +97,26 @@ class LinearSystem:
         """
         return self.matrix @ finite_vector(s, "s", DataError, length=self.n_parameters) - self.rhs
 
+    def diagnosis(self) -> Identifiability:
+        """What ``L`` determines (Eq. 21 and the rank of the column-scaled ``L``).
+
+        The one identifiability rule of the package (:func:`cvxupdate.identifiability`,
+        :func:`cvxupdate.check_identifiable`, the peer methods): groups whose
+        influence is below round-off are silent, the rank is judged on the
+        column-scaled matrix.
+        """
+        return diagnose_matrix(
+            self.matrix, self.model.nominal, self.names, n_test_dofs=self.reduction.n_test_dofs, n_modes=self.n_modes
+        )
+
     def scaled_singular_values(self) -> np.ndarray:
-        """Singular values of ``L`` with its columns scaled to unit norm, largest first.
+        """Singular values of ``L`` with its columns scaled to unit norm, largest first (:meth:`diagnosis`).
 
         The column scaling makes the rank judgement independent of the units of
-        the group values.
+        the group values; a silent group's column counts as zero.
         """
-        return np.linalg.svd(unit_columns(self.matrix)[0], compute_uv=False)
+        return self.diagnosis().singular_values
 
     def condition_number(self) -> float:
-        """Condition number of the column-scaled ``L`` (inf when rank-deficient)."""
-        values = self.scaled_singular_values()
-        return float(values[0] / values[-1]) if values[-1] > 0 else math.inf
+        """Condition number of the column-scaled ``L`` (inf when rank-deficient, by :meth:`diagnosis`'s rule)."""
+        return self.diagnosis().condition_number
