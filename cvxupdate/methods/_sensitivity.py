@@ -18,6 +18,7 @@ from .._defaults import (
     STEP_TEST_DAMPING,
 )
 from .._linalg._checks import index_scalar, readonly
+from .._linalg._gauss_newton import LevenbergMarquardt, damped_gauss_newton
 from ..correlation._mac import mac
 from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
 from ..modal._modal_data import ModalData
@@ -177,39 +178,49 @@ def sensitivity(
     state = problem.evaluate(theta)
     _check_identifiable(state.jacobian, model.names, shapes, data)
     history: list[IterationRecord] = []
-    mu = float(damping)
-    converged = state.norm <= residual_tol
-    stalled = False
-    while not converged and len(history) < max_iter:
-        while True:
-            step = _damped_step(state, mu, (lower - theta) / scale, (upper - theta) / scale)
-            trial_theta = np.clip(theta + step * scale, lower, upper)
-            trial = problem.evaluate(trial_theta, reject_failure=True)
-            if trial is not None and trial.norm < state.norm:
-                mu /= DAMPING_DECREASE
-                break
-            mu = max(mu * DAMPING_INCREASE, MIN_DAMPING)
-            if mu > MAX_DAMPING:
-                break
-        if mu > MAX_DAMPING:
-            stalled = True  # no step, however short, reduces the residual
-            break
-        step_norm = float(np.linalg.norm((trial_theta - theta) / scale))
-        previous, theta, state = theta, trial_theta, trial
+    lm = LevenbergMarquardt(
+        jacobian=lambda state: state.jacobian,
+        residual=lambda state: state.residual,
+        norm=lambda state: state.norm,
+        lower=lower,
+        upper=upper,
+        scale=scale,
+        damping=float(damping),
+        decrease=DAMPING_DECREASE,
+        increase=DAMPING_INCREASE,
+        minimum=MIN_DAMPING,
+        maximum=MAX_DAMPING,
+    )
+
+    def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: _State) -> bool:
+        step_norm = float(np.linalg.norm((theta - previous) / scale))
         history.append(
             IterationRecord(
-                len(history) + 1,
+                iteration,
                 readonly(theta.copy()),
-                relative_change(trial_theta, previous),
+                relative_change(theta, previous),
                 state.norm,
                 step_norm=step_norm,
-                damping=mu,
+                damping=lm.mu,
                 min_mac=float(state.macs.min()),
             )
         )
         # A short step counts only when it is (nearly) the Gauss-Newton step, not one shortened by damping.
-        small = step_norm <= tol * max(1.0, float(np.linalg.norm(theta / scale))) and mu <= STEP_TEST_DAMPING
-        converged = small or state.norm <= residual_tol
+        small = step_norm <= tol * max(1.0, float(np.linalg.norm(theta / scale))) and lm.mu <= STEP_TEST_DAMPING
+        return small or state.norm <= residual_tol
+
+    converged = state.norm <= residual_tol
+    stalled = False
+    if not converged:
+        end = damped_gauss_newton(
+            lambda trial: problem.evaluate(trial, reject_failure=True),
+            theta,
+            state,
+            lm,
+            max_iter=max_iter,
+            step_taken=step_taken,
+        )
+        theta, state, converged, stalled = end.theta, end.state, end.converged, end.stalled
 
     warnings = ()
     if stalled:
@@ -350,20 +361,6 @@ class _Problem:
             solution = solution[:, None]
         weight = vector @ (model.mass @ solution)  # c_j = -phi^T M v_j
         return solution - np.outer(vector, weight)
-
-
-def _damped_step(state: _State, mu: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """The Levenberg-Marquardt step ``min ||J d - r||^2 + mu ||diag(J^T J)^1/2 d||^2`` within bounds."""
-    jacobian = state.jacobian
-    p = jacobian.shape[1]
-    matrix = np.vstack([jacobian, np.sqrt(mu) * np.diag(np.linalg.norm(jacobian, axis=0))])
-    rhs = np.concatenate([state.residual, np.zeros(p)])
-    if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
-        return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
-    lower = np.minimum(lower, 0.0)
-    upper = np.maximum(upper, 0.0)
-    method = "bvls" if p <= 200 else "trf"
-    return scipy.optimize.lsq_linear(matrix, rhs, bounds=(lower, upper), method=method).x
 
 
 def _check_identifiable(jacobian: np.ndarray, names: tuple[str, ...], shapes: bool, data: ModalData) -> None:

@@ -37,11 +37,11 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-import scipy.optimize
 import scipy.sparse as sp
 
 from .._defaults import EXACT_FIT_RTOL, MAX_HALVINGS, STARTS_APART_RTOL
 from .._linalg._checks import readonly, readonly_sparse
+from .._linalg._gauss_newton import Backtracking, bounded_gauss_newton_step, damped_gauss_newton
 from .._linalg.factorization import lu_solver
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError
 from ..modal._modal_data import ModalData
@@ -331,48 +331,32 @@ def _gauss_newton(
     max_iter: int,
 ) -> tuple:
     """Gauss-Newton with backtracking from ``theta``; returns theta, e, J, psi, the history and the status."""
-    errors, jacobian, shapes = evaluated if evaluated is not None else residual.evaluate(theta)
+    state = evaluated if evaluated is not None else residual.evaluate(theta)
     history: list[IterationRecord] = []
-    status = MAX_ITER
-    for iteration in range(1, max_iter + 1):
-        step = _gauss_newton_step(jacobian, errors, theta, lower, upper)
-        settled = relative_change(np.clip(theta + step, lower, upper), theta) <= tol
-        cost = float(errors @ errors)
-        for _ in range(MAX_HALVINGS):
-            trial = np.clip(theta + step, lower, upper)
-            try:
-                trial_errors, trial_jacobian, trial_shapes = residual.evaluate(trial)
-            except IdentifiabilityError:
-                # A trial where (K - lambda M)[:, d] loses rank: the residual is undefined there, step back.
-                step = step / 2.0
-                continue
-            # A step below tol is taken as it is: its change of the cost is round-off.
-            if settled or float(trial_errors @ trial_errors) <= cost:
-                break
-            step = step / 2.0
-        else:
-            status = STALLED
-            break
-        change = relative_change(trial, theta)
-        theta, errors, jacobian, shapes = trial, trial_errors, trial_jacobian, trial_shapes
-        history.append(IterationRecord(iteration, readonly(theta.copy()), change, float(np.linalg.norm(errors))))
-        if change <= tol:
-            status = OPTIMAL
-            break
-    return theta, errors, jacobian, shapes, history, status
 
+    def evaluate(trial: np.ndarray) -> tuple | None:
+        try:
+            return residual.evaluate(trial)
+        except IdentifiabilityError:
+            return None  # (K - lambda M)[:, d] loses rank there: the residual is undefined, step back
 
-def _gauss_newton_step(
-    jacobian: np.ndarray, errors: np.ndarray, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray
-) -> np.ndarray:
-    """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated."""
-    norms = np.linalg.norm(jacobian, axis=0)
-    norms = np.where(norms > 0, norms, 1.0)
-    scaled = jacobian / norms
-    if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
-        return np.linalg.lstsq(scaled, -errors, rcond=None)[0] / norms
-    box = ((lower - theta) * norms, (upper - theta) * norms)
-    return scipy.optimize.lsq_linear(scaled, -errors, bounds=box, method="bvls").x / norms
+    def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: tuple) -> bool:
+        change = relative_change(theta, previous)
+        history.append(IterationRecord(iteration, readonly(theta.copy()), change, float(np.linalg.norm(state[0]))))
+        return change <= tol
+
+    damping = Backtracking(
+        step=lambda state, theta: bounded_gauss_newton_step(state[1], state[0], theta, lower, upper),
+        cost=lambda state: float(state[0] @ state[0]),
+        settled=lambda trial, theta: relative_change(trial, theta) <= tol,
+        lower=lower,
+        upper=upper,
+        max_halvings=MAX_HALVINGS,
+    )
+    end = damped_gauss_newton(evaluate, theta, state, damping, max_iter=max_iter, step_taken=step_taken)
+    status = OPTIMAL if end.converged else (STALLED if end.stalled else MAX_ITER)
+    errors, jacobian, shapes = end.state
+    return end.theta, errors, jacobian, shapes, history, status
 
 
 def _result(

@@ -1,0 +1,274 @@
+"""One bounded, damped Gauss-Newton loop for the iterative methods.
+
+The loop is the same wherever a nonlinear least-squares residual ``e(theta)``
+is minimized within bounds ``lower <= theta <= upper``: propose a step from
+the current Jacobian, shorten or damp it until the trial point is acceptable,
+take it, and stop when the caller's stopping rule is met, when ``max_iter``
+steps are taken, or when no acceptable step is left (stalled). What differs
+between methods is how a step is damped, so that is a :class:`Damping`:
+
+- :class:`Backtracking`: the bounded Gauss-Newton step, halved until the cost
+  does not rise (the modal dynamic residual);
+- :class:`LevenbergMarquardt`: the Levenberg-Marquardt step
+  ``min ||J d - e||^2 + mu ||diag(J^T J)^(1/2) d||^2`` with ``mu`` raised until
+  the cost falls and lowered after each success (sensitivity updating).
+
+The states a method evaluates are opaque here: the loop only passes them back
+to the method's own callbacks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Generic, Protocol, TypeVar
+
+import numpy as np
+import scipy.optimize
+
+__all__ = [
+    "Backtracking",
+    "Damping",
+    "GaussNewtonEnd",
+    "LevenbergMarquardt",
+    "bounded_gauss_newton_step",
+    "damped_gauss_newton",
+    "levenberg_marquardt_step",
+]
+
+State = TypeVar("State")
+
+
+class Damping(Protocol[State]):
+    """How a step is proposed, judged, and shortened or damped when it is not acceptable."""
+
+    def begin(self, state: State, theta: np.ndarray) -> None:
+        """Prepare the proposals of one iteration from the current point."""
+
+    def propose(self, state: State, theta: np.ndarray) -> np.ndarray:
+        """The trial point (within the bounds) at the current damping."""
+
+    def acceptable(self, trial: State, state: State) -> bool:
+        """Whether the evaluated trial point may replace the current one."""
+
+    def accepted(self) -> None:
+        """A trial point was taken."""
+
+    def rejected(self) -> bool:
+        """A trial point was refused or undefined: damp further; False when no step is left."""
+
+
+@dataclass(frozen=True)
+class GaussNewtonEnd(Generic[State]):
+    """Where :func:`damped_gauss_newton` stopped.
+
+    Attributes
+    ----------
+    theta : (p,) numpy.ndarray
+        The last accepted point.
+    state : object
+        The method's evaluation at ``theta``.
+    steps : int
+        Accepted steps.
+    converged : bool
+        The stopping rule was met.
+    stalled : bool
+        No acceptable step was left (``converged`` is False then).
+    """
+
+    theta: np.ndarray
+    state: State
+    steps: int
+    converged: bool
+    stalled: bool
+
+
+def damped_gauss_newton(
+    evaluate: Callable[[np.ndarray], State | None],
+    theta: np.ndarray,
+    state: State,
+    damping: Damping[State],
+    *,
+    max_iter: int,
+    step_taken: Callable[[int, np.ndarray, np.ndarray, State], bool],
+) -> GaussNewtonEnd[State]:
+    """Run the bounded, damped Gauss-Newton loop from ``theta`` (evaluated as ``state``).
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(theta)`` returns the method's state at a trial point, or
+        None where the residual is undefined (the step is then damped).
+    theta : (p,) numpy.ndarray
+        The start, within the bounds.
+    state : object
+        ``evaluate(theta)`` at the start.
+    damping : Damping
+        :class:`Backtracking` or :class:`LevenbergMarquardt`.
+    max_iter : int
+        At most this many accepted steps.
+    step_taken : callable
+        ``step_taken(iteration, previous_theta, theta, state)`` after every
+        accepted step (1-based ``iteration``): records it and returns whether
+        the stopping rule is met.
+
+    Returns
+    -------
+    GaussNewtonEnd
+    """
+    for iteration in range(1, max_iter + 1):
+        damping.begin(state, theta)
+        while True:
+            trial_theta = damping.propose(state, theta)
+            trial = evaluate(trial_theta)
+            if trial is not None and damping.acceptable(trial, state):
+                damping.accepted()
+                break
+            if not damping.rejected():
+                return GaussNewtonEnd(theta, state, iteration - 1, converged=False, stalled=True)
+        previous, theta, state = theta, trial_theta, trial
+        if step_taken(iteration, previous, theta, state):
+            return GaussNewtonEnd(theta, state, iteration, converged=True, stalled=False)
+    return GaussNewtonEnd(theta, state, max_iter, converged=False, stalled=False)
+
+
+class Backtracking:
+    """The bounded Gauss-Newton step, halved until the cost does not rise.
+
+    Parameters
+    ----------
+    step : callable
+        ``step(state, theta)``: the full Gauss-Newton step from ``theta``.
+    cost : callable
+        ``cost(state)``: the squared residual norm.
+    settled : callable
+        ``settled(trial_theta, theta)``: whether the full step is below the
+        stopping tolerance; such a step is taken as it is (its change of the
+        cost is round-off).
+    lower, upper : (p,) numpy.ndarray
+        The bounds (trial points are clipped to them).
+    max_halvings : int
+        How many trial points one iteration may evaluate.
+    """
+
+    def __init__(
+        self,
+        step: Callable[[Any, np.ndarray], np.ndarray],
+        cost: Callable[[Any], float],
+        settled: Callable[[np.ndarray, np.ndarray], bool],
+        lower: np.ndarray,
+        upper: np.ndarray,
+        max_halvings: int,
+    ) -> None:
+        self._step_of, self._cost, self._settled = step, cost, settled
+        self._lower, self._upper, self._max_halvings = lower, upper, max_halvings
+        self._step = np.zeros(0)
+        self._attempts = 0
+        self._is_settled = False
+
+    def begin(self, state: Any, theta: np.ndarray) -> None:
+        self._step = self._step_of(state, theta)
+        self._is_settled = self._settled(np.clip(theta + self._step, self._lower, self._upper), theta)
+        self._attempts = 0
+
+    def propose(self, state: Any, theta: np.ndarray) -> np.ndarray:
+        self._attempts += 1
+        return np.clip(theta + self._step, self._lower, self._upper)
+
+    def acceptable(self, trial: Any, state: Any) -> bool:
+        return self._is_settled or self._cost(trial) <= self._cost(state)
+
+    def accepted(self) -> None:
+        pass
+
+    def rejected(self) -> bool:
+        self._step = self._step / 2.0
+        return self._attempts < self._max_halvings
+
+
+class LevenbergMarquardt:
+    """The Levenberg-Marquardt step within bounds, in scaled units ``theta = theta0 + scale * d``.
+
+    Parameters
+    ----------
+    jacobian, residual : callable
+        ``jacobian(state)`` (with respect to the scaled units) and ``residual(state)``.
+    norm : callable
+        ``norm(state)``: the residual norm; a trial point must lower it.
+    lower, upper : (p,) numpy.ndarray
+        The bounds on ``theta``.
+    scale : (p,) numpy.ndarray
+        The units of the step.
+    damping : float
+        The starting ``mu``.
+    decrease, increase, minimum, maximum : float
+        ``mu`` is divided by ``decrease`` after a success, multiplied by
+        ``increase`` (and raised to at least ``minimum``) after a failure; past
+        ``maximum`` no step is left.
+    """
+
+    def __init__(
+        self,
+        jacobian: Callable[[Any], np.ndarray],
+        residual: Callable[[Any], np.ndarray],
+        norm: Callable[[Any], float],
+        lower: np.ndarray,
+        upper: np.ndarray,
+        scale: np.ndarray,
+        *,
+        damping: float,
+        decrease: float,
+        increase: float,
+        minimum: float,
+        maximum: float,
+    ) -> None:
+        self._jacobian, self._residual, self._norm = jacobian, residual, norm
+        self._lower, self._upper, self._scale = lower, upper, scale
+        self.mu = float(damping)
+        self._decrease, self._increase, self._minimum, self._maximum = decrease, increase, minimum, maximum
+
+    def begin(self, state: Any, theta: np.ndarray) -> None:
+        pass
+
+    def propose(self, state: Any, theta: np.ndarray) -> np.ndarray:
+        box = ((self._lower - theta) / self._scale, (self._upper - theta) / self._scale)
+        step = levenberg_marquardt_step(self._jacobian(state), self._residual(state), self.mu, *box)
+        return np.clip(theta + step * self._scale, self._lower, self._upper)
+
+    def acceptable(self, trial: Any, state: Any) -> bool:
+        return self._norm(trial) < self._norm(state)
+
+    def accepted(self) -> None:
+        self.mu /= self._decrease
+
+    def rejected(self) -> bool:
+        self.mu = max(self.mu * self._increase, self._minimum)
+        return self.mu <= self._maximum
+
+
+def bounded_gauss_newton_step(
+    jacobian: np.ndarray, errors: np.ndarray, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray:
+    """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated."""
+    norms = np.linalg.norm(jacobian, axis=0)
+    norms = np.where(norms > 0, norms, 1.0)
+    scaled = jacobian / norms
+    if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
+        return np.linalg.lstsq(scaled, -errors, rcond=None)[0] / norms
+    box = ((lower - theta) * norms, (upper - theta) * norms)
+    return scipy.optimize.lsq_linear(scaled, -errors, bounds=box, method="bvls").x / norms
+
+
+def levenberg_marquardt_step(
+    jacobian: np.ndarray, residual: np.ndarray, mu: float, lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray:
+    """The Levenberg-Marquardt step ``min ||J d - r||^2 + mu ||diag(J^T J)^1/2 d||^2``, ``lower <= d <= upper``."""
+    p = jacobian.shape[1]
+    matrix = np.vstack([jacobian, np.sqrt(mu) * np.diag(np.linalg.norm(jacobian, axis=0))])
+    rhs = np.concatenate([residual, np.zeros(p)])
+    if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
+        return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+    lower = np.minimum(lower, 0.0)
+    upper = np.maximum(upper, 0.0)
+    method = "bvls" if p <= 200 else "trf"
+    return scipy.optimize.lsq_linear(matrix, rhs, bounds=(lower, upper), method=method).x
