@@ -12,6 +12,9 @@ from tests.paper_values import half_unit
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
 
+#: Every scipy.sparse format, for tests that feed each one.
+SPARSE_FORMATS = ("csr", "csc", "coo", "lil", "dok", "bsr", "dia")
+
 
 EXACT_SHEAR = (120.0, 90.0, 110.0, 80.0, 95.0, 70.0)
 MEASURED_FLOORS = [1, 3, 5]  # floors 2, 4, 6: each unmeasured floor sits between two springs in series

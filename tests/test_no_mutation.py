@@ -6,7 +6,6 @@ import copy
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,9 +13,7 @@ import scipy.sparse as sp
 
 import cvxupdate as cu
 from cvxupdate.elements import Spring, assemble
-
-SPARSE_FORMATS = ("csr", "csc", "coo", "lil", "dok", "bsr", "dia")
-ROOT = Path(__file__).resolve().parent.parent
+from tests.helpers import ROOT, SPARSE_FORMATS
 
 
 def snapshot(value):

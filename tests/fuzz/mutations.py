@@ -1,13 +1,7 @@
 """The fuzz corpus's parts: the valid baseline every case mutates, the mutations, and the case collector.
 
 The corpus itself is one module a stage (``corpus_<stage>.py``, each a ``cases(rng)``);
-``test_corpus.py`` runs it. Each case replaces one argument of a valid call by something malformed: NaN or
-inf at a (seeded) random position, complex, boolean or string values, ragged
-nesting, a wrong number of dimensions or a wrong shape, a wrong type, and the
-same for every scipy.sparse format. Every case must raise one of the package's
-errors (a :class:`cvxupdate.CvxUpdateError`) whose message names the argument:
-never a bare numpy/scipy/cvxpy exception, never a RuntimeWarning (pytest turns
-warnings into errors), never a silent result.
+``test_corpus.py`` runs it and says what every case must do.
 """
 
 from __future__ import annotations
@@ -19,9 +13,9 @@ import numpy as np
 import scipy.sparse as sp
 
 import cvxupdate as cu
+from tests.helpers import SPARSE_FORMATS
 
 RNG_SEED = 20261214
-SPARSE_FORMATS = ("csr", "csc", "coo", "lil", "dok", "bsr", "dia")
 
 
 class Case(NamedTuple):
