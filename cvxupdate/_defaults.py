@@ -21,9 +21,8 @@ SINGULAR_PIVOT_RTOL = 1e-12
 DENSE_DIAGNOSIS_LIMIT = 3000
 
 
-#: Right-hand sides are solved in blocks of this many columns (bounds the dense workspace).
-#: Measured on CHOLMOD and SuperLU at 10^5 and 10^6 DOF (300 sparse right-hand sides):
-#: 16-32 columns were fastest; 64 took 1.4-1.7 times as long and 8 up to 1.8 times.
+#: Right-hand sides are solved in blocks of this many columns (bounds the dense workspace);
+#: chosen by timing blocks of 8-64 columns at 10^5 and 10^6 DOF (``benchmarks/bench_large.py``).
 BLOCK_COLUMNS = 32
 
 
@@ -139,8 +138,8 @@ RHS_RANGE = (1.0, 1e4)
 #: Up to this many groups the convex program keeps its whole data (the p x p
 #: triangular factor of ``A``) as cvxpy Parameters: compiled once per shape and
 #: re-solved for new data without recompiling (Monte Carlo trials). Above it the
-#: factor as a Parameter compiles ever more slowly (about 15 s at p = 1000 against
-#: 1.8 s for the QP form; at p = 100-200 the two are within a factor of 2); the program is the QP
+#: factor as a Parameter compiles ever more slowly than the QP form
+#: (``benchmarks/bench_convex.py``, "many groups"); the program is then the QP
 #: ``z^T (A^T A) z - 2 (A^T b)^T z`` with the Gram matrix as a constant and only
 #: the linear term, ``lam`` and the bounds as Parameters, compiled once per system.
 PARAMETER_FACTOR_LIMIT = 64

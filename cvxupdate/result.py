@@ -124,7 +124,7 @@ class UpdateResult:
     method : str
         ``"normal"``, ``"lstsq"``, ``"cvxpy"`` or ``"dynamic-residual"`` from
         :func:`cvxupdate.update`; the peer method's name for :mod:`cvxupdate.methods`
-        (``"white_maytum"``, ``"kabe"``, ``"baruch"``, ``"berman_nagy"``, ``"sensitivity"``).
+        (``"white-maytum"``, ``"kabe"``, ``"baruch"``, ``"berman-nagy"``, ``"sensitivity"``; see ``METHOD_ALIASES``).
     active_bounds : (p,) numpy.ndarray of int8
         ``-1`` on the lower bound, ``+1`` on the upper bound, ``0`` free (as in
         ``scipy.optimize.lsq_linear``).

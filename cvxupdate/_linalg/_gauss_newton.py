@@ -201,7 +201,7 @@ class LevenbergMarquardt:
         The units of the step.
     damping : float
         The starting ``mu``.
-    decrease, increase, minimum, maximum : float
+    schedule : (decrease, increase, minimum, maximum) of float
         ``mu`` is divided by ``decrease`` after a success, multiplied by
         ``increase`` (and raised to at least ``minimum``) after a failure; past
         ``maximum`` no step is left.
@@ -217,15 +217,12 @@ class LevenbergMarquardt:
         scale: np.ndarray,
         *,
         damping: float,
-        decrease: float,
-        increase: float,
-        minimum: float,
-        maximum: float,
+        schedule: tuple[float, float, float, float],
     ) -> None:
         self._jacobian, self._residual, self._norm = jacobian, residual, norm
         self._lower, self._upper, self._scale = lower, upper, scale
         self.mu = float(damping)
-        self._decrease, self._increase, self._minimum, self._maximum = decrease, increase, minimum, maximum
+        self._decrease, self._increase, self._minimum, self._maximum = schedule
 
     def begin(self, state: Any, theta: np.ndarray) -> None:
         pass

@@ -11,7 +11,7 @@ Workflow:
 from .._progress import progress
 from . import plots
 from ._cli import main
-from ._report import Report, format_markdown, format_summary, make_report, result_json
+from ._report import Report, format_run_markdown, format_run_summary, make_report, result_json
 from ._runner import Check, Run, check_problem, output_folder, run_problem
 
 __all__ = [
@@ -19,8 +19,8 @@ __all__ = [
     "Report",
     "Run",
     "check_problem",
-    "format_markdown",
-    "format_summary",
+    "format_run_markdown",
+    "format_run_summary",
     "main",
     "make_report",
     "output_folder",

@@ -29,7 +29,7 @@ from ..model._parameterized import ParameterizedModel
 from ..reduction._guyan import guyan
 from ..result import UpdateResult
 
-__all__ = ["Correlation", "Report", "format_markdown", "format_summary", "make_report", "result_json"]
+__all__ = ["Correlation", "Report", "format_run_markdown", "format_run_summary", "make_report", "result_json"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -262,7 +262,7 @@ def _relative(result: UpdateResult) -> float:
     return float("nan") if value is None else value
 
 
-def format_summary(report: Report) -> str:
+def format_run_summary(report: Report) -> str:
     """The terminal summary: frequencies measured / initial / updated, MAC diagonal, parameters."""
     parts = [
         f"cvxupdate run: {report.problem.path}",
@@ -275,7 +275,7 @@ def format_summary(report: Report) -> str:
     return "\n".join(parts) + "\n"
 
 
-def format_markdown(report: Report, plots: Mapping[str, str] | None = None) -> str:
+def format_run_markdown(report: Report, plots: Mapping[str, str] | None = None) -> str:
     """The Markdown report; ``plots`` maps a caption to a PNG file name beside the report."""
     parts = [
         f"# Model update: {report.problem.path.name}",

@@ -11,7 +11,7 @@ from ..io._problem_file import Problem, load_problem
 from ..solve.bounds import resolve_bounds
 from ..updating._identifiability import identifiability
 from . import plots
-from ._report import Report, format_markdown, format_summary, make_report, result_json
+from ._report import Report, format_run_markdown, format_run_summary, make_report, result_json
 
 __all__ = ["Check", "Run", "check_problem", "output_folder", "run_problem"]
 
@@ -80,8 +80,8 @@ def run_problem(path: str | Path, out: str | Path | None = None, *, plots: bool 
     files["json"] = folder / "result.json"
     files["json"].write_text(json.dumps(result_json(report, folder), indent=2) + "\n")
     files["markdown"] = folder / "report.md"
-    files["markdown"].write_text(format_markdown(report, images))
-    return Run(report, files, format_summary(report), skipped)
+    files["markdown"].write_text(format_run_markdown(report, images))
+    return Run(report, files, format_run_summary(report), skipped)
 
 
 def _write_plots(report: Report, folder: Path) -> dict[str, str]:

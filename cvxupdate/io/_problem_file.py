@@ -45,8 +45,7 @@ from ..model._parameterized import ParameterizedModel
 from ..reduction._lookup import REDUCTIONS
 from ..result import UpdateResult, canonical_method
 from ..solve.bounds import resolve_bounds
-from ..updating._options import UPDATE_KEYWORDS, UPDATE_METHODS
-from ..updating._update import update
+from ..updating._update import UPDATE_KEYWORDS, UPDATE_METHODS, update
 from ._labels import DofLabels, read_labels
 from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes

@@ -110,8 +110,8 @@ def berman_nagy(model: ParameterizedModel, data: ModalData) -> UpdateResult:
     """
     model = require_model(model)
     data = require_data(data)
-    shapes = full_shapes(model, data, "berman_nagy")
-    _check_size(model, "berman_nagy")
+    shapes = full_shapes(model, data, "berman-nagy")
+    _check_size(model, "berman-nagy")
     mass_a = model.mass.toarray()
     generalized = shapes.T @ mass_a @ shapes
     try:
@@ -123,7 +123,7 @@ def berman_nagy(model: ParameterizedModel, data: ModalData) -> UpdateResult:
     mass = (mass + mass.T) / 2
     stiffness = _stiffness_update(model.stiffness().toarray(), mass, shapes, data.eigenvalues)
     return _result(
-        model, data, stiffness, shapes, mass, "berman_nagy", "Berman-Nagy AMI (1983) closed form", {"mass": mass}
+        model, data, stiffness, shapes, mass, "berman-nagy", "Berman-Nagy AMI (1983) closed form", {"mass": mass}
     )
 
 

@@ -178,18 +178,16 @@ def sensitivity(
     state = problem.evaluate(theta)
     _check_identifiable(state.jacobian, model.names, shapes, data)
     history: list[IterationRecord] = []
+    schedule = (DAMPING_DECREASE, DAMPING_INCREASE, MIN_DAMPING, MAX_DAMPING)
     lm = LevenbergMarquardt(
-        jacobian=lambda state: state.jacobian,
-        residual=lambda state: state.residual,
-        norm=lambda state: state.norm,
-        lower=lower,
-        upper=upper,
-        scale=scale,
+        lambda state: state.jacobian,
+        lambda state: state.residual,
+        lambda state: state.norm,
+        lower,
+        upper,
+        scale,
         damping=float(damping),
-        decrease=DAMPING_DECREASE,
-        increase=DAMPING_INCREASE,
-        minimum=MIN_DAMPING,
-        maximum=MAX_DAMPING,
+        schedule=schedule,
     )
 
     def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: _State) -> bool:

@@ -56,7 +56,7 @@ def white_maytum(
     Returns
     -------
     UpdateResult
-        ``method="white_maytum"``; ``residual_norm`` is the norm of the
+        ``method="white-maytum"``; ``residual_norm`` is the norm of the
         first-order equations' residual. ``details``: ``"sensitivity"`` (k, p)
         the matrix ``phi_ai^T K_j phi_ai``, ``"analytical_eigenvalues"``,
         ``"modes"``, ``"excluded"`` (indices).
@@ -118,7 +118,7 @@ def white_maytum(
     return group_result(
         model,
         model.nominal + s,
-        method="white_maytum",
+        method="white-maytum",
         message=f"first-order eigenvalue sensitivity with {index.size} analytical modes, {free.size} groups",
         residual_norm=float(np.linalg.norm(matrix @ solution - rhs)),
         details={

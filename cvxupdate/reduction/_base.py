@@ -205,9 +205,9 @@ class StaticCondensation:
         """The dense ``(n, r)`` Guyan transformation ``T`` (Eq. 11), with r solves in blocks.
 
         Each block of solutions goes straight into the dependent rows of ``T``:
-        no second ``(n, r)`` array. (Solving into a row-major block first and
-        copying whole rows took 1.3-37 times as long at 10^5 DOF and r = 300,
-        mostly for the fresh memory of that second array.)
+        no second ``(n, r)`` array (solving into a row-major block first and
+        copying whole rows was slower, mostly for the fresh memory of that
+        second array; ``benchmarks/bench_large.py``).
         """
         r = self.active.size
         out = np.empty((self.n_dof, r))

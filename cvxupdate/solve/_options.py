@@ -1,15 +1,14 @@
 """The options of one solve of ``L s = r``, read and checked once.
 
 :func:`cvxupdate.solve`, :func:`cvxupdate.update` and :func:`cvxupdate.monte_carlo`
-take the same keywords; each turns them into one :class:`SolveOptions` through
-:func:`solve_options` before any work, and the solve paths receive only that
-object. The keyword names are those of :func:`solve_options` itself
-(:data:`SOLVE_KEYWORDS`), so no list of them is kept anywhere else.
+take the same keywords; each turns them into one :class:`SolveOptions` before
+any work, and the solve paths receive only that object. The keywords and their
+defaults are those of :func:`cvxupdate.solve`'s signature (``SOLVE_KEYWORDS``),
+so no list of them is kept anywhere else.
 """
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -22,7 +21,7 @@ from .bounds import SIGNS, Bounds
 from .regularization import Regularization, resolve_regularization
 from .weights import Weights, resolve_weights
 
-__all__ = ["METHODS", "SOLVE_KEYWORDS", "SolveOptions", "check_method", "check_psd", "solve_options"]
+__all__ = ["METHODS", "SolveOptions", "check_method", "check_psd", "read_solve_options"]
 
 #: The solve methods :func:`cvxupdate.solve` and :func:`cvxupdate.update` accept.
 METHODS = ("normal", "lstsq", "cvxpy")
@@ -58,21 +57,13 @@ class SolveOptions:
     psd: float | None = None
 
 
-def solve_options(
-    method: str = "normal",
-    *,
-    bounds: Bounds = None,
-    solver_options: Mapping[str, Any] | None = None,
-    weights: Any = None,
-    regularization: str | None = None,
-    lam: Any = None,
-    sign: str | None = None,
-    psd: bool | float = False,
-) -> SolveOptions:
-    """Check the keywords of a solve and return them as one :class:`SolveOptions`.
+def read_solve_options(method: Any, keywords: Mapping[str, Any]) -> SolveOptions:
+    """Check the options of a solve and return them as one :class:`SolveOptions`.
 
-    Each option is checked here and nowhere else, except ``bounds``, which
-    needs the model's nominal values (see :func:`cvxupdate.bounds.resolve_bounds`).
+    ``keywords`` holds every keyword of :func:`cvxupdate.solve` (its defaults
+    filled in by :func:`cvxupdate.solve._solve.solve_options`). Each option is
+    checked here and nowhere else, except ``bounds``, which needs the model's
+    nominal values (see :func:`cvxupdate.bounds.resolve_bounds`).
 
     Raises
     ------
@@ -85,9 +76,10 @@ def solve_options(
         On an unknown ``sign``.
     """
     check_method(method)
-    weighting = resolve_weights(weights)
-    regular = resolve_regularization(regularization, lam)
-    eps = check_psd(psd)
+    weighting = resolve_weights(keywords["weights"])
+    regular = resolve_regularization(keywords["regularization"], keywords["lam"])
+    eps = check_psd(keywords["psd"])
+    sign, solver_options = keywords["sign"], keywords["solver_options"]
     if sign is not None and (not isinstance(sign, str) or sign not in SIGNS):
         raise BoundsError(f"unknown sign {sign!r}; choose None or one of {list(SIGNS)}")
     if method != "cvxpy":
@@ -101,22 +93,13 @@ def solve_options(
         raise OptionError(f"solver_options are for method='cvxpy', not {method!r}")
     return SolveOptions(
         method=method,
-        bounds=bounds,
+        bounds=keywords["bounds"],
         solver_options=MappingProxyType(dict(solver_options or {})),
         weights=weighting,
         regularization=regular,
         sign=sign,
         psd=eps,
     )
-
-
-#: The keywords of a solve besides ``method``: what :func:`cvxupdate.monte_carlo`
-#: passes on and what :func:`cvxupdate.update` hands to the solve stage.
-SOLVE_KEYWORDS = tuple(
-    name
-    for name, parameter in inspect.signature(solve_options).parameters.items()
-    if parameter.kind is inspect.Parameter.KEYWORD_ONLY
-)
 
 
 def check_method(method: Any) -> str:

@@ -18,6 +18,7 @@ column-scaled system ``A z = b`` with ``A = W^(1/2) L D^{-1}``, ``z = D s``,
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any, NamedTuple
@@ -34,13 +35,13 @@ from ..system._linear_system import LinearSystem
 from ._convex import safe_norms, solve_cvxpy
 from ._direct import solve_lstsq, solve_normal
 from ._fit import Fit
-from ._options import METHODS, SolveOptions, solve_options
+from ._options import METHODS, SolveOptions, read_solve_options
 from .bounds import Bounds, apply_sign, resolve_bounds, snap_to_bounds
 from .regularization import Regularization, tikhonov_lam
 from .uncertainty import first_order_covariance
 from .weights import whiten
 
-__all__ = ["METHODS", "Solution", "solve", "solve_options", "solve_parameters", "solve_system"]
+__all__ = ["METHODS", "SOLVE_KEYWORDS", "Solution", "solve", "solve_options", "solve_parameters", "solve_system"]
 
 
 def solve(
@@ -116,16 +117,7 @@ def solve(
         (``cond(L^T L) > NORMAL_CONDITION_LIMIT``), or an option is invalid
         (``solver_options``, ``regularization``, ``lam``, ``psd``).
     """
-    options = solve_options(
-        method,
-        bounds=bounds,
-        solver_options=solver_options,
-        weights=weights,
-        regularization=regularization,
-        lam=lam,
-        sign=sign,
-        psd=psd,
-    )
+    options = solve_options(method, {name: value for name, value in locals().items() if name in SOLVE_KEYWORDS})
     return solve_system(system, options)
 
 
@@ -148,6 +140,32 @@ def solve_system(system: LinearSystem, options: SolveOptions) -> UpdateResult:
         covariance=solution.covariance,
         details=MappingProxyType(solution.details),
     )
+
+
+#: The keywords of :func:`solve` besides ``method``, and their defaults: what
+#: :func:`cvxupdate.monte_carlo` passes on and :func:`cvxupdate.update` hands to the solve.
+SOLVE_DEFAULTS = MappingProxyType(
+    {
+        name: parameter.default
+        for name, parameter in inspect.signature(solve).parameters.items()
+        if parameter.kind is inspect.Parameter.KEYWORD_ONLY
+    }
+)
+SOLVE_KEYWORDS = tuple(SOLVE_DEFAULTS)
+
+
+def solve_options(method: Any, keywords: Mapping[str, Any]) -> SolveOptions:
+    """Check the keywords of :func:`solve` (any subset; the others at their defaults) into one SolveOptions.
+
+    Raises
+    ------
+    OptionError
+        On a keyword :func:`solve` does not take, or as :func:`solve`.
+    """
+    unknown = sorted(set(keywords) - set(SOLVE_KEYWORDS))
+    if unknown:
+        raise OptionError(f"unknown options {unknown}; a solve takes {list(SOLVE_KEYWORDS)}")
+    return read_solve_options(method, {**SOLVE_DEFAULTS, **keywords})
 
 
 class Solution(NamedTuple):
@@ -178,7 +196,7 @@ def solve_parameters(
     (:func:`solve_options`). Same errors as :func:`solve`.
     """
     if options is None:
-        options = solve_options(method, **keywords)
+        options = solve_options(method, keywords)
     elif keywords:
         raise OptionError(f"give the options either as keywords or as options=, not both ({sorted(keywords)})")
     if not isinstance(system, LinearSystem):

@@ -228,8 +228,8 @@ def whiten(system: LinearSystem, weights: Weights | None) -> tuple[np.ndarray, n
             factor = scipy.linalg.cholesky(values, lower=True)
         except np.linalg.LinAlgError:
             raise DataError("the covariance is not positive definite (its Cholesky factorization failed)") from None
-        # numpy's LU solve: scipy's triangular solve (LAPACK trtrs) was measured 1000x slower here
-        # on small systems (16 x 16: 15 ms against 0.01 ms), whatever the memory layout.
+        # numpy's LU solve rather than scipy's triangular solve (LAPACK trtrs), which was far slower
+        # on small systems whatever the memory layout.
         return np.linalg.solve(factor, matrix), np.linalg.solve(factor, rhs)
     row_weights = _row_weights(system, weights)
     root = np.sqrt(row_weights)

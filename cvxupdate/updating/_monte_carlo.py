@@ -32,8 +32,7 @@ from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import ReductionSpec
 from ..reduction._lookup import resolve_reduction
-from ..solve._options import SOLVE_KEYWORDS, solve_options
-from ..solve._solve import solve_parameters, solve_system
+from ..solve._solve import SOLVE_KEYWORDS, solve_options, solve_parameters, solve_system
 from ..system._build import build_system
 from ..system._linear_system import LinearSystem
 from ..system.validation import check_modes
@@ -171,7 +170,7 @@ def monte_carlo(
     unknown = sorted(set(update_options) - set(SOLVE_KEYWORDS))
     if unknown:
         raise OptionError(f"unknown update options {unknown}; monte_carlo passes on {list(SOLVE_KEYWORDS)}")
-    options = solve_options(method, **update_options)  # checked once, before any trial
+    options = solve_options(method, update_options)  # checked once, before any trial
     if not isinstance(data, ModalData):
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     shape_noise, frequency_noise = _check_noise(noise)

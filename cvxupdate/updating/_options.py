@@ -1,14 +1,13 @@
 """The options of :func:`cvxupdate.update`, read and checked once into :class:`UpdateOptions`.
 
-The keywords of :func:`update_options` are those of :func:`cvxupdate.update`
-(:data:`UPDATE_KEYWORDS`); the problem file's ``[update]`` table takes exactly
+The keywords are those of :func:`cvxupdate.update`'s signature (``UPDATE_KEYWORDS``,
+the one list of them); the problem file's ``[update]`` table takes exactly
 these, and the solve keywords among them go into one
 :class:`~cvxupdate.solve._options.SolveOptions`.
 """
 
 from __future__ import annotations
 
-import inspect
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -19,17 +18,11 @@ import numpy as np
 from ..errors import OptionError
 from ..reduction._base import ReductionSpec
 from ..result import DYNAMIC_RESIDUAL, canonical_method
-from ..solve._options import METHODS, SolveOptions, solve_options
+from ..solve._options import METHODS, SolveOptions
+from ..solve._solve import SOLVE_KEYWORDS, solve_options
 from ..solve.bounds import Bounds
 
-__all__ = [
-    "DYNAMIC_RESIDUAL",
-    "UPDATE_KEYWORDS",
-    "UPDATE_METHODS",
-    "UpdateOptions",
-    "check_iteration",
-    "update_options",
-]
+__all__ = ["DYNAMIC_RESIDUAL", "UPDATE_METHODS", "UpdateOptions", "check_iteration", "read_update_options"]
 
 #: The methods :func:`cvxupdate.update` accepts: the stacked-system solves of
 #: :func:`cvxupdate.solve`, and the modal dynamic residual.
@@ -68,24 +61,14 @@ class UpdateOptions:
     solve: SolveOptions | None
 
 
-def update_options(
-    *,
-    reduction: ReductionSpec = "guyan",
-    method: str = "normal",
-    bounds: Bounds = None,
-    solver_options: Mapping[str, Any] | None = None,
-    iterate: bool = False,
-    tol: float = 1e-10,
-    max_iter: int = 50,
-    weights: Any = None,
-    regularization: str | None = None,
-    lam: Any = None,
-    sign: str | None = None,
-    psd: bool | float = False,
-    assembly: str = "auto",
-    backend: str = "auto",
-) -> UpdateOptions:
+def read_update_options(keywords: Mapping[str, Any]) -> UpdateOptions:
     """Check the keywords of :func:`cvxupdate.update` once; return them as :class:`UpdateOptions`.
+
+    Parameters
+    ----------
+    keywords : mapping
+        Every keyword of :func:`cvxupdate.update` (its signature is the one
+        list of them, :data:`cvxupdate.updating._update.UPDATE_KEYWORDS`).
 
     Raises
     ------
@@ -96,46 +79,30 @@ def update_options(
     DataError, BoundsError
         On malformed weights or an unknown ``sign``.
     """
-    tol, max_iter = check_iteration(tol, max_iter)
+    tol, max_iter = check_iteration(keywords["tol"], keywords["max_iter"])
+    iterate = keywords["iterate"]
     if not isinstance(iterate, bool):
         raise OptionError(f"iterate must be True or False, got {iterate!r}")
-    method = canonical_method(method)
+    method = canonical_method(keywords["method"])
     if not (isinstance(method, str) and method in UPDATE_METHODS):
         raise OptionError(f"unknown method {method!r}; choose one of {list(UPDATE_METHODS)}")
-    common = {"method": method, "reduction": reduction, "iterate": iterate, "tol": tol, "max_iter": max_iter}
+    solve_keywords = {name: keywords[name] for name in SOLVE_KEYWORDS}
     if method == DYNAMIC_RESIDUAL:
-        _reject_for_dynamic_residual(
-            weights=weights,
-            regularization=regularization,
-            lam=lam,
-            sign=sign,
-            psd=psd,
-            reduction=reduction,
-            assembly=assembly,
-            backend=backend,
-            iterate=iterate,
-            solver_options=solver_options,
-        )
-        return UpdateOptions(**common, assembly=assembly, backend=backend, bounds=bounds, solve=None)
-    solve = solve_options(
-        method,
-        bounds=bounds,
-        solver_options=solver_options,
-        weights=weights,
-        regularization=regularization,
-        lam=lam,
-        sign=sign,
-        psd=psd,
+        _reject_for_dynamic_residual(keywords)
+        solve = None
+    else:
+        solve = solve_options(method, solve_keywords)
+    return UpdateOptions(
+        method=method,
+        reduction=keywords["reduction"],
+        iterate=iterate,
+        tol=tol,
+        max_iter=max_iter,
+        assembly=keywords["assembly"],
+        backend=keywords["backend"],
+        bounds=keywords["bounds"],
+        solve=solve,
     )
-    return UpdateOptions(**common, assembly=assembly, backend=backend, bounds=bounds, solve=solve)
-
-
-#: The keywords of :func:`cvxupdate.update` (and of a problem file's ``[update]`` table).
-UPDATE_KEYWORDS = tuple(
-    name
-    for name, parameter in inspect.signature(update_options).parameters.items()
-    if parameter.kind is inspect.Parameter.KEYWORD_ONLY
-)
 
 
 def check_iteration(tol: Any, max_iter: Any) -> tuple[float, int]:
@@ -153,41 +120,25 @@ def check_iteration(tol: Any, max_iter: Any) -> tuple[float, int]:
     return float(tol), int(max_iter)
 
 
-def _reject_for_dynamic_residual(
-    *,
-    weights: Any,
-    regularization: Any,
-    lam: Any,
-    sign: Any,
-    psd: Any,
-    reduction: Any,
-    assembly: Any,
-    backend: Any,
-    iterate: bool,
-    solver_options: Any,
-) -> None:
+def _reject_for_dynamic_residual(keywords: Mapping[str, Any]) -> None:
     """The options of the stacked system that the dynamic residual does not take, named."""
-    convex = {"weights": weights, "regularization": regularization, "lam": lam, "sign": sign, "psd": psd}
-    given = sorted(name for name, value in convex.items() if value is not None and value is not False)
+    convex = ("weights", "regularization", "lam", "sign", "psd")
+    given = sorted(name for name in convex if keywords[name] is not None and keywords[name] is not False)
     if given:
-        raise OptionError(
-            f"{given} are options of the stacked-system methods {list(METHODS)}, not of {DYNAMIC_RESIDUAL!r}"
-        )
+        methods = list(METHODS)
+        raise OptionError(f"{given} are options of the stacked-system methods {methods}, not of {DYNAMIC_RESIDUAL!r}")
+    defaults = {"reduction": "guyan", "assembly": "auto", "backend": "auto"}
     unused = [
-        f"{name}={value!r}"
-        for name, value, default in (
-            ("reduction", reduction, "guyan"),
-            ("assembly", assembly, "auto"),
-            ("backend", backend, "auto"),
-        )
-        if not (isinstance(value, str) and value == default)
+        f"{name}={keywords[name]!r}"
+        for name, default in defaults.items()
+        if not (isinstance(keywords[name], str) and keywords[name] == default)
     ]
     if unused:
         raise OptionError(
             f"{', '.join(unused)}: method='dynamic-residual' builds no TAM and no L (it expands the modes "
             "dynamically and factors K - lambda M with SuperLU); leave these at their defaults"
         )
-    if iterate:
+    if keywords["iterate"]:
         raise OptionError("iterate=True rebuilds a reduction; method='dynamic-residual' uses none (it iterates itself)")
-    if solver_options:
+    if keywords["solver_options"]:
         raise OptionError("solver_options are for method='cvxpy', not 'dynamic-residual'")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
@@ -15,10 +16,10 @@ from ..solve.bounds import Bounds, resolve_bounds
 from ..system._build import build_system
 from ..system.validation import check_modes
 from ._dynamic_residual import dynamic_residual
-from ._options import UPDATE_METHODS, update_options
+from ._options import UPDATE_METHODS, read_update_options
 from .iterated import iterate_reduction
 
-__all__ = ["UPDATE_METHODS", "update"]
+__all__ = ["UPDATE_KEYWORDS", "UPDATE_METHODS", "update"]
 
 
 def update(
@@ -118,22 +119,7 @@ def update(
     >>> res.theta.round(8).tolist(), res.converged
     ([50.0, 40.0, 60.0, 20.0, 30.0, 10.0], True)
     """
-    options = update_options(
-        reduction=reduction,
-        method=method,
-        bounds=bounds,
-        solver_options=solver_options,
-        iterate=iterate,
-        tol=tol,
-        max_iter=max_iter,
-        weights=weights,
-        regularization=regularization,
-        lam=lam,
-        sign=sign,
-        psd=psd,
-        assembly=assembly,
-        backend=backend,
-    )
+    options = read_update_options({name: value for name, value in locals().items() if name in UPDATE_KEYWORDS})
     if options.solve is None:
         # dynamic_residual checks the measured modes itself (check_modes' tests, on the shapes it expands at its start)
         return dynamic_residual(model, data, bounds=options.bounds, tol=options.tol, max_iter=options.max_iter)
@@ -151,3 +137,11 @@ def update(
     if options.iterate:
         return iterate_reduction(fit, model, data, options.reduction, tol=options.tol, max_iter=options.max_iter)
     return fit(options.reduction)
+
+
+#: The keywords of :func:`update` (and of a problem file's ``[update]`` table): its signature is the one list of them.
+UPDATE_KEYWORDS = tuple(
+    name
+    for name, parameter in inspect.signature(update).parameters.items()
+    if parameter.kind is inspect.Parameter.KEYWORD_ONLY
+)

@@ -49,7 +49,7 @@ def test_table_6_white_maytum_columns(kabe, modes):
     res = cu.methods.white_maytum(kabe.model, exact.eigenvalues[modes], modes, exclude=["k2"])
     assert res.s[1] == 0.0
     assert_printed(np.delete(res.s, 1), TABLE_6_WM[tuple(modes)].split(), "Table 6 White/Maytum")
-    assert res.method == "white_maytum" and res.active_bounds.tolist() == [0] * 6
+    assert res.method == "white-maytum" and res.active_bounds.tolist() == [0] * 6
     assert res.details["excluded"] == (1,)
     # The first-order fit is exact for the five-mode square system, not for the true model.
     assert np.abs(res.theta - kabe.exact_theta).max() > 30
