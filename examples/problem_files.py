@@ -24,8 +24,8 @@ import scipy.io
 
 import cvxupdate as cu
 from cvxupdate.elements import Bar, assemble, free_dofs
-from cvxupdate.model import Frame2D
 from cvxupdate.io import DofLabels, write_modes_uff
+from cvxupdate.model import Frame2D
 
 E = 210e9
 COLUMN = {"area": 5.4e-3, "inertia": 5.7e-5}  # HEB 200-like
