@@ -37,18 +37,19 @@ __all__ = [
 ]
 
 State = TypeVar("State")
+State_contra = TypeVar("State_contra", contravariant=True)
 
 
-class Damping(Protocol[State]):
+class Damping(Protocol[State_contra]):
     """How a step is proposed, judged, and shortened or damped when it is not acceptable."""
 
-    def begin(self, state: State, theta: np.ndarray) -> None:
+    def begin(self, state: State_contra, theta: np.ndarray) -> None:
         """Prepare the proposals of one iteration from the current point."""
 
-    def propose(self, state: State, theta: np.ndarray) -> np.ndarray:
+    def propose(self, state: State_contra, theta: np.ndarray) -> np.ndarray:
         """The trial point (within the bounds) at the current damping."""
 
-    def acceptable(self, trial: State, state: State) -> bool:
+    def acceptable(self, trial: State_contra, state: State_contra) -> bool:
         """Whether the evaluated trial point may replace the current one."""
 
     def accepted(self) -> None:

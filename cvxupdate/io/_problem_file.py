@@ -34,7 +34,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -58,10 +58,12 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 
-_TABLES = {
+_TABLES = ("model", "data", "update", "output")
+
+#: The keys of each table; [update] is checked against cvxupdate.update's keywords instead.
+_TABLE_KEYS: dict[str, set[str]] = {
     "model": {"mass", "fixed", "dofs", "group"},
     "data": {"modes", "test_dofs", "use_modes"},
-    "update": None,  # checked against cvxupdate.update's keywords
     "output": {"dir", "plots"},
 }
 
@@ -149,9 +151,9 @@ def load_problem(path: str | Path) -> Problem:
     data_table = _table(document, "data", path, required=True)
     update_table = _table(document, "update", path)
     output_table = _table(document, "output", path)
-    _known(model_table, _TABLES["model"], path, "[model]")
-    _known(data_table, _TABLES["data"], path, "[data]")
-    _known(output_table, _TABLES["output"], path, "[output]")
+    _known(model_table, _TABLE_KEYS["model"], path, "[model]")
+    _known(data_table, _TABLE_KEYS["data"], path, "[data]")
+    _known(output_table, _TABLE_KEYS["output"], path, "[output]")
     _known(update_table, set(update_options()), path, "[update] (the keywords of cvxupdate.update)")
 
     model, files = _model(model_table, base, path)
@@ -187,6 +189,14 @@ def _table(document: Mapping[str, Any], name: str, path: Path, *, required: bool
     if not isinstance(value, Mapping):
         raise ProblemFileError(f"{path}: [{name}] must be a table, got {type(value).__name__}")
     return value
+
+
+@overload
+def _string(table: Mapping[str, Any], key: str, path: Path, where: str, *, required: Literal[True] = ...) -> str: ...
+
+
+@overload
+def _string(table: Mapping[str, Any], key: str, path: Path, where: str, *, required: bool) -> str | None: ...
 
 
 def _string(table: Mapping[str, Any], key: str, path: Path, where: str, *, required: bool = True) -> str | None:

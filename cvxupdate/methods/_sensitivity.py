@@ -176,6 +176,7 @@ def sensitivity(
 
     theta = np.clip(np.array(model.nominal, dtype=np.float64), lower, upper)
     state = problem.evaluate(theta)
+    assert state is not None, "evaluate() raises a SolverError rather than returning None without reject_failure"
     _check_identifiable(state.jacobian, model.names, shapes, data)
     history: list[IterationRecord] = []
     schedule = (DAMPING_DECREASE, DAMPING_INCREASE, MIN_DAMPING, MAX_DAMPING)
@@ -220,7 +221,7 @@ def sensitivity(
         )
         theta, state, converged, stalled = end.theta, end.state, end.converged, end.stalled
 
-    warnings = ()
+    warnings: tuple[str, ...] = ()
     if stalled:
         warnings = (
             f"sensitivity stalled after {len(history)} iterations: no step reduces the residual "

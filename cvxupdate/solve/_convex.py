@@ -102,6 +102,7 @@ def solve_cvxpy(
             return residual, float(np.abs(z).sum()), int((changed & ~on_bound).sum())
 
         largest = 2.0 * float(np.abs(fit.matrix.T @ fit.rhs / weights).max())
+        assert not isinstance(fit.regular.lam, float), "an automatic lam is a rule, not a number"
         lam, curve = l1_lam(evaluate, largest, fit.matrix.shape[0], fit.regular.lam, known_scale)
     z = run(lam)
     stats = program.problem.solver_stats
@@ -129,8 +130,8 @@ def _run(
     tolerances, solve again with its own (``fallback``) before giving up."""
 
     with _PROGRAM_LOCK:
-        for name, value in values.items():
-            getattr(program, name).value = value
+        for name, array in values.items():
+            getattr(program, name).value = array
         for attempt in (options, fallback):
             if attempt is None:
                 break

@@ -218,12 +218,15 @@ def solve_parameters(
     norms = np.where(norms > 0, norms, 1.0)
     known_scale = weighting is not None and weighting.known_scale
     details: dict[str, Any] = {"weights": "none" if weighting is None else weighting.kind}
-    lam_value = curve = None
+    lam_value: float | None = None
+    curve: dict[str, np.ndarray] | None = None
     if regular is not None:
         details["regularization"] = regular.kind
         if not regular.automatic:
+            assert isinstance(regular.lam, float), "a lam that is not automatic is a number"
             lam_value = regular.lam
         elif regular.kind == "tikhonov":
+            assert not isinstance(regular.lam, float), "an automatic lam is a rule, not a number"
             lam_value, curve = tikhonov_lam(matrix, rhs, regular.lam, known_scale)
     fit = Fit(matrix, rhs, norms, theta0, lower, upper, regular, lam_value or 0.0, model.names)
     if method == "normal":
@@ -252,7 +255,11 @@ def solve_parameters(
     if covariance and (regular is None or regular.kind == "tikhonov"):
         free = active == 0
         estimate = first_order_covariance(matrix, weighted_residual, norms, free, lam_value or 0.0, known_scale)
-    lam_used = None if regular is None else float(lam_value)
+    if regular is None:
+        lam_used: float | None = None
+    else:
+        assert lam_value is not None, "a regularized fit has a lam: given, chosen by its rule, or from solve_cvxpy"
+        lam_used = float(lam_value)
     return Solution(theta, s, active, lam_used, estimate, message, details)
 
 

@@ -168,9 +168,11 @@ def resolve_bounds(bounds: Bounds, nominal: Any, names: Sequence[str] | None = N
     p = nominal.shape[0]
     if names is None:
         names = tuple(f"k{j + 1}" for j in range(p))
+    elif isinstance(names, str):
+        raise BoundsError(f"names must be a sequence of group names, got {names!r}")
     else:
         try:
-            names = tuple(str(name) for name in (None if isinstance(names, str) else names))
+            names = tuple(str(name) for name in names)
         except TypeError:
             raise BoundsError(f"names must be a sequence of group names, got {names!r}") from None
     if len(names) != p:
@@ -219,7 +221,7 @@ def apply_sign(
         lower = np.maximum(lower, nominal)
     if np.any(conflict):
         detail = ", ".join(
-            f"{names[j]}: {side} {values[j]:.6g} vs nominal {nominal[j]:.6g}" for j in np.flatnonzero(conflict)
+            f"{names[int(j)]}: {side} {values[j]:.6g} vs nominal {nominal[j]:.6g}" for j in np.flatnonzero(conflict)
         )
         relation = "<=" if sign == "nonpositive" else ">="
         raise BoundsError(

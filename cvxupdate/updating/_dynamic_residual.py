@@ -230,21 +230,23 @@ def dynamic_residual(
     tol, max_iter = check_iteration(tol, max_iter)
     names = _check_starts(starts)
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
-    first = _Run("nominal", np.clip(model.nominal, lower, upper))
-    errors, jacobian, shapes = residual.evaluate(first.theta0)
+    start = np.clip(model.nominal, lower, upper)
+    first = _Run("nominal", start)
+    errors, jacobian, shapes = residual.evaluate(start)
     # The measured modes checked at the start's fitted shapes, as build_system checks the expanded ones.
     notes = collinear_warnings(data, shapes, model) + unit_warnings(data, shapes, model)
     residual.diagnose(jacobian).require()
     runs = [first]
-    first.finish(*_gauss_newton(residual, first.theta0, (errors, jacobian, shapes), lower, upper, tol, max_iter))
+    first.finish(*_gauss_newton(residual, start, (errors, jacobian, shapes), lower, upper, tol, max_iter))
     # Not an exact fit: the objective is not convex, so the stacked-system estimates are starts too.
     for name in names[1:]:
         if any(run.exact(model) for run in runs if run.theta is not None):
             break
         runs.append(_Run(name, None))
         try:
-            runs[-1].theta0 = np.clip(_stacked_estimate(model, data, name), lower, upper)
-            runs[-1].finish(*_gauss_newton(residual, runs[-1].theta0, None, lower, upper, tol, max_iter))
+            theta0 = np.clip(_stacked_estimate(model, data, name), lower, upper)
+            runs[-1].theta0 = theta0
+            runs[-1].finish(*_gauss_newton(residual, theta0, None, lower, upper, tol, max_iter))
         except (DataError, IdentifiabilityError, ReductionError) as error:
             runs[-1].note = str(error)
     best = min((run for run in runs if run.theta is not None), key=lambda run: run.residual_norm)
@@ -272,6 +274,7 @@ class _Run:
 
     @property
     def residual_norm(self) -> float:
+        assert self.errors is not None, "only a run that finished (theta is not None) has a residual"
         return float(np.linalg.norm(self.errors))
 
     def exact(self, model: ParameterizedModel) -> bool:
@@ -368,6 +371,7 @@ def _result(
     runs: list[_Run],
 ) -> UpdateResult:
     model = residual.model
+    assert run.theta is not None and run.jacobian is not None, "the best run is one that finished"
     theta, history, status = run.theta, run.history, run.status
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta))
     updated = model.with_nominal(theta)
@@ -383,7 +387,11 @@ def _result(
     elif status == STALLED:
         warnings = ("the line search could not reduce the dynamic residual; theta is the last accepted step",)
     others = [other for other in runs if other is not run and other.theta is not None]
-    apart = [other for other in others if relative_change(other.theta, run.theta) > STARTS_APART_RTOL]
+    apart = [
+        other
+        for other in others
+        if other.theta is not None and relative_change(other.theta, run.theta) > STARTS_APART_RTOL
+    ]
     if len(runs) > 1 and not others and not run.exact(model):
         warnings += (
             "only the nominal start ran (no stacked-system estimate could be formed, see details['starts']): "

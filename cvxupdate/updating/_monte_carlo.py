@@ -190,7 +190,9 @@ def monte_carlo(
     systems = _SystemBuilder(system)
     rng = np.random.default_rng(seed)
     peaks = np.abs(data.shapes).max(axis=0)
-    samples, messages, failures = [], [], 0
+    samples: list[np.ndarray] = []
+    messages: list[str] = []
+    failures = 0
     for _ in progress_bar(range(int(n)), description="monte carlo", enabled=progress):
         shapes = data.shapes + shape_noise * peaks * rng.standard_normal(data.shapes.shape)
         omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))

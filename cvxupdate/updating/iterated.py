@@ -90,6 +90,10 @@ def iterate_reduction(
     for iteration in range(1, max_iter + 1):
         built = _rebuild(reduction, model, theta, dofs, iteration)
         result = fit(built)
+        if result.theta is None:
+            raise DataError(
+                f"fit(reduction) must return group values theta; method {result.method!r} returned theta=None"
+            )
         change = relative_change(result.theta, theta)
         history.append(IterationRecord(iteration, result.theta, change, result.residual_norm))
         theta = result.theta
