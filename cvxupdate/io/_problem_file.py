@@ -39,13 +39,14 @@ from typing import Any, Literal, overload
 import numpy as np
 
 from .._linalg._checks import square_sparse
-from ..errors import BoundsError, DataError, ModelError, ProblemFileError
+from ..errors import BoundsError, CvxUpdateError, DataError, ModelError, ProblemFileError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..reduction._lookup import REDUCTIONS
 from ..result import UpdateResult, canonical_method
 from ..solve.bounds import resolve_bounds
-from ..updating._update import UPDATE_KEYWORDS, UPDATE_METHODS, update
+from ..updating._options import read_update_options
+from ..updating._update import UPDATE_DEFAULTS, UPDATE_KEYWORDS, UPDATE_METHODS, update
 from ._labels import DofLabels, read_labels
 from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
@@ -328,6 +329,10 @@ def _options(table: Mapping[str, Any], model: ParameterizedModel, path: Path) ->
             resolve_bounds(options["bounds"], model.nominal, model.names)
         except BoundsError as exc:
             raise ProblemFileError(f"{path}: [update] bounds: {exc}") from None
+    try:  # every other option, by the one check cvxupdate.update makes, before any work
+        read_update_options({**UPDATE_DEFAULTS, **options})
+    except CvxUpdateError as exc:
+        raise ProblemFileError(f"{path}: [update] {exc}") from None
     return options
 
 

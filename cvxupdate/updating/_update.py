@@ -5,6 +5,7 @@ from __future__ import annotations
 import inspect
 from collections.abc import Mapping
 from dataclasses import replace
+from types import MappingProxyType
 from typing import Any
 
 from ..modal._modal_data import ModalData
@@ -19,7 +20,7 @@ from ._dynamic_residual import dynamic_residual
 from ._options import UPDATE_METHODS, read_update_options
 from .iterated import iterate_reduction
 
-__all__ = ["UPDATE_KEYWORDS", "UPDATE_METHODS", "update"]
+__all__ = ["UPDATE_DEFAULTS", "UPDATE_KEYWORDS", "UPDATE_METHODS", "update"]
 
 
 def update(
@@ -139,9 +140,13 @@ def update(
     return fit(options.reduction)
 
 
-#: The keywords of :func:`update` (and of a problem file's ``[update]`` table): its signature is the one list of them.
-UPDATE_KEYWORDS = tuple(
-    name
-    for name, parameter in inspect.signature(update).parameters.items()
-    if parameter.kind is inspect.Parameter.KEYWORD_ONLY
+#: The keywords of :func:`update` and their defaults (a problem file's ``[update]`` table takes
+#: exactly these): its signature is the one list of them.
+UPDATE_DEFAULTS = MappingProxyType(
+    {
+        name: parameter.default
+        for name, parameter in inspect.signature(update).parameters.items()
+        if parameter.kind is inspect.Parameter.KEYWORD_ONLY
+    }
 )
+UPDATE_KEYWORDS = tuple(UPDATE_DEFAULTS)

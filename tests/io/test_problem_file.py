@@ -181,3 +181,23 @@ def test_reduction_table_passes_its_options(tmp_path):
     edit(toml, 'reduction = {name = "serep", n_modes = 4}', "reduction = 3")
     with pytest.raises(ProblemFileError, match=r"\[update\] reduction: give a name"):
         load_problem(toml)
+
+
+def test_every_update_option_is_checked_when_the_file_is_loaded(tmp_path):
+    # The [update] table goes through the same option check as cu.update, before any work.
+    error(
+        tmp_path / "a",
+        ProblemFileError,
+        r"\[update\] psd must be False, True, or eps >= 0",
+        update="[update]\npsd = -1.0\n",
+    )
+    error(tmp_path / "b", ProblemFileError, r"\[update\] lam=0.5 needs regularization", update="[update]\nlam = 0.5\n")
+    error(tmp_path / "c", ProblemFileError, r"\[update\] max_iter must be a positive integer",
+          update="[update]\niterate = true\nmax_iter = 0\n")  # fmt: skip
+
+
+def test_the_old_method_spellings_are_accepted(tmp_path):
+    toml, _, _ = write_problem(tmp_path, update='[update]\nmethod = "dynamic_residual"\n')
+    problem = load_problem(toml)
+    assert problem.options["method"] == "dynamic-residual"
+    assert problem.update().method == "dynamic-residual"
