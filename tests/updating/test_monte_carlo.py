@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
+from cvxupdate.updating import _monte_carlo as mc_module
 from cvxupdate.updating._monte_carlo import _SystemBuilder
 
 
@@ -96,9 +97,6 @@ def test_the_nominal_update_carries_the_warnings_of_update(tam):
 
 def test_monte_carlo_raises_when_every_trial_fails(monkeypatch):
     """No NaN percentiles: a run in which no trial succeeds is an error that quotes the failures."""
-    import sys
-
-    mc_module = sys.modules["cvxupdate.updating._monte_carlo"]  # cu.monte_carlo is the function
 
     def always_fails(*args, **kwargs):
         raise cu.SolverError("synthetic failure")
