@@ -30,8 +30,8 @@ import numpy as np
 from common import median_time
 
 import cvxupdate as cu
-from cvxupdate.solve import _convex as solvers
-from cvxupdate.solve._convex import _least_squares_program, _Program, _Shape
+from cvxupdate.solvers import _convex as solvers
+from cvxupdate.solvers._convex import _least_squares_program, _Program, _Shape
 
 KABE_OPTIONS = {
     "no options": {},

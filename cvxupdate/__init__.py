@@ -34,8 +34,7 @@ from ._linalg.factorization import factorize
 
 # isort: split
 # 1. the model
-from . import elements
-from .model import Bar, Frame2D, Frame3D, ParameterizedModel, Spring, assemble
+from .model import Bar, Frame2D, Frame3D, ParameterizedModel, Spring, assemble, elements, fem
 
 # isort: split
 # 2. modal data
@@ -77,8 +76,8 @@ from .result import UpdateResult
 
 # isort: split
 # 6. solvers and their options
-from .solve import METHODS, bounds, regularization, solve, uncertainty, weights
-from .solve.bounds import resolve_bounds
+from .solvers import METHODS, bounds, regularization, solve, uncertainty, weights
+from .solvers.bounds import resolve_bounds
 
 # isort: split
 # 7. the entry points
@@ -99,7 +98,9 @@ from .io import DofLabels, Problem, load_problem, read_matrix, read_modes, rebui
 # module objects, so that ``cu.bounds is sys.modules["cvxupdate.bounds"]``.
 for _alias, _module in {
     "bounds": bounds,
+    "elements": elements,
     "factorization": factorization,
+    "fem": fem,
     "iterated": iterated,
     "regularization": regularization,
     "uncertainty": uncertainty,

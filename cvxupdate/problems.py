@@ -21,8 +21,8 @@ from ._linalg._checks import readonly
 from .errors import ModelError
 from .modal._modal_data import ModalData
 from .modal._normal_modes import normal_modes
-from .model._elements import Spring, assemble, from_deformations
 from .model._parameterized import ParameterizedModel
+from .model.elements import Spring, assemble, from_deformations
 
 __all__ = ["PaperProblem", "kabe_8dof", "kabe_springs", "kabe_tam", "plate_lattice", "space_truss"]
 

@@ -19,14 +19,14 @@ PACKAGE = Path(cu.__file__).parent
 STAGES = (
     ("cvxupdate.errors", "cvxupdate._version", "cvxupdate._defaults", "cvxupdate._progress"),
     ("cvxupdate._linalg",),
-    ("cvxupdate.model", "cvxupdate.elements", "cvxupdate.fem"),
+    ("cvxupdate.model",),
     ("cvxupdate.modal",),
     ("cvxupdate.correlation",),
     ("cvxupdate.problems",),
     ("cvxupdate.reduction",),
     ("cvxupdate.system",),
     ("cvxupdate.result",),
-    ("cvxupdate.solve",),
+    ("cvxupdate.solvers",),
     ("cvxupdate.updating",),
     ("cvxupdate.methods",),
     ("cvxupdate.io",),
@@ -190,6 +190,33 @@ def test_public_namespace_is_unchanged():
 
 
 def test_public_functions_do_not_hide_their_modules():
-    # A public function named like the module it lives in makes that module unreachable as an attribute.
+    # A public function named like a module or package of cvxupdate makes that module unreachable as an
+    # attribute (``import cvxupdate.solvers.weights`` must work although ``cu.solve`` is a function).
     hidden = [name for name in cu.__all__ if callable(getattr(cu, name)) and (PACKAGE / f"{name}.py").exists()]
     assert hidden == []
+
+
+def test_every_stage_package_states_its_workflow():
+    for init in sorted(PACKAGE.glob("*/__init__.py")):
+        docstring = ast.get_docstring(ast.parse(init.read_text()))
+        assert docstring and len(docstring.splitlines()) >= 3, (
+            f"{init.parent.name}/__init__.py has no workflow docstring"
+        )
+
+
+def test_the_public_stage_modules_are_importable_by_their_short_path():
+    import importlib
+
+    for name in (
+        "bounds",
+        "weights",
+        "regularization",
+        "uncertainty",
+        "validation",
+        "iterated",
+        "factorization",
+        "elements",
+        "fem",
+    ):
+        assert importlib.import_module(f"cvxupdate.{name}") is getattr(cu, name)
+    assert importlib.import_module("cvxupdate.solvers.weights") is cu.weights

@@ -12,7 +12,7 @@ from ..paper.compare import compare_methods, format_comparison
 from ..paper.incomplete import format_incomplete, incomplete_comparison
 from ..paper.report import format_bounded, format_report, format_summary
 from ..paper.tables import bounded_comparison, reproduce
-from ..solve._solve import METHODS
+from ..solvers._solve import METHODS
 from ._runner import check_problem, run_problem
 
 __all__ = ["main"]

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..io._problem_file import Problem, load_problem
-from ..solve.bounds import resolve_bounds
+from ..solvers.bounds import resolve_bounds
 from ..updating._identifiability import identifiability
 from . import plots
 from ._report import Report, format_run_markdown, format_run_summary, make_report, result_json

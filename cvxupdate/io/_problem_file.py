@@ -44,7 +44,7 @@ from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..reduction._lookup import REDUCTIONS
 from ..result import UpdateResult, canonical_method
-from ..solve.bounds import resolve_bounds
+from ..solvers.bounds import resolve_bounds
 from ..updating._options import read_update_options
 from ..updating._update import UPDATE_DEFAULTS, UPDATE_KEYWORDS, UPDATE_METHODS, update
 from ._labels import DofLabels, read_labels

@@ -25,7 +25,7 @@ from ..modal._modal_data import ModalData
 from ..modal._normal_modes import lowest_modes
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
-from ..solve.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
+from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._identifiability import diagnose_matrix
 from ._common import group_result, require_data
 

@@ -9,10 +9,10 @@ Workflow:
 3. evaluate it: :meth:`ParameterizedModel.stiffness` at any ``theta``.
 """
 
-from ._elements import Bar, Deformation, Element, Spring, assemble, free_dofs, from_deformations
-from ._fem import from_skfem, subdomain_elements
 from ._frames import Frame2D, Frame3D
 from ._parameterized import ParameterizedModel, require_model
+from .elements import Bar, Deformation, Element, Spring, assemble, free_dofs, from_deformations
+from .fem import from_skfem, subdomain_elements
 
 __all__ = [
     "Bar",
@@ -23,6 +23,8 @@ __all__ = [
     "ParameterizedModel",
     "Spring",
     "assemble",
+    "elements",
+    "fem",
     "free_dofs",
     "from_deformations",
     "from_skfem",

@@ -50,7 +50,7 @@ import numpy as np
 
 from .._linalg._checks import index_scalar
 from ..errors import ModelError
-from ._elements import Deformation
+from .elements import Deformation
 
 __all__ = ["Frame2D", "Frame3D"]
 

@@ -47,8 +47,8 @@ from ..errors import DataError, IdentifiabilityError, OptionError, ReductionErro
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import DYNAMIC_RESIDUAL, MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
-from ..solve._solve import solve
-from ..solve.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
+from ..solvers._solve import solve
+from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
 from ..system._identifiability import Identifiability, diagnose_matrix
 from ..system.validation import collinear_warnings, unit_warnings

@@ -32,7 +32,7 @@ from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import ReductionSpec
 from ..reduction._lookup import resolve_reduction
-from ..solve._solve import SOLVE_KEYWORDS, solve_options, solve_parameters, solve_system
+from ..solvers._solve import SOLVE_KEYWORDS, solve_options, solve_parameters, solve_system
 from ..system._build import build_system
 from ..system._linear_system import LinearSystem
 from ..system.validation import check_modes

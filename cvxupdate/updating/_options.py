@@ -3,7 +3,7 @@
 The keywords are those of :func:`cvxupdate.update`'s signature (``UPDATE_KEYWORDS``,
 the one list of them); the problem file's ``[update]`` table takes exactly
 these, and the solve keywords among them go into one
-:class:`~cvxupdate.solve._options.SolveOptions`.
+:class:`~cvxupdate.solvers._options.SolveOptions`.
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ import numpy as np
 from ..errors import OptionError
 from ..reduction._base import ReductionSpec
 from ..result import DYNAMIC_RESIDUAL, canonical_method
-from ..solve._options import METHODS, SolveOptions
-from ..solve._solve import SOLVE_KEYWORDS, solve_options
-from ..solve.bounds import Bounds
+from ..solvers._options import METHODS, SolveOptions
+from ..solvers._solve import SOLVE_KEYWORDS, solve_options
+from ..solvers.bounds import Bounds
 
 __all__ = ["DYNAMIC_RESIDUAL", "UPDATE_METHODS", "UpdateOptions", "check_iteration", "read_update_options"]
 

@@ -12,8 +12,8 @@ from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..reduction._base import Reduction, ReductionSpec
 from ..result import UpdateResult
-from ..solve._solve import solve_system
-from ..solve.bounds import Bounds, resolve_bounds
+from ..solvers._solve import solve_system
+from ..solvers.bounds import Bounds, resolve_bounds
 from ..system._build import build_system
 from ..system.validation import check_modes
 from ._dynamic_residual import dynamic_residual

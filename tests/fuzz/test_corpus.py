@@ -27,7 +27,7 @@ from tests.fuzz import (
     corpus_model,
     corpus_problems,
     corpus_reduction,
-    corpus_solve,
+    corpus_solvers,
     corpus_system,
     corpus_updating,
 )
@@ -39,7 +39,7 @@ STAGES = (
     corpus_modal,
     corpus_reduction,
     corpus_system,
-    corpus_solve,
+    corpus_solvers,
     corpus_updating,
     corpus_correlation,
     corpus_methods,

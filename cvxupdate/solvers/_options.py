@@ -61,7 +61,7 @@ def read_solve_options(method: Any, keywords: Mapping[str, Any]) -> SolveOptions
     """Check the options of a solve and return them as one :class:`SolveOptions`.
 
     ``keywords`` holds every keyword of :func:`cvxupdate.solve` (its defaults
-    filled in by :func:`cvxupdate.solve._solve.solve_options`). Each option is
+    filled in by :func:`cvxupdate.solvers._solve.solve_options`). Each option is
     checked here and nowhere else, except ``bounds``, which needs the model's
     nominal values (see :func:`cvxupdate.bounds.resolve_bounds`).
 

@@ -1,4 +1,4 @@
-"""Malformed inputs to cvxupdate.solve: solve, resolve_bounds, the weights and bounds helpers."""
+"""Malformed inputs to cvxupdate.solvers: solve, resolve_bounds, the weights and bounds helpers."""
 
 from __future__ import annotations
 

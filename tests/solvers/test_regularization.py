@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
-from cvxupdate.solve._convex import _least_squares_program, _Shape
-from cvxupdate.solve.regularization import lcurve_corner, tikhonov_curve
+from cvxupdate.solvers._convex import _least_squares_program, _Shape
+from cvxupdate.solvers.regularization import lcurve_corner, tikhonov_curve
 
 
 def noisy_kabe(kabe, level=0.03, modes=2, seed=3):

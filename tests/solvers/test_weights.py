@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
-from cvxupdate.solve import solve_parameters
+from cvxupdate.solvers import solve_parameters
 
 
 @pytest.mark.parametrize("method", ["normal", "lstsq", "cvxpy"])

@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError
-from ._elements import free_dofs
 from ._parameterized import ParameterizedModel
+from .elements import free_dofs
 
 __all__ = ["from_skfem", "subdomain_elements"]
 

@@ -126,7 +126,7 @@ def test_cvxpy_message_and_solver_options(kabe):
 
 
 def test_cvxpy_repeated_solves_reuse_compiled_problem(kabe):
-    from cvxupdate.solve._convex import _least_squares_program
+    from cvxupdate.solvers._convex import _least_squares_program
 
     first = cu.update(kabe.model, kabe.simulated.select([0]), method="cvxpy", bounds=(0, None))
     hits = _least_squares_program.cache_info().hits
