@@ -1,7 +1,7 @@
 """How often the dynamic residual misses the exact values, from one start and from its default starts.
 
 Draws generated spring networks and plane trusses (the hypothesis generators of
-``tests/test_properties.py``: one to five groups, exact values a factor
+``tests/strategies.py``: one to five groups, exact values a factor
 0.5-2 off the nominal ones), each measured at a random subset of its DOFs
 with 1-3 exact modes, keeps the cases whose dynamic-residual Jacobian has
 full rank at the nominal values, and runs ``cu.methods.dynamic_residual``
