@@ -30,6 +30,36 @@ BLOCK_COLUMNS = 32
 MAX_LISTED = 30
 
 
+#: Up to this many rows a CHOLMOD factorization reports its factor's nnz
+#: (``factor.L()`` copies the factor out of CHOLMOD to count them).
+FACTOR_NNZ_LIMIT = 20000
+
+
+#: The DOFs named in a singularity message, by a dense search (up to DENSE_DIAGNOSIS_LIMIT):
+#: an eigenvalue within this fraction of the largest ``|eigenvalue|`` is zero, and its
+#: eigenvectors span the null space.
+NULL_EIGENVALUE_RTOL = 1e-10
+
+
+#: In that dense search, a DOF can move when its largest entry in those orthonormal eigenvectors exceeds this
+#: (the DOF-level test; NULL_PARTICIPATION is the group-level one, on row lengths, of the identifiability check).
+NULL_DOF_PARTICIPATION = 1e-6
+
+
+#: Above DENSE_DIAGNOSIS_LIMIT, by one probe solve: the matrix is shifted by this fraction of
+#: its largest diagonal entry and solved for a fixed random right-hand side ``b``.
+PROBE_SHIFT_RTOL = 1e-13
+
+
+#: A probe solution with ``shift ||x|| < PROBE_NULL_RTOL ||b||`` shows no near-null vector:
+#: the matrix is indefinite rather than singular, and no DOFs are named.
+PROBE_NULL_RTOL = 1e-7
+
+
+#: A DOF whose entry of the probe solution exceeds this fraction of its largest entry can move.
+PROBE_MOVING_RTOL = 1e-3
+
+
 # ---- The model -------------------------------------------------------------------------------------------
 
 #: Groups are stored as COO (no length-n row pointers) when ``p * (n + 1)`` exceeds this.
@@ -45,10 +75,40 @@ DEFORMATION_RTOL = 1e-10
 DENSE_MASS_CHECK_LIMIT = 2000
 
 
+#: A non-diagonal mass matrix whose smallest eigenvalue is below ``-MASS_PSD_RTOL max|M_ii|``
+#: is not positive semidefinite.
+MASS_PSD_RTOL = 1e-10
+
+
+#: A Frame3D without ``up`` takes the global y axis as its up vector when its unit axis has a
+#: z component above this in magnitude (it lies nearly along z); otherwise the global z axis.
+VERTICAL_AXIS_COSINE = 0.999
+
+
+#: A Frame3D's ``up`` is parallel to the element when ``||up x axis||`` (unit axis) is at most
+#: this fraction of ``||up||``.
+PARALLEL_UP_RTOL = 1e-8
+
+
 # ---- Modal data ------------------------------------------------------------------------------------------
 
 #: Models up to this many DOFs get a dense eigensolution in :func:`normal_modes`.
 DENSE_EIGEN_LIMIT = 2000
+
+
+#: When K has no Cholesky factor (it is singular), the sparse eigensolution shift-inverts
+#: about minus this fraction of ``max K_ii``.
+SINGULAR_STIFFNESS_SHIFT = 1e-6
+
+
+#: A computed eigenvalue at most this fraction of the largest computed one is zero:
+#: a rigid-body mode or a mechanism.
+RIGID_EIGENVALUE_RTOL = 1e-10
+
+
+#: When K is singular, an eigenvalue at most this fraction of ``max K_ii / max M_ii`` (a lower
+#: bound of lambda_max) is zero too; a slender boom's lambda_1 (1.5e-14 of it at 3,000 bays) stays above it.
+RIGID_EIGENVALUE_FLOOR = 1e-15
 
 
 # ---- Correlation -----------------------------------------------------------------------------------------
@@ -65,6 +125,11 @@ CONSISTENCY_RTOL = 1e-9
 #: the normalized generalized mass matrix should stay below this (the paper's
 #: simulated modes are built to it).
 ORTHOGONALITY_LIMIT = 0.1
+
+
+#: Shapes whose normalized generalized mass matrix has a smallest eigenvalue at most this
+#: fraction of its largest are linearly dependent in the mass inner product: not orthogonalized.
+DEPENDENT_SHAPES_RTOL = 1e-12
 
 
 # ---- Reductions ------------------------------------------------------------------------------------------
@@ -154,8 +219,40 @@ L1_ZERO_RTOL = 1e-6
 L1_CURVE_POINTS = 25
 
 
+#: The L1 lam curve spans these powers of ten times the lam above which the solution is ``z = 0``.
+L1_CURVE_DECADES = (-6, 0)
+
+
 #: Points of the closed-form Tikhonov lam curve.
 TIKHONOV_CURVE_POINTS = 121
+
+
+#: The Tikhonov lam curve spans these powers of ten times ``||A||_2^2``.
+TIKHONOV_CURVE_DECADES = (-12, 1)
+
+
+#: GCV divides by ``(q - df)^2``: a lam of the Tikhonov curve whose ``q - df`` (a sum of filter factors,
+#: so judged to round-off) is at most this has GCV = inf. The L1 curve's df is a count: it tests ``> 0``.
+GCV_SPARE_MIN = 1e-12
+
+
+#: Brent's search for the discrepancy-principle lam stops when ``log(lam)`` is known to this.
+DISCREPANCY_LOG_LAM_XTOL = 1e-10
+
+
+#: The first-order covariance of the estimate is not reported when ``cond(H)`` exceeds this.
+COVARIANCE_CONDITION_LIMIT = 1e14
+
+
+#: ``sigma^2 = ||A z - b||^2 / (q - df)`` is estimated only when ``q - df`` exceeds this
+#: (the same meaning as GCV_SPARE_MIN, for the covariance of the estimate; each keeps its value).
+SIGMA_SPARE_MIN = 1e-9
+
+
+#: The symmetry test of SYMMETRY_RTOL, for a covariance given to :func:`weights.covariance`: the same
+#: test at its own, tighter value, kept (a looser one would accept covariances refused now); the
+#: whitening's Cholesky factor reads only the lower triangle, so an asymmetry would go unreported.
+COVARIANCE_SYMMETRY_RTOL = 1e-10
 
 
 #: Added to the diagonal of a covariance from :func:`measurement_noise`, relative
@@ -216,6 +313,14 @@ STEP_TEST_DAMPING = 1e-2
 DENSE_CONSTRAINT_LIMIT = 4_000_000
 
 
+#: LSMR's stopping tolerances (``atol`` and ``btol``) for that minimum-norm solution.
+LSMR_TOL = 1e-14
+
+
+#: LSMR's iteration limit for that solution, per unknown.
+LSMR_ITERATIONS_PER_UNKNOWN = 10
+
+
 #: The matrix methods (Kabe, Baruch, Berman-Nagy) refuse models larger than this:
 #: their unknowns or their result are dense in the number of DOFs.
 DENSE_METHOD_LIMIT = 5000
@@ -233,3 +338,8 @@ ORTHONORMAL_TOL = 1e-6
 
 #: Model modes compared beyond the measured number, so that swapped modes still find their partner.
 EXTRA_MODES = 4
+
+
+#: White and Maytum leave out groups below this share of strain energy (%) in every mode
+#: used, in the paper comparison (the paper leaves out s2 of Problem 1 by this reading of Table 5).
+WHITE_MAYTUM_ENERGY_CUTOFF = 1.0

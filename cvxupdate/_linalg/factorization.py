@@ -43,7 +43,18 @@ import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._defaults import BLOCK_COLUMNS, DENSE_DIAGNOSIS_LIMIT, MAX_LISTED, SINGULAR_PIVOT_RTOL
+from .._defaults import (
+    BLOCK_COLUMNS,
+    DENSE_DIAGNOSIS_LIMIT,
+    FACTOR_NNZ_LIMIT,
+    MAX_LISTED,
+    NULL_DOF_PARTICIPATION,
+    NULL_EIGENVALUE_RTOL,
+    PROBE_MOVING_RTOL,
+    PROBE_NULL_RTOL,
+    PROBE_SHIFT_RTOL,
+    SINGULAR_PIVOT_RTOL,
+)
 from ..errors import ReductionError
 from ._checks import index_vector, square_sparse
 
@@ -270,7 +281,7 @@ def _cholmod(matrix: sp.csc_array, scale: float) -> Factorization:
     pivots = factor.D()
     if pivots.min() <= SINGULAR_PIVOT_RTOL * scale:
         raise _Singular
-    nnz = int(factor.L().nnz) if matrix.shape[0] <= 20000 else None
+    nnz = int(factor.L().nnz) if matrix.shape[0] <= FACTOR_NNZ_LIMIT else None
     return Factorization("cholmod", matrix.shape[0], nnz, factor, None)
 
 
@@ -324,24 +335,24 @@ def _moving_rows(
     if n <= DENSE_DIAGNOSIS_LIMIT:
         values, vectors = scipy.linalg.eigh(matrix.toarray())
         largest = max(float(np.abs(values).max()), 1e-300)
-        null = vectors[:, np.abs(values) <= 1e-10 * largest]
-        return np.flatnonzero(np.abs(null).max(axis=1) > 1e-6) if null.size else None
+        null = vectors[:, np.abs(values) <= NULL_EIGENVALUE_RTOL * largest]
+        return np.flatnonzero(np.abs(null).max(axis=1) > NULL_DOF_PARTICIPATION) if null.size else None
     if diagonal_hint is not None and np.any(diagonal_hint):
         return np.flatnonzero(diagonal_hint)
     if probe_solution is None or not np.all(np.isfinite(probe_solution)):
         # Shift by a small multiple of the largest diagonal entry and solve once:
         # the solution is dominated by the near-null vectors.
-        shift = 1e-13 * float(np.abs(matrix.diagonal()).max())
+        shift = PROBE_SHIFT_RTOL * float(np.abs(matrix.diagonal()).max())
         try:
             shifted = spla.splu(sp.csc_array(matrix + shift * sp.eye_array(n, format="csc")))
         except RuntimeError:
             return None
         probe = np.random.default_rng(0).standard_normal(n)
         probe_solution = shifted.solve(probe)
-        if np.linalg.norm(probe_solution) * shift < 1e-7 * np.linalg.norm(probe):
+        if np.linalg.norm(probe_solution) * shift < PROBE_NULL_RTOL * np.linalg.norm(probe):
             return None  # no near-null vector: indefinite rather than singular
     magnitude = np.abs(probe_solution)
-    return np.flatnonzero(magnitude > 1e-3 * magnitude.max())
+    return np.flatnonzero(magnitude > PROBE_MOVING_RTOL * magnitude.max())
 
 
 def lu_solver(matrix: Any, scale: float | None = None) -> Callable[[np.ndarray], np.ndarray]:

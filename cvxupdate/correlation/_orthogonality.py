@@ -10,7 +10,7 @@ import scipy.linalg
 import scipy.optimize
 import scipy.sparse as sp
 
-from .._defaults import ORTHOGONALITY_LIMIT
+from .._defaults import DEPENDENT_SHAPES_RTOL, ORTHOGONALITY_LIMIT
 from .._linalg._checks import readonly, square_sparse
 from ..errors import DataError, ModelError
 from ._mac import real_shapes
@@ -176,7 +176,7 @@ def orthogonalize(shapes: Any, mass: Any, method: str = "symmetric") -> np.ndarr
     weight = checked_mass(mass, phi.shape[0])
     check = orthogonality(phi, weight)
     eigenvalues = scipy.linalg.eigvalsh(check.normalized)
-    if eigenvalues[0] <= 1e-12 * eigenvalues[-1]:
+    if eigenvalues[0] <= DEPENDENT_SHAPES_RTOL * eigenvalues[-1]:
         raise DataError(
             "the shapes are linearly dependent in the mass inner product (Phi^T M Phi is singular); "
             "drop the repeated mode before orthogonalizing"

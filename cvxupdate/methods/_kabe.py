@@ -6,7 +6,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._defaults import DENSE_CONSTRAINT_LIMIT, DENSE_METHOD_LIMIT
+from .._defaults import DENSE_CONSTRAINT_LIMIT, DENSE_METHOD_LIMIT, LSMR_ITERATIONS_PER_UNKNOWN, LSMR_TOL
 from ..errors import ModelError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
@@ -96,7 +96,7 @@ def kabe(model: ParameterizedModel, data: ModalData) -> UpdateResult:
         z = np.linalg.lstsq(scaled.toarray(), rhs, rcond=None)[0]
         how = "dense SVD"
     else:
-        z = spla.lsmr(scaled, rhs, atol=1e-14, btol=1e-14, maxiter=10 * rows.size)[0]
+        z = spla.lsmr(scaled, rhs, atol=LSMR_TOL, btol=LSMR_TOL, maxiter=LSMR_ITERATIONS_PER_UNKNOWN * rows.size)[0]
         how = "LSMR"
     gamma_upper = z / weight
     gamma = sp.coo_array((gamma_upper, (rows, cols)), shape=(n, n))

@@ -8,7 +8,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
 
-from .._defaults import DENSE_EIGEN_LIMIT
+from .._defaults import DENSE_EIGEN_LIMIT, RIGID_EIGENVALUE_FLOOR, RIGID_EIGENVALUE_RTOL, SINGULAR_STIFFNESS_SHIFT
 from .._linalg._checks import index_scalar
 from .._linalg.factorization import factorize
 from ..errors import ModelError, ReductionError
@@ -87,7 +87,7 @@ def lowest_modes(
                 if definite:
                     raise ModelError(f"K(theta) is not positive definite: {exc}") from None
                 singular = True
-                shift = -1e-6 * abs(stiffness.diagonal()).max()
+                shift = -SINGULAR_STIFFNESS_SHIFT * abs(stiffness.diagonal()).max()
                 values, vectors = spla.eigsh(stiffness, k=n_modes, M=model.mass, sigma=shift, which="LM", v0=start)
             else:
                 inverse = spla.LinearOperator((n, n), matvec=factor.solve, dtype=np.float64)
@@ -103,12 +103,12 @@ def lowest_modes(
     # factorization, all of the lowest computed modes may be mechanisms (then that test sees nothing),
     # so zero is also judged against a few round-offs of max K_ii / max M_ii, a lower bound of
     # lambda_max; a slender boom's lambda_1 (1.5e-14 of it at 3,000 bays) stays above that.
-    floor = 1e-15 * abs(stiffness.diagonal()).max() / max(abs(model.mass.diagonal()).max(), 1e-300)
+    floor = RIGID_EIGENVALUE_FLOOR * abs(stiffness.diagonal()).max() / max(abs(model.mass.diagonal()).max(), 1e-300)
     if n <= DENSE_EIGEN_LIMIT and n_modes is not None and n_modes < n and values.min() <= floor:
         singular = not _positive_definite(stiffness)  # dense subset: factor only when the floor matters
     if not singular:
         floor = 0.0
-    rigid = np.flatnonzero(values <= max(1e-10 * abs(values).max(), floor, 1e-300))
+    rigid = np.flatnonzero(values <= max(RIGID_EIGENVALUE_RTOL * abs(values).max(), floor, 1e-300))
     if rigid.size:
         raise ModelError(
             f"the model has {rigid.size} rigid-body mode(s) or mechanism(s) (eigenvalue ~ 0); "

@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from .._defaults import PARALLEL_UP_RTOL, VERTICAL_AXIS_COSINE
 from .._linalg._checks import index_scalar
 from ..errors import ModelError
 from .elements import Deformation
@@ -167,11 +168,11 @@ class Frame3D:
         """The local axes (rows x, y, z) and the length."""
         _, _, x, length = _geometry(points, n_dof, self.a, self.b, 3, 6, label)
         if self.up is None:
-            up = np.array([0.0, 1.0, 0.0]) if abs(x[2]) > 0.999 else np.array([0.0, 0.0, 1.0])
+            up = np.array([0.0, 1.0, 0.0]) if abs(x[2]) > VERTICAL_AXIS_COSINE else np.array([0.0, 0.0, 1.0])
         else:
             up = np.asarray(self.up, dtype=float).reshape(3)
         y = np.cross(up, x)
-        if not np.linalg.norm(y) > 1e-8 * max(float(np.linalg.norm(up)), 1e-300):
+        if not np.linalg.norm(y) > PARALLEL_UP_RTOL * max(float(np.linalg.norm(up)), 1e-300):
             raise ModelError(f"{label}: up {self.up!r} is parallel to the element; give a vector across it")
         y = y / np.linalg.norm(y)
         return np.vstack([x, y, np.cross(x, y)]), length

@@ -10,7 +10,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from .._defaults import COMPACT_GROUPS_LIMIT, DEFORMATION_RTOL, DENSE_MASS_CHECK_LIMIT, SYMMETRY_RTOL
+from .._defaults import COMPACT_GROUPS_LIMIT, DEFORMATION_RTOL, DENSE_MASS_CHECK_LIMIT, MASS_PSD_RTOL, SYMMETRY_RTOL
 from .._linalg._checks import finite_vector, readonly, readonly_sparse, square_sparse
 from ..errors import ModelError
 
@@ -353,7 +353,7 @@ def _check_mass(mass: sp.csr_array) -> None:
     if off_diagonal.count_nonzero() == 0 or n > DENSE_MASS_CHECK_LIMIT:
         return
     lowest = scipy.linalg.eigvalsh(mass.toarray(), subset_by_index=(0, 0))[0]
-    if lowest < -1e-10 * abs(diagonal).max():
+    if lowest < -MASS_PSD_RTOL * abs(diagonal).max():
         raise ModelError(f"mass is not positive semidefinite: its smallest eigenvalue is {lowest:.6g}")
 
 

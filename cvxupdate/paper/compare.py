@@ -14,6 +14,7 @@ import numpy as np
 import scipy.linalg
 
 from .. import methods, problems
+from .._defaults import CONSISTENCY_RTOL, WHITE_MAYTUM_ENERGY_CUTOFF
 from ..correlation._consistency import consistency
 from ..correlation._energy import strain_energy_distribution
 from ..correlation._orthogonality import orthogonalize
@@ -31,10 +32,6 @@ PROBLEMS: dict[str, Callable[[], problems.PaperProblem]] = {
     "kabe_8dof": problems.kabe_8dof,
     "kabe_tam": problems.kabe_tam,
 }
-
-#: White and Maytum leave out groups below this share of strain energy (%) in
-#: every mode used (the paper leaves out s2 of Problem 1 by this reading of Table 5).
-WHITE_MAYTUM_ENERGY_CUTOFF = 1.0
 
 
 @dataclass(frozen=True)
@@ -238,7 +235,7 @@ def format_comparison(runs: tuple[MethodRun, ...], problem: str = "kabe_8dof") -
             theta = "-" if run.parameter_error is None else f"{run.parameter_error:.2%}"
             lines.append(
                 f"    {run.method:24}{theta:>10}{run.stiffness_error:>9.2%}"
-                f"{'yes' if run.consistency_defect <= 1e-9 else 'no':>11}{run.new_nonzeros:>8}"
+                f"{'yes' if run.consistency_defect <= CONSISTENCY_RTOL else 'no':>11}{run.new_nonzeros:>8}"
                 f"{_percent(run.measured_frequency_error):>13}{_percent(run.frequency_error):>12}"
                 f"{1e3 * run.seconds:>9.2f}  {run.note}"
             )

@@ -41,7 +41,14 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
-from .._defaults import L1_CURVE_POINTS, TIKHONOV_CURVE_POINTS
+from .._defaults import (
+    DISCREPANCY_LOG_LAM_XTOL,
+    GCV_SPARE_MIN,
+    L1_CURVE_DECADES,
+    L1_CURVE_POINTS,
+    TIKHONOV_CURVE_DECADES,
+    TIKHONOV_CURVE_POINTS,
+)
 from ..errors import OptionError
 
 __all__ = ["LAM_RULES", "REGULARIZATIONS", "Discrepancy", "discrepancy"]
@@ -160,7 +167,7 @@ def tikhonov_curve(matrix: np.ndarray, rhs: np.ndarray, lams: np.ndarray) -> dic
     df = filters.sum(axis=1)
     spare = matrix.shape[0] - df
     with np.errstate(divide="ignore"):
-        gcv = np.where(spare > 1e-12, residual**2 / np.maximum(spare, 1e-300) ** 2, np.inf)
+        gcv = np.where(spare > GCV_SPARE_MIN, residual**2 / np.maximum(spare, 1e-300) ** 2, np.inf)
     return {"lam": lams, "residual_norm": residual, "solution_norm": solution, "df": df, "gcv": gcv}
 
 
@@ -169,7 +176,7 @@ def tikhonov_lam(
 ) -> tuple[float, dict[str, np.ndarray]]:
     """Choose the Tikhonov ``lam`` by ``rule`` on the scaled, weighted system; return it and the curve."""
     largest = float(np.linalg.norm(matrix, 2)) ** 2 or 1.0
-    lams = largest * np.logspace(-12, 1, TIKHONOV_CURVE_POINTS)
+    lams = largest * np.logspace(*TIKHONOV_CURVE_DECADES, TIKHONOV_CURVE_POINTS)
     curve = tikhonov_curve(matrix, rhs, lams)
     if rule == "gcv":
         q, p = matrix.shape
@@ -206,7 +213,7 @@ def l1_lam(
 
     ``largest`` is ``2 ||W^{-1} A^T b||_inf``, above which the unconstrained solution is ``z = 0``.
     """
-    lams = max(largest, 1e-300) * np.logspace(-6, 0, L1_CURVE_POINTS)
+    lams = max(largest, 1e-300) * np.logspace(*L1_CURVE_DECADES, L1_CURVE_POINTS)
     values = np.array([evaluate(float(lam)) for lam in lams], dtype=np.float64)
     residual, penalty, df = values.T
     spare = n_equations - df
@@ -253,5 +260,5 @@ def _discrepancy_lam(residual_of: Callable[[float], float], lams: np.ndarray, cu
         return float(lams[-1])
     above = int(np.flatnonzero(residual > target)[0])
     low, high = math.log(lams[above - 1]), math.log(lams[above])
-    root = scipy.optimize.brentq(lambda t: residual_of(math.exp(t)) - target, low, high, xtol=1e-10)
+    root = scipy.optimize.brentq(lambda t: residual_of(math.exp(t)) - target, low, high, xtol=DISCREPANCY_LOG_LAM_XTOL)
     return math.exp(root)

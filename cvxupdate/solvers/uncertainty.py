@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from .._defaults import COVARIANCE_CONDITION_LIMIT, SIGMA_SPARE_MIN
 from .._linalg._checks import readonly
 
 __all__ = ["first_order_covariance", "symmetric_condition"]
@@ -81,7 +82,7 @@ def first_order_covariance(
         values, vectors = np.linalg.eigh(hessian)
     except np.linalg.LinAlgError:
         return None
-    if not (np.all(np.isfinite(values)) and values[0] > 0 and values[-1] / values[0] <= 1e14):
+    if not (np.all(np.isfinite(values)) and values[0] > 0 and values[-1] / values[0] <= COVARIANCE_CONDITION_LIMIT):
         return None
     inverse = (vectors / values) @ vectors.T
     # Without regularization H = A^T A, so H^{-1} A^T A H^{-1} = H^{-1} and df = p.
@@ -91,7 +92,7 @@ def first_order_covariance(
     else:
         df = float(index.size) if lam == 0 else float(np.trace(inverse @ gram))
         spare = matrix.shape[0] - df
-        if spare <= 1e-9:
+        if spare <= SIGMA_SPARE_MIN:
             return None
         variance = float(residual @ residual) / spare
     scaled = variance * sandwich

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from .._defaults import NOISE_JITTER
+from .._defaults import COVARIANCE_SYMMETRY_RTOL, NOISE_JITTER
 from .._linalg._checks import finite_vector, readonly, real_array
 from ..errors import DataError
 from ..modal._modal_data import ModalData
@@ -156,7 +156,7 @@ def covariance(matrix: Any) -> Weights:
         raise DataError(f"the covariance must be a square (q, q) matrix, got shape {values.shape}")
     if not np.all(np.isfinite(values)):
         raise DataError("the covariance contains NaN or inf")
-    if np.abs(values - values.T).max() > 1e-10 * np.abs(values).max():
+    if np.abs(values - values.T).max() > COVARIANCE_SYMMETRY_RTOL * np.abs(values).max():
         raise DataError("the covariance is not symmetric")
     return Weights("covariance", readonly(values))
 
