@@ -23,14 +23,15 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # the repository root: tests is a package
 
-import conftest  # noqa: F401  (the suite's pinned profile and imports)
 from hypothesis import HealthCheck, Phase, given, seed, settings
 from hypothesis import strategies as st
-from test_reductions_properties import measured, reproduces
 
 import cvxupdate as cu
+import tests.conftest  # noqa: F401  (the suite's pinned profile and imports)
+from tests.reduction.test_properties import reproduces
+from tests.strategies import measured
 
 
 def classify(res, structure, data) -> str:

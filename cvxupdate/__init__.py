@@ -6,7 +6,7 @@ by the paper's normal equations, an orthogonal factorization, or cvxpy with
 Clarabel and bounds that keep the model physically realizable.
 
 The namespace follows the pipeline, one stage package each:
-model -> modal data -> reduction -> stacked system -> solve -> result ->
+model -> modal data -> reduction -> stacked system -> result -> solvers ->
 update (the entry points) -> peer methods; beside them correlation, files
 (``io``) and the command line (``app``). Importing runs nothing.
 """
@@ -22,6 +22,7 @@ from .errors import (
     DataError,
     IdentifiabilityError,
     ModelError,
+    OptionError,
     ProblemFileError,
     ReductionError,
     SolverError,
@@ -71,7 +72,7 @@ from .reduction import Reduction, expand_dynamic, expand_guyan, expand_serep, gu
 from .system import Identifiability, LinearSystem, build_system, check_identifiable, validation
 
 # isort: split
-# 5. the result type
+# 5. the result type (what every solver returns)
 from .result import UpdateResult
 
 # isort: split
@@ -128,6 +129,7 @@ __all__ = [
     "ModePairing",
     "ModelError",
     "MonteCarloResult",
+    "OptionError",
     "Orthogonality",
     "ParameterizedModel",
     "Problem",

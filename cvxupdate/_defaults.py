@@ -275,9 +275,13 @@ REDUCED_TENSOR_LIMIT = 20_000_000
 MAX_HALVINGS = 30
 
 
-#: An iterative method's value within this fraction of ``max(|theta|, scale)`` of a bound is put
-#: on it and reported active (the dynamic residual and sensitivity updating; see ``snap_to_bounds``).
-ACTIVE_VALUE_RTOL = 1e-9
+#: Sensitivity updating puts a value within this fraction of ``max(|theta|, |theta0|)`` of a bound
+#: on that bound and reports it active (``snap_to_bounds`` with ``value_tolerance``).
+SENSITIVITY_ACTIVE_RTOL = 1e-9
+
+#: The dynamic residual puts a value within this fraction of ``max(|theta|, 1)`` of a bound on
+#: that bound and reports it active (``snap_to_bounds`` with ``value_tolerance``).
+DYNAMIC_RESIDUAL_ACTIVE_RTOL = 1e-10
 
 
 #: A residual norm at most this fraction of ``||K(theta) psi||`` is an exact fit: no other start is tried.

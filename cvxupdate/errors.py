@@ -12,23 +12,39 @@ bad model from bad data from a solver that ran and failed:
 
 - :class:`ModelError`: the mass matrix, the fixed stiffness, a group submatrix,
   the group names or nominal values, an element, a model file;
-- :class:`DataError`: the measured shapes, eigenvalues, test DOFs and weights,
-  and the choices that say how the data are read and mapped to the model
-  (``reduction=``, ``assembly=``, an orthogonalization or derivative kind, the
-  noise of a Monte Carlo run);
+- :class:`DataError`: the measured shapes, eigenvalues, test DOFs and weights;
+  the choices that say how the data are read and mapped to the model
+  (``reduction=``, ``assembly=``, an orthogonalization kind); the noise, trial
+  count, levels and seed of :func:`cvxupdate.monte_carlo`; and the options of
+  the diagnosis :func:`cvxupdate.identifiability` and of the peer methods in
+  :mod:`cvxupdate.methods` other than the dynamic residual (``tol=``,
+  ``max_iter=``, ``derivative=``, ``n_modes=`` of sensitivity updating, ...),
+  which are read with the data they shape;
 - :class:`ReductionError`: a model that cannot be reduced to the test DOFs, and
   the factorization ``backend=``;
 - :class:`IdentifiabilityError`: data that cannot determine every group;
-- :class:`BoundsError`: bounds and ``sign=``, malformed or infeasible;
-- :class:`OptionError`: any other keyword option of a solve or an update with
-  a bad value, or one that does not fit the method chosen (``method=``,
+- :class:`BoundsError`: bounds and ``sign=``, malformed or infeasible, or given
+  to a method that cannot honour them;
+- :class:`OptionError`: every other keyword option of :func:`cvxupdate.solve`,
+  :func:`cvxupdate.update`, :func:`cvxupdate.monte_carlo` and the dynamic
+  residual with a bad value or one that does not fit the method (``method=``,
   ``solver_options=``, ``regularization=``, ``lam=``, ``psd=``, ``iterate=``,
-  ``tol=``, ``max_iter=``, ``starts=``). Raised before any work;
+  ``tol=``, ``max_iter=``, ``starts=``), and a ``system`` that is not a
+  :class:`~cvxupdate.LinearSystem`. Raised before any work, except where the
+  option fits or not by the size of the stacked system (``lam="gcv"`` needs
+  more equations than groups; ``lam="discrepancy"`` a known noise scale):
+  then before the solve;
 - :class:`SolverError` itself: a solver that ran and did not return a usable
   solution (a status other than optimal, a non-finite solution, an
   ill-conditioned normal-equation matrix, every Monte Carlo trial failed);
-- :class:`ProblemFileError`: a problem file's own structure (keys, types);
-  what it names is checked by the stage it belongs to.
+- :class:`ProblemFileError`: a problem file's structure (keys, types), and its
+  ``[update]`` options, checked when the file is loaded by the same check as
+  :func:`cvxupdate.update` (the message is that check's, after the file's name);
+  the files it names raise the class of the stage they belong to.
+
+When several inputs are bad, the order of the checks decides which is
+reported: the options of an update (bounds and sign first) before the data and
+the reduction, then what the stacked system reveals.
 
 :class:`OptionError` derives from :class:`SolverError` so that code written for
 0.1, which caught SolverError for both, keeps working; ``except OptionError``

@@ -18,6 +18,7 @@ __all__ = [
     "MAX_ITER",
     "METHOD_ALIASES",
     "OPTIMAL",
+    "SKIPPED",
     "STALLED",
     "STATUSES",
     "IterationRecord",
@@ -34,6 +35,8 @@ MAX_ITER = "max_iter"
 STALLED = "stalled"
 #: Every status an :class:`UpdateResult` carries.
 STATUSES = (OPTIMAL, MAX_ITER, STALLED)
+#: A start of the dynamic residual that did not run (its ``details["starts"]`` records).
+SKIPPED = "skipped"
 
 #: The method name of the modal dynamic residual (:func:`cvxupdate.methods.dynamic_residual`).
 DYNAMIC_RESIDUAL = "dynamic-residual"

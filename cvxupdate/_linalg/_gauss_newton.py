@@ -26,6 +26,8 @@ from typing import Any, Generic, Protocol, TypeVar
 import numpy as np
 import scipy.optimize
 
+from ._scaling import safe_column_norms
+
 __all__ = [
     "Backtracking",
     "Damping",
@@ -52,8 +54,8 @@ class Damping(Protocol[State_contra]):
     def acceptable(self, trial: State_contra, state: State_contra) -> bool:
         """Whether the evaluated trial point may replace the current one."""
 
-    def accepted(self) -> None:
-        """A trial point was taken."""
+    def accepted(self) -> bool:
+        """A trial point is acceptable: update the damping; False when the loop must stop (stalled) all the same."""
 
     def rejected(self) -> bool:
         """A trial point was refused or undefined: damp further; False when no step is left."""
@@ -123,7 +125,8 @@ def damped_gauss_newton(
             trial_theta = damping.propose(state, theta)
             trial = evaluate(trial_theta)
             if trial is not None and damping.acceptable(trial, state):
-                damping.accepted()
+                if not damping.accepted():
+                    return GaussNewtonEnd(theta, state, iteration - 1, converged=False, stalled=True)
                 break
             if not damping.rejected():
                 return GaussNewtonEnd(theta, state, iteration - 1, converged=False, stalled=True)
@@ -179,8 +182,8 @@ class Backtracking:
     def acceptable(self, trial: Any, state: Any) -> bool:
         return self._is_settled or self._cost(trial) <= self._cost(state)
 
-    def accepted(self) -> None:
-        pass
+    def accepted(self) -> bool:
+        return True
 
     def rejected(self) -> bool:
         self._step = self._step / 2.0
@@ -236,8 +239,9 @@ class LevenbergMarquardt:
     def acceptable(self, trial: Any, state: Any) -> bool:
         return self._norm(trial) < self._norm(state)
 
-    def accepted(self) -> None:
+    def accepted(self) -> bool:
         self.mu /= self._decrease
+        return self.mu <= self._maximum  # a damping still above the maximum stalls (as a rejected step would)
 
     def rejected(self) -> bool:
         self.mu = max(self.mu * self._increase, self._minimum)
@@ -248,8 +252,7 @@ def bounded_gauss_newton_step(
     jacobian: np.ndarray, errors: np.ndarray, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray
 ) -> np.ndarray:
     """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated."""
-    norms = np.linalg.norm(jacobian, axis=0)
-    norms = np.where(norms > 0, norms, 1.0)
+    norms = safe_column_norms(jacobian)
     scaled = jacobian / norms
     if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
         return np.linalg.lstsq(scaled, -errors, rcond=None)[0] / norms

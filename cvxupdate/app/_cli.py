@@ -94,7 +94,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _paper(args: argparse.Namespace) -> int:
-
     tables = reproduce(method=args.method)
     cases = bounded_comparison()
     if args.summary:
@@ -109,13 +108,11 @@ def _paper(args: argparse.Namespace) -> int:
 
 
 def _compare(problem: str, repeats: int) -> int:
-
     print(format_comparison(compare_methods(problem, repeats=repeats), problem))
     return 0
 
 
 def _run(args: argparse.Namespace) -> int:
-
     outcome = run_problem(args.problem, args.out, plots=False if args.no_plots else None)
     print(outcome.summary, end="")
     if outcome.plots_skipped:
@@ -125,7 +122,6 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-
     outcome = check_problem(args.problem)
     print(outcome.text, end="")
     return 0 if outcome.identifiable else 1

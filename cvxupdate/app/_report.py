@@ -19,7 +19,7 @@ import numpy as np
 from .._defaults import DENSE_EIGEN_LIMIT, EXTRA_MODES
 from .._version import __version__
 from ..correlation._pairing import pair_modes
-from ..errors import CvxUpdateError
+from ..errors import CvxUpdateError, ModelError
 from ..io._matrices import split_key
 from ..io._problem_file import Problem
 from ..io._result_file import SCHEMA, sha256
@@ -102,8 +102,15 @@ def make_report(problem: Problem, result: UpdateResult) -> Report:
     (``K phi = lambda M phi``, Eq. 2), or of the Guyan TAM (Eq. 12-13) when the
     mass matrix is singular; each measured mode is paired with one of them by
     MAC (:func:`cvxupdate.pair_modes`, threshold 0.7).
+
+    Raises
+    ------
+    ModelError
+        If ``result`` has no group values (a peer method that corrects the
+        matrix itself, such as Kabe's or Baruch's).
     """
-    assert result.model is not None, f"a report needs a cvxupdate.update result; {result.method} has no updated model"
+    if result.model is None or result.theta is None or result.s is None:
+        raise ModelError(f"a report needs a result with group values (cvxupdate.update); {result.method!r} has none")
     data = problem.data
     dofs = data.model_dofs(problem.model.n_dof)
     count = data.n_modes + EXTRA_MODES

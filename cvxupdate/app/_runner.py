@@ -85,7 +85,6 @@ def run_problem(path: str | Path, out: str | Path | None = None, *, plots: bool 
 
 
 def _write_plots(report: Report, folder: Path) -> dict[str, str]:
-
     result, model = report.result, report.problem.model
     lower, upper = resolve_bounds(report.problem.options.get("bounds"), model.nominal, model.names)
     figures = {

@@ -330,7 +330,7 @@ def _options(table: Mapping[str, Any], model: ParameterizedModel, path: Path) ->
         except BoundsError as exc:
             raise ProblemFileError(f"{path}: [update] bounds: {exc}") from None
     try:  # every other option, by the one check cvxupdate.update makes, before any work
-        read_update_options({**UPDATE_DEFAULTS, **options})
+        read_update_options({**UPDATE_DEFAULTS, **options}, UPDATE_DEFAULTS, model)
     except CvxUpdateError as exc:
         raise ProblemFileError(f"{path}: [update] {exc}") from None
     return options

@@ -15,6 +15,7 @@ from .._defaults import (
     DENSE_EIGEN_LIMIT,
     MAX_DAMPING,
     MIN_DAMPING,
+    SENSITIVITY_ACTIVE_RTOL,
     STEP_TEST_DAMPING,
 )
 from .._linalg._checks import index_scalar, readonly
@@ -149,7 +150,7 @@ def sensitivity(
     model = require_model(model)
     data = require_data(data)
     dofs = data.model_dofs(model.n_dof)
-    max_iter = index_scalar(max_iter, MAX_ITER, DataError)
+    max_iter = index_scalar(max_iter, "max_iter", DataError)
     for name, value in (
         ("tol", tol),
         ("residual_tol", residual_tol),
@@ -231,7 +232,7 @@ def sensitivity(
         warnings = (f"sensitivity did not meet its stopping rule in {len(history)} iterations (max_iter={max_iter})",)
     if state.macs.min() < 0.5:
         warnings += (f"a measured mode pairs with MAC {state.macs.min():.3f} < 0.5; check the pairing",)
-    theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, scale))
+    theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, SENSITIVITY_ACTIVE_RTOL, scale))
     return group_result(
         model,
         theta,

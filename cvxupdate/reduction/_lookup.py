@@ -19,6 +19,9 @@ __all__ = ["REDUCTIONS", "resolve_reduction"]
 #: The reductions ``reduction=`` accepts by name.
 REDUCTIONS = ("guyan", "irs", "serep")
 
+#: The builder of each named reduction.
+_BUILDERS: dict[str, Callable[..., Reduction]] = {"guyan": guyan, "irs": irs, "serep": serep}
+
 
 def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray) -> Reduction:
     """Turn a ``reduction=`` argument into a :class:`Reduction` for these test DOFs.
@@ -46,7 +49,7 @@ def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.n
         reduction = spec
     elif name is not None:
         try:
-            reduction = _builders()[name](model, dofs, **options)
+            reduction = _BUILDERS[name](model, dofs, **options)
         except TypeError as exc:
             raise DataError(f"reduction {name!r} does not take options {sorted(options)}: {exc}") from None
     else:
@@ -81,9 +84,3 @@ def _split_spec(spec: ReductionSpec) -> tuple[str | None, dict[str, Any]]:
     if name not in REDUCTIONS:
         raise DataError(f"unknown reduction {name!r}; choose one of {list(REDUCTIONS)} or None")
     return name, options
-
-
-def _builders() -> dict[str, Callable[..., Reduction]]:
-    # IRS and SEREP build on this module's Reduction (and IRS on guyan), so they are imported here.
-
-    return {"guyan": guyan, "irs": irs, "serep": serep}

@@ -35,12 +35,12 @@ def solve_cvxpy(
     Returns ``z``, ``lam``, the lam curve, the message and the smallest
     eigenvalue of ``K_R(theta)`` (with ``psd``).
     """
-
     p = fit.matrix.shape[1]
     has_lower = np.isfinite(fit.lower)
     has_upper = np.isfinite(fit.upper)
     solver = str(options.pop("solver", cp.CLARABEL)).upper()
     options.pop("warm_start", None)
+    given = frozenset(options)  # the user's own solver options (the tight defaults are added below)
     fallback = None
     if solver == cp.CLARABEL:
         tight = CLARABEL_TOLERANCES if eps is None else CLARABEL_PSD_TOLERANCES
@@ -88,7 +88,7 @@ def solve_cvxpy(
             values["lam"] = np.asarray(lam)
         if weights is not None:
             values["l1_weights"] = lam * weights / unit
-        return unit * _run(program, values, solver, options, fit, lmi, fallback)
+        return unit * _run(program, values, solver, options, fit, lmi, fallback, given)
 
     lam, curve = fit.lam, None
     if fit.regular is not None and fit.regular.kind == "l1" and fit.regular.automatic:
@@ -125,10 +125,10 @@ def _run(
     fit: Fit,
     lmi: _LinearMatrixInequality | None,
     fallback: dict | None = None,
+    given: frozenset[str] = frozenset(),
 ) -> np.ndarray:
     """Set the Parameters and solve; when Clarabel only nearly meets the tight default
     tolerances, solve again with its own (``fallback``) before giving up."""
-
     with _PROGRAM_LOCK:
         for name, array in values.items():
             getattr(program, name).value = array
@@ -144,7 +144,9 @@ def _run(
             except cp.error.SolverError as exc:
                 raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None
             except (TypeError, ValueError) as exc:
-                raise OptionError(f"{solver} rejected solver_options {sorted(attempt)}: {exc}") from None
+                if given:  # the user gave solver options; without any, the failure is the solver's own
+                    raise OptionError(f"{solver} rejected solver_options {sorted(attempt)}: {exc}") from None
+                raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None
             if program.problem.status != cp.OPTIMAL_INACCURATE:
                 break
         status = program.problem.status
@@ -312,8 +314,3 @@ def l1_weights(norms: np.ndarray, theta0: np.ndarray) -> np.ndarray:
         inverse = 1.0 / scale[relative]
         weights[relative] = inverse / inverse.mean()
     return weights
-
-
-def safe_norms(matrix: np.ndarray) -> np.ndarray:
-    norms = np.linalg.norm(matrix, axis=0)
-    return np.where(norms > 0, norms, 1.0)

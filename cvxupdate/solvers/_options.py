@@ -17,11 +17,20 @@ from typing import Any
 import numpy as np
 
 from ..errors import BoundsError, OptionError
-from .bounds import SIGNS, Bounds
+from ..model._parameterized import ParameterizedModel
+from .bounds import SIGNS, Bounds, apply_sign, resolve_bounds
 from .regularization import Regularization, resolve_regularization
 from .weights import Weights, resolve_weights
 
-__all__ = ["METHODS", "SolveOptions", "check_method", "check_psd", "read_solve_options"]
+__all__ = [
+    "METHODS",
+    "SolveOptions",
+    "bounded_box",
+    "check_method",
+    "check_method_takes_bounds",
+    "check_psd",
+    "read_solve_options",
+]
 
 #: The solve methods :func:`cvxupdate.solve` and :func:`cvxupdate.update` accept.
 METHODS = ("normal", "lstsq", "cvxpy")
@@ -57,31 +66,39 @@ class SolveOptions:
     psd: float | None = None
 
 
-def read_solve_options(method: Any, keywords: Mapping[str, Any]) -> SolveOptions:
+def read_solve_options(
+    method: Any, keywords: Mapping[str, Any], model: ParameterizedModel | None = None
+) -> SolveOptions:
     """Check the options of a solve and return them as one :class:`SolveOptions`.
 
     ``keywords`` holds every keyword of :func:`cvxupdate.solve` (its defaults
     filled in by :func:`cvxupdate.solvers._solve.solve_options`). Each option is
-    checked here and nowhere else, except ``bounds``, which needs the model's
-    nominal values (see :func:`cvxupdate.bounds.resolve_bounds`).
+    checked here, in the order of 0.1: the bounds and ``sign`` first (against
+    ``model``'s nominal values and names, when it is given; without a model
+    only the sign's name), then the weights, the regularization and ``psd``,
+    then what the method does not take, then ``solver_options``.
 
     Raises
     ------
+    BoundsError
+        On malformed or infeasible bounds, an unknown ``sign``, or bounds with a
+        method that cannot honour them.
+    DataError
+        On malformed weights.
     OptionError
         On an unknown method, a bad ``solver_options``, ``regularization``,
         ``lam`` or ``psd``, or an option the method does not take.
-    DataError
-        On malformed weights.
-    BoundsError
-        On an unknown ``sign``.
     """
     check_method(method)
+    bounds, sign, solver_options = keywords["bounds"], keywords["sign"], keywords["solver_options"]
+    box = None if model is None else bounded_box(bounds, sign, model)
+    if model is None and sign is not None and (not isinstance(sign, str) or sign not in SIGNS):
+        raise BoundsError(f"unknown sign {sign!r}; choose None or one of {list(SIGNS)}")
     weighting = resolve_weights(keywords["weights"])
     regular = resolve_regularization(keywords["regularization"], keywords["lam"])
     eps = check_psd(keywords["psd"])
-    sign, solver_options = keywords["sign"], keywords["solver_options"]
-    if sign is not None and (not isinstance(sign, str) or sign not in SIGNS):
-        raise BoundsError(f"unknown sign {sign!r}; choose None or one of {list(SIGNS)}")
+    if box is not None:
+        check_method_takes_bounds(method, *box)
     if method != "cvxpy":
         if regular is not None and regular.kind == "l1":
             raise OptionError(f"regularization='l1' needs method='cvxpy', not {method!r}")
@@ -93,13 +110,25 @@ def read_solve_options(method: Any, keywords: Mapping[str, Any]) -> SolveOptions
         raise OptionError(f"solver_options are for method='cvxpy', not {method!r}")
     return SolveOptions(
         method=method,
-        bounds=keywords["bounds"],
+        bounds=bounds,
         solver_options=MappingProxyType(dict(solver_options or {})),
         weights=weighting,
         regularization=regular,
         sign=sign,
         psd=eps,
     )
+
+
+def bounded_box(bounds: Bounds, sign: str | None, model: ParameterizedModel) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` on theta from ``bounds=`` and ``sign=`` against the model (BoundsError when malformed)."""
+    lower, upper = resolve_bounds(bounds, model.nominal, model.names)
+    return apply_sign(sign, lower, upper, model.nominal, model.names)
+
+
+def check_method_takes_bounds(method: str, lower: np.ndarray, upper: np.ndarray) -> None:
+    """Raise BoundsError when a finite bound (or a sign) is given to a method that cannot honour it."""
+    if method != "cvxpy" and bool(np.any(np.isfinite(lower)) or np.any(np.isfinite(upper))):
+        raise BoundsError(f"method {method!r} does not take bounds or sign=; use method='cvxpy' for bounded updates")
 
 
 def check_method(method: Any) -> str:

@@ -27,21 +27,32 @@ import numpy as np
 
 from .._defaults import ACTIVE_RESIDUAL_RTOL
 from .._linalg._checks import readonly, readonly_sparse
-from .._linalg._scaling import unit_columns
-from ..errors import BoundsError, OptionError, SolverError
+from .._linalg._scaling import safe_column_norms, unit_columns
+from ..errors import OptionError, SolverError
+from ..model._parameterized import ParameterizedModel
 from ..result import OPTIMAL, UpdateResult
 from ..system._diagnosis import check_identifiable
 from ..system._linear_system import LinearSystem
-from ._convex import safe_norms, solve_cvxpy
+from ._convex import solve_cvxpy
 from ._direct import solve_lstsq, solve_normal
 from ._fit import Fit
-from ._options import METHODS, SolveOptions, read_solve_options
-from .bounds import Bounds, apply_sign, resolve_bounds, snap_to_bounds
+from ._options import METHODS, SolveOptions, bounded_box, check_method, check_method_takes_bounds, read_solve_options
+from .bounds import Bounds, snap_to_bounds
 from .regularization import Regularization, tikhonov_lam
 from .uncertainty import first_order_covariance
 from .weights import whiten
 
-__all__ = ["METHODS", "SOLVE_KEYWORDS", "Solution", "solve", "solve_options", "solve_parameters", "solve_system"]
+__all__ = [
+    "METHODS",
+    "SOLVE_KEYWORDS",
+    "Solution",
+    "check_solve_keywords",
+    "check_system",
+    "solve",
+    "solve_options",
+    "solve_parameters",
+    "solve_system",
+]
 
 
 def solve(
@@ -111,14 +122,20 @@ def solve(
     IdentifiabilityError
         If the fit is not regularized and ``L`` does not have full column rank
         (see :func:`cvxupdate.check_identifiable`).
+    OptionError
+        If an option is invalid (``method``, ``solver_options``,
+        ``regularization``, ``lam``, ``psd``) or does not fit the method, or
+        ``system`` is not a LinearSystem. A subclass of SolverError.
     SolverError
         If cvxpy/Clarabel ends with any status other than optimal, the
-        solution is not finite, the normal equations are too ill-conditioned
-        (``cond(L^T L) > NORMAL_CONDITION_LIMIT``), or an option is invalid
-        (``solver_options``, ``regularization``, ``lam``, ``psd``).
+        solution is not finite, or the normal equations are too ill-conditioned
+        (``cond(L^T L)`` above ``cvxupdate._defaults.NORMAL_CONDITION_LIMIT``).
     """
-    options = solve_options(method, {name: value for name, value in locals().items() if name in SOLVE_KEYWORDS})
-    return solve_system(system, options)
+    # The keyword-only parameters of this signature are the one list of the solve's options.
+    keywords = {name: value for name, value in locals().items() if name in SOLVE_KEYWORDS}
+    check_method(method)
+    check_system(system)
+    return solve_system(system, solve_options(method, keywords, system.model))
 
 
 def solve_system(system: LinearSystem, options: SolveOptions) -> UpdateResult:
@@ -154,18 +171,33 @@ SOLVE_DEFAULTS = MappingProxyType(
 SOLVE_KEYWORDS = tuple(SOLVE_DEFAULTS)
 
 
-def solve_options(method: Any, keywords: Mapping[str, Any]) -> SolveOptions:
+def solve_options(method: Any, keywords: Mapping[str, Any], model: ParameterizedModel | None = None) -> SolveOptions:
     """Check the keywords of :func:`solve` (any subset; the others at their defaults) into one SolveOptions.
+
+    With ``model``, the bounds and ``sign`` are checked against its nominal
+    values and names too (see :func:`read_solve_options`).
 
     Raises
     ------
     OptionError
         On a keyword :func:`solve` does not take, or as :func:`solve`.
     """
+    check_solve_keywords(keywords)
+    return read_solve_options(method, {**SOLVE_DEFAULTS, **keywords}, model)
+
+
+def check_solve_keywords(keywords: Mapping[str, Any], caller: str = "a solve") -> None:
+    """Raise OptionError on a keyword that :func:`solve` does not take."""
     unknown = sorted(set(keywords) - set(SOLVE_KEYWORDS))
     if unknown:
-        raise OptionError(f"unknown options {unknown}; a solve takes {list(SOLVE_KEYWORDS)}")
-    return read_solve_options(method, {**SOLVE_DEFAULTS, **keywords})
+        raise OptionError(f"unknown options {unknown}; {caller} takes {list(SOLVE_KEYWORDS)}")
+
+
+def check_system(system: Any) -> LinearSystem:
+    """Return ``system`` if it is a LinearSystem, else raise OptionError."""
+    if not isinstance(system, LinearSystem):
+        raise OptionError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
+    return system
 
 
 class Solution(NamedTuple):
@@ -182,7 +214,7 @@ class Solution(NamedTuple):
 
 def solve_parameters(
     system: LinearSystem,
-    method: str = "normal",
+    method: str | None = None,
     *,
     covariance: bool = True,
     options: SolveOptions | None = None,
@@ -191,27 +223,26 @@ def solve_parameters(
     """:func:`solve` without assembling the updated model: theta, s, active bounds, lam, covariance.
 
     For loops over many systems (:func:`cvxupdate.monte_carlo`); ``covariance=False``
-    skips the first-order covariance. Pass the options either as the keywords of
-    :func:`solve` (checked here) or, in a loop, once checked as ``options``
-    (:func:`solve_options`). Same errors as :func:`solve`.
+    skips the first-order covariance. Pass the options either as ``method``
+    (default "normal") and the keywords of :func:`solve` (checked here) or, in a
+    loop, once checked as ``options`` (:func:`solve_options`). Same errors as
+    :func:`solve`.
     """
+    check_system(system)
+    model = system.model
     if options is None:
-        options = solve_options(method, keywords)
+        options = solve_options("normal" if method is None else method, keywords, model)
     elif keywords:
         raise OptionError(f"give the options either as keywords or as options=, not both ({sorted(keywords)})")
-    if not isinstance(system, LinearSystem):
-        raise OptionError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
+    elif method is not None and method != options.method:
+        raise OptionError(f"method={method!r} disagrees with options.method={options.method!r}; give one of them")
     method = options.method
-    model = system.model
     theta0 = model.nominal
-    lower, upper = resolve_bounds(options.bounds, theta0, model.names)
-    lower, upper = apply_sign(options.sign, lower, upper, theta0, model.names)
+    lower, upper = bounded_box(options.bounds, options.sign, model)
+    check_method_takes_bounds(method, lower, upper)
     weighting = options.weights
     regular = options.regularization
     eps = options.psd
-    bounded = bool(np.any(np.isfinite(lower)) or np.any(np.isfinite(upper)))
-    if method != "cvxpy" and bounded:
-        raise BoundsError(f"method {method!r} does not take bounds or sign=; use method='cvxpy' for bounded updates")
     _check_well_posed(system, regular)
     weighted_matrix, rhs = whiten(system, weighting)
     matrix, norms = unit_columns(weighted_matrix)
@@ -246,7 +277,7 @@ def solve_parameters(
         raise SolverError(f"method {method!r} returned a non-finite solution; the system is too ill-conditioned")
     theta = np.clip(theta0 + z / norms, lower, upper)
     # An interior-point solution approaches an active bound from inside: put it on the bound.
-    tolerance = ACTIVE_RESIDUAL_RTOL * (float(np.linalg.norm(system.rhs)) or 1.0) / safe_norms(system.matrix)
+    tolerance = ACTIVE_RESIDUAL_RTOL * (float(np.linalg.norm(system.rhs)) or 1.0) / safe_column_norms(system.matrix)
     theta, active = snap_to_bounds(theta, lower, upper, tolerance)
     s = readonly(theta - theta0)
     weighted_residual = matrix @ (s * norms) - rhs

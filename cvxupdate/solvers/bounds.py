@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 
-from .._defaults import ACTIVE_VALUE_RTOL
 from .._linalg._checks import finite_vector, readonly, real_array
 from ..errors import BoundsError
 
@@ -272,9 +271,9 @@ def snap_to_bounds(
     return readonly(snapped), active
 
 
-def value_tolerance(theta: np.ndarray, scale: Any = 1.0) -> np.ndarray:
-    """``ACTIVE_VALUE_RTOL * max(|theta|, scale)``: how close to a bound an iterative method's value counts as on it."""
-    return ACTIVE_VALUE_RTOL * np.maximum(np.abs(theta), scale)
+def value_tolerance(theta: np.ndarray, rtol: float, scale: Any = 1.0) -> np.ndarray:
+    """``rtol * max(|theta|, scale)``: how close to a bound an iterative method's value counts as on it."""
+    return rtol * np.maximum(np.abs(theta), scale)
 
 
 def _side(spec: Any, side: str, free: float, p: int) -> np.ndarray:

@@ -19,7 +19,7 @@ from ._diagnosis import check_identifiable
 from ._linear_system import LinearSystem
 from .validation import collinear_warnings
 
-__all__ = ["build_system"]
+__all__ = ["ASSEMBLIES", "build_system"]
 
 #: How :func:`build_system` may form ``L``.
 ASSEMBLIES = ("auto", "elements", "columns", "adjoint")
@@ -55,7 +55,7 @@ def build_system(
     cancel, and ``T^T`` sums them again. On a 3,000-bay boom (36,000 DOF)
     they were 1e-7 off (relative to ``max |L|``) where the element form was
     4e-11 off, both against a long-double evaluation with the same ``T``
-    (``tests/test_sparse_path.py``). "adjoint" is the fastest for few groups;
+    (``tests/system/test_sparse_assembly.py``). "adjoint" is the fastest for few groups;
     ask for it when that accuracy is enough.
 
     The right-hand side is ``R = T^T (M Psi Lambda - K_fixed Psi) - sum_j theta0_j L_j``

@@ -39,14 +39,23 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .._defaults import EXACT_FIT_RTOL, MAX_HALVINGS, STARTS_APART_RTOL
+from .._defaults import DYNAMIC_RESIDUAL_ACTIVE_RTOL, EXACT_FIT_RTOL, MAX_HALVINGS, STARTS_APART_RTOL
 from .._linalg._checks import readonly, readonly_sparse
 from .._linalg._gauss_newton import Backtracking, bounded_gauss_newton_step, damped_gauss_newton
 from .._linalg.factorization import lu_solver
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
-from ..result import DYNAMIC_RESIDUAL, MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
+from ..result import (
+    DYNAMIC_RESIDUAL,
+    MAX_ITER,
+    OPTIMAL,
+    SKIPPED,
+    STALLED,
+    IterationRecord,
+    UpdateResult,
+    relative_change,
+)
 from ..solvers._solve import solve
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
@@ -191,8 +200,9 @@ def dynamic_residual(
 
     Raises
     ------
-    DataError, ModelError, BoundsError, SolverError
-        On bad input, before any work; DataError also for the same mode twice
+    DataError, ModelError, BoundsError, OptionError
+        On bad input, before any work (OptionError for ``tol``, ``max_iter``
+        or ``starts``); DataError also for the same mode twice
         (see :func:`cvxupdate.validation.check_modes`, whose warnings land in
         ``warnings``).
     IdentifiabilityError
@@ -265,7 +275,7 @@ class _Run:
     jacobian: np.ndarray | None = None
     shapes: np.ndarray | None = None
     history: list[IterationRecord] = dataclasses.field(default_factory=list)
-    status: str = "skipped"
+    status: str = SKIPPED
     note: str = ""
 
     def finish(self, theta, errors, jacobian, shapes, history, status) -> None:
@@ -296,7 +306,7 @@ class StartRecord:
     ``start`` is ``"nominal"`` or the stacked-system estimate's reduction;
     ``theta0`` the start (None when its estimate could not be formed, ``note``
     then says why), ``theta`` and ``residual_norm`` where its Gauss-Newton run
-    ended, ``status`` ("optimal", "max_iter", "stalled" or "skipped") and
+    ended, ``status`` ("optimal", "max_iter", "stalled" or SKIPPED) and
     ``iterations`` its steps.
     """
 
@@ -373,7 +383,7 @@ def _result(
     model = residual.model
     assert run.theta is not None and run.jacobian is not None, "the best run is one that finished"
     theta, history, status = run.theta, run.history, run.status
-    theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta))
+    theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
     updated = model.with_nominal(theta)
     converged = status == OPTIMAL
     steps = len(history)

@@ -27,12 +27,12 @@ import numpy as np
 from .._defaults import KEPT_MESSAGES, REDUCED_TENSOR_LIMIT
 from .._linalg._checks import readonly, real_array
 from .._progress import progress as progress_bar
-from ..errors import CvxUpdateError, DataError, OptionError, SolverError
+from ..errors import CvxUpdateError, DataError, SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import ReductionSpec
 from ..reduction._lookup import resolve_reduction
-from ..solvers._solve import SOLVE_KEYWORDS, solve_options, solve_parameters, solve_system
+from ..solvers._solve import check_solve_keywords, solve_options, solve_parameters, solve_system
 from ..system._build import build_system
 from ..system._linear_system import LinearSystem
 from ..system.validation import check_modes
@@ -150,6 +150,8 @@ def monte_carlo(
 
     Raises
     ------
+    OptionError
+        On an option :func:`cvxupdate.solve` does not take, or a bad one.
     DataError
         On a bad ``noise``, ``n``, ``levels`` or ``seed``.
     CvxUpdateError
@@ -167,10 +169,7 @@ def monte_carlo(
     ((3, 6), 0)
     """
     require_model(model)
-    unknown = sorted(set(update_options) - set(SOLVE_KEYWORDS))
-    if unknown:
-        raise OptionError(f"unknown update options {unknown}; monte_carlo passes on {list(SOLVE_KEYWORDS)}")
-    options = solve_options(method, update_options)  # checked once, before any trial
+    check_solve_keywords(update_options, "monte_carlo")
     if not isinstance(data, ModalData):
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     shape_noise, frequency_noise = _check_noise(noise)
@@ -183,6 +182,7 @@ def monte_carlo(
         raise DataError(f"seed must be a non-negative integer or None, got {seed!r}")
     fixed_reduction = resolve_reduction(reduction, model, data.model_dofs(model.n_dof))
     system = build_system(model, data, fixed_reduction, check=False)
+    options = solve_options(method, update_options, model)  # checked once, before any trial
     nominal = solve_system(system, options)
     notes = check_modes(model, data, fixed_reduction)  # as update() does: eigenvalue units, look-alike modes
     if notes:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptionError
+from ..model._parameterized import ParameterizedModel
 from ..reduction._base import ReductionSpec
 from ..result import DYNAMIC_RESIDUAL, canonical_method
 from ..solvers._options import METHODS, SolveOptions
@@ -61,14 +62,21 @@ class UpdateOptions:
     solve: SolveOptions | None
 
 
-def read_update_options(keywords: Mapping[str, Any]) -> UpdateOptions:
+def read_update_options(
+    keywords: Mapping[str, Any], defaults: Mapping[str, Any], model: ParameterizedModel | None = None
+) -> UpdateOptions:
     """Check the keywords of :func:`cvxupdate.update` once; return them as :class:`UpdateOptions`.
 
     Parameters
     ----------
     keywords : mapping
         Every keyword of :func:`cvxupdate.update` (its signature is the one
-        list of them, :data:`cvxupdate.updating._update.UPDATE_KEYWORDS`).
+        list of them, ``cvxupdate.updating._update.UPDATE_KEYWORDS``).
+    defaults : mapping
+        Their defaults (``UPDATE_DEFAULTS``): the dynamic residual refuses a
+        reduction, assembly or backend other than these.
+    model : ParameterizedModel, optional
+        Bounds and ``sign`` are checked against its nominal values and names.
 
     Raises
     ------
@@ -88,10 +96,10 @@ def read_update_options(keywords: Mapping[str, Any]) -> UpdateOptions:
         raise OptionError(f"unknown method {method!r}; choose one of {list(UPDATE_METHODS)}")
     solve_keywords = {name: keywords[name] for name in SOLVE_KEYWORDS}
     if method == DYNAMIC_RESIDUAL:
-        _reject_for_dynamic_residual(keywords)
+        _reject_for_dynamic_residual(keywords, defaults)
         solve = None
     else:
-        solve = solve_options(method, solve_keywords)
+        solve = solve_options(method, solve_keywords, model)
     return UpdateOptions(
         method=method,
         reduction=keywords["reduction"],
@@ -120,18 +128,18 @@ def check_iteration(tol: Any, max_iter: Any) -> tuple[float, int]:
     return float(tol), int(max_iter)
 
 
-def _reject_for_dynamic_residual(keywords: Mapping[str, Any]) -> None:
+def _reject_for_dynamic_residual(keywords: Mapping[str, Any], defaults: Mapping[str, Any]) -> None:
     """The options of the stacked system that the dynamic residual does not take, named."""
-    convex = ("weights", "regularization", "lam", "sign", "psd")
+    # Every solve option but the bounds (the dynamic residual honours them) and solver_options (cvxpy's, below).
+    convex = [name for name in SOLVE_KEYWORDS if name not in ("bounds", "solver_options")]
     given = sorted(name for name in convex if keywords[name] is not None and keywords[name] is not False)
     if given:
         methods = list(METHODS)
         raise OptionError(f"{given} are options of the stacked-system methods {methods}, not of {DYNAMIC_RESIDUAL!r}")
-    defaults = {"reduction": "guyan", "assembly": "auto", "backend": "auto"}
     unused = [
         f"{name}={keywords[name]!r}"
-        for name, default in defaults.items()
-        if not (isinstance(keywords[name], str) and keywords[name] == default)
+        for name in ("reduction", "assembly", "backend")
+        if not (isinstance(keywords[name], str) and keywords[name] == defaults[name])
     ]
     if unused:
         raise OptionError(

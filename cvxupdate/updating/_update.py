@@ -13,7 +13,7 @@ from ..model._parameterized import ParameterizedModel
 from ..reduction._base import Reduction, ReductionSpec
 from ..result import UpdateResult
 from ..solvers._solve import solve_system
-from ..solvers.bounds import Bounds, resolve_bounds
+from ..solvers.bounds import Bounds
 from ..system._build import build_system
 from ..system.validation import check_modes
 from ._dynamic_residual import dynamic_residual
@@ -96,9 +96,14 @@ def update(
 
     Raises
     ------
-    DataError, ReductionError, IdentifiabilityError, BoundsError, SolverError
-        Before any solve, on bad input; see each stage. IdentifiabilityError
-        when the data cannot determine every group (see :func:`cvxupdate.identifiability`).
+    OptionError, BoundsError
+        Before any work, on a bad option (the rule is in :mod:`cvxupdate.errors`).
+    ModelError, DataError, ReductionError
+        On a bad model, bad data, or a model that cannot be reduced to the test DOFs.
+    IdentifiabilityError
+        When the data cannot determine every group (see :func:`cvxupdate.identifiability`).
+    SolverError
+        When the solver runs and fails (see :func:`cvxupdate.solve`).
 
     Examples
     --------
@@ -120,14 +125,15 @@ def update(
     >>> res.theta.round(8).tolist(), res.converged
     ([50.0, 40.0, 60.0, 20.0, 30.0, 10.0], True)
     """
-    options = read_update_options({name: value for name, value in locals().items() if name in UPDATE_KEYWORDS})
+    # The keyword-only parameters of this signature are the one list of update's options; all of them are
+    # checked here, before any work (bounds and sign against the model when it is one).
+    keywords = {name: value for name, value in locals().items() if name in UPDATE_KEYWORDS}
+    checked_model = model if isinstance(model, ParameterizedModel) else None
+    options = read_update_options(keywords, UPDATE_DEFAULTS, checked_model)
     if options.solve is None:
         # dynamic_residual checks the measured modes itself (check_modes' tests, on the shapes it expands at its start)
         return dynamic_residual(model, data, bounds=options.bounds, tol=options.tol, max_iter=options.max_iter)
     solve = options.solve
-    if isinstance(model, ParameterizedModel):
-        # Reject bad bounds before the reduction does any work.
-        resolve_bounds(solve.bounds, model.nominal, model.names)
 
     def fit(reduction_: ReductionSpec | Reduction) -> UpdateResult:
         system = build_system(model, data, reduction_, check=False, assembly=options.assembly, backend=options.backend)

@@ -1,0 +1,113 @@
+"""The one bounded, damped Gauss-Newton loop and its two dampings."""
+
+import numpy as np
+
+from cvxupdate._linalg._gauss_newton import Backtracking, LevenbergMarquardt, damped_gauss_newton
+
+# A small nonlinear least-squares problem: e(theta) = (theta_0^2 - 4, theta_0 theta_1 - 6), zero at (2, 3).
+
+
+def evaluate(theta):
+    errors = np.array([theta[0] ** 2 - 4.0, theta[0] * theta[1] - 6.0])
+    jacobian = np.array([[2 * theta[0], 0.0], [theta[1], theta[0]]])
+    return errors, jacobian
+
+
+FREE = (np.full(2, -np.inf), np.full(2, np.inf))
+
+
+def record(steps):
+    def step_taken(iteration, previous, theta, state):
+        steps.append((iteration, theta.copy()))
+        return np.linalg.norm(theta - previous) <= 1e-12 * np.linalg.norm(theta)
+
+    return step_taken
+
+
+def test_backtracking_reaches_the_zero_of_the_residual():
+    steps = []
+    damping = Backtracking(
+        step=lambda state, theta: np.linalg.lstsq(state[1], -state[0], rcond=None)[0],
+        cost=lambda state: float(state[0] @ state[0]),
+        settled=lambda trial, theta: False,
+        lower=FREE[0],
+        upper=FREE[1],
+        max_halvings=30,
+    )
+    theta = np.array([1.0, 1.0])
+    end = damped_gauss_newton(evaluate, theta, evaluate(theta), damping, max_iter=50, step_taken=record(steps))
+    assert end.converged and not end.stalled and end.steps == len(steps)
+    np.testing.assert_allclose(end.theta, [2.0, 3.0], rtol=1e-12)
+
+
+def test_backtracking_stalls_when_no_halving_lowers_the_cost():
+    calls = []
+
+    def uphill(theta):
+        calls.append(theta)
+        return evaluate(theta)
+
+    damping = Backtracking(
+        step=lambda state, theta: np.array([10.0, 10.0]),  # always uphill from the zero
+        cost=lambda state: float(state[0] @ state[0]),
+        settled=lambda trial, theta: False,
+        lower=FREE[0],
+        upper=FREE[1],
+        max_halvings=5,
+    )
+    theta = np.array([2.0, 3.0])
+    end = damped_gauss_newton(uphill, theta, evaluate(theta), damping, max_iter=10, step_taken=record([]))
+    assert end.stalled and not end.converged and end.steps == 0 and len(calls) == 5
+    np.testing.assert_array_equal(end.theta, theta)
+
+
+def test_an_undefined_trial_point_is_stepped_back_from():
+    def undefined_far_out(theta):
+        return None if np.abs(theta).max() > 5 else evaluate(theta)
+
+    damping = Backtracking(
+        step=lambda state, theta: 8 * np.linalg.lstsq(state[1], -state[0], rcond=None)[0],
+        cost=lambda state: float(state[0] @ state[0]),
+        settled=lambda trial, theta: False,
+        lower=FREE[0],
+        upper=FREE[1],
+        max_halvings=30,
+    )
+    theta = np.array([1.5, 2.5])
+    end = damped_gauss_newton(undefined_far_out, theta, evaluate(theta), damping, max_iter=3, step_taken=record([]))
+    assert end.steps >= 1 and np.abs(end.theta).max() <= 5
+
+
+def test_levenberg_marquardt_stays_within_the_bounds_and_converges():
+    steps = []
+    lm = LevenbergMarquardt(
+        lambda state: state[1],
+        lambda state: -state[0],
+        lambda state: float(np.linalg.norm(state[0])),
+        np.array([0.0, 0.0]),
+        np.array([10.0, 2.5]),  # the zero (2, 3) is outside: the fit ends on the bound theta_1 = 2.5
+        np.ones(2),
+        damping=1e-3,
+        schedule=(3.0, 4.0, 1e-8, 1e12),
+    )
+    theta = np.array([1.0, 1.0])
+    end = damped_gauss_newton(evaluate, theta, evaluate(theta), lm, max_iter=200, step_taken=record(steps))
+    assert end.theta[1] <= 2.5 and end.theta[0] >= 0 and end.steps == len(steps)
+    assert np.isclose(end.theta[1], 2.5)
+
+
+def test_levenberg_marquardt_with_a_damping_above_its_maximum_stalls():
+    # 0.1's loop: a step accepted while mu stays above the maximum ends the run as stalled, untaken.
+    lm = LevenbergMarquardt(
+        lambda state: state[1],
+        lambda state: -state[0],
+        lambda state: float(np.linalg.norm(state[0])),
+        *FREE,
+        np.ones(2),
+        damping=1e13,
+        schedule=(3.0, 4.0, 1e-8, 1e12),
+    )
+    theta = np.array([1.0, 1.0])
+    end = damped_gauss_newton(evaluate, theta, evaluate(theta), lm, max_iter=5, step_taken=record([]))
+    assert end.stalled and end.steps == 0
+    np.testing.assert_array_equal(end.theta, theta)
