@@ -273,7 +273,9 @@ def _pyuff():
 def _read_uff(path: Path, where: str):
     pyuff = _pyuff()
     try:
-        sets = pyuff.UFF(str(path)).read_sets()
+        uff = pyuff.UFF(str(path))
+        # pyuff 2.8 names it read_datasets (read_sets warns, and goes in 3.0); pyuff < 2.8 has only read_sets.
+        sets = uff.read_datasets() if hasattr(uff, "read_datasets") else uff.read_sets()
     except Exception as exc:  # pyuff raises many types on malformed files
         raise DataError(f"{where}: not a readable UFF file: {exc}") from None
     if isinstance(sets, dict):
@@ -375,5 +377,8 @@ def write_modes_uff(path: str | Path, data: ModalData, labels: DofLabels, *, tit
             modal_damp_his=0.0,
             **responses,
         )
-        writer.write_sets(dataset, mode="add")
+        if hasattr(writer, "write_datasets"):  # pyuff >= 2.8 (write_sets warns there, and goes in 3.0)
+            writer.write_datasets(dataset, mode="add")
+        else:
+            writer.write_sets(dataset, mode="add")
     return path

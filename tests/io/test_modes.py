@@ -23,7 +23,7 @@ def known_modes():
 def test_uff55_round_trip_is_identical(tmp_path):
     data = known_modes()
     path = write_modes_uff(tmp_path / "modes.uff", data, LABELS)
-    assert [int(t) for t in pyuff.UFF(str(path)).get_set_types()] == [55, 55, 55]
+    assert [int(t) for t in dataset_types(path)] == [55, 55, 55]
     read = read_modes(path, n_dof=12, labels=LABELS, test_dofs=data.dofs.tolist())
     assert np.array_equal(read.data.shapes, data.shapes)
     assert np.array_equal(read.data.eigenvalues, data.eigenvalues)
@@ -39,6 +39,18 @@ def test_uff55_round_trip_is_identical(tmp_path):
     assert "20:2" in some.unused and "10:1" not in some.unused
 
 
+def dataset_types(path):
+    """The types of a UFF file's datasets (get_dataset_types from pyuff 2.8 on, get_set_types before)."""
+    uff = pyuff.UFF(str(path))
+    return uff.get_dataset_types() if hasattr(uff, "get_dataset_types") else uff.get_set_types()
+
+
+def write_dataset(path, dataset):
+    """Append one dataset through pyuff (write_datasets from pyuff 2.8 on, write_sets before)."""
+    uff = pyuff.UFF(str(path))
+    (uff.write_datasets if hasattr(uff, "write_datasets") else uff.write_sets)(dataset, mode="add")
+
+
 def write_pyuff(path, nodes, per_node, shapes_by_mode, freqs, analysis_type=2, **extra):
     for k, (values, freq) in enumerate(zip(shapes_by_mode, freqs, strict=True)):
         dataset = dict(  # the fields pyuff.prepare_55 checks, built directly (older pyuff rejects complex r1)
@@ -47,7 +59,7 @@ def write_pyuff(path, nodes, per_node, shapes_by_mode, freqs, analysis_type=2, *
             n_data_per_node=per_node, node_nums=np.array(nodes), load_case=1, mode_n=k + 1, modal_m=0.0, freq=freq,
             modal_damp_vis=0.0, modal_damp_his=0.0, **{f"r{c + 1}": values[:, c] for c in range(per_node)}, **extra,
         )  # fmt: skip
-        pyuff.UFF(str(path)).write_sets(dataset, mode="add")
+        write_dataset(path, dataset)
     return path
 
 
@@ -79,7 +91,7 @@ def test_uff_errors(tmp_path):
         read_modes(normal, n_dof=12)
     nodes = pyuff.prepare_15(node_nums=[10, 20], def_cs=[0, 0], disp_cs=[0, 0], color=[1, 1],
                              x=[0.0, 1.0], y=[0.0, 0.0], z=[0.0, 0.0])  # fmt: skip
-    pyuff.UFF(str(tmp_path / "geometry.uff")).write_sets(nodes, mode="add")
+    write_dataset(tmp_path / "geometry.uff", nodes)
     with pytest.raises(DataError, match=r"no dataset 55 .*holds datasets \[15\]"):
         read_modes(tmp_path / "geometry.uff", n_dof=12, labels=LABELS)
 
