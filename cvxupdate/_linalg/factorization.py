@@ -58,7 +58,15 @@ from .._defaults import (
 from ..errors import ReductionError
 from ._checks import index_vector, square_sparse
 
-__all__ = ["AUTO_ORDER", "BACKENDS", "Factorization", "available_backends", "factorize", "lu_solver"]
+__all__ = [
+    "AUTO_ORDER",
+    "BACKENDS",
+    "Factorization",
+    "SingularMatrixError",
+    "available_backends",
+    "factorize",
+    "lu_solver",
+]
 
 #: Every backend name :func:`factorize` knows.
 BACKENDS = ("cholmod", "pardiso", "superlu")
@@ -232,7 +240,7 @@ def factorize(
         _raise_singular(matrix, labels, name, chosen, diagonal_hint=diagonal == 0.0)
     try:
         factor = _FACTORIZERS[chosen](matrix, scale)
-    except _Singular:
+    except SingularMatrixError:
         _raise_singular(matrix, labels, name, chosen)
     probe = np.random.default_rng(0).standard_normal(n)
     x = factor.solve(probe)
@@ -241,8 +249,10 @@ def factorize(
     return factor
 
 
-class _Singular(Exception):
-    """A backend found a zero, tiny or negative pivot."""
+class SingularMatrixError(np.linalg.LinAlgError):
+    """The one singular-matrix error of the factorizations: a zero, tiny or (SPD) negative pivot, or a
+    non-finite solution. :func:`factorize` turns it into the ReductionError that names the DOFs;
+    :func:`lu_solver`'s callers turn it into the error that names their input."""
 
 
 def _choose(backend: Any) -> str:
@@ -265,9 +275,9 @@ def _superlu(matrix: sp.csc_array, scale: float) -> Factorization:
         # The symmetric ordering keeps the fill of an SPD matrix near Cholesky's.
         factor = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     except RuntimeError:
-        raise _Singular from None
+        raise SingularMatrixError from None
     if np.abs(factor.U.diagonal()).min() <= SINGULAR_PIVOT_RTOL * scale:
-        raise _Singular
+        raise SingularMatrixError
     return Factorization("superlu", matrix.shape[0], int(factor.L.nnz + factor.U.nnz), factor, None)
 
 
@@ -277,10 +287,10 @@ def _cholmod(matrix: sp.csc_array, scale: float) -> Factorization:
     try:
         factor = cholesky(sp.csc_matrix(matrix))
     except CholmodNotPositiveDefiniteError:
-        raise _Singular from None
+        raise SingularMatrixError from None
     pivots = factor.D()
     if pivots.min() <= SINGULAR_PIVOT_RTOL * scale:
-        raise _Singular
+        raise SingularMatrixError
     nnz = int(factor.L().nnz) if matrix.shape[0] <= FACTOR_NNZ_LIMIT else None
     return Factorization("cholmod", matrix.shape[0], nnz, factor, None)
 
@@ -296,7 +306,7 @@ def _pardiso(matrix: sp.csc_array, scale: float) -> Factorization:
         solver.factorize(upper)
     except PyPardisoError:
         solver.free_memory(everything=True)
-        raise _Singular from None
+        raise SingularMatrixError from None
     factorization = Factorization("pardiso", matrix.shape[0], None, solver, upper)
     # PARDISO's factor lives outside Python: release it when the Factorization goes.
     weakref.finalize(factorization, solver.free_memory, True)
@@ -373,7 +383,7 @@ def lu_solver(matrix: Any, scale: float | None = None) -> Callable[[np.ndarray],
 
     Raises
     ------
-    numpy.linalg.LinAlgError
+    SingularMatrixError
         If the matrix is singular to working precision (a pivot below
         ``SINGULAR_PIVOT_RTOL`` times ``scale``, or a non-finite solution);
         callers turn it into the package error that names their input.
@@ -381,19 +391,19 @@ def lu_solver(matrix: Any, scale: float | None = None) -> Callable[[np.ndarray],
     csc = sp.csc_array(matrix, dtype=np.float64)
     largest = float(abs(csc).max()) if csc.nnz else 0.0
     if largest == 0.0:
-        raise np.linalg.LinAlgError("the matrix is zero")
+        raise SingularMatrixError("the matrix is zero")
     scale = max(largest, scale or 0.0)
     try:
         lu = spla.splu(csc)
     except RuntimeError as exc:
-        raise np.linalg.LinAlgError(str(exc)) from None
+        raise SingularMatrixError(str(exc)) from None
     if np.abs(lu.U.diagonal()).min() <= SINGULAR_PIVOT_RTOL * scale:
-        raise np.linalg.LinAlgError("a pivot is below round-off")
+        raise SingularMatrixError("a pivot is below round-off")
 
     def solve(rhs: np.ndarray) -> np.ndarray:
         solution = lu.solve(np.asarray(rhs, dtype=np.float64))
         if not np.all(np.isfinite(solution)):
-            raise np.linalg.LinAlgError("the solution is not finite")
+            raise SingularMatrixError("the solution is not finite")
         return solution
 
     return solve

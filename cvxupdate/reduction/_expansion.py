@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .._linalg.factorization import lu_solver
+from .._linalg.factorization import SingularMatrixError, lu_solver
 from ..errors import DataError, ReductionError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
@@ -113,7 +113,7 @@ def expand_dynamic(model: ParameterizedModel, data: ModalData, theta: Any = None
         rows = dynamic[dependent]
         try:
             solve = lu_solver(rows[:, dependent], scale=terms)
-        except np.linalg.LinAlgError:
+        except SingularMatrixError:
             raise ReductionError(
                 f"mode {i}: K_dd - lambda M_dd is singular at lambda = {eigenvalue:.6g} (an eigenvalue of the "
                 "model with the test DOFs held), so the unmeasured part is not determined; use expand_serep"

@@ -42,7 +42,7 @@ import scipy.sparse as sp
 from .._defaults import DYNAMIC_RESIDUAL_ACTIVE_RTOL, EXACT_FIT_RTOL, MAX_HALVINGS, STARTS_APART_RTOL
 from .._linalg._checks import readonly, readonly_sparse
 from .._linalg._gauss_newton import Backtracking, bounded_gauss_newton_step, damped_gauss_newton
-from .._linalg.factorization import lu_solver
+from .._linalg.factorization import SingularMatrixError, lu_solver
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
@@ -109,7 +109,7 @@ class _Residual:
             augmented = sp.block_array([[sp.eye_array(n), block / scale], [(block / scale).T, None]], format="csc")
             try:
                 solve = lu_solver(augmented)
-            except np.linalg.LinAlgError:
+            except SingularMatrixError:
                 raise IdentifiabilityError(
                     f"mode {i}: the unmeasured components are not determined at this eigenvalue "
                     f"({eigenvalue:.6g}): (K - lambda M) restricted to the unmeasured DOFs is rank-deficient; "

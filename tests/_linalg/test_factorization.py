@@ -6,7 +6,7 @@ import scipy.sparse as sp
 
 import cvxupdate as cu
 from cvxupdate import factorization
-from cvxupdate._linalg.factorization import available_backends, factorize
+from cvxupdate._linalg.factorization import SingularMatrixError, available_backends, factorize, lu_solver
 from cvxupdate.elements import from_deformations
 
 BACKENDS = available_backends()
@@ -99,3 +99,12 @@ def test_solve_blocks_take_rows_of_taller_right_hand_sides(backend):
         next(factor.solve_blocks(tall, rows=rows[:-1]))
     with pytest.raises(cu.ReductionError, match="right-hand side has shape"):
         next(factor.solve_blocks(tall))
+
+
+def test_one_singular_matrix_error_for_spd_and_lu():
+    singular = sp.csr_array(np.array([[1.0, 1.0], [1.0, 1.0]]))
+    with pytest.raises(SingularMatrixError):
+        lu_solver(singular)
+    assert issubclass(SingularMatrixError, np.linalg.LinAlgError)
+    with pytest.raises(cu.ReductionError, match="singular|not positive definite"):
+        factorize(singular, backend="superlu")
