@@ -106,5 +106,5 @@ def test_one_singular_matrix_error_for_spd_and_lu():
     with pytest.raises(SingularMatrixError):
         lu_solver(singular)
     assert issubclass(SingularMatrixError, np.linalg.LinAlgError)
-    with pytest.raises(cu.ReductionError, match="singular|not positive definite"):
+    with pytest.raises(cu.ReductionError, match=r"singular|not positive definite"):
         factorize(singular, backend="superlu")
