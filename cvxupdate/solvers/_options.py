@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import BoundsError, OptionError
 from ..model._parameterized import ParameterizedModel
-from .bounds import SIGNS, Bounds, apply_sign, resolve_bounds
+from .bounds import Bounds, apply_sign, check_sign, resolve_bounds
 from .regularization import Regularization, resolve_regularization
 from .weights import Weights, resolve_weights
 
@@ -91,9 +91,11 @@ def read_solve_options(
     """
     check_method(method)
     bounds, sign, solver_options = keywords["bounds"], keywords["sign"], keywords["solver_options"]
-    box = None if model is None else bounded_box(bounds, sign, model)
-    if model is None and sign is not None and (not isinstance(sign, str) or sign not in SIGNS):
-        raise BoundsError(f"unknown sign {sign!r}; choose None or one of {list(SIGNS)}")
+    box = None
+    if model is None:
+        check_sign(sign)
+    else:
+        box = bounded_box(bounds, sign, model)
     weighting = resolve_weights(keywords["weights"])
     regular = resolve_regularization(keywords["regularization"], keywords["lam"])
     eps = check_psd(keywords["psd"])

@@ -32,6 +32,7 @@ __all__ = [
     "RelativeBounds",
     "active_bounds",
     "apply_sign",
+    "check_sign",
     "physical",
     "relative",
     "resolve_bounds",
@@ -195,6 +196,13 @@ def resolve_bounds(bounds: Bounds, nominal: Any, names: Sequence[str] | None = N
     return lower, upper
 
 
+def check_sign(sign: Any) -> str | None:
+    """Return ``sign`` if it is None or one of :data:`SIGNS`, else raise BoundsError."""
+    if sign is not None and (not isinstance(sign, str) or sign not in SIGNS):
+        raise BoundsError(f"unknown sign {sign!r}; choose None or one of {list(SIGNS)}")
+    return sign
+
+
 def apply_sign(
     sign: str | None, lower: np.ndarray, upper: np.ndarray, nominal: np.ndarray, names: Sequence[str]
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -208,10 +216,8 @@ def apply_sign(
     BoundsError
         On an unknown sign, or bounds that exclude the nominal value, named per group.
     """
-    if sign is None:
+    if check_sign(sign) is None:
         return lower, upper
-    if not isinstance(sign, str) or sign not in SIGNS:
-        raise BoundsError(f"unknown sign {sign!r}; choose None or one of {list(SIGNS)}")
     if sign == "nonpositive":
         conflict, side, values = lower > nominal, "lower", lower
         upper = np.minimum(upper, nominal)

@@ -16,6 +16,21 @@ def evaluate(theta):
 FREE = (np.full(2, -np.inf), np.full(2, np.inf))
 
 
+def newton_step(state, theta):
+    return np.linalg.lstsq(state[1], -state[0], rcond=None)[0]
+
+
+def backtracking(step=newton_step, max_halvings=30):
+    return Backtracking(
+        step=step,
+        cost=lambda state: float(state[0] @ state[0]),
+        settled=lambda trial, theta: False,
+        lower=FREE[0],
+        upper=FREE[1],
+        max_halvings=max_halvings,
+    )
+
+
 def record(steps):
     def step_taken(iteration, previous, theta, state):
         steps.append((iteration, theta.copy()))
@@ -26,14 +41,7 @@ def record(steps):
 
 def test_backtracking_reaches_the_zero_of_the_residual():
     steps = []
-    damping = Backtracking(
-        step=lambda state, theta: np.linalg.lstsq(state[1], -state[0], rcond=None)[0],
-        cost=lambda state: float(state[0] @ state[0]),
-        settled=lambda trial, theta: False,
-        lower=FREE[0],
-        upper=FREE[1],
-        max_halvings=30,
-    )
+    damping = backtracking()
     theta = np.array([1.0, 1.0])
     end = damped_gauss_newton(evaluate, theta, evaluate(theta), damping, max_iter=50, step_taken=record(steps))
     assert end.converged and not end.stalled and end.steps == len(steps)
@@ -47,14 +55,7 @@ def test_backtracking_stalls_when_no_halving_lowers_the_cost():
         calls.append(theta)
         return evaluate(theta)
 
-    damping = Backtracking(
-        step=lambda state, theta: np.array([10.0, 10.0]),  # always uphill from the zero
-        cost=lambda state: float(state[0] @ state[0]),
-        settled=lambda trial, theta: False,
-        lower=FREE[0],
-        upper=FREE[1],
-        max_halvings=5,
-    )
+    damping = backtracking(step=lambda state, theta: np.array([10.0, 10.0]), max_halvings=5)  # always uphill
     theta = np.array([2.0, 3.0])
     end = damped_gauss_newton(uphill, theta, evaluate(theta), damping, max_iter=10, step_taken=record([]))
     assert end.stalled and not end.converged and end.steps == 0 and len(calls) == 5
@@ -65,31 +66,29 @@ def test_an_undefined_trial_point_is_stepped_back_from():
     def undefined_far_out(theta):
         return None if np.abs(theta).max() > 5 else evaluate(theta)
 
-    damping = Backtracking(
-        step=lambda state, theta: 8 * np.linalg.lstsq(state[1], -state[0], rcond=None)[0],
-        cost=lambda state: float(state[0] @ state[0]),
-        settled=lambda trial, theta: False,
-        lower=FREE[0],
-        upper=FREE[1],
-        max_halvings=30,
-    )
+    damping = backtracking(step=lambda state, theta: 8 * newton_step(state, theta))
     theta = np.array([1.5, 2.5])
     end = damped_gauss_newton(undefined_far_out, theta, evaluate(theta), damping, max_iter=3, step_taken=record([]))
     assert end.steps >= 1 and np.abs(end.theta).max() <= 5
 
 
-def test_levenberg_marquardt_stays_within_the_bounds_and_converges():
-    steps = []
-    lm = LevenbergMarquardt(
+def levenberg_marquardt(lower, upper, damping):
+    return LevenbergMarquardt(
         lambda state: state[1],
         lambda state: -state[0],
         lambda state: float(np.linalg.norm(state[0])),
-        np.array([0.0, 0.0]),
-        np.array([10.0, 2.5]),  # the zero (2, 3) is outside: the fit ends on the bound theta_1 = 2.5
+        lower,
+        upper,
         np.ones(2),
-        damping=1e-3,
+        damping=damping,
         schedule=(3.0, 4.0, 1e-8, 1e12),
     )
+
+
+def test_levenberg_marquardt_stays_within_the_bounds_and_converges():
+    steps = []
+    # the zero (2, 3) is outside the box: the fit ends on the bound theta_1 = 2.5
+    lm = levenberg_marquardt(np.array([0.0, 0.0]), np.array([10.0, 2.5]), damping=1e-3)
     theta = np.array([1.0, 1.0])
     end = damped_gauss_newton(evaluate, theta, evaluate(theta), lm, max_iter=200, step_taken=record(steps))
     assert end.theta[1] <= 2.5 and end.theta[0] >= 0 and end.steps == len(steps)
@@ -98,15 +97,7 @@ def test_levenberg_marquardt_stays_within_the_bounds_and_converges():
 
 def test_levenberg_marquardt_with_a_damping_above_its_maximum_stalls():
     # 0.1's loop: a step accepted while mu stays above the maximum ends the run as stalled, untaken.
-    lm = LevenbergMarquardt(
-        lambda state: state[1],
-        lambda state: -state[0],
-        lambda state: float(np.linalg.norm(state[0])),
-        *FREE,
-        np.ones(2),
-        damping=1e13,
-        schedule=(3.0, 4.0, 1e-8, 1e12),
-    )
+    lm = levenberg_marquardt(*FREE, damping=1e13)
     theta = np.array([1.0, 1.0])
     end = damped_gauss_newton(evaluate, theta, evaluate(theta), lm, max_iter=5, step_taken=record([]))
     assert end.stalled and end.steps == 0
