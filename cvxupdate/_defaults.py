@@ -347,3 +347,21 @@ EXTRA_MODES = 4
 #: White and Maytum leave out groups below this share of strain energy (%) in every mode
 #: used, in the paper comparison (the paper leaves out s2 of Problem 1 by this reading of Table 5).
 WHITE_MAYTUM_ENERGY_CUTOFF = 1.0
+
+
+# ---- FE exports (cvxupdate.io.groups_from_*) ----------------------------------------------------------------
+
+#: A difference of two exports (or a set's matrix) whose entries are all below this fraction of
+#: max|K_nominal| is noise: the printed digits of the exports (CalculiX writes 14, matching to
+#: about 1e-13), so the element set has no effect. Smaller entries of a difference are dropped.
+FE_DIFFERENCE_RTOL = 1e-9
+
+
+#: A group matrix built from exports is positive semidefinite when its smallest eigenvalue is at
+#: least ``-FE_PSD_RTOL`` times its largest.
+FE_PSD_RTOL = 1e-8
+
+
+#: Group matrices up to this size are checked for definiteness densely (eigvalsh); larger ones
+#: by a Lanczos estimate of the smallest eigenvalue.
+FE_PSD_DENSE_LIMIT = 2000

@@ -36,7 +36,7 @@ STAGES = (
 )
 
 #: Third-party modules that are optional extras: only these may be imported inside a function.
-OPTIONAL = ("matplotlib", "pyuff", "skfem", "pyNastran", "tqdm", "sksparse", "pypardiso")
+OPTIONAL = ("matplotlib", "pyuff", "skfem", "pyyeti", "ansys", "mapdl_archive", "tqdm", "sksparse", "pypardiso")
 
 
 def module_name(path: Path) -> str:

@@ -386,6 +386,8 @@ def result_json(report: Report, folder: str | Path) -> dict[str, Any]:
                 "fixed": _file_entry(files["fixed"], folder),
                 "dofs": _file_entry(files["dofs"], folder),
                 "groups": groups,
+                # an FE export: the groups are built from runs by the problem file (rebuild_model reloads it)
+                **({"export": _file_entry(files["export"], folder)} if "export" in files else {}),
             },
             "data": {
                 "modes": _file_entry(problem.modes.path, folder),

@@ -27,6 +27,8 @@ import scipy.io
 import scipy.sparse as sp
 
 from ..errors import ModelError
+from ._fe_read import fe_format, read_export_matrix
+from ._nastran import read_op4_matrices
 
 __all__ = ["FORMATS", "read_array", "read_matrix", "split_key"]
 
@@ -43,8 +45,8 @@ def split_key(spec: str | Path) -> tuple[Path, str | None]:
     return Path(text), None
 
 
-def read_matrix(spec: str | Path, field: str = "matrix") -> sp.csr_array:
-    """Read one real matrix from a Matrix Market, ``.npz`` or OP4 file.
+def read_matrix(spec: str | Path, field: str = "matrix", *, format: str | None = None) -> sp.csr_array:
+    """Read one real matrix from a Matrix Market, ``.npz``, OP4 or FE export file.
 
     Parameters
     ----------
@@ -52,6 +54,12 @@ def read_matrix(spec: str | Path, field: str = "matrix") -> sp.csr_array:
         The file, optionally with ``#KEY`` naming one matrix of several.
     field : str
         How the caller names this matrix in error messages (e.g. a problem-file key).
+    format : str, optional
+        ``"matrix-market"``, ``"npz"``, ``"op4"`` or an FE export format of
+        :func:`cvxupdate.io.read_export` (``"abaqus"``, ``"calculix"``,
+        ``"nastran-dmig"``, ``"ansys-full"``: the stiffness of a job with K and M,
+        or ``#mass`` for its mass); by suffix when omitted. A ``.mtx`` file without
+        the ``%%MatrixMarket`` banner is read as an Abaqus matrix.
 
     Returns
     -------
@@ -63,11 +71,11 @@ def read_matrix(spec: str | Path, field: str = "matrix") -> sp.csr_array:
     ModelError
         Naming the file and ``field`` when the file is missing, of an unknown
         format, unreadable, holds no matrix of that key, or the matrix is
-        complex or not 2-D. OP4 files need pyNastran (``pip install cvxupdate[nastran]``).
+        complex or not 2-D. OP4 and DMIG files need pyyeti (``pip install cvxupdate[nastran]``).
     """
     path, key = split_key(spec)
     where = f"{field} ({path}{'#' + key if key else ''})"
-    value = read_array(path, key, where)
+    value = read_array(path, key, where, format)
     if sp.issparse(value):
         matrix = sp.csr_array(value)
     else:
@@ -87,11 +95,16 @@ def read_matrix(spec: str | Path, field: str = "matrix") -> sp.csr_array:
     return matrix
 
 
-def read_array(path: Path, key: str | None, where: str) -> Any:
+def read_array(path: Path, key: str | None, where: str, format: str | None = None) -> Any:
     """Read the raw array (dense or sparse) behind ``path`` / ``key``; see :func:`read_matrix`."""
+    suffix = path.suffix.lower()
+    export = fe_format(path, format, where)
+    if export is not None:
+        return read_export_matrix(path, export, key, where)
     if not path.is_file():
         raise ModelError(f"{where}: no such file")
-    suffix = path.suffix.lower()
+    if format is not None:
+        suffix = {"matrix-market": ".mtx", "npz": ".npz", "op4": ".op4"}[format]
     if suffix not in FORMATS:
         raise ModelError(f"{where}: unknown matrix format {suffix!r}; use one of {list(FORMATS)}")
     if suffix in (".mtx", ".mm"):
@@ -121,16 +134,9 @@ def _read_npz(path: Path, key: str | None, where: str) -> Any:
 
 
 def _read_op4(path: Path, key: str | None, where: str) -> Any:
-    try:
-        from pyNastran.op4.op4 import read_op4
-    except ImportError:
-        raise ModelError(f"{where}: reading OP4 files needs pyNastran; pip install 'cvxupdate[nastran]'") from None
-    try:
-        matrices = read_op4(str(path), matrix_names=None if key is None else [key])
-    except Exception as exc:  # pyNastran raises many types on malformed files
-        raise ModelError(f"{where}: not a readable OP4 file: {exc}") from None
+    matrices = read_op4_matrices(path, key, where)
     names = list(matrices)
-    return matrices[_pick(names, key, where, f"the OP4 file holds {names}; name one as '{path.name}#NAME'")].data
+    return matrices[_pick(names, key, where, f"the OP4 file holds {names}; name one as '{path.name}#NAME'")]
 
 
 def _pick(names: list[str], key: str | None, where: str, several: str) -> str:

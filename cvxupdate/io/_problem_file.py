@@ -50,6 +50,7 @@ from ..updating._update import UPDATE_DEFAULTS, UPDATE_KEYWORDS, UPDATE_METHODS,
 from ._labels import DofLabels, read_labels
 from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
+from ._problem_export import problem_export
 
 __all__ = ["Problem", "load_problem", "update_options"]
 
@@ -63,13 +64,13 @@ _TABLES = ("model", "data", "update", "output")
 
 #: The keys of each table; [update] is checked against cvxupdate.update's keywords instead.
 _TABLE_KEYS: dict[str, set[str]] = {
-    "model": {"mass", "fixed", "dofs", "group"},
+    "model": {"mass", "fixed", "dofs", "group", "format", "export"},
     "data": {"modes", "test_dofs", "use_modes"},
     "output": {"dir", "plots"},
 }
 
 
-_GROUP_KEYS = {"name", "matrix", "nominal"}
+_GROUP_KEYS = {"name", "matrix", "nominal", "format"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,8 +158,12 @@ def load_problem(path: str | Path) -> Problem:
     _known(output_table, _TABLE_KEYS["output"], path, "[output]")
     _known(update_table, set(update_options()), path, "[update] (the keywords of cvxupdate.update)")
 
-    model, files = _model(model_table, base, path)
-    labels = _labels(model_table, base, path, model.n_dof)
+    if "export" in model_table:  # an FE export with its DOF labels; the groups from its element sets
+        model, files, export_labels = problem_export(model_table, base, path)
+        labels = export_labels if "dofs" not in model_table else _labels(model_table, base, path, model.n_dof)
+    else:
+        model, files = _model(model_table, base, path)
+        labels = _labels(model_table, base, path, model.n_dof)
     files["dofs"] = None if "dofs" not in model_table else base / model_table["dofs"]
     modes = _modes(data_table, base, path, model.n_dof, labels)
     options = _options(update_table, model, path)
@@ -219,9 +224,10 @@ def _model(table: Mapping[str, Any], base: Path, path: Path) -> tuple[Parameteri
         raise ProblemFileError(f"{path}: [model]: missing [[model.group]] (one table per group: name, matrix, nominal)")
     if not isinstance(groups, list) or not groups or not all(isinstance(g, Mapping) for g in groups):
         raise ProblemFileError(f"{path}: [model] group: write one [[model.group]] table per group")
-    mass = _matrix(base, mass_file, f"{path}: [model] mass", None)
+    fmt = _string(table, "format", path, "[model]", required=False)
+    mass = _matrix(base, mass_file, f"{path}: [model] mass", None, fmt)
     n = mass.shape[0]
-    fixed = None if fixed_file is None else _matrix(base, fixed_file, f"{path}: [model] fixed", n)
+    fixed = None if fixed_file is None else _matrix(base, fixed_file, f"{path}: [model] fixed", n, fmt)
     names, matrices, nominal, specs = [], [], [], []
     for number, group in enumerate(groups, start=1):
         where = f"[[model.group]] {number}"
@@ -236,7 +242,8 @@ def _model(table: Mapping[str, Any], base: Path, path: Path) -> tuple[Parameteri
         value = group.get("nominal")
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ProblemFileError(f"{path}: {where} nominal: must be a finite number, got {value!r}")
-        matrices.append(_matrix(base, matrix_file, f"{path}: {where} matrix", n))
+        group_format = _string(group, "format", path, where, required=False) or fmt
+        matrices.append(_matrix(base, matrix_file, f"{path}: {where} matrix", n, group_format))
         names.append(name)
         nominal.append(float(value))
         specs.append(base / matrix_file)
@@ -252,9 +259,9 @@ def _model(table: Mapping[str, Any], base: Path, path: Path) -> tuple[Parameteri
     return model, files
 
 
-def _matrix(base: Path, spec: str, field: str, n: int | None) -> Any:
+def _matrix(base: Path, spec: str, field: str, n: int | None, fmt: str | None = None) -> Any:
     """Read a matrix file and check it (square, ``n x n``, real, finite, symmetric), naming the key and file."""
-    return square_sparse(read_matrix(base / spec, field), f"{field} ({spec})", ModelError, size=n)
+    return square_sparse(read_matrix(base / spec, field, format=fmt), f"{field} ({spec})", ModelError, size=n)
 
 
 def _labels(table: Mapping[str, Any], base: Path, path: Path, n_dof: int) -> DofLabels | None:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
+from ._problem_file import load_problem
 from ._matrices import read_matrix, split_key
 
 __all__ = ["SCHEMA", "rebuild_model"]
@@ -59,6 +60,13 @@ def rebuild_model(path: str | Path, *, verify: bool = True) -> ParameterizedMode
         return read_matrix(folder / entry["file"], f"{path}: {field}")
 
     groups = model["groups"]
+    if "export" in model:  # groups built from FE runs by the problem file (differencing, element sets)
+        for j, entry in enumerate([model["export"], *groups]):
+            file, _ = split_key(folder / entry["file"])
+            if verify and file.is_file() and sha256(file) != entry["sha256"]:
+                raise ModelError(f"{path}: model export file {j} ({file}) changed since the run (SHA-256 differs)")
+        built = load_problem(folder / document["problem"]).model
+        return built.with_nominal([float(g["theta"]) for g in groups])
     return ParameterizedModel(
         mass=load(model["mass"], "model.mass"),
         groups=[load(g, f"model.groups[{j}] ({g['name']!r})") for j, g in enumerate(groups)],

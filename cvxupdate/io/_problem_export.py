@@ -1,0 +1,153 @@
+"""The ``[model]`` table of a problem file that names an FE export instead of matrix files.
+
+::
+
+    [model]
+    export = "export/nominal.sti"   # the nominal run: stiffness, mass and DOF labels
+    format = "calculix"             # optional: by suffix (a .mtx without the Matrix Market banner is Abaqus)
+    [[model.group]]                 # by differencing: the run with this set's property times `scale`
+    name = "chords"
+    export = "export/chords.sti"
+    scale = 2.0
+    nominal = 4.2e8                 # the set's nominal property (theta0); 1.0 when omitted
+
+or, with one matrix per element set at its nominal property (Abaqus ``*MATRIX
+GENERATE, ELSET=``), ``matrix = "job_STIF_chords.mtx"`` in each group; the
+export's stiffness is then the total, and what the sets leave is ``K_fixed``.
+An export without a mass (an Abaqus ``_STIF`` file) takes ``[model] mass`` (a
+labelled file: ``job_MASS1.mtx``, a DMIG, ...).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ..errors import ModelError, ProblemFileError
+from ..model._parameterized import ParameterizedModel
+from ._fe_export import FEMatrices, LabelledMatrix
+from ._fe_groups import groups_from_differences, groups_from_sets
+from ._fe_read import read_export
+from ._labels import DofLabels
+
+__all__ = ["EXPORT_GROUP_KEYS", "EXPORT_MODEL_KEYS", "problem_export"]
+
+#: The keys of ``[model]`` and of each ``[[model.group]]`` when ``[model] export`` is given.
+EXPORT_MODEL_KEYS = {"export", "format", "mass", "group", "dofs"}
+EXPORT_GROUP_KEYS = {"name", "export", "scale", "matrix", "nominal", "format"}
+
+
+def problem_export(
+    table: Mapping[str, Any], base: Path, path: Path
+) -> tuple[ParameterizedModel, dict[str, Any], DofLabels]:
+    """The model, its files and its DOF labels from ``[model] export`` and the groups.
+
+    Raises
+    ------
+    ProblemFileError
+        On an unknown key, a missing or mistyped value, groups that mix ``export``
+        and ``matrix``, naming the file and the key.
+    ModelError
+        On an export that cannot be read or does not fit (labels that differ, a
+        group matrix that is not positive semidefinite), naming the file and the group.
+    """
+    unknown = sorted(set(table) - EXPORT_MODEL_KEYS)
+    if unknown:
+        raise ProblemFileError(
+            f"{path}: [model] with export: unknown key(s) {unknown}; allowed: {sorted(EXPORT_MODEL_KEYS)}"
+        )
+    fmt = _text(table, "format", path, "[model]", required=False)
+    spec = _text(table, "export", path, "[model]")
+    nominal = _read(base, spec, fmt, path, "[model] export")
+    if isinstance(nominal, LabelledMatrix):
+        nominal = FEMatrices(nominal.matrix, None, nominal.labels, nominal.source)
+    mass_spec = _text(table, "mass", path, "[model]", required=False)
+    if mass_spec is not None:
+        mass = _read(base, mass_spec, fmt, path, "[model] mass")
+        mass_matrix = mass.matrix("mass") if isinstance(mass, FEMatrices) else mass
+        nominal = FEMatrices(nominal.stiffness, mass_matrix.align(nominal.labels), nominal.labels, nominal.source)
+    if nominal.mass is None:
+        raise ProblemFileError(f"{path}: [model] export ({spec}) holds no mass matrix; give [model] mass")
+    groups = table.get("group")
+    if not isinstance(groups, list) or not groups or not all(isinstance(g, Mapping) for g in groups):
+        raise ProblemFileError(f"{path}: [model]: write one [[model.group]] table per element set")
+    names: list[str] = []
+    exports: dict[str, Any] = {}
+    scales: dict[str, float] = {}
+    theta0: dict[str, float] = {}
+    specs: list[Path] = []
+    kinds = set()
+    for number, group in enumerate(groups, start=1):
+        where = f"[[model.group]] {number}"
+        unknown = sorted(set(group) - EXPORT_GROUP_KEYS)
+        if unknown:
+            raise ProblemFileError(f"{path}: {where}: unknown key(s) {unknown}; allowed: {sorted(EXPORT_GROUP_KEYS)}")
+        name = group.get("name")
+        if not isinstance(name, str) or not name:
+            raise ProblemFileError(f"{path}: {where}: 'name' must be a non-empty string, got {name!r}")
+        where = f"{where} ({name!r})"
+        if name in names:
+            raise ProblemFileError(f"{path}: {where}: the group name {name!r} is used twice")
+        kind = "export" if "export" in group else "matrix"
+        kinds.add(kind)
+        file = _text(group, kind, path, where)
+        theta0[name] = _number(group.get("nominal", 1.0), path, f"{where} nominal")
+        if kind == "export":
+            scales[name] = _number(group.get("scale"), path, f"{where} scale")
+        elif "scale" in group:
+            raise ProblemFileError(f"{path}: {where}: 'scale' goes with 'export' (a run with the set scaled)")
+        group_format = _text(group, "format", path, where, required=False) or fmt
+        exports[name] = _read(base, file, group_format, path, f"{where} {kind}")
+        names.append(name)
+        specs.append(base / file)
+    if len(kinds) > 1:
+        raise ProblemFileError(
+            f"{path}: [model]: give every group an 'export' (differencing) or every group a 'matrix' "
+            "(one matrix per element set), not both"
+        )
+    try:
+        if kinds == {"export"}:
+            built = groups_from_differences(nominal, exports, scales, theta0=theta0)
+        else:
+            sets = {n: e if isinstance(e, LabelledMatrix) else e.matrix("stiffness") for n, e in exports.items()}
+            built = groups_from_sets(
+                nominal.matrix("mass"), sets, theta0, total=nominal.matrix("stiffness"), labels=nominal.labels
+            )
+    except ModelError as exc:
+        raise ModelError(f"{path}: [model]: {exc}") from None
+    if built.no_effect:
+        raise ModelError(
+            f"{path}: [model]: group(s) {list(built.no_effect)} do not change the stiffness "
+            "(their export equals the nominal one): remove them or check the scaled property"
+        )
+    # "export" tells rebuild_model to rebuild the groups through this problem file (the group files are runs,
+    # not K_j); the fixed stiffness is the export's remainder, not a file.
+    files = {"mass": base / (mass_spec or spec), "fixed": None, "groups": tuple(specs), "export": base / spec}
+    return built.model, files, built.labels
+
+
+def _read(base: Path, spec: str, fmt: str | None, path: Path, where: str) -> LabelledMatrix | FEMatrices:
+    file, _, key = spec.partition("#")
+    try:
+        return read_export(base / file, fmt, key=key or None)
+    except ModelError as exc:
+        raise ModelError(f"{path}: {where} ({spec}): {exc}") from None
+
+
+def _text(table: Mapping[str, Any], key: str, path: Path, where: str, *, required: bool = True) -> Any:
+    if key not in table:
+        if required:
+            raise ProblemFileError(f"{path}: {where}: missing key {key!r}")
+        return None
+    value = table[key]
+    if not isinstance(value, str) or not value:
+        raise ProblemFileError(f"{path}: {where} {key}: must be a non-empty string, got {value!r}")
+    return value
+
+
+def _number(value: Any, path: Path, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ProblemFileError(f"{path}: {where}: must be a finite number, got {value!r}")
+    return float(value)
