@@ -98,11 +98,13 @@ def read_export(path: str | Path, format: str | None = None, *, key: str | None 
     return read_calculix(job, mass=job.with_suffix(".mas").is_file())
 
 
-def read_export_matrix(path: Path, format: str, key: str | None, where: str) -> Any:
+def read_export_matrix(path: Path, format: str, key: str | None, where: str, *, sniffed: bool = False) -> Any:
     """The one matrix :func:`cvxupdate.io.read_matrix` wants from an FE export.
 
     A CalculiX ``.mas`` file, or ``#mass`` after a CalculiX job or an ANSYS
     ``.full`` file, is the mass; otherwise the stiffness. For DMIG, ``key`` is the name.
+    ``sniffed``: the format was guessed (a ``.mtx`` without the Matrix Market banner),
+    so an error says that the file is neither.
     """
     try:
         if format == "nastran-dmig":
@@ -113,6 +115,11 @@ def read_export_matrix(path: Path, format: str, key: str | None, where: str) -> 
         export = read_export(path, format)
     except ModelError as exc:
         message = str(exc)
+        if sniffed:
+            raise ModelError(
+                f"{where}: not a readable Matrix Market file (no %%MatrixMarket banner) nor an Abaqus matrix "
+                f"file ({message.removeprefix(str(path) + ': ')}); give format= if it is one of them"
+            ) from None
         raise ModelError(message if message.startswith(where) else f"{where}: {message}") from None
     if isinstance(export, LabelledMatrix):
         return export.matrix

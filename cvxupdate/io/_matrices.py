@@ -100,7 +100,7 @@ def read_array(path: Path, key: str | None, where: str, format: str | None = Non
     suffix = path.suffix.lower()
     export = fe_format(path, format, where)
     if export is not None:
-        return read_export_matrix(path, export, key, where)
+        return read_export_matrix(path, export, key, where, sniffed=format is None and suffix == ".mtx")
     if not path.is_file():
         raise ModelError(f"{where}: no such file")
     if format is not None:

@@ -9,8 +9,8 @@ from pathlib import Path
 
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
-from ._problem_file import load_problem
 from ._matrices import read_matrix, split_key
+from ._problem_file import load_problem
 
 __all__ = ["SCHEMA", "rebuild_model"]
 

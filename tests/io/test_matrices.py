@@ -1,4 +1,4 @@
-"""Matrices from Matrix Market, .npz (dense and sparse) and OP4 files; DOF labels."""
+"""Matrices from Matrix Market and .npz (dense and sparse) files; DOF labels. OP4: tests/io/test_nastran.py."""
 
 import numpy as np
 import pytest
@@ -50,18 +50,6 @@ def test_matrix_errors_name_the_field_and_file(tmp_path):
         with pytest.raises(ModelError, match=message) as info:
             read_matrix(tmp_path / name, "groups[0]")
         assert str(info.value).startswith(f"groups[0] ({tmp_path / name}")
-
-
-def test_op4_through_pynastran(tmp_path):
-    pytest.importorskip("pyNastran")
-    from pyNastran.op4.op4 import OP4
-
-    OP4().write_op4(str(tmp_path / "model.op4"), {"KAAX": (2, A), "MAAX": (2, sp.coo_matrix(np.eye(3)))},
-                    is_binary=False)  # fmt: skip
-    assert np.allclose(read_matrix(f"{tmp_path / 'model.op4'}#KAAX").toarray(), A, rtol=1e-15)
-    assert np.array_equal(read_matrix(f"{tmp_path / 'model.op4'}#MAAX").toarray(), np.eye(3))
-    with pytest.raises(ModelError, match=r"holds \['KAAX', 'MAAX'\]"):
-        read_matrix(tmp_path / "model.op4")
 
 
 def test_labels_parse_and_read(tmp_path):
