@@ -9,12 +9,13 @@ nodes, and written to ``modes.uff`` with the nodes and directions of CalculiX's
 with one element set's spring constant doubled, and the UFF file:
 
     python examples/calculix_truss/regenerate.py     # only to regenerate export/ (needs ccx)
-    python examples/calculix_truss/survey.py         # writes modes.uff (needs pyuff)
+    python examples/calculix_truss/survey.py [out.uff]   # writes modes.uff (needs pyuff)
     cvxupdate run examples/calculix_truss/problem.toml --out truss_results
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -43,4 +44,4 @@ def survey(path: Path = HERE / "modes.uff") -> Path:
 
 
 if __name__ == "__main__":
-    print(f"wrote {survey()}")
+    print(f"wrote {survey(Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / 'modes.uff')}")

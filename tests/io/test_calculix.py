@@ -140,6 +140,19 @@ def test_problem_file_with_exports_loads_and_runs(tmp_path):
     assert abs(rebuilt.groups[0] - problem.model.groups[0]).max() == 0
 
 
+def test_the_committed_survey_is_what_survey_py_writes(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, str(EXAMPLE / "survey.py"), str(tmp_path / "modes.uff")],
+                          capture_output=True, text=True, env=env, check=False)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    labels = read_calculix(EXPORT / "truth").labels
+    fresh = cu.read_modes(tmp_path / "modes.uff", n_dof=25, labels=labels)
+    committed = cu.read_modes(EXAMPLE / "modes.uff", n_dof=25, labels=labels)
+    assert np.array_equal(fresh.data.dofs, committed.data.dofs) and fresh.data.shapes.shape == (14, 4)
+    assert np.array_equal(fresh.data.shapes, committed.data.shapes)
+    assert np.allclose(fresh.data.eigenvalues, committed.data.eigenvalues, rtol=1e-5)  # UFF: 6 digits
+
+
 @pytest.mark.skipif(shutil.which("ccx") is None, reason="CalculiX (ccx) is not installed: apt-get install calculix-ccx")
 def test_committed_exports_match_a_fresh_ccx_run():
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
