@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelError
-from ._fe_export import LabelledMatrix, symmetric
+from ._fe_export import LabelledMatrix, read_text, symmetric
 from ._labels import DofLabels
 
 __all__ = ["read_abaqus_matrix"]
@@ -68,12 +68,7 @@ def read_abaqus_matrix(path: str | Path) -> LabelledMatrix:
         triangles given with different values, or an empty file.
     """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ModelError(f"{path}: cannot read the Abaqus matrix file: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ModelError(f"{path}: not a text file (Abaqus writes *MATRIX OUTPUT as text)") from None
+    text = read_text(path, "Abaqus *MATRIX OUTPUT")
     records: list[list[str]] = []
     numbers: list[int] = []
     for number, line in enumerate(text.splitlines(), start=1):

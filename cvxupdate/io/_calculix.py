@@ -34,7 +34,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import ModelError
-from ._fe_export import FEMatrices, symmetric
+from ._fe_export import FEMatrices, read_text, symmetric
 from ._labels import DofLabels
 
 __all__ = ["read_calculix", "read_calculix_dof", "read_calculix_matrix"]
@@ -116,12 +116,7 @@ def read_calculix_matrix(path: str | Path, n: int) -> sp.csr_array:
 
 
 def _lines(path: Path) -> list[tuple[int, str]]:
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ModelError(f"{path}: cannot read the CalculiX file: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ModelError(f"{path}: not a text file (CalculiX writes .sti, .mas and .dof as text)") from None
+    text = read_text(path, "CalculiX")
     lines = [(number, line.strip()) for number, line in enumerate(text.splitlines(), start=1) if line.strip()]
     if not lines:
         raise ModelError(f"{path}: the file is empty")

@@ -21,6 +21,7 @@ array([[2., 0., 0.],
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,7 +31,7 @@ from .._defaults import SYMMETRY_RTOL
 from ..errors import ModelError
 from ._labels import DofLabels
 
-__all__ = ["FEMatrices", "LabelledMatrix", "align", "labels_differ", "symmetric"]
+__all__ = ["FEMatrices", "LabelledMatrix", "align", "labels_differ", "read_text", "symmetric"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,6 +82,16 @@ class FEMatrices:
         if value is None:
             raise ModelError(f"{self.source}: the export holds no {which} matrix")
         return LabelledMatrix(value, self.labels, f"{self.source} ({which})")
+
+
+def read_text(path: Path, what: str) -> str:
+    """The text of an FE code's text export, or a ModelError naming the file and ``what`` writes it."""
+    try:
+        return path.read_text()
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read the {what} file: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ModelError(f"{path}: not a text file ({what} writes it as text)") from None
 
 
 def align(matrix: Any, labels: DofLabels, target: DofLabels, where: str = "matrix") -> sp.csr_array:

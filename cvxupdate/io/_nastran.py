@@ -33,7 +33,8 @@ _INSTALL = "pip install 'cvxupdate[nastran]' (pyyeti)"
 
 def _pyyeti(what: str, where: str) -> Any:
     try:
-        from pyyeti.nastran import bulk, op4
+        with np.printoptions():  # importing pyyeti.nastran sets numpy's printing to legacy="1.13": undo that
+            from pyyeti.nastran import bulk, op4
     except ImportError:
         raise ModelError(f"{where}: reading {what} needs pyyeti; {_INSTALL}") from None
     return bulk, op4

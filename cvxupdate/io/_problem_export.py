@@ -21,7 +21,7 @@ labelled file: ``job_MASS1.mtx``, a DMIG, ...).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -40,9 +40,12 @@ EXPORT_GROUP_KEYS = {"name", "export", "scale", "matrix", "nominal", "format"}
 
 
 def problem_export(
-    table: Mapping[str, Any], base: Path, path: Path
+    table: Mapping[str, Any], base: Path, path: Path, string: Callable[..., Any]
 ) -> tuple[ParameterizedModel, dict[str, Any], DofLabels]:
     """The model, its files and its DOF labels from ``[model] export`` and the groups.
+
+    ``string(table, key, path, where, required=...)`` is the problem file's check of a
+    file-name value (passed in: the problem file imports this module, not the reverse).
 
     Raises
     ------
@@ -58,12 +61,12 @@ def problem_export(
         raise ProblemFileError(
             f"{path}: [model] with export: unknown key(s) {unknown}; allowed: {sorted(EXPORT_MODEL_KEYS)}"
         )
-    fmt = _text(table, "format", path, "[model]", required=False)
-    spec = _text(table, "export", path, "[model]")
+    fmt = string(table, "format", path, "[model]", required=False)
+    spec = string(table, "export", path, "[model]")
     nominal = _read(base, spec, fmt, path, "[model] export")
     if isinstance(nominal, LabelledMatrix):
         nominal = FEMatrices(nominal.matrix, None, nominal.labels, nominal.source)
-    mass_spec = _text(table, "mass", path, "[model]", required=False)
+    mass_spec = string(table, "mass", path, "[model]", required=False)
     if mass_spec is not None:
         mass = _read(base, mass_spec, fmt, path, "[model] mass")
         mass_matrix = mass.matrix("mass") if isinstance(mass, FEMatrices) else mass
@@ -92,13 +95,13 @@ def problem_export(
             raise ProblemFileError(f"{path}: {where}: the group name {name!r} is used twice")
         kind = "export" if "export" in group else "matrix"
         kinds.add(kind)
-        file = _text(group, kind, path, where)
+        file = string(group, kind, path, where)
         theta0[name] = _number(group.get("nominal", 1.0), path, f"{where} nominal")
         if kind == "export":
             scales[name] = _number(group.get("scale"), path, f"{where} scale")
         elif "scale" in group:
             raise ProblemFileError(f"{path}: {where}: 'scale' goes with 'export' (a run with the set scaled)")
-        group_format = _text(group, "format", path, where, required=False) or fmt
+        group_format = string(group, "format", path, where, required=False) or fmt
         exports[name] = _read(base, file, group_format, path, f"{where} {kind}")
         names.append(name)
         specs.append(base / file)
@@ -134,17 +137,6 @@ def _read(base: Path, spec: str, fmt: str | None, path: Path, where: str) -> Lab
         return read_export(base / file, fmt, key=key or None)
     except ModelError as exc:
         raise ModelError(f"{path}: {where} ({spec}): {exc}") from None
-
-
-def _text(table: Mapping[str, Any], key: str, path: Path, where: str, *, required: bool = True) -> Any:
-    if key not in table:
-        if required:
-            raise ProblemFileError(f"{path}: {where}: missing key {key!r}")
-        return None
-    value = table[key]
-    if not isinstance(value, str) or not value:
-        raise ProblemFileError(f"{path}: {where} {key}: must be a non-empty string, got {value!r}")
-    return value
 
 
 def _number(value: Any, path: Path, where: str) -> float:

@@ -159,7 +159,7 @@ def load_problem(path: str | Path) -> Problem:
     _known(update_table, set(update_options()), path, "[update] (the keywords of cvxupdate.update)")
 
     if "export" in model_table:  # an FE export with its DOF labels; the groups from its element sets
-        model, files, export_labels = problem_export(model_table, base, path)
+        model, files, export_labels = problem_export(model_table, base, path, _string)
         labels = export_labels if "dofs" not in model_table else _labels(model_table, base, path, model.n_dof)
     else:
         model, files = _model(model_table, base, path)

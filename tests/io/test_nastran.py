@@ -1,16 +1,21 @@
 """Nastran OP4 and DMIG punch files through pyyeti, on files Nastran wrote and on round trips."""
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import scipy.linalg
-from pyyeti.nastran import bulk, op4
 
 from cvxupdate.errors import ModelError
 from cvxupdate.io import read_calculix, read_dmig, read_export, read_matrix
-from tests.io.test_calculix import EXPORT, ccx_eigenvalues
+from tests.io.test_calculix import EXPORT, ROOT, ccx_eigenvalues
+
+with np.printoptions():  # importing pyyeti.nastran sets numpy's printing to legacy="1.13" for everyone
+    from pyyeti.nastran import bulk, op4
 
 DATA = Path(__file__).parent / "data" / "nastran"
 
@@ -77,6 +82,17 @@ def test_dmig_round_trip_keeps_labels_and_calculix_eigenvalues(tmp_path):
         read_dmig(tmp_path / "truss.pch")
     with pytest.raises(ModelError, match=r"no DMIG 'KGG' in the file; it holds \['KAAX', 'MAAX'\]"):
         read_dmig(tmp_path / "truss.pch", "KGG")
+
+
+def test_reading_does_not_change_numpy_printing():
+    # In a fresh interpreter: here the test module has imported pyyeti already.
+    code = (
+        "import numpy as np; before = np.get_printoptions(); from cvxupdate.io import read_dmig; "
+        f"read_dmig({str(DATA / 'ident.pch')!r}); assert np.get_printoptions() == before, np.get_printoptions()"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    assert done.returncode == 0, done.stderr
 
 
 def test_nastran_errors(tmp_path, monkeypatch):
