@@ -59,7 +59,8 @@ def read_ansys_full(path: str | Path) -> FEMatrices:
     -------
     FEMatrices
         Both triangles filled (the file holds the upper one), rows sorted by node
-        and component, labelled ``(node, component)`` with components 1-6.
+        and component, labelled ``(node, component)`` with components 1-6;
+        ``constrained`` labels the DOFs removed.
 
     Raises
     ------
@@ -84,7 +85,10 @@ def read_ansys_full(path: str | Path) -> FEMatrices:
         raise ModelError(f"{path}: node {bad[0]} has DOF {bad[1]}; only translations and rotations are read")
     index = np.flatnonzero(free)
     labels = DofLabels(dof_ref[index, 0], components[index])
-    return FEMatrices(sp.csr_array(k[index][:, index]), sp.csr_array(m[index][:, index]), labels, str(path))
+    gone = np.flatnonzero(~free)
+    constrained = DofLabels(dof_ref[gone, 0], np.minimum(components[gone], 6))
+    k, m = sp.csr_array(k[index][:, index]), sp.csr_array(m[index][:, index])
+    return FEMatrices(k, m, labels, str(path), constrained)
 
 
 def read_ansys_emat(path: str | Path, *, mass: bool = False) -> dict[int, LabelledMatrix]:

@@ -52,9 +52,9 @@ class LabelledMatrix:
     labels: DofLabels
     source: str = ""
 
-    def align(self, labels: DofLabels, *, where: str = "") -> sp.csr_array:
+    def align(self, labels: DofLabels, *, where: str = "", dropped: DofLabels | None = None) -> sp.csr_array:
         """The matrix with its rows and columns in the order of ``labels``; see :func:`align`."""
-        return align(self.matrix, self.labels, labels, where or self.source)
+        return align(self.matrix, self.labels, labels, where or self.source, dropped=dropped)
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,12 +69,16 @@ class FEMatrices:
     labels : DofLabels
     source : str
         The files read, for messages.
+    constrained : DofLabels or None
+        The DOFs the export removed as constrained, where it says (ANSYS ``.full``):
+        element matrices may hold them, and :func:`cvxupdate.io.groups_from_elements` drops them.
     """
 
     stiffness: sp.csr_array
     mass: sp.csr_array | None
     labels: DofLabels
     source: str = ""
+    constrained: DofLabels | None = None
 
     def matrix(self, which: str) -> LabelledMatrix:
         """``"stiffness"`` or ``"mass"`` as a :class:`LabelledMatrix`."""
@@ -94,16 +98,19 @@ def read_text(path: Path, what: str) -> str:
         raise ModelError(f"{path}: not a text file ({what} writes it as text)") from None
 
 
-def align(matrix: Any, labels: DofLabels, target: DofLabels, where: str = "matrix") -> sp.csr_array:
+def align(
+    matrix: Any, labels: DofLabels, target: DofLabels, where: str = "matrix", *, dropped: DofLabels | None = None
+) -> sp.csr_array:
     """Reorder (and pad) ``matrix``, labelled by ``labels``, to the DOFs of ``target``.
 
     A DOF of ``target`` that ``labels`` lacks gets a zero row and column (an
-    Abaqus matrix file lists only the DOFs its entries touch).
+    Abaqus matrix file lists only the DOFs its entries touch); the rows and
+    columns of the DOFs in ``dropped`` (constrained ones) are left out.
 
     Raises
     ------
     ModelError
-        If ``labels`` has a DOF that ``target`` lacks and whose row is not zero.
+        If ``labels`` has a DOF that ``target`` and ``dropped`` lack and whose row is not zero.
     """
     coo = sp.coo_array(matrix)
     position = np.array(
@@ -116,7 +123,11 @@ def align(matrix: Any, labels: DofLabels, target: DofLabels, where: str = "matri
     lost = position < 0
     if lost.any():
         rows = set(coo.row[coo.data != 0].tolist()) | set(coo.col[coo.data != 0].tolist())
-        missing = [labels.name(int(d)) for d in np.flatnonzero(lost) if int(d) in rows]
+        missing = [
+            labels.name(int(d))
+            for d in np.flatnonzero(lost)
+            if int(d) in rows and (dropped is None or dropped.find(labels.nodes[d], labels.components[d]) is None)
+        ]
         if missing:
             raise ModelError(f"{where}: DOF(s) {missing[:10]} are not DOFs of the model ({len(target)} DOFs)")
     keep = ~lost[coo.row] & ~lost[coo.col]

@@ -194,6 +194,7 @@ def groups_from_elements(
     theta0: Mapping[str, float] | None = None,
     *,
     labels: DofLabels | None = None,
+    constrained: DofLabels | None = None,
 ) -> FEModel:
     """The groups from one stiffness matrix per element and a map from element to group.
 
@@ -211,12 +212,16 @@ def groups_from_elements(
         The nominal property of each group; 1.0 when omitted.
     labels : DofLabels, optional
         The model's DOFs; the mass matrix's when omitted.
+    constrained : DofLabels, optional
+        DOFs removed from the model as constrained (``FEMatrices.constrained`` of
+        an ANSYS ``.full``): their rows and columns of the element matrices are dropped.
 
     Raises
     ------
     ModelError
         If ``group_of`` names an element that ``elements`` lacks, an element has a
-        DOF the model lacks, or a group matrix is not positive semidefinite.
+        DOF that the model lacks and that is not constrained, or a group matrix is
+        not positive semidefinite.
     """
     target = labels if labels is not None else mass.labels
     unknown = sorted(set(group_of) - set(elements))
@@ -229,7 +234,8 @@ def groups_from_elements(
     n = len(target)
     sums = {name: sp.csr_array((n, n)) for name in [*names, None]}
     for element, matrix in elements.items():
-        sums[group_of.get(element)] = sums[group_of.get(element)] + matrix.align(target, where=f"element {element}")
+        aligned = matrix.align(target, where=f"element {element}", dropped=constrained)
+        sums[group_of.get(element)] = sums[group_of.get(element)] + aligned
     noise = FE_DIFFERENCE_RTOL * max(_largest(m) for m in sums.values())
     kept = [name for name in names if _drop(sums[name], noise).nnz]
     no_effect = [name for name in names if name not in kept]

@@ -50,7 +50,7 @@ from ..updating._update import UPDATE_DEFAULTS, UPDATE_KEYWORDS, UPDATE_METHODS,
 from ._labels import DofLabels, read_labels
 from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
-from ._problem_export import problem_export
+from ._problem_export import EXPORT_MODEL_KEYS, problem_export
 
 __all__ = ["Problem", "load_problem", "update_options"]
 
@@ -153,7 +153,9 @@ def load_problem(path: str | Path) -> Problem:
     data_table = _table(document, "data", path, required=True)
     update_table = _table(document, "update", path)
     output_table = _table(document, "output", path)
-    _known(model_table, _TABLE_KEYS["model"], path, "[model]")
+    _known(
+        model_table, _TABLE_KEYS["model"] | (EXPORT_MODEL_KEYS if "export" in model_table else set()), path, "[model]"
+    )
     _known(data_table, _TABLE_KEYS["data"], path, "[data]")
     _known(output_table, _TABLE_KEYS["output"], path, "[output]")
     _known(update_table, set(update_options()), path, "[update] (the keywords of cvxupdate.update)")

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from cvxupdate.errors import ModelError
-from cvxupdate.io import DofLabels, LabelledMatrix, groups_from_elements, groups_from_sets
+import cvxupdate.io._problem_export as problem_export
+from cvxupdate.errors import ModelError, ProblemFileError
+from cvxupdate.io import DofLabels, LabelledMatrix, groups_from_elements, groups_from_sets, load_problem
 
 SPRING = np.array([[1.0, -1.0], [-1.0, 1.0]])
 
@@ -57,3 +58,45 @@ def test_element_and_set_errors():
     zero = LabelledMatrix(sp.csr_array((2, 2)), DofLabels([1, 2], [1, 1]), "zero")
     built = groups_from_sets(mass, {"a": elements[10], "empty": zero})
     assert built.no_effect == ("empty",) and built.model.names == ("a",)
+
+
+def test_constrained_dofs_of_elements_are_dropped():
+    labels, _, elements = chain()
+    free = DofLabels([2, 3, 4], [1, 1, 1])  # node 1 fixed: removed from the model, as ANSYS .full does
+    free_mass = LabelledMatrix(sp.csr_array(np.eye(3)), free, "M")
+    group_of = {10: "a", 11: "a", 12: "b", 13: "b"}
+    with pytest.raises(ModelError, match=r"element 10: DOF\(s\) \['1:1'\] are not DOFs of the model"):
+        groups_from_elements(free_mass, elements, group_of)
+    built = groups_from_elements(free_mass, elements, group_of, constrained=DofLabels([1], [1]))
+    total = sum(e.align(labels) for e in elements.values()).toarray()[1:, 1:]
+    assert np.array_equal(built.model.stiffness().toarray(), total)
+
+
+def test_problem_file_groups_by_element_archive(tmp_path, monkeypatch):
+    # The ANSYS path of a problem file ([model] elements, archive, group_by) with the .emat and .cdb
+    # readers replaced by the chain's elements: the files themselves need the `ansys` extra.
+    labels, _, elements = chain()
+    total = sum(e.align(labels) for e in elements.values())
+    lines = [
+        f"{labels.nodes[i]},1, {labels.nodes[j]},1, {float(v)!r}"
+        for i, j, v in zip(*sp.find(sp.tril(total)), strict=True)
+    ]
+    (tmp_path / "K.mtx").write_text("\n".join(lines) + "\n")
+    (tmp_path / "M.mtx").write_text("1,1, 1,1, 1.0\n2,1, 2,1, 1.0\n3,1, 3,1, 1.0\n4,1, 4,1, 1.0\n")
+    (tmp_path / "modes.csv").write_text("frequency_hz,0.5\n2:1,1.0\n3:1,-1.0\n")
+    monkeypatch.setattr(problem_export, "read_ansys_emat", lambda path: elements)
+    groups = {10: "material 1", 11: "material 1", 12: "material 2", 13: "material 3"}
+    monkeypatch.setattr(problem_export, "ansys_element_groups", lambda path, by: groups)
+    toml = tmp_path / "problem.toml"
+    toml.write_text(
+        '[model]\nexport = "K.mtx"\nmass = "M.mtx"\nelements = "file.emat"\narchive = "model.cdb"\n'
+        'group_by = "material"\n[[model.group]]\nname = "material 1"\nnominal = 3.0\n'
+        '[[model.group]]\nname = "material 2"\nnominal = 5.0\n[data]\nmodes = "modes.csv"\n'
+    )
+    problem = load_problem(toml)
+    assert problem.model.names == ("material 1", "material 2")
+    assert abs(problem.model.stiffness() - total).max() == 0
+    assert problem.model.fixed.toarray()[0, 3] == -7.0  # material 3 is not a group: fixed
+    toml.write_text(toml.read_text().replace('name = "material 2"', 'name = "steel"'))
+    with pytest.raises(ProblemFileError, match=r"group\(s\) \['steel'\] are not material groups of model.cdb"):
+        load_problem(toml)
