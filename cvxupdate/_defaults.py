@@ -347,3 +347,15 @@ EXTRA_MODES = 4
 #: White and Maytum leave out groups below this share of strain energy (%) in every mode
 #: used, in the paper comparison (the paper leaves out s2 of Problem 1 by this reading of Table 5).
 WHITE_MAYTUM_ENERGY_CUTOFF = 1.0
+
+
+# ---- file readers (issue 18) ----
+
+#: TOML integers are 64-bit signed (the TOML 1.0 specification); Python's parser returns
+#: longer ones, which the problem file refuses, naming the key.
+TOML_INT_MIN, TOML_INT_MAX = -(2**63), 2**63 - 1
+
+#: The largest number of rows or columns a matrix file may declare. The CSR row pointer of a
+#: matrix this size alone takes 800 MB; cvxupdate is tested to 10^6 DOFs. Checked from the
+#: file's header, before anything is allocated.
+MATRIX_DIMENSION_LIMIT = 10**8

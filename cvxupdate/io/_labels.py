@@ -18,6 +18,7 @@ Examples
 from __future__ import annotations
 
 import csv
+import io
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -28,6 +29,7 @@ import numpy as np
 
 from .._linalg._checks import readonly
 from ..errors import DataError, ModelError
+from ._text import read_text
 
 __all__ = ["COMPONENTS", "DofLabels", "parse_label", "read_labels"]
 
@@ -174,11 +176,11 @@ def read_labels(path: str | Path, n_dof: int | None = None) -> DofLabels:
         If the file is missing or malformed, or has other than ``n_dof`` rows.
     """
     path = Path(path)
+    text = read_text(path, f"{path}: the DOF labels", ModelError)
     try:
-        with path.open(newline="") as handle:
-            rows = [row for row in csv.reader(handle) if row and any(cell.strip() for cell in row)]
-    except OSError as exc:
-        raise ModelError(f"{path}: cannot read the DOF labels: {exc.strerror}") from None
+        rows = [row for row in csv.reader(io.StringIO(text, newline="")) if row and any(cell.strip() for cell in row)]
+    except csv.Error as exc:  # a NUL byte, a cell beyond csv's field size limit
+        raise ModelError(f"{path}: the DOF labels: not a readable CSV file: {exc}") from None
     if rows and rows[0][0].strip().lower() == "node":
         rows = rows[1:]
     nodes, components = [], []

@@ -18,6 +18,7 @@ at the model DOFs, and which measured DOFs have no model DOF (``unmatched``).
 from __future__ import annotations
 
 import csv
+import io
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +29,7 @@ import numpy as np
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ._labels import DofLabels, parse_label
+from ._text import read_text
 
 __all__ = ["UNITS", "ModeFile", "read_modes", "write_modes_csv", "write_modes_uff"]
 
@@ -200,11 +202,11 @@ def _match(path, where, keys, shapes, eigenvalues, wanted, n_dof, labels, *, dro
 
 
 def _read_csv(path: Path, where: str):
+    text = read_text(path, where, DataError)
     try:
-        with path.open(newline="") as handle:
-            rows = [[cell.strip() for cell in row] for row in csv.reader(handle)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"{where}: cannot read: {exc}") from None
+        rows = [[cell.strip() for cell in row] for row in csv.reader(io.StringIO(text, newline=""))]
+    except csv.Error as exc:  # a NUL byte, a cell beyond csv's field size limit
+        raise DataError(f"{where}: not a readable CSV file: {exc}") from None
     rows = [row for row in rows if any(row)]
     if len(rows) < 2:
         raise DataError(f"{where}: needs a first row (unit, one frequency per mode) and one row per measured DOF")

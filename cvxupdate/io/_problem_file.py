@@ -38,6 +38,7 @@ from typing import Any, Literal, overload
 
 import numpy as np
 
+from .._defaults import TOML_INT_MAX, TOML_INT_MIN
 from .._linalg._checks import square_sparse
 from ..errors import BoundsError, CvxUpdateError, DataError, ModelError, ProblemFileError
 from ..modal._modal_data import ModalData
@@ -50,6 +51,7 @@ from ..updating._update import UPDATE_DEFAULTS, UPDATE_KEYWORDS, UPDATE_METHODS,
 from ._labels import DofLabels, read_labels
 from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
+from ._text import read_text
 
 __all__ = ["Problem", "load_problem", "update_options"]
 
@@ -139,13 +141,12 @@ def load_problem(path: str | Path) -> Problem:
         hold or the model does not have.
     """
     path = Path(path)
+    text = read_text(path, str(path), ProblemFileError)
     try:
-        with path.open("rb") as handle:
-            document = tomllib.load(handle)
-    except OSError as exc:
-        raise ProblemFileError(f"{path}: cannot read the problem file: {exc.strerror}") from None
+        document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProblemFileError(f"{path}: not valid TOML: {exc}") from None
+    _integers_in_range(document, path, "")
     base = path.parent
     _known(document, set(_TABLES), path, "the top level")
     model_table = _table(document, "model", path, required=True)
@@ -173,6 +174,23 @@ def load_problem(path: str | Path) -> Problem:
         files=MappingProxyType(files),
         output=MappingProxyType(dict(output_table)),
     )
+
+
+def _integers_in_range(value: Any, path: Path, where: str) -> None:
+    """Refuse integers outside 64 bits, which TOML does not allow and Python's parser still returns."""
+    if isinstance(value, Mapping):
+        for key, item in value.items():
+            name = f"[{key}]" if not where else f"{where} {key}" if where.endswith("]") else f"{where}.{key}"
+            _integers_in_range(item, path, name)
+    elif isinstance(value, list):
+        for k, item in enumerate(value):
+            _integers_in_range(item, path, f"{where}[{k}]")
+    elif isinstance(value, int) and not isinstance(value, bool) and not TOML_INT_MIN <= value <= TOML_INT_MAX:
+        digits = len(str(abs(value)))
+        raise ProblemFileError(
+            f"{path}: {where}: an integer of {digits} digits is outside the 64-bit range of TOML integers "
+            f"[{TOML_INT_MIN}, {TOML_INT_MAX}]"
+        )
 
 
 def _known(table: Mapping[str, Any], allowed: set[str], path: Path, where: str) -> None:

@@ -41,6 +41,9 @@ MODE_FILES = {
     "dof-fraction.csv": "eigenvalue_rad2_s2,1.0\n0.5,0.5\n1,1.0\n",
     "number-words.csv": "eigenvalue_rad2_s2,1.0\nhalf\none\n",
     "garbage.uff": "not a universal file\n",
+    # issue 18, class 6: bytes that are not UTF-8, and a cell beyond csv's field size limit
+    "not-utf8.csv": b"eigenvalue_rad2_s2,1.0\n0.5\xff\n1.0\n",
+    "huge-cell.csv": "eigenvalue_rad2_s2,1.0\n" + '"' + "1" * 200_000 + '"\n1.0\n',
     "unknown.txt": "eigenvalue_rad2_s2,1.0\n0.5\n1.0\n",
 }
 
@@ -65,7 +68,22 @@ TOML_MUTATIONS = [
     ("bounds-not-a-pair", 'bounds = [0.0, "inf"]', "bounds = [0.0]"),
     ("bounds-inverted", 'bounds = [0.0, "inf"]', "bounds = [100.0, 1.0]"),
     ("bounds-word", 'bounds = [0.0, "inf"]', 'bounds = ["zero", "inf"]'),
+    # issue 18, class 5: integers beyond TOML's 64 bits, wherever they stand
+    ("huge-int-nominal", "nominal = 40.0", "nominal = 4" + "0" * 400),
+    ("huge-int-test-dof", "test_dofs = [1, 4, 5, 6, 7]", "test_dofs = [1, 4, 5, 6, 7" + "0" * 400 + "]"),
+    ("huge-int-bound", 'bounds = [0.0, "inf"]', "bounds = [0, 1" + "0" * 400 + "]"),
+    ("huge-int-option", 'method = "cvxpy"', 'method = "cvxpy"\ntol = 1' + "0" * 400),
+    ("huge-int-iterations", 'method = "cvxpy"', 'method = "cvxpy"\nmax_iter = -1' + "0" * 400),
+    # issue 18, class 6: not UTF-8 (a Latin-1 file name)
+    ("not-utf8", 'mass = "M.mtx"', b'mass = "M\xe4.mtx"'),
 ]
+
+#: DOF label files (``[model] dofs``, ``read_labels``) that must raise a ModelError naming the file.
+LABEL_FILES = {
+    "not-utf8-labels.csv": b"node,component\n1,1\n\xff\xfe,2\n",
+    "huge-cell-labels.csv": "1," + "1" * 200_000 + "\n",
+    "missing-labels.csv": None,
+}
 
 #: Result files ``rebuild_model`` must refuse, naming the file.
 RESULT_FILES = {

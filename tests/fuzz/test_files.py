@@ -3,7 +3,7 @@
 import pytest
 
 import cvxupdate as cu
-from tests.fuzz.corpus_io import MATRIX_FILES, MODE_FILES, RESULT_FILES, TOML_MUTATIONS, write_npz
+from tests.fuzz.corpus_io import LABEL_FILES, MATRIX_FILES, MODE_FILES, RESULT_FILES, TOML_MUTATIONS, write_npz
 from tests.problem_dir import write_problem
 
 
@@ -12,8 +12,16 @@ def files(tmp_path_factory):
     folder = tmp_path_factory.mktemp("malformed")
     for name, text in {**MATRIX_FILES, **MODE_FILES}.items():
         if text is not None:
-            (folder / name).write_text(text)
+            write(folder / name, text)
     return folder
+
+
+def write(path, content):
+    """Write text, or bytes (for files that are not UTF-8)."""
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content)
 
 
 @pytest.mark.parametrize("name", [*MATRIX_FILES, "two.npz", "two.npz#C", "cube.npz", "words.npz", "."])
@@ -38,10 +46,25 @@ def test_malformed_problem_files_raise_a_package_error(tmp_path, label, old, new
     toml, _, _ = write_problem(tmp_path)
     text = toml.read_text()
     assert old in text, f"the mutation {label!r} does not apply"
-    toml.write_text(text.replace(old, new, 1))
+    if isinstance(new, bytes):
+        toml.write_bytes(text.replace(old, "\0", 1).encode().replace(b"\0", new))
+    else:
+        toml.write_text(text.replace(old, new, 1))
     with pytest.raises(cu.CvxUpdateError) as caught:
         cu.load_problem(toml)
     assert "problem.toml" in str(caught.value), str(caught.value)
+    if label.startswith("huge-int"):  # the key is named
+        key = label.removeprefix("huge-int-").replace("iterations", "max_iter").replace("option", "tol")
+        assert key.replace("-", "_") in str(caught.value) or key in str(caught.value), str(caught.value)
+
+
+@pytest.mark.parametrize("name", list(LABEL_FILES))
+def test_malformed_label_files_raise_a_package_error(tmp_path, name):
+    if LABEL_FILES[name] is not None:
+        write(tmp_path / name, LABEL_FILES[name])
+    with pytest.raises(cu.ModelError) as caught:
+        cu.io.read_labels(tmp_path / name, 2)
+    assert name in str(caught.value), str(caught.value)
 
 
 @pytest.mark.parametrize("name", list(RESULT_FILES))
