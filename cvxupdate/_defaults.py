@@ -359,3 +359,7 @@ TOML_INT_MIN, TOML_INT_MAX = -(2**63), 2**63 - 1
 #: matrix this size alone takes 800 MB; cvxupdate is tested to 10^6 DOFs. Checked from the
 #: file's header, before anything is allocated.
 MATRIX_DIMENSION_LIMIT = 10**8
+
+#: An ``.npz`` member may declare at most this many bytes per byte of the archive (deflate
+#: expands at most about 1032 times), so a forged header cannot make numpy allocate more.
+NPZ_EXPANSION_LIMIT = 1100

@@ -18,14 +18,18 @@ array([[ 2., -1.],
 
 from __future__ import annotations
 
+import math
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import scipy.io
 import scipy.sparse as sp
+from numpy.lib.npyio import NpzFile
 
+from .._defaults import MATRIX_DIMENSION_LIMIT, NPZ_EXPANSION_LIMIT
 from ..errors import ModelError
 
 __all__ = ["FORMATS", "read_array", "read_matrix", "split_key"]
@@ -35,12 +39,19 @@ FORMATS = (".mtx", ".mm", ".npz", ".op4")
 
 
 def split_key(spec: str | Path) -> tuple[Path, str | None]:
-    """Split ``"file.npz#K1"`` into the path and the key (None when there is no ``#``)."""
-    text = str(spec)
-    if "#" in text:
-        file, key = text.rsplit("#", 1)
-        return Path(file), key or None
-    return Path(text), None
+    """Split ``"file.npz#K1"`` into the path and the key (None when there is no key).
+
+    Only the file name, the last part of the path, can end in ``#KEY``, and only when
+    the spec is not itself an existing file or folder: ``run#1/M.mtx`` is a file in
+    the folder ``run#1``, and a file ``a#b.mtx`` that exists is that file.
+    """
+    path = Path(spec)
+    if "#" not in path.name or path.exists():
+        return path, None
+    name, key = path.name.rsplit("#", 1)
+    if not name:
+        return path, None
+    return path.with_name(name), key or None
 
 
 def read_matrix(spec: str | Path, field: str = "matrix") -> sp.csr_array:
@@ -68,6 +79,7 @@ def read_matrix(spec: str | Path, field: str = "matrix") -> sp.csr_array:
     path, key = split_key(spec)
     where = f"{field} ({path}{'#' + key if key else ''})"
     value = read_array(path, key, where)
+    _check_dimensions(getattr(value, "shape", ()), where)  # before a sparse array is converted to CSR
     if sp.issparse(value):
         matrix = sp.csr_array(value)
     else:
@@ -97,9 +109,10 @@ def read_array(path: Path, key: str | None, where: str) -> Any:
     if suffix in (".mtx", ".mm"):
         if key is not None:
             raise ModelError(f"{where}: a Matrix Market file holds one matrix; remove '#{key}'")
+        _check_matrix_market_header(path, where)
         try:
             return _mmread(path)
-        except (ValueError, OSError, IndexError) as exc:
+        except (ValueError, OSError, IndexError, OverflowError, TypeError, MemoryError) as exc:
             raise ModelError(f"{where}: not a readable Matrix Market file: {exc}") from None
     if suffix == ".npz":
         return _read_npz(path, key, where)
@@ -109,15 +122,89 @@ def read_array(path: Path, key: str | None, where: str) -> Any:
 def _read_npz(path: Path, key: str | None, where: str) -> Any:
     try:
         archive = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, zipfile.BadZipFile) as exc:
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
         raise ModelError(f"{where}: not a readable .npz file: {exc}") from None
+    if not isinstance(archive, NpzFile):
+        raise ModelError(f"{where}: not an .npz archive (np.savez or scipy.sparse.save_npz); a single .npy array?")
     with archive:
         names = list(archive.files)
         if {"format", "shape", "data"} <= set(names):  # scipy.sparse.save_npz
             if key is not None:
                 raise ModelError(f"{where}: a scipy save_npz file holds one matrix; remove '#{key}'")
-            return sp.load_npz(path)
-        return archive[_pick(names, key, where, f"the archive holds {names}; name one as '{path.name}#KEY'")]
+            for name in names:
+                _check_npz_member(archive, name, path, where)
+            try:
+                return sp.load_npz(path)
+            except (KeyError, ValueError, TypeError, IndexError, OSError, EOFError, zipfile.BadZipFile, zlib.error,
+                    MemoryError) as exc:  # fmt: skip
+                raise ModelError(f"{where}: not a readable scipy save_npz file: {exc}") from None
+        name = _pick(names, key, where, f"the archive holds {names}; name one as '{path.name}#KEY'")
+        _check_npz_member(archive, name, path, where)
+        try:
+            return archive[name]
+        except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error, MemoryError) as exc:
+            raise ModelError(f"{where}: array {name!r} of the archive cannot be read: {exc}") from None
+
+
+def _check_npz_member(archive: NpzFile, name: str, path: Path, where: str) -> None:
+    """Read one member's ``.npy`` header and refuse, before numpy allocates it, an object
+    array (never unpickled) or a shape that the member's bytes cannot hold."""
+    members = archive.zip
+    assert members is not None, "an NpzFile that np.load returned is open"
+    member = name if name in members.namelist() else name + ".npy"
+    try:
+        info = members.getinfo(member)
+        with members.open(member) as handle:
+            version = np.lib.format.read_magic(handle)
+            read_header = (
+                np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+            )
+            shape, _, dtype = read_header(handle)
+    except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        raise ModelError(f"{where}: array {name!r} of the archive is not a readable .npy member: {exc}") from None
+    if dtype.hasobject:
+        raise ModelError(f"{where}: array {name!r} holds Python objects (dtype object); cvxupdate never unpickles")
+    declared = math.prod(shape) * dtype.itemsize
+    if declared > info.file_size or declared > NPZ_EXPANSION_LIMIT * max(path.stat().st_size, 1):
+        raise ModelError(
+            f"{where}: array {name!r} declares shape {shape} ({declared} bytes), more than the archive holds "
+            f"({info.file_size} bytes uncompressed): a corrupt or forged file"
+        )
+
+
+def _check_dimensions(shape: tuple[int, ...], where: str) -> None:
+    if any(int(n) > MATRIX_DIMENSION_LIMIT for n in shape):
+        raise ModelError(
+            f"{where}: the file declares a matrix of shape {tuple(int(n) for n in shape)}; more than "
+            f"{MATRIX_DIMENSION_LIMIT} rows or columns is refused before reading (a wrong header?)"
+        )
+
+
+def _check_matrix_market_header(path: Path, where: str) -> None:
+    """Check a Matrix Market file's header before scipy allocates what it declares.
+
+    Refuses a ``pattern`` file (it holds where the nonzeros are, not their values),
+    a size beyond :data:`MATRIX_DIMENSION_LIMIT`, and more entries than the file's
+    bytes can hold (each coordinate entry takes at least 6 bytes, ``i j v`` and a
+    line end; each dense entry at least 2, half of them for a symmetric one).
+    """
+    try:
+        rows, cols, entries, layout, kind, _ = scipy.io.mminfo(path)
+    except (ValueError, OSError, IndexError, OverflowError, TypeError, UnicodeDecodeError) as exc:
+        raise ModelError(f"{where}: not a readable Matrix Market file: {exc}") from None
+    if kind == "pattern":
+        raise ModelError(
+            f"{where}: a Matrix Market 'pattern' file holds where the nonzeros are, not their values; "
+            "write the matrix with its values (field 'real')"
+        )
+    _check_dimensions((rows, cols), where)
+    needed = 6 * entries if layout == "coordinate" else entries  # 2 bytes a stored entry, >= half of them stored
+    size = path.stat().st_size
+    if needed > size:
+        raise ModelError(
+            f"{where}: the header declares {entries} entries of a {rows} x {cols} matrix, more than the file's "
+            f"{size} bytes can hold: the file is truncated or its header is wrong"
+        )
 
 
 def _read_op4(path: Path, key: str | None, where: str) -> Any:

@@ -3,7 +3,9 @@
 ``test_files.py`` writes them and reads them back; every one must raise a package error naming the file.
 """
 
+import io
 import json
+import zipfile
 
 import numpy as np
 
@@ -20,6 +22,12 @@ MATRIX_FILES = {
     "unknown.txt": "1 0\n0 1\n",
     "garbage.npz": "not a zip archive",
     "garbage.op4": "not an op4 file\n",
+    # issue 18, class 7: no values, read as ones before
+    "pattern.mtx": "%%MatrixMarket matrix coordinate pattern symmetric\n2 2 2\n1 1\n2 2\n",
+    # issue 18, class 6: a header that declares more than the file holds (29.8 GiB allocated before)
+    "huge-header.mtx": "%%MatrixMarket matrix coordinate real general\n4000000000 4000000000 1\n1 1 1.0\n",
+    "huge-dense-header.mtx": "%%MatrixMarket matrix array real general\n4000000000 4000000000\n1.0\n",
+    "huge-entries.mtx": "%%MatrixMarket matrix coordinate real general\n4 4 4000000000\n1 1 1.0\n",
 }
 
 
@@ -27,7 +35,35 @@ def write_npz(folder):
     np.savez(folder / "two.npz", A=np.eye(2), B=np.eye(3))
     np.savez(folder / "cube.npz", A=np.ones((2, 2, 2)))
     np.savez(folder / "words.npz", A=np.array([["a", "b"], ["c", "d"]]))
-    return ["two.npz", "two.npz#C", "cube.npz", "words.npz"]
+    # issue 18, class 6: object arrays, a corrupt member, forged save_npz archives and headers
+    np.savez(folder / "objects.npz", A=np.array([1.0, None], dtype=object))
+    raw = bytearray((folder / "two.npz").read_bytes())
+    raw[120:140] = b"x" * 20
+    (folder / "corrupt.npz").write_bytes(bytes(raw))
+    np.savez(folder / "fake-sparse.npz", format=np.array("csr"), shape=np.array([2, 2]), data=np.array([1.0]))
+    np.savez(
+        folder / "huge-sparse.npz",
+        format=np.array("coo"),
+        shape=np.array([4_000_000_000, 4_000_000_000]),
+        data=np.array([1.0]),
+        row=np.array([0]),
+        col=np.array([0]),
+    )
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False, "shape": (40000, 40000)})
+    with zipfile.ZipFile(folder / "forged.npz", "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("A.npy", header.getvalue() + b"0" * 80)
+    np.save(folder / "single.npy", np.eye(2))
+    (folder / "single.npy").replace(folder / "single.npz")
+    return ["two.npz", "two.npz#C", "cube.npz", "words.npz", *NPZ_FILES]
+
+
+#: The .npz files of issue 18 that ``write_npz`` writes.
+NPZ_FILES = ["objects.npz", "corrupt.npz", "fake-sparse.npz", "huge-sparse.npz", "forged.npz", "single.npz"]
+
+#: Folder and file names with '#' that hold a valid problem (issue 18, class 13): '#KEY'
+#: picks an array only at the end of a file name that does not exist as it is.
+HASH_FOLDERS = ["run#1", "a#b#c", "#"]
 
 
 MODE_FILES = {

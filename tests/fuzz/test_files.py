@@ -1,9 +1,20 @@
 """Malformed files raise a package error that names the file (the io stage of the fuzz corpus)."""
 
+import numpy as np
 import pytest
 
 import cvxupdate as cu
-from tests.fuzz.corpus_io import LABEL_FILES, MATRIX_FILES, MODE_FILES, RESULT_FILES, TOML_MUTATIONS, write_npz
+from cvxupdate.app import run_problem
+from tests.fuzz.corpus_io import (
+    HASH_FOLDERS,
+    LABEL_FILES,
+    MATRIX_FILES,
+    MODE_FILES,
+    NPZ_FILES,
+    RESULT_FILES,
+    TOML_MUTATIONS,
+    write_npz,
+)
 from tests.problem_dir import write_problem
 
 
@@ -24,7 +35,7 @@ def write(path, content):
         path.write_text(content)
 
 
-@pytest.mark.parametrize("name", [*MATRIX_FILES, "two.npz", "two.npz#C", "cube.npz", "words.npz", "."])
+@pytest.mark.parametrize("name", [*MATRIX_FILES, "two.npz", "two.npz#C", "cube.npz", "words.npz", *NPZ_FILES, "."])
 def test_malformed_matrix_files_raise_a_package_error(files, name):
     write_npz(files)
     with pytest.raises(cu.CvxUpdateError) as caught:
@@ -74,3 +85,19 @@ def test_malformed_result_files_raise_a_package_error(tmp_path, name):
     with pytest.raises(cu.CvxUpdateError) as caught:
         cu.rebuild_model(tmp_path / name)
     assert name in str(caught.value), str(caught.value)
+
+
+@pytest.mark.parametrize("folder", HASH_FOLDERS)
+def test_a_problem_in_a_folder_with_a_hash_runs(tmp_path, folder):
+    """Issue 18, class 13: every path was split at its last '#', the folder's own included."""
+    toml, model, data = write_problem(tmp_path / folder, update='[update]\nmethod = "lstsq"\n')
+    (toml.parent / "k#6.mtx").write_bytes((toml.parent / "k6.mtx").read_bytes())  # a file name with '#'
+    np.savez(toml.parent / "k#5.npz", K5=cu.read_matrix(toml.parent / "k5.mtx").toarray())
+    text = toml.read_text().replace('"k6.mtx"', '"k#6.mtx"').replace('"k5.mtx"', '"k#5.npz#K5"')
+    toml.write_text(text)
+    problem = cu.load_problem(toml)
+    assert problem.files["groups"][-1].name == "k#6.mtx"
+    assert np.array_equal(problem.update().theta, cu.update(model, data, method="lstsq").theta)
+    run = run_problem(toml, plots=False)
+    assert run.files["json"].parent == toml.parent / "problem-results"
+    assert np.array_equal(cu.rebuild_model(run.files["json"]).nominal, problem.update().theta)
