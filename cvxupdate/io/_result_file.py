@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
 from ._matrices import read_matrix, split_key
+from ._text import read_text
 
 __all__ = ["SCHEMA", "rebuild_model"]
 
@@ -43,26 +46,59 @@ def rebuild_model(path: str | Path, *, verify: bool = True) -> ParameterizedMode
         (``verify``) a file changed since the run.
     """
     path = Path(path)
+    text = read_text(path, f"{path}: the JSON result", ModelError)
     try:
-        document = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
+        document = json.loads(text)
+    except (ValueError, RecursionError) as exc:  # malformed text; nesting too deep for the parser
         raise ModelError(f"{path}: cannot read the JSON result: {exc}") from None
     if not isinstance(document, dict) or document.get("schema") != SCHEMA:
         raise ModelError(f"{path}: not a cvxupdate result (schema {SCHEMA!r} expected)")
     folder = path.parent
-    model = document["model"]
+    model = _get(document, "model", Mapping, path, "")
+    groups = _get(model, "groups", list, path, "model")
+    if not groups:
+        raise ModelError(f"{path}: model.groups: empty; a result has at least one group")
 
-    def load(entry: Mapping[str, str], field: str):
-        file, _ = split_key(folder / entry["file"])
-        if verify and file.is_file() and sha256(file) != entry["sha256"]:
+    def load(entry: Any, field: str):
+        if not isinstance(entry, Mapping):
+            raise ModelError(f"{path}: {field}: expected an object {{file, sha256}}, got {type(entry).__name__}")
+        spec = _get(entry, "file", str, path, field)
+        recorded = _get(entry, "sha256", str, path, field) if verify else None
+        file, _ = split_key(folder / spec)
+        if verify and file.is_file() and sha256(file) != recorded:
             raise ModelError(f"{path}: {field} ({file}) changed since the run (SHA-256 differs)")
-        return read_matrix(folder / entry["file"], f"{path}: {field}")
+        return read_matrix(folder / spec, f"{path}: {field}")
 
-    groups = model["groups"]
-    return ParameterizedModel(
-        mass=load(model["mass"], "model.mass"),
-        groups=[load(g, f"model.groups[{j}] ({g['name']!r})") for j, g in enumerate(groups)],
-        nominal=[float(g["theta"]) for g in groups],
-        fixed=None if model["fixed"] is None else load(model["fixed"], "model.fixed"),
-        names=[g["name"] for g in groups],
-    )
+    names, theta = [], []
+    for j, group in enumerate(groups):
+        where = f"model.groups[{j}]"
+        if not isinstance(group, Mapping):
+            raise ModelError(f"{path}: {where}: expected an object, got {type(group).__name__}")
+        names.append(_get(group, "name", str, path, where))
+        value = _get(group, "theta", (int, float), path, where)
+        if not math.isfinite(value):
+            raise ModelError(f"{path}: {where}.theta: must be a finite number, got {value!r}")
+        theta.append(float(value))
+    fixed = _get(model, "fixed", (Mapping, type(None)), path, "model")
+    try:
+        return ParameterizedModel(
+            mass=load(_get(model, "mass", Mapping, path, "model"), "model.mass"),
+            groups=[load(g, f"model.groups[{j}] ({g['name']!r})") for j, g in enumerate(groups)],
+            nominal=theta,
+            fixed=None if fixed is None else load(fixed, "model.fixed"),
+            names=names,
+        )
+    except ModelError as exc:
+        message = str(exc)
+        raise ModelError(message if message.startswith(str(path)) else f"{path}: {message}") from None
+
+
+def _get(table: Mapping[str, Any], key: str, kind: Any, path: Path, where: str) -> Any:
+    """``table[key]``, of type ``kind``; a ModelError naming the file and the key when absent or of another type."""
+    name = f"{where}.{key}" if where else key
+    if key not in table:
+        raise ModelError(f"{path}: {name}: missing; not a complete cvxupdate result")
+    value = table[key]
+    if not isinstance(value, kind) or isinstance(value, bool):
+        raise ModelError(f"{path}: {name}: unexpected value {value!r:.60}")
+    return value

@@ -128,4 +128,29 @@ RESULT_FILES = {
     "garbage.json": "not json",
     "list.json": "[1]",
     "other-schema.json": json.dumps({"schema": "something-else/1"}),
+    # issue 18, class 6
+    "no-model.json": json.dumps({"schema": "cvxupdate-result/1"}),
+    "deep.json": "[" * 100_000 + "]" * 100_000,
+    "not-utf8.json": b'{"schema": "cvxupdate-result/1\xff"}',
 }
+
+
+#: (label, where in a real result.json, the value put there; None deletes the key): ``rebuild_model``
+#: must refuse each with a ModelError naming the key (issue 18, class 6).
+RESULT_MUTATIONS = [
+    ("no-groups", ("model", "groups"), None),
+    ("groups-empty", ("model", "groups"), []),
+    ("groups-object", ("model", "groups"), {"k1": 1.0}),
+    ("group-number", ("model", "groups", 0), 1.0),
+    ("theta-missing", ("model", "groups", 0, "theta"), None),
+    ("theta-word", ("model", "groups", 0, "theta"), "forty"),
+    ("theta-list", ("model", "groups", 0, "theta"), [1.0]),
+    ("theta-bool", ("model", "groups", 0, "theta"), True),
+    ("theta-inf", ("model", "groups", 0, "theta"), float("inf")),
+    ("name-number", ("model", "groups", 0, "name"), 3),
+    ("mass-missing", ("model", "mass"), None),
+    ("mass-string", ("model", "mass"), "M.mtx"),
+    ("file-number", ("model", "mass", "file"), 3),
+    ("sha-missing", ("model", "mass", "sha256"), None),
+    ("fixed-list", ("model", "fixed"), [1]),
+]

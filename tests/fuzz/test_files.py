@@ -1,5 +1,7 @@
 """Malformed files raise a package error that names the file (the io stage of the fuzz corpus)."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,7 @@ from tests.fuzz.corpus_io import (
     MODE_FILES,
     NPZ_FILES,
     RESULT_FILES,
+    RESULT_MUTATIONS,
     TOML_MUTATIONS,
     write_npz,
 )
@@ -81,7 +84,7 @@ def test_malformed_label_files_raise_a_package_error(tmp_path, name):
 @pytest.mark.parametrize("name", list(RESULT_FILES))
 def test_malformed_result_files_raise_a_package_error(tmp_path, name):
     if RESULT_FILES[name] is not None:
-        (tmp_path / name).write_text(RESULT_FILES[name])
+        write(tmp_path / name, RESULT_FILES[name])
     with pytest.raises(cu.CvxUpdateError) as caught:
         cu.rebuild_model(tmp_path / name)
     assert name in str(caught.value), str(caught.value)
@@ -101,3 +104,29 @@ def test_a_problem_in_a_folder_with_a_hash_runs(tmp_path, folder):
     run = run_problem(toml, plots=False)
     assert run.files["json"].parent == toml.parent / "problem-results"
     assert np.array_equal(cu.rebuild_model(run.files["json"]).nominal, problem.update().theta)
+
+
+@pytest.fixture(scope="module")
+def result_file(tmp_path_factory):
+    toml, _, _ = write_problem(tmp_path_factory.mktemp("result"), update='[update]\nmethod = "lstsq"\n')
+    return run_problem(toml, plots=False).files["json"]
+
+
+@pytest.mark.parametrize("label, keys, value", RESULT_MUTATIONS, ids=[m[0] for m in RESULT_MUTATIONS])
+def test_incomplete_result_files_raise_a_package_error(result_file, label, keys, value):
+    document = json.loads(result_file.read_text())
+    target = document
+    for key in keys[:-1]:
+        target = target[key]
+    if value is None:
+        del target[keys[-1]]
+    else:
+        target[keys[-1]] = value
+    broken = result_file.with_name(f"{label}.json")
+    broken.write_text(json.dumps(document))
+    with pytest.raises(cu.ModelError) as caught:
+        cu.rebuild_model(broken)
+    message = str(caught.value)
+    assert broken.name in message, message
+    named = [str(k) for k in keys if isinstance(k, str)][-1]
+    assert named in message, message
