@@ -272,8 +272,24 @@ def _pyuff():
     return pyuff
 
 
+def _delimiters(path: Path, where: str) -> int:
+    """The number of ``    -1`` lines, which open and close every UFF dataset (pyuff's own rule:
+    the tag, then the line's end or blanks to column 80); pyuff pairs them and drops an unpaired last one."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise DataError(f"{where}: cannot read: {exc.strerror or exc}") from None
+    return sum(1 for line in raw.splitlines() if line.rstrip(b" ").endswith(b"    -1") and len(line) <= 80)
+
+
 def _read_uff(path: Path, where: str):
     pyuff = _pyuff()
+    delimiters = _delimiters(path, where)
+    if delimiters % 2:
+        raise DataError(
+            f"{where}: the file ends inside a dataset ({delimiters} '    -1' delimiters; each dataset opens and "
+            "closes with one): it is truncated, so its last mode would be lost"
+        )
     try:
         uff = pyuff.UFF(str(path))
         # pyuff 2.8 names it read_datasets (read_sets warns, and goes in 3.0); pyuff < 2.8 has only read_sets.
@@ -302,7 +318,7 @@ def _read_uff(path: Path, where: str):
     for k, mode in enumerate(modes):
         if not np.array_equal(np.asarray(mode["node_nums"], dtype=np.int64), nodes):
             raise DataError(f"{where}: mode {k + 1} is measured at other nodes than mode 1")
-        values = [np.asarray(mode.get(f"r{c}", np.zeros(nodes.size)), dtype=np.float64) for c in range(1, per_node + 1)]
+        values = [_real(mode.get(f"r{c}", np.zeros(nodes.size)), where, k) for c in range(1, per_node + 1)]
         columns.append(np.stack(values, axis=1).reshape(-1))  # node-major: node 1 x, y, z, node 2 ...
         frequencies.append(float(mode["freq"]))
     keys: list[Key] = [(int(n), c) for n in nodes for c in range(1, per_node + 1)]
@@ -311,6 +327,19 @@ def _read_uff(path: Path, where: str):
     if bad.size:
         raise DataError(f"{where}: mode {bad[0] + 1} has frequency {frequencies_hz[bad[0]]} Hz; must be positive")
     return keys, np.stack(columns, axis=1), UNITS["frequency_hz"](frequencies_hz)
+
+
+def _real(values: Any, where: str, k: int) -> np.ndarray:
+    """A dataset's values as float64; complex values (data type 5) only when every imaginary part is 0."""
+    array = np.asarray(values)
+    if np.iscomplexobj(array):
+        if np.any(array.imag != 0):
+            raise DataError(
+                f"{where}: mode {k + 1} is declared a real normal mode (analysis type 2) but holds complex "
+                "values (data type 5) with non-zero imaginary parts; convert them to real modes first"
+            )
+        array = array.real
+    return np.asarray(array, dtype=np.float64)
 
 
 def write_modes_csv(path: str | Path, data: ModalData, labels: DofLabels | None = None) -> Path:

@@ -61,6 +61,32 @@ def write_npz(folder):
 #: The .npz files of issue 18 that ``write_npz`` writes.
 NPZ_FILES = ["objects.npz", "corrupt.npz", "fake-sparse.npz", "huge-sparse.npz", "forged.npz", "single.npz"]
 
+
+def write_uff(folder, data, labels):
+    """UFF files of issue 18, class 7, that were read silently wrong: one mode fewer, imaginary parts dropped."""
+    import pyuff
+
+    from cvxupdate.io import write_modes_uff
+
+    text = write_modes_uff(folder / "whole.uff", data, labels).read_text()
+    (folder / "truncated.uff").write_text(text[: text.rindex("    -1") - 100])
+    (folder / "cut-in-delimiter.uff").write_text(text[: text.rindex("    -1") + 4])
+    writer = pyuff.UFF(str(folder / "complex.uff"))
+    write = getattr(writer, "write_datasets", None) or writer.write_sets  # pyuff 2.8 renames write_sets
+    for k in range(data.n_modes):
+        shape = np.asarray(data.shapes[:, k], dtype=complex) * (1 + 0.5j)
+        write(
+            pyuff.prepare_55(
+                model_type=1, id1="x", id2="NONE", id3="NONE", id4="NONE", id5="NONE", analysis_type=2, data_ch=2,
+                spec_data_type=8, data_type=5, n_data_per_node=3, node_nums=labels.nodes[: data.n_rows], load_case=1,
+                mode_n=k + 1, modal_m=0.0, freq=float(data.frequencies_hz[k]), modal_damp_vis=0.0,
+                modal_damp_his=0.0, r1=shape, r2=np.zeros_like(shape), r3=np.zeros_like(shape),
+            ),
+            mode="add",
+        )  # fmt: skip
+    return ["truncated.uff", "cut-in-delimiter.uff", "complex.uff"]
+
+
 #: Folder and file names with '#' that hold a valid problem (issue 18, class 13): '#KEY'
 #: picks an array only at the end of a file name that does not exist as it is.
 HASH_FOLDERS = ["run#1", "a#b#c", "#"]

@@ -17,6 +17,7 @@ from tests.fuzz.corpus_io import (
     RESULT_MUTATIONS,
     TOML_MUTATIONS,
     write_npz,
+    write_uff,
 )
 from tests.problem_dir import write_problem
 
@@ -130,3 +131,17 @@ def test_incomplete_result_files_raise_a_package_error(result_file, label, keys,
     assert broken.name in message, message
     named = [str(k) for k in keys if isinstance(k, str)][-1]
     assert named in message, message
+
+
+def test_uff_files_read_silently_wrong_are_refused(tmp_path):
+    """Issue 18, class 7: a truncated last dataset lost a mode, complex "normal" modes lost their imaginary part."""
+    pytest.importorskip("pyuff")
+    data = cu.problems.kabe_8dof().exact_modes(3)
+    labels = cu.io.DofLabels.grid(8, (1,))
+    names = write_uff(tmp_path, data, labels)
+    whole = cu.read_modes(tmp_path / "whole.uff", n_dof=8, labels=labels).data
+    assert whole.n_modes == 3
+    for name in names:
+        with pytest.raises(cu.DataError) as caught:
+            cu.read_modes(tmp_path / name, n_dof=8, labels=labels)
+        assert name in str(caught.value), str(caught.value)
