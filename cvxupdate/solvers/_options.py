@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import BoundsError, OptionError
 from ..model._parameterized import ParameterizedModel
+from ._solver_options import check_solver_options
 from .bounds import Bounds, apply_sign, check_sign, resolve_bounds
 from .regularization import Regularization, resolve_regularization
 from .weights import Weights, resolve_weights
@@ -110,6 +111,7 @@ def read_solve_options(
         raise OptionError(f"solver_options must be a mapping of keyword arguments, got {type(solver_options).__name__}")
     if method != "cvxpy" and solver_options:
         raise OptionError(f"solver_options are for method='cvxpy', not {method!r}")
+    check_solver_options(solver_options or {})
     return SolveOptions(
         method=method,
         bounds=bounds,

@@ -136,6 +136,15 @@ TOML_MUTATIONS = [
     ("huge-int-bound", 'bounds = [0.0, "inf"]', "bounds = [0, 1" + "0" * 400 + "]"),
     ("huge-int-option", 'method = "cvxpy"', 'method = "cvxpy"\ntol = 1' + "0" * 400),
     ("huge-int-iterations", 'method = "cvxpy"', 'method = "cvxpy"\nmax_iter = -1' + "0" * 400),
+    # issue 18, class 8: [update] values that `cvxupdate check` passed (the last two: cvxpy tracebacks in run)
+    ("lam-word", 'method = "cvxpy"', 'method = "cvxpy"\nregularization = "tikhonov"\nlam = "bogus"'),
+    ("tol-negative", 'method = "cvxpy"', 'method = "cvxpy"\ntol = -1'),
+    ("iterate-word", 'method = "cvxpy"', 'method = "cvxpy"\niterate = "yes"'),
+    ("weights-word", 'method = "cvxpy"', 'method = "cvxpy"\nweights = "heavy"'),
+    ("psd-word", 'method = "cvxpy"', 'method = "cvxpy"\npsd = "maybe"'),
+    ("solver-method", 'method = "cvxpy"', 'method = "cvxpy"\nsolver_options = {method = "bogus"}'),
+    ("solver-gp", 'method = "cvxpy"', 'method = "cvxpy"\nsolver_options = {gp = true}'),
+    ("solver-unknown", 'method = "cvxpy"', 'method = "cvxpy"\nsolver_options = {tol_gap = 1e-9}'),
     # issue 18, class 6: not UTF-8 (a Latin-1 file name)
     ("not-utf8", 'mass = "M.mtx"', b'mass = "M\xe4.mtx"'),
 ]

@@ -50,6 +50,26 @@ def cases(rng: np.random.Generator) -> list[Case]:
         [("with-normal", {"tol_gap_abs": 1e-9})],
         lambda v: cu.solve(SYSTEM, "normal", solver_options=v),
     )
+    # Issue 18, class 8: cvxpy's own keywords raised KeyError (method) or DGPError (gp) from cvxpy.
+    add(
+        "solve",
+        "solver_options",
+        [
+            ("cvxpy-method", {"method": "bogus"}),
+            ("cvxpy-gp", {"gp": True}),
+            ("cvxpy-qcp", {"qcp": True}),
+            ("cvxpy-backend", {"canon_backend": "bogus"}),
+            ("cvxpy-grad", {"requires_grad": True}),
+            ("verbose-word", {"verbose": "yes"}),
+            ("bool-iterations", {"max_iter": True}),
+            ("huge-iterations", {"max_iter": 10**400}),
+            ("negative-iterations", {"max_iter": -1}),
+            ("key-number", {1: 2}),
+            ("solver-number", {"solver": 3}),
+        ],
+        lambda v: cu.solve(SYSTEM, "cvxpy", solver_options=v),
+        "solver_options",
+    )
 
     add("resolve_bounds", "bounds", bound_cases[:6], lambda v: cu.resolve_bounds(v, NOMINAL), "bound")
     add(
