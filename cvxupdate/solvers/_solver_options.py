@@ -18,6 +18,7 @@ import inspect
 from collections.abc import Mapping
 from typing import Any
 
+import clarabel
 import cvxpy as cp
 
 from ..errors import OptionError
@@ -35,14 +36,6 @@ def _cvxpy_keywords() -> frozenset[str]:
     except (AttributeError, TypeError, ValueError):  # pragma: no cover - another cvxpy layout
         names = {"gp", "qcp", "requires_grad", "enforce_dpp", "ignore_dpp", "canon_backend", "bibtex", "nlp"}
     return frozenset(names - set(_PASSED)) | {"method"}
-
-
-def _clarabel_settings() -> Any:
-    try:
-        import clarabel
-    except ImportError:  # pragma: no cover - clarabel is a dependency
-        return None
-    return clarabel.DefaultSettings()
 
 
 def check_solver_options(options: Mapping[str, Any]) -> None:
@@ -72,9 +65,9 @@ def check_solver_options(options: Mapping[str, Any]) -> None:
     if not isinstance(solver, str) or solver.upper() not in cp.installed_solvers():
         raise OptionError(f"solver_options solver: {solver!r} is not an installed cvxpy solver; installed: "
                           f"{cp.installed_solvers()}")  # fmt: skip
-    settings = _clarabel_settings()
-    if solver.upper() != cp.CLARABEL or settings is None:
+    if solver.upper() != cp.CLARABEL:
         return
+    settings = clarabel.DefaultSettings()
     names = sorted(n for n in dir(settings) if not n.startswith("_") and n != "default")
     for key, value in options.items():
         if key in _PASSED:
