@@ -60,7 +60,11 @@ def _parser() -> argparse.ArgumentParser:
         ),
     )
     run.add_argument("problem", help="the TOML problem file")
-    run.add_argument("--out", help="output folder (default: [output] dir, else <problem>-results beside the file)")
+    run.add_argument(
+        "--out",
+        help="output folder, anywhere (default: [output] dir, a folder inside the problem's folder, "
+        "else <problem>-results beside the file); files of an earlier run there are replaced, and said so",
+    )
     run.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
     check = commands.add_parser(
         "check",
@@ -90,6 +94,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `cvxupdate paper | head`: the reader left; stop quietly
         sys.stderr.close()
         return 0
+    except OSError as exc:  # an output that cannot be written (disk full, a file-size limit, permissions)
+        print(f"cvxupdate: error: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     return 2  # pragma: no cover - argparse rejects unknown commands
 
 
@@ -118,6 +125,10 @@ def _run(args: argparse.Namespace) -> int:
     if outcome.plots_skipped:
         print(f"plots skipped: {outcome.plots_skipped}")
     print("wrote " + ", ".join(str(path) for path in outcome.files.values()))
+    if outcome.replaced:
+        print("replaced the previous run's " + ", ".join(path.name for path in outcome.replaced))
+    if outcome.stale:
+        print("left from an earlier run (not written by this one): " + ", ".join(path.name for path in outcome.stale))
     return 0
 
 

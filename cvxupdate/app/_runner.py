@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import glob
+import hashlib
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..io._problem_file import Problem, load_problem
+from ..io._atomic import PARTIAL, write_together
+from ..io._problem_file import Problem, load_problem, output_dir
 from ..solvers.bounds import resolve_bounds
 from ..updating._identifiability import identifiability
 from . import plots
@@ -16,14 +19,25 @@ from ._report import Report, format_run_markdown, format_run_summary, make_repor
 __all__ = ["Check", "Run", "check_problem", "output_folder", "run_problem"]
 
 
+#: Every file ``cvxupdate run`` may write into its output folder; result.json is replaced last.
+OUTPUTS = ("frequencies.png", "parameters.png", "mac.png", "report.md", "result.json")
+
+
 @dataclass(frozen=True, eq=False)
 class Run:
-    """The outcome of :func:`run_problem`: the report and the files written (name -> path)."""
+    """The outcome of :func:`run_problem`: the report and the files written (name -> path).
+
+    ``replaced`` are the files of an earlier run that this one replaced; ``stale``
+    the files of an earlier run that this one did not write (a plot it skipped),
+    left as they were: ``result.json``'s ``outputs`` lists the files of its run.
+    """
 
     report: Report
     files: Mapping[str, Path]
     summary: str
     plots_skipped: str | None = None
+    replaced: tuple[Path, ...] = ()
+    stale: tuple[Path, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,16 +50,23 @@ class Check:
 
 
 def output_folder(problem: Problem, out: str | Path | None = None) -> Path:
-    """``out`` if given, else ``[output] dir`` (relative to the TOML file), else ``<stem>-results`` beside it."""
+    """``out`` if given (any folder), else ``[output] dir`` (a folder inside the TOML file's
+    folder, see :func:`~cvxupdate.io._problem_file.output_dir`), else ``<stem>-results`` beside it."""
     if out is not None:
         return Path(out)
     if "dir" in problem.output:
-        return problem.path.parent / problem.output["dir"]
-    return problem.path.parent / f"{problem.path.stem}-results"
+        return output_dir(problem.path, problem.output["dir"])
+    return output_dir(problem.path, f"{problem.path.stem}-results", "the default output folder")
 
 
 def run_problem(path: str | Path, out: str | Path | None = None, *, plots: bool | None = None) -> Run:
     """Read a problem file, update the model, and write ``result.json``, ``report.md`` and PNG plots.
+
+    Every file is written atomically (a temporary file in the output folder, renamed
+    onto its name) and all of them only once each is complete, ``result.json``
+    last: an interrupted run (killed, disk full, a file-size limit) leaves each file
+    either as the previous run wrote it or complete from this run, never torn.
+    ``result.json`` lists in ``outputs`` the SHA-256 of the other files of its run.
 
     Parameters
     ----------
@@ -60,31 +81,54 @@ def run_problem(path: str | Path, out: str | Path | None = None, *, plots: bool 
     Raises
     ------
     CvxUpdateError
-        Any error of :func:`~cvxupdate.load_problem` or :func:`cvxupdate.update`.
+        Any error of :func:`~cvxupdate.load_problem` or :func:`cvxupdate.update`,
+        and an ``[output] dir`` outside the problem's folder.
+    OSError
+        When the output folder cannot be made or a file cannot be written; the
+        files already there are unchanged.
     """
     problem = load_problem(path)
+    folder = output_folder(problem, out)  # before the solve: a bad folder fails fast
     result = problem.update()
     report = make_report(problem, result)
-    folder = output_folder(problem, out)
-    folder.mkdir(parents=True, exist_ok=True)
-    files: dict[str, Path] = {}
     skipped = None
-    images: dict[str, str] = {}
+    images: dict[str, tuple[str, bytes]] = {}
     if plots if plots is not None else problem.output.get("plots", True):
         try:
-            images = _write_plots(report, folder)
+            images = _render_plots(report)
         except ModuleNotFoundError as exc:
             skipped = str(exc)
-    for caption, name in images.items():
-        files[caption] = folder / name
+    contents = {name: image for name, image in images.values()}
+    contents["report.md"] = format_run_markdown(report, {c: name for c, (name, _) in images.items()}).encode()
+    document = result_json(report, folder)
+    document["outputs"] = {name: hashlib.sha256(data).hexdigest() for name, data in contents.items()}
+    contents["result.json"] = (json.dumps(document, indent=2) + "\n").encode()
+    folder.mkdir(parents=True, exist_ok=True)
+    before = [name for name in OUTPUTS if (folder / name).exists()]
+    _write_together(folder, contents)
+    files = {caption: folder / name for caption, (name, _) in images.items()}
     files["json"] = folder / "result.json"
-    files["json"].write_text(json.dumps(result_json(report, folder), indent=2) + "\n")
     files["markdown"] = folder / "report.md"
-    files["markdown"].write_text(format_run_markdown(report, images))
-    return Run(report, files, format_run_summary(report), skipped)
+    replaced = tuple(folder / name for name in before if name in contents)
+    stale = tuple(folder / name for name in before if name not in contents)
+    return Run(report, files, format_run_summary(report), skipped, replaced, stale)
 
 
-def _write_plots(report: Report, folder: Path) -> dict[str, str]:
+def _write_together(folder: Path, contents: Mapping[str, bytes]) -> None:
+    """Write the files of a run together (:func:`~cvxupdate.io._atomic.write_together`), in
+    :data:`OUTPUTS` order, result.json last; on an error none is replaced."""
+    for name in contents:  # litter of an interrupted earlier run (a killed process cannot clean up)
+        for litter in folder.glob(f".{glob.escape(name)}.*{PARTIAL}{Path(name).suffix}"):
+            litter.unlink(missing_ok=True)
+    try:
+        write_together({folder / name: contents[name] for name in sorted(contents, key=OUTPUTS.index)})
+    except OSError as exc:
+        raise OSError(
+            exc.errno, f"cannot write the results in {folder}: {exc.strerror or exc}; the files there are unchanged"
+        ) from exc
+
+
+def _render_plots(report: Report) -> dict[str, tuple[str, bytes]]:
     result, model = report.result, report.problem.model
     lower, upper = resolve_bounds(report.problem.options.get("bounds"), model.nominal, model.names)
     figures = {
@@ -96,9 +140,7 @@ def _write_plots(report: Report, folder: Path) -> dict[str, str]:
     }  # fmt: skip
     if report.initial.matrix.size and report.updated.matrix.size:
         figures["MAC"] = ("mac.png", plots.plot_mac(report.initial.matrix, report.updated.matrix))
-    for name, figure in figures.values():
-        plots.save(figure, folder / name)
-    return {caption: name for caption, (name, _) in figures.items()}
+    return {caption: (name, plots.render(figure)) for caption, (name, figure) in figures.items()}
 
 
 def check_problem(path: str | Path) -> Check:

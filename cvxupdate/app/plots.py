@@ -2,7 +2,7 @@
 
 Every function returns a :class:`matplotlib.figure.Figure` made without pyplot,
 so nothing is shown and no global backend is changed; :func:`save` writes it
-(PNG through Agg). matplotlib is imported only when a figure is made.
+(PNG through Agg, atomically) and :func:`render` returns its bytes. matplotlib is imported only when a figure is made.
 
 - :func:`plot_frequencies`: measured, initial and updated natural frequencies.
 - :func:`plot_mac`: MAC matrices before and after updating.
@@ -13,13 +13,16 @@ so nothing is shown and no global backend is changed; :func:`save` writes it
 
 from __future__ import annotations
 
+import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_frequencies", "plot_mac", "plot_parameters", "plot_regularization", "plot_trials", "save"]
+from ..io._atomic import write_atomic
+
+__all__ = ["plot_frequencies", "plot_mac", "plot_parameters", "plot_regularization", "plot_trials", "render", "save"]
 
 
 def _figure(width: float, height: float):
@@ -31,10 +34,20 @@ def _figure(width: float, height: float):
 
 
 def save(figure: Any, path: str | Path, *, dpi: int = 100) -> Path:
-    """Write ``figure`` to ``path`` (the format from the suffix; PNG through Agg)."""
+    """Write ``figure`` to ``path`` (the format from the suffix; PNG through Agg), atomically.
+
+    The image is made in memory and written to a temporary file that then replaces
+    ``path`` (:func:`cvxupdate.io.write_atomic`): an interrupted save leaves the previous file.
+    """
     path = Path(path)
-    figure.savefig(path, dpi=dpi)
-    return path
+    return write_atomic(path, render(figure, path.suffix.lstrip(".").lower() or "png", dpi=dpi))
+
+
+def render(figure: Any, format: str = "png", *, dpi: int = 100) -> bytes:
+    """The bytes of ``figure`` as an image file of ``format`` (what :func:`save` writes)."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=format, dpi=dpi)
+    return buffer.getvalue()
 
 
 def plot_frequencies(measured: Any, initial: Any, updated: Any, *, title: str = "Natural frequencies"):

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..modal._modal_data import ModalData
+from ._atomic import replacing, write_atomic
 from ._labels import DofLabels, parse_label
 from ._text import read_text
 
@@ -350,13 +351,13 @@ def write_modes_csv(path: str | Path, data: ModalData, labels: DofLabels | None 
     """
     path = Path(path)
     dofs = data.model_dofs(data.n_rows) if data.dofs is None else data.dofs
-    with path.open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["frequency_hz", *(repr(float(f)) for f in data.frequencies_hz)])
-        for dof, row in zip(dofs, data.shapes, strict=True):
-            name = labels.name(int(dof)) if labels is not None else str(int(dof))
-            writer.writerow([name, *(repr(float(v)) for v in row)])
-    return path
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(["frequency_hz", *(repr(float(f)) for f in data.frequencies_hz)])
+    for dof, row in zip(dofs, data.shapes, strict=True):
+        name = labels.name(int(dof)) if labels is not None else str(int(dof))
+        writer.writerow([name, *(repr(float(v)) for v in row)])
+    return write_atomic(path, text.getvalue())
 
 
 def write_modes_uff(path: str | Path, data: ModalData, labels: DofLabels, *, title: str = "cvxupdate") -> Path:
@@ -379,37 +380,36 @@ def write_modes_uff(path: str | Path, data: ModalData, labels: DofLabels, *, tit
     nodes = np.unique(labels.nodes[dofs])
     per_node = 6 if labels.components[dofs].max() > 3 else 3
     row_of = {int(n): i for i, n in enumerate(nodes)}
-    if path.exists():
-        path.unlink()
-    writer = pyuff.UFF(str(path))
-    for k in range(data.n_modes):
-        values = np.zeros((nodes.size, per_node))
-        for dof, value in zip(dofs, data.shapes[:, k], strict=True):
-            values[row_of[int(labels.nodes[dof])], labels.components[dof] - 1] = value
-        responses = {f"r{c + 1}": values[:, c] for c in range(per_node)}
-        dataset = pyuff.prepare_55(
-            model_type=1,
-            id1=title,
-            id2="NONE",
-            id3="NONE",
-            id4="NONE",
-            id5="NONE",
-            analysis_type=2,
-            data_ch=2,
-            spec_data_type=8,
-            data_type=2,
-            n_data_per_node=per_node,
-            node_nums=nodes,
-            load_case=1,
-            mode_n=k + 1,
-            modal_m=0.0,
-            freq=float(data.frequencies_hz[k]),
-            modal_damp_vis=0.0,
-            modal_damp_his=0.0,
-            **responses,
-        )
-        if hasattr(writer, "write_datasets"):  # pyuff >= 2.8 (write_sets warns there, and goes in 3.0)
-            writer.write_datasets(dataset, mode="add")
-        else:
-            writer.write_sets(dataset, mode="add")
+    with replacing(path) as partial:  # a new, empty file: pyuff adds the datasets to it
+        writer = pyuff.UFF(str(partial))
+        for k in range(data.n_modes):
+            values = np.zeros((nodes.size, per_node))
+            for dof, value in zip(dofs, data.shapes[:, k], strict=True):
+                values[row_of[int(labels.nodes[dof])], labels.components[dof] - 1] = value
+            responses = {f"r{c + 1}": values[:, c] for c in range(per_node)}
+            dataset = pyuff.prepare_55(
+                model_type=1,
+                id1=title,
+                id2="NONE",
+                id3="NONE",
+                id4="NONE",
+                id5="NONE",
+                analysis_type=2,
+                data_ch=2,
+                spec_data_type=8,
+                data_type=2,
+                n_data_per_node=per_node,
+                node_nums=nodes,
+                load_case=1,
+                mode_n=k + 1,
+                modal_m=0.0,
+                freq=float(data.frequencies_hz[k]),
+                modal_damp_vis=0.0,
+                modal_damp_his=0.0,
+                **responses,
+            )
+            if hasattr(writer, "write_datasets"):  # pyuff >= 2.8 (write_sets warns there, and goes in 3.0)
+                writer.write_datasets(dataset, mode="add")
+            else:
+                writer.write_sets(dataset, mode="add")
     return path

@@ -32,7 +32,7 @@ import math
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePath, PureWindowsPath
 from types import MappingProxyType
 from typing import Any, Literal, overload
 
@@ -53,7 +53,7 @@ from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
 from ._text import read_text
 
-__all__ = ["Problem", "load_problem", "update_options"]
+__all__ = ["Problem", "load_problem", "output_dir", "update_options"]
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -395,8 +395,38 @@ def _number(value: Any, where: str) -> float:
     return float(value)
 
 
+def output_dir(path: Path, name: str, where: str = "[output] dir") -> Path:
+    """The output folder ``name`` of the problem file ``path``: a folder inside the file's folder.
+
+    A problem file decides only where, under its own folder, results go: an absolute
+    path, a drive, or a path that leads out (``..``, or a symlink pointing elsewhere)
+    is refused, and so is the problem's folder itself (whose files the results
+    would share names with). ``cvxupdate run --out`` writes anywhere.
+
+    Raises
+    ------
+    ProblemFileError
+        Naming the file and ``where``.
+    """
+    if PurePath(name).anchor or PureWindowsPath(name).anchor:
+        raise ProblemFileError(
+            f"{path}: {where}: {name!r} is an absolute path; give a folder inside the problem's folder "
+            "(`cvxupdate run --out` writes anywhere)"
+        )
+    base = path.parent.resolve()
+    target = (path.parent / name).resolve()
+    if target == base or not target.is_relative_to(base):
+        raise ProblemFileError(
+            f"{path}: {where}: {name!r} is {'the problem' if target == base else 'outside the problem'}'s folder "
+            f"{base} (it resolves to {target}); give a subfolder (`cvxupdate run --out` writes anywhere)"
+        )
+    return path.parent / name
+
+
 def _output(table: Mapping[str, Any], path: Path) -> None:
     if "dir" in table and (not isinstance(table["dir"], str) or not table["dir"]):
         raise ProblemFileError(f"{path}: [output] dir: must be a folder name (a string), got {table['dir']!r}")
+    if "dir" in table:
+        output_dir(path, table["dir"])
     if "plots" in table and not isinstance(table["plots"], bool):
         raise ProblemFileError(f"{path}: [output] plots: must be true or false, got {table['plots']!r}")

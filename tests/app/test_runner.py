@@ -1,0 +1,232 @@
+"""What `cvxupdate run` writes, and where: atomic outputs inside the problem's folder (issue 18, class 2).
+
+The crash tests run the real command in a child process. Stopping it (SIGSTOP) at
+a random instant shows the files exactly as a kill at that instant would leave
+them (a killed process flushes nothing more; what is on disk stays), so one
+child gives many seeded samples; the last sample is a real SIGKILL.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cvxupdate as cu
+from cvxupdate.app import main, run_problem
+from cvxupdate.app._runner import OUTPUTS
+from cvxupdate.io._atomic import PARTIAL, replacing, write_atomic
+from tests.problem_dir import write_problem
+
+ROOT = Path(__file__).resolve().parents[2]
+SEED = 20261218
+
+
+def _environment() -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    return {path.name: path.read_bytes() for path in folder.iterdir() if not path.name.startswith(".")}
+
+
+def _litter(folder: Path) -> list[str]:
+    """Temporary files of an interrupted write: hidden, named after an output, marked partial."""
+    hidden = [path.name for path in folder.iterdir() if path.name.startswith(".")]
+    assert all(PARTIAL in name and name[1:].startswith(OUTPUTS) for name in hidden), hidden
+    return hidden
+
+
+def _two_problems(tmp_path: Path) -> tuple[Path, Path]:
+    """Two problems whose results differ in every file (3 and 2 modes)."""
+    first, _, _ = write_problem(tmp_path / "a", update='[update]\nmethod = "lstsq"\n')
+    second, _, _ = write_problem(tmp_path / "b", update='[update]\nmethod = "lstsq"\n', n_modes=2)
+    return first, second
+
+
+# ---- where the results go ----
+
+
+@pytest.mark.parametrize("folder", ["/tmp/elsewhere", "../..", "..", "sub/../..", ".", "C:/results", "\\\\host\\share"])
+def test_a_problem_file_cannot_send_its_results_outside_its_folder(tmp_path, folder):
+    toml, _, _ = write_problem(tmp_path / "problem")
+    toml.write_text(toml.read_text() + f"[output]\ndir = {json.dumps(folder)}\n")
+    with pytest.raises(cu.ProblemFileError, match=r"problem\.toml: \[output\] dir: .*(absolute|folder)"):
+        cu.load_problem(toml)
+    assert main(["check", str(toml)]) == 2
+
+
+def test_a_symlink_out_of_the_folder_is_refused_and_out_writes_anywhere(tmp_path):
+    toml, _, _ = write_problem(tmp_path / "problem", update='[update]\nmethod = "lstsq"\n')
+    (tmp_path / "outside").mkdir()
+    (toml.parent / "problem-results").symlink_to(tmp_path / "outside")
+    with pytest.raises(cu.ProblemFileError, match=r"default output folder.*outside the problem's folder"):
+        run_problem(toml, plots=False)
+    assert list((tmp_path / "outside").iterdir()) == []
+    run = run_problem(toml, tmp_path / "outside", plots=False)  # the command line's --out decides
+    assert run.files["json"] == tmp_path / "outside" / "result.json"
+    toml.write_text(toml.read_text() + '[output]\ndir = "deep/results"\n')
+    assert run_problem(toml, plots=False).files["json"] == toml.parent / "deep" / "results" / "result.json"
+
+
+def test_a_second_run_says_what_it_replaced_and_what_it_left(tmp_path, capsys):
+    toml, _, _ = write_problem(tmp_path, update='[update]\nmethod = "lstsq"\n')
+    assert main(["run", str(toml)]) == 0
+    assert "replaced" not in capsys.readouterr().out
+    assert main(["run", str(toml), "--no-plots"]) == 0
+    printed = capsys.readouterr().out
+    assert "replaced the previous run's report.md, result.json" in printed
+    assert "left from an earlier run (not written by this one): frequencies.png, parameters.png, mac.png" in printed
+    folder = tmp_path / "problem-results"
+    outputs = json.loads((folder / "result.json").read_text())["outputs"]
+    assert list(outputs) == ["report.md"]  # the files of its own run, with their SHA-256
+    assert outputs["report.md"] == __import__("hashlib").sha256((folder / "report.md").read_bytes()).hexdigest()
+    assert _litter(folder) == []
+
+
+# ---- the atomic writer ----
+
+
+def test_an_interrupted_write_leaves_the_previous_file(tmp_path):
+    target = write_atomic(tmp_path / "result.json", "old\n")
+    with pytest.raises(RuntimeError), replacing(target) as partial:
+        partial.write_text("half")
+        raise RuntimeError("interrupted")
+    assert target.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]
+    write_atomic(target, b"new\n")
+    assert target.read_bytes() == b"new\n" and oct(target.stat().st_mode & 0o777) != oct(0o600)
+
+
+def test_the_mode_writers_are_atomic(tmp_path):
+    pytest.importorskip("pyuff")
+    data = cu.problems.kabe_8dof().exact_modes(2)
+    labels = cu.io.DofLabels.grid(8, (1,))
+    for write, name in ((cu.io.write_modes_csv, "modes.csv"), (cu.io.write_modes_uff, "modes.uff")):
+        (tmp_path / name).write_text("previous")
+        arguments = (data, labels)
+        assert write(tmp_path / name, *arguments) == tmp_path / name
+        read = cu.read_modes(tmp_path / name, n_dof=8, labels=labels).data
+        np.testing.assert_allclose(read.frequencies_hz, data.frequencies_hz, rtol=1e-5)
+        assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
+
+
+# ---- crash safety of `cvxupdate run` ----
+
+_CHILD = """
+import itertools, os, sys
+from cvxupdate.app import main
+first, second, out = sys.argv[1:4]
+sys.stdout = open(os.devnull, "w")
+print("ready", file=sys.stderr, flush=True)
+for k in itertools.count():
+    main(["run", (first, second)[k % 2], "--out", out, "--no-plots"])
+"""
+
+
+def _assert_whole(folder: Path, references: tuple[dict[str, bytes], dict[str, bytes]]) -> tuple[bool, bool]:
+    """Every output file is, byte for byte, the one of the first or of the second run: none is torn."""
+    files = _snapshot(folder)
+    assert set(files) == {"report.md", "result.json"}, sorted(files)
+    sources = []
+    for name, content in files.items():
+        assert content in (references[0][name], references[1][name]), f"{name} is torn: {content[-80:]!r}"
+        sources.append(content == references[1][name])
+    return len(set(sources)) > 1, bool(_litter(folder))
+
+
+def test_killing_the_run_at_random_instants_never_leaves_a_torn_file(tmp_path):
+    first, second = _two_problems(tmp_path)
+    out = tmp_path / "out"
+    references = []
+    for toml in (first, second):
+        run_problem(toml, out, plots=False)
+        references.append(_snapshot(out))
+    assert references[0]["result.json"] != references[1]["result.json"]
+    child = subprocess.Popen(
+        [sys.executable, "-c", _CHILD, str(first), str(second), str(out)],
+        env=_environment(),
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert child.stderr is not None and child.stderr.readline().strip() == "ready"
+        rng = np.random.default_rng(SEED)
+        for delay in rng.uniform(0.0, 0.02, size=100):
+            time.sleep(delay)
+            child.send_signal(signal.SIGSTOP)  # the files as a kill now would leave them
+            _, status = os.waitpid(child.pid, os.WUNTRACED)  # the signal is asynchronous: wait until it stopped
+            assert os.WIFSTOPPED(status)
+            try:
+                _assert_whole(out, (references[0], references[1]))
+            finally:
+                child.send_signal(signal.SIGCONT)
+        time.sleep(float(rng.uniform(0.0, 0.05)))
+        child.kill()  # and one real SIGKILL
+        child.wait(timeout=30)
+        assert child.returncode == -signal.SIGKILL
+        _assert_whole(out, (references[0], references[1]))
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait(timeout=30)
+        if child.stderr is not None:
+            child.stderr.close()
+    run_problem(first, out, plots=False)  # a later run removes the litter of the killed one
+    assert _litter(out) == [] and _snapshot(out) == references[0]
+
+
+def _limited(limit: int):
+    """preexec_fn: a file-size limit, with SIGXFSZ ignored, so that a write beyond it fails with EFBIG
+    (Python ignores SIGXFSZ at start-up anyway; ``_DIE_ON_XFSZ`` restores it, and the child is killed mid-write)."""
+
+    def apply() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+
+    return apply
+
+
+_DIE_ON_XFSZ = """
+import signal, sys
+signal.signal(signal.SIGXFSZ, signal.SIG_DFL)
+from cvxupdate.app import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("die", [False, True], ids=["write-fails", "killed-by-SIGXFSZ"])
+def test_a_file_size_limit_leaves_the_previous_results(tmp_path, die):
+    first, second = _two_problems(tmp_path)
+    out = tmp_path / "out"
+    run_problem(first, out, plots=not die)  # result.json, report.md (and three PNGs)
+    previous = _snapshot(out)
+    assert len(previous) == (2 if die else 5) and all(len(content) < 60_000 for content in previous.values())
+    limit = 2048  # report.md (about 1 KB) fits, result.json (about 4 KB) does not
+    script = _DIE_ON_XFSZ if die else "from cvxupdate.app import main; raise SystemExit(main())"
+    child = subprocess.run(
+        [sys.executable, "-c", script, "run", str(second), "--out", str(out), "--no-plots"],
+        env=_environment(),
+        preexec_fn=_limited(limit),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    if die:
+        assert child.returncode == -signal.SIGXFSZ, child.stderr
+    else:
+        assert child.returncode == 2, child.stderr
+        assert "cannot write the results in" in child.stderr and "File too large" in child.stderr, child.stderr
+        assert "Traceback" not in child.stderr
+        assert _litter(out) == []  # the write failed: its temporary files are gone
+    assert _snapshot(out) == previous  # every file as the first run wrote it
+    run = run_problem(second, out, plots=False)  # no limit: the run completes
+    assert json.loads(run.files["json"].read_text())["data"]["test_dofs"] == [1, 4, 5, 6, 7]
+    assert _litter(out) == []
