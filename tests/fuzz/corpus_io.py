@@ -145,6 +145,12 @@ TOML_MUTATIONS = [
     ("solver-method", 'method = "cvxpy"', 'method = "cvxpy"\nsolver_options = {method = "bogus"}'),
     ("solver-gp", 'method = "cvxpy"', 'method = "cvxpy"\nsolver_options = {gp = true}'),
     ("solver-unknown", 'method = "cvxpy"', 'method = "cvxpy"\nsolver_options = {tol_gap = 1e-9}'),
+    # issue 18, class 2: a problem file decided where results were written
+    ("output-absolute", "[update]\n", '[output]\ndir = "/tmp/results"\n[update]\n'),
+    ("output-parent", "[update]\n", '[output]\ndir = "../.."\n[update]\n'),
+    ("output-out-and-back", "[update]\n", '[output]\ndir = "results/../../x"\n[update]\n'),
+    ("output-itself", "[update]\n", '[output]\ndir = "."\n[update]\n'),
+    ("output-drive", "[update]\n", '[output]\ndir = "C:\\\\results"\n[update]\n'),
     # issue 18, class 6: not UTF-8 (a Latin-1 file name)
     ("not-utf8", 'mass = "M.mtx"', b'mass = "M\xe4.mtx"'),
 ]

@@ -70,6 +70,8 @@ def test_malformed_problem_files_raise_a_package_error(tmp_path, label, old, new
     assert "problem.toml" in str(caught.value), str(caught.value)
     if label.split("-")[0] in ("lam", "tol", "iterate", "weights", "psd", "solver"):  # class 8: the key is named
         assert "[update]" in str(caught.value) and label.split("-")[0] in str(caught.value), str(caught.value)
+    if label.startswith("output"):  # class 2: refused when the file is read, naming the key
+        assert "[output] dir" in str(caught.value), str(caught.value)
     if label.startswith("huge-int"):  # the key is named
         key = label.removeprefix("huge-int-").replace("iterations", "max_iter").replace("option", "tol")
         assert key.replace("-", "_") in str(caught.value) or key in str(caught.value), str(caught.value)
