@@ -9,8 +9,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import CvxUpdateError
 from ..io._atomic import PARTIAL, write_together
-from ..io._problem_file import Problem, load_problem, output_dir
+from ..io._problem_file import Problem, load_problem, named, output_dir
 from ..solvers.bounds import resolve_bounds
 from ..updating._identifiability import identifiability
 from . import plots
@@ -170,9 +171,12 @@ def check_problem(path: str | Path) -> Check:
         lines.append(f"measured DOFs not among the test DOFs (not used): {', '.join(modes.unused)}")
     lines.append("update: " + ", ".join(f"{k} = {v!r}" for k, v in options.items()) if options else "update: defaults")
     method = options.get("method")
-    report = identifiability(
-        model, data, reduction, method="dynamic-residual" if method == "dynamic-residual" else None
-    )
+    try:  # the reduction (and its options) meets the data here first
+        report = identifiability(
+            model, data, reduction, method="dynamic-residual" if method == "dynamic-residual" else None
+        )
+    except CvxUpdateError as exc:
+        raise named(exc, problem.path) from None
     lines.append(
         f"equations: q = r*m = {data.n_rows}*{data.n_modes} = {data.n_rows * data.n_modes} "
         f"for p = {model.n_groups} parameters (Eq. 21: q >= p)"

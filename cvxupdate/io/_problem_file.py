@@ -53,7 +53,7 @@ from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
 from ._text import read_text
 
-__all__ = ["Problem", "load_problem", "output_dir", "update_options"]
+__all__ = ["Problem", "load_problem", "named", "output_dir", "update_options"]
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -107,8 +107,25 @@ class Problem:
     output: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
     def update(self) -> UpdateResult:
-        """Run :func:`cvxupdate.update` with the file's model, data and options."""
-        return update(self.model, self.data, **self.options)
+        """Run :func:`cvxupdate.update` with the file's model, data and options.
+
+        Raises
+        ------
+        CvxUpdateError
+            What :func:`cvxupdate.update` raises (the checks that need the data and the
+            stacked system: a reduction's options, the number of weights, ...), of the
+            same class, its message after the problem file's name.
+        """
+        try:
+            return update(self.model, self.data, **self.options)
+        except CvxUpdateError as exc:
+            raise named(exc, self.path) from None
+
+
+def named(error: CvxUpdateError, path: Path) -> CvxUpdateError:
+    """``error`` (same class) with the problem file's name before its message, unless it has it already."""
+    message = str(error)
+    return error if message.startswith(str(path)) else type(error)(f"{path}: {message}")
 
 
 def update_options() -> tuple[str, ...]:

@@ -20,6 +20,8 @@ from typing import Any
 
 import clarabel
 import cvxpy as cp
+import numpy as np
+import scipy.sparse as sp
 
 from ..errors import OptionError
 
@@ -27,6 +29,10 @@ __all__ = ["check_solver_options"]
 
 #: The keywords of ``Problem.solve`` that solver_options may hold; the solver's settings come on top.
 _PASSED = ("solver", "verbose", "warm_start")
+
+#: The matrices of the smallest problem Clarabel builds a solver for (to check settings).
+_ZERO = sp.csc_matrix((1, 1))
+_ONE = sp.csc_matrix(np.ones((1, 1)))
 
 
 def _cvxpy_keywords() -> frozenset[str]:
@@ -86,3 +92,11 @@ def check_solver_options(options: Mapping[str, Any]) -> None:
             raise OptionError(
                 f"Clarabel rejected solver_options {key} = {value!r} (default {default!r}): {exc}"
             ) from None
+        if isinstance(default, float) and not getattr(settings, key) >= 0:  # tolerances, ratios, time: NaN or < 0
+            raise OptionError(f"solver_options {key}: must be a number >= 0 (default {default!r}), got {value!r}")
+    settings.verbose = False
+    try:  # Clarabel checks the rest (the names of its methods) when a solver is made: on a 1-variable LP
+        clarabel.DefaultSolver(_ZERO, np.zeros(1), _ONE, np.ones(1), [clarabel.NonnegativeConeT(1)], settings)
+    except Exception as exc:  # Clarabel raises a plain Exception ("Bad settings: ...")
+        given = {k: v for k, v in options.items() if k not in _PASSED}
+        raise OptionError(f"Clarabel rejected solver_options {given}: {exc}") from None

@@ -230,3 +230,34 @@ def test_a_file_size_limit_leaves_the_previous_results(tmp_path, die):
     run = run_problem(second, out, plots=False)  # no limit: the run completes
     assert json.loads(run.files["json"].read_text())["data"]["test_dofs"] == [1, 4, 5, 6, 7]
     assert _litter(out) == []
+
+
+# ---- [update] options that only the data or the solver could judge: still named by file and key ----
+
+UPDATE_ERRORS = [
+    # (the [update] lines, the words the message names, caught by `check` (True) or only by `run`)
+    ('lam = "bogus"', "lam", True),
+    ("tol = -1", "tol", True),
+    ('iterate = "yes"', "iterate", True),
+    ('weights = "heavy"', "weights", True),
+    ('psd = "maybe"', "psd", True),
+    ('solver_options = {method = "bogus"}', "solver_options", True),
+    ("solver_options = {gp = true}", "solver_options", True),
+    ('solver_options = {direct_solve_method = "bogus"}', "solver_options", True),
+    ("solver_options = {tol_gap_abs = -1.0}", "solver_options tol_gap_abs", True),
+    ('reduction = {name = "irs", bogus = 1}', "reduction 'irs'", True),
+    ('reduction = {name = "serep", n_modes = 100}', "n_modes", True),
+    ("weights = [1.0, 2.0]", "weights", False),
+]
+
+
+@pytest.mark.parametrize("lines, named, by_check", UPDATE_ERRORS, ids=[e[0] for e in UPDATE_ERRORS])
+def test_update_options_fail_naming_the_file_and_the_key(tmp_path, capsys, lines, named, by_check):
+    """Issue 18, class 8: these passed `cvxupdate check`, and `run` failed naming neither file nor key
+    (or with a KeyError / DGPError traceback from cvxpy)."""
+    toml, _, _ = write_problem(tmp_path, update=f'[update]\nmethod = "cvxpy"\n{lines}\n')
+    assert main(["check", str(toml)]) == (2 if by_check else 0)
+    assert main(["run", str(toml), "--no-plots"]) == 2
+    message = capsys.readouterr().err.strip().splitlines()[-1]
+    assert message.startswith(f"cvxupdate: error: {toml}: ") and named in message, message
+    assert not (tmp_path / "problem-results").exists()
