@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import signal
 import subprocess
 import sys
@@ -28,6 +27,9 @@ from tests.problem_dir import write_problem
 
 ROOT = Path(__file__).resolve().parents[2]
 SEED = 20261218
+
+#: The crash tests need POSIX signals (SIGSTOP, SIGKILL, SIGXFSZ), resource limits and symlinks.
+posix_only = pytest.mark.skipif(os.name != "posix", reason="POSIX signals and resource limits")
 
 
 def _environment() -> dict[str, str]:
@@ -64,6 +66,7 @@ def test_a_problem_file_cannot_send_its_results_outside_its_folder(tmp_path, fol
     assert main(["check", str(toml)]) == 2
 
 
+@posix_only
 def test_a_symlink_out_of_the_folder_is_refused_and_out_writes_anywhere(tmp_path):
     toml, _, _ = write_problem(tmp_path / "problem", update='[update]\nmethod = "lstsq"\n')
     (tmp_path / "outside").mkdir()
@@ -142,6 +145,7 @@ def _assert_whole(folder: Path, references: tuple[dict[str, bytes], dict[str, by
     return len(set(sources)) > 1, bool(_litter(folder))
 
 
+@posix_only
 def test_killing_the_run_at_random_instants_never_leaves_a_torn_file(tmp_path):
     first, second = _two_problems(tmp_path)
     out = tmp_path / "out"
@@ -187,6 +191,8 @@ def _limited(limit: int):
     """preexec_fn: a file-size limit, with SIGXFSZ ignored, so that a write beyond it fails with EFBIG
     (Python ignores SIGXFSZ at start-up anyway; ``_DIE_ON_XFSZ`` restores it, and the child is killed mid-write)."""
 
+    import resource  # POSIX only
+
     def apply() -> None:
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
@@ -202,6 +208,7 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+@posix_only
 @pytest.mark.parametrize("die", [False, True], ids=["write-fails", "killed-by-SIGXFSZ"])
 def test_a_file_size_limit_leaves_the_previous_results(tmp_path, die):
     first, second = _two_problems(tmp_path)
