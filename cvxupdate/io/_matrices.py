@@ -119,31 +119,44 @@ def read_array(path: Path, key: str | None, where: str) -> Any:
     return _read_op4(path, key, where)
 
 
+#: What reading a malformed .npz archive raises (numpy, zipfile and zlib): a wrong member, a bad header,
+#: a bad CRC, a compression method or encryption zipfile does not support, a size beyond memory.
+_NPZ_ERRORS = (
+    ValueError, TypeError, KeyError, IndexError, OSError, EOFError, zipfile.BadZipFile, zlib.error,
+    NotImplementedError, RuntimeError, MemoryError,
+)  # fmt: skip
+
+
 def _read_npz(path: Path, key: str | None, where: str) -> Any:
-    try:
-        archive = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
-        raise ModelError(f"{where}: not a readable .npz file: {exc}") from None
-    if not isinstance(archive, NpzFile):
-        raise ModelError(f"{where}: not an .npz archive (np.savez or scipy.sparse.save_npz); a single .npy array?")
-    with archive:
-        names = list(archive.files)
-        if {"format", "shape", "data"} <= set(names):  # scipy.sparse.save_npz
-            if key is not None:
-                raise ModelError(f"{where}: a scipy save_npz file holds one matrix; remove '#{key}'")
-            for name in names:
-                _check_npz_member(archive, name, path, where)
-            try:
-                return sp.load_npz(path)
-            except (KeyError, ValueError, TypeError, IndexError, OSError, EOFError, zipfile.BadZipFile, zlib.error,
-                    MemoryError) as exc:  # fmt: skip
-                raise ModelError(f"{where}: not a readable scipy save_npz file: {exc}") from None
-        name = _pick(names, key, where, f"the archive holds {names}; name one as '{path.name}#KEY'")
-        _check_npz_member(archive, name, path, where)
+    # The file is opened here, not by np.load, which leaves its handle open when the archive is malformed.
+    with path.open("rb") as handle:
         try:
-            return archive[name]
-        except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error, MemoryError) as exc:
-            raise ModelError(f"{where}: array {name!r} of the archive cannot be read: {exc}") from None
+            archive = np.load(handle, allow_pickle=False)
+        except _NPZ_ERRORS as exc:
+            raise ModelError(f"{where}: not a readable .npz file: {exc}") from None
+        if not isinstance(archive, NpzFile):
+            raise ModelError(f"{where}: not an .npz archive (np.savez or scipy.sparse.save_npz); a single .npy array?")
+        with archive:
+            return _read_archive(archive, path, key, where)
+
+
+def _read_archive(archive: NpzFile, path: Path, key: str | None, where: str) -> Any:
+    names = list(archive.files)
+    if {"format", "shape", "data"} <= set(names):  # scipy.sparse.save_npz
+        if key is not None:
+            raise ModelError(f"{where}: a scipy save_npz file holds one matrix; remove '#{key}'")
+        for name in names:
+            _check_npz_member(archive, name, path, where)
+        try:
+            return sp.load_npz(path)
+        except _NPZ_ERRORS as exc:
+            raise ModelError(f"{where}: not a readable scipy save_npz file: {exc}") from None
+    name = _pick(names, key, where, f"the archive holds {names}; name one as '{path.name}#KEY'")
+    _check_npz_member(archive, name, path, where)
+    try:
+        return archive[name]
+    except _NPZ_ERRORS as exc:
+        raise ModelError(f"{where}: array {name!r} of the archive cannot be read: {exc}") from None
 
 
 def _check_npz_member(archive: NpzFile, name: str, path: Path, where: str) -> None:
@@ -160,7 +173,7 @@ def _check_npz_member(archive: NpzFile, name: str, path: Path, where: str) -> No
                 np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
             )
             shape, _, dtype = read_header(handle)
-    except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+    except _NPZ_ERRORS as exc:
         raise ModelError(f"{where}: array {name!r} of the archive is not a readable .npy member: {exc}") from None
     if dtype.hasobject:
         raise ModelError(f"{where}: array {name!r} holds Python objects (dtype object); cvxupdate never unpickles")

@@ -36,6 +36,7 @@ def write_npz(folder):
     np.savez(folder / "cube.npz", A=np.ones((2, 2, 2)))
     np.savez(folder / "words.npz", A=np.array([["a", "b"], ["c", "d"]]))
     # issue 18, class 6: object arrays, a corrupt member, forged save_npz archives and headers
+    np.savez(folder / "one.npz", A=np.eye(2))
     np.savez(folder / "objects.npz", A=np.array([1.0, None], dtype=object))
     raw = bytearray((folder / "two.npz").read_bytes())
     raw[120:140] = b"x" * 20
@@ -53,13 +54,26 @@ def write_npz(folder):
     np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False, "shape": (40000, 40000)})
     with zipfile.ZipFile(folder / "forged.npz", "w", zipfile.ZIP_DEFLATED) as archive:
         archive.writestr("A.npy", header.getvalue() + b"0" * 80)
+    for flag, name in ((0x1, "encrypted.npz"), (0x20, "patched.npz")):  # zip flags zipfile cannot read
+        raw = bytearray((folder / "one.npz").read_bytes())
+        for signature, offset in ((b"PK\x03\x04", 6), (b"PK\x01\x02", 8)):  # local and central headers
+            at = raw.find(signature)
+            while at >= 0:
+                flags = int.from_bytes(raw[at + offset : at + offset + 2], "little") | flag
+                raw[at + offset : at + offset + 2] = flags.to_bytes(2, "little")
+                at = raw.find(signature, at + 1)
+        (folder / name).write_bytes(bytes(raw))
     np.save(folder / "single.npy", np.eye(2))
     (folder / "single.npy").replace(folder / "single.npz")
     return ["two.npz", "two.npz#C", "cube.npz", "words.npz", *NPZ_FILES]
 
 
 #: The .npz files of issue 18 that ``write_npz`` writes.
-NPZ_FILES = ["objects.npz", "corrupt.npz", "fake-sparse.npz", "huge-sparse.npz", "forged.npz", "single.npz"]
+NPZ_FILES = [
+    "objects.npz", "corrupt.npz", "fake-sparse.npz", "huge-sparse.npz", "forged.npz", "single.npz",
+    "encrypted.npz",
+    "patched.npz",
+]  # fmt: skip
 
 
 def write_uff(folder, data, labels):
