@@ -4,6 +4,8 @@ import json
 
 import numpy as np
 import pytest
+import scipy.io
+import scipy.sparse as sp
 
 import cvxupdate as cu
 from cvxupdate.app import run_problem
@@ -149,3 +151,56 @@ def test_uff_files_read_silently_wrong_are_refused(tmp_path):
         with pytest.raises(cu.DataError) as caught:
             cu.read_modes(tmp_path / name, n_dof=8, labels=labels)
         assert name in str(caught.value), str(caught.value)
+
+
+def _mutate(raw: bytes, rng: np.random.Generator) -> bytes:
+    """One random damage: bytes overwritten, the file cut short, bytes inserted or deleted."""
+    data = bytearray(raw)
+    kind = int(rng.integers(4))
+    if kind == 0:
+        for _ in range(int(rng.integers(1, 5))):
+            data[int(rng.integers(len(data)))] = int(rng.integers(256))
+    elif kind == 1:
+        data = data[: int(rng.integers(len(data)))]
+    elif kind == 2:
+        at = int(rng.integers(len(data)))
+        data[at:at] = bytes(rng.choice(list(b'0123456789 -.e\n%"[]{}=,:#'), int(rng.integers(1, 8))).tolist())
+    else:
+        at = int(rng.integers(len(data)))
+        del data[at : at + int(rng.integers(1, 20))]
+    return bytes(data)
+
+
+def test_damaged_files_raise_a_package_error_or_read(tmp_path):
+    """Issue 18, class 6, as a property: valid files damaged at random (seeded) are read, or refused with a
+    package error; never a foreign exception, a warning or an unclosed file (pytest makes those errors)."""
+    pytest.importorskip("pyuff")
+    rng = np.random.default_rng(20261218)
+    model = cu.problems.kabe_8dof().model
+    data = cu.problems.kabe_8dof().exact_modes(2)
+    labels = cu.io.DofLabels.grid(8, (1,))
+    group = model.groups[0]
+    scipy.io.mmwrite(tmp_path / "coordinate.mtx", sp.coo_array(group))
+    scipy.io.mmwrite(tmp_path / "dense.mtx", group.toarray())
+    np.savez(tmp_path / "dense.npz", A=group.toarray())
+    np.savez_compressed(tmp_path / "compressed.npz", A=group.toarray())
+    sp.save_npz(tmp_path / "sparse.npz", sp.csr_array(group))
+    cu.io.write_modes_uff(tmp_path / "modes.uff", data, labels)
+    cu.io.write_modes_csv(tmp_path / "modes.csv", data)
+    (tmp_path / "labels.csv").write_text("node,component\n" + "".join(f"{i},1\n" for i in range(8)))
+    readers = {
+        ".mtx": cu.read_matrix,
+        ".npz": cu.read_matrix,
+        ".uff": lambda path: cu.read_modes(path, n_dof=8, labels=labels),
+        ".csv": lambda path: cu.io.read_labels(path, 8) if "labels" in path.name else cu.read_modes(path, n_dof=8),
+    }
+    for original in sorted(tmp_path.iterdir()):
+        raw = original.read_bytes()
+        for k in range(80):
+            damaged = tmp_path / f"damaged-{k}-{original.name}"
+            damaged.write_bytes(_mutate(raw, rng))
+            try:
+                readers[original.suffix](damaged)
+            except cu.CvxUpdateError as exc:
+                assert damaged.name in str(exc), str(exc)
+            damaged.unlink()
