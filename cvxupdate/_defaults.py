@@ -365,3 +365,18 @@ FE_PSD_RTOL = 1e-8
 #: Group matrices up to this size are checked for definiteness densely (eigvalsh); larger ones
 #: by a Lanczos estimate of the smallest eigenvalue.
 FE_PSD_DENSE_LIMIT = 2000
+
+# ---- file readers (issue 18) ----
+
+#: TOML integers are 64-bit signed (the TOML 1.0 specification); Python's parser returns
+#: longer ones, which the problem file refuses, naming the key.
+TOML_INT_MIN, TOML_INT_MAX = -(2**63), 2**63 - 1
+
+#: The largest number of rows or columns a matrix file may declare. The CSR row pointer of a
+#: matrix this size alone takes 800 MB; cvxupdate is tested to 10^6 DOFs. Checked from the
+#: file's header, before anything is allocated.
+MATRIX_DIMENSION_LIMIT = 10**8
+
+#: An ``.npz`` member may declare at most this many bytes per byte of the archive (deflate
+#: expands at most about 1032 times), so a forged header cannot make numpy allocate more.
+NPZ_EXPANSION_LIMIT = 1100

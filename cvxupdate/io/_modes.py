@@ -18,6 +18,7 @@ at the model DOFs, and which measured DOFs have no model DOF (``unmatched``).
 from __future__ import annotations
 
 import csv
+import io
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +28,9 @@ import numpy as np
 
 from ..errors import DataError
 from ..modal._modal_data import ModalData
+from ._atomic import replacing, write_atomic
 from ._labels import DofLabels, parse_label
+from ._text import read_text
 
 __all__ = ["UNITS", "ModeFile", "read_modes", "write_modes_csv", "write_modes_uff"]
 
@@ -200,11 +203,11 @@ def _match(path, where, keys, shapes, eigenvalues, wanted, n_dof, labels, *, dro
 
 
 def _read_csv(path: Path, where: str):
+    text = read_text(path, where, DataError)
     try:
-        with path.open(newline="") as handle:
-            rows = [[cell.strip() for cell in row] for row in csv.reader(handle)]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"{where}: cannot read: {exc}") from None
+        rows = [[cell.strip() for cell in row] for row in csv.reader(io.StringIO(text, newline=""))]
+    except csv.Error as exc:  # a NUL byte, a cell beyond csv's field size limit
+        raise DataError(f"{where}: not a readable CSV file: {exc}") from None
     rows = [row for row in rows if any(row)]
     if len(rows) < 2:
         raise DataError(f"{where}: needs a first row (unit, one frequency per mode) and one row per measured DOF")
@@ -270,8 +273,24 @@ def _pyuff():
     return pyuff
 
 
+def _delimiters(path: Path, where: str) -> int:
+    """The number of ``    -1`` lines, which open and close every UFF dataset (pyuff's own rule:
+    the tag, then the line's end or blanks to column 80); pyuff pairs them and drops an unpaired last one."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise DataError(f"{where}: cannot read: {exc.strerror or exc}") from None
+    return sum(1 for line in raw.splitlines() if line.rstrip(b" ").endswith(b"    -1") and len(line) <= 80)
+
+
 def _read_uff(path: Path, where: str):
     pyuff = _pyuff()
+    delimiters = _delimiters(path, where)
+    if delimiters % 2:
+        raise DataError(
+            f"{where}: the file ends inside a dataset ({delimiters} '    -1' delimiters; each dataset opens and "
+            "closes with one): it is truncated, so its last mode would be lost"
+        )
     try:
         uff = pyuff.UFF(str(path))
         # pyuff 2.8 names it read_datasets (read_sets warns, and goes in 3.0); pyuff < 2.8 has only read_sets.
@@ -300,7 +319,7 @@ def _read_uff(path: Path, where: str):
     for k, mode in enumerate(modes):
         if not np.array_equal(np.asarray(mode["node_nums"], dtype=np.int64), nodes):
             raise DataError(f"{where}: mode {k + 1} is measured at other nodes than mode 1")
-        values = [np.asarray(mode.get(f"r{c}", np.zeros(nodes.size)), dtype=np.float64) for c in range(1, per_node + 1)]
+        values = [_real(mode.get(f"r{c}", np.zeros(nodes.size)), where, k) for c in range(1, per_node + 1)]
         columns.append(np.stack(values, axis=1).reshape(-1))  # node-major: node 1 x, y, z, node 2 ...
         frequencies.append(float(mode["freq"]))
     keys: list[Key] = [(int(n), c) for n in nodes for c in range(1, per_node + 1)]
@@ -311,6 +330,19 @@ def _read_uff(path: Path, where: str):
     return keys, np.stack(columns, axis=1), UNITS["frequency_hz"](frequencies_hz)
 
 
+def _real(values: Any, where: str, k: int) -> np.ndarray:
+    """A dataset's values as float64; complex values (data type 5) only when every imaginary part is 0."""
+    array = np.asarray(values)
+    if np.iscomplexobj(array):
+        if np.any(array.imag != 0):
+            raise DataError(
+                f"{where}: mode {k + 1} is declared a real normal mode (analysis type 2) but holds complex "
+                "values (data type 5) with non-zero imaginary parts; convert them to real modes first"
+            )
+        array = array.real
+    return np.asarray(array, dtype=np.float64)
+
+
 def write_modes_csv(path: str | Path, data: ModalData, labels: DofLabels | None = None) -> Path:
     """Write modes as the CSV :func:`read_modes` reads: frequencies in Hz, one row per DOF.
 
@@ -319,13 +351,13 @@ def write_modes_csv(path: str | Path, data: ModalData, labels: DofLabels | None 
     """
     path = Path(path)
     dofs = data.model_dofs(data.n_rows) if data.dofs is None else data.dofs
-    with path.open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["frequency_hz", *(repr(float(f)) for f in data.frequencies_hz)])
-        for dof, row in zip(dofs, data.shapes, strict=True):
-            name = labels.name(int(dof)) if labels is not None else str(int(dof))
-            writer.writerow([name, *(repr(float(v)) for v in row)])
-    return path
+    text = io.StringIO(newline="")
+    writer = csv.writer(text)
+    writer.writerow(["frequency_hz", *(repr(float(f)) for f in data.frequencies_hz)])
+    for dof, row in zip(dofs, data.shapes, strict=True):
+        name = labels.name(int(dof)) if labels is not None else str(int(dof))
+        writer.writerow([name, *(repr(float(v)) for v in row)])
+    return write_atomic(path, text.getvalue())
 
 
 def write_modes_uff(path: str | Path, data: ModalData, labels: DofLabels, *, title: str = "cvxupdate") -> Path:
@@ -348,37 +380,36 @@ def write_modes_uff(path: str | Path, data: ModalData, labels: DofLabels, *, tit
     nodes = np.unique(labels.nodes[dofs])
     per_node = 6 if labels.components[dofs].max() > 3 else 3
     row_of = {int(n): i for i, n in enumerate(nodes)}
-    if path.exists():
-        path.unlink()
-    writer = pyuff.UFF(str(path))
-    for k in range(data.n_modes):
-        values = np.zeros((nodes.size, per_node))
-        for dof, value in zip(dofs, data.shapes[:, k], strict=True):
-            values[row_of[int(labels.nodes[dof])], labels.components[dof] - 1] = value
-        responses = {f"r{c + 1}": values[:, c] for c in range(per_node)}
-        dataset = pyuff.prepare_55(
-            model_type=1,
-            id1=title,
-            id2="NONE",
-            id3="NONE",
-            id4="NONE",
-            id5="NONE",
-            analysis_type=2,
-            data_ch=2,
-            spec_data_type=8,
-            data_type=2,
-            n_data_per_node=per_node,
-            node_nums=nodes,
-            load_case=1,
-            mode_n=k + 1,
-            modal_m=0.0,
-            freq=float(data.frequencies_hz[k]),
-            modal_damp_vis=0.0,
-            modal_damp_his=0.0,
-            **responses,
-        )
-        if hasattr(writer, "write_datasets"):  # pyuff >= 2.8 (write_sets warns there, and goes in 3.0)
-            writer.write_datasets(dataset, mode="add")
-        else:
-            writer.write_sets(dataset, mode="add")
+    with replacing(path) as partial:  # a new, empty file: pyuff adds the datasets to it
+        writer = pyuff.UFF(str(partial))
+        for k in range(data.n_modes):
+            values = np.zeros((nodes.size, per_node))
+            for dof, value in zip(dofs, data.shapes[:, k], strict=True):
+                values[row_of[int(labels.nodes[dof])], labels.components[dof] - 1] = value
+            responses = {f"r{c + 1}": values[:, c] for c in range(per_node)}
+            dataset = pyuff.prepare_55(
+                model_type=1,
+                id1=title,
+                id2="NONE",
+                id3="NONE",
+                id4="NONE",
+                id5="NONE",
+                analysis_type=2,
+                data_ch=2,
+                spec_data_type=8,
+                data_type=2,
+                n_data_per_node=per_node,
+                node_nums=nodes,
+                load_case=1,
+                mode_n=k + 1,
+                modal_m=0.0,
+                freq=float(data.frequencies_hz[k]),
+                modal_damp_vis=0.0,
+                modal_damp_his=0.0,
+                **responses,
+            )
+            if hasattr(writer, "write_datasets"):  # pyuff >= 2.8 (write_sets warns there, and goes in 3.0)
+                writer.write_datasets(dataset, mode="add")
+            else:
+                writer.write_sets(dataset, mode="add")
     return path

@@ -32,12 +32,13 @@ import math
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePath, PureWindowsPath
 from types import MappingProxyType
 from typing import Any, Literal, overload
 
 import numpy as np
 
+from .._defaults import TOML_INT_MAX, TOML_INT_MIN
 from .._linalg._checks import square_sparse
 from ..errors import BoundsError, CvxUpdateError, DataError, ModelError, ProblemFileError
 from ..modal._modal_data import ModalData
@@ -51,8 +52,9 @@ from ._labels import DofLabels, read_labels
 from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
 from ._problem_export import EXPORT_MODEL_KEYS, problem_export
+from ._text import read_text
 
-__all__ = ["Problem", "load_problem", "update_options"]
+__all__ = ["Problem", "load_problem", "named", "output_dir", "update_options"]
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -106,8 +108,25 @@ class Problem:
     output: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
     def update(self) -> UpdateResult:
-        """Run :func:`cvxupdate.update` with the file's model, data and options."""
-        return update(self.model, self.data, **self.options)
+        """Run :func:`cvxupdate.update` with the file's model, data and options.
+
+        Raises
+        ------
+        CvxUpdateError
+            What :func:`cvxupdate.update` raises (the checks that need the data and the
+            stacked system: a reduction's options, the number of weights, ...), of the
+            same class, its message after the problem file's name.
+        """
+        try:
+            return update(self.model, self.data, **self.options)
+        except CvxUpdateError as exc:
+            raise named(exc, self.path) from None
+
+
+def named(error: CvxUpdateError, path: Path) -> CvxUpdateError:
+    """``error`` (same class) with the problem file's name before its message, unless it has it already."""
+    message = str(error)
+    return error if message.startswith(str(path)) else type(error)(f"{path}: {message}")
 
 
 def update_options() -> tuple[str, ...]:
@@ -140,13 +159,12 @@ def load_problem(path: str | Path) -> Problem:
         hold or the model does not have.
     """
     path = Path(path)
+    text = read_text(path, str(path), ProblemFileError)
     try:
-        with path.open("rb") as handle:
-            document = tomllib.load(handle)
-    except OSError as exc:
-        raise ProblemFileError(f"{path}: cannot read the problem file: {exc.strerror}") from None
+        document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProblemFileError(f"{path}: not valid TOML: {exc}") from None
+    _integers_in_range(document, path, "")
     base = path.parent
     _known(document, set(_TABLES), path, "the top level")
     model_table = _table(document, "model", path, required=True)
@@ -180,6 +198,23 @@ def load_problem(path: str | Path) -> Problem:
         files=MappingProxyType(files),
         output=MappingProxyType(dict(output_table)),
     )
+
+
+def _integers_in_range(value: Any, path: Path, where: str) -> None:
+    """Refuse integers outside 64 bits, which TOML does not allow and Python's parser still returns."""
+    if isinstance(value, Mapping):
+        for key, item in value.items():
+            name = f"[{key}]" if not where else f"{where} {key}" if where.endswith("]") else f"{where}.{key}"
+            _integers_in_range(item, path, name)
+    elif isinstance(value, list):
+        for k, item in enumerate(value):
+            _integers_in_range(item, path, f"{where}[{k}]")
+    elif isinstance(value, int) and not isinstance(value, bool) and not TOML_INT_MIN <= value <= TOML_INT_MAX:
+        digits = len(str(abs(value)))
+        raise ProblemFileError(
+            f"{path}: {where}: an integer of {digits} digits is outside the 64-bit range of TOML integers "
+            f"[{TOML_INT_MIN}, {TOML_INT_MAX}]"
+        )
 
 
 def _known(table: Mapping[str, Any], allowed: set[str], path: Path, where: str) -> None:
@@ -386,8 +421,38 @@ def _number(value: Any, where: str) -> float:
     return float(value)
 
 
+def output_dir(path: Path, name: str, where: str = "[output] dir") -> Path:
+    """The output folder ``name`` of the problem file ``path``: a folder inside the file's folder.
+
+    A problem file decides only where, under its own folder, results go: an absolute
+    path, a drive, or a path that leads out (``..``, or a symlink pointing elsewhere)
+    is refused, and so is the problem's folder itself (whose files the results
+    would share names with). ``cvxupdate run --out`` writes anywhere.
+
+    Raises
+    ------
+    ProblemFileError
+        Naming the file and ``where``.
+    """
+    if PurePath(name).anchor or PureWindowsPath(name).anchor:
+        raise ProblemFileError(
+            f"{path}: {where}: {name!r} is an absolute path; give a folder inside the problem's folder "
+            "(`cvxupdate run --out` writes anywhere)"
+        )
+    base = path.parent.resolve()
+    target = (path.parent / name).resolve()
+    if target == base or not target.is_relative_to(base):
+        raise ProblemFileError(
+            f"{path}: {where}: {name!r} is {'the problem' if target == base else 'outside the problem'}'s folder "
+            f"{base} (it resolves to {target}); give a subfolder (`cvxupdate run --out` writes anywhere)"
+        )
+    return path.parent / name
+
+
 def _output(table: Mapping[str, Any], path: Path) -> None:
     if "dir" in table and (not isinstance(table["dir"], str) or not table["dir"]):
         raise ProblemFileError(f"{path}: [output] dir: must be a folder name (a string), got {table['dir']!r}")
+    if "dir" in table:
+        output_dir(path, table["dir"])
     if "plots" in table and not isinstance(table["plots"], bool):
         raise ProblemFileError(f"{path}: [output] plots: must be true or false, got {table['plots']!r}")
