@@ -28,10 +28,11 @@ import numpy as np
 from .._defaults import ACTIVE_RESIDUAL_RTOL
 from .._linalg._checks import readonly, readonly_sparse
 from .._linalg._scaling import safe_column_norms, unit_columns
-from ..errors import OptionError, SolverError
+from ..errors import IdentifiabilityError, OptionError, SolverError
 from ..model._parameterized import ParameterizedModel
 from ..result import OPTIMAL, UpdateResult
 from ..system._diagnosis import check_identifiable
+from ..system._identifiability import Identifiability, diagnose_matrix
 from ..system._linear_system import LinearSystem
 from ._convex import solve_cvxpy
 from ._direct import solve_lstsq, solve_normal
@@ -40,7 +41,7 @@ from ._options import METHODS, SolveOptions, bounded_box, check_method, check_me
 from .bounds import Bounds, snap_to_bounds
 from .regularization import Regularization, tikhonov_lam
 from .uncertainty import first_order_covariance
-from .weights import whiten
+from .weights import Weights, whiten
 
 __all__ = [
     "METHODS",
@@ -155,6 +156,7 @@ def solve_system(system: LinearSystem, options: SolveOptions) -> UpdateResult:
         system=system,
         lam=solution.lam,
         covariance=solution.covariance,
+        warnings=solution.warnings,
         details=MappingProxyType(solution.details),
     )
 
@@ -210,6 +212,7 @@ class Solution(NamedTuple):
     covariance: np.ndarray | None
     message: str
     details: dict[str, Any]
+    warnings: tuple[str, ...] = ()
 
 
 def solve_parameters(
@@ -243,8 +246,8 @@ def solve_parameters(
     weighting = options.weights
     regular = options.regularization
     eps = options.psd
-    _check_well_posed(system, regular)
     weighted_matrix, rhs = whiten(system, weighting)
+    diagnosis = _check_well_posed(system, weighted_matrix, weighting, regular)
     matrix, norms = unit_columns(weighted_matrix)
     norms = np.where(norms > 0, norms, 1.0)
     known_scale = weighting is not None and weighting.known_scale
@@ -291,15 +294,65 @@ def solve_parameters(
     else:
         assert lam_value is not None, "a regularized fit has a lam: given, chosen by its rule, or from solve_cvxpy"
         lam_used = float(lam_value)
-    return Solution(theta, s, active, lam_used, estimate, message, details)
+    notes: tuple[str, ...] = ()
+    if diagnosis is not None and not diagnosis.identifiable:
+        assert regular is not None, "an unidentifiable fit that is not regularized was refused"
+        details["identifiability"] = diagnosis
+        notes = (_chosen_by_regularization(diagnosis, regular, lam_used),)
+        message = (
+            f"{message}; the data do not determine theta (rank {diagnosis.rank} < {diagnosis.n_parameters} groups): "
+            f"the {regular.kind} regularization chose it (see warnings)"
+        )
+    return Solution(theta, s, active, lam_used, estimate, message, details, notes)
 
 
-def _check_well_posed(system: LinearSystem, regular: Regularization | None) -> None:
-    """The one place that decides whether ``L`` must have full column rank.
+def _check_well_posed(
+    system: LinearSystem, weighted: np.ndarray, weighting: Weights | None, regular: Regularization | None
+) -> Identifiability | None:
+    """The one place that decides whether the fit's matrix must have full column rank.
 
-    Plain least squares (also with ``lam = 0``) needs it (Eq. 21); a regularized
-    fit with ``lam > 0`` or a rule is well posed without it (L1 damage
-    localization has ``q < p``).
+    The matrix judged is the one the solve fits, ``W^(1/2) L`` with weights
+    (zero or tiny weights remove equations: ``L`` may have full rank while
+    ``W^(1/2) L`` does not). Plain least squares (also with ``lam = 0``) needs
+    full rank (Eq. 21) on every path; a regularized fit with ``lam > 0`` or a
+    rule is well posed without it (L1 damage localization has ``q < p``), and
+    its diagnosis is returned so that the result can say that the
+    regularization, not the data, chose the answer.
+
+    Raises
+    ------
+    IdentifiabilityError
+        If the fit is not regularized and the (weighted) matrix is rank-deficient.
     """
-    if regular is None or regular.lam == 0.0:
-        check_identifiable(system)
+    if weighting is None:
+        if regular is None or regular.lam == 0.0:
+            check_identifiable(system)
+            return None
+        return system.diagnosis()
+    model = system.model
+    diagnosis = diagnose_matrix(
+        weighted,
+        model.nominal,
+        model.names,
+        n_test_dofs=system.reduction.n_test_dofs,
+        n_modes=system.n_modes,
+        subject="W^(1/2) L (L with the weights)",
+    )
+    if (regular is None or regular.lam == 0.0) and not diagnosis.identifiable:
+        dropped = int(np.count_nonzero(~np.any(weighted != 0, axis=1)))
+        weighted_out = f"{dropped} of the {system.n_equations} equations have weight 0; " if dropped else ""
+        raise IdentifiabilityError(
+            f"with the {weighting.kind} weights ({weighted_out}{diagnosis.explain()}); or give more equations weight"
+        )
+    return diagnosis
+
+
+def _chosen_by_regularization(diagnosis: Identifiability, regular: Regularization, lam: float | None) -> str:
+    """The note of a regularized fit whose data do not determine theta: what the regularization decided."""
+    p = diagnosis.n_parameters
+    lam_text = "" if lam is None else f" (lam = {lam:.3g})"
+    return (
+        f"the data do not determine theta: {diagnosis.n_equations} equations of rank {diagnosis.rank} for {p} "
+        f"groups, so the {regular.kind} regularization{lam_text} chose the answer in the "
+        f"{p - diagnosis.rank} undetermined direction(s), not the data; {diagnosis.explain()}"
+    )

@@ -187,6 +187,30 @@ def cases(rng: np.random.Generator) -> list[Case]:
         lambda v: cu.update(KABE.model, DATA, method="cvxpy", psd=v),
         "psd",
     )
+    # issue 18, class 9: weights that remove equations leave groups unidentified, on every path
+    one_mode = KABE.simulated.select([0])
+    removing = np.zeros(8)
+    removing[:3] = 1.0
+    tiny = np.r_[np.ones(3), np.full(13, 1e-40)]
+    tiny_per_dof = cu.weights.per_dof([*np.ones(2), *np.full(6, 1e-40)])
+    for method in ("normal", "lstsq", "cvxpy"):
+        add(
+            "update",
+            "weights",
+            [(f"{method}-zeros-remove-equations", removing)],
+            lambda v, method=method: cu.update(KABE.model, one_mode, method=method, weights=v),
+            "weight",
+        )
+        add(
+            "update",
+            "weights",
+            [
+                (f"{method}-tiny-weights", tiny),
+                (f"{method}-tiny-per-dof", tiny_per_dof),
+            ],
+            lambda v, method=method: cu.update(KABE.model, DATA, method=method, weights=v),
+            "weight",
+        )
 
     add(
         "update",

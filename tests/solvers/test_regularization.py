@@ -161,3 +161,29 @@ def test_gcv_refuses_a_system_without_spare_equations():
     data = kabe.exact_modes(1).at_dofs([0, 1, 2, 3, 4, 5])  # q = 6 equations for p = 6 groups
     with pytest.raises(cu.SolverError, match="lam='gcv' needs more equations than groups"):
         cu.update(kabe.model, data, regularization="tikhonov", lam="gcv")
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"method": "cvxpy", "regularization": "l1"},
+        {"method": "cvxpy", "regularization": "l1", "lam": 1.0},
+        {"regularization": "tikhonov", "lam": 0.1},
+        {"method": "lstsq", "regularization": "tikhonov", "lam": "lcurve"},
+    ],
+)
+def test_regularization_that_chose_theta_says_so(tam, options):
+    """Issue 18, class 17: q = 5 < p = 6 (one mode at 5 test DOFs); the answer is the penalty's, and the result says so."""
+    res = cu.update(tam.model, tam.exact_modes(1), **options)
+    (note,) = res.warnings
+    assert "5 equations of rank 5 for 6 groups" in note
+    assert f"{options['regularization']} regularization" in note and "chose the answer" in note
+    assert "the data do not determine theta (rank 5 < 6 groups)" in res.message
+    diagnosis = res.details["identifiability"]
+    assert (diagnosis.rank, diagnosis.n_parameters, diagnosis.identifiable) == (5, 6, False)
+
+
+def test_regularization_of_identifiable_data_adds_no_note(kabe):
+    res = cu.update(kabe.model, kabe.simulated, method="cvxpy", regularization="l1")
+    assert res.warnings == () and "identifiability" not in res.details
+    assert "do not determine" not in res.message

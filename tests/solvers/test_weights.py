@@ -125,3 +125,23 @@ def test_measurement_noise_weights(kabe, tam):
     reduced = tam.exact_modes(3)  # through a Guyan TAM: the covariance is on the test DOFs
     res = cu.update(tam.model, reduced, weights=cu.weights.measurement_noise(reduced, 0.01))
     assert res.covariance is not None and np.all(np.diag(res.covariance) > 0)
+
+
+@pytest.mark.parametrize("method", ["normal", "lstsq", "cvxpy"])
+def test_weights_that_remove_equations_are_judged_on_the_weighted_system(kabe, method):
+    """Issue 18, class 9: L has full rank, W^(1/2) L (five of eight equations weighted 0) does not; every path refuses."""
+    one = kabe.simulated.select([0])
+    weights = np.zeros(8)
+    weights[:3] = 1.0
+    with pytest.raises(cu.IdentifiabilityError, match=r"5 of the 8 equations have weight 0") as caught:
+        cu.update(kabe.model, one, method=method, weights=weights)
+    assert "W^(1/2) L" in str(caught.value)
+    cu.update(kabe.model, one, method=method, weights=np.ones(8))  # the same data unweighted are identifiable
+
+
+def test_zero_weights_with_regularization_are_noted(kabe):
+    weights = np.zeros(8)
+    weights[:3] = 1.0
+    res = cu.update(kabe.model, kabe.simulated.select([0]), method="cvxpy", weights=weights, regularization="l1")
+    assert len(res.warnings) == 1 and "of rank" in res.warnings[0]
+    assert res.details["identifiability"].rank < 6
