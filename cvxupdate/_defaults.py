@@ -196,6 +196,24 @@ CLARABEL_TOLERANCES = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1
 CLARABEL_PSD_TOLERANCES = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
 
 
+#: When Clarabel fails or ends inaccurate at the tolerances above (and the user gave none),
+#: the convex path solves again with Clarabel's own (1e-8), then with these, and says so in
+#: the message: noisy L1 fits on a 120-DOF braced frame failed at 1e-11 and all solved at
+#: 1e-6 (issue 18, class 16).
+CLARABEL_RETRY_TOLERANCES = {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-6}
+
+
+#: Clarabel's own iteration limit (its ``max_iter`` default): a failed solve is advised to raise
+#: ``max_iter`` only when it used them all.
+CLARABEL_MAX_ITER = 200
+
+
+#: ``psd=eps`` above this multiple of the largest nominal stiffness coefficient ``max|K(theta0)_ij|``
+#: is refused: the LMI ``K_R(theta) >= eps I`` would ask the update to stiffen the model that much,
+#: and at 1e200 times it Clarabel panicked instead of answering (issue 18, class 1).
+PSD_EPS_LIMIT = 1e6
+
+
 #: The cvxpy path rescales the problem so that ||b|| (the scaled right-hand side) lies in this range.
 RHS_RANGE = (1.0, 1e4)
 

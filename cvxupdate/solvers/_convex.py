@@ -13,7 +13,15 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 
-from .._defaults import CLARABEL_PSD_TOLERANCES, CLARABEL_TOLERANCES, L1_ZERO_RTOL, PARAMETER_FACTOR_LIMIT, RHS_RANGE
+from .._defaults import (
+    CLARABEL_MAX_ITER,
+    CLARABEL_PSD_TOLERANCES,
+    CLARABEL_RETRY_TOLERANCES,
+    CLARABEL_TOLERANCES,
+    L1_ZERO_RTOL,
+    PARAMETER_FACTOR_LIMIT,
+    RHS_RANGE,
+)
 from ..errors import BoundsError, OptionError, SolverError
 from ..system._linear_system import LinearSystem
 from ._fit import Fit
@@ -41,12 +49,14 @@ def solve_cvxpy(
     solver = str(options.pop("solver", cp.CLARABEL)).upper()
     options.pop("warm_start", None)
     given = frozenset(options)  # the user's own solver options (the tight defaults are added below)
-    fallback = None
+    ladder = [options]
     if solver == cp.CLARABEL:
         tight = CLARABEL_TOLERANCES if eps is None else CLARABEL_PSD_TOLERANCES
         if not set(tight) & set(options):
-            fallback = dict(options)  # Clarabel's own tolerances (1e-8), if ours prove too tight
-        options = {**tight, **options}
+            # The tight defaults first; if Clarabel cannot meet them, its own (1e-8), then looser ones.
+            ladder = [{**tight, **options}, dict(options), {**CLARABEL_RETRY_TOLERANCES, **options}]
+        else:
+            ladder = [{**tight, **options}]
     lmi = None if eps is None else _LinearMatrixInequality.build(system, fit, eps)
     lmi_size = 0 if lmi is None else lmi.size
     shape = _Shape(p, min(fit.matrix.shape), tuple(has_lower), tuple(has_upper), fit.penalty, lmi_size)
@@ -88,8 +98,11 @@ def solve_cvxpy(
             values["lam"] = np.asarray(lam)
         if weights is not None:
             values["l1_weights"] = lam * weights / unit
-        return unit * _run(program, values, solver, options, fit, lmi, fallback, given)
+        z, rung = _run(program, values, solver, ladder, fit, lmi, given)
+        retried.append(rung)
+        return unit * z
 
+    retried: list[int] = []  # the rung of the tolerance ladder each solve ended on (0: the defaults)
     lam, curve = fit.lam, None
     if fit.regular is not None and fit.regular.kind == "l1" and fit.regular.automatic:
 
@@ -112,6 +125,7 @@ def solve_cvxpy(
         + ("" if fit.penalty is None else f", {fit.penalty} lam = {lam:.3g}")
         + ("" if lmi is None else f", K_R(theta) >= {eps:g} I")
         + ")"
+        + _retry_note(ladder, retried)
     )
     smallest = None if lmi is None else lmi.smallest_eigenvalue(fit.theta0 + z / fit.norms)
     return z, (lam if fit.regular is not None else None), curve, message, smallest
@@ -121,45 +135,101 @@ def _run(
     program: _Program,
     values: dict[str, np.ndarray],
     solver: str,
-    options: dict,
+    ladder: list[dict[str, Any]],
     fit: Fit,
     lmi: _LinearMatrixInequality | None,
-    fallback: dict | None = None,
     given: frozenset[str] = frozenset(),
-) -> np.ndarray:
-    """Set the Parameters and solve; when Clarabel only nearly meets the tight default
-    tolerances, solve again with its own (``fallback``) before giving up."""
+) -> tuple[np.ndarray, int]:
+    """Set the Parameters and solve with the first options of ``ladder``; when the solver fails or
+    only nearly meets them, solve again with the next (looser) ones before giving up.
+
+    Returns the solution and the index of the options that solved it.
+    """
+    failures: list[str] = []
     with _PROGRAM_LOCK:
         for name, array in values.items():
             getattr(program, name).value = array
-        for attempt in (options, fallback):
-            if attempt is None:
-                break
+        for rung, attempt in enumerate(ladder):
             try:
-                with warnings.catch_warnings():
-                    # An inaccurate solve is reported below as a SolverError, not as a warning.
-                    warnings.simplefilter("ignore", UserWarning)
-                    # warm_start=False: a reused Clarabel instance would keep the settings of an earlier call.
-                    program.problem.solve(solver=solver, warm_start=False, **attempt)
-            except cp.error.SolverError as exc:
-                raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None
+                # warm_start=False: a reused Clarabel instance would keep the settings of an earlier call.
+                solve_problem(program.problem, solver=solver, warm_start=False, **attempt)
+            except SolverError as exc:
+                failures.append(f"{_tolerance_label(attempt)}: {exc}")
+                continue
             except (TypeError, ValueError) as exc:
                 if given:  # the user gave solver options; without any, the failure is the solver's own
                     raise OptionError(f"{solver} rejected solver_options {sorted(attempt)}: {exc}") from None
                 raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None
-            if program.problem.status != cp.OPTIMAL_INACCURATE:
-                break
-        status = program.problem.status
-        value = program.variable.value
-        stats = program.problem.solver_stats
-    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-        _raise_infeasible(fit, lmi)
-    if status != cp.OPTIMAL or value is None:
+            status = program.problem.status
+            if status == cp.OPTIMAL and program.variable.value is not None:
+                return np.array(program.variable.value, dtype=np.float64), rung
+            if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+                _raise_infeasible(fit, lmi)
+            stats = program.problem.solver_stats
+            failures.append(f"{_tolerance_label(attempt)}: status {status!r} after {stats.num_iters} iterations")
+    raise SolverError(_failure_message(solver, ladder, failures))
+
+
+def solve_problem(problem: cp.Problem, **options: Any) -> None:
+    """``problem.solve(**options)``: the one place the package calls a cvxpy solver.
+
+    The solver's failures become :class:`~cvxupdate.SolverError`, also a panic
+    of a compiled solver (Clarabel's ``pyo3_runtime.PanicException``, a
+    ``BaseException`` that ``except Exception`` does not catch); cvxpy's
+    warnings of an inaccurate solve are left to the caller's status check.
+    """
+    try:
+        with warnings.catch_warnings():
+            # An inaccurate solve is reported by its status (a SolverError), not as a warning.
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(**options)
+    except cp.error.SolverError as exc:
+        raise SolverError(f"cvxpy could not solve the problem with {options.get('solver')}: {exc}") from None
+    except Exception:
+        raise  # the callers' to judge (a TypeError from solver_options, ...)
+    except BaseException as exc:
+        if isinstance(exc, (KeyboardInterrupt, SystemExit, GeneratorExit)):
+            raise
+        # A panic of the compiled solver (Rust), which only a BaseException handler would catch.
+        first_line = (str(exc).splitlines() or [""])[0]
         raise SolverError(
-            f"cvxpy/{solver} ended with status {status!r} after {stats.num_iters} iterations; "
-            "the result is not reliable (raise max_iter, loosen the tolerances, or check the data)"
-        )
-    return np.array(value, dtype=np.float64)
+            f"the solver {options.get('solver')} crashed ({type(exc).__name__}: {first_line}); the problem's "
+            "numbers are probably too large or too small for double precision (check the units, the bounds and psd=)"
+        ) from None
+
+
+def _tolerance_label(options: dict[str, Any]) -> str:
+    """The tolerances of one rung of the ladder, for messages."""
+    tolerances = sorted((key, value) for key, value in options.items() if key.startswith("tol_"))
+    if not tolerances:
+        return "the solver's default tolerances"
+    return "tolerances " + ", ".join(f"{key}={value:g}" for key, value in tolerances)
+
+
+def _retry_note(ladder: list[dict[str, Any]], retried: list[int]) -> str:
+    """What the message says when some solve needed looser tolerances than the defaults (empty otherwise)."""
+    final = retried[-1] if retried else 0
+    looser = sum(rung > 0 for rung in retried)
+    if not looser:
+        return ""
+    where = f" ({looser} of the {len(retried)} solves)" if len(retried) > 1 else ""
+    return (
+        f"; the default {_tolerance_label(ladder[0])} could not be met{where}, "
+        f"so the solver was run again with {_tolerance_label(ladder[final])}"
+    )
+
+
+def _failure_message(solver: str, ladder: list[dict[str, Any]], failures: list[str]) -> str:
+    """Why no rung of the ladder solved the problem, and advice that could help."""
+    tried = "; ".join(failures)
+    last = ladder[-1]
+    if len(ladder) > 1:
+        advice = "check the data (units, scaling, bounds) or give solver_options with other tolerances"
+    else:
+        advice = "loosen the tolerances in solver_options (tol_gap_abs, tol_gap_rel, tol_feas) or check the data"
+    if any(f"after {last.get('max_iter', CLARABEL_MAX_ITER)} iterations" in failure for failure in failures):
+        advice = "raise max_iter in solver_options, " + advice
+    return f"cvxpy/{solver} did not solve the problem ({tried}); the result would not be reliable: {advice}"
 
 
 def _raise_infeasible(fit: Fit, lmi: _LinearMatrixInequality | None) -> None:
@@ -294,9 +364,10 @@ class _LinearMatrixInequality:
         z = cp.Variable(self.slope.shape[1])
         stiffness = cp.reshape(self.slope @ z, (self.size, self.size), order="F") + self.offset
         problem = cp.Problem(cp.Minimize(0), [(stiffness + stiffness.T) / 2 >> 0])
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            problem.solve(solver=cp.CLARABEL)
+        try:
+            solve_problem(problem, solver=cp.CLARABEL)
+        except SolverError:
+            return False
         return problem.status == cp.OPTIMAL
 
 

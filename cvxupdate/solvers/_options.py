@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._defaults import PSD_EPS_LIMIT
 from ..errors import BoundsError, OptionError
 from ..model._parameterized import ParameterizedModel
 from .bounds import Bounds, apply_sign, check_sign, resolve_bounds
@@ -98,7 +99,7 @@ def read_solve_options(
         box = bounded_box(bounds, sign, model)
     weighting = resolve_weights(keywords["weights"])
     regular = resolve_regularization(keywords["regularization"], keywords["lam"])
-    eps = check_psd(keywords["psd"])
+    eps = check_psd(keywords["psd"], model)
     if box is not None:
         check_method_takes_bounds(method, *box)
     if method != "cvxpy":
@@ -140,12 +141,38 @@ def check_method(method: Any) -> str:
     return method
 
 
-def check_psd(psd: Any) -> float | None:
-    """Return the ``eps`` of ``psd=`` (``True`` is 0), or None when the constraint is off."""
+def check_psd(psd: Any, model: ParameterizedModel | None = None) -> float | None:
+    """Return the ``eps`` of ``psd=`` (``True`` is 0), or None when the constraint is off.
+
+    ``eps`` must be a finite number ``>= 0``; with ``model``, also at most
+    ``PSD_EPS_LIMIT`` times its largest nominal stiffness coefficient (a margin
+    that large asks the update to stiffen the model by as much, and its LMI
+    is beyond what the solver can pose in double precision).
+
+    Raises
+    ------
+    OptionError
+        Naming ``psd`` and the range it must lie in.
+    """
     if psd is False or psd is None:
         return None
     if psd is True:
         return 0.0
-    if isinstance(psd, (int, float, np.integer, np.floating)) and np.isfinite(psd) and psd >= 0:
-        return float(psd)
-    raise OptionError(f"psd must be False, True, or eps >= 0 (K_R(theta) >= eps I), got {psd!r}")
+    what = "psd must be False, True, or a finite eps >= 0 (K_R(theta) >= eps I)"
+    if not isinstance(psd, (int, float, np.integer, np.floating)):
+        raise OptionError(f"{what}, got {type(psd).__name__} {psd!r}")
+    try:
+        eps = float(psd)
+    except OverflowError:
+        raise OptionError(f"{what}, got an integer of {len(str(abs(int(psd))))} digits") from None
+    if not (np.isfinite(eps) and eps >= 0):
+        raise OptionError(f"{what}, got {psd!r}")
+    if model is not None and eps > 0:
+        scale = float(abs(model.stiffness()).max())
+        if scale > 0 and eps > PSD_EPS_LIMIT * scale:
+            raise OptionError(
+                f"psd={eps:g} is out of range: eps must be at most {PSD_EPS_LIMIT:g} x the largest nominal "
+                f"stiffness coefficient ({scale:g}), i.e. <= {PSD_EPS_LIMIT * scale:g}; psd= is a margin that "
+                "keeps K_R(theta) definite, not a stiffness to reach"
+            )
+    return eps

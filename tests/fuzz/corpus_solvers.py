@@ -51,6 +51,22 @@ def cases(rng: np.random.Generator) -> list[Case]:
         lambda v: cu.solve(SYSTEM, "normal", solver_options=v),
     )
 
+    # issue 18, class 1: psd out of range (Clarabel panicked at 1e300) is refused before the solver
+    add(
+        "solve",
+        "psd",
+        [
+            ("1e300", 1e300),
+            ("huge-int", 10**400),
+            ("inf", np.inf),
+            ("nan", np.nan),
+            ("negative", -1.0),
+            ("string", "yes"),
+            ("array", np.ones(2)),
+        ],
+        lambda v: cu.solve(SYSTEM, "cvxpy", psd=v),
+        "psd",
+    )
     add("resolve_bounds", "bounds", bound_cases[:6], lambda v: cu.resolve_bounds(v, NOMINAL), "bound")
     add(
         "resolve_bounds",

@@ -187,6 +187,14 @@ def cases(rng: np.random.Generator) -> list[Case]:
         lambda v: cu.update(KABE.model, DATA, method="cvxpy", psd=v),
         "psd",
     )
+    # issue 18, class 1: an eps far beyond the stiffness made Clarabel panic (a BaseException)
+    add(
+        "update",
+        "psd",
+        [("1e300", 1e300), ("1e12-times-K", 1e12 * float(abs(KABE.model.stiffness()).max())), ("huge-int", 10**400)],
+        lambda v: cu.update(KABE.model, KABE.simulated.select([0]), method="cvxpy", psd=v),
+        "psd",
+    )
     # issue 18, class 9: weights that remove equations leave groups unidentified, on every path
     one_mode = KABE.simulated.select([0])
     removing = np.zeros(8)

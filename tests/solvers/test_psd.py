@@ -1,9 +1,11 @@
 """The definiteness constraint K_R(theta) = T^T K(theta) T >= eps I (an LMI solved by Clarabel)."""
 
+import cvxpy as cp
 import numpy as np
 import pytest
 
 import cvxupdate as cu
+from cvxupdate._defaults import PSD_EPS_LIMIT
 
 
 def smallest_eigenvalue(result, reduction):
@@ -78,3 +80,37 @@ def test_bad_psd(kabe, bad):
 def test_psd_needs_cvxpy(kabe):
     with pytest.raises(cu.SolverError, match="cvxpy"):
         cu.update(kabe.model, kabe.simulated, method="lstsq", psd=True)
+
+
+def test_psd_beyond_the_stiffness_is_refused_before_the_solver(kabe):
+    """Issue 18, class 1: psd=1e300 made Clarabel panic (pyo3_runtime.PanicException, a BaseException)."""
+    one = kabe.simulated.select([0])
+    scale = float(abs(kabe.model.stiffness()).max())  # 1714 (k1 + k2 of the nominal model)
+    for bad in (1e300, 10**400, 2 * PSD_EPS_LIMIT * scale):
+        with pytest.raises(cu.OptionError, match="psd") as caught:
+            cu.update(kabe.model, one, method="cvxpy", psd=bad)
+    assert f"{PSD_EPS_LIMIT * scale:g}" in str(caught.value)
+    res = cu.update(kabe.model, one, method="cvxpy", psd=scale)  # a margin as large as the stiffness is posed
+    assert res.details["psd_min_eigenvalue"] >= scale * (1 - 1e-6)
+
+
+class PanicException(BaseException):
+    """Stands for pyo3_runtime.PanicException: what a Rust solver raises when it panics."""
+
+
+def test_a_solver_panic_becomes_a_solver_error(kabe, monkeypatch):
+    def panic(self, *args, **kwargs):
+        raise PanicException("Eigval error: Eigen(1)\nstack backtrace: ...")
+
+    monkeypatch.setattr(cp.Problem, "solve", panic)
+    with pytest.raises(cu.SolverError, match=r"crashed \(PanicException: Eigval error: Eigen\(1\)\)"):
+        cu.update(kabe.model, kabe.simulated, method="cvxpy", bounds=(0, None))
+
+
+def test_an_interrupt_is_not_a_solver_error(kabe, monkeypatch):
+    def interrupt(self, *args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cp.Problem, "solve", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        cu.update(kabe.model, kabe.simulated, method="cvxpy")

@@ -22,6 +22,8 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
+from cvxupdate.elements import Bar, assemble
+from cvxupdate.model import Frame2D
 from tests.helpers import EXAMPLES
 
 SPEC = importlib.util.spec_from_file_location("damage_localization", EXAMPLES / "damage_localization.py")
@@ -112,3 +114,58 @@ def test_damage_localization_example_runs(tmp_path):
     assert "IdentifiabilityError" in done.stdout and "largest reductions in" in done.stdout
     if "matplotlib is not installed" not in done.stdout:
         assert figure.stat().st_size > 10_000
+
+
+def braced_frame(bays=4, storeys=8):
+    """A plane frame of ``bays`` x ``storeys`` panels (4 m x 3 m), one diagonal brace (a bar) in each.
+
+    Columns and beams (E = 2e11, A = 1e-2, I = 1e-4) are the fixed part; each brace is a group
+    (EA = 4e8); 500 kg per node translation, 1 kg m^2 per rotation; the ground nodes are fixed.
+    4 x 8 panels: 120 free DOFs, 32 brace groups.
+    """
+    columns = bays + 1
+    points = [[4.0 * i, 3.0 * j] for j in range(storeys + 1) for i in range(columns)]
+
+    def node(i, j):
+        return j * columns + i
+
+    elements, nominal = [], {}
+    for j in range(storeys):
+        for i in range(columns):
+            elements.append(Frame2D(None, node(i, j), node(i, j + 1), area=1e-2, inertia=1e-4, scale=2e11))
+        for i in range(bays):
+            elements.append(Frame2D(None, node(i, j + 1), node(i + 1, j + 1), area=1e-2, inertia=1e-4, scale=2e11))
+            ends = (node(i, j), node(i + 1, j + 1)) if (i + j) % 2 == 0 else (node(i + 1, j), node(i, j + 1))
+            elements.append(Bar(f"brace{j}_{i}", *ends))
+            nominal[f"brace{j}_{i}"] = 4e8
+    masses = np.tile([500.0, 500.0, 1.0], len(points))
+    return assemble(elements, masses=masses, nominal=nominal, coordinates=points, dofs_per_node=3,
+                    constrained=range(3 * columns))  # fmt: skip
+
+
+def test_l1_on_a_noisy_braced_frame_is_solved_at_looser_tolerances():
+    """Issue 18, class 16: Clarabel failed ("Solver 'CLARABEL' failed") at the default 1e-11 tolerances.
+
+    The 120-DOF braced frame, braces 5 and 20 at 60 %, two modes measured in x at 12 nodes (every
+    second storey, columns 0, 2, 4), 1 % frequency and 3 % shape noise; L1 with lam by GCV. Of seeds
+    0-49, 5 failed before the retry (0, 2, 33, 40, 44: Clarabel 0.11.1, cvxpy 1.9.4); with it all 50 are
+    solved (0.1 s each), and Clarabel's own 1e-8 met every one of them.
+    """
+    model = braced_frame()
+    assert (model.n_dof, model.n_groups) == (120, 32)
+    truth = np.array(model.nominal)
+    truth[[5, 20]] *= 0.6
+    exact = cu.normal_modes(model.with_nominal(truth), n_modes=2)
+    test = np.array([3 * (j * 5 + i - 5) for j in (2, 4, 6, 8) for i in (0, 2, 4)])
+    retried = 0
+    for seed in (0, 2, 33, 40, 44):
+        rng = np.random.default_rng(seed)
+        shapes = exact.shapes[test]
+        shapes = shapes + 0.03 * np.abs(shapes).max(axis=0) * rng.standard_normal(shapes.shape)
+        eigenvalues = exact.eigenvalues * (1 + 0.01 * rng.standard_normal(2)) ** 2
+        data = cu.ModalData(shapes, eigenvalues, dofs=test)
+        res = cu.update(model, data, method="cvxpy", regularization="l1")
+        assert res.status == "optimal" and np.all(np.isfinite(res.theta))
+        retried += "could not be met" in res.message
+        assert "24 equations" in res.warnings[0]  # q = 24 < p = 32: class 17's note
+    assert retried >= 1  # the seeds reproduce the failure of the defaults (the message says so)

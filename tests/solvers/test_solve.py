@@ -5,6 +5,9 @@ import pytest
 from scipy.optimize import lsq_linear
 
 import cvxupdate as cu
+from cvxupdate._defaults import CLARABEL_TOLERANCES
+from cvxupdate.solvers import _convex as convex
+from cvxupdate.solvers._convex import solve_problem
 
 
 @pytest.mark.parametrize("method", ["normal", "lstsq", "cvxpy"])
@@ -160,3 +163,34 @@ def test_bound_snapping_is_relative_to_the_data_not_to_theta0():
     # The change of group 0 is -1e6, so 1e-6 of its 0.1 is 1e-13 of the step the solver takes.
     np.testing.assert_allclose(res.theta, [0.1, 7.0], rtol=1e-6)
     assert res.active_bounds.tolist() == [0, 0]
+
+
+def test_a_failed_solve_is_retried_with_looser_tolerances_and_says_so(kabe, monkeypatch):
+    """Issue 18, class 16: Clarabel failing at the tight defaults is solved again with looser ones."""
+    calls = []
+
+    def fail_at_the_defaults(problem, **options):
+        calls.append(options.get("tol_gap_abs"))
+        if options.get("tol_gap_abs") == CLARABEL_TOLERANCES["tol_gap_abs"]:
+            raise cu.SolverError("cvxpy could not solve the problem with CLARABEL: Solver 'CLARABEL' failed.")
+        return solve_problem(problem, **options)
+
+    monkeypatch.setattr(convex, "solve_problem", fail_at_the_defaults)
+    res = cu.update(kabe.model, kabe.simulated, method="cvxpy", bounds=(0, None))
+    assert calls == [CLARABEL_TOLERANCES["tol_gap_abs"], None]  # then Clarabel's own tolerances
+    assert "the default tolerances tol_feas=1e-11" in res.message and "could not be met" in res.message
+    assert "run again with the solver's default tolerances" in res.message
+    np.testing.assert_allclose(res.theta, cu.update(kabe.model, kabe.simulated).theta, rtol=1e-6)
+
+
+def test_a_solve_that_fails_at_every_tolerance_advises_only_what_can_help(kabe, monkeypatch):
+    def always_fail(problem, **options):
+        raise cu.SolverError("cvxpy could not solve the problem with CLARABEL: Solver 'CLARABEL' failed.")
+
+    monkeypatch.setattr(convex, "solve_problem", always_fail)
+    with pytest.raises(cu.SolverError, match="tolerances tol_feas=1e-06") as caught:
+        cu.update(kabe.model, kabe.simulated, method="cvxpy")
+    assert "max_iter" not in str(caught.value)  # no iteration limit was reached: raising it would not help
+    monkeypatch.undo()
+    with pytest.raises(cu.SolverError, match="raise max_iter"):  # here it was
+        cu.update(kabe.model, kabe.simulated, method="cvxpy", bounds=(0, None), solver_options={"max_iter": 1})
