@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from typing import cast
-
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
 from .._defaults import DENSE_METHOD_LIMIT, NONZERO_RTOL, ORTHONORMAL_TOL
+from .._linalg._checks import square_sparse
 from ..correlation._orthogonality import orthogonality, orthogonalize
 from ..errors import DataError, ModelError
 from ..modal._modal_data import ModalData
@@ -132,12 +131,37 @@ def count_new_nonzeros(reference: sp.sparray | np.ndarray, stiffness: sp.sparray
 
     An entry counts as nonzero above ``NONZERO_RTOL * max|stiffness|``; both
     triangles are counted.
+
+    Parameters
+    ----------
+    reference, stiffness : (n, n) array_like or sparse matrix
+        Real, finite, symmetric stiffness matrices of the same size: the
+        analytical one and the corrected one.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ModelError
+        If either is not a real, finite, square, symmetric matrix (naming it),
+        or their shapes differ.
     """
-    # issparse narrows to a sparse matrix, which mypy cannot see: scipy ships no type information.
-    ref = cast("sp.sparray", reference).toarray() if sp.issparse(reference) else np.asarray(reference)
-    new = cast("sp.sparray", stiffness).toarray() if sp.issparse(stiffness) else np.asarray(stiffness)
-    threshold = NONZERO_RTOL * np.abs(new).max()
-    return int(np.count_nonzero((ref == 0) & (np.abs(new) > threshold)))
+    ref = square_sparse(reference, "reference", ModelError)
+    new = square_sparse(stiffness, "stiffness", ModelError)
+    if new.shape != ref.shape:
+        raise ModelError(
+            f"stiffness has shape {new.shape} but reference has shape {ref.shape}; give matrices of one model"
+        )
+    if new.nnz == 0:
+        return 0
+    n = new.shape[0]
+    threshold = NONZERO_RTOL * float(abs(new).max())
+    entries, known = new.tocoo(), ref.tocoo()
+    large = np.abs(entries.data) > threshold
+    pattern = entries.row[large].astype(np.int64) * n + entries.col[large]
+    return int(np.setdiff1d(pattern, known.row.astype(np.int64) * n + known.col).size)
 
 
 def _check_size(model: ParameterizedModel, method: str) -> None:

@@ -61,7 +61,7 @@ def group_result(
         message=message,
         method=method,
         active_bounds=readonly(np.asarray(active, dtype=np.int8)),
-        details=MappingProxyType(dict(details or {})),
+        details=frozen_details(details),
         **fields,
     )
 
@@ -82,8 +82,30 @@ def matrix_result(
         message=message,
         method=method,
         active_bounds=readonly(np.zeros(0, dtype=np.int8)),
-        details=MappingProxyType(dict(details or {})),
+        details=frozen_details(details),
     )
+
+
+def frozen_details(details: Mapping[str, Any] | None) -> Mapping[str, Any]:
+    """The ``details`` of a peer method's result, frozen as the rest of an UpdateResult is.
+
+    A read-only mapping whose arrays are read-only copies (CSR for sparse
+    matrices), also inside nested mappings, lists and tuples (which become
+    tuples): writing to any of them raises, and none is the caller's array.
+    """
+    return MappingProxyType({key: _frozen(value) for key, value in (details or {}).items()})
+
+
+def _frozen(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value if not value.flags.writeable else readonly(np.array(value))
+    if sp.issparse(value):
+        return readonly_sparse(sp.csr_array(value, copy=True))
+    if isinstance(value, Mapping):
+        return frozen_details(value)
+    if isinstance(value, (list, tuple)) and not hasattr(value, "_fields"):
+        return tuple(_frozen(item) for item in value)
+    return value
 
 
 def eigen_residual(stiffness: Any, mass: Any, shapes: np.ndarray, eigenvalues: np.ndarray) -> float:

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from cvxupdate.methods import baruch, berman_nagy, dynamic_residual, kabe, sensitivity, white_maytum
+from cvxupdate.methods import (
+    baruch,
+    berman_nagy,
+    count_new_nonzeros,
+    dynamic_residual,
+    kabe,
+    sensitivity,
+    white_maytum,
+)
 from tests.fuzz.mutations import (
     DATA,
     EIGENVALUES,
@@ -18,6 +26,7 @@ from tests.fuzz.mutations import (
     array_mutations,
     bound_mutations,
     index_mutations,
+    matrix_mutations,
 )
 
 
@@ -99,5 +108,23 @@ def cases(rng: np.random.Generator) -> list[Case]:
         [("unknown", ["k9"]), ("out-of-range", [6]), ("object", [object()])],
         lambda v: white_maytum(KABE.model, EIGENVALUES, [0, 1], exclude=v),
         "group",
+    )
+    # issue 18: count_new_nonzeros raised bare ValueError/TypeError or counted NaN as a new load path
+    stiffness = KABE.model.stiffness().toarray()
+    add("count_new_nonzeros", "reference", TYPE_MUTATIONS, lambda v: count_new_nonzeros(v, stiffness))
+    add("count_new_nonzeros", "stiffness", TYPE_MUTATIONS, lambda v: count_new_nonzeros(stiffness, v))
+    add(
+        "count_new_nonzeros",
+        "reference",
+        matrix_mutations(stiffness, rng),
+        lambda v: count_new_nonzeros(v, stiffness),
+        "reference",
+    )
+    add(
+        "count_new_nonzeros",
+        "stiffness",
+        matrix_mutations(stiffness, rng),
+        lambda v: count_new_nonzeros(stiffness, v),
+        "stiffness",
     )
     return corpus.cases

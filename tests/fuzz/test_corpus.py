@@ -82,7 +82,6 @@ def public_entry_points() -> set[str]:
 #: uncovered (so this shrinks as cases are added and cannot hide a new function).
 NOT_YET_FUZZED = {
     "DofLabels": "malformed nodes/components raise bare ValueError/TypeError (int() conversion)",
-    "count_new_nonzeros": "malformed matrices raise bare ValueError/TypeError or return silently",
 }
 
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 import cvxupdate as cu
 from cvxupdate.errors import DataError
@@ -52,3 +53,34 @@ def test_berman_nagy_corrects_the_mass_so_the_measured_modes_are_orthonormal(kab
 def test_matrix_methods_need_every_dof(tam):
     with pytest.raises(DataError, match="every DOF"):
         cu.methods.baruch(tam.model, tam.exact_modes(2))
+
+
+def assert_frozen(details):
+    """Every array of a result's details is read-only (issue 18, class 3), sparse ones included."""
+    arrays = 0
+    for key, value in details.items():
+        for array in (value.data, value.indices, value.indptr) if sp.issparse(value) else (value,):
+            if isinstance(array, np.ndarray):
+                arrays += 1
+                with pytest.raises(ValueError, match="read-only"):
+                    array.flat[0] = 99.0
+    with pytest.raises(TypeError):
+        details["shapes"] = None
+    return arrays
+
+
+@pytest.mark.parametrize("method", ["baruch", "berman_nagy"])
+def test_matrix_methods_return_frozen_details(kabe, method):
+    res = getattr(cu.methods, method)(kabe.model, kabe.simulated.select([0, 1]))
+    assert assert_frozen(res.details) >= 1
+
+
+def test_count_new_nonzeros_checks_its_matrices(kabe):
+    reference = kabe.model.stiffness()
+    assert cu.methods.count_new_nonzeros(reference, reference) == 0
+    assert cu.methods.count_new_nonzeros(reference, np.ones((8, 8))) == 64 - reference.nnz
+    assert cu.methods.count_new_nonzeros(reference.toarray(), sp.coo_array(np.ones((8, 8)))) == 64 - reference.nnz
+    with pytest.raises(cu.ModelError, match="reference has shape"):
+        cu.methods.count_new_nonzeros(reference, np.ones((7, 7)))
+    with pytest.raises(cu.ModelError, match="stiffness contains NaN"):
+        cu.methods.count_new_nonzeros(reference, np.full((8, 8), np.nan))

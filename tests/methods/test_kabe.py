@@ -76,3 +76,11 @@ def test_kabe_needs_every_dof(tam):
 def test_consistency_check_rejects_a_matrix_of_the_wrong_size(kabe):
     with pytest.raises(cu.ModelError, match="shape"):
         cu.consistency(kabe.model, np.eye(3))
+
+
+def test_kabe_returns_frozen_details(kabe):
+    """Issue 18, class 3: details["gamma"] (sparse) was writable."""
+    gamma = cu.methods.kabe(kabe.model, kabe.simulated.select([0])).details["gamma"]
+    for array in (gamma.data, gamma.indices, gamma.indptr):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 99

@@ -71,3 +71,13 @@ def test_white_maytum_rejects_bad_input(kabe):
         cu.methods.white_maytum(kabe.model, eigenvalues, range(8), exclude=["k9"])
     with pytest.raises(DataError, match="out of range"):
         cu.methods.white_maytum(kabe.model, eigenvalues[:1], [8])
+
+
+def test_white_maytum_returns_frozen_details(kabe):
+    """Issue 18, class 3: the arrays of details were writable; the caller's modes are not frozen."""
+    modes = np.arange(6)
+    res = cu.methods.white_maytum(kabe.model, kabe.exact_modes().eigenvalues[:6], modes)
+    for key in ("sensitivity", "analytical_eigenvalues", "modes"):
+        with pytest.raises(ValueError, match="read-only"):
+            res.details[key].flat[0] = 99
+    modes[0] = 0  # still the caller's own, writable array
