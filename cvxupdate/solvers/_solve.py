@@ -83,7 +83,10 @@ def solve(
         Only ``method="cvxpy"`` takes finite bounds.
     solver_options : mapping, optional
         Keyword arguments for ``cvxpy.Problem.solve`` (e.g. Clarabel's
-        ``tol_gap_rel``); ``method="cvxpy"`` only.
+        ``tol_gap_rel``); ``method="cvxpy"`` only. Without tolerances among
+        them, a solve that fails or ends inaccurate at the tight defaults
+        (``CLARABEL_TOLERANCES``) is repeated at Clarabel's own, then at
+        ``CLARABEL_RETRY_TOLERANCES``, and the message says so.
     weights : None, (q,) array or cu.weights.Weights
         Minimize ``||W^(1/2) (L s - r)||^2``: one weight per equation, or
         ``cu.weights.per_mode``, ``per_dof``, ``covariance`` (every method).
@@ -112,6 +115,9 @@ def solve(
         ``df``, ``gcv``) when ``lam`` was chosen by a rule, and
         ``"psd_min_eigenvalue"`` with ``psd``; when regularized, ``"regularization"``
         (the kind) and ``"lam_rule"`` (the rule, or the type of a numeric ``lam``).
+        A regularized fit whose (weighted) ``L`` does not determine ``theta``
+        also has ``details["identifiability"]`` and a ``warnings`` entry with the
+        number of equations, the rank, and that the regularization chose the answer.
 
     Raises
     ------
@@ -121,15 +127,16 @@ def solve(
     DataError
         If the weights do not fit the system.
     IdentifiabilityError
-        If the fit is not regularized and ``L`` does not have full column rank
-        (see :func:`cvxupdate.check_identifiable`).
+        If the fit is not regularized and ``L`` (with weights, ``W^(1/2) L``)
+        does not have full column rank (see :func:`cvxupdate.check_identifiable`).
     OptionError
         If an option is invalid (``method``, ``solver_options``,
-        ``regularization``, ``lam``, ``psd``) or does not fit the method, or
+        ``regularization``, ``lam``, ``psd``: finite, >= 0 and at most
+        ``PSD_EPS_LIMIT`` x the largest nominal stiffness coefficient) or does not fit the method, or
         ``system`` is not a LinearSystem. A subclass of SolverError.
     SolverError
-        If cvxpy/Clarabel ends with any status other than optimal, the
-        solution is not finite, or the normal equations are too ill-conditioned
+        If cvxpy/Clarabel ends with any status other than optimal (at every
+        tolerance it is given) or crashes, the solution is not finite, or the normal equations are too ill-conditioned
         (``cond(L^T L)`` above ``cvxupdate._defaults.NORMAL_CONDITION_LIMIT``).
     """
     # The keyword-only parameters of this signature are the one list of the solve's options.

@@ -58,7 +58,7 @@ def test_matrix_methods_need_every_dof(tam):
 def assert_frozen(details):
     """Every array of a result's details is read-only (issue 18, class 3), sparse ones included."""
     arrays = 0
-    for key, value in details.items():
+    for value in details.values():
         for array in (value.data, value.indices, value.indptr) if sp.issparse(value) else (value,):
             if isinstance(array, np.ndarray):
                 arrays += 1

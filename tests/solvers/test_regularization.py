@@ -173,7 +173,7 @@ def test_gcv_refuses_a_system_without_spare_equations():
     ],
 )
 def test_regularization_that_chose_theta_says_so(tam, options):
-    """Issue 18, class 17: q = 5 < p = 6 (one mode at 5 test DOFs); the answer is the penalty's, and the result says so."""
+    """Issue 18, class 17: q = 5 < p = 6 (one mode at 5 test DOFs): the penalty chose theta, and the result says so."""
     res = cu.update(tam.model, tam.exact_modes(1), **options)
     (note,) = res.warnings
     assert "5 equations of rank 5 for 6 groups" in note

@@ -129,7 +129,7 @@ def test_measurement_noise_weights(kabe, tam):
 
 @pytest.mark.parametrize("method", ["normal", "lstsq", "cvxpy"])
 def test_weights_that_remove_equations_are_judged_on_the_weighted_system(kabe, method):
-    """Issue 18, class 9: L has full rank, W^(1/2) L (five of eight equations weighted 0) does not; every path refuses."""
+    """Issue 18, class 9: L has full rank, W^(1/2) L (5 of 8 equations weighted 0) does not; every path refuses."""
     one = kabe.simulated.select([0])
     weights = np.zeros(8)
     weights[:3] = 1.0
