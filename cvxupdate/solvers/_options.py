@@ -158,7 +158,7 @@ def check_psd(psd: Any, model: ParameterizedModel | None = None) -> float | None
         return None
     if psd is True:
         return 0.0
-    what = "psd must be False, True, or a finite eps >= 0 (K_R(theta) >= eps I)"
+    what = "psd must be False, True, or eps >= 0 (a finite number: K_R(theta) >= eps I)"
     if not isinstance(psd, (int, float, np.integer, np.floating)):
         raise OptionError(f"{what}, got {type(psd).__name__} {psd!r}")
     try:
