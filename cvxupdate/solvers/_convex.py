@@ -156,7 +156,7 @@ def _run(
             except SolverError as exc:
                 failures.append(f"{_tolerance_label(attempt)}: {exc}")
                 continue
-            except (TypeError, ValueError) as exc:
+            except Exception as exc:  # whatever else the solver raises (Clarabel: "Bad settings: ...")
                 if given:  # the user gave solver options; without any, the failure is the solver's own
                     raise OptionError(f"{solver} rejected solver_options {sorted(attempt)}: {exc}") from None
                 raise SolverError(f"cvxpy could not solve the problem with {solver}: {exc}") from None

@@ -118,8 +118,10 @@ def test_cvxpy_message_and_solver_options(kabe):
     # The options reach Clarabel: one iteration cannot solve it, and that is an error, not a result.
     with pytest.raises(cu.SolverError, match="status 'user_limit'"):
         cu.update(kabe.model, data, method="cvxpy", bounds=(0, None), solver_options={"max_iter": 1})
-    with pytest.raises(cu.SolverError, match="rejected solver_options"):
+    with pytest.raises(cu.OptionError, match=r"solver_options\['tol_feas'\] must be a number"):
         cu.update(kabe.model, data, method="cvxpy", solver_options={"tol_feas": "tight"})
+    with pytest.raises(cu.OptionError, match="rejected solver_options"):  # a value only Clarabel can judge
+        cu.update(kabe.model, data, method="cvxpy", solver_options={"direct_solve_method": "bogus"})
     with pytest.raises(cu.SolverError, match="mapping"):
         cu.update(kabe.model, data, method="cvxpy", solver_options=["max_iter", 3])
     with pytest.raises(cu.SolverError, match="for method='cvxpy'"):
@@ -194,3 +196,26 @@ def test_a_solve_that_fails_at_every_tolerance_advises_only_what_can_help(kabe, 
     monkeypatch.undo()
     with pytest.raises(cu.SolverError, match="raise max_iter"):  # here it was
         cu.update(kabe.model, kabe.simulated, method="cvxpy", bounds=(0, None), solver_options={"max_iter": 1})
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"tol_feas": -1.0}, r"\['tol_feas'\] must be a finite number > 0"),
+        ({"tol_gap_abs": float("nan")}, r"\['tol_gap_abs'\] must be a finite number > 0"),
+        ({"max_iter": -1}, r"\['max_iter'\] must be an integer in \[0, 4294967295\]"),
+        ({"max_iter": 10**400}, r"got 1000.*\(401 characters\)"),
+        ({"max_iter": 2.5}, r"\['max_iter'\] must be an integer"),
+        ({"verbose": "yes"}, r"\['verbose'\] must be True or False"),
+        ({"max_step_fraction": 2.0}, r"must be in \(0, 1\]"),
+        ({"tol_fesa": 1e-6}, r"'tol_fesa' is not a setting of Clarabel \(did you mean 'tol_feas'\?\)"),
+        ({"method": "bogus"}, r"\['method'\] would change how cvxpy poses the problem"),
+        ({"gp": True}, r"\['gp'\] would change"),
+        ({1: 2}, "keys must be strings"),
+        ({"solver": 3}, "not an installed cvxpy solver"),
+    ],
+)
+def test_solver_options_are_checked_before_the_solver(kabe, options, match):
+    """Issue 18 (class 1's rule for every option value; class 8's KeyError/DGPError, OverflowError, silent NaN)."""
+    with pytest.raises(cu.OptionError, match=match):
+        cu.update(kabe.model, kabe.simulated, method="cvxpy", solver_options=options)
