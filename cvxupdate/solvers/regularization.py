@@ -87,8 +87,8 @@ def discrepancy(noise: float, tau: float = 1.0) -> Discrepancy:
     for name, value in (("noise", noise), ("tau", tau)):
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise OptionError(f"discrepancy {name} must be a positive number, got {value!r}")
-        if not (math.isfinite(value) and value > 0):
-            raise OptionError(f"discrepancy {name} must be positive and finite, got {value!r}")
+        if not (_finite(value) and value > 0):
+            raise OptionError(f"discrepancy {name} must be positive and finite, got {_shown(value)}")
     return Discrepancy(float(noise), float(tau))
 
 
@@ -103,6 +103,19 @@ class Regularization:
     def automatic(self) -> bool:
         """True when ``lam`` is chosen by a rule."""
         return not isinstance(self.lam, float)
+
+
+def _finite(value: Any) -> bool:
+    """``math.isfinite``, False for an integer too large for a float (instead of an OverflowError)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}... ({len(text)} characters)"
 
 
 def resolve_regularization(regularization: Any, lam: Any) -> Regularization | None:
@@ -134,8 +147,8 @@ def resolve_regularization(regularization: Any, lam: Any) -> Regularization | No
         raise OptionError(
             f"lam must be a number >= 0, a rule {list(LAM_RULES)} or cu.regularization.discrepancy(...), got {lam!r}"
         )
-    if not (math.isfinite(lam) and lam >= 0):
-        raise OptionError(f"lam must be finite and >= 0, got {lam!r}")
+    if not (_finite(lam) and lam >= 0):
+        raise OptionError(f"lam must be finite and >= 0, got {_shown(lam)}")
     return Regularization(regularization, float(lam))
 
 

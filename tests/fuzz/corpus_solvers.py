@@ -107,6 +107,13 @@ def cases(rng: np.random.Generator) -> list[Case]:
         "covariance",
     )
 
+    for argument in ("noise", "tau"):
+        add(
+            "regularization.discrepancy",
+            argument,
+            [("huge-int", 10**400), ("nan", np.nan), ("zero", 0.0), ("bool", True), ("string", "1")],
+            lambda v, argument=argument: cu.regularization.discrepancy(**{"noise": 0.01, argument: v}),
+        )
     add(
         "bounds.relative",
         "fraction",

@@ -169,7 +169,7 @@ def cases(rng: np.random.Generator) -> list[Case]:
     add(
         "update",
         "lam",
-        [("nan", np.nan), ("negative", -1.0), ("unknown-rule", "aic"), ("array", np.ones(2))],
+        [("nan", np.nan), ("negative", -1.0), ("unknown-rule", "aic"), ("array", np.ones(2)), ("huge-int", 10**400)],
         lambda v: cu.update(KABE.model, DATA, method="cvxpy", regularization="tikhonov", lam=v),
         "lam",
     )
