@@ -8,7 +8,7 @@ import warnings
 from collections import OrderedDict
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
+from typing import Any, NamedTuple
 
 import cvxpy as cp
 import numpy as np
@@ -145,7 +145,7 @@ def _run(
 
     Returns the solution and the index of the options that solved it.
     """
-    failures: list[str] = []
+    failures: list[_Failure] = []
     with _PROGRAM_LOCK:
         for name, array in values.items():
             getattr(program, name).value = array
@@ -154,7 +154,7 @@ def _run(
                 # warm_start=False: a reused Clarabel instance would keep the settings of an earlier call.
                 solve_problem(program.problem, solver=solver, warm_start=False, **attempt)
             except SolverError as exc:
-                failures.append(f"{_tolerance_label(attempt)}: {exc}")
+                failures.append(_Failure(attempt, str(exc)))
                 continue
             except Exception as exc:  # whatever else the solver raises (Clarabel: "Bad settings: ...")
                 if given:  # the user gave solver options; without any, the failure is the solver's own
@@ -165,9 +165,9 @@ def _run(
                 return np.array(program.variable.value, dtype=np.float64), rung
             if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
                 _raise_infeasible(fit, lmi)
-            stats = program.problem.solver_stats
-            failures.append(f"{_tolerance_label(attempt)}: status {status!r} after {stats.num_iters} iterations")
-    raise SolverError(_failure_message(solver, ladder, failures))
+            iterations = program.problem.solver_stats.num_iters
+            failures.append(_Failure(attempt, f"status {status!r} after {iterations} iterations", iterations))
+    raise SolverError(_failure_message(solver, failures))
 
 
 def solve_problem(problem: cp.Problem, **options: Any) -> None:
@@ -219,17 +219,39 @@ def _retry_note(ladder: list[dict[str, Any]], retried: list[int]) -> str:
     )
 
 
-def _failure_message(solver: str, ladder: list[dict[str, Any]], failures: list[str]) -> str:
-    """Why no rung of the ladder solved the problem, and advice that could help."""
-    tried = "; ".join(failures)
-    last = ladder[-1]
-    if len(ladder) > 1:
-        advice = "check the data (units, scaling, bounds) or give solver_options with other tolerances"
-    else:
-        advice = "loosen the tolerances in solver_options (tol_gap_abs, tol_gap_rel, tol_feas) or check the data"
-    if any(f"after {last.get('max_iter', CLARABEL_MAX_ITER)} iterations" in failure for failure in failures):
-        advice = "raise max_iter in solver_options, " + advice
-    return f"cvxpy/{solver} did not solve the problem ({tried}); the result would not be reliable: {advice}"
+class _Failure(NamedTuple):
+    """One rung of the tolerance ladder that did not solve the problem."""
+
+    options: dict[str, Any]
+    what: str
+    iterations: int | None = None  # None: the solver raised instead of returning a status
+
+
+def _failure_message(solver: str, failures: list[_Failure]) -> str:
+    """Why no rung of the ladder solved the problem, and only advice that could help.
+
+    ``max_iter`` is advised only when a solve used up its iterations (Clarabel's
+    default ``CLARABEL_MAX_ITER`` unless given), looser tolerances only when the
+    user's own were the only ones tried.
+    """
+    tried = "; ".join(f"{_tolerance_label(failure.options)}: {failure.what}" for failure in failures)
+    advice = []
+
+    def ran_out(failure: _Failure) -> bool:
+        default = CLARABEL_MAX_ITER if solver == cp.CLARABEL else None
+        most = failure.options.get("max_iter", default)
+        return failure.iterations is not None and most is not None and failure.iterations >= int(most)
+
+    if any(ran_out(failure) for failure in failures):
+        advice.append("raise max_iter in solver_options")
+    elif any(f.iterations is not None and "time_limit" in f.options and cp.USER_LIMIT in f.what for f in failures):
+        advice.append("raise time_limit in solver_options")
+    if len(failures) == 1:
+        advice.append("loosen the tolerances in solver_options (tol_gap_abs, tol_gap_rel, tol_feas)")
+    advice.append("check the data (units, scaling, bounds)")
+    return f"cvxpy/{solver} did not solve the problem ({tried}); the result would not be reliable: " + ", or ".join(
+        advice
+    )
 
 
 def _raise_infeasible(fit: Fit, lmi: _LinearMatrixInequality | None) -> None:

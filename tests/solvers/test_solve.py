@@ -194,8 +194,12 @@ def test_a_solve_that_fails_at_every_tolerance_advises_only_what_can_help(kabe, 
         cu.update(kabe.model, kabe.simulated, method="cvxpy")
     assert "max_iter" not in str(caught.value)  # no iteration limit was reached: raising it would not help
     monkeypatch.undo()
-    with pytest.raises(cu.SolverError, match="raise max_iter"):  # here it was
+    with pytest.raises(cu.SolverError, match="raise max_iter") as caught:  # here it was
         cu.update(kabe.model, kabe.simulated, method="cvxpy", bounds=(0, None), solver_options={"max_iter": 1})
+    assert "time_limit" not in str(caught.value)
+    with pytest.raises(cu.SolverError, match="raise time_limit") as caught:
+        cu.update(kabe.model, kabe.simulated, method="cvxpy", bounds=(0, None), solver_options={"time_limit": 0.0})
+    assert "max_iter" not in str(caught.value)
 
 
 @pytest.mark.parametrize(
