@@ -93,9 +93,15 @@ def solve_cvxpy(
         values["lmi_slope"], values["lmi_offset"] = lmi.slope, lmi.offset  # unit is 1 with the LMI
     weights = l1_weights(fit.norms, fit.theta0) if fit.penalty == "l1" else None
 
+    posed = {key: values[key] for key in ("factor", "target") if key in values}
+
     def run(lam: float) -> np.ndarray:
         if program.lam is not None:
-            values["lam"] = np.asarray(lam)
+            # Tikhonov: ||R z - t||^2 + lam ||z||^2 divided by max(1, lam), the same minimizer with
+            # data the solver can pose (lam = 1e300, which keeps the nominal model, made Clarabel fail).
+            shrink = max(1.0, float(lam)) if posed else 1.0
+            values["lam"] = np.asarray(lam / shrink)
+            values.update({key: value / np.sqrt(shrink) for key, value in posed.items()})
         if weights is not None:
             values["l1_weights"] = lam * weights / unit
         z, rung = _run(program, values, solver, ladder, fit, lmi, given)

@@ -187,3 +187,12 @@ def test_regularization_of_identifiable_data_adds_no_note(kabe):
     res = cu.update(kabe.model, kabe.simulated, method="cvxpy", regularization="l1")
     assert res.warnings == () and "identifiability" not in res.details
     assert "do not determine" not in res.message
+
+
+@pytest.mark.parametrize("lam", [1e6, 1e100, 1e300])
+def test_cvxpy_tikhonov_with_a_huge_lam_keeps_the_nominal_model(kabe, lam):
+    """Issue 18, class 16's rule: a well-posed convex problem must not fail (lam = 1e100 made Clarabel fail)."""
+    direct = cu.update(kabe.model, kabe.simulated, method="lstsq", regularization="tikhonov", lam=lam)
+    res = cu.update(kabe.model, kabe.simulated, method="cvxpy", regularization="tikhonov", lam=lam, bounds=(0, None))
+    np.testing.assert_allclose(res.s, direct.s, rtol=1e-6, atol=1e-9 * float(np.abs(kabe.model.nominal).max()))
+    assert np.abs(res.s).max() <= 1e-3 * float(np.abs(kabe.model.nominal).max())
