@@ -40,6 +40,16 @@ def cases(rng: np.random.Generator) -> list[Case]:
             ("unknown-key", {"foo": 1}),
             ("bad-type", {"tol_gap_abs": "x"}),
             ("unknown-solver", {"solver": "NOPE"}),
+            # issue 18: values out of range are refused before the solver (not an OverflowError,
+            # a KeyError or DGPError from cvxpy, or a NaN tolerance that Clarabel never meets)
+            ("negative-tolerance", {"tol_feas": -1.0}),
+            ("nan-tolerance", {"tol_gap_rel": np.nan}),
+            ("negative-max-iter", {"max_iter": -1}),
+            ("huge-max-iter", {"max_iter": 10**400}),
+            ("posing-method", {"method": "bogus"}),
+            ("posing-gp", {"gp": True}),
+            ("string-flag", {"verbose": "no"}),
+            ("bad-choice", {"direct_solve_method": "bogus"}),
         ],
         lambda v: cu.solve(SYSTEM, "cvxpy", solver_options=v),
         "solver_options|solver",
@@ -71,6 +81,22 @@ def cases(rng: np.random.Generator) -> list[Case]:
         "solver_options",
     )
 
+    # issue 18, class 1: psd out of range (Clarabel panicked at 1e300) is refused before the solver
+    add(
+        "solve",
+        "psd",
+        [
+            ("1e300", 1e300),
+            ("huge-int", 10**400),
+            ("inf", np.inf),
+            ("nan", np.nan),
+            ("negative", -1.0),
+            ("string", "yes"),
+            ("array", np.ones(2)),
+        ],
+        lambda v: cu.solve(SYSTEM, "cvxpy", psd=v),
+        "psd",
+    )
     add("resolve_bounds", "bounds", bound_cases[:6], lambda v: cu.resolve_bounds(v, NOMINAL), "bound")
     add(
         "resolve_bounds",
@@ -101,6 +127,13 @@ def cases(rng: np.random.Generator) -> list[Case]:
         "covariance",
     )
 
+    for argument in ("noise", "tau"):
+        add(
+            "regularization.discrepancy",
+            argument,
+            [("huge-int", 10**400), ("nan", np.nan), ("zero", 0.0), ("bool", True), ("string", "1")],
+            lambda v, argument=argument: cu.regularization.discrepancy(**{"noise": 0.01, argument: v}),
+        )
     add(
         "bounds.relative",
         "fraction",
