@@ -9,14 +9,11 @@ so no list of them is kept anywhere else.
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-import clarabel
-import cvxpy as cp
 import numpy as np
 
 from .._defaults import PSD_EPS_LIMIT
@@ -116,7 +113,6 @@ def read_solve_options(
         raise OptionError(f"solver_options must be a mapping of keyword arguments, got {type(solver_options).__name__}")
     if method != "cvxpy" and solver_options:
         raise OptionError(f"solver_options are for method='cvxpy', not {method!r}")
-    check_solver_options(solver_options or {})
     return SolveOptions(
         method=method,
         bounds=bounds,
@@ -126,98 +122,6 @@ def read_solve_options(
         sign=sign,
         psd=eps,
     )
-
-
-#: Keywords of ``cvxpy.Problem.solve`` that change what is solved rather than how: the convex
-#: path poses its problem itself, so they are refused (``method`` was a KeyError from cvxpy,
-#: ``gp=True`` a DGPError).
-POSING_KEYWORDS = ("method", "gp", "qcp", "requires_grad", "enforce_dpp", "ignore_dpp", "canon_backend", "solver_path")
-
-#: Clarabel's settings and their defaults (their types decide what a value must be).
-_CLARABEL_DEFAULTS = {
-    name: getattr(clarabel.DefaultSettings(), name)
-    for name in dir(clarabel.DefaultSettings())
-    if not name.startswith("_") and not callable(getattr(clarabel.DefaultSettings(), name))
-}
-#: Clarabel's unsigned integer settings hold at most this (u32).
-_CLARABEL_INT_MAX = 2**32 - 1
-
-
-def check_solver_options(solver_options: Mapping[Any, Any]) -> dict[str, Any]:
-    """Return ``solver_options`` as a dict after checking what can be checked before the solver.
-
-    The keys must be strings and not cvxpy's posing keywords (:data:`POSING_KEYWORDS`);
-    ``solver`` must name an installed cvxpy solver. For Clarabel (the default
-    solver) every key must be one of its settings, of its type: booleans for
-    switches, integers in ``[0, 2**32)`` for counts, numbers ``>= 0`` (not NaN)
-    for the rest, tolerances finite and ``> 0``, ``max_step_fraction`` in
-    ``(0, 1]``. Other solvers judge their own settings (a rejection is an
-    OptionError when solving).
-
-    Raises
-    ------
-    OptionError
-        Naming ``solver_options`` and the key.
-    """
-    options = dict(solver_options)
-    for key in options:
-        if not isinstance(key, str):
-            raise OptionError(f"solver_options keys must be strings, got {key!r}")
-    posing = sorted(set(options) & set(POSING_KEYWORDS))
-    if posing:
-        raise OptionError(
-            f"solver_options {posing} would change how cvxpy poses the problem; cvxupdate poses it itself: "
-            "give only the solver's settings (and 'solver')"
-        )
-    solver = options.get("solver", cp.CLARABEL)
-    if not isinstance(solver, str) or solver.upper() not in cp.installed_solvers():
-        raise OptionError(
-            f"solver_options['solver'] = {solver!r} is not an installed cvxpy solver: {cp.installed_solvers()}"
-        )
-    if solver.upper() != cp.CLARABEL:
-        return options
-    for key, value in options.items():
-        if key in ("solver", "warm_start"):
-            continue
-        if key not in _CLARABEL_DEFAULTS:
-            close = difflib.get_close_matches(key, list(_CLARABEL_DEFAULTS), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise OptionError(f"solver_options: {key!r} is not a setting of Clarabel{hint}")
-        _check_clarabel_setting(key, value, _CLARABEL_DEFAULTS[key])
-    return options
-
-
-def _check_clarabel_setting(key: str, value: Any, default: Any) -> None:
-    where = f"solver_options[{key!r}]"
-    if isinstance(default, bool):
-        if not isinstance(value, (bool, np.bool_)):
-            raise OptionError(f"{where} must be True or False, got {_shown(value)}")
-    elif isinstance(default, int):
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-            raise OptionError(f"{where} must be an integer, got {_shown(value)}")
-        if not 0 <= int(value) <= _CLARABEL_INT_MAX:
-            raise OptionError(f"{where} must be an integer in [0, {_CLARABEL_INT_MAX}], got {_shown(value)}")
-    elif isinstance(default, float):
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise OptionError(f"{where} must be a number, got {_shown(value)}")
-        try:
-            number = float(value)
-        except OverflowError:
-            raise OptionError(f"{where} is an integer too large for a float") from None
-        tolerance = key.startswith(("tol_", "reduced_tol_"))
-        if np.isnan(number) or number < 0 or (tolerance and not (np.isfinite(number) and number > 0)):
-            rule = "a finite number > 0" if tolerance else "a number >= 0"
-            raise OptionError(f"{where} must be {rule}, got {_shown(value)}")
-        if key == "max_step_fraction" and not 0 < number <= 1:
-            raise OptionError(f"{where} must be in (0, 1], got {_shown(value)}")
-    elif isinstance(default, str) and not isinstance(value, str):
-        raise OptionError(f"{where} must be a string, got {_shown(value)}")
-
-
-def _shown(value: Any) -> str:
-    """``repr(value)``, cut to a readable length (a 400-digit integer is not worth printing)."""
-    text = repr(value)
-    return text if len(text) <= 40 else f"{text[:20]}... ({len(text)} characters)"
 
 
 def bounded_box(bounds: Bounds, sign: str | None, model: ParameterizedModel) -> tuple[np.ndarray, np.ndarray]:

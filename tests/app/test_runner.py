@@ -251,7 +251,7 @@ UPDATE_ERRORS = [
     ('solver_options = {method = "bogus"}', "solver_options", True),
     ("solver_options = {gp = true}", "solver_options", True),
     ('solver_options = {direct_solve_method = "bogus"}', "solver_options", True),
-    ("solver_options = {tol_gap_abs = -1.0}", "solver_options tol_gap_abs", True),
+    ("solver_options = {tol_gap_abs = -1.0}", "solver_options['tol_gap_abs']", True),
     ('reduction = {name = "irs", bogus = 1}', "reduction 'irs'", True),
     ('reduction = {name = "serep", n_modes = 100}', "n_modes", True),
     ("weights = [1.0, 2.0]", "weights", False),
