@@ -7,6 +7,7 @@ package's own errors with a message that names the argument.
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import Any
 
@@ -46,10 +47,7 @@ def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int 
         if dense.ndim != 2:
             raise error(f"{name} must be a 2-D matrix, got an array of shape {dense.shape}")
         matrix = sp.csr_array(dense)
-    if np.iscomplexobj(matrix.data):
-        raise error(f"{name} is complex; cvxupdate works with real symmetric matrices")
-    if matrix.dtype == bool or not np.issubdtype(matrix.dtype, np.number):
-        raise error(f"{name} has dtype {matrix.dtype}; give a matrix of real numbers")
+    check_sparse_dtype(matrix, name, error, "cvxupdate works with real symmetric matrices")
     matrix = matrix.astype(np.float64)
     rows, cols = matrix.shape
     if rows != cols:
@@ -79,6 +77,185 @@ def readonly_sparse(matrix: sp.csr_array) -> sp.csr_array:
     return matrix
 
 
+#: The largest integer an int64 index holds.
+INT64_MAX = int(np.iinfo(np.int64).max)
+
+#: The Python and numpy types of a real number (bools, which are ints to Python, are refused separately).
+_REAL_TYPES = (int, float, np.integer, np.floating)
+
+
+def is_real_number(value: Any) -> bool:
+    """True for an int or float (Python or numpy), False for bools, strings, complex and everything else."""
+    return isinstance(value, _REAL_TYPES) and not isinstance(value, (bool, np.bool_))
+
+
+def describe(value: Any) -> str:
+    """A short repr for messages: a 400-digit integer is named by its length, not printed."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**30:
+        return f"an integer of {len(str(abs(value)))} digits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _range_text(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:
+    parts = []
+    if low is not None:
+        parts.append(f"{'>' if low_open else '>='} {low:.6g}")
+    if high is not None:
+        parts.append(f"{'<' if high_open else '<='} {high:.6g}")
+    return " and ".join(parts)
+
+
+def real_scalar(
+    value: Any,
+    name: str,
+    error: type[CvxUpdateError],
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+    allow_inf: bool = False,
+    hint: str = "",
+    expected: str | None = None,
+) -> float:
+    """Return ``value`` as a float after checking it is a real number in range; else raise ``error``.
+
+    The one check of every scalar number an entry point takes (tolerances, ``lam``,
+    ``psd``, thresholds, noise levels, bounds): bools and strings are refused, not
+    read as 1.0 or parsed; an integer too large for a float (``10**400``) raises
+    instead of an OverflowError; NaN (and inf unless ``allow_inf``) is refused.
+    ``low``/``high`` bound it (``low_open``/``high_open`` exclude the end).
+    ``hint`` is appended to the message (e.g. what the number means); ``expected``
+    replaces the generated "a real number >= ..." phrase.
+    """
+    wanted = expected or "a real number" + (
+        f" {_range_text(low, high, low_open, high_open)}" if low is not None or high is not None else ""
+    )
+    suffix = f" ({hint})" if hint else ""
+    if not is_real_number(value):
+        raise error(f"{name} must be {wanted}{suffix}, got {describe(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise error(f"{name} is {describe(value)}, too large for a float (> 1.8e308); give {wanted}") from None
+    if math.isnan(number) or (math.isinf(number) and not allow_inf):
+        raise error(f"{name} must be {wanted} and finite{suffix}, got {number}")
+    below = low is not None and (number < low or (low_open and number == low))
+    above = high is not None and (number > high or (high_open and number == high))
+    if below or above:
+        raise error(f"{name} must be {wanted}{suffix}, got {describe(value)}")
+    return number
+
+
+def integer_scalar(
+    value: Any,
+    name: str,
+    error: type[CvxUpdateError],
+    *,
+    low: int | None = None,
+    high: int | None = INT64_MAX,
+    hint: str = "",
+    expected: str | None = None,
+) -> int:
+    """Return ``value`` as an int after checking it is a whole number in ``[low, high]``; else raise ``error``.
+
+    The one check of every integer an entry point takes (counts, sizes, seeds,
+    indices): ints and whole-number floats pass; bools, fractions, strings, NaN
+    and inf do not, and neither does an integer beyond ``high`` (by default the
+    largest int64: ``10**400`` raises instead of an OverflowError). The
+    comparisons are exact (a uint64 ``2**63 + 5`` is not wrapped to a negative).
+    """
+    shown_high = None if high == INT64_MAX else high  # the int64 limit goes without saying
+    wanted = expected or "an integer" + (
+        f" {_range_text(low, shown_high, False, False)}" if low is not None or shown_high is not None else ""
+    )
+    suffix = f" ({hint})" if hint else ""
+    if not is_real_number(value):
+        raise error(f"{name} must be {wanted}{suffix}, got {describe(value)}")
+    if isinstance(value, (float, np.floating)):
+        if not math.isfinite(value) or value != math.floor(value):
+            raise error(f"{name} must be {wanted}{suffix}, got {describe(value)}")
+    number = int(value)
+    if (low is not None and number < low) or (high is not None and number > high):
+        raise error(f"{name} must be {wanted}{suffix}, got {describe(value)}")
+    return number
+
+
+def flag(value: Any, name: str, error: type[CvxUpdateError], *, optional: bool = False) -> bool | None:
+    """Return ``value`` if it is True or False (Python or numpy), else raise ``error``.
+
+    The one check of every on/off option: a string such as ``"no"`` (truthy) or
+    a number is refused instead of being read by its truth value. With
+    ``optional``, None (the default "decide for me") passes too.
+    """
+    if optional and value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    allowed = "True, False or None" if optional else "True or False"
+    raise error(f"{name} must be {allowed}, got {describe(value)}")
+
+
+def _check_object_entries(raw: np.ndarray, name: str, error: type[CvxUpdateError], fix: str, complex_ok: bool) -> None:
+    """Refuse an object array whose entries are not numbers (strings are never parsed)."""
+    for position, item in enumerate(raw.flat):
+        if isinstance(item, (bool, np.bool_)):
+            raise error(f"{name} holds a boolean ({item!r} at flat index {position}); {fix}")
+        if isinstance(item, (complex, np.complexfloating)):
+            if complex_ok:
+                continue
+            raise error(f"{name} holds a complex value ({item!r} at flat index {position}); {fix}")
+        if not is_real_number(item):
+            raise error(
+                f"{name} holds {type(item).__name__} {describe(item)} at flat index {position}, not a number; "
+                f"{fix} (strings are not parsed)"
+            )
+
+
+def number_array(
+    value: Any,
+    name: str,
+    error: type[CvxUpdateError],
+    what: str = "must be an array of real numbers",
+    fix: str = "give real numbers",
+    *,
+    complex_ok: bool = False,
+) -> np.ndarray:
+    """Return ``value`` as an owned float64 (or, with ``complex_ok``, complex128) array.
+
+    Refuses what a cast would change silently: ragged nesting, strings (also
+    inside object arrays and data frames: never parsed), booleans (never 0 and
+    1), complex values (unless ``complex_ok``; never cast to their real part)
+    and integers too large for a float (never an OverflowError).
+    """
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise error(f"{name} {what}: {exc}") from None
+    if raw.dtype == object:
+        _check_object_entries(raw, name, error, fix, complex_ok)
+    elif np.iscomplexobj(raw) and not complex_ok:
+        raise error(f"{name} is complex; {fix}")
+    if raw.dtype == bool:
+        raise error(f"{name} is boolean; {fix}")
+    if raw.dtype.kind not in "iufc" and raw.dtype != object:
+        raise error(f"{name} {what}, got dtype {raw.dtype}")
+    complex_values = np.iscomplexobj(raw) or (
+        raw.dtype == object and any(isinstance(item, (complex, np.complexfloating)) for item in raw.flat)
+    )
+    target = np.complex128 if complex_ok and complex_values else np.float64
+    try:
+        with warnings.catch_warnings():
+            # A complex entry must raise, not be cast to its real part.
+            warnings.simplefilter("error", _ComplexWarning)
+            return np.array(raw, dtype=target, copy=True)
+    except OverflowError:
+        raise error(f"{name} holds an integer too large for a float (> 1.8e308); {fix}") from None
+    except (TypeError, ValueError, _ComplexWarning) as exc:
+        raise error(f"{name} {what}: {exc}") from None
+
+
 def real_array(
     value: Any,
     name: str,
@@ -90,25 +267,19 @@ def real_array(
 
     Ragged nesting, strings and other non-numbers raise ``error`` with the
     message ``f"{name} {what}"``; complex values raise instead of losing their
-    imaginary part, and booleans raise instead of becoming 0 and 1.
+    imaginary part, and booleans raise instead of becoming 0 and 1 (see
+    :func:`number_array`).
     """
-    try:
-        raw = np.asarray(value)
-    except (TypeError, ValueError) as exc:
-        raise error(f"{name} {what}: {exc}") from None
-    if np.iscomplexobj(raw):
+    return number_array(value, name, error, what, fix)
+
+
+def check_sparse_dtype(matrix: Any, name: str, error: type[CvxUpdateError], fix: str) -> None:
+    """Refuse a sparse matrix of complex, boolean or non-numeric entries (before any cast to float)."""
+    dtype = matrix.dtype
+    if np.issubdtype(dtype, np.complexfloating):
         raise error(f"{name} is complex; {fix}")
-    if raw.dtype == bool:
-        raise error(f"{name} is boolean; {fix}")
-    if raw.dtype.kind not in "iuf" and raw.dtype != object:
-        raise error(f"{name} {what}, got dtype {raw.dtype}")
-    try:
-        with warnings.catch_warnings():
-            # A complex entry inside an object array must raise, not be cast to its real part.
-            warnings.simplefilter("error", _ComplexWarning)
-            return np.array(raw, dtype=np.float64, copy=True)
-    except (TypeError, ValueError, _ComplexWarning) as exc:
-        raise error(f"{name} {what}: {exc}") from None
+    if dtype.kind == "b" or not np.issubdtype(dtype, np.number):
+        raise error(f"{name} has dtype {dtype}; give a matrix of real numbers")
 
 
 def finite_vector(value: Any, name: str, error: type[CvxUpdateError], length: int | None = None) -> np.ndarray:
@@ -126,6 +297,52 @@ def finite_vector(value: Any, name: str, error: type[CvxUpdateError], length: in
     return readonly(vector)
 
 
+def integer_vector(value: Any, name: str, error: type[CvxUpdateError], *, what: str = "integers") -> np.ndarray:
+    """Return ``value`` as an owned (writable) 1-D int64 vector of whole numbers; else raise ``error``.
+
+    The one check of every integer array an entry point takes (DOF indices, node
+    ids): ints and whole-number floats pass; booleans, fractions, strings (also
+    inside object arrays: never parsed), NaN, inf and integers outside int64 (a
+    uint64 ``2**63 + 5``, a Python ``10**400``) raise, never wrap or truncate.
+    """
+    try:
+        array = np.array(value, copy=True)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise error(f"{name} must be a list of {what}: {exc}") from None
+    if array.ndim == 0:
+        array = array.reshape(1)
+    if array.ndim != 1:
+        raise error(f"{name} must be a 1-D list of {what}, got shape {array.shape}")
+    if array.dtype != object and isinstance(value, (list, tuple)) and array.dtype.kind in "iu":
+        array = np.array(value, dtype=object)  # [True, 2] would become [1, 2]: look at the entries
+    if array.dtype == object:
+        items = array.tolist()
+        if any(isinstance(item, (bool, np.bool_)) for item in items):
+            raise error(f"{name} must hold {what}, not booleans, got {describe(value)}")
+        if not all(is_real_number(item) for item in items):
+            raise error(f"{name} must hold {what}, got {describe(value)}")
+        if all(isinstance(item, (int, np.integer)) for item in items):
+            if any(not -INT64_MAX <= int(item) <= INT64_MAX for item in items):
+                raise error(f"{name} holds {what} too large to be real: {describe(value)}")
+            return np.array([int(item) for item in items], dtype=np.int64)
+        try:
+            array = np.array(items, dtype=np.float64)
+        except OverflowError:
+            raise error(f"{name} holds {what} too large to be real: {describe(value)}") from None
+    if array.size and (array.dtype == bool or array.dtype.kind not in "iuf"):
+        raise error(f"{name} must hold {what}, got {describe(value)}")
+    if array.dtype.kind == "f":
+        if not np.all(np.isfinite(array)) or np.any(array != np.round(array)):
+            raise error(f"{name} must hold whole-number {what}, got {describe(array.tolist())}")
+        if array.size and np.abs(array).max() >= 2.0**62:
+            raise error(
+                f"{name} holds {what} too large to be real: {describe(array[np.abs(array) >= 2.0**62].tolist())}"
+            )
+    if array.dtype.kind == "u" and array.size and int(array.max()) > INT64_MAX:
+        raise error(f"{name} holds {what} too large to be real: {describe(array[array > INT64_MAX].tolist())}")
+    return array.astype(np.int64)
+
+
 def index_vector(
     value: Any,
     name: str,
@@ -137,25 +354,11 @@ def index_vector(
 ) -> np.ndarray:
     """Return ``value`` as an owned, read-only 1-D vector of 0-based integer indices.
 
-    Integers, or floats that are whole numbers, are accepted; booleans, fractions,
-    negative values, values ``>= upper`` and (when ``unique``) repeats are not.
+    Integers, or floats that are whole numbers, are accepted (:func:`integer_vector`);
+    booleans, fractions, negative values, values ``>= upper`` and (when ``unique``)
+    repeats are not.
     """
-    try:
-        array = np.array(value, copy=True)
-    except (TypeError, ValueError) as exc:
-        raise error(f"{name} must be a list of {what} indices: {exc}") from None
-    if array.ndim == 0:
-        array = array.reshape(1)
-    if array.ndim != 1:
-        raise error(f"{name} must be a 1-D list of {what} indices (0-based), got shape {array.shape}")
-    if array.size and (array.dtype == bool or array.dtype.kind not in "iuf"):
-        raise error(f"{name} must hold integer {what} indices (0-based), got {value!r}")
-    if array.dtype.kind == "f":
-        if not np.all(np.isfinite(array)) or np.any(array != np.round(array)):
-            raise error(f"{name} must hold whole-number {what} indices, got {array.tolist()}")
-        if array.size and np.abs(array).max() >= 2.0**62:
-            raise error(f"{name} holds {what} indices too large to be real: {array[np.abs(array) >= 2.0**62].tolist()}")
-    array = array.astype(np.int64)
+    array = integer_vector(value, name, error, what=f"integer {what} indices (0-based)")
     if array.size and array.min() < 0:
         raise error(f"{name} must be non-negative (0-based), got {array[array < 0].tolist()}")
     if upper is not None and array.size and array.max() >= upper:
@@ -170,17 +373,12 @@ def index_vector(
 
 def index_scalar(value: Any, name: str, error: type[CvxUpdateError], *, upper: int | None = None) -> int:
     """Return ``value`` as a non-negative int below ``upper``; reject bools, fractions, strings."""
-    valid_type = isinstance(value, (int, np.integer, float, np.floating)) and not isinstance(value, (bool, np.bool_))
-    if (
-        not valid_type
-        or not np.isfinite(value)
-        or value != int(value)
-        or value < 0
-        or (upper is not None and value >= upper)
-    ):
+    high = INT64_MAX if upper is None else upper - 1
+    try:
+        return integer_scalar(value, name, error, low=0, high=high)
+    except error:
         allowed = "a non-negative integer" if upper is None else f"an integer in 0..{upper - 1}"
-        raise error(f"{name} {value!r} is not valid: give {allowed}")
-    return int(value)
+        raise error(f"{name} {describe(value)} is not valid: give {allowed}") from None
 
 
 def operand(value: Any, rows: int, name: str, error: type[CvxUpdateError]) -> np.ndarray:

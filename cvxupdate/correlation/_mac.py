@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from .._linalg._checks import number_array
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 
@@ -48,6 +49,9 @@ def mac(phi_a: Any, phi_b: Any) -> np.ndarray:
     b = checked_shapes(phi_b, "phi_b")
     if a.shape[0] != b.shape[0]:
         raise DataError(f"phi_a has {a.shape[0]} rows and phi_b has {b.shape[0]}; MAC compares shapes at the same DOFs")
+    # Each column scaled to a largest entry of 1 first (MAC does not depend on a mode's scale):
+    # shapes of 1e200 (or 1e-200) would otherwise overflow (underflow) in the products to NaN.
+    a, b = a / np.abs(a).max(axis=0), b / np.abs(b).max(axis=0)
     cross = np.abs(a.conj().T @ b) ** 2
     norm_a = np.real(np.einsum("ij,ij->j", a.conj(), a))
     norm_b = np.real(np.einsum("ij,ij->j", b.conj(), b))
@@ -79,19 +83,28 @@ def modal_scale_factor(phi_ref: Any, phi: Any) -> np.ndarray:
     other = checked_shapes(phi, "phi")
     if ref.shape != other.shape:
         raise DataError(f"phi_ref has shape {ref.shape} and phi {other.shape}; give paired modes column by column")
-    return np.einsum("ij,ij->j", other.conj(), ref) / np.einsum("ij,ij->j", other.conj(), other)
+    ref_scale, other_scale = np.abs(ref).max(axis=0), np.abs(other).max(axis=0)
+    ref, other = ref / ref_scale, other / other_scale  # scaled first, as in mac: no overflow in the products
+    with np.errstate(over="ignore"):
+        factor = (ref_scale / other_scale) * (
+            np.einsum("ij,ij->j", other.conj(), ref) / np.einsum("ij,ij->j", other.conj(), other)
+        )
+    if not np.all(np.isfinite(factor)):
+        raise DataError("the modal scale factors overflow: phi_ref and phi differ in scale by more than 1e308")
+    return factor
 
 
 def checked_shapes(value: Any, name: str) -> np.ndarray:
     if isinstance(value, ModalData):
         return np.array(value.shapes)
-    try:
-        raw = np.asarray(value)
-        if raw.dtype == bool or raw.dtype.kind in "USV":  # never parse strings or cast booleans to shapes
-            raise TypeError(f"got dtype {raw.dtype}")
-        array = np.array(raw, dtype=np.complex128 if np.iscomplexobj(raw) else np.float64, copy=True)
-    except (TypeError, ValueError) as exc:
-        raise DataError(f"{name} must be an (n, m) array of mode shapes: {exc}") from None
+    array = number_array(
+        value,
+        name,
+        DataError,
+        "must be an (n, m) array of mode shapes",
+        "give real or complex numbers",
+        complex_ok=True,
+    )
     if array.ndim == 1:
         array = array[:, None]
     if array.ndim != 2 or 0 in array.shape:

@@ -11,8 +11,9 @@ import scipy.optimize
 import scipy.sparse as sp
 
 from .._defaults import DEPENDENT_SHAPES_RTOL, ORTHOGONALITY_LIMIT
-from .._linalg._checks import readonly, square_sparse
+from .._linalg._checks import readonly, real_scalar, square_sparse
 from ..errors import DataError, ModelError
+from ..model._parameterized import check_mass
 from ._mac import real_shapes
 
 __all__ = ["Orthogonality", "mass_normalize", "orthogonality", "orthogonalize"]
@@ -111,6 +112,7 @@ def orthogonality(shapes: Any, mass: Any, *, limit: float = ORTHOGONALITY_LIMIT)
     >>> round(check.max_off_diagonal, 3), check.acceptable
     (0.069, True)
     """
+    limit = real_scalar(limit, "limit", DataError, low=0.0)
     phi = real_shapes(shapes, "shapes")
     weight = checked_mass(mass, phi.shape[0])
     generalized = phi.T @ (weight @ phi)
@@ -204,6 +206,7 @@ def checked_mass(mass: Any, size: int) -> sp.csr_array:
 
     try:
         weight = square_sparse(mass, "mass", ModelError)
+        check_mass(weight)  # the mass checks of ParameterizedModel: no negative or indefinite mass
     except ModelError as exc:
         raise DataError(str(exc)) from None
     if weight.shape[0] != size:

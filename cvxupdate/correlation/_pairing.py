@@ -10,7 +10,7 @@ import scipy.linalg
 import scipy.optimize
 
 from .._defaults import DENSE_EIGEN_LIMIT, PAIRING_THRESHOLD
-from .._linalg._checks import readonly
+from .._linalg._checks import readonly, real_scalar
 from ..errors import DataError
 from ..modal._normal_modes import normal_modes
 from ..model._parameterized import ParameterizedModel
@@ -106,8 +106,7 @@ def pair_modes(measured: Any, analytical: Any, *, threshold: float = PAIRING_THR
     >>> cu.pair_modes(shuffled, exact).pairs.tolist()
     [[0, 2], [1, 0], [2, 1]]
     """
-    if not (isinstance(threshold, (int, float, np.floating, np.integer)) and 0.0 <= float(threshold) <= 1.0):
-        raise DataError(f"threshold must be a number in [0, 1], got {threshold!r}")
+    threshold = real_scalar(threshold, "threshold", DataError, low=0.0, high=1.0, hint="a MAC value")
     measured_shapes, measured_values, dofs = modes_of(measured, "measured")
     if isinstance(analytical, ParameterizedModel):
         count = (

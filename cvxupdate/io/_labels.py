@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .._linalg._checks import readonly
+from .._linalg._checks import integer_vector, readonly
 from ..errors import DataError, ModelError
 
 __all__ = ["COMPONENTS", "DofLabels", "parse_label", "read_labels"]
@@ -101,8 +101,9 @@ class DofLabels:
     components: Any
 
     def __post_init__(self) -> None:
-        nodes = np.array(self.nodes, dtype=np.int64, copy=True).reshape(-1)
-        components = np.array(self.components, dtype=np.int64, copy=True).reshape(-1)
+        # The one integer check: 1.5 is refused, not truncated to node 1; 10**400 raises a ModelError.
+        nodes = integer_vector(self.nodes, "DOF labels: nodes", ModelError, what="integer node ids")
+        components = integer_vector(self.components, "DOF labels: components", ModelError, what="components 1-6")
         if nodes.shape != components.shape:
             raise ModelError(f"DOF labels: {nodes.size} nodes but {components.size} components")
         bad = np.flatnonzero((components < 1) | (components > 6))

@@ -9,6 +9,7 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from .._defaults import DENSE_METHOD_LIMIT, NONZERO_RTOL, ORTHONORMAL_TOL
+from .._linalg._checks import flag
 from ..correlation._orthogonality import orthogonality, orthogonalize
 from ..errors import DataError, ModelError
 from ..modal._modal_data import ModalData
@@ -73,6 +74,7 @@ def baruch(model: ParameterizedModel, data: ModalData, *, orthogonalize_modes: b
     """
     model = require_model(model)
     data = require_data(data)
+    orthogonalize_modes = flag(orthogonalize_modes, "orthogonalize_modes", DataError)
     shapes = _mass_orthonormal(model, data, model.mass, orthogonalize_modes, "baruch")
     mass = model.mass.toarray()
     stiffness = _stiffness_update(model.stiffness().toarray(), mass, shapes, data.eigenvalues)

@@ -18,7 +18,7 @@ from .._defaults import (
     SENSITIVITY_ACTIVE_RTOL,
     STEP_TEST_DAMPING,
 )
-from .._linalg._checks import index_scalar, readonly
+from .._linalg._checks import flag, index_scalar, readonly, real_scalar
 from .._linalg._gauss_newton import LevenbergMarquardt, damped_gauss_newton
 from ..correlation._mac import mac
 from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
@@ -151,15 +151,14 @@ def sensitivity(
     data = require_data(data)
     dofs = data.model_dofs(model.n_dof)
     max_iter = index_scalar(max_iter, "max_iter", DataError)
+    shapes = flag(shapes, "shapes", DataError)
     for name, value in (
         ("tol", tol),
         ("residual_tol", residual_tol),
         ("shape_weight", shape_weight),
         ("damping", damping),
     ):
-        number = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool)
-        if not (number and np.isfinite(value) and value >= 0):
-            raise DataError(f"{name} must be a non-negative number, got {value!r}")
+        real_scalar(value, name, DataError, low=0.0)
     if derivative not in DERIVATIVES:
         raise DataError(f"unknown derivative {derivative!r}; choose one of {list(DERIVATIVES)}")
     m = data.n_modes

@@ -11,10 +11,10 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from .._defaults import COMPACT_GROUPS_LIMIT, DEFORMATION_RTOL, DENSE_MASS_CHECK_LIMIT, MASS_PSD_RTOL, SYMMETRY_RTOL
-from .._linalg._checks import finite_vector, readonly, readonly_sparse, square_sparse
+from .._linalg._checks import check_sparse_dtype, finite_vector, readonly, readonly_sparse, square_sparse
 from ..errors import ModelError
 
-__all__ = ["ParameterizedModel", "require_model"]
+__all__ = ["ParameterizedModel", "check_mass", "require_model"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +91,7 @@ class ParameterizedModel:
         n = mass.shape[0]
         if n == 0:
             raise ModelError("mass is empty; the model needs at least one DOF")
-        _check_mass(mass)
+        check_mass(mass)
         if sp.issparse(self.groups) or isinstance(self.groups, np.ndarray):
             raise ModelError(
                 "groups must be a sequence of (n, n) matrices, one per group; "
@@ -249,6 +249,7 @@ def _group_matrix(value: Any, name: str, n: int, compact: bool) -> Any:
     if not (compact and sp.issparse(value)):
         matrix = square_sparse(value, name, ModelError, size=n)
         return readonly_coo(matrix.tocoo()) if compact else matrix
+    check_sparse_dtype(value, name, ModelError, "cvxupdate works with real symmetric matrices")
     coo = sp.coo_array(value, dtype=np.float64, copy=True)
     if coo.shape != (n, n):
         raise ModelError(f"{name} has shape {coo.shape}, expected ({n}, {n}) like the mass matrix")
@@ -336,7 +337,8 @@ def _check_names(names: Sequence[str] | None, p: int) -> tuple[str, ...]:
     return names
 
 
-def _check_mass(mass: sp.csr_array) -> None:
+def check_mass(mass: sp.csr_array) -> None:
+    """Raise ModelError unless ``mass`` is non-negative on its diagonal, of positive total, and PSD."""
     diagonal = mass.diagonal()
     negative = np.flatnonzero(diagonal < 0)
     if negative.size:

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._linalg._checks import real_scalar
 from ..errors import BoundsError, OptionError
 from ..model._parameterized import ParameterizedModel
 from .bounds import Bounds, apply_sign, check_sign, resolve_bounds
@@ -142,10 +143,6 @@ def check_method(method: Any) -> str:
 
 def check_psd(psd: Any) -> float | None:
     """Return the ``eps`` of ``psd=`` (``True`` is 0), or None when the constraint is off."""
-    if psd is False or psd is None:
-        return None
-    if psd is True:
-        return 0.0
-    if isinstance(psd, (int, float, np.integer, np.floating)) and np.isfinite(psd) and psd >= 0:
-        return float(psd)
-    raise OptionError(f"psd must be False, True, or eps >= 0 (K_R(theta) >= eps I), got {psd!r}")
+    if psd is None or isinstance(psd, (bool, np.bool_)):
+        return 0.0 if psd else None
+    return real_scalar(psd, "psd", OptionError, low=0.0, expected="False, True, or eps >= 0 (K_R(theta) >= eps I)")

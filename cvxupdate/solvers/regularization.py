@@ -49,6 +49,7 @@ from .._defaults import (
     TIKHONOV_CURVE_DECADES,
     TIKHONOV_CURVE_POINTS,
 )
+from .._linalg._checks import describe, real_scalar
 from ..errors import OptionError
 
 __all__ = ["LAM_RULES", "REGULARIZATIONS", "Discrepancy", "discrepancy"]
@@ -85,10 +86,7 @@ def discrepancy(noise: float, tau: float = 1.0) -> Discrepancy:
         For ``lam=`` of :func:`cvxupdate.update`.
     """
     for name, value in (("noise", noise), ("tau", tau)):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise OptionError(f"discrepancy {name} must be a positive number, got {value!r}")
-        if not (math.isfinite(value) and value > 0):
-            raise OptionError(f"discrepancy {name} must be positive and finite, got {value!r}")
+        real_scalar(value, f"discrepancy {name}", OptionError, low=0.0, low_open=True)
     return Discrepancy(float(noise), float(tau))
 
 
@@ -118,7 +116,7 @@ def resolve_regularization(regularization: Any, lam: Any) -> Regularization | No
     """
     if regularization is None:
         if lam is not None:
-            raise OptionError(f"lam={lam!r} needs regularization='tikhonov' or 'l1'")
+            raise OptionError(f"lam={describe(lam)} needs regularization='tikhonov' or 'l1'")
         return None
     if not isinstance(regularization, str) or regularization not in REGULARIZATIONS:
         raise OptionError(f"unknown regularization {regularization!r}; choose None or one of {list(REGULARIZATIONS)}")
@@ -130,13 +128,8 @@ def resolve_regularization(regularization: Any, lam: Any) -> Regularization | No
         return Regularization(regularization, lam)
     if isinstance(lam, Discrepancy):
         return Regularization(regularization, lam)
-    if isinstance(lam, bool) or not isinstance(lam, (int, float, np.integer, np.floating)):
-        raise OptionError(
-            f"lam must be a number >= 0, a rule {list(LAM_RULES)} or cu.regularization.discrepancy(...), got {lam!r}"
-        )
-    if not (math.isfinite(lam) and lam >= 0):
-        raise OptionError(f"lam must be finite and >= 0, got {lam!r}")
-    return Regularization(regularization, float(lam))
+    hint = f"or a rule {list(LAM_RULES)} or cu.regularization.discrepancy(...)"
+    return Regularization(regularization, real_scalar(lam, "lam", OptionError, low=0.0, hint=hint))
 
 
 def discrepancy_target(rule: str | Discrepancy, n_equations: int, known_scale: bool) -> float:

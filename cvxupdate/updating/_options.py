@@ -8,13 +8,11 @@ these, and the solve keywords among them go into one
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
+from .._linalg._checks import flag, integer_scalar, real_scalar
 from ..errors import OptionError
 from ..model._parameterized import ParameterizedModel
 from ..reduction._base import ReductionSpec
@@ -89,8 +87,7 @@ def read_update_options(
     """
     tol, max_iter = check_iteration(keywords["tol"], keywords["max_iter"])
     iterate = keywords["iterate"]
-    if not isinstance(iterate, bool):
-        raise OptionError(f"iterate must be True or False, got {iterate!r}")
+    iterate = flag(iterate, "iterate", OptionError)
     method = canonical_method(keywords["method"])
     if not (isinstance(method, str) and method in UPDATE_METHODS):
         raise OptionError(f"unknown method {method!r}; choose one of {list(UPDATE_METHODS)}")
@@ -121,11 +118,10 @@ def check_iteration(tol: Any, max_iter: Any) -> tuple[float, int]:
     OptionError
         If ``tol`` is not a positive finite number or ``max_iter`` not a positive integer.
     """
-    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating, np.integer)) or not 0 < tol < math.inf:
-        raise OptionError(f"tol must be a positive number (a relative change of theta), got {tol!r}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise OptionError(f"max_iter must be a positive integer, got {max_iter!r}")
-    return float(tol), int(max_iter)
+    tol = real_scalar(
+        tol, "tol", OptionError, low=0.0, low_open=True, expected="a positive number (a relative change of theta)"
+    )
+    return tol, integer_scalar(max_iter, "max_iter", OptionError, low=1, expected="a positive integer")
 
 
 def _reject_for_dynamic_residual(keywords: Mapping[str, Any], defaults: Mapping[str, Any]) -> None:
