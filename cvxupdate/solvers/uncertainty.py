@@ -87,6 +87,7 @@ def first_order_covariance(
     inverse = (vectors / values) @ vectors.T
     # Without regularization H = A^T A, so H^{-1} A^T A H^{-1} = H^{-1} and df = p.
     sandwich = inverse if lam == 0 else inverse @ gram @ inverse
+    unit = 1.0  # sigma's scale, taken out before squaring: a residual of 1e-300 would square to 0
     if known_scale:
         variance = 1.0
     else:
@@ -94,8 +95,9 @@ def first_order_covariance(
         spare = matrix.shape[0] - df
         if spare <= SIGMA_SPARE_MIN:
             return None
-        variance = float(residual @ residual) / spare
-    scaled = variance * sandwich
+        unit = float(np.abs(residual).max()) or 1.0
+        variance = float((residual / unit) @ (residual / unit)) / spare
+    spread = unit / norms[index]
     covariance = np.zeros((p, p))
-    covariance[np.ix_(index, index)] = scaled / np.outer(norms[index], norms[index])
+    covariance[np.ix_(index, index)] = variance * sandwich * np.outer(spread, spread)
     return readonly((covariance + covariance.T) / 2.0)

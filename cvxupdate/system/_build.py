@@ -9,6 +9,7 @@ import scipy.sparse as sp
 
 from .._defaults import ELEMENT_CHUNK
 from .._linalg._checks import readonly
+from .._linalg._scaling import column_norms
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
@@ -125,7 +126,7 @@ def build_system(
         if model.fixed.nnz:
             loads = loads - np.asarray(model.fixed @ psi)
         rhs = reduction_.project(loads).ravel(order="F") - matrix @ model.nominal
-        scales = np.append(np.linalg.norm(matrix, axis=0), np.linalg.norm(rhs))
+        scales = column_norms(np.column_stack([matrix, rhs]))  # scaled first: inf only if they overflow
     if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(scales))):
         raise DataError("L or r overflowed to inf: rescale the model or the mode shapes (e.g. mass-normalize them)")
     collinear_warnings(data, psi, model)  # raises DataError on the same mode twice

@@ -19,6 +19,7 @@ import numpy as np
 
 from .._defaults import INFLUENCE_RTOL, NULL_PARTICIPATION, RANK_RTOL
 from .._linalg._checks import readonly
+from .._linalg._scaling import column_norms
 from ..errors import IdentifiabilityError
 
 __all__ = ["Identifiability", "diagnose_matrix", "influence"]
@@ -149,8 +150,8 @@ def influence(matrix: np.ndarray, nominal: np.ndarray) -> np.ndarray:
     Groups with a zero nominal value are measured by ``||L_j||`` alone.
     """
     weights = np.where(nominal != 0, np.abs(nominal), 1.0)
-    effects = np.linalg.norm(matrix, axis=0) * weights
-    total = float(np.linalg.norm(effects))
+    effects = column_norms(matrix) * weights
+    total = float(column_norms(effects[:, None])[0])
     return effects / total if total > 0 else effects
 
 
@@ -183,7 +184,7 @@ def diagnose_matrix(
     """
     names = tuple(names)
     q, p = matrix.shape
-    norms = np.linalg.norm(matrix, axis=0)
+    norms = column_norms(matrix)
     silent = influence(matrix, nominal) <= INFLUENCE_RTOL
     scaled = np.where(silent, 0.0, matrix / np.where(norms > 0, norms, 1.0))
     # The singular values alone decide the rank; the right singular vectors (the null space) are
