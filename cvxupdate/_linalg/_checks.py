@@ -36,6 +36,8 @@ def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int 
         Required number of rows and columns.
     """
     if sp.issparse(value):
+        if len(value.shape) != 2:
+            raise error(f"{name} must be a 2-D matrix, got a sparse array of shape {value.shape}")
         try:
             matrix = sp.csr_array(value, copy=True)
         except (TypeError, ValueError) as exc:
@@ -195,6 +197,11 @@ def flag(value: Any, name: str, error: type[CvxUpdateError], *, optional: bool =
         return bool(value)
     allowed = "True, False or None" if optional else "True or False"
     raise error(f"{name} must be {allowed}, got {describe(value)}")
+
+
+def is_choice(value: Any, choices: Any) -> bool:
+    """True when ``value`` is a string among ``choices`` (an array is not compared element-wise)."""
+    return isinstance(value, str) and value in choices
 
 
 def _check_object_entries(raw: np.ndarray, name: str, error: type[CvxUpdateError], fix: str, complex_ok: bool) -> None:

@@ -11,7 +11,7 @@ import scipy.optimize
 import scipy.sparse as sp
 
 from .._defaults import DEPENDENT_SHAPES_RTOL, ORTHOGONALITY_LIMIT
-from .._linalg._checks import readonly, real_scalar, square_sparse
+from .._linalg._checks import is_choice, readonly, real_scalar, square_sparse
 from ..errors import DataError, ModelError
 from ..model._parameterized import check_mass
 from ._mac import real_shapes
@@ -44,8 +44,9 @@ def mass_normalize(shapes: Any, mass: Any) -> np.ndarray:
     """
     phi = real_shapes(shapes, "shapes")
     weight = checked_mass(mass, phi.shape[0])
+    phi = phi / np.abs(phi).max(axis=0)  # the result does not depend on each mode's scale: no overflow
     modal_mass = np.einsum("ij,ij->j", phi, weight @ phi)
-    bad = np.flatnonzero(~(modal_mass > 0))
+    bad = np.flatnonzero(~(modal_mass > 0) | ~np.isfinite(modal_mass))
     if bad.size:
         raise DataError(f"mode {bad[0]} has modal mass {modal_mass[bad[0]]:.3g}; it cannot be mass-normalized")
     return phi / np.sqrt(modal_mass)
@@ -115,8 +116,12 @@ def orthogonality(shapes: Any, mass: Any, *, limit: float = ORTHOGONALITY_LIMIT)
     limit = real_scalar(limit, "limit", DataError, low=0.0)
     phi = real_shapes(shapes, "shapes")
     weight = checked_mass(mass, phi.shape[0])
-    generalized = phi.T @ (weight @ phi)
-    generalized = (generalized + generalized.T) / 2
+    unit = float(np.abs(phi).max())  # Phi^T M Phi formed at unit scale, then scaled back (or refused as overflow)
+    generalized = (phi / unit).T @ (weight @ (phi / unit))
+    with np.errstate(over="ignore"):
+        generalized = (generalized + generalized.T) / 2 * unit * unit
+    if not np.all(np.isfinite(generalized)):
+        raise DataError("Phi^T M Phi overflows: the shapes or the mass are too large; rescale them")
     diagonal = np.diag(generalized)
     bad = np.flatnonzero(~(diagonal > 0))
     if bad.size:
@@ -172,10 +177,11 @@ def orthogonalize(shapes: Any, mass: Any, method: str = "symmetric") -> np.ndarr
     >>> bool(np.allclose(phi.T @ problem.model.mass @ phi, np.eye(2)))
     True
     """
-    if method not in ORTHOGONALIZATION_METHODS:
+    if not is_choice(method, ORTHOGONALIZATION_METHODS):
         raise DataError(f"unknown orthogonalization method {method!r}; choose one of {list(ORTHOGONALIZATION_METHODS)}")
     phi = real_shapes(shapes, "shapes")
     weight = checked_mass(mass, phi.shape[0])
+    phi = phi / np.abs(phi).max()  # one common scale: every method's result is independent of it
     check = orthogonality(phi, weight)
     eigenvalues = scipy.linalg.eigvalsh(check.normalized)
     if eigenvalues[0] <= DEPENDENT_SHAPES_RTOL * eigenvalues[-1]:

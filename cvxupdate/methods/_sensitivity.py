@@ -18,7 +18,7 @@ from .._defaults import (
     SENSITIVITY_ACTIVE_RTOL,
     STEP_TEST_DAMPING,
 )
-from .._linalg._checks import flag, index_scalar, readonly, real_scalar
+from .._linalg._checks import flag, index_scalar, is_choice, readonly, real_scalar
 from .._linalg._gauss_newton import LevenbergMarquardt, damped_gauss_newton
 from ..correlation._mac import mac
 from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
@@ -159,7 +159,7 @@ def sensitivity(
         ("damping", damping),
     ):
         real_scalar(value, name, DataError, low=0.0)
-    if derivative not in DERIVATIVES:
+    if not is_choice(derivative, DERIVATIVES):
         raise DataError(f"unknown derivative {derivative!r}; choose one of {list(DERIVATIVES)}")
     m = data.n_modes
     n = model.n_dof

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .._linalg._checks import finite_vector, index_vector
+from .._linalg._checks import describe, finite_vector, index_vector
 from .._linalg._scaling import unit_columns
 from ..correlation._energy import group_modal_stiffness
 from ..errors import DataError, IdentifiabilityError
@@ -91,6 +91,8 @@ def white_maytum(
         )
     if np.any(measured <= 0):
         raise DataError("eigenvalues must be positive (rad/s)^2")
+    if not isinstance(exclude, (list, tuple, np.ndarray)):
+        raise DataError(f"exclude must be a list of group names or indices, got {describe(exclude)}")
     excluded = sorted({model.group_index(group) for group in exclude})
     free = np.array([j for j in range(model.n_groups) if j not in excluded], dtype=np.int64)
     if free.size == 0:

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from .._linalg._checks import finite_vector, readonly, real_array
+from .._linalg._checks import finite_vector, readonly, real_array, real_scalar
 from ..errors import BoundsError
 
 __all__ = [
@@ -67,11 +67,8 @@ class RelativeBounds:
             value = getattr(self, side)
             if value is None:
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-                raise BoundsError(f"relative bound {side!r} must be a number or None, got {value!r}")
-            if not (np.isfinite(value) and value >= 0):
-                raise BoundsError(f"relative bound {side!r} must be finite and >= 0, got {value!r}")
-            object.__setattr__(self, side, float(value))
+            number = real_scalar(value, f"relative bound {side!r}", BoundsError, low=0.0, hint="or None")
+            object.__setattr__(self, side, number)
 
     def resolve(self, nominal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(lower, upper)`` for these nominal values."""

@@ -199,11 +199,12 @@ def resolve_weights(weights: Any) -> Weights | None:
     """Turn a ``weights=`` argument into :class:`Weights` (or None); a 1-D array is per equation."""
     if weights is None or isinstance(weights, Weights):
         return weights
-    if np.ndim(weights) == 1:
+    shape = real_array(weights, "weights", DataError, "must be None, one weight per equation or cu.weights.*").shape
+    if len(shape) == 1:
         return per_equation(weights)
     raise DataError(
         "weights must be None, one weight per equation (a 1-D array), or made by cu.weights.per_mode, "
-        f"per_dof, per_equation or covariance; got {type(weights).__name__} of shape {np.shape(weights)}"
+        f"per_dof, per_equation or covariance; got {type(weights).__name__} of shape {shape}"
     )
 
 

@@ -40,7 +40,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._defaults import DYNAMIC_RESIDUAL_ACTIVE_RTOL, EXACT_FIT_RTOL, MAX_HALVINGS, STARTS_APART_RTOL
-from .._linalg._checks import readonly, readonly_sparse
+from .._linalg._checks import is_choice, readonly, readonly_sparse
 from .._linalg._gauss_newton import Backtracking, bounded_gauss_newton_step, damped_gauss_newton
 from .._linalg.factorization import SingularMatrixError, lu_solver
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError
@@ -320,8 +320,8 @@ class StartRecord:
 
 
 def _check_starts(starts: Any) -> tuple[str, ...]:
-    names = (starts,) if isinstance(starts, str) else tuple(starts)
-    if not names or names[0] != "nominal" or any(name not in START_NAMES for name in names):
+    names = (starts,) if isinstance(starts, str) else tuple(starts) if isinstance(starts, (list, tuple)) else ()
+    if not names or names[0] != "nominal" or not all(is_choice(name, START_NAMES) for name in names):
         raise OptionError(
             f"starts must be 'nominal' followed by any of {START_NAMES[1:]} (stacked-system estimates), got {starts!r}"
         )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from .._linalg._checks import is_choice
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
@@ -71,7 +72,7 @@ def identifiability(
     []
     """
     require_model(model)
-    if canonical_method(method) == DYNAMIC_RESIDUAL:
+    if is_choice(canonical_method(method), (DYNAMIC_RESIDUAL,)):
         return dynamic_residual_jacobian(model, data, theta)
     if method is not None:
         raise DataError(f"method must be None (the stacked system L) or 'dynamic-residual', got {method!r}")

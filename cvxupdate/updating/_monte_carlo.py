@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 
 from .._defaults import KEPT_MESSAGES, REDUCED_TENSOR_LIMIT
-from .._linalg._checks import readonly, real_array
+from .._linalg._checks import flag, integer_scalar, readonly, real_array, real_scalar
 from .._progress import progress as progress_bar
-from ..errors import CvxUpdateError, DataError, SolverError
+from ..errors import CvxUpdateError, DataError, OptionError, SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import ReductionSpec
@@ -173,8 +173,8 @@ def monte_carlo(
     if not isinstance(data, ModalData):
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     shape_noise, frequency_noise = _check_noise(noise)
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise DataError(f"n must be a positive integer number of trials, got {n!r}")
+    n = integer_scalar(n, "n", DataError, low=1, expected="a positive integer number of trials")
+    progress = flag(progress, "progress", OptionError, optional=True)
     levels_ = real_array(levels, "levels", DataError, "must be percentiles in [0, 100]")
     if levels_.ndim != 1 or levels_.size == 0 or not np.all((levels_ >= 0) & (levels_ <= 100)):
         raise DataError(f"levels must be percentiles in [0, 100], got {levels!r}")
@@ -260,9 +260,5 @@ def _check_noise(noise: Any) -> tuple[float, float]:
         raise DataError(f"noise must be a number or a pair (shapes, frequencies), got {noise!r}")
     values = []
     for name, value in zip(("shape noise", "frequency noise"), pair, strict=True):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise DataError(f"{name} must be a number >= 0, got {value!r}")
-        if not (math.isfinite(value) and value >= 0):
-            raise DataError(f"{name} must be finite and >= 0, got {value!r}")
-        values.append(float(value))
+        values.append(real_scalar(value, name, DataError, low=0.0))
     return values[0], values[1]
