@@ -48,3 +48,14 @@ def test_mac_does_not_modify_its_inputs():
     before = phi.copy()
     cu.mac(phi, phi)
     assert np.array_equal(phi, before)
+
+
+@pytest.mark.parametrize("scale", [1e200, 1e-200, 1e300, 1e-300])
+def test_mac_holds_over_the_whole_floating_point_range(scale):
+    """Issue 18 class 11: shapes of 1e200 gave NaN (the products overflowed); MAC is scale-free."""
+    phi = np.array([[1.0, 1.0], [2.0, -1.0], [0.5, 3.0]])
+    expected = cu.mac(phi, phi)
+    scaled = cu.mac(phi * scale, phi)
+    assert np.all((scaled >= 0) & (scaled <= 1))
+    np.testing.assert_allclose(scaled, expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(cu.modal_scale_factor(phi * scale, phi), [scale, scale], rtol=1e-12)

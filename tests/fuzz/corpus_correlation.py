@@ -10,6 +10,7 @@ import numpy as np
 import cvxupdate as cu
 from tests.fuzz.mutations import (
     DATA,
+    HUGE_INT,
     KABE,
     MASS,
     NOMINAL,
@@ -17,8 +18,10 @@ from tests.fuzz.mutations import (
     TYPE_MUTATIONS,
     Case,
     Corpus,
+    StringFrame,
     array_mutations,
     matrix_mutations,
+    object_strings,
 )
 
 
@@ -93,4 +96,36 @@ def cases(rng: np.random.Generator) -> list[Case]:
         lambda v: cu.strain_energy_distribution(KABE.model, n_modes=v),
         "n_modes",
     )
+
+    # issue 18 class 4: object arrays of strings are refused, never parsed
+    add(
+        "mac",
+        "phi_a",
+        [("object-strings", object_strings(SHAPES)), ("string-frame", StringFrame(SHAPES))],
+        lambda v: cu.mac(v, SHAPES),
+    )
+    # class 10: True is not a MAC threshold of 1.0; class 5: 10**400 is no threshold or limit
+    add(
+        "pair_modes",
+        "threshold",
+        [("bool", True), ("huge-int", HUGE_INT), ("string", "0.7")],
+        lambda v: cu.pair_modes(DATA, DATA, threshold=v),
+    )
+    add(
+        "orthogonality",
+        "limit",
+        [("huge-int", HUGE_INT), ("bool", True)],
+        lambda v: cu.orthogonality(SHAPES, MASS, limit=v),
+    )
+    # class 12: the mass checks of ParameterizedModel (negative or indefinite masses)
+    negative = np.diag(MASS).copy()
+    negative[3] = -negative[3]
+    indefinite = [[1.0, 2.0], [2.0, 1.0]]
+    for name, call in (
+        ("orthogonality", cu.orthogonality),
+        ("mass_normalize", cu.mass_normalize),
+        ("orthogonalize", cu.orthogonalize),
+    ):
+        add(name, "mass", [("negative", np.diag(negative))], lambda v, call=call: call(SHAPES, v), "mass")
+        add(name, "mass", [("indefinite", indefinite)], lambda v, call=call: call(np.eye(2), v), "mass")
     return corpus.cases

@@ -9,15 +9,18 @@ import cvxupdate as cu
 from tests.fuzz.mutations import (
     DATA,
     EIGENVALUES,
+    HUGE_INT,
     KABE,
     NOMINAL,
     SHAPES,
     TYPE_MUTATIONS,
     Case,
     Corpus,
+    StringFrame,
     array_mutations,
     baseline_modal,
     index_mutations,
+    object_strings,
 )
 
 
@@ -114,4 +117,37 @@ def cases(rng: np.random.Generator) -> list[Case]:
         lambda v: cu.normal_modes(large, n_modes=v),
     )
     add("normal_modes", "model", [("free-free", free_free)], cu.normal_modes, "rigid-body")
+
+    # issue 18 class 4: object arrays and data frames of strings are refused, never parsed
+    for argument, valid in (("shapes", SHAPES), ("eigenvalues", EIGENVALUES)):
+        add(
+            "ModalData",
+            argument,
+            [("object-strings", object_strings(valid)), ("string-frame", StringFrame(valid))],
+            lambda v, argument=argument: baseline_modal(**{argument: v}),
+            "str|not a number",
+        )
+    # class 5: integers no float holds
+    add(
+        "ModalData",
+        "shapes",
+        [("huge-int", [[HUGE_INT, 0.0], *SHAPES[1:].tolist()])],
+        lambda v: baseline_modal(shapes=v),
+    )
+    add("ModalData", "eigenvalues", [("huge-int", [HUGE_INT, 1.0])], lambda v: baseline_modal(eigenvalues=v))
+    add(
+        "normal_modes",
+        "n_modes",
+        [("huge-int", HUGE_INT), ("int64-overflow", 2**63 + 5)],
+        lambda v: cu.normal_modes(KABE.model, n_modes=v),
+    )
+    # class 11: a uint64 DOF above int64 is reported as it is, not wrapped to a negative number
+    add(
+        "ModalData",
+        "dofs",
+        [("uint64-overflow", np.array([*range(7), 2**63 + 5], dtype=np.uint64))],
+        lambda v: baseline_modal(dofs=v),
+        "9223372036854775813",
+    )
+    add("ModalData", "dofs", [("huge-int", [*range(7), HUGE_INT])], lambda v: baseline_modal(dofs=v))
     return corpus.cases

@@ -9,9 +9,11 @@ import numpy as np
 import scipy.sparse as sp
 
 import cvxupdate as cu
+from cvxupdate._defaults import COMPACT_GROUPS_LIMIT
 from cvxupdate.elements import Bar, Spring, assemble, free_dofs, from_deformations
 from tests.fuzz.mutations import (
     GROUPS,
+    HUGE_INT,
     KABE,
     MASS,
     NAMES,
@@ -20,10 +22,12 @@ from tests.fuzz.mutations import (
     Case,
     Corpus,
     Custom,
+    StringFrame,
     array_mutations,
     baseline_model,
     index_mutations,
     matrix_mutations,
+    object_strings,
 )
 
 
@@ -196,4 +200,42 @@ def cases(rng: np.random.Generator) -> list[Case]:
         lambda v: from_deformations(np.ones(3), v, {"a": 1.0}),
         "deformation|group|B|k",
     )
+
+    # issue 18 class 4: object arrays and data frames of strings are refused, never parsed
+    for argument, valid in (("mass", MASS), ("nominal", NOMINAL)):
+        add(
+            "ParameterizedModel",
+            argument,
+            [("object-strings", object_strings(valid)), ("string-frame", StringFrame(valid))],
+            lambda v, argument=argument: baseline_model(**{argument: v}),
+            "str|not a number",
+        )
+    add(
+        "ParameterizedModel",
+        "groups",
+        [("object-strings", [object_strings(GROUPS[0]), *GROUPS[1:]])],
+        lambda v: baseline_model(groups=v),
+        "groups[0]",
+    )
+    # ... also on the compact many-group path (p (n + 1) > COMPACT_GROUPS_LIMIT), which casts without warning
+    n = 2001
+    unit = sp.eye_array(n, format="csr")
+    many = COMPACT_GROUPS_LIMIT // (n + 1) + 1
+    add(
+        "ParameterizedModel",
+        "groups",
+        [("compact-complex", sp.csr_array(unit * (1 + 1j))), ("compact-bool", sp.csr_array(unit, dtype=bool))],
+        lambda v: cu.ParameterizedModel(unit, [v] + [unit] * (many - 1), np.ones(many)),
+        "groups[0]",
+    )
+    # class 5: an integer no float holds, inside any array
+    add(
+        "ParameterizedModel",
+        "mass",
+        [("huge-int", [[HUGE_INT, *MASS[0, 1:].tolist()], *MASS[1:].tolist()])],
+        lambda v: baseline_model(mass=v),
+        "mass",
+    )
+    add("ParameterizedModel", "nominal", [("huge-int", [HUGE_INT, *NOMINAL[1:]])], lambda v: baseline_model(nominal=v))
+    add("ParameterizedModel.group_index", "group", [("huge-int", HUGE_INT)], KABE.model.group_index, "group")
     return corpus.cases

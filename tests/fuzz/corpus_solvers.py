@@ -6,6 +6,7 @@ import numpy as np
 
 import cvxupdate as cu
 from tests.fuzz.mutations import (
+    HUGE_INT,
     NAMES,
     NOMINAL,
     SYSTEM,
@@ -89,4 +90,11 @@ def cases(rng: np.random.Generator) -> list[Case]:
         "relative bound",
     )
     add("bounds.physical", "minimum", [("nan", np.nan), ("string", "x")], cu.bounds.physical, "minimum")
+
+    # issue 18 class 5: integers no float holds (lam, psd, relative bounds, the discrepancy noise)
+    huge = [("huge-int", HUGE_INT), ("-huge-int", -HUGE_INT)]
+    add("solve", "lam", huge, lambda v: cu.solve(SYSTEM, regularization="tikhonov", lam=v))
+    add("solve", "psd", huge, lambda v: cu.solve(SYSTEM, method="cvxpy", psd=v))
+    add("bounds.relative", "below", huge, lambda v: cu.bounds.relative(below=v), "below")
+    add("regularization.discrepancy", "noise", huge, cu.regularization.discrepancy)
     return corpus.cases

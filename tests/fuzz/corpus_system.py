@@ -113,4 +113,14 @@ def cases(rng: np.random.Generator) -> list[Case]:
         lambda v: check_modes(TAM.model, TAM_DATA, expanded=v),
         "expanded",
     )
+
+    # issue 18 class 10: truthy strings are not flags
+    truthy = [("string-no", "no"), ("string-yes", "yes"), ("number", 1)]
+    add(
+        "check_identifiable",
+        "allow_rank_deficient",
+        truthy,
+        lambda v: cu.check_identifiable(SYSTEM, allow_rank_deficient=v),
+    )
+    add("build_system", "check", truthy, lambda v: cu.build_system(KABE.model, DATA, check=v))
     return corpus.cases

@@ -13,6 +13,7 @@ from tests.fuzz.mutations import (
     DATA,
     EIGENVALUES,
     GROUPS,
+    HUGE_INT,
     ITERATION,
     KABE,
     MASS,
@@ -219,4 +220,29 @@ def cases(rng: np.random.Generator) -> list[Case]:
         ),
     ]
     corpus.cases += [Case("update", "together", label, call, names) for label, call, names in semantic]
+
+    # issue 18 class 5: integers no float holds, for every scalar option (the one check, real_scalar)
+    huge = [("huge-int", HUGE_INT), ("-huge-int", -HUGE_INT)]
+    add("update", "tol", huge, lambda v: cu.update(KABE.model, DATA, tol=v))
+    add("update", "max_iter", huge, lambda v: cu.update(KABE.model, DATA, iterate=True, max_iter=v))
+    add("update", "lam", huge, lambda v: cu.update(KABE.model, DATA, regularization="tikhonov", lam=v))
+    add("update", "psd", huge, lambda v: cu.update(KABE.model, DATA, method="cvxpy", psd=v))
+    add(
+        "update",
+        "bounds",
+        [("huge-int", (0.0, HUGE_INT))],
+        lambda v: cu.update(KABE.model, DATA, method="cvxpy", bounds=v),
+        "bound",
+    )
+    add("monte_carlo", "noise", huge, lambda v: cu.monte_carlo(KABE.model, DATA, noise=v, n=2))
+    add(
+        "monte_carlo",
+        "n",
+        [("huge-int", HUGE_INT), ("int64-overflow", 2**63 + 5)],
+        lambda v: cu.monte_carlo(KABE.model, DATA, noise=0.01, n=v),
+    )
+    # class 10: truthy strings are not flags
+    truthy = [("string-no", "no"), ("string-yes", "yes"), ("number", 1)]
+    add("update", "iterate", truthy, lambda v: cu.update(KABE.model, DATA, iterate=v))
+    add("monte_carlo", "progress", truthy, lambda v: cu.monte_carlo(KABE.model, DATA, noise=0.01, n=2, progress=v))
     return corpus.cases

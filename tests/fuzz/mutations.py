@@ -112,6 +112,25 @@ def index_mutations(value: np.ndarray, upper: int) -> Iterator[tuple[str, Any]]:
     yield "string", "abc"
 
 
+#: An integer no float holds (issue 18 class 5): it must raise the package error, not OverflowError.
+HUGE_INT = 10**400
+
+
+class StringFrame:
+    """A stand-in for a pandas DataFrame with string columns: ``np.asarray`` gives an object array of str."""
+
+    def __init__(self, value: Any) -> None:
+        self.value = np.asarray(value).astype(str).astype(object)
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        return self.value if dtype is None else self.value.astype(dtype)
+
+
+def object_strings(value: Any) -> np.ndarray:
+    """``value`` as an object array of digit strings ("1.0"), which must be refused, never parsed (class 4)."""
+    return np.asarray(value).astype(str).astype(object)
+
+
 TYPE_MUTATIONS = (("none", None), ("string", "abc"), ("object", object()), ("number", 3.0), ("array", np.eye(2)))
 
 

@@ -45,6 +45,7 @@ STAGES = (
     corpus_methods,
     corpus_linalg,
     corpus_problems,
+    corpus_io,
 )
 
 CORPUS = [case for stage in STAGES for case in stage.cases(np.random.default_rng(RNG_SEED))]
@@ -81,7 +82,6 @@ def public_entry_points() -> set[str]:
 #: Public entry points that have no fuzz case yet, and why: each must still be public and still
 #: uncovered (so this shrinks as cases are added and cannot hide a new function).
 NOT_YET_FUZZED = {
-    "DofLabels": "malformed nodes/components raise bare ValueError/TypeError (int() conversion)",
     "count_new_nonzeros": "malformed matrices raise bare ValueError/TypeError or return silently",
 }
 
