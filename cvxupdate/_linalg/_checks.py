@@ -184,19 +184,22 @@ def integer_scalar(
     return number
 
 
-def flag(value: Any, name: str, error: type[CvxUpdateError], *, optional: bool = False) -> bool | None:
+def flag(value: Any, name: str, error: type[CvxUpdateError]) -> bool:
     """Return ``value`` if it is True or False (Python or numpy), else raise ``error``.
 
     The one check of every on/off option: a string such as ``"no"`` (truthy) or
-    a number is refused instead of being read by its truth value. With
-    ``optional``, None (the default "decide for me") passes too.
+    a number is refused instead of being read by its truth value.
     """
-    if optional and value is None:
-        return None
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
-    allowed = "True, False or None" if optional else "True or False"
-    raise error(f"{name} must be {allowed}, got {describe(value)}")
+    raise error(f"{name} must be True or False, got {describe(value)}")
+
+
+def optional_flag(value: Any, name: str, error: type[CvxUpdateError]) -> bool | None:
+    """:func:`flag` that also passes None (the default "decide for me")."""
+    if value is None or isinstance(value, (bool, np.bool_)):
+        return None if value is None else bool(value)
+    raise error(f"{name} must be True, False or None, got {describe(value)}")
 
 
 def is_choice(value: Any, choices: Any) -> bool:

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from .._defaults import KEPT_MESSAGES, REDUCED_TENSOR_LIMIT
-from .._linalg._checks import flag, integer_scalar, readonly, real_array, real_scalar
+from .._linalg._checks import integer_scalar, optional_flag, readonly, real_array, real_scalar
 from .._progress import progress as progress_bar
 from ..errors import CvxUpdateError, DataError, OptionError, SolverError
 from ..modal._modal_data import ModalData
@@ -174,7 +174,7 @@ def monte_carlo(
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     shape_noise, frequency_noise = _check_noise(noise)
     n = integer_scalar(n, "n", DataError, low=1, expected="a positive integer number of trials")
-    progress = flag(progress, "progress", OptionError, optional=True)
+    progress = optional_flag(progress, "progress", OptionError)
     levels_ = real_array(levels, "levels", DataError, "must be percentiles in [0, 100]")
     if levels_.ndim != 1 or levels_.size == 0 or not np.all((levels_ >= 0) & (levels_ <= 100)):
         raise DataError(f"levels must be percentiles in [0, 100], got {levels!r}")

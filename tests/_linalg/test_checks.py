@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from cvxupdate._linalg._checks import flag, integer_scalar, integer_vector, real_array, real_scalar
+from cvxupdate._linalg._checks import flag, integer_scalar, integer_vector, optional_flag, real_array, real_scalar
 from cvxupdate.errors import DataError
 
 
 def test_object_arrays_of_numbers_pass_and_of_strings_do_not():
     np.testing.assert_array_equal(real_array(np.array([1, 2.5], dtype=object), "x", DataError), [1.0, 2.5])
-    with pytest.raises(DataError, match="x holds str '1.0'"):
+    with pytest.raises(DataError, match=r"x holds str '1\.0'"):
         real_array(np.array(["1.0", 2.5], dtype=object), "x", DataError)
     with pytest.raises(DataError, match="boolean"):
         real_array(np.array([True, 2.5], dtype=object), "x", DataError)
@@ -34,7 +34,7 @@ def test_the_scalar_checks_refuse_what_float_and_int_would_cast():
 
 def test_flags_are_true_or_false_only():
     assert flag(np.True_, "shapes", DataError) is True
-    assert flag(None, "progress", DataError, optional=True) is None
+    assert optional_flag(None, "progress", DataError) is None
     for bad in ("no", "yes", 1, 0, None, np.array([True])):
         with pytest.raises(DataError, match="shapes must be True or False"):
             flag(bad, "shapes", DataError)

@@ -12,6 +12,7 @@ def test_column_norms_are_exact_where_numpy_norm_underflows_or_overflows(scale):
     matrix = np.array([[3.0, 0.0, 1.0], [4.0, 0.0, -1.0]])
     np.testing.assert_allclose(column_norms(matrix * scale) / scale, [5.0, 0.0, np.sqrt(2.0)], rtol=1e-15)
     unit, norms = unit_columns(matrix * scale)
+    np.testing.assert_allclose(norms / scale, [5.0, 0.0, np.sqrt(2.0)], rtol=1e-15)
     np.testing.assert_allclose(np.linalg.norm(unit, axis=0), [1.0, 0.0, 1.0], rtol=1e-15)
 
 
