@@ -62,6 +62,11 @@ PROBE_MOVING_RTOL = 1e-3
 
 # ---- The model -------------------------------------------------------------------------------------------
 
+#: The most DOFs of a model that cvxupdate builds from a size (the generators of cvxupdate.problems,
+#: elements.free_dofs): a larger size is refused before any allocation, not attempted (the sparse
+#: path is tested to 10^6 DOFs).
+BUILD_DOF_LIMIT = 20_000_000
+
 #: Groups are stored as COO (no length-n row pointers) when ``p * (n + 1)`` exceeds this.
 COMPACT_GROUPS_LIMIT = 10_000_000
 

@@ -17,7 +17,9 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from ._linalg._checks import readonly
+from ._defaults import BUILD_DOF_LIMIT
+from ._linalg._checks import flag, integer_scalar, readonly, real_scalar
+from ._linalg._scaling import column_norms
 from .errors import ModelError
 from .modal._modal_data import ModalData
 from .modal._normal_modes import normal_modes
@@ -215,15 +217,12 @@ def space_truss(
         With ``3 * booms * (cells + 1)**2 * bays`` DOFs, element data
         (``deformations``), group names like ``"longeron0"``, and nominal values 1.
     """
-    _positive_int(bays, "bays")
-    _positive_int(cells, "cells")
-    _positive_int(booms, "booms")
-    if isinstance(bay_length, bool) or not isinstance(bay_length, (int, float, np.integer, np.floating)):
-        raise ModelError(f"bay_length must be a positive number, got {bay_length!r}")
-    if not 0.0 < bay_length < np.inf:
-        raise ModelError(f"bay_length must be a positive number, got {bay_length!r}")
-    if not isinstance(tied, (bool, np.bool_)):
-        raise ModelError(f"tied must be True or False, got {tied!r}")
+    bays, cells, booms = (
+        _positive_int(value, name) for value, name in ((bays, "bays"), (cells, "cells"), (booms, "booms"))
+    )
+    bay_length = real_scalar(bay_length, "bay_length", ModelError, low=0.0, low_open=True, expected="a positive number")
+    tied = flag(tied, "tied", ModelError)
+    _check_size(3 * booms * (bays + 1) * (cells + 1) ** 2, f"space_truss({bays}, {cells}, booms={booms})")
     side = cells + 1
     per_boom = (bays + 1) * side * side
     x, y, z = np.meshgrid(np.arange(bays + 1.0), np.arange(side), np.arange(side), indexing="ij")
@@ -278,8 +277,8 @@ def plate_lattice(nx: int, ny: int | None = None, groups: int = 3) -> Parameteri
         With ``2 * nx * (ny + 1)`` DOFs and element data.
     """
     ny = nx if ny is None else ny
-    _positive_int(nx, "nx")
-    _positive_int(ny, "ny")
+    nx, ny = _positive_int(nx, "nx"), _positive_int(ny, "ny")
+    _check_size(2 * (nx + 1) * (ny + 1), f"plate_lattice({nx}, {ny})")
     x, y = np.meshgrid(np.arange(nx + 1.0), np.arange(ny + 1.0), indexing="ij")
     coordinates = np.column_stack([x.ravel(), y.ravel()])
     node = np.arange(coordinates.shape[0]).reshape(nx + 1, ny + 1)
@@ -296,9 +295,13 @@ def plate_lattice(nx: int, ny: int | None = None, groups: int = 3) -> Parameteri
     return _bar_model(coordinates, bars, groups, node[0])
 
 
-def _positive_int(value: object, name: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ModelError(f"{name} must be a positive integer, got {value!r}")
+def _positive_int(value: object, name: str) -> int:
+    return integer_scalar(value, name, ModelError, low=1, expected="a positive integer")
+
+
+def _check_size(n_dof: int, call: str) -> None:
+    if n_dof > BUILD_DOF_LIMIT:
+        raise ModelError(f"{call} would have {n_dof} DOFs, more than the generators build ({BUILD_DOF_LIMIT})")
 
 
 def _bar_model(
@@ -306,8 +309,10 @@ def _bar_model(
 ) -> ParameterizedModel:
     """Bars of unit EA grouped by (type, band along x), vectorized; the fixed nodes removed."""
     types = list(bars)
-    if isinstance(groups, bool) or not isinstance(groups, (int, np.integer)) or groups < len(types):
-        raise ModelError(f"groups must be an integer >= {len(types)} (one per member type {types}), got {groups!r}")
+    hint = f"one per member type {types}"
+    groups = integer_scalar(
+        groups, "groups", ModelError, low=len(types), expected=f"an integer >= {len(types)} ({hint})"
+    )
     n_nodes, dim = coordinates.shape
     n_dof = dim * n_nodes
     deformations, masses = {}, np.zeros(n_dof)
@@ -317,7 +322,7 @@ def _bar_model(
         ends = bars[kind]
         ends = ends[~(fixed[ends[:, 0]] & fixed[ends[:, 1]])]  # members between supports strain nothing
         delta = coordinates[ends[:, 1]] - coordinates[ends[:, 0]]
-        length = np.linalg.norm(delta, axis=1)
+        length = column_norms(delta.T)  # scaled first: a bay_length of 1e300 does not overflow
         cosines = delta / length[:, None]
         midpoint = (coordinates[ends[:, 0], 0] + coordinates[ends[:, 1], 0]) / 2
         bands = groups // len(types) + (1 if t < groups % len(types) else 0)

@@ -72,6 +72,23 @@ def square_sparse(value: Any, name: str, error: type[CvxUpdateError], size: int 
     return readonly_sparse(matrix)
 
 
+def real_matrix(value: Any, name: str, error: type[CvxUpdateError]) -> sp.csr_array:
+    """Return any finite real 2-D matrix (dense or any sparse format, not necessarily square) as owned CSR."""
+    if sp.issparse(value):
+        if len(value.shape) != 2:
+            raise error(f"{name} must be a 2-D matrix, got a sparse array of shape {value.shape}")
+        check_sparse_dtype(value, name, error, "give a real matrix")
+        matrix = sp.csr_array(value, dtype=np.float64, copy=True)
+    else:
+        dense = real_array(value, name, error, "is not a numeric matrix", "give a real matrix")
+        if dense.ndim != 2:
+            raise error(f"{name} must be a 2-D matrix, got an array of shape {dense.shape}")
+        matrix = sp.csr_array(dense)
+    if not np.all(np.isfinite(matrix.data)):
+        raise error(f"{name} contains NaN or inf")
+    return matrix
+
+
 def readonly_sparse(matrix: sp.csr_array) -> sp.csr_array:
     """Mark the arrays behind a CSR array this package owns as read-only and return it."""
     for array in (matrix.data, matrix.indices, matrix.indptr):

@@ -11,7 +11,7 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from .._defaults import COMPACT_GROUPS_LIMIT, DEFORMATION_RTOL, DENSE_MASS_CHECK_LIMIT, MASS_PSD_RTOL, SYMMETRY_RTOL
-from .._linalg._checks import check_sparse_dtype, finite_vector, readonly, readonly_sparse, square_sparse
+from .._linalg._checks import check_sparse_dtype, finite_vector, readonly, readonly_sparse, real_matrix, square_sparse
 from ..errors import ModelError
 
 __all__ = ["ParameterizedModel", "check_mass", "require_model"]
@@ -303,7 +303,7 @@ def _check_deformations(value: Any, groups: tuple, names: tuple[str, ...]) -> tu
             B, k = pair
         except (TypeError, ValueError):
             raise ModelError(f"{label} must be a pair (B, k)") from None
-        B = sp.csr_array(B, dtype=np.float64, copy=True)
+        B = real_matrix(B, f"{label} B", ModelError)
         k = finite_vector(k, f"{label} k", ModelError, length=B.shape[0])
         if B.ndim != 2 or B.shape[1] != group.shape[0] or not np.all(np.isfinite(B.data)):
             raise ModelError(f"{label}: B must be a finite ({k.size}, {group.shape[0]}) matrix, got {B.shape}")

@@ -33,7 +33,8 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 import scipy.sparse as sp
 
-from .._linalg._checks import finite_vector, index_scalar, index_vector, real_array
+from .._defaults import BUILD_DOF_LIMIT
+from .._linalg._checks import finite_vector, index_scalar, index_vector, integer_scalar, real_array, real_matrix
 from ..errors import ModelError
 from ._parameterized import ParameterizedModel
 
@@ -284,6 +285,7 @@ def free_dofs(n_dof: int, constrained: Iterable[int] = ()) -> np.ndarray:
         constrained = list(constrained)
     except TypeError:
         raise ModelError(f"constrained must be a list of DOFs (0-based), got {constrained!r}") from None
+    n_dof = integer_scalar(n_dof, "n_dof", ModelError, low=0, high=BUILD_DOF_LIMIT)
     removed = index_vector(constrained, "constrained", ModelError, upper=n_dof, unique=False)
     return np.setdiff1d(np.arange(n_dof), removed)
 
@@ -359,7 +361,7 @@ def _restricted(pair: tuple[Any, Any], keep: np.ndarray, n_dof: int, label: str)
         B, k = pair
     except (TypeError, ValueError):
         raise ModelError(f"{label} must be a pair (B, k)") from None
-    B = sp.csc_array(B, dtype=np.float64)
+    B = real_matrix(B, f"{label} B", ModelError).tocsc()
     k = finite_vector(k, f"{label} k", ModelError, length=B.shape[0])
     if B.shape[1] != n_dof:
         raise ModelError(f"{label}: B has {B.shape[1]} columns for {n_dof} DOFs")

@@ -93,6 +93,8 @@ def check_modes(
         psi = operand(expanded, model.n_dof, "expanded", DataError)
         if psi.shape != (model.n_dof, data.n_modes):
             raise DataError(f"expanded has shape {psi.shape}; expected ({model.n_dof}, {data.n_modes})")
+    peaks = np.abs(psi).max(axis=0) if psi.size else np.ones(psi.shape[1])
+    psi = psi / np.where(peaks > 0, peaks, 1.0)  # both checks are free of each mode's scale: no overflow at 1e300
     return collinear_warnings(data, psi, model) + unit_warnings(data, psi, model)
 
 

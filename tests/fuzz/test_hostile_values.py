@@ -180,9 +180,57 @@ BASE: dict[str, tuple[Callable[..., Any], dict[str, Any] | None]] = {
         {"model": KABE.model, "eigenvalues": EIGENVALUES[:1], "modes": [0], "exclude": NAMES[1:]},
     ),
     # module functions reached through cu.__all__'s modules
-    "bounds.relative": (cu.bounds.relative, {"below": 0.5, "above": 0.5}),
-    "regularization.discrepancy": (cu.regularization.discrepancy, {"noise": 0.01}),
+    "bounds.relative": (cu.bounds.relative, {"fraction": None, "below": 0.5, "above": 0.5}),
+    "bounds.physical": (cu.bounds.physical, {"minimum": 0.1}),
+    "bounds.check_sign": (cu.bounds.check_sign, {"sign": "nonnegative"}),
+    "elements.free_dofs": (cu.elements.free_dofs, {"n_dof": 4, "constrained": [0]}),
+    "elements.from_deformations": (
+        cu.elements.from_deformations,
+        {
+            "masses": [1.0, 2.0],
+            "deformations": {"k": (np.array([[1.0, -1.0], [0.0, 1.0]]), [1.0, 2.0])},
+            "nominal": {"k": 3.0},
+        },
+    ),
+    "iterated.check_iteration": (cu.iterated.check_iteration, {"tol": 1e-8, "max_iter": 10}),
+    "problems.plate_lattice": (cu.problems.plate_lattice, {"nx": 2, "ny": 2, "groups": 3}),
+    "problems.space_truss": (cu.problems.space_truss, {"bays": 2, "groups": 3, "bay_length": 1.0, "tied": False}),
+    "regularization.discrepancy": (cu.regularization.discrepancy, {"noise": 0.01, "tau": 1.0}),
+    "validation.check_modes": (cu.validation.check_modes, {"model": KABE.model, "data": DATA, "expanded": SHAPES}),
     "weights.per_mode": (cu.weights.per_mode, {"weights": [1.0, 2.0]}),
+    "weights.per_dof": (cu.weights.per_dof, {"weights": np.ones(8)}),
+    "weights.per_equation": (cu.weights.per_equation, {"weights": np.ones(16)}),
+    "weights.covariance": (cu.weights.covariance, {"matrix": np.eye(16)}),
+    "weights.measurement_noise": (cu.weights.measurement_noise, {"data": DATA, "shapes": 0.01, "frequencies": 0.01}),
+}
+
+#: Callables of the modules in cu.__all__ that take the package's own checked arrays (kernels and
+#: record types used between stages), not user input; they are not part of the property.
+KERNELS = {
+    "bounds.Bounds",
+    "bounds.RelativeBounds",
+    "bounds.active_bounds",
+    "bounds.apply_sign",
+    "bounds.snap_to_bounds",
+    "bounds.value_tolerance",
+    "elements.Deformation",
+    "elements.Element",
+    "factorization.Factorization",
+    "factorization.available_backends",
+    "factorization.lu_solver",
+    "iterated.IterationRecord",
+    "iterated.iterate_reduction",
+    "problems.PaperProblem",
+    "problems.kabe_8dof",
+    "problems.kabe_springs",
+    "problems.kabe_tam",
+    "regularization.Discrepancy",
+    "uncertainty.first_order_covariance",
+    "uncertainty.symmetric_condition",
+    "validation.collinear_warnings",
+    "validation.unit_warnings",
+    "weights.Weights",
+    "weights.whiten",
 }
 
 #: Arguments left out, and why (each must name a real parameter).
@@ -250,6 +298,17 @@ def test_every_base_call_is_valid():
 def test_every_public_callable_has_a_base_call():
     named = {entry.split(".")[0] for entry in BASE}
     assert public_entry_points() <= named, sorted(public_entry_points() - named)
+    in_modules = {
+        f"{name}.{function}"
+        for name in cu.__all__
+        if inspect.ismodule(module := getattr(cu, name)) and name not in ("errors", "methods", "io")
+        for function in getattr(module, "__all__", ())
+        if callable(value := getattr(module, function))
+        and not (inspect.isclass(value) and issubclass(value, Exception))
+        and getattr(cu, function, None) is not value  # cu.bounds.resolve_bounds is cu.resolve_bounds
+    }
+    assert in_modules - KERNELS <= set(BASE), sorted(in_modules - KERNELS - set(BASE))
+    assert KERNELS <= in_modules, sorted(KERNELS - in_modules)
 
 
 @pytest.mark.parametrize(("entry", "argument"), CASES, ids=[f"{e}-{a}" for e, a in CASES])
