@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["column_norms", "safe_column_norms", "unit_columns"]
+__all__ = ["column_norms", "safe_column_norms", "unit_columns", "vector_norm"]
 
 
 def column_norms(matrix: np.ndarray) -> np.ndarray:
@@ -20,6 +20,11 @@ def column_norms(matrix: np.ndarray) -> np.ndarray:
         return np.linalg.norm(matrix, axis=0)
     largest = np.abs(matrix).max(axis=0)
     return largest * np.linalg.norm(matrix / np.where(largest > 0, largest, 1.0), axis=0)
+
+
+def vector_norm(vector: np.ndarray) -> float:
+    """The 2-norm of a vector over the whole floating-point range (see :func:`column_norms`)."""
+    return float(column_norms(np.reshape(vector, (-1, 1)))[0])
 
 
 def unit_columns(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from .._linalg._checks import integer_vector, readonly
+from .._defaults import BUILD_DOF_LIMIT
+from .._linalg._checks import INT64_MAX, describe, index_scalar, integer_scalar, integer_vector, readonly
 from ..errors import DataError, ModelError
 
 __all__ = ["COMPONENTS", "DofLabels", "parse_label", "read_labels"]
@@ -130,7 +131,10 @@ class DofLabels:
         ``len(components) * node + c``): ``(1, 2)`` for plane trusses, ``(1, 2, 6)``
         for plane frames, ``(1, ..., 6)`` for space frames. Node ids default to 0, 1, ...
         """
-        ids = np.arange(n_nodes) if node_ids is None else np.array(list(node_ids), dtype=np.int64)
+        n_nodes = integer_scalar(n_nodes, "n_nodes", ModelError, low=0, high=BUILD_DOF_LIMIT)
+        if not isinstance(components, (list, tuple, np.ndarray)):
+            raise ModelError(f"components must be a list of components 1-6 or x, y, z, rx, ry, rz, got {components!r}")
+        ids = np.arange(n_nodes) if node_ids is None else integer_vector(node_ids, "node_ids", ModelError)
         if ids.size != n_nodes:
             raise ModelError(f"node_ids has {ids.size} entries for {n_nodes} nodes")
         comps = np.array([_component(c, "components", components) for c in components], dtype=np.int64)
@@ -141,11 +145,13 @@ class DofLabels:
 
     def name(self, dof: int) -> str:
         """The label ``"node:component"`` of a DOF."""
+        dof = index_scalar(dof, "dof", DataError, upper=len(self))
         return f"{self.nodes[dof]}:{self.components[dof]}"
 
     def find(self, node: int, component: int) -> int | None:
         """The DOF of a label, or None when the model has no such DOF."""
-        return self._lookup.get((int(node), int(component)))
+        node = integer_scalar(node, "node", DataError, low=-INT64_MAX)
+        return self._lookup.get((node, integer_scalar(component, "component", DataError, low=-INT64_MAX)))
 
     def index(self, labels: Iterable[Any], name: str = "test_dofs") -> np.ndarray:
         """Return the 0-based DOFs of labels (strings ``"12:3"`` or pairs).
@@ -155,6 +161,8 @@ class DofLabels:
         DataError
             Naming every label that no model DOF carries.
         """
+        if not isinstance(labels, (list, tuple, np.ndarray)):
+            raise DataError(f"{name} must be a list of DOF labels ('12:3' or [12, 3]), got {describe(labels)}")
         pairs = [parse_label(label, f"{name}[{i}]") for i, label in enumerate(labels)]
         dofs = [self.find(*pair) for pair in pairs]
         unknown = [f"{n}:{c}" for (n, c), dof in zip(pairs, dofs, strict=True) if dof is None]

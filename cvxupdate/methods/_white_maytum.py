@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 
 from .._linalg._checks import describe, finite_vector, index_vector
-from .._linalg._scaling import unit_columns
+from .._linalg._scaling import unit_columns, vector_norm
 from ..correlation._energy import group_modal_stiffness
-from ..errors import DataError, IdentifiabilityError
+from ..errors import DataError, IdentifiabilityError, SolverError
 from ..modal._modal_data import ModalData
 from ..modal._normal_modes import normal_modes
 from ..model._parameterized import ParameterizedModel, require_model
@@ -114,7 +114,11 @@ def white_maytum(
             "the chosen modes' eigenvalue sensitivities are collinear; choose other modes or exclude groups"
         )
     scaled, norms = unit_columns(matrix)
-    solution = np.linalg.lstsq(scaled, rhs, rcond=None)[0] / norms
+    with np.errstate(over="ignore"):
+        solution = np.linalg.lstsq(scaled, rhs, rcond=None)[0] / norms
+        theta = model.nominal[free] + solution
+    if not np.all(np.isfinite(theta)):
+        raise SolverError("the correction overflows: the eigenvalues are far too large for the model; check their unit")
     s = np.zeros(model.n_groups)
     s[free] = solution
     return group_result(
@@ -122,7 +126,7 @@ def white_maytum(
         model.nominal + s,
         method="white-maytum",
         message=f"first-order eigenvalue sensitivity with {index.size} analytical modes, {free.size} groups",
-        residual_norm=float(np.linalg.norm(matrix @ solution - rhs)),
+        residual_norm=vector_norm(matrix @ solution - rhs),
         details={
             "sensitivity": sensitivity,
             "analytical_eigenvalues": analytical.eigenvalues[index],

@@ -27,7 +27,7 @@ import numpy as np
 
 from .._defaults import ACTIVE_RESIDUAL_RTOL
 from .._linalg._checks import readonly, readonly_sparse
-from .._linalg._scaling import column_norms, safe_column_norms, unit_columns
+from .._linalg._scaling import safe_column_norms, unit_columns, vector_norm
 from ..errors import OptionError, SolverError
 from ..model._parameterized import ParameterizedModel
 from ..result import OPTIMAL, UpdateResult
@@ -147,7 +147,7 @@ def solve_system(system: LinearSystem, options: SolveOptions) -> UpdateResult:
         s=solution.s,
         model=updated,
         stiffness=readonly_sparse(updated.stiffness()),
-        residual_norm=float(column_norms(system.residual(solution.s)[:, None])[0]),
+        residual_norm=vector_norm(system.residual(solution.s)),
         status=OPTIMAL,
         message=solution.message,
         method=options.method,
@@ -277,13 +277,11 @@ def solve_parameters(
         raise SolverError(f"method {method!r} returned a non-finite solution; the system is too ill-conditioned")
     theta = np.clip(theta0 + z / norms, lower, upper)
     # An interior-point solution approaches an active bound from inside: put it on the bound.
-    tolerance = (
-        ACTIVE_RESIDUAL_RTOL * (float(column_norms(system.rhs[:, None])[0]) or 1.0) / safe_column_norms(system.matrix)
-    )
+    tolerance = ACTIVE_RESIDUAL_RTOL * (vector_norm(system.rhs) or 1.0) / safe_column_norms(system.matrix)
     theta, active = snap_to_bounds(theta, lower, upper, tolerance)
     s = readonly(theta - theta0)
     weighted_residual = matrix @ (s * norms) - rhs
-    details["weighted_residual_norm"] = float(column_norms(weighted_residual[:, None])[0])
+    details["weighted_residual_norm"] = vector_norm(weighted_residual)
     estimate = None
     if covariance and (regular is None or regular.kind == "tikhonov"):
         free = active == 0

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from .._linalg._checks import flag
-from ..errors import DataError, IdentifiabilityError
+from ..errors import IdentifiabilityError
 from ._identifiability import Identifiability
 from ._linear_system import LinearSystem
 
@@ -42,5 +41,4 @@ def check_identifiable(system: LinearSystem, *, allow_rank_deficient: bool = Fal
     """
     if not isinstance(system, LinearSystem):
         raise IdentifiabilityError(f"system must be a LinearSystem from build_system(), got {type(system).__name__}")
-    allow_rank_deficient = flag(allow_rank_deficient, "allow_rank_deficient", DataError)
     return diagnose(system).require(allow_rank_deficient=allow_rank_deficient)

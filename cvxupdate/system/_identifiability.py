@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._defaults import INFLUENCE_RTOL, NULL_PARTICIPATION, RANK_RTOL
-from .._linalg._checks import readonly
-from .._linalg._scaling import column_norms
+from .._linalg._checks import flag, readonly
+from .._linalg._scaling import column_norms, vector_norm
 from ..errors import IdentifiabilityError
 
 __all__ = ["Identifiability", "diagnose_matrix", "influence"]
@@ -131,7 +131,7 @@ class Identifiability:
         IdentifiabilityError
             With :meth:`explain`, unless ``allow_rank_deficient``.
         """
-        if not (allow_rank_deficient or self.identifiable):
+        if not (flag(allow_rank_deficient, "allow_rank_deficient", IdentifiabilityError) or self.identifiable):
             raise IdentifiabilityError(self.explain())
         return self
 
@@ -151,7 +151,7 @@ def influence(matrix: np.ndarray, nominal: np.ndarray) -> np.ndarray:
     """
     weights = np.where(nominal != 0, np.abs(nominal), 1.0)
     effects = column_norms(matrix) * weights
-    total = float(column_norms(effects[:, None])[0])
+    total = vector_norm(effects)
     return effects / total if total > 0 else effects
 
 

@@ -194,8 +194,9 @@ def monte_carlo(
     messages: list[str] = []
     failures = 0
     for _ in progress_bar(range(int(n)), description="monte carlo", enabled=progress):
-        shapes = data.shapes + shape_noise * peaks * rng.standard_normal(data.shapes.shape)
-        omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))
+        with np.errstate(over="ignore"):  # noise so large it overflows: that trial fails below, as it should
+            shapes = data.shapes + shape_noise * peaks * rng.standard_normal(data.shapes.shape)
+            omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))
         try:
             noisy = systems.build(ModalData.from_omega(shapes, np.abs(omega), data.dofs))
             result = solve_parameters(noisy, covariance=False, options=options)

@@ -116,6 +116,7 @@ HOSTILE: list[tuple[str, Any]] = [
 # ---- a valid call of every public callable (keyword arguments; the one replaced is named) ----
 
 _SPRINGS = [cu.Spring("k", 0, 1), cu.Spring("k", 1)]
+_LABELS = cu.DofLabels.grid(3, (1, 2))
 
 #: entry -> (callable, valid keyword arguments). ``None`` as the arguments: no valid call is built
 #: here (rebuild_model needs a run's result.json), only the hostile ones are tried.
@@ -202,6 +203,26 @@ BASE: dict[str, tuple[Callable[..., Any], dict[str, Any] | None]] = {
     "weights.per_equation": (cu.weights.per_equation, {"weights": np.ones(16)}),
     "weights.covariance": (cu.weights.covariance, {"matrix": np.eye(16)}),
     "weights.measurement_noise": (cu.weights.measurement_noise, {"data": DATA, "shapes": 0.01, "frequencies": 0.01}),
+    # methods of the public classes
+    "ModalData.from_hz": (cu.ModalData.from_hz, {"shapes": SHAPES, "frequencies_hz": np.sqrt(EIGENVALUES) / 6.28}),
+    "ModalData.from_omega": (cu.ModalData.from_omega, {"shapes": SHAPES, "omega": np.sqrt(EIGENVALUES)}),
+    "ModalData.model_dofs": (DATA.model_dofs, {"n_dof": 8}),
+    "ModalData.select": (DATA.select, {"modes": [0]}),
+    "ModalData.at_dofs": (DATA.at_dofs, {"dofs": [1, 4]}),
+    "ParameterizedModel.parameters": (KABE.model.parameters, {"theta": NOMINAL}),
+    "ParameterizedModel.stiffness": (KABE.model.stiffness, {"theta": NOMINAL}),
+    "ParameterizedModel.with_nominal": (KABE.model.with_nominal, {"theta": NOMINAL}),
+    "ParameterizedModel.group_index": (KABE.model.group_index, {"group": 1}),
+    "DofLabels.grid": (cu.DofLabels.grid, {"n_nodes": 3, "components": (1, 2), "node_ids": None}),
+    "DofLabels.name": (_LABELS.name, {"dof": 1}),
+    "DofLabels.find": (_LABELS.find, {"node": 1, "component": 2}),
+    "DofLabels.index": (_LABELS.index, {"labels": ["1:2", (0, "x")], "name": "test_dofs"}),
+    "Reduction.expand": (GUYAN.expand, {"shapes": TAM_DATA.shapes}),
+    "Reduction.project": (GUYAN.project, {"vectors": np.ones((8, 2))}),
+    "Reduction.apply": (GUYAN.apply, {"matrix": TAM.model.mass}),
+    "Reduction.reduced_model": (GUYAN.reduced_model, {"model": TAM.model}),
+    "LinearSystem.residual": (SYSTEM.residual, {"s": np.zeros(6)}),
+    "Identifiability.require": (SYSTEM.diagnosis().require, {"allow_rank_deficient": False}),
 }
 
 #: Callables of the modules in cu.__all__ that take the package's own checked arrays (kernels and
