@@ -7,6 +7,7 @@ import json
 from collections.abc import Mapping
 from pathlib import Path
 
+from .._linalg._checks import flag
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
 from ._matrices import read_matrix, split_key
@@ -42,6 +43,7 @@ def rebuild_model(path: str | Path, *, verify: bool = True) -> ParameterizedMode
         If the file is not a cvxupdate result, a matrix file is missing, or
         (``verify``) a file changed since the run.
     """
+    verify = flag(verify, "verify", ModelError)  # "no" would verify: a truthy string is not a flag
     path = Path(path)
     try:
         document = json.loads(path.read_text())

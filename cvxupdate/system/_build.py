@@ -8,7 +8,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._defaults import ELEMENT_CHUNK
-from .._linalg._checks import readonly
+from .._linalg._checks import flag, readonly
 from .._linalg._scaling import column_norms
 from ..errors import DataError
 from ..modal._modal_data import ModalData
@@ -94,8 +94,7 @@ def build_system(
         :func:`check_identifiable`).
     """
     require_model(model)
-    if not isinstance(check, bool):
-        raise DataError(f"check must be True or False, got {check!r}")
+    check = flag(check, "check", DataError)
     if not isinstance(data, ModalData):
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     if not isinstance(assembly, str) or assembly not in ASSEMBLIES:

@@ -111,4 +111,7 @@ def cases(rng: np.random.Generator) -> list[Case]:
     ]
     add("DofLabels", "components", components, lambda v: cu.DofLabels([1, 2], v), "component")
     add("DofLabels", "nodes", [("repeated-label", [1, 1])], lambda v: cu.DofLabels(v, [1, 1]), "labels both")
+    # class 10: a truthy string is not a flag (verify="no" used to verify)
+    truthy = [("string-no", "no"), ("string-yes", "yes"), ("number", 0)]
+    add("rebuild_model", "verify", truthy, lambda v: cu.rebuild_model("result.json", verify=v))
     return corpus.cases
