@@ -182,6 +182,7 @@ def read_labels(path: str | Path, n_dof: int | None = None) -> DofLabels:
     ModelError
         If the file is missing or malformed, or has other than ``n_dof`` rows.
     """
+    n_dof = None if n_dof is None else integer_scalar(n_dof, "n_dof", ModelError, low=0)
     path = Path(path)
     try:
         with path.open(newline="") as handle:

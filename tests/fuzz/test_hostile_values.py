@@ -64,6 +64,8 @@ BAD_UTF8_MTX.write_bytes(b"%%MatrixMarket matrix coordinate real general\n\xff\x
 RESULT_FILE = FOLDER / "result.json"
 RESULT_FILE.write_bytes(b'{"\xff": 1}')
 scipy.io.mmwrite(FOLDER / "K.mtx", sp.csr_array(KABE.model.stiffness()))
+LABELS_FILE = FOLDER / "labels.csv"
+LABELS_FILE.write_text("node,component\n1,x\n1,y\n")
 
 #: One value of each hostile kind (label, value); every argument of every callable gets each of them.
 HOSTILE: list[tuple[str, Any]] = [
@@ -203,6 +205,9 @@ BASE: dict[str, tuple[Callable[..., Any], dict[str, Any] | None]] = {
     "weights.per_equation": (cu.weights.per_equation, {"weights": np.ones(16)}),
     "weights.covariance": (cu.weights.covariance, {"matrix": np.eye(16)}),
     "weights.measurement_noise": (cu.weights.measurement_noise, {"data": DATA, "shapes": 0.01, "frequencies": 0.01}),
+    "io.parse_label": (cu.io.parse_label, {"value": "12:z", "name": "label"}),
+    "io.read_labels": (cu.io.read_labels, {"path": LABELS_FILE, "n_dof": 2}),
+    "io.update_options": (cu.io.update_options, {}),
     # methods of the public classes
     "ModalData.from_hz": (cu.ModalData.from_hz, {"shapes": SHAPES, "frequencies_hz": np.sqrt(EIGENVALUES) / 6.28}),
     "ModalData.from_omega": (cu.ModalData.from_omega, {"shapes": SHAPES, "omega": np.sqrt(EIGENVALUES)}),
@@ -235,6 +240,7 @@ KERNELS = {
     "bounds.snap_to_bounds",
     "bounds.value_tolerance",
     "elements.Deformation",
+    "io.ModeFile",
     "elements.Element",
     "factorization.Factorization",
     "factorization.available_backends",
@@ -259,6 +265,10 @@ NOT_SUBSTITUTED = {
     ("monte_carlo", "n"): "a hostile n is tried with the trial count capped (see _arguments)",
 }
 
+#: Public functions that write files: a hostile path would write where it says (the files/CLI
+#: helper's tests cover them in a temporary folder), so they are not fuzzed here.
+WRITERS = {"io.write_modes_csv", "io.write_modes_uff"}
+
 _FILES = "issue 18 class 6 (readers let foreign exceptions through; the files/CLI helper's io/ readers)"
 #: (entry, argument) pairs that fail in another helper's area (issue 18's class named); xfail, not strict.
 OTHERS: dict[tuple[str, str], str] = {
@@ -268,6 +278,7 @@ OTHERS: dict[tuple[str, str], str] = {
     ("read_modes", "n_dof"): _FILES + " and class 5/10: n_dof is not checked by the integer check (ValueError)",
     ("read_modes", "test_dofs"): _FILES + " and class 5: 10**400 in test_dofs raises OverflowError",
     ("rebuild_model", "path"): _FILES + ": a path that is not a str/PathLike raises TypeError",
+    ("io.read_labels", "path"): _FILES + ": a path that is not a str/PathLike raises TypeError",
     ("count_new_nonzeros", "reference"): "NOT_YET_FUZZED in test_corpus.py (another helper's): bare ValueError",
     ("count_new_nonzeros", "stiffness"): "NOT_YET_FUZZED in test_corpus.py (another helper's): bare errors",
 }
@@ -322,13 +333,13 @@ def test_every_public_callable_has_a_base_call():
     in_modules = {
         f"{name}.{function}"
         for name in cu.__all__
-        if inspect.ismodule(module := getattr(cu, name)) and name not in ("errors", "methods", "io")
+        if inspect.ismodule(module := getattr(cu, name)) and name not in ("errors", "methods")
         for function in getattr(module, "__all__", ())
         if callable(value := getattr(module, function))
         and not (inspect.isclass(value) and issubclass(value, Exception))
         and getattr(cu, function, None) is not value  # cu.bounds.resolve_bounds is cu.resolve_bounds
     }
-    assert in_modules - KERNELS <= set(BASE), sorted(in_modules - KERNELS - set(BASE))
+    assert in_modules - KERNELS - WRITERS <= set(BASE), sorted(in_modules - KERNELS - WRITERS - set(BASE))
     assert KERNELS <= in_modules, sorted(KERNELS - in_modules)
 
 
