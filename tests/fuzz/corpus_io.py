@@ -13,6 +13,44 @@ from tests.fuzz.mutations import HUGE_INT, Case, Corpus
 #: The public readers these files exercise (the corpus's coverage counts them).
 ENTRY_POINTS = ("read_matrix", "read_modes", "load_problem", "rebuild_model")
 
+
+def cases(rng: np.random.Generator) -> list[Case]:
+    """Malformed arguments to the API of cvxupdate.io (not files): DofLabels (issue 18 classes 5 and 10)."""
+    corpus = Corpus()
+    add = corpus.add
+    nodes = [
+        ("fraction", [1.5, 2.7]),  # class 10: not truncated to nodes 1, 2
+        ("bool", [True, 2]),
+        ("bool-array", np.ones(2, dtype=bool)),
+        ("huge-int", [HUGE_INT, 1]),  # class 5
+        ("uint64-overflow", np.array([2**63 + 5, 1], dtype=np.uint64)),
+        ("strings", ["1", "2"]),
+        ("object-strings", np.array(["1", "2"], dtype=object)),
+        ("nan", [np.nan, 1.0]),
+        ("complex", [1 + 1j, 2]),
+        ("2-D", [[1, 2]]),
+        ("none", None),
+        ("object", object()),
+        ("ragged", [[1], [1, 2]]),
+        ("one-long", [1, 2, 3]),
+    ]
+    add("DofLabels", "nodes", nodes, lambda v: cu.DofLabels(v, [1, 1]), "nodes")
+    components = [
+        ("fraction", [1.5, 1]),
+        ("bool", [True, True]),
+        ("huge-int", [HUGE_INT, 1]),
+        ("zero", [0, 1]),
+        ("seven", [7, 1]),
+        ("strings", ["x", "y"]),
+    ]
+    add("DofLabels", "components", components, lambda v: cu.DofLabels([1, 2], v), "component")
+    add("DofLabels", "nodes", [("repeated-label", [1, 1])], lambda v: cu.DofLabels(v, [1, 1]), "labels both")
+    # class 10: a truthy string is not a flag (verify="no" used to verify)
+    truthy = [("string-no", "no"), ("string-yes", "yes"), ("number", 0)]
+    add("rebuild_model", "verify", truthy, lambda v: cu.rebuild_model("result.json", verify=v))
+    return corpus.cases
+
+
 MATRIX_FILES = {
     "missing.mtx": None,
     "empty.mtx": "",
@@ -78,40 +116,3 @@ RESULT_FILES = {
     "list.json": "[1]",
     "other-schema.json": json.dumps({"schema": "something-else/1"}),
 }
-
-
-def cases(rng: np.random.Generator) -> list[Case]:
-    """Malformed arguments to the API of cvxupdate.io (not files): DofLabels (issue 18 classes 5 and 10)."""
-    corpus = Corpus()
-    add = corpus.add
-    nodes = [
-        ("fraction", [1.5, 2.7]),  # class 10: not truncated to nodes 1, 2
-        ("bool", [True, 2]),
-        ("bool-array", np.ones(2, dtype=bool)),
-        ("huge-int", [HUGE_INT, 1]),  # class 5
-        ("uint64-overflow", np.array([2**63 + 5, 1], dtype=np.uint64)),
-        ("strings", ["1", "2"]),
-        ("object-strings", np.array(["1", "2"], dtype=object)),
-        ("nan", [np.nan, 1.0]),
-        ("complex", [1 + 1j, 2]),
-        ("2-D", [[1, 2]]),
-        ("none", None),
-        ("object", object()),
-        ("ragged", [[1], [1, 2]]),
-        ("one-long", [1, 2, 3]),
-    ]
-    add("DofLabels", "nodes", nodes, lambda v: cu.DofLabels(v, [1, 1]), "nodes")
-    components = [
-        ("fraction", [1.5, 1]),
-        ("bool", [True, True]),
-        ("huge-int", [HUGE_INT, 1]),
-        ("zero", [0, 1]),
-        ("seven", [7, 1]),
-        ("strings", ["x", "y"]),
-    ]
-    add("DofLabels", "components", components, lambda v: cu.DofLabels([1, 2], v), "component")
-    add("DofLabels", "nodes", [("repeated-label", [1, 1])], lambda v: cu.DofLabels(v, [1, 1]), "labels both")
-    # class 10: a truthy string is not a flag (verify="no" used to verify)
-    truthy = [("string-no", "no"), ("string-yes", "yes"), ("number", 0)]
-    add("rebuild_model", "verify", truthy, lambda v: cu.rebuild_model("result.json", verify=v))
-    return corpus.cases

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-import cvxupdate as cu
 from cvxupdate.methods import baruch, berman_nagy, dynamic_residual, kabe, sensitivity, white_maytum
 from tests.fuzz.mutations import (
     DATA,
@@ -26,6 +25,17 @@ from tests.fuzz.mutations import (
 def cases(rng: np.random.Generator) -> list[Case]:
     corpus = Corpus()
     add = corpus.add
+    # issue 18 class 10: truthy strings are not flags; class 5: 10**400 is no tolerance
+    truthy = [("string-no", "no"), ("string-yes", "yes"), ("number", 0)]
+    add("sensitivity", "shapes", truthy, lambda v: sensitivity(KABE.model, DATA, shapes=v))
+    add("baruch", "orthogonalize_modes", truthy, lambda v: baruch(KABE.model, DATA, orthogonalize_modes=v))
+    for option in ("tol", "residual_tol", "shape_weight", "damping", "n_modes", "max_iter"):
+        add(
+            "sensitivity",
+            option,
+            [("huge-int", HUGE_INT), ("bool", True)],
+            lambda v, option=option: sensitivity(KABE.model, DATA, **{option: v}),
+        )
 
     bound_cases = bound_mutations(rng)
     add("dynamic_residual", "model", TYPE_MUTATIONS, lambda v: dynamic_residual(v, TAM_DATA), "model")
@@ -102,16 +112,4 @@ def cases(rng: np.random.Generator) -> list[Case]:
         lambda v: white_maytum(KABE.model, EIGENVALUES, [0, 1], exclude=v),
         "group",
     )
-
-    # issue 18 class 10: truthy strings are not flags; class 5: 10**400 is no tolerance
-    truthy = [("string-no", "no"), ("string-yes", "yes"), ("number", 0)]
-    add("sensitivity", "shapes", truthy, lambda v: cu.methods.sensitivity(KABE.model, DATA, shapes=v))
-    add("baruch", "orthogonalize_modes", truthy, lambda v: cu.methods.baruch(KABE.model, DATA, orthogonalize_modes=v))
-    for option in ("tol", "residual_tol", "shape_weight", "damping", "n_modes", "max_iter"):
-        add(
-            "sensitivity",
-            option,
-            [("huge-int", HUGE_INT), ("bool", True)],
-            lambda v, option=option: cu.methods.sensitivity(KABE.model, DATA, **{option: v}),
-        )
     return corpus.cases
