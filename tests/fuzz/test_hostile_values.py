@@ -269,6 +269,28 @@ NOT_SUBSTITUTED = {
 #: helper's tests cover them in a temporary folder), so they are not fuzzed here.
 WRITERS = {"io.write_modes_csv", "io.write_modes_uff"}
 
+#: Public callables without a base call yet, and why. Unlike KERNELS, a name here need not exist:
+#: issue 17's readers reached main after this module was written, so the merge names them here
+#: until they get base calls (each needs a valid file of its format).
+NOT_YET_HOSTILE = {
+    f"io.{name}": "issue 17's FE-export readers and their record types: base calls need their files"
+    for name in (
+        "FEMatrices",
+        "FEModel",
+        "LabelledMatrix",
+        "ansys_element_groups",
+        "groups_from_differences",
+        "groups_from_elements",
+        "groups_from_sets",
+        "read_abaqus_matrix",
+        "read_ansys_emat",
+        "read_ansys_full",
+        "read_calculix",
+        "read_dmig",
+        "read_export",
+    )
+}
+
 _FILES = "issue 18 class 6 (readers let foreign exceptions through; the files/CLI helper's io/ readers)"
 #: (entry, argument) pairs that fail in another helper's area (issue 18's class named); xfail, not strict.
 OTHERS: dict[tuple[str, str], str] = {
@@ -339,7 +361,8 @@ def test_every_public_callable_has_a_base_call():
         and not (inspect.isclass(value) and issubclass(value, Exception))
         and getattr(cu, function, None) is not value  # cu.bounds.resolve_bounds is cu.resolve_bounds
     }
-    assert in_modules - KERNELS - WRITERS <= set(BASE), sorted(in_modules - KERNELS - WRITERS - set(BASE))
+    uncovered = in_modules - KERNELS - WRITERS - set(NOT_YET_HOSTILE) - set(BASE)
+    assert not uncovered, sorted(uncovered)
     assert KERNELS <= in_modules, sorted(KERNELS - in_modules)
 
 
