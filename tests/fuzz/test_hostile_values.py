@@ -296,6 +296,8 @@ _FILES = "issue 18 class 6 (readers let foreign exceptions through; the files/CL
 OTHERS: dict[tuple[str, str], str] = {
     ("load_problem", "path"): _FILES + ": a path that is not a str/PathLike raises TypeError",
     ("read_matrix", "spec"): _FILES + ": a non-path spec becomes a file name (OSError: file name too long)",
+    # read_matrix's format= (in main after this branch) compares an array with its format names
+    ("read_matrix", "format"): _FILES + ": an array as format= raises a bare ValueError/TypeError",
     ("read_modes", "path"): _FILES + ": a path that is not a str/PathLike raises TypeError",
     ("read_modes", "n_dof"): _FILES + " and class 5/10: n_dof is not checked by the integer check (ValueError)",
     ("read_modes", "test_dofs"): _FILES + " and class 5: 10**400 in test_dofs raises OverflowError",
