@@ -9,6 +9,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from .._linalg._checks import flag
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
 from ._matrices import read_matrix, split_key
@@ -46,6 +47,7 @@ def rebuild_model(path: str | Path, *, verify: bool = True) -> ParameterizedMode
         If the file is not a cvxupdate result, a matrix file is missing, or
         (``verify``) a file changed since the run.
     """
+    verify = flag(verify, "verify", ModelError)  # "no" would verify: a truthy string is not a flag
     path = Path(path)
     text = read_text(path, f"{path}: the JSON result", ModelError)
     try:

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .._defaults import PSD_EPS_LIMIT
+from .._linalg._checks import real_scalar
 from ..errors import BoundsError, OptionError
 from ..model._parameterized import ParameterizedModel
 from ._solver_options import check_solver_options
@@ -156,19 +157,9 @@ def check_psd(psd: Any, model: ParameterizedModel | None = None) -> float | None
     OptionError
         Naming ``psd`` and the range it must lie in.
     """
-    if psd is False or psd is None:
-        return None
-    if psd is True:
-        return 0.0
-    what = "psd must be False, True, or eps >= 0 (a finite number: K_R(theta) >= eps I)"
-    if not isinstance(psd, (int, float, np.integer, np.floating)):
-        raise OptionError(f"{what}, got {type(psd).__name__} {psd!r}")
-    try:
-        eps = float(psd)
-    except OverflowError:
-        raise OptionError(f"{what}, got an integer of {len(str(abs(int(psd))))} digits") from None
-    if not (np.isfinite(eps) and eps >= 0):
-        raise OptionError(f"{what}, got {psd!r}")
+    if psd is None or isinstance(psd, (bool, np.bool_)):
+        return 0.0 if psd else None
+    eps = real_scalar(psd, "psd", OptionError, low=0.0, expected="False, True, or eps >= 0 (K_R(theta) >= eps I)")
     if model is not None and eps > 0:
         scale = float(abs(model.stiffness()).max())
         if scale > 0 and eps > PSD_EPS_LIMIT * scale:

@@ -8,7 +8,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._defaults import ELEMENT_CHUNK
-from .._linalg._checks import readonly
+from .._linalg._checks import flag, readonly
+from .._linalg._scaling import column_norms
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
@@ -93,8 +94,7 @@ def build_system(
         :func:`check_identifiable`).
     """
     require_model(model)
-    if not isinstance(check, bool):
-        raise DataError(f"check must be True or False, got {check!r}")
+    check = flag(check, "check", DataError)
     if not isinstance(data, ModalData):
         raise DataError(f"data must be a ModalData, got {type(data).__name__}")
     if not isinstance(assembly, str) or assembly not in ASSEMBLIES:
@@ -125,7 +125,7 @@ def build_system(
         if model.fixed.nnz:
             loads = loads - np.asarray(model.fixed @ psi)
         rhs = reduction_.project(loads).ravel(order="F") - matrix @ model.nominal
-        scales = np.append(np.linalg.norm(matrix, axis=0), np.linalg.norm(rhs))
+        scales = column_norms(np.column_stack([matrix, rhs]))  # scaled first: inf only if they overflow
     if not (np.all(np.isfinite(matrix)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(scales))):
         raise DataError("L or r overflowed to inf: rescale the model or the mode shapes (e.g. mass-normalize them)")
     collinear_warnings(data, psi, model)  # raises DataError on the same mode twice

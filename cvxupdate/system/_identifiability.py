@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._defaults import INFLUENCE_RTOL, NULL_PARTICIPATION, RANK_RTOL
-from .._linalg._checks import readonly
+from .._linalg._checks import flag, readonly
+from .._linalg._scaling import column_norms, vector_norm
 from ..errors import IdentifiabilityError
 
 __all__ = ["Identifiability", "diagnose_matrix", "influence"]
@@ -130,7 +131,7 @@ class Identifiability:
         IdentifiabilityError
             With :meth:`explain`, unless ``allow_rank_deficient``.
         """
-        if not (allow_rank_deficient or self.identifiable):
+        if not (flag(allow_rank_deficient, "allow_rank_deficient", IdentifiabilityError) or self.identifiable):
             raise IdentifiabilityError(self.explain())
         return self
 
@@ -149,8 +150,8 @@ def influence(matrix: np.ndarray, nominal: np.ndarray) -> np.ndarray:
     Groups with a zero nominal value are measured by ``||L_j||`` alone.
     """
     weights = np.where(nominal != 0, np.abs(nominal), 1.0)
-    effects = np.linalg.norm(matrix, axis=0) * weights
-    total = float(np.linalg.norm(effects))
+    effects = column_norms(matrix) * weights
+    total = vector_norm(effects)
     return effects / total if total > 0 else effects
 
 
@@ -183,7 +184,7 @@ def diagnose_matrix(
     """
     names = tuple(names)
     q, p = matrix.shape
-    norms = np.linalg.norm(matrix, axis=0)
+    norms = column_norms(matrix)
     silent = influence(matrix, nominal) <= INFLUENCE_RTOL
     scaled = np.where(silent, 0.0, matrix / np.where(norms > 0, norms, 1.0))
     # The singular values alone decide the rank; the right singular vectors (the null space) are

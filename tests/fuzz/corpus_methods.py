@@ -16,6 +16,7 @@ from cvxupdate.methods import (
 from tests.fuzz.mutations import (
     DATA,
     EIGENVALUES,
+    HUGE_INT,
     ITERATION,
     KABE,
     TAM,
@@ -33,6 +34,17 @@ from tests.fuzz.mutations import (
 def cases(rng: np.random.Generator) -> list[Case]:
     corpus = Corpus()
     add = corpus.add
+    # issue 18 class 10: truthy strings are not flags; class 5: 10**400 is no tolerance
+    truthy = [("string-no", "no"), ("string-yes", "yes"), ("number", 0)]
+    add("sensitivity", "shapes", truthy, lambda v: sensitivity(KABE.model, DATA, shapes=v))
+    add("baruch", "orthogonalize_modes", truthy, lambda v: baruch(KABE.model, DATA, orthogonalize_modes=v))
+    for option in ("tol", "residual_tol", "shape_weight", "damping", "n_modes", "max_iter"):
+        add(
+            "sensitivity",
+            option,
+            [("huge-int", HUGE_INT), ("bool", True)],
+            lambda v, option=option: sensitivity(KABE.model, DATA, **{option: v}),
+        )
 
     bound_cases = bound_mutations(rng)
     add("dynamic_residual", "model", TYPE_MUTATIONS, lambda v: dynamic_residual(v, TAM_DATA), "model")

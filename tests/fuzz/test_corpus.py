@@ -45,6 +45,7 @@ STAGES = (
     corpus_methods,
     corpus_linalg,
     corpus_problems,
+    corpus_io,
 )
 
 CORPUS = [case for stage in STAGES for case in stage.cases(np.random.default_rng(RNG_SEED))]
@@ -80,9 +81,7 @@ def public_entry_points() -> set[str]:
 
 #: Public entry points that have no fuzz case yet, and why: each must still be public and still
 #: uncovered (so this shrinks as cases are added and cannot hide a new function).
-NOT_YET_FUZZED = {
-    "DofLabels": "malformed nodes/components raise bare ValueError/TypeError (int() conversion)",
-}
+NOT_YET_FUZZED = {}
 
 
 def test_the_corpus_covers_every_public_entry_point():
