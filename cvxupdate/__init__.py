@@ -69,7 +69,17 @@ from .reduction import Reduction, expand_dynamic, expand_guyan, expand_serep, gu
 
 # isort: split
 # 4. the stacked system and what it determines
-from .system import Identifiability, LinearSystem, build_system, check_identifiable, validation
+from .system import (
+    CramerRao,
+    Identifiability,
+    LinearSystem,
+    NoiseModel,
+    build_system,
+    check_identifiable,
+    crlb,
+    fisher_information,
+    validation,
+)
 
 # isort: split
 # 5. the result type (what every solver returns)
@@ -116,6 +126,7 @@ __all__ = [
     "Bar",
     "BoundsError",
     "Consistency",
+    "CramerRao",
     "CvxUpdateError",
     "DataError",
     "DofLabels",
@@ -129,6 +140,7 @@ __all__ = [
     "ModePairing",
     "ModelError",
     "MonteCarloResult",
+    "NoiseModel",
     "OptionError",
     "Orthogonality",
     "ParameterizedModel",
@@ -146,6 +158,7 @@ __all__ = [
     "check_identifiable",
     "compare_frequencies",
     "consistency",
+    "crlb",
     "elements",
     "errors",
     "expand_dynamic",
@@ -153,6 +166,7 @@ __all__ = [
     "expand_serep",
     "factorization",
     "factorize",
+    "fisher_information",
     "guyan",
     "identifiability",
     "io",

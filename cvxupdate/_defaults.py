@@ -347,3 +347,30 @@ EXTRA_MODES = 4
 #: White and Maytum leave out groups below this share of strain energy (%) in every mode
 #: used, in the paper comparison (the paper leaves out s2 of Problem 1 by this reading of Table 5).
 WHITE_MAYTUM_ENERGY_CUTOFF = 1.0
+
+
+# ---- Noise, the Cramer-Rao bound and the maximum-likelihood refinement (issue 16) ------------------------
+
+#: The maximum-likelihood refinement's trust region: no step changes a group by more than this
+#: fraction of ``max(|start|, |theta0|)`` (the parameter scaling), whatever the damping.
+ML_TRUST_RADIUS = 0.5
+
+#: The refinement stops when the relative step (in those units) is at most this ...
+ML_STEP_TOL = 1e-7
+
+#: ... or when an accepted step lowers the objective by at most this fraction of it.
+ML_COST_RTOL = 1e-10
+
+#: At most this many accepted Gauss-Newton steps of the refinement.
+ML_MAX_ITER = 50
+
+#: The refinement's starting Levenberg-Marquardt damping ``mu``.
+ML_DAMPING = 1e-3
+
+#: A refinement that stalls at an objective of at most this per residual fits the data exactly
+#: (the stall is round-off): it counts as converged.
+ML_EXACT_COST = 1e-16
+
+#: A refined fit whose objective exceeds its degrees of freedom by more than this many standard
+#: deviations of that chi-square is taken for a local minimum: the refinement's other starts are run.
+ML_CHI2_SIGMAS = 5.0

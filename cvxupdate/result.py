@@ -166,6 +166,18 @@ class UpdateResult:
     details: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
+    def standard_errors(self) -> np.ndarray | None:
+        """``sqrt(diag(covariance))``: the standard error of each group value; None without a covariance.
+
+        With a noise model (``cu.update(..., noise=...)``) it is the Cramer-Rao
+        bound at the solution for ``refine="ml"``, and the sandwich form of the
+        equation-error estimate for the plain stacked-system fits.
+        """
+        if self.covariance is None:
+            return None
+        return np.sqrt(np.maximum(np.diag(self.covariance), 0.0))
+
+    @property
     def relative_residual(self) -> float | None:
         """``||L s - r|| / ||r||``: how much of the nominal model's misfit is left.
 

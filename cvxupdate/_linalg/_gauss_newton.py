@@ -209,6 +209,9 @@ class LevenbergMarquardt:
         ``mu`` is divided by ``decrease`` after a success, multiplied by
         ``increase`` (and raised to at least ``minimum``) after a failure; past
         ``maximum`` no step is left.
+    radius : float, optional
+        A trust region: every step is also held to ``|d_j| <= radius`` in the
+        scaled units (no limit when None).
     """
 
     def __init__(
@@ -222,8 +225,10 @@ class LevenbergMarquardt:
         *,
         damping: float,
         schedule: tuple[float, float, float, float],
+        radius: float | None = None,
     ) -> None:
         self._jacobian, self._residual, self._norm = jacobian, residual, norm
+        self._radius = radius
         self._lower, self._upper, self._scale = lower, upper, scale
         self.mu = float(damping)
         self._decrease, self._increase, self._minimum, self._maximum = schedule
@@ -233,6 +238,8 @@ class LevenbergMarquardt:
 
     def propose(self, state: Any, theta: np.ndarray) -> np.ndarray:
         box = ((self._lower - theta) / self._scale, (self._upper - theta) / self._scale)
+        if self._radius is not None:
+            box = (np.maximum(box[0], -self._radius), np.minimum(box[1], self._radius))
         step = levenberg_marquardt_step(self._jacobian(state), self._residual(state), self.mu, *box)
         return np.clip(theta + step * self._scale, self._lower, self._upper)
 

@@ -13,16 +13,24 @@ Workflow:
 from . import validation
 from ._build import ASSEMBLIES, build_system
 from ._diagnosis import check_identifiable, diagnose
+from ._fisher import CramerRao, crlb, equation_error_covariance, fisher_information
 from ._identifiability import Identifiability, diagnose_matrix
 from ._linear_system import LinearSystem
+from ._noise import NoiseModel, as_noise_model
 
 __all__ = [
     "ASSEMBLIES",
+    "CramerRao",
     "Identifiability",
     "LinearSystem",
+    "NoiseModel",
+    "as_noise_model",
     "build_system",
     "check_identifiable",
+    "crlb",
     "diagnose",
     "diagnose_matrix",
+    "equation_error_covariance",
+    "fisher_information",
     "validation",
 ]

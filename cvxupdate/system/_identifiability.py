@@ -30,6 +30,7 @@ SUBJECTS = {
     "J": "the dynamic-residual Jacobian J",
     "S": "the sensitivity matrix",
     "E": "the eigenvalue-sensitivity matrix",
+    "F": "the noise-weighted output-error Jacobian (the Fisher information's factor)",
 }
 
 

@@ -11,13 +11,14 @@ from typing import Any
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..reduction._base import Reduction, ReductionSpec
-from ..result import UpdateResult
+from ..result import UpdateResult, canonical_method
 from ..solvers._solve import solve_system
-from ..solvers.bounds import Bounds
+from ..solvers.bounds import Bounds, resolve_bounds
 from ..system._build import build_system
 from ..system.validation import check_modes
 from ._dynamic_residual import dynamic_residual
-from ._options import UPDATE_METHODS, read_update_options
+from ._ml import ML, check_refine, refine_ml, with_noise_covariance
+from ._options import UPDATE_METHODS, UpdateOptions, read_update_options
 from .iterated import iterate_reduction
 
 __all__ = ["UPDATE_DEFAULTS", "UPDATE_KEYWORDS", "UPDATE_METHODS", "update"]
@@ -41,6 +42,8 @@ def update(
     psd: bool | float = False,
     assembly: str = "auto",
     backend: str = "auto",
+    refine: str | None = None,
+    noise: Any = None,
 ) -> UpdateResult:
     """Correct the group values of ``model`` so that it reproduces the measured modes.
 
@@ -89,6 +92,20 @@ def update(
     backend : {"auto", "cholmod", "pardiso", "superlu"}, default "auto"
         The sparse factorization of ``K_dd`` for the Guyan reduction
         (:func:`cvxupdate.factorization.factorize`).
+    refine : None or "ml", default None
+        ``"ml"`` refines the fast estimate to the maximum-likelihood estimate
+        under ``noise`` (the weighted output-error fit, one eigensolution per
+        step, with MAC pairing, a trust region and the bounds in every step;
+        ``cvxupdate.updating._ml``); its ``covariance`` is the Cramer-Rao bound
+        at the solution (:func:`cvxupdate.crlb`) and its ``method`` ``"ml"``.
+    noise : NoiseModel, mapping, float or (shapes, frequency), optional
+        The measurement noise (:class:`cvxupdate.NoiseModel`). With it, a
+        plain (unweighted, unregularized) stacked-system fit reports the
+        first-order covariance of the equation-error estimate under this noise
+        (the sandwich form, noise in ``L`` and ``r``), and ``refine="ml"`` weighs
+        its residuals by it. With ``refine="ml"``, ``bounds`` hold in every
+        step of the refinement; a fast method that takes none (``"normal"``,
+        ``"lstsq"``) is then run without them and its estimate projected onto them.
 
     Returns
     -------
@@ -129,7 +146,26 @@ def update(
     # checked here, before any work (bounds and sign against the model when it is one).
     keywords = {name: value for name, value in locals().items() if name in UPDATE_KEYWORDS}
     checked_model = model if isinstance(model, ParameterizedModel) else None
-    options = read_update_options(keywords, UPDATE_DEFAULTS, checked_model)
+    fast_keywords = {name: value for name, value in keywords.items() if name not in NOISE_KEYWORDS}
+    if refine == ML and canonical_method(method) in UNBOUNDED_METHODS:
+        # The refinement holds the bounds; a fast method that cannot is started without them (its
+        # estimate is projected onto them).
+        fast_keywords["bounds"] = None
+        if checked_model is not None:
+            resolve_bounds(bounds, checked_model.nominal, checked_model.names)
+    options = read_update_options(fast_keywords, UPDATE_DEFAULTS, checked_model)
+    noise_model = check_refine(refine, noise)
+    result = _fast(model, data, options)
+    if noise_model is None:
+        return result
+    if refine == ML:
+        return refine_ml(model, data, noise_model, result, bounds=bounds)
+    plain = options.solve is not None and options.solve.weights is None and options.solve.regularization is None
+    return with_noise_covariance(result, data, noise_model, plain)
+
+
+def _fast(model: ParameterizedModel, data: ModalData, options: UpdateOptions) -> UpdateResult:
+    """The update without noise model: the submatrix fit (iterated when asked) or the dynamic residual."""
     if options.solve is None:
         # dynamic_residual checks the measured modes itself (check_modes' tests, on the shapes it expands at its start)
         return dynamic_residual(model, data, bounds=options.bounds, tol=options.tol, max_iter=options.max_iter)
@@ -156,3 +192,7 @@ UPDATE_DEFAULTS = MappingProxyType(
     }
 )
 UPDATE_KEYWORDS = tuple(UPDATE_DEFAULTS)
+#: The keywords of the noise model and the refinement (read by :func:`check_refine`, not the option reader).
+NOISE_KEYWORDS = ("refine", "noise")
+#: The fast methods that take no bounds: with ``refine="ml"`` the bounds go to the refinement alone.
+UNBOUNDED_METHODS = ("normal", "lstsq")

@@ -1,0 +1,107 @@
+"""Eigenvalue and eigenvector derivatives of ``K(theta) phi = lambda M phi`` with respect to the group values.
+
+For a mass-normalized mode with a simple eigenvalue and a constant mass matrix
+(only the stiffness depends on ``theta``, Eq. 3):
+
+- ``d lambda / d theta_j = phi^T K_j phi`` (Fox and Kapoor, AIAA J. 6, 1968);
+- ``d phi / d theta_j = v_j`` from the bordered (shifted) system
+  ``[[K - lambda M, M phi], [phi^T M, 0]] [v_j; mu_j] = [-(K_j - dlambda_j M) phi; 0]``,
+  which is nonsingular for a simple eigenvalue and keeps ``phi^T M v_j = 0``
+  (the derivative of the mass normalization): Nelson's result (AIAA J. 14,
+  1976) by one solve per mode for all ``p`` groups at once, dense up to
+  ``DENSE_EIGEN_LIMIT`` DOFs and by a sparse LU (SuperLU) above.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .._defaults import DENSE_EIGEN_LIMIT
+from ..errors import ModelError
+from ..model._parameterized import ParameterizedModel
+
+__all__ = ["eigen_derivatives"]
+
+
+def eigen_derivatives(
+    model: ParameterizedModel,
+    theta: np.ndarray,
+    shapes: np.ndarray,
+    eigenvalues: np.ndarray,
+    dofs: np.ndarray | None = None,
+    *,
+    vectors: bool = True,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Derivatives of mass-normalized modes of ``model`` at ``theta`` with respect to every group value.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+    theta : (p,) numpy.ndarray
+        Where the modes were computed.
+    shapes : (n, m) numpy.ndarray
+        Mass-normalized modes at every DOF.
+    eigenvalues : (m,) numpy.ndarray
+    dofs : (r,) numpy.ndarray of int, optional
+        The eigenvector derivatives are returned at these DOFs (all when None).
+    vectors : bool, default True
+        Compute the eigenvector derivatives (one bordered solve per mode).
+
+    Returns
+    -------
+    d_lambda : (m, p) numpy.ndarray
+        ``phi_i^T K_j phi_i``.
+    d_phi : (m, r, p) numpy.ndarray or None
+        ``d phi_i / d theta_j`` at ``dofs``; None when ``vectors`` is False.
+
+    Raises
+    ------
+    ModelError
+        If the bordered matrix is singular (a repeated eigenvalue: its
+        eigenvectors have no unique derivative).
+    """
+    n, m = shapes.shape
+    p = model.n_groups
+    k_phi = [group @ shapes for group in model.groups]  # K_j phi_i, (n, m) each
+    d_lambda = np.column_stack([np.einsum("ij,ij->j", shapes, kp) for kp in k_phi]) if p else np.zeros((m, 0))
+    if not vectors:
+        return d_lambda, None
+    rows = np.arange(n) if dofs is None else np.asarray(dofs)
+    d_phi = np.empty((m, rows.size, p))
+    stiffness = model.stiffness(theta)
+    mass = model.mass
+    dense = n <= DENSE_EIGEN_LIMIT
+    if dense:
+        k_dense, m_dense = stiffness.toarray(), mass.toarray()
+    for i in range(m):
+        phi, value = shapes[:, i], float(eigenvalues[i])
+        m_phi = mass @ phi
+        rhs = np.zeros((n + 1, p))
+        rhs[:n] = -(np.column_stack([kp[:, i] for kp in k_phi]) - np.outer(m_phi, d_lambda[i]))
+        if dense:
+            bordered = np.zeros((n + 1, n + 1))
+            bordered[:n, :n] = k_dense - value * m_dense
+            bordered[:n, n] = m_phi
+            bordered[n, :n] = m_phi
+            try:
+                solution = np.linalg.solve(bordered, rhs)
+            except np.linalg.LinAlgError:
+                raise ModelError(
+                    f"mode {i + 1} (eigenvalue {value:.6g}) is repeated: its eigenvector has no unique derivative"
+                ) from None
+        else:
+            column = sp.csc_array(m_phi[:, None])
+            bordered_sparse = sp.block_array([[stiffness - value * mass, column], [column.T, None]], format="csc")
+            try:
+                solution = spla.splu(bordered_sparse).solve(rhs)
+            except RuntimeError as exc:
+                message = f"mode {i + 1}: the bordered eigenvector-derivative system is singular ({exc})"
+                raise ModelError(message) from None
+        if not np.all(np.isfinite(solution)):
+            raise ModelError(
+                f"mode {i + 1} (eigenvalue {value:.6g}) is repeated: its eigenvector has no unique derivative"
+            )
+        d_phi[i] = solution[:n][rows]
+    return d_lambda, d_phi

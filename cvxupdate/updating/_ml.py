@@ -1,0 +1,291 @@
+"""Maximum-likelihood (weighted output-error) refinement of a fast estimate.
+
+The submatrix fit is an equation-error estimator: the noisy shapes enter both
+``L`` and ``r``. Under the Gaussian noise of a :class:`~cvxupdate.NoiseModel` the
+maximum-likelihood estimate minimizes instead the noise-weighted output-error
+residuals of :class:`~cvxupdate.system._fisher.OutputError` (eigenvalues, and
+shapes at the test DOFs with an unknown scale per mode projected out), whose
+Fisher information gives the Cramer-Rao bound. That objective is nonlinear
+(one eigensolution per evaluation); it is minimized from the fast estimate by
+the bounded Levenberg-Marquardt loop the sensitivity method also uses
+(:func:`cvxupdate._linalg._gauss_newton.damped_gauss_newton`), with the safeguards
+that keep it from running away:
+
+- the model modes are paired with the measured ones by MAC at every evaluation;
+- the parameters are scaled by ``max(|start|, |theta0|)``;
+- a trust region ``ML_TRUST_RADIUS`` in those units caps every step;
+- the bounds hold in every step, and a trial point where ``K(theta)`` is not
+  positive definite is refused (the step is damped);
+- the start is the better (lower objective) of the fast estimate, projected on
+  the bounds, and the nominal values;
+- when no step lowers the objective, the start is returned with a warning.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .._defaults import (
+    DAMPING_DECREASE,
+    DAMPING_INCREASE,
+    MAX_DAMPING,
+    MIN_DAMPING,
+    ML_CHI2_SIGMAS,
+    ML_COST_RTOL,
+    ML_DAMPING,
+    ML_EXACT_COST,
+    ML_MAX_ITER,
+    ML_STEP_TOL,
+    ML_TRUST_RADIUS,
+    SENSITIVITY_ACTIVE_RTOL,
+    STEP_TEST_DAMPING,
+)
+from .._linalg._checks import readonly, readonly_sparse
+from .._linalg._gauss_newton import LevenbergMarquardt, damped_gauss_newton
+from ..errors import OptionError, SolverError
+from ..modal._modal_data import ModalData
+from ..model._parameterized import ParameterizedModel
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
+from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
+from ..system._fisher import OutputError, OutputErrorState, bound_from_information, equation_error_covariance
+from ..system._noise import NoiseModel, as_noise_model
+
+__all__ = ["ML", "REFINEMENTS", "check_refine", "refine_ml", "with_noise_covariance"]
+
+#: The method name of a maximum-likelihood refinement's result.
+ML = "ml"
+#: What ``cu.update(..., refine=...)`` accepts.
+REFINEMENTS = (ML,)
+
+
+def check_refine(refine: Any, noise: Any) -> NoiseModel | None:
+    """Check ``refine`` and ``noise`` of :func:`cvxupdate.update`; return the noise model (None without one).
+
+    Raises
+    ------
+    OptionError
+        On an unknown ``refine``, or ``refine="ml"`` without a noise model.
+    DataError
+        On a malformed noise model.
+    """
+    if refine is not None and not (isinstance(refine, str) and refine in REFINEMENTS):
+        raise OptionError(f"unknown refine {refine!r}; choose None or one of {list(REFINEMENTS)}")
+    if refine is not None and noise is None:
+        raise OptionError("refine='ml' weighs the residuals by the measurement noise: give noise=cu.NoiseModel(...)")
+    return None if noise is None else as_noise_model(noise)
+
+
+def refine_ml(
+    model: ParameterizedModel,
+    data: ModalData,
+    noise: NoiseModel,
+    start: UpdateResult,
+    *,
+    bounds: Bounds = None,
+    max_iter: int = ML_MAX_ITER,
+    n_modes: int | None = None,
+) -> UpdateResult:
+    """Refine ``start`` to the maximum-likelihood estimate of theta under ``noise``.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+        The analytical model (its nominal values are the second start).
+    data : ModalData
+        The measured modes, at every DOF or at test DOFs.
+    noise : NoiseModel
+    start : UpdateResult
+        The fast estimate (the submatrix fit or the dynamic residual).
+    bounds : None, (lower, upper), cu.bounds.relative(...) or cu.bounds.physical()
+        Held in every step.
+    max_iter : int
+        At most this many accepted steps.
+    n_modes : int, optional
+        Model modes per eigensolution for the MAC pairing.
+
+    Returns
+    -------
+    UpdateResult
+        ``method="ml"``; ``covariance`` is the Cramer-Rao bound at the solution
+        (the inverse Fisher information of the free groups; zero for groups on
+        a bound); ``residual_norm`` the weighted output-error norm;
+        ``history`` one record per accepted step. ``details``: ``"start"``
+        (the fast result), ``"start_theta"`` (where the iteration began),
+        ``"cost"`` (``||residual||^2``, twice the negative log-likelihood up to a
+        constant), ``"pairs"``, ``"mac"``, ``"scales"``, ``"n_eigensolutions"``,
+        ``"fallback"`` (True when no step lowered the objective).
+
+    Raises
+    ------
+    SolverError
+        If ``K(theta)`` is not positive definite at either start.
+    """
+    assert start.theta is not None
+    lower, upper = resolve_bounds(bounds, model.nominal, model.names)
+    problem = OutputError(model, data, noise, n_modes)
+    nominal = np.clip(np.array(model.nominal, dtype=np.float64), lower, upper)
+    fast = np.array(start.theta, dtype=np.float64)
+    outside = (fast < lower) | (fast > upper)
+    candidates = [np.clip(fast, lower, upper), np.where(outside, nominal, fast), nominal]
+    starts: list[tuple[np.ndarray, OutputErrorState]] = []
+    for candidate in candidates:
+        if any(np.array_equal(candidate, seen) for seen, _ in starts):
+            continue
+        evaluated = problem.evaluate(candidate, reject_failure=True)
+        if evaluated is not None:
+            starts.append((candidate, evaluated))
+    if not starts:
+        raise SolverError(
+            "the maximum-likelihood refinement cannot start: K(theta) is not positive definite at the fast "
+            "estimate (projected on the bounds) nor at the nominal values; give bounds such as cu.bounds.physical()"
+        )
+    starts.sort(key=lambda pair: pair[1].cost)
+    theta, state = starts[0]
+    first_cost = state.cost
+    reference = np.maximum(np.abs(theta), np.abs(model.nominal))
+    scale = np.where(reference > 0, reference, 1.0)
+    runs = [_descend(problem, theta, state, lower, upper, scale, int(max_iter))]
+    # A fit far worse than the noise explains (the chi-square of its degrees of freedom) is a local
+    # minimum: the other starts are tried, and the lowest end is kept.
+    dof = max(state.residual.size - model.n_groups - (data.n_modes if noise.uses_shapes else 0), 1)
+    if runs[0][0].state.cost > dof + ML_CHI2_SIGMAS * np.sqrt(2.0 * dof):
+        runs += [_descend(problem, t, st, lower, upper, scale, int(max_iter)) for t, st in starts[1:]]
+    end, history, start_theta = min(runs, key=lambda run: run[0].state.cost)
+    theta, state = end.theta, end.state
+    fallback = end.steps == 0 and not end.converged
+    warnings: tuple[str, ...] = ()
+    if fallback:
+        warnings = (
+            f"the maximum-likelihood refinement found no step that lowers its objective {first_cost:.6g} from the "
+            "start; the starting estimate is returned",
+        )
+    elif end.stalled:
+        warnings = (
+            f"the maximum-likelihood refinement stalled after {end.steps} steps (objective {state.cost:.6g}); "
+            "no damped step lowers it further",
+        )
+    elif not end.converged:
+        warnings = (f"the maximum-likelihood refinement did not meet its stopping rule in {max_iter} steps",)
+    if state.macs.min() < 0.5:
+        warnings += (f"a measured mode pairs with MAC {state.macs.min():.3f} < 0.5; check the pairing",)
+    theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, SENSITIVITY_ACTIVE_RTOL, scale))
+    free = active == 0
+    bound = bound_from_information(state.information[:, free], theta[free], tuple(np.array(model.names)[free]), data)
+    covariance = np.zeros((model.n_groups, model.n_groups))
+    covariance[np.ix_(free, free)] = bound.covariance
+    theta = readonly(np.array(theta, dtype=np.float64))
+    updated = model.with_nominal(theta)
+    status = OPTIMAL if (end.converged or fallback) else (STALLED if end.stalled else MAX_ITER)
+    return UpdateResult(
+        theta=theta,
+        s=readonly(theta - model.nominal),
+        model=updated,
+        stiffness=readonly_sparse(updated.stiffness()),
+        residual_norm=state.norm,
+        status=status,
+        message=(
+            f"maximum-likelihood refinement of the {start.method!r} estimate: {end.steps} Levenberg-Marquardt "
+            f"steps, {problem.eigensolutions} eigensolutions, objective {first_cost:.6g} -> {state.cost:.6g}"
+        ),
+        method=ML,
+        active_bounds=readonly(np.asarray(active, dtype=np.int8)),
+        covariance=readonly(covariance),
+        history=tuple(history),
+        converged=bool(end.converged or fallback),
+        warnings=start.warnings + warnings,
+        details=MappingProxyType(
+            {
+                "start": start,
+                "start_theta": readonly(start_theta),
+                "cost": state.cost,
+                "pairs": readonly(state.partners.copy()),
+                "mac": readonly(state.macs.copy()),
+                "scales": readonly(state.scales.copy()),
+                "n_eigensolutions": problem.eigensolutions,
+                "fallback": fallback,
+            }
+        ),
+    )
+
+
+def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseModel, plain: bool) -> UpdateResult:
+    """The stacked-system result with its covariance from the noise model (the sandwich form).
+
+    ``plain``: the fit was unweighted and unregularized, so that the estimate
+    is the least-squares map of Eq. 22 whose first-order sandwich
+    :func:`~cvxupdate.system._fisher.equation_error_covariance` is; otherwise the
+    result keeps its covariance, with a warning.
+    """
+    if result.system is None or result.theta is None:
+        return result
+    if not plain:
+        note = (
+            "the noise model's covariance is the sandwich of the plain least-squares fit; this fit is weighted or "
+            "regularized, so its covariance is left as the solver's"
+        )
+        return replace(result, warnings=(*result.warnings, note))
+    free = np.asarray(result.active_bounds) == 0
+    covariance = equation_error_covariance(
+        result.system.model, data, noise, result.system.reduction, np.asarray(result.theta), free
+    )
+    return replace(result, covariance=covariance)
+
+
+def _descend(
+    problem: OutputError,
+    theta: np.ndarray,
+    state: OutputErrorState,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    scale: np.ndarray,
+    max_iter: int,
+) -> tuple[Any, list[IterationRecord], np.ndarray]:
+    """One bounded, trust-region Levenberg-Marquardt descent; returns its end, history and start."""
+    lm = LevenbergMarquardt(
+        lambda s: s.jacobian * scale,
+        lambda s: s.residual,
+        lambda s: s.norm,
+        lower,
+        upper,
+        scale,
+        damping=ML_DAMPING,
+        schedule=(DAMPING_DECREASE, DAMPING_INCREASE, MIN_DAMPING, MAX_DAMPING),
+        radius=ML_TRUST_RADIUS,
+    )
+    history: list[IterationRecord] = []
+    costs = [state.cost]
+
+    def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: OutputErrorState) -> bool:
+        step_norm = float(np.linalg.norm((theta - previous) / scale))
+        history.append(
+            IterationRecord(
+                iteration,
+                readonly(theta.copy()),
+                relative_change(theta, previous),
+                state.norm,
+                step_norm=step_norm,
+                damping=lm.mu,
+                min_mac=float(state.macs.min()),
+            )
+        )
+        drop = costs[-1] - state.cost
+        costs.append(state.cost)
+        small = step_norm <= ML_STEP_TOL * max(1.0, float(np.linalg.norm(theta / scale))) and lm.mu <= STEP_TEST_DAMPING
+        return small or drop <= ML_COST_RTOL * max(state.cost, 1e-300)
+
+    end = damped_gauss_newton(
+        lambda trial: problem.evaluate(trial, reject_failure=True),
+        theta,
+        state,
+        lm,
+        max_iter=max_iter,
+        step_taken=step_taken,
+    )
+    # A stall at an exact fit (round-off left to reduce) has met the stopping rule.
+    if end.stalled and end.state.cost <= ML_EXACT_COST * max(end.state.residual.size, 1):
+        end = replace(end, converged=True, stalled=False)
+    return end, history, theta.copy()
