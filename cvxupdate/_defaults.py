@@ -374,3 +374,6 @@ ML_EXACT_COST = 1e-16
 #: A refined fit whose objective exceeds its degrees of freedom by more than this many standard
 #: deviations of that chi-square is taken for a local minimum: the refinement's other starts are run.
 ML_CHI2_SIGMAS = 5.0
+
+#: cu.monte_carlo hands its trials to the executor in chunks of this many (one task each).
+MC_CHUNK_TRIALS = 25

@@ -278,5 +278,12 @@ def levenberg_marquardt_step(
         return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
     lower = np.minimum(lower, 0.0)
     upper = np.maximum(upper, 0.0)
+    fixed = upper <= lower  # a group held on equal bounds does not move (lsq_linear needs lower < upper)
+    if fixed.any():
+        step = np.zeros(p)
+        if not fixed.all():
+            free = ~fixed
+            step[free] = levenberg_marquardt_step(jacobian[:, free], residual, mu, lower[free], upper[free])
+        return step
     method = "bvls" if p <= 200 else "trf"
     return scipy.optimize.lsq_linear(matrix, rhs, bounds=(lower, upper), method=method).x

@@ -174,9 +174,11 @@ def refine_ml(
         warnings += (f"a measured mode pairs with MAC {state.macs.min():.3f} < 0.5; check the pairing",)
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, SENSITIVITY_ACTIVE_RTOL, scale))
     free = active == 0
-    bound = bound_from_information(state.information[:, free], theta[free], tuple(np.array(model.names)[free]), data)
     covariance = np.zeros((model.n_groups, model.n_groups))
-    covariance[np.ix_(free, free)] = bound.covariance
+    if free.any():
+        names = tuple(name for name, keep in zip(model.names, free, strict=True) if keep)
+        bound = bound_from_information(state.information[:, free], theta[free], names, data)
+        covariance[np.ix_(free, free)] = bound.covariance
     theta = readonly(np.array(theta, dtype=np.float64))
     updated = model.with_nominal(theta)
     status = OPTIMAL if (end.converged or fallback) else (STALLED if end.stalled else MAX_ITER)

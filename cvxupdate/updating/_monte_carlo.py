@@ -17,17 +17,19 @@ and the L1 penalty.
 
 from __future__ import annotations
 
+import concurrent.futures
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
 
-from .._defaults import KEPT_MESSAGES, REDUCED_TENSOR_LIMIT
+from .._defaults import KEPT_MESSAGES, MC_CHUNK_TRIALS, REDUCED_TENSOR_LIMIT
 from .._linalg._checks import readonly, real_array
 from .._progress import progress as progress_bar
-from ..errors import CvxUpdateError, DataError, SolverError
+from ..errors import CvxUpdateError, DataError, OptionError, SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import ReductionSpec
@@ -35,7 +37,9 @@ from ..reduction._lookup import resolve_reduction
 from ..solvers._solve import check_solve_keywords, solve_options, solve_parameters, solve_system
 from ..system._build import build_system
 from ..system._linear_system import LinearSystem
+from ..system._noise import NoiseModel
 from ..system.validation import check_modes
+from ._ml import with_noise_covariance
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
 
@@ -81,6 +85,23 @@ class MonteCarloResult:
             return math.nan
         return float(np.mean(np.all(self.samples >= 0, axis=1)))
 
+    @property
+    def spread(self) -> np.ndarray:
+        """The empirical standard deviation of each group over the successful trials (NaN with fewer than two)."""
+        if self.samples.shape[0] < 2:
+            return np.full(len(self.names), math.nan)
+        return self.samples.std(axis=0, ddof=1)
+
+    @property
+    def standard_errors(self) -> np.ndarray | None:
+        """The standard errors the nominal update reports (``nominal.standard_errors``), beside :attr:`spread`.
+
+        For the plain (unweighted, unregularized) fits they come from the noise
+        of the trials (the sandwich form of :func:`cvxupdate.update` with
+        ``noise=``); otherwise from the solver's first-order covariance.
+        """
+        return self.nominal.standard_errors
+
     def percentile(self, level: float) -> np.ndarray:
         """The ``level``-th percentile of each group over the successful trials."""
         return np.percentile(self.samples, level, axis=0)
@@ -113,6 +134,7 @@ def monte_carlo(
     reduction: ReductionSpec = "guyan",
     levels: Sequence[float] = (5.0, 50.0, 95.0),
     progress: bool | None = None,
+    executor: concurrent.futures.Executor | None = None,
     **update_options: Any,
 ) -> MonteCarloResult:
     """Rerun an update on ``n`` noisy copies of the measured modes; return percentiles per group.
@@ -138,8 +160,15 @@ def monte_carlo(
     levels : sequence of float, default (5, 50, 95)
         Percentile levels, in percent.
     progress : bool, optional
-        Show a tqdm progress bar (the ``progress`` extra). By default only when
-        tqdm is installed and stderr is a terminal.
+        Show a tqdm progress bar (the ``progress`` extra; one tick per chunk of
+        ``MC_CHUNK_TRIALS`` trials). By default only when tqdm is installed and
+        stderr is a terminal.
+    executor : concurrent.futures.Executor, optional
+        Runs the trials, in chunks of ``MC_CHUNK_TRIALS``: a
+        ``ProcessPoolExecutor``, or a cluster's (``dask.distributed``'s
+        ``Client.get_executor()``). The noise is drawn before, in the calling
+        process, so the samples equal the serial run's for the same seed.
+        In this process when None.
     **update_options
         ``bounds``, ``weights``, ``regularization``, ``lam``, ``sign``, ``psd``,
         ``solver_options``: passed to every update.
@@ -151,7 +180,8 @@ def monte_carlo(
     Raises
     ------
     OptionError
-        On an option :func:`cvxupdate.solve` does not take, or a bad one.
+        On an option :func:`cvxupdate.solve` does not take, or a bad one, or
+        an ``executor`` that is not a ``concurrent.futures.Executor``.
     DataError
         On a bad ``noise``, ``n``, ``levels`` or ``seed``.
     CvxUpdateError
@@ -187,24 +217,45 @@ def monte_carlo(
     notes = check_modes(model, data, fixed_reduction)  # as update() does: eigenvalue units, look-alike modes
     if notes:
         nominal = replace(nominal, warnings=nominal.warnings + notes)
+    if options.weights is None and options.regularization is None and shape_noise + frequency_noise > 0:
+        # The covariance the update reports under this noise (the sandwich form), beside the spread of the trials.
+        with np.errstate(over="ignore", invalid="ignore"):  # an absurd noise level keeps the solver's covariance
+            stated = NoiseModel(frequency=frequency_noise, shapes=shape_noise)
+            noisy = with_noise_covariance(nominal, data, stated, True)
+        if noisy.covariance is not None and np.all(np.isfinite(noisy.covariance)):
+            nominal = noisy
     systems = _SystemBuilder(system)
     rng = np.random.default_rng(seed)
     peaks = np.abs(data.shapes).max(axis=0)
+    # The noise is drawn here, in trial order, whatever runs the trials: the same seed gives the same samples.
+    draws = []
+    for _ in range(int(n)):
+        shapes = data.shapes + shape_noise * peaks * rng.standard_normal(data.shapes.shape)
+        omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))
+        draws.append((shapes, np.abs(omega)))
+    chunks = [draws[start : start + MC_CHUNK_TRIALS] for start in range(0, len(draws), MC_CHUNK_TRIALS)]
+    # A plain dict for the solver options: the read-only mapping does not pickle (for a process pool).
+    portable = replace(options, solver_options=dict(options.solver_options))
+    task = partial(_run_trials, systems, portable, data.dofs)
+    outcomes: Iterator[list[np.ndarray | str]]
+    if executor is None:
+        outcomes = map(task, chunks)
+    else:
+        if not isinstance(executor, concurrent.futures.Executor):
+            raise OptionError(f"executor must be a concurrent.futures.Executor or None, got {type(executor).__name__}")
+        outcomes = executor.map(task, chunks)
     samples: list[np.ndarray] = []
     messages: list[str] = []
     failures = 0
-    for _ in progress_bar(range(int(n)), description="monte carlo", enabled=progress):
-        shapes = data.shapes + shape_noise * peaks * rng.standard_normal(data.shapes.shape)
-        omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))
-        try:
-            noisy = systems.build(ModalData.from_omega(shapes, np.abs(omega), data.dofs))
-            result = solve_parameters(noisy, covariance=False, options=options)
-        except CvxUpdateError as exc:
-            failures += 1
-            if len(messages) < KEPT_MESSAGES and str(exc) not in messages:
-                messages.append(str(exc))
-            continue
-        samples.append(result.theta)
+    bar = progress_bar(range(len(chunks)), description="monte carlo", enabled=progress)
+    for _, chunk in zip(bar, outcomes, strict=True):
+        for outcome in chunk:
+            if isinstance(outcome, str):
+                failures += 1
+                if len(messages) < KEPT_MESSAGES and outcome not in messages:
+                    messages.append(outcome)
+            else:
+                samples.append(outcome)
     if not samples:
         raise SolverError(f"every one of the {int(n)} Monte Carlo trials failed; the first: {messages[0]}")
     matrix = np.array(samples, dtype=np.float64).reshape(len(samples), model.n_groups)
@@ -219,6 +270,20 @@ def monte_carlo(
         failures=failures,
         messages=tuple(messages),
     )
+
+
+def _run_trials(
+    systems: _SystemBuilder, options: Any, dofs: np.ndarray | None, draws: list[tuple[np.ndarray, np.ndarray]]
+) -> list[np.ndarray | str]:
+    """Solve one chunk of noisy trials: theta of each, or the message of its failure (module level: picklable)."""
+    outcomes: list[np.ndarray | str] = []
+    for shapes, omega in draws:
+        try:
+            noisy = systems.build(ModalData.from_omega(shapes, omega, dofs))
+            outcomes.append(solve_parameters(noisy, covariance=False, options=options).theta)
+        except CvxUpdateError as exc:
+            outcomes.append(str(exc))
+    return outcomes
 
 
 class _SystemBuilder:

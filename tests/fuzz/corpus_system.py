@@ -10,6 +10,7 @@ from tests.fuzz.mutations import (
     EIGENVALUES,
     GUYAN,
     KABE,
+    NOMINAL,
     SHAPES,
     SYSTEM,
     TAM,
@@ -113,4 +114,35 @@ def cases(rng: np.random.Generator) -> list[Case]:
         lambda v: check_modes(TAM.model, TAM_DATA, expanded=v),
         "expanded",
     )
+
+    # the noise model, the Fisher information and the Cramer-Rao bound
+    noise = cu.NoiseModel(frequency=0.005, shapes=0.03)
+    not_noise = [(label, value) for label, value in TYPE_MUTATIONS if label != "number"]
+    add("NoiseModel", "frequency", [*not_noise[1:], ("negative", -0.1), ("nan", np.nan)], lambda v: cu.NoiseModel(v))
+    add(
+        "NoiseModel",
+        "shapes",
+        array_mutations(np.full(8, 0.03), rng, shape=False),
+        lambda v: cu.NoiseModel(frequency=0.005, shapes=v),
+    )
+    add("NoiseModel", "shape_units", [("unknown", "percent"), ("none", None)], lambda v: cu.NoiseModel(0.01, 0.01, v))
+    add(
+        "NoiseModel",
+        "eigenvalue_covariance",
+        [("asymmetric", [[1.0, 2.0], [0.0, 1.0]]), ("indefinite", [[1.0, 0.0], [0.0, -1.0]]), ("vector", [1.0])],
+        lambda v: cu.NoiseModel(eigenvalue_covariance=v),
+        "eigenvalue_covariance",
+    )
+    add(
+        "NoiseModel",
+        "shape_covariance",
+        [("2-D", np.eye(8)), ("indefinite", -np.eye(8)[None])],
+        lambda v: cu.NoiseModel(shape_covariance=v),
+        "shape_covariance",
+    )
+    for entry, function in (("crlb", cu.crlb), ("fisher_information", cu.fisher_information)):
+        add(entry, "model", TYPE_MUTATIONS, lambda v, f=function: f(v, DATA, noise))
+        add(entry, "data", TYPE_MUTATIONS, lambda v, f=function: f(KABE.model, v, noise))
+        add(entry, "noise", not_noise, lambda v, f=function: f(KABE.model, DATA, v))
+        add(entry, "theta", array_mutations(NOMINAL, rng), lambda v, f=function: f(KABE.model, DATA, noise, theta=v))
     return corpus.cases

@@ -105,3 +105,42 @@ def test_monte_carlo_raises_when_every_trial_fails(monkeypatch):
     monkeypatch.setattr(mc_module, "solve_parameters", always_fails)
     with pytest.raises(cu.SolverError, match="every one of the 3 Monte Carlo trials failed; the first: synthetic"):
         mc_module.monte_carlo(kabe.model, kabe.simulated.select([0]), noise=0.01, n=3, seed=0)
+
+
+@pytest.mark.parametrize("method", ["normal", "cvxpy"])
+def test_an_executor_gives_the_serial_samples(kabe, method):
+    from concurrent.futures import ThreadPoolExecutor
+
+    options = {"bounds": (0, None)} if method == "cvxpy" else {}
+    data = kabe.exact_modes(3)
+    serial = cu.monte_carlo(kabe.model, data, noise=(0.03, 0.005), n=60, seed=5, method=method, **options)
+    with ThreadPoolExecutor(2) as executor:
+        parallel = cu.monte_carlo(
+            kabe.model, data, noise=(0.03, 0.005), n=60, seed=5, method=method, executor=executor, **options
+        )
+    np.testing.assert_array_equal(parallel.samples, serial.samples)
+    assert parallel.failures == serial.failures
+
+
+def test_a_process_pool_gives_the_serial_samples(kabe):
+    """The chunks pickle: the same samples from a process pool (two workers)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    data = kabe.exact_modes(2)
+    serial = cu.monte_carlo(kabe.model, data, noise=(0.03, 0.005), n=30, seed=2)
+    with ProcessPoolExecutor(2) as executor:
+        parallel = cu.monte_carlo(kabe.model, data, noise=(0.03, 0.005), n=30, seed=2, executor=executor)
+    np.testing.assert_array_equal(parallel.samples, serial.samples)
+
+
+def test_a_bad_executor_is_refused(kabe):
+    with pytest.raises(cu.OptionError, match="executor"):
+        cu.monte_carlo(kabe.model, kabe.exact_modes(2), noise=0.01, n=3, executor="processes")
+
+
+def test_reported_standard_errors_beside_the_spread(kabe):
+    mc = cu.monte_carlo(kabe.model, kabe.exact_modes(8), noise=(0.001, 0.005), n=300, seed=0)
+    assert mc.spread.shape == (6,) and mc.standard_errors.shape == (6,)
+    # the sandwich covariance under the trials' own noise; at 0.1 % shape noise the fit is nearly linear
+    # (at 1 % with 8 modes it is not: the spread is then 4-7x the first-order one on k1-k4)
+    np.testing.assert_allclose(mc.standard_errors / mc.spread, 1.0, atol=0.15)

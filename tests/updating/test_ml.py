@@ -1,0 +1,94 @@
+"""The maximum-likelihood refinement: cu.update(..., refine="ml", noise=...) (cvxupdate.updating._ml)."""
+
+import numpy as np
+import pytest
+
+import cvxupdate as cu
+from cvxupdate.updating._ml import refine_ml
+
+NOISE = cu.NoiseModel(frequency=0.005, shapes=0.03)
+
+
+def noisy(data, rng, level=0.03, frequency=0.005):
+    peaks = np.abs(data.shapes).max(axis=0)
+    shapes = data.shapes + level * peaks * rng.standard_normal(data.shapes.shape)
+    omega = data.omega * (1.0 + frequency * rng.standard_normal(data.n_modes))
+    return cu.ModalData.from_omega(shapes, omega, data.dofs)
+
+
+@pytest.mark.parametrize("m", range(1, 9))
+def test_problem_1_exact_data_give_exact_theta(kabe, m):
+    data = kabe.exact_modes(m)
+    result = cu.update(kabe.model, data, refine="ml", noise=NOISE)
+    assert result.method == "ml" and result.converged
+    np.testing.assert_allclose(result.theta, kabe.exact_theta, rtol=1e-8)
+    # from a poor start (the fit of noisy data) the refinement reaches the exact values too
+    start = cu.update(kabe.model, noisy(data, np.random.default_rng(m)), method="cvxpy", bounds=(0, None))
+    refined = refine_ml(kabe.model, data, NOISE, start, bounds=(0, None))
+    np.testing.assert_allclose(refined.theta, kabe.exact_theta, rtol=1e-6)
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 5, 7, 8])
+def test_problem_2_exact_data_give_exact_theta_from_the_guyan_start(tam, m):
+    """Problem 2 (5 of 8 DOFs): the Guyan fit has a reduction error, the refinement removes it."""
+    data = tam.exact_modes(m)
+    fast = cu.update(tam.model, data)
+    assert np.abs(fast.theta / tam.exact_theta - 1).max() > 1e-3  # the start is not exact
+    result = cu.update(tam.model, data, refine="ml", noise=NOISE)
+    assert result.converged, result.warnings
+    np.testing.assert_allclose(result.theta, tam.exact_theta, rtol=1e-6)
+
+
+def test_bounds_hold_in_every_step(kabe):
+    rng = np.random.default_rng(4)
+    lower, upper = 0.9 * kabe.exact_theta, 1.1 * kabe.exact_theta
+    for _ in range(5):
+        data = noisy(kabe.exact_modes(2), rng, level=0.1)
+        result = cu.update(kabe.model, data, refine="ml", noise=NOISE, bounds=(lower, upper))
+        steps = np.array([record.theta for record in result.history])
+        assert np.all(result.theta >= lower) and np.all(result.theta <= upper)
+        assert steps.size == 0 or (np.all(steps >= lower) and np.all(steps <= upper))
+
+
+def test_reported_covariance_is_the_bound_at_the_solution(kabe):
+    data = noisy(kabe.exact_modes(3), np.random.default_rng(0))
+    result = cu.update(kabe.model, data, refine="ml", noise=NOISE, bounds=(0, None))
+    bound = cu.crlb(kabe.model, data, NOISE, theta=result.theta)
+    np.testing.assert_allclose(result.covariance, bound.covariance, rtol=1e-6)
+    np.testing.assert_allclose(result.standard_errors, bound.bound, rtol=1e-6)
+    assert result.details["start"].method == "normal"
+    assert result.details["cost"] == pytest.approx(result.residual_norm**2)
+
+
+def test_no_descent_returns_the_start_with_a_warning(kabe):
+    data = noisy(kabe.exact_modes(3), np.random.default_rng(1))
+    start = cu.update(kabe.model, data)
+    # bounds that admit only the nominal values leave no step that lowers the objective
+    nominal = np.array(kabe.model.nominal)
+    result = refine_ml(kabe.model, data, NOISE, start, bounds=(nominal, nominal))
+    assert result.details["fallback"] and result.converged
+    np.testing.assert_array_equal(result.theta, nominal)
+    assert any("no step that lowers" in warning for warning in result.warnings)
+
+
+def test_the_fast_path_with_a_noise_model_reports_the_sandwich_covariance(kabe):
+    data = kabe.exact_modes(3)
+    plain = cu.update(kabe.model, data)
+    with_noise = cu.update(kabe.model, data, noise=NOISE)
+    np.testing.assert_array_equal(plain.theta, with_noise.theta)
+    assert with_noise.method == "normal" and with_noise.standard_errors.shape == (6,)
+    assert not np.allclose(plain.covariance, with_noise.covariance)
+    regularized = cu.update(kabe.model, data, noise=NOISE, regularization="tikhonov", lam=1e-3)
+    assert any("sandwich" in warning for warning in regularized.warnings)
+
+
+def test_refine_options_are_checked(kabe):
+    data = kabe.exact_modes(2)
+    with pytest.raises(cu.OptionError, match="noise="):
+        cu.update(kabe.model, data, refine="ml")
+    with pytest.raises(cu.OptionError, match="unknown refine"):
+        cu.update(kabe.model, data, refine="mle", noise=NOISE)
+    with pytest.raises(cu.DataError, match="noise"):
+        cu.update(kabe.model, data, refine="ml", noise="3 %")
+    with pytest.raises(cu.BoundsError):
+        cu.update(kabe.model, data, refine="ml", noise=NOISE, bounds=(0, [1, 2]))
