@@ -377,3 +377,7 @@ ML_CHI2_SIGMAS = 5.0
 
 #: cu.monte_carlo hands its trials to the executor in chunks of this many (one task each).
 MC_CHUNK_TRIALS = 25
+
+#: Up to this many DOFs the output-error evaluations (the bound, the refinement) keep the model's
+#: matrices dense and solve the eigenproblem densely, with no sparse assembly per evaluation.
+ML_DENSE_LIMIT = 400

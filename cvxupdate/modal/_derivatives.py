@@ -33,6 +33,7 @@ def eigen_derivatives(
     dofs: np.ndarray | None = None,
     *,
     vectors: bool = True,
+    dense: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Derivatives of mass-normalized modes of ``model`` at ``theta`` with respect to every group value.
 
@@ -48,6 +49,10 @@ def eigen_derivatives(
         The eigenvector derivatives are returned at these DOFs (all when None).
     vectors : bool, default True
         Compute the eigenvector derivatives (one bordered solve per mode).
+    dense : (K(theta), M, groups) of dense arrays, optional
+        The model's matrices at ``theta`` as dense ``(n, n)``, ``(n, n)`` and
+        ``(p, n, n)`` arrays, for repeated calls on a small model (saves the
+        sparse assembly).
 
     Returns
     -------
@@ -64,23 +69,28 @@ def eigen_derivatives(
     """
     n, m = shapes.shape
     p = model.n_groups
-    k_phi = [group @ shapes for group in model.groups]  # K_j phi_i, (n, m) each
+    groups = model.groups if dense is None else dense[2]
+    k_phi = [group @ shapes for group in groups]  # K_j phi_i, (n, m) each
     d_lambda = np.column_stack([np.einsum("ij,ij->j", shapes, kp) for kp in k_phi]) if p else np.zeros((m, 0))
     if not vectors:
         return d_lambda, None
     rows = np.arange(n) if dofs is None else np.asarray(dofs)
     d_phi = np.empty((m, rows.size, p))
-    stiffness = model.stiffness(theta)
     mass = model.mass
-    dense = n <= DENSE_EIGEN_LIMIT
-    if dense:
-        k_dense, m_dense = stiffness.toarray(), mass.toarray()
+    small = dense is not None or n <= DENSE_EIGEN_LIMIT
+    if dense is not None:
+        k_dense, m_dense = dense[0], dense[1]
+        mass = m_dense
+    else:
+        stiffness = model.stiffness(theta)
+        if small:
+            k_dense, m_dense = stiffness.toarray(), mass.toarray()
     for i in range(m):
         phi, value = shapes[:, i], float(eigenvalues[i])
         m_phi = mass @ phi
         rhs = np.zeros((n + 1, p))
         rhs[:n] = -(np.column_stack([kp[:, i] for kp in k_phi]) - np.outer(m_phi, d_lambda[i]))
-        if dense:
+        if small:
             bordered = np.zeros((n + 1, n + 1))
             bordered[:n, :n] = k_dense - value * m_dense
             bordered[:n, n] = m_phi

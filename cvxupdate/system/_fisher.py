@@ -29,9 +29,10 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 
-from .._defaults import RANK_RTOL
+from .._defaults import ML_DENSE_LIMIT, RANK_RTOL, RIGID_EIGENVALUE_RTOL
 from .._linalg._checks import finite_vector, readonly
 from ..correlation._mac import mac
 from ..errors import DataError, ModelError
@@ -106,7 +107,8 @@ class OutputError:
             raise DataError(f"n_modes = {self.n_modes} is fewer than the {m} measured modes")
         self.eigen_white = None
         if noise.uses_eigenvalues:
-            self.eigen_white = _whitening(noise.eigenvalue_covariance_of(data), "the eigenvalue covariance")
+            self._eigen_cov = noise.eigenvalue_covariance_of(data)
+            self.eigen_white = _whitening(self._eigen_cov, "the eigenvalue covariance")
         self.shape_white: list[np.ndarray] = []
         if noise.uses_shapes:
             self.shape_white = [
@@ -116,6 +118,13 @@ class OutputError:
         self.white_data = [_apply(w, data.shapes[:, i]) for i, w in enumerate(self.shape_white)]
         self.measured_unit = data.shapes / np.linalg.norm(data.shapes, axis=0)
         self.eigensolutions = 0
+        self.dense = None
+        if n <= ML_DENSE_LIMIT:  # small models: dense matrices once, no sparse assembly per evaluation
+            self.dense = (
+                model.fixed.toarray(),
+                model.mass.toarray(),
+                np.stack([_dense(group) for group in model.groups]),
+            )
 
     def evaluate(self, theta: np.ndarray, *, reject_failure: bool = False) -> OutputErrorState | None:
         """The state at ``theta``; None when ``reject_failure`` and K(theta) is not positive definite.
@@ -127,21 +136,32 @@ class OutputError:
             paired eigenvalue is repeated.
         """
         model, data = self.model, self.data
-        try:
-            modes = lowest_modes(model, theta, n_modes=self.n_modes, definite=reject_failure)
-        except ModelError:
-            if reject_failure:
-                return None
-            raise
+        if self.dense is not None:
+            fixed, mass, groups = self.dense
+            stiffness = fixed + np.tensordot(theta, groups, axes=1)
+            lam, phi = scipy.linalg.eigh(stiffness, mass, subset_by_index=(0, self.n_modes - 1))
+            if lam[0] <= RIGID_EIGENVALUE_RTOL * np.abs(lam).max():
+                if reject_failure:
+                    return None
+                raise ModelError(f"K(theta) is not positive definite at theta = {np.array2string(theta, precision=6)}")
+            dense: tuple[np.ndarray, np.ndarray, np.ndarray] | None = (stiffness, mass, groups)
+        else:
+            try:
+                modes = lowest_modes(model, theta, n_modes=self.n_modes, definite=reject_failure)
+            except ModelError:
+                if reject_failure:
+                    return None
+                raise
+            phi, lam = np.array(modes.shapes), np.array(modes.eigenvalues)
+            dense = None
         self.eigensolutions += 1
-        phi, lam = np.array(modes.shapes), np.array(modes.eigenvalues)
         macs_all = mac(self.measured_unit, phi[self.dofs])
-        rows, cols = scipy.optimize.linear_sum_assignment(macs_all, maximize=True)
+        rows, cols = scipy.optimize.linear_sum_assignment(self._pair_costs(phi, lam, macs_all))
         partners = cols[np.argsort(rows)]
         macs = macs_all[np.arange(partners.size), partners]
         try:
             d_lambda, d_phi = eigen_derivatives(
-                model, theta, phi[:, partners], lam[partners], self.dofs, vectors=bool(self.shape_white)
+                model, theta, phi[:, partners], lam[partners], self.dofs, vectors=bool(self.shape_white), dense=dense
             )
         except ModelError:
             if reject_failure:
@@ -180,6 +200,29 @@ class OutputError:
             eigenvalues=lam[partners],
             scales=scales,
         )
+
+    def _pair_costs(self, phi: np.ndarray, lam: np.ndarray, macs: np.ndarray) -> np.ndarray:
+        """``(m, K)``: the weighted residual of each measured mode against each computed one.
+
+        The pairing that minimizes their sum (an assignment problem) maximizes the
+        likelihood over the pairings; it agrees with the largest-MAC pairing where
+        that is unambiguous, and where two modes look alike it also weighs their
+        eigenvalues. Without a shape noise model the shapes count by ``1 - MAC``.
+        """
+        data = self.data
+        if self.eigen_white is not None:
+            weight = self.eigen_white if self.eigen_white.ndim == 1 else 1.0 / np.sqrt(np.diag(self._eigen_cov))
+            costs = ((data.eigenvalues[:, None] - lam[None, :]) * weight[:, None]) ** 2
+        else:
+            costs = np.zeros(macs.shape)
+        if not self.shape_white:
+            return costs + (1.0 - macs) * data.n_rows
+        at_dofs = phi[self.dofs]
+        for i, w in enumerate(self.shape_white):
+            a = _apply(w, at_dofs)
+            b = self.white_data[i]
+            costs[i] += b @ b - (b @ a) ** 2 / np.maximum(np.einsum("ij,ij->j", a, a), 1e-300)
+        return costs
 
 
 @dataclass(frozen=True, eq=False)
@@ -441,3 +484,7 @@ def _apply(whitening: np.ndarray, values: np.ndarray) -> np.ndarray:
     if whitening.ndim == 1:
         return whitening[:, None] * values if values.ndim == 2 else whitening * values
     return whitening @ values
+
+
+def _dense(matrix: Any) -> np.ndarray:
+    return np.asarray(matrix.toarray() if hasattr(matrix, "toarray") else matrix, dtype=np.float64)

@@ -155,6 +155,15 @@ class NoiseModel:
             sd = sd * float(np.abs(data.shapes[:, mode]).max())
         return np.diag(sd**2)
 
+    def select(self, modes: list[int]) -> NoiseModel:
+        """The noise model of ``data.select(modes)``: per-mode values and covariances of those modes."""
+        shapes = self.shapes
+        if shapes is not None and shapes.ndim == 2:
+            shapes = shapes[:, modes]
+        eigen = None if self.eigenvalue_covariance is None else self.eigenvalue_covariance[np.ix_(modes, modes)]
+        shape_cov = None if self.shape_covariance is None else self.shape_covariance[modes]
+        return NoiseModel(self.frequency, shapes, self.shape_units, eigen, shape_cov)
+
     def __repr__(self) -> str:
         parts = []
         if self.frequency is not None:

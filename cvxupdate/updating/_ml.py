@@ -152,9 +152,24 @@ def refine_ml(
     # A fit far worse than the noise explains (the chi-square of its degrees of freedom) is a local
     # minimum: the other starts are tried, and the lowest end is kept.
     dof = max(state.residual.size - model.n_groups - (data.n_modes if noise.uses_shapes else 0), 1)
-    if runs[0][0].state.cost > dof + ML_CHI2_SIGMAS * np.sqrt(2.0 * dof):
+    limit = dof + ML_CHI2_SIGMAS * np.sqrt(2.0 * dof)
+    if runs[0][0].state.cost > limit:
         runs += [_descend(problem, t, st, lower, upper, scale, int(max_iter)) for t, st in starts[1:]]
     end, history, start_theta = min(runs, key=lambda run: run[0].state.cost)
+    if end.state.cost > limit and data.n_modes > 1:
+        # Still implausible (typically two model modes in the wrong order near the start): continue from the
+        # fit of the lowest half of the modes, whose pairing is unambiguous, to all of them.
+        lowest = sorted(np.argsort(data.eigenvalues)[: (data.n_modes + 1) // 2].tolist())
+        partial_start = replace(start, theta=readonly(end.theta.copy()))
+        partial = refine_ml(
+            model, data.select(lowest), noise.select(lowest), partial_start, bounds=bounds, max_iter=max_iter
+        )
+        assert partial.theta is not None
+        continued = problem.evaluate(np.array(partial.theta, dtype=np.float64), reject_failure=True)
+        if continued is not None:
+            run = _descend(problem, np.array(partial.theta, dtype=np.float64), continued, lower, upper, scale, max_iter)
+            if run[0].state.cost < end.state.cost:
+                end, history, start_theta = run
     theta, state = end.theta, end.state
     fallback = end.steps == 0 and not end.converged
     warnings: tuple[str, ...] = ()
