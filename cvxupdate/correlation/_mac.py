@@ -9,7 +9,21 @@ import numpy as np
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 
-__all__ = ["mac", "modal_scale_factor"]
+__all__ = ["mac", "modal_scale_factor", "model_mac"]
+
+
+def model_mac(measured: np.ndarray, computed: np.ndarray) -> np.ndarray:
+    """:func:`mac` of measured against computed modes at the test DOFs; 0 for a computed mode zero there.
+
+    A model mode can vanish at the test DOFs (a local mode of unmeasured DOFs); it
+    then resembles no measured mode. For the pairing of the iterative methods.
+    """
+    norms = np.linalg.norm(computed, axis=0)
+    seen = norms > 0
+    values = np.zeros((np.atleast_2d(measured.T).shape[0], computed.shape[1]))
+    if seen.any():
+        values[:, seen] = mac(measured, computed[:, seen])
+    return values
 
 
 def mac(phi_a: Any, phi_b: Any) -> np.ndarray:

@@ -15,12 +15,13 @@ from .._defaults import (
     DENSE_EIGEN_LIMIT,
     MAX_DAMPING,
     MIN_DAMPING,
+    ML_TRUST_RADIUS,
     SENSITIVITY_ACTIVE_RTOL,
     STEP_TEST_DAMPING,
 )
 from .._linalg._checks import index_scalar, readonly
 from .._linalg._gauss_newton import LevenbergMarquardt, damped_gauss_newton
-from ..correlation._mac import mac
+from ..correlation._mac import model_mac
 from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
 from ..modal._modal_data import ModalData
 from ..modal._normal_modes import lowest_modes
@@ -82,8 +83,12 @@ def sensitivity(
 
     The Gauss-Newton step is damped (Levenberg-Marquardt, Marquardt's scaling
     ``mu diag(J^T J)``; ``mu`` shrinks after a step that lowers the residual
-    and grows until one does), and bounded (``scipy.optimize.lsq_linear``)
-    when bounds are given. It stops when the relative step
+    and grows until one does), held to a trust region (no group changes by
+    more than ``ML_TRUST_RADIUS`` of ``|theta0|`` per step, the safeguard of the
+    maximum-likelihood refinement), and bounded (``scipy.optimize.lsq_linear``)
+    when bounds are given. When the run ends with model modes paired out of
+    frequency order (two modes swapped partners on the way), it continues from
+    the fit of the lowest half of the modes and keeps the lower residual. It stops when the relative step
     ``||delta theta / |theta0| ||`` falls below ``tol`` or the residual norm
     below ``residual_tol``.
 
@@ -190,6 +195,7 @@ def sensitivity(
         scale,
         damping=float(damping),
         schedule=schedule,
+        radius=ML_TRUST_RADIUS,
     )
 
     def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: _State) -> bool:
@@ -221,6 +227,32 @@ def sensitivity(
             step_taken=step_taken,
         )
         theta, state, converged, stalled = end.theta, end.state, end.converged, end.stalled
+        order = np.argsort(data.eigenvalues)
+        if not state.norm <= residual_tol and m > 1 and np.any(np.diff(state.partners[order]) <= 0):
+            # Model modes paired out of frequency order: two modes swapped partners on the way (a local
+            # minimum). Continue from the fit of the lowest half of the modes, whose pairing is unambiguous.
+            lowest = sorted(order[: (m + 1) // 2].tolist())
+            try:
+                part = sensitivity(
+                    model, data.select(lowest), bounds=bounds, max_iter=max_iter, tol=tol,
+                    residual_tol=residual_tol, shapes=shapes, shape_weight=shape_weight, derivative=derivative,
+                    damping=damping,
+                )  # fmt: skip
+            except (DataError, IdentifiabilityError, SolverError):  # the half may not determine every group
+                part = None
+            restart = None if part is None else problem.evaluate(np.array(part.theta), reject_failure=True)
+            if restart is not None:
+                lm.mu = float(damping)
+                again = damped_gauss_newton(
+                    lambda trial: problem.evaluate(trial, reject_failure=True),
+                    restart.theta,
+                    restart,
+                    lm,
+                    max_iter=max_iter,
+                    step_taken=step_taken,
+                )
+                if again.state.norm < state.norm:
+                    theta, state, converged, stalled = again.theta, again.state, again.converged, again.stalled
 
     warnings: tuple[str, ...] = ()
     if stalled:
@@ -288,7 +320,7 @@ class _Problem:
         self.eigensolutions += 1
         phi = np.array(modes.shapes)
         lam = np.array(modes.eigenvalues)
-        macs_all = mac(self.measured_shapes, phi[self.dofs])
+        macs_all = model_mac(self.measured_shapes, phi[self.dofs])
         rows, cols = scipy.optimize.linear_sum_assignment(macs_all, maximize=True)
         partners = cols[np.argsort(rows)]
         macs = macs_all[np.arange(partners.size), partners]

@@ -34,7 +34,7 @@ import scipy.optimize
 
 from .._defaults import ML_DENSE_LIMIT, RANK_RTOL, RIGID_EIGENVALUE_RTOL
 from .._linalg._checks import finite_vector, readonly
-from ..correlation._mac import mac
+from ..correlation._mac import model_mac
 from ..errors import DataError, ModelError
 from ..modal._derivatives import eigen_derivatives
 from ..modal._modal_data import ModalData
@@ -155,7 +155,7 @@ class OutputError:
             phi, lam = np.array(modes.shapes), np.array(modes.eigenvalues)
             dense = None
         self.eigensolutions += 1
-        macs_all = mac(self.measured_unit, phi[self.dofs])
+        macs_all = model_mac(self.measured_unit, phi[self.dofs])
         rows, cols = scipy.optimize.linear_sum_assignment(self._pair_costs(phi, lam, macs_all))
         partners = cols[np.argsort(rows)]
         macs = macs_all[np.arange(partners.size), partners]

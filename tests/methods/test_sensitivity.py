@@ -27,10 +27,11 @@ def test_eigenvalues_alone_need_as_many_modes_as_groups(kabe):
         cu.methods.sensitivity(kabe.model, kabe.exact_modes(2), shapes=False)
 
 
-def test_bounds_are_kept_and_help_three_modes_converge(kabe):
+def test_bounds_are_kept_and_three_modes_converge(kabe):
     data = kabe.exact_modes(3)
     free = cu.methods.sensitivity(kabe.model, data)
-    assert free.theta.min() < 1e-6  # a local minimum with k2 <= 0
+    # without the trust region (issue 16) the unbounded run stopped at a local minimum with k2 <= 0
+    assert free.converged and np.allclose(free.theta, kabe.exact_theta, rtol=1e-6)
     bounded = cu.methods.sensitivity(kabe.model, data, bounds=(0, None))
     assert bounded.converged and np.allclose(bounded.theta, kabe.exact_theta, rtol=1e-6)
     upper = cu.methods.sensitivity(kabe.model, kabe.simulated.select([0]), bounds=(0, 1200.0), max_iter=10)
@@ -120,3 +121,11 @@ def test_a_positive_definite_model_with_a_tiny_lowest_eigenvalue_is_not_called_a
 
     lowest = scipy.linalg.eigh(model.stiffness().toarray(), eigvals_only=True, subset_by_index=(0, 0))[0]
     assert cu.normal_modes(model, n_modes=3).eigenvalues[0] == pytest.approx(lowest, rel=1e-6)
+
+
+@pytest.mark.parametrize("m", range(1, 9))
+def test_problem_1_exact_modes_converge_for_every_mode_count(kabe, m):
+    """Issue 16: from the analytical model, the trust region and the continuation reach the exact theta."""
+    result = cu.methods.sensitivity(kabe.model, kabe.exact_modes(m))
+    assert result.converged and result.residual_norm < 1e-8
+    np.testing.assert_allclose(result.theta, kabe.exact_theta, rtol=1e-7)
