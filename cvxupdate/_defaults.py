@@ -381,3 +381,11 @@ MC_CHUNK_TRIALS = 25
 #: Up to this many DOFs the output-error evaluations (the bound, the refinement) keep the model's
 #: matrices dense and solve the eigenproblem densely, with no sparse assembly per evaluation.
 ML_DENSE_LIMIT = 400
+
+#: The refinement's Levenberg-Marquardt damping past which no step is left (Marquardt-scaled: a step
+#: of about 1/mu of the Gauss-Newton step); lower than MAX_DAMPING so that a stall is found in few trials.
+ML_MAX_DAMPING = 1e4
+
+#: A refinement that stalls right after a step that lowered its objective by at most this fraction
+#: has converged (round-off is all that is left to reduce).
+ML_STALL_RTOL = 1e-6

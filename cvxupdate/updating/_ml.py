@@ -32,13 +32,14 @@ import numpy as np
 from .._defaults import (
     DAMPING_DECREASE,
     DAMPING_INCREASE,
-    MAX_DAMPING,
     MIN_DAMPING,
     ML_CHI2_SIGMAS,
     ML_COST_RTOL,
     ML_DAMPING,
     ML_EXACT_COST,
+    ML_MAX_DAMPING,
     ML_MAX_ITER,
+    ML_STALL_RTOL,
     ML_STEP_TOL,
     ML_TRUST_RADIUS,
     SENSITIVITY_ACTIVE_RTOL,
@@ -150,11 +151,13 @@ def refine_ml(
     scale = np.where(reference > 0, reference, 1.0)
     runs = [_descend(problem, theta, state, lower, upper, scale, int(max_iter))]
     # A fit far worse than the noise explains (the chi-square of its degrees of freedom) is a local
-    # minimum: the other starts are tried, and the lowest end is kept.
+    # minimum: the other starts are tried, until one is plausible, and the lowest end is kept.
     dof = max(state.residual.size - model.n_groups - (data.n_modes if noise.uses_shapes else 0), 1)
     limit = dof + ML_CHI2_SIGMAS * np.sqrt(2.0 * dof)
-    if runs[0][0].state.cost > limit:
-        runs += [_descend(problem, t, st, lower, upper, scale, int(max_iter)) for t, st in starts[1:]]
+    for other, other_state in starts[1:]:
+        if min(run[0].state.cost for run in runs) <= limit:
+            break
+        runs.append(_descend(problem, other, other_state, lower, upper, scale, int(max_iter)))
     end, history, start_theta = min(runs, key=lambda run: run[0].state.cost)
     if end.state.cost > limit and data.n_modes > 1:
         # Still implausible (typically two model modes in the wrong order near the start): continue from the
@@ -270,7 +273,7 @@ def _descend(
         upper,
         scale,
         damping=ML_DAMPING,
-        schedule=(DAMPING_DECREASE, DAMPING_INCREASE, MIN_DAMPING, MAX_DAMPING),
+        schedule=(DAMPING_DECREASE, DAMPING_INCREASE, MIN_DAMPING, ML_MAX_DAMPING),
         radius=ML_TRUST_RADIUS,
     )
     history: list[IterationRecord] = []
@@ -302,7 +305,10 @@ def _descend(
         max_iter=max_iter,
         step_taken=step_taken,
     )
-    # A stall at an exact fit (round-off left to reduce) has met the stopping rule.
-    if end.stalled and end.state.cost <= ML_EXACT_COST * max(end.state.residual.size, 1):
+    # A stall at an exact fit, or right after a step that lowered the objective by a negligible fraction
+    # (round-off left to reduce), has met the stopping rule.
+    exact = end.state.cost <= ML_EXACT_COST * max(end.state.residual.size, 1)
+    settled = len(costs) > 1 and costs[-2] - costs[-1] <= ML_STALL_RTOL * costs[-1]
+    if end.stalled and (exact or settled):
         end = replace(end, converged=True, stalled=False)
     return end, history, theta.copy()
