@@ -389,3 +389,8 @@ ML_MAX_DAMPING = 1e4
 #: A refinement that stalls right after a step that lowered its objective by at most this fraction
 #: has converged (round-off is all that is left to reduce).
 ML_STALL_RTOL = 1e-6
+
+#: A refinement descent still above ML_STUCK_FACTOR x the implausible objective after
+#: ML_STUCK_STEPS steps, and slow, is in a wrong basin: it is given up for the next start.
+ML_STUCK_STEPS = 8
+ML_STUCK_FACTOR = 10.0

@@ -308,7 +308,8 @@ def plot_crlb(rows, path: str) -> None:
         worst = [np.nanmax(r["methods"][key]["rmse"]) if key in r["methods"] else np.nan for r in rows]
         axes[0].semilogy(x, worst, "osd^v"[index] + "-", label=key)
         if key != "Sens":  # the sensitivity peer reports no uncertainty
-            ratio = [np.max(np.abs(np.log(r["methods"][key]["reported"]))) if key in r["methods"] else np.nan for r in rows]
+            cells = [r["methods"].get(key) for r in rows]
+            ratio = [np.max(np.abs(np.log(c["reported"]))) if c else np.nan for c in cells]
             axes[1].semilogy(x, np.exp(ratio), "osd^v"[index] + "-", label=key)
     axes[0].axhline(1.2, color="k", linestyle=":", label="target 1.2")
     axes[0].set(ylabel="largest RMSE / CRLB over the six springs")

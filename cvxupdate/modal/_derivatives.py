@@ -85,6 +85,26 @@ def eigen_derivatives(
         stiffness = model.stiffness(theta)
         if small:
             k_dense, m_dense = stiffness.toarray(), mass.toarray()
+    if small and p:  # every mode's bordered system in one batched dense solve
+        k_stack = np.stack(k_phi, axis=2)  # (n, m, p): K_j phi_i
+        m_phis = m_dense @ shapes  # (n, m)
+        bordered = np.zeros((m, n + 1, n + 1))
+        bordered[:, :n, :n] = k_dense[None] - eigenvalues[:, None, None] * m_dense[None]
+        bordered[:, :n, n] = m_phis.T
+        bordered[:, n, :n] = m_phis.T
+        rhs = np.zeros((m, n + 1, p))
+        rhs[:, :n] = -(k_stack.transpose(1, 0, 2) - m_phis.T[:, :, None] * d_lambda[:, None, :])
+        try:
+            solution = np.linalg.solve(bordered, rhs)
+        except np.linalg.LinAlgError:
+            solution = np.full(rhs.shape, np.nan)
+        bad = np.flatnonzero(~np.all(np.isfinite(solution), axis=(1, 2)))
+        if bad.size:
+            raise ModelError(
+                f"mode {bad[0] + 1} (eigenvalue {eigenvalues[bad[0]]:.6g}) is repeated: its eigenvector has no "
+                "unique derivative"
+            )
+        return d_lambda, solution[:, :n][:, rows]
     for i in range(m):
         phi, value = shapes[:, i], float(eigenvalues[i])
         m_phi = mass @ phi

@@ -176,19 +176,35 @@ class OutputError:
         scales = np.ones(data.n_modes)
         if self.shape_white:
             assert d_phi is not None
-            for i, mode in enumerate(partners):
-                w = self.shape_white[i]
-                a = _apply(w, phi[self.dofs, mode])
-                b = self.white_data[i]
-                da = _apply(w, d_phi[i])  # (r, p)
-                aa = float(a @ a)
-                c = float(a @ b) / aa
-                scales[i] = c
-                e = b - c * a
-                projected = c * (da - np.outer(a, a @ da) / aa)  # (I - P_a) W c d phi
-                residuals.append(e)
-                jacobians.append(projected + np.outer(a, e @ da) / aa)
-                information.append(projected)
+            if all(w.ndim == 1 for w in self.shape_white):  # diagonal covariances: every mode at once
+                w = np.stack(self.shape_white)  # (m, r)
+                a = w * phi[self.dofs][:, partners].T  # (m, r)
+                b = np.stack(self.white_data)
+                da = w[:, :, None] * d_phi  # (m, r, p)
+                aa = np.einsum("ir,ir->i", a, a)
+                scales = np.einsum("ir,ir->i", a, b) / aa
+                e = b - scales[:, None] * a
+                a_da = np.einsum("ir,irp->ip", a, da) / aa[:, None]
+                e_da = np.einsum("ir,irp->ip", e, da) / aa[:, None]
+                projected = scales[:, None, None] * (da - a[:, :, None] * a_da[:, None, :])
+                p = model.n_groups
+                residuals.append(e.ravel())
+                jacobians.append((projected + a[:, :, None] * e_da[:, None, :]).reshape(-1, p))
+                information.append(projected.reshape(-1, p))
+            else:
+                for i, mode in enumerate(partners):
+                    w = self.shape_white[i]
+                    a = _apply(w, phi[self.dofs, mode])
+                    b = self.white_data[i]
+                    da = _apply(w, d_phi[i])  # (r, p)
+                    aa = float(a @ a)
+                    c = float(a @ b) / aa
+                    scales[i] = c
+                    e = b - c * a
+                    projected = c * (da - np.outer(a, a @ da) / aa)  # (I - P_a) W c d phi
+                    residuals.append(e)
+                    jacobians.append(projected + np.outer(a, e @ da) / aa)
+                    information.append(projected)
         p = model.n_groups
         return OutputErrorState(
             theta=theta,

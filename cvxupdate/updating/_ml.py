@@ -41,6 +41,8 @@ from .._defaults import (
     ML_MAX_ITER,
     ML_STALL_RTOL,
     ML_STEP_TOL,
+    ML_STUCK_FACTOR,
+    ML_STUCK_STEPS,
     ML_TRUST_RADIUS,
     SENSITIVITY_ACTIVE_RTOL,
     STEP_TEST_DAMPING,
@@ -149,15 +151,15 @@ def refine_ml(
     first_cost = state.cost
     reference = np.maximum(np.abs(theta), np.abs(model.nominal))
     scale = np.where(reference > 0, reference, 1.0)
-    runs = [_descend(problem, theta, state, lower, upper, scale, int(max_iter))]
     # A fit far worse than the noise explains (the chi-square of its degrees of freedom) is a local
     # minimum: the other starts are tried, until one is plausible, and the lowest end is kept.
     dof = max(state.residual.size - model.n_groups - (data.n_modes if noise.uses_shapes else 0), 1)
     limit = dof + ML_CHI2_SIGMAS * np.sqrt(2.0 * dof)
+    runs = [_descend(problem, theta, state, lower, upper, scale, int(max_iter), limit)]
     for other, other_state in starts[1:]:
         if min(run[0].state.cost for run in runs) <= limit:
             break
-        runs.append(_descend(problem, other, other_state, lower, upper, scale, int(max_iter)))
+        runs.append(_descend(problem, other, other_state, lower, upper, scale, int(max_iter), limit))
     end, history, start_theta = min(runs, key=lambda run: run[0].state.cost)
     if end.state.cost > limit and data.n_modes > 1:
         # Still implausible (typically two model modes in the wrong order near the start): continue from the
@@ -263,8 +265,16 @@ def _descend(
     upper: np.ndarray,
     scale: np.ndarray,
     max_iter: int,
+    implausible: float = np.inf,
 ) -> tuple[Any, list[IterationRecord], np.ndarray]:
-    """One bounded, trust-region Levenberg-Marquardt descent; returns its end, history and start."""
+    """One bounded, trust-region Levenberg-Marquardt descent; returns its end, history and start.
+
+    A descent that after ``ML_STUCK_STEPS`` steps is still above ``ML_STUCK_FACTOR x implausible``
+    and has lowered its objective by less than a tenth over its last ``ML_STUCK_STEPS // 2`` steps
+    is in a wrong basin (a local minimum of swapped modes): it is given up (ended as stalled), so that
+    the next start is tried sooner.
+    """
+    stuck: list[bool] = []
     lm = LevenbergMarquardt(
         lambda s: s.jacobian * scale,
         lambda s: s.residual,
@@ -294,6 +304,10 @@ def _descend(
         )
         drop = costs[-1] - state.cost
         costs.append(state.cost)
+        if iteration >= ML_STUCK_STEPS and state.cost > ML_STUCK_FACTOR * implausible:
+            if costs[-1 - ML_STUCK_STEPS // 2] - state.cost < 0.1 * state.cost:
+                stuck.append(True)
+                return True
         small = step_norm <= ML_STEP_TOL * max(1.0, float(np.linalg.norm(theta / scale))) and lm.mu <= STEP_TEST_DAMPING
         return small or drop <= ML_COST_RTOL * max(state.cost, 1e-300)
 
@@ -305,6 +319,9 @@ def _descend(
         max_iter=max_iter,
         step_taken=step_taken,
     )
+    if stuck:
+        end = replace(end, converged=False, stalled=True)
+        return end, history, theta.copy()
     # A stall at an exact fit, or right after a step that lowered the objective by a negligible fraction
     # (round-off left to reduce), has met the stopping rule.
     exact = end.state.cost <= ML_EXACT_COST * max(end.state.residual.size, 1)
