@@ -207,7 +207,24 @@ def _parameter_rows(report: Report) -> list[list[str]]:
     for name, theta0, theta, bound in zip(model.names, model.nominal, result.theta, _bound_names(result), strict=True):
         change = f"{_percent(theta, theta0):+.2f}" if theta0 != 0 else "n/a"
         rows.append([name, f"{theta0:.6g}", f"{theta:.6g}", change, bound])
+    errors = _standard_errors(result)
+    if errors is not None:
+        for row, error in zip(rows, errors, strict=True):
+            row.append(f"{error:.3g}")
     return rows
+
+
+def _standard_errors(result: UpdateResult) -> Any:
+    """``result.standard_errors`` when they come from a noise model (``[update] noise = ...``), else None."""
+    return result.standard_errors if "uncertainty" in result.details else None
+
+
+def _parameter_header(result: UpdateResult) -> list[str]:
+    """The parameter table's columns; a standard-error column when the update had a noise model."""
+    header = list(_PARAMETER_HEADER)
+    if _standard_errors(result) is not None:
+        header.append(f"std. error ({result.details['uncertainty']})")
+    return header
 
 
 _PARAMETER_HEADER = ["group", "nominal", "updated", "change %", "active bound"]
@@ -277,7 +294,7 @@ def format_run_summary(report: Report) -> str:
         "",
         _text_table(_frequency_header(report), _frequency_rows(report)),
         "",
-        _text_table(_PARAMETER_HEADER, _parameter_rows(report)),
+        _text_table(_parameter_header(report.result), _parameter_rows(report)),
     ]
     return "\n".join(parts) + "\n"
 
@@ -296,7 +313,7 @@ def format_run_markdown(report: Report, plots: Mapping[str, str] | None = None) 
         "",
         "## Group parameters",
         "",
-        _markdown_table(_PARAMETER_HEADER, _parameter_rows(report)),
+        _markdown_table(_parameter_header(report.result), _parameter_rows(report)),
         "",
     ]
     for caption, file in (plots or {}).items():

@@ -45,6 +45,7 @@ from ..model._parameterized import ParameterizedModel
 from ..reduction._lookup import REDUCTIONS
 from ..result import UpdateResult, canonical_method
 from ..solvers.bounds import resolve_bounds
+from ..updating._ml import check_refine
 from ..updating._options import read_update_options
 from ..updating._update import UPDATE_DEFAULTS, UPDATE_KEYWORDS, UPDATE_METHODS, update
 from ._labels import DofLabels, read_labels
@@ -331,6 +332,7 @@ def _options(table: Mapping[str, Any], model: ParameterizedModel, path: Path) ->
             raise ProblemFileError(f"{path}: [update] bounds: {exc}") from None
     try:  # every other option, by the one check cvxupdate.update makes, before any work
         read_update_options({**UPDATE_DEFAULTS, **options}, UPDATE_DEFAULTS, model)
+        check_refine(options.get("refine"), options.get("noise"))  # refine = "ml", noise = {shapes = 0.01, ...}
     except CvxUpdateError as exc:
         raise ProblemFileError(f"{path}: [update] {exc}") from None
     return options

@@ -120,7 +120,8 @@ def refine_ml(
         (the fast result), ``"start_theta"`` (where the iteration began),
         ``"cost"`` (``||residual||^2``, twice the negative log-likelihood up to a
         constant), ``"pairs"``, ``"mac"``, ``"scales"``, ``"n_eigensolutions"``,
-        ``"fallback"`` (True when no step lowered the objective).
+        ``"fallback"`` (True when no step lowered the objective), ``"uncertainty"``
+        (``"crlb"``: where the covariance comes from).
 
     Raises
     ------
@@ -229,6 +230,7 @@ def refine_ml(
                 "scales": readonly(state.scales.copy()),
                 "n_eigensolutions": problem.eigensolutions,
                 "fallback": fallback,
+                "uncertainty": "crlb",
             }
         ),
     )
@@ -240,7 +242,8 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     ``plain``: the fit was unweighted and unregularized, so that the estimate
     is the least-squares map of Eq. 22 whose first-order sandwich
     :func:`~cvxupdate.system._fisher.equation_error_covariance` is; otherwise the
-    result keeps its covariance, with a warning.
+    result keeps its covariance, with a warning. ``details["uncertainty"]`` is
+    ``"sandwich"`` when the covariance is replaced.
     """
     if result.system is None or result.theta is None:
         return result
@@ -254,7 +257,8 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     covariance = equation_error_covariance(
         result.system.model, data, noise, result.system.reduction, np.asarray(result.theta), free
     )
-    return replace(result, covariance=covariance)
+    details = MappingProxyType({**result.details, "uncertainty": "sandwich"})
+    return replace(result, covariance=covariance, details=details)
 
 
 def _descend(

@@ -174,3 +174,23 @@ def test_free_free_model_updates_and_reports_no_model_modes(tmp_path, capsys):
     assert result["theta"]["a"] == pytest.approx(12.0, rel=1e-10) and result["theta"]["b"] == pytest.approx(18.0)
     assert result["paired_model_modes"]["updated"] == [None, None]
     assert not (tmp_path / "free-results" / "mac.png").exists()
+
+
+def test_run_with_a_noise_model_prints_standard_errors(tmp_path, capsys):
+    update = '[update]\nrefine = "ml"\nnoise = {frequency = 0.005, shapes = 0.01}\n'
+    toml, model, data = write_problem(tmp_path, update=update)
+    assert main(["run", str(toml), "--no-plots"]) == 0
+    printed = capsys.readouterr().out
+    assert "std. error (crlb)" in printed
+    result = json.loads((tmp_path / "problem-results" / "result.json").read_text())
+    expected = cu.update(model, data, refine="ml", noise=cu.NoiseModel(frequency=0.005, shapes=0.01))
+    assert result["method"] == "ml"
+    assert [result["theta"][name] for name in model.names] == expected.theta.tolist()
+    for error in expected.standard_errors:
+        assert f"{error:.3g}" in printed
+
+
+def test_a_bad_noise_model_is_refused_when_the_file_is_loaded(tmp_path):
+    toml, _, _ = write_problem(tmp_path, update='[update]\nrefine = "ml"\n')
+    with pytest.raises(cu.ProblemFileError, match="noise="):
+        cu.load_problem(toml)
