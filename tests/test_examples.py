@@ -60,3 +60,15 @@ def test_every_example_runs(script, tmp_path):
 
 def test_the_quick_arguments_name_existing_examples():
     assert set(QUICK) | set(NEEDS) <= {path.name for path in EXAMPLES.glob("*.py")}
+
+
+def test_noisy_modes_crlb_study_runs(tmp_path):
+    """The --crlb study of issue 16 at its smallest (3 trials, one configuration): every method, the bound."""
+    out = run(
+        "noisy_modes.py",
+        *("--crlb", "--trials", "3", "--levels", "0.03", "--frequency-noises", "0.005", "--modes", "3", "--plot", ""),
+        cwd=tmp_path,
+    )
+    assert "CRLB sd / exact, %:    0.6   10.4    1.4   16.8    2.5    3.6" in out
+    methods = [line.split("|")[0].strip() for line in out.splitlines() if line.count("|") >= 5]
+    assert [m for m in methods if m] == ["LS", "B", "Tik", "ML", "Sens"]
