@@ -394,3 +394,7 @@ ML_STALL_RTOL = 1e-6
 #: ML_STUCK_STEPS steps, and slow, is in a wrong basin: it is given up for the next start.
 ML_STUCK_STEPS = 8
 ML_STUCK_FACTOR = 10.0
+
+#: Above this many DOFs the output-error evaluations take the eigenvector derivatives from the computed
+#: modes plus a static correction (one factorization of K(theta)) instead of one bordered sparse LU per mode.
+ML_BORDERED_LIMIT = 20_000

@@ -14,6 +14,8 @@ For a mass-normalized mode with a simple eigenvalue and a constant mass matrix
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -22,7 +24,7 @@ from .._defaults import DENSE_EIGEN_LIMIT
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
 
-__all__ = ["eigen_derivatives"]
+__all__ = ["eigen_derivatives", "modal_acceleration_derivatives"]
 
 
 def eigen_derivatives(
@@ -134,4 +136,65 @@ def eigen_derivatives(
                 f"mode {i + 1} (eigenvalue {value:.6g}) is repeated: its eigenvector has no unique derivative"
             )
         d_phi[i] = solution[:n][rows]
+    return d_lambda, d_phi
+
+
+def modal_acceleration_derivatives(
+    model: ParameterizedModel,
+    shapes: np.ndarray,
+    eigenvalues: np.ndarray,
+    partners: np.ndarray,
+    dofs: np.ndarray,
+    solve: Any,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eigen-derivatives of the modes ``partners`` from the computed modes and a static correction.
+
+    For large models, instead of one bordered factorization per mode: with
+    ``F_i = -(K_j - dlambda_ij M) phi_i`` and the computed modes ``C``,
+    ``d phi_i = sum_{k in C, k != i} phi_k phi_k^T F_i / (lambda_k - lambda_i)``
+    plus the truncated modes' part
+    ``sum_{k not in C} phi_k phi_k^T F_i / (lambda_k - lambda_i)``, expanded to
+    second order in ``lambda_i / lambda_k`` through ``K^-1`` (the modal
+    acceleration method; Wang, AIAA J. 29, 1991): two solves with one
+    factorization of ``K(theta)`` for every mode and group.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+    shapes : (n, K) numpy.ndarray
+        Every computed mass-normalized mode (the lowest K).
+    eigenvalues : (K,) numpy.ndarray
+    partners : (m,) numpy.ndarray of int
+        The modes whose derivatives are wanted (columns of ``shapes``).
+    dofs : (r,) numpy.ndarray of int
+        Rows returned.
+    solve : callable
+        ``solve(B)`` returns ``K(theta)^-1 B`` for an ``(n, k)`` block.
+
+    Returns
+    -------
+    d_lambda : (m, p) numpy.ndarray
+    d_phi : (m, r, p) numpy.ndarray
+    """
+    paired = shapes[:, partners]
+    m, p = partners.size, model.n_groups
+    k_phi = np.stack([group @ paired for group in model.groups], axis=2)  # (n, m, p)
+    d_lambda = np.einsum("nm,nmp->mp", paired, k_phi)
+    m_paired = np.asarray(model.mass @ paired)
+    forces = -(k_phi - m_paired[:, :, None] * d_lambda[None, :, :])  # (n, m, p)
+    n = shapes.shape[0]
+    block = forces.reshape(n, m * p)
+    static = solve(block)  # K^-1 F
+    second = solve(np.asarray(model.mass @ static))  # K^-1 M K^-1 F
+    coefficients = shapes.T @ block  # (K, m p): phi_k^T F
+    d_phi = np.empty((m, dofs.size, p))
+    for i, mode in enumerate(partners):
+        columns = slice(i * p, (i + 1) * p)
+        value = eigenvalues[mode]
+        gaps = eigenvalues - value
+        exact = np.divide(1.0, gaps, out=np.zeros_like(gaps), where=np.arange(gaps.size) != mode)
+        # the computed modes exactly, the others by K^-1 (1 + lambda_i K^-1 M) less the computed modes' share
+        weights = exact - 1.0 / eigenvalues - value / eigenvalues**2
+        correction = static[:, columns] + value * second[:, columns]
+        d_phi[i] = (shapes[dofs] @ (weights[:, None] * coefficients[:, columns])) + correction[dofs]
     return d_lambda, d_phi

@@ -32,11 +32,12 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from .._defaults import ML_DENSE_LIMIT, RANK_RTOL, RIGID_EIGENVALUE_RTOL
+from .._defaults import ML_BORDERED_LIMIT, ML_DENSE_LIMIT, RANK_RTOL, RIGID_EIGENVALUE_RTOL
 from .._linalg._checks import finite_vector, readonly
+from .._linalg.factorization import factorize
 from ..correlation._mac import model_mac
-from ..errors import DataError, ModelError
-from ..modal._derivatives import eigen_derivatives
+from ..errors import DataError, ModelError, ReductionError
+from ..modal._derivatives import eigen_derivatives, modal_acceleration_derivatives
 from ..modal._modal_data import ModalData
 from ..modal._normal_modes import lowest_modes
 from ..model._parameterized import ParameterizedModel, require_model
@@ -155,15 +156,22 @@ class OutputError:
             phi, lam = np.array(modes.shapes), np.array(modes.eigenvalues)
             dense = None
         self.eigensolutions += 1
+        large = self.dense is None and model.n_dof > ML_BORDERED_LIMIT and bool(self.shape_white)
         macs_all = model_mac(self.measured_unit, phi[self.dofs])
         rows, cols = scipy.optimize.linear_sum_assignment(self._pair_costs(phi, lam, macs_all))
         partners = cols[np.argsort(rows)]
         macs = macs_all[np.arange(partners.size), partners]
         try:
-            d_lambda, d_phi = eigen_derivatives(
-                model, theta, phi[:, partners], lam[partners], self.dofs, vectors=bool(self.shape_white), dense=dense
-            )
-        except ModelError:
+            d_phi: np.ndarray | None
+            if large:  # one factorization of K(theta) instead of one bordered one per mode
+                factor = factorize(model.stiffness(theta), name="K(theta)")
+                d_lambda, d_phi = modal_acceleration_derivatives(model, phi, lam, partners, self.dofs, factor.solve)
+            else:
+                vectors = bool(self.shape_white)
+                d_lambda, d_phi = eigen_derivatives(
+                    model, theta, phi[:, partners], lam[partners], self.dofs, vectors=vectors, dense=dense
+                )
+        except (ModelError, ReductionError):
             if reject_failure:
                 return None
             raise

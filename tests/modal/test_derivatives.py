@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
+from cvxupdate.factorization import factorize
 from cvxupdate.modal import _derivatives
-from cvxupdate.modal._derivatives import eigen_derivatives
+from cvxupdate.modal._derivatives import eigen_derivatives, modal_acceleration_derivatives
 
 
 def _modes(model, theta, m):
@@ -41,3 +42,31 @@ def test_without_vectors_only_the_eigenvalue_derivatives(kabe):
     assert d_phi is None
     # lambda is homogeneous of degree one in theta (K = sum theta_j K_j, no fixed part): sum_j theta_j dl/dtheta_j = l
     np.testing.assert_allclose(d_lambda @ np.array(kabe.model.nominal), values, rtol=1e-10)
+
+
+def _solver(model, theta):
+    return factorize(model.stiffness(theta)).solve
+
+
+def test_modal_acceleration_is_exact_with_every_mode(kabe):
+    theta = np.array(kabe.exact_theta)
+    shapes, values = _modes(kabe.model, theta, 8)
+    partners, dofs = np.array([0, 2, 4]), np.array([1, 3, 6])
+    exact_l, exact_v = eigen_derivatives(kabe.model, theta, shapes[:, partners], values[partners], dofs)
+    d_l, d_v = modal_acceleration_derivatives(kabe.model, shapes, values, partners, dofs, _solver(kabe.model, theta))
+    np.testing.assert_allclose(d_l, exact_l, rtol=1e-10)
+    np.testing.assert_allclose(d_v, exact_v, rtol=1e-7, atol=1e-9 * abs(exact_v).max())
+
+
+def test_modal_acceleration_with_truncated_modes_is_close():
+    """A 300-DOF chain, 30 computed modes, the lowest 4 differentiated: the static correction keeps it close."""
+    n = 300
+    springs = [cu.Spring(("a", "b", "c")[(3 * i) // n], i, i + 1) for i in range(n - 1)] + [cu.Spring("d", 0)]
+    model = cu.assemble(springs, np.ones(n), {"a": 1000.0, "b": 1200.0, "c": 900.0, "d": 500.0})
+    theta = np.array(model.nominal)
+    shapes, values = _modes(model, theta, 30)
+    partners, dofs = np.arange(4), np.arange(0, n, 10)
+    exact_l, exact_v = eigen_derivatives(model, theta, shapes[:, partners], values[partners], dofs)
+    d_l, d_v = modal_acceleration_derivatives(model, shapes, values, partners, dofs, _solver(model, theta))
+    np.testing.assert_allclose(d_l, exact_l, rtol=1e-10)
+    np.testing.assert_allclose(d_v, exact_v, rtol=0, atol=1e-3 * abs(exact_v).max())
