@@ -398,3 +398,6 @@ ML_STUCK_FACTOR = 10.0
 #: Above this many DOFs the output-error evaluations take the eigenvector derivatives from the computed
 #: modes plus a static correction (one factorization of K(theta)) instead of one bordered sparse LU per mode.
 ML_BORDERED_LIMIT = 20_000
+
+#: ... and an executor gets at most this many chunks (larger ones when there are more trials).
+MC_MAX_TASKS = 16

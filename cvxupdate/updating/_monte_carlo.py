@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .._defaults import KEPT_MESSAGES, MC_CHUNK_TRIALS, REDUCED_TENSOR_LIMIT
+from .._defaults import KEPT_MESSAGES, MC_CHUNK_TRIALS, MC_MAX_TASKS, REDUCED_TENSOR_LIMIT
 from .._linalg._checks import readonly, real_array
 from .._progress import progress as progress_bar
 from ..errors import CvxUpdateError, DataError, OptionError, SolverError
@@ -164,7 +164,8 @@ def monte_carlo(
         ``MC_CHUNK_TRIALS`` trials). By default only when tqdm is installed and
         stderr is a terminal.
     executor : concurrent.futures.Executor, optional
-        Runs the trials, in chunks of ``MC_CHUNK_TRIALS``: a
+        Runs the trials, in at most ``MC_MAX_TASKS`` chunks (of at least
+        ``MC_CHUNK_TRIALS``): a
         ``ProcessPoolExecutor``, or a cluster's (``dask.distributed``'s
         ``Client.get_executor()``). The noise is drawn before, in the calling
         process, so the samples equal the serial run's for the same seed.
@@ -233,7 +234,9 @@ def monte_carlo(
         shapes = data.shapes + shape_noise * peaks * rng.standard_normal(data.shapes.shape)
         omega = data.omega * (1.0 + frequency_noise * rng.standard_normal(data.n_modes))
         draws.append((shapes, np.abs(omega)))
-    chunks = [draws[start : start + MC_CHUNK_TRIALS] for start in range(0, len(draws), MC_CHUNK_TRIALS)]
+    # An executor gets at most MC_MAX_TASKS chunks (each task pays its pickling and, for cvxpy, a compile).
+    size = MC_CHUNK_TRIALS if executor is None else max(MC_CHUNK_TRIALS, -(-len(draws) // MC_MAX_TASKS))
+    chunks = [draws[start : start + size] for start in range(0, len(draws), size)]
     # A plain dict for the solver options: the read-only mapping does not pickle (for a process pool).
     portable = replace(options, solver_options=dict(options.solver_options))
     task = partial(_run_trials, systems, portable, data.dofs)
