@@ -384,7 +384,7 @@ ML_DENSE_LIMIT = 400
 
 #: The refinement's Levenberg-Marquardt damping past which no step is left (Marquardt-scaled: a step
 #: of about 1/mu of the Gauss-Newton step); lower than MAX_DAMPING so that a stall is found in few trials.
-ML_MAX_DAMPING = 1e4
+ML_MAX_DAMPING = 1e8
 
 #: A refinement that stalls right after a step that lowered its objective by at most this fraction
 #: has converged (round-off is all that is left to reduce).
@@ -392,7 +392,7 @@ ML_STALL_RTOL = 1e-6
 
 #: A refinement descent still above ML_STUCK_FACTOR x the implausible objective after
 #: ML_STUCK_STEPS steps, and slow, is in a wrong basin: it is given up for the next start.
-ML_STUCK_STEPS = 8
+ML_STUCK_STEPS = 20
 ML_STUCK_FACTOR = 10.0
 
 #: Above this many DOFs the output-error evaluations take the eigenvector derivatives from the computed
@@ -401,3 +401,4 @@ ML_BORDERED_LIMIT = 20_000
 
 #: ... and an executor gets at most this many chunks (larger ones when there are more trials).
 MC_MAX_TASKS = 16
+ML_STUCK_RTOL = 0.02

@@ -42,6 +42,7 @@ from .._defaults import (
     ML_STALL_RTOL,
     ML_STEP_TOL,
     ML_STUCK_FACTOR,
+    ML_STUCK_RTOL,
     ML_STUCK_STEPS,
     ML_TRUST_RADIUS,
     SENSITIVITY_ACTIVE_RTOL,
@@ -274,7 +275,7 @@ def _descend(
     """One bounded, trust-region Levenberg-Marquardt descent; returns its end, history and start.
 
     A descent that after ``ML_STUCK_STEPS`` steps is still above ``ML_STUCK_FACTOR x implausible``
-    and has lowered its objective by less than a tenth over its last ``ML_STUCK_STEPS // 2`` steps
+    and has lowered its objective by less than ``ML_STUCK_RTOL`` of it over its last ``ML_STUCK_STEPS // 2`` steps
     is in a wrong basin (a local minimum of swapped modes): it is given up (ended as stalled), so that
     the next start is tried sooner.
     """
@@ -309,11 +310,12 @@ def _descend(
         drop = costs[-1] - state.cost
         costs.append(state.cost)
         if iteration >= ML_STUCK_STEPS and state.cost > ML_STUCK_FACTOR * implausible:
-            if costs[-1 - ML_STUCK_STEPS // 2] - state.cost < 0.1 * state.cost:
+            if costs[-1 - ML_STUCK_STEPS // 2] - state.cost < ML_STUCK_RTOL * state.cost:
                 stuck.append(True)
                 return True
         small = step_norm <= ML_STEP_TOL * max(1.0, float(np.linalg.norm(theta / scale))) and lm.mu <= STEP_TEST_DAMPING
-        return small or drop <= ML_COST_RTOL * max(state.cost, 1e-300)
+        # like the step, the decrease counts only for a (nearly) undamped step
+        return small or (drop <= ML_COST_RTOL * max(state.cost, 1e-300) and lm.mu <= STEP_TEST_DAMPING)
 
     end = damped_gauss_newton(
         lambda trial: problem.evaluate(trial, reject_failure=True),
