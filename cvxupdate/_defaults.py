@@ -403,3 +403,58 @@ MATRIX_DIMENSION_LIMIT = 10**8
 #: An ``.npz`` member may declare at most this many bytes per byte of the archive (deflate
 #: expands at most about 1032 times), so a forged header cannot make numpy allocate more.
 NPZ_EXPANSION_LIMIT = 1100
+
+
+# ---- Noise, the Cramer-Rao bound and the maximum-likelihood refinement (issue 16) ------------------------
+
+#: The maximum-likelihood refinement's trust region: no step changes a group by more than this
+#: fraction of ``max(|start|, |theta0|)`` (the parameter scaling), whatever the damping.
+ML_TRUST_RADIUS = 0.5
+
+#: The refinement stops when the relative step (in those units) is at most this ...
+ML_STEP_TOL = 1e-7
+
+#: ... or when an accepted step lowers the objective by at most this fraction of it.
+ML_COST_RTOL = 1e-10
+
+#: At most this many accepted Gauss-Newton steps of the refinement.
+ML_MAX_ITER = 50
+
+#: The refinement's starting Levenberg-Marquardt damping ``mu``.
+ML_DAMPING = 1e-3
+
+#: A refinement that stalls at an objective of at most this per residual fits the data exactly
+#: (the stall is round-off): it counts as converged.
+ML_EXACT_COST = 1e-16
+
+#: A refined fit whose objective exceeds its degrees of freedom by more than this many standard
+#: deviations of that chi-square is taken for a local minimum: the refinement's other starts are run.
+ML_CHI2_SIGMAS = 5.0
+
+#: cu.monte_carlo hands its trials to the executor in chunks of this many (one task each).
+MC_CHUNK_TRIALS = 25
+
+#: Up to this many DOFs the output-error evaluations (the bound, the refinement) keep the model's
+#: matrices dense and solve the eigenproblem densely, with no sparse assembly per evaluation.
+ML_DENSE_LIMIT = 400
+
+#: The refinement's Levenberg-Marquardt damping past which no step is left (Marquardt-scaled: a step
+#: of about 1/mu of the Gauss-Newton step); lower than MAX_DAMPING so that a stall is found in few trials.
+ML_MAX_DAMPING = 1e8
+
+#: A refinement that stalls right after a step that lowered its objective by at most this fraction
+#: has converged (round-off is all that is left to reduce).
+ML_STALL_RTOL = 1e-6
+
+#: A refinement descent still above ML_STUCK_FACTOR x the implausible objective after
+#: ML_STUCK_STEPS steps, and slow, is in a wrong basin: it is given up for the next start.
+ML_STUCK_STEPS = 20
+ML_STUCK_FACTOR = 10.0
+
+#: Above this many DOFs the output-error evaluations take the eigenvector derivatives from the computed
+#: modes plus a static correction (one factorization of K(theta)) instead of one bordered sparse LU per mode.
+ML_BORDERED_LIMIT = 20_000
+
+#: ... and an executor gets at most this many chunks (larger ones when there are more trials).
+MC_MAX_TASKS = 16
+ML_STUCK_RTOL = 0.02

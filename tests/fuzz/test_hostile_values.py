@@ -158,6 +158,12 @@ BASE: dict[str, tuple[Callable[..., Any], dict[str, Any] | None]] = {
     "mass_normalize": (cu.mass_normalize, {"shapes": SHAPES, "mass": MASS}),
     "modal_scale_factor": (cu.modal_scale_factor, {"phi_ref": SHAPES, "phi": SHAPES}),
     "monte_carlo": (cu.monte_carlo, {"model": KABE.model, "data": DATA, "noise": 0.01, "n": 3, "seed": 1}),
+    "NoiseModel": (cu.NoiseModel, {"frequency": 0.005, "shapes": 0.03}),
+    "crlb": (cu.crlb, {"model": KABE.model, "data": DATA, "noise": cu.NoiseModel(frequency=0.005, shapes=0.03)}),
+    "fisher_information": (
+        cu.fisher_information,
+        {"model": KABE.model, "data": DATA, "noise": cu.NoiseModel(frequency=0.005, shapes=0.03)},
+    ),
     "normal_modes": (cu.normal_modes, {"model": KABE.model}),
     "orthogonality": (cu.orthogonality, {"shapes": SHAPES, "mass": MASS}),
     "orthogonalize": (cu.orthogonalize, {"shapes": SHAPES, "mass": MASS}),
