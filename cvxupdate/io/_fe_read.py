@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from .._linalg._checks import describe, is_choice
 from ..errors import ModelError
 from ._abaqus import read_abaqus_matrix
 from ._ansys import read_ansys_full
@@ -36,11 +37,10 @@ _BANNER = b"%%matrixmarket"
 def fe_format(path: Path, format: str | None, where: str) -> str | None:
     """The FE export format of ``path`` (given, by suffix, or by sniffing a ``.mtx``), or None for the others."""
     if format is not None:
-        if format in MATRIX_FORMATS:
-            return None
-        if format not in EXPORT_FORMATS:
-            raise ModelError(f"{where}: unknown format {format!r}; use one of {[*MATRIX_FORMATS, *EXPORT_FORMATS]}")
-        return format
+        if not is_choice(format, (*MATRIX_FORMATS, *EXPORT_FORMATS)):
+            known = [*MATRIX_FORMATS, *EXPORT_FORMATS]
+            raise ModelError(f"{where}: unknown format {describe(format)}; use one of {known}")
+        return None if format in MATRIX_FORMATS else format
     suffix = path.suffix.lower()
     if suffix == ".mtx":
         try:

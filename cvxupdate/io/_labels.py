@@ -30,6 +30,7 @@ import numpy as np
 from .._defaults import BUILD_DOF_LIMIT
 from .._linalg._checks import INT64_MAX, describe, index_scalar, integer_scalar, integer_vector, readonly
 from ..errors import DataError, ModelError
+from ._paths import file_path
 from ._text import read_text
 
 __all__ = ["COMPONENTS", "DofLabels", "parse_label", "read_labels"]
@@ -185,7 +186,7 @@ def read_labels(path: str | Path, n_dof: int | None = None) -> DofLabels:
         If the file is missing or malformed, or has other than ``n_dof`` rows.
     """
     n_dof = None if n_dof is None else integer_scalar(n_dof, "n_dof", ModelError, low=0)
-    path = Path(path)
+    path = file_path(path, "the DOF labels' path", ModelError)
     text = read_text(path, f"{path}: the DOF labels", ModelError)
     try:
         rows = [row for row in csv.reader(io.StringIO(text, newline="")) if row and any(cell.strip() for cell in row)]

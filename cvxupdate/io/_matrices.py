@@ -33,6 +33,7 @@ from .._defaults import MATRIX_DIMENSION_LIMIT, NPZ_EXPANSION_LIMIT
 from ..errors import ModelError
 from ._fe_read import fe_format, read_export_matrix
 from ._nastran import read_op4_matrices
+from ._paths import exists, file_path, is_file
 
 __all__ = ["FORMATS", "read_array", "read_matrix", "split_key"]
 
@@ -48,7 +49,7 @@ def split_key(spec: str | Path) -> tuple[Path, str | None]:
     the folder ``run#1``, and a file ``a#b.mtx`` that exists is that file.
     """
     path = Path(spec)
-    if "#" not in path.name or path.exists():
+    if "#" not in path.name or exists(path):
         return path, None
     name, key = path.name.rsplit("#", 1)
     if not name:
@@ -84,7 +85,7 @@ def read_matrix(spec: str | Path, field: str = "matrix", *, format: str | None =
         format, unreadable, holds no matrix of that key, or the matrix is
         complex or not 2-D. OP4 and DMIG files need pyyeti (``pip install cvxupdate[nastran]``).
     """
-    path, key = split_key(spec)
+    path, key = split_key(file_path(spec, f"{field}: spec", ModelError))
     where = f"{field} ({path}{'#' + key if key else ''})"
     value = read_array(path, key, where, format)
     _check_dimensions(getattr(value, "shape", ()), where)  # before a sparse array is converted to CSR
@@ -113,7 +114,7 @@ def read_array(path: Path, key: str | None, where: str, format: str | None = Non
     export = fe_format(path, format, where)
     if export is not None:
         return read_export_matrix(path, export, key, where, sniffed=format is None and suffix == ".mtx")
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{where}: no such file")
     if format is not None:
         suffix = {"matrix-market": ".mtx", "npz": ".npz", "op4": ".op4"}[format]

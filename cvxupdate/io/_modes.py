@@ -26,10 +26,12 @@ from typing import Any
 
 import numpy as np
 
+from .._linalg._checks import integer_scalar, integer_vector
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ._atomic import replacing, write_atomic
 from ._labels import DofLabels, parse_label
+from ._paths import file_path, is_file
 from ._text import read_text
 
 __all__ = ["UNITS", "ModeFile", "read_modes", "write_modes_csv", "write_modes_uff"]
@@ -108,9 +110,10 @@ def read_modes(
         measured or a label the model does not have, UFF files without normal
         modes or with complex modes.
     """
-    path = Path(path)
+    path = file_path(path, f"{field}: path", DataError)
+    n_dof = integer_scalar(n_dof, f"{field}: n_dof", DataError, low=1)
     where = f"{field} ({path})"
-    if not path.is_file():
+    if not is_file(path):
         raise DataError(f"{where}: no such file")
     suffix = path.suffix.lower()
     if suffix == ".csv":
@@ -132,7 +135,7 @@ def _test_dofs(values: Sequence[Any], n_dof: int, labels: DofLabels | None, wher
     if isinstance(values, (str, bytes)) or not isinstance(values, Sequence) or not values:
         raise DataError(f"{where} must be a non-empty list of 0-based DOF indices or labels 'node:component'")
     if all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in values):
-        dofs = np.array(values, dtype=np.int64)
+        dofs = integer_vector(values, where, DataError, what="0-based DOF indices")
         outside = dofs[(dofs < 0) | (dofs >= n_dof)]
         if outside.size:
             raise DataError(f"{where}: DOFs {outside.tolist()} are out of range for {n_dof} model DOFs (0-based)")

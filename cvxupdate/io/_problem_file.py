@@ -51,6 +51,7 @@ from ..updating._update import UPDATE_DEFAULTS, UPDATE_KEYWORDS, UPDATE_METHODS,
 from ._labels import DofLabels, read_labels
 from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
+from ._paths import file_path
 from ._problem_export import EXPORT_MODEL_KEYS, problem_export
 from ._text import read_text
 
@@ -158,7 +159,7 @@ def load_problem(path: str | Path) -> Problem:
         On a mode file with a bad unit, a bad cell, or test DOFs that it does not
         hold or the model does not have.
     """
-    path = Path(path)
+    path = file_path(path, "the problem file's path", ProblemFileError)
     text = read_text(path, str(path), ProblemFileError)
     try:
         document = tomllib.loads(text)

@@ -13,6 +13,7 @@ from .._linalg._checks import flag
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
 from ._matrices import read_matrix, split_key
+from ._paths import file_path
 from ._problem_file import load_problem
 from ._text import read_text
 
@@ -48,7 +49,7 @@ def rebuild_model(path: str | Path, *, verify: bool = True) -> ParameterizedMode
         (``verify``) a file changed since the run.
     """
     verify = flag(verify, "verify", ModelError)  # "no" would verify: a truthy string is not a flag
-    path = Path(path)
+    path = file_path(path, "the result file's path", ModelError)
     text = read_text(path, f"{path}: the JSON result", ModelError)
     try:
         document = json.loads(text)

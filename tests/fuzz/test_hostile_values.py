@@ -291,23 +291,6 @@ NOT_YET_HOSTILE = {
     )
 }
 
-_FILES = "issue 18 class 6 (readers let foreign exceptions through; the files/CLI helper's io/ readers)"
-#: (entry, argument) pairs that fail in another helper's area (issue 18's class named); xfail, not strict.
-OTHERS: dict[tuple[str, str], str] = {
-    ("load_problem", "path"): _FILES + ": a path that is not a str/PathLike raises TypeError",
-    ("read_matrix", "spec"): _FILES + ": a non-path spec becomes a file name (OSError: file name too long)",
-    # read_matrix's format= (in main after this branch) compares an array with its format names
-    ("read_matrix", "format"): _FILES + ": an array as format= raises a bare ValueError/TypeError",
-    ("read_modes", "path"): _FILES + ": a path that is not a str/PathLike raises TypeError",
-    ("read_modes", "n_dof"): _FILES + " and class 5/10: n_dof is not checked by the integer check (ValueError)",
-    ("read_modes", "test_dofs"): _FILES + " and class 5: 10**400 in test_dofs raises OverflowError",
-    ("rebuild_model", "path"): _FILES + ": a path that is not a str/PathLike raises TypeError",
-    ("io.read_labels", "path"): _FILES + ": a path that is not a str/PathLike raises TypeError",
-    ("count_new_nonzeros", "reference"): "NOT_YET_FUZZED in test_corpus.py (another helper's): bare ValueError",
-    ("count_new_nonzeros", "stiffness"): "NOT_YET_FUZZED in test_corpus.py (another helper's): bare errors",
-}
-
-
 def _arguments(entry: str) -> list[str]:
     function, _ = BASE[entry]
     target = function.__init__ if inspect.isclass(function) else function
@@ -370,8 +353,6 @@ def test_every_public_callable_has_a_base_call():
 
 @pytest.mark.parametrize(("entry", "argument"), CASES, ids=[f"{e}-{a}" for e, a in CASES])
 def test_every_argument_against_every_hostile_value(entry, argument):
-    if (entry, argument) in OTHERS:
-        pytest.xfail(OTHERS[entry, argument])
     failures = [f"{label}: {problem}" for label, value in HOSTILE if (problem := _outcome(entry, argument, value))]
     assert not failures, f"{entry}({argument}=...): " + "; ".join(failures)
 
@@ -397,7 +378,7 @@ _ARRAYS = st.builds(
     database=None,
     suppress_health_check=[HealthCheck.too_slow],
 )
-@given(case=st.sampled_from([c for c in CASES if c not in OTHERS]), value=st.one_of(_NUMBERS, _ARRAYS))
+@given(case=st.sampled_from(CASES), value=st.one_of(_NUMBERS, _ARRAYS))
 def test_hostile_values_give_a_result_or_a_package_error(case, value):
     problem = _outcome(*case, value)
     assert problem is None, f"{case[0]}({case[1]}={value!r:.80}): {problem}"
