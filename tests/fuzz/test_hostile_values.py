@@ -291,6 +291,7 @@ NOT_YET_HOSTILE = {
     )
 }
 
+
 def _arguments(entry: str) -> list[str]:
     function, _ = BASE[entry]
     target = function.__init__ if inspect.isclass(function) else function
