@@ -45,6 +45,7 @@ import numpy as np
 from ..errors import ModelError
 from ._fe_export import LabelledMatrix, read_text, symmetric
 from ._labels import DofLabels
+from ._paths import file_path
 
 __all__ = ["read_abaqus_matrix"]
 
@@ -67,7 +68,7 @@ def read_abaqus_matrix(path: str | Path) -> LabelledMatrix:
         non-integer node or DOF, a DOF outside 1-6, two part instances, both
         triangles given with different values, or an empty file.
     """
-    path = Path(path)
+    path = file_path(path, "the Abaqus matrix file", ModelError)
     text = read_text(path, "Abaqus *MATRIX OUTPUT")
     records: list[list[str]] = []
     numbers: list[int] = []

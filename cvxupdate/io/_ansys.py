@@ -25,6 +25,7 @@ import scipy.sparse as sp
 from ..errors import ModelError
 from ._fe_export import FEMatrices, LabelledMatrix
 from ._labels import DofLabels
+from ._paths import file_path, is_file
 
 __all__ = ["GROUP_KEYS", "ansys_element_groups", "read_ansys_emat", "read_ansys_full"]
 
@@ -43,7 +44,7 @@ def _reader(where: str) -> Any:
 
 
 def _open(path: Path, kind: str) -> Any:
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{path}: no such file")
     reader = _reader(str(path))
     try:
@@ -68,7 +69,7 @@ def read_ansys_full(path: str | Path) -> FEMatrices:
         Naming the file: the reader missing, an unreadable file, a DOF other than
         a translation or rotation, or nothing left after the constrained rows.
     """
-    path = Path(path)
+    path = file_path(path, "the ANSYS file", ModelError)
     full = _open(path, ".full")
     try:
         dof_ref, k, m = full.load_km(as_sparse=True, sort=True)
@@ -111,7 +112,7 @@ def read_ansys_emat(path: str | Path, *, mass: bool = False) -> dict[int, Labell
         Naming the file and element when the reader is missing, the file cannot be
         read, or an element has no such matrix.
     """
-    path = Path(path)
+    path = file_path(path, "the ANSYS file", ModelError)
     emat = _open(path, ".emat")
     entry = "mass" if mass else "stress"  # the reader calls the element stiffness 'stress'
     try:
@@ -172,10 +173,10 @@ def ansys_element_groups(path: str | Path, by: str = "material") -> dict[int, st
         If mapdl-archive is missing, the file cannot be read, ``by`` is unknown or
         an element is in two components.
     """
-    path = Path(path)
+    path = file_path(path, "the ANSYS file", ModelError)
     if by not in GROUP_KEYS:
         raise ModelError(f"{path}: by={by!r}; group elements by one of {list(GROUP_KEYS)}")
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{path}: no such file")
     try:
         import mapdl_archive

@@ -33,16 +33,22 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+from .._linalg._checks import flag
 from ..errors import ModelError
 from ._fe_export import FEMatrices, read_text, symmetric
 from ._labels import DofLabels
+from ._paths import file_path
 
 __all__ = ["read_calculix", "read_calculix_dof", "read_calculix_matrix"]
 
 
 def _job(path: str | Path) -> Path:
     """``job``, ``job.sti``, ``job.mas`` or ``job.dof`` -> ``job`` (without suffix)."""
-    path = Path(path)
+    path = file_path(path, "the CalculiX job", ModelError)
+    if not path.name:
+        raise ModelError(
+            f"the CalculiX job {str(path)!r} names no job: give run/job or one of its .sti/.mas/.dof files"
+        )
     return path.with_suffix("") if path.suffix.lower() in (".sti", ".mas", ".dof", ".inp") else path
 
 
@@ -69,6 +75,7 @@ def read_calculix(job: str | Path, *, mass: bool = True) -> FEMatrices:
         ``.dof`` line that is not ``node.direction``.
     """
     base = _job(job)
+    mass = flag(mass, "mass", ModelError)
     labels = read_calculix_dof(base.with_suffix(".dof"))
     stiffness = read_calculix_matrix(base.with_suffix(".sti"), len(labels))
     mass_matrix = read_calculix_matrix(base.with_suffix(".mas"), len(labels)) if mass else None
@@ -77,7 +84,7 @@ def read_calculix(job: str | Path, *, mass: bool = True) -> FEMatrices:
 
 def read_calculix_dof(path: str | Path) -> DofLabels:
     """Read a CalculiX ``job.dof`` file: one ``node.direction`` per matrix row."""
-    path = Path(path)
+    path = file_path(path, "the CalculiX .dof file", ModelError)
     lines = _lines(path)
     nodes, components = np.empty(len(lines), dtype=np.int64), np.empty(len(lines), dtype=np.int64)
     for k, (number, line) in enumerate(lines):
@@ -96,7 +103,7 @@ def read_calculix_dof(path: str | Path) -> DofLabels:
 
 def read_calculix_matrix(path: str | Path, n: int) -> sp.csr_array:
     """Read a CalculiX ``.sti`` or ``.mas`` file (``row column value``, 1-based, one triangle) of size ``n``."""
-    path = Path(path)
+    path = file_path(path, "the CalculiX matrix file", ModelError)
     lines = _lines(path)
     rows, cols = np.empty(len(lines), dtype=np.int64), np.empty(len(lines), dtype=np.int64)
     values = np.empty(len(lines))

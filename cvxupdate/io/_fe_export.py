@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._defaults import SYMMETRY_RTOL
+from .._linalg._checks import describe, square_sparse
 from ..errors import ModelError
 from ._labels import DofLabels
 
@@ -51,6 +52,12 @@ class LabelledMatrix:
     matrix: sp.csr_array
     labels: DofLabels
     source: str = ""
+
+    def __post_init__(self) -> None:
+        where = _source(self.source, "LabelledMatrix") or "LabelledMatrix"
+        labels = _labels(self.labels, f"{where}: labels")
+        matrix = square_sparse(self.matrix, f"{where}: matrix", ModelError, len(labels))
+        object.__setattr__(self, "matrix", matrix)
 
     def align(self, labels: DofLabels, *, where: str = "", dropped: DofLabels | None = None) -> sp.csr_array:
         """The matrix with its rows and columns in the order of ``labels``; see :func:`align`."""
@@ -80,12 +87,33 @@ class FEMatrices:
     source: str = ""
     constrained: DofLabels | None = None
 
+    def __post_init__(self) -> None:
+        where = _source(self.source, "FEMatrices") or "FEMatrices"
+        n = len(_labels(self.labels, f"{where}: labels"))
+        object.__setattr__(self, "stiffness", square_sparse(self.stiffness, f"{where}: stiffness", ModelError, n))
+        if self.mass is not None:
+            object.__setattr__(self, "mass", square_sparse(self.mass, f"{where}: mass", ModelError, n))
+        if self.constrained is not None:
+            _labels(self.constrained, f"{where}: constrained")
+
     def matrix(self, which: str) -> LabelledMatrix:
         """``"stiffness"`` or ``"mass"`` as a :class:`LabelledMatrix`."""
         value = {"stiffness": self.stiffness, "mass": self.mass}.get(which)
         if value is None:
             raise ModelError(f"{self.source}: the export holds no {which} matrix")
         return LabelledMatrix(value, self.labels, f"{self.source} ({which})")
+
+
+def _source(value: Any, what: str) -> str:
+    if not isinstance(value, str):
+        raise ModelError(f"{what}: source must be a string (the file read, for messages), got {describe(value)}")
+    return value
+
+
+def _labels(value: Any, name: str) -> DofLabels:
+    if not isinstance(value, DofLabels):
+        raise ModelError(f"{name} must be DofLabels, got {describe(value)}")
+    return value
 
 
 def read_text(path: Path, what: str) -> str:

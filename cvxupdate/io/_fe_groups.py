@@ -29,6 +29,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg
 
 from .._defaults import FE_DIFFERENCE_RTOL, FE_PSD_DENSE_LIMIT, FE_PSD_RTOL
+from .._linalg._checks import describe, real_scalar
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
 from ._fe_export import FEMatrices, LabelledMatrix, labels_differ
@@ -58,6 +59,21 @@ class FEModel:
     labels: DofLabels
     no_effect: tuple[str, ...] = ()
     sources: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.model, ParameterizedModel):
+            raise ModelError(f"FEModel: model must be a ParameterizedModel, got {describe(self.model)}")
+        _optional_labels(self.labels, "FEModel: labels", required=True)
+        if len(self.labels) != self.model.n_dof:
+            raise ModelError(f"FEModel: {len(self.labels)} DOF labels for a model of {self.model.n_dof} DOFs")
+        if not isinstance(self.no_effect, (tuple, list)) or not all(isinstance(n, str) for n in self.no_effect):
+            raise ModelError(f"FEModel: no_effect must be a tuple of group names, got {describe(self.no_effect)}")
+        if not isinstance(self.sources, Mapping) or not all(
+            isinstance(k, str) and isinstance(v, str) for k, v in self.sources.items()
+        ):
+            raise ModelError(f"FEModel: sources must map group names to strings, got {describe(self.sources)}")
+        object.__setattr__(self, "no_effect", tuple(self.no_effect))
+        object.__setattr__(self, "sources", MappingProxyType(dict(self.sources)))
 
 
 def groups_from_differences(
@@ -99,9 +115,12 @@ def groups_from_differences(
         or not positive semidefinite (the property is not one the stiffness is
         linear in, or the runs differ in more than that property), or no set has an effect.
     """
+    _export(nominal, "nominal", (FEMatrices,))
     if nominal.mass is None:
         raise ModelError(f"{nominal.source}: the nominal export has no mass matrix")
     names = _names(scaled, "scaled")
+    for name in names:
+        _export(scaled[name], f"scaled[{name!r}]", (FEMatrices, LabelledMatrix))
     factors = _per_group(scale, names, "scale")
     values = _per_group(1.0 if theta0 is None else theta0, names, "theta0")
     k_nominal = sp.csr_array(nominal.stiffness, dtype=np.float64)
@@ -114,14 +133,14 @@ def groups_from_differences(
         differs = labels_differ(labels, nominal.labels)
         if differs is not None:
             raise ModelError(f"group {name!r} ({source}): its DOF labels differ from the nominal export's: {differs}")
-        if not np.isfinite(factors[name]) or factors[name] == 1.0:
+        if factors[name] == 1.0:
             raise ModelError(f"group {name!r}: scale must be a finite number other than 1, got {factors[name]}")
         matrix = export.stiffness if isinstance(export, FEMatrices) else export.matrix
         difference = _drop(sp.csr_array(matrix, dtype=np.float64) - k_nominal, noise)
         if difference.nnz == 0:
             no_effect.append(name)
             continue
-        unit = difference / ((factors[name] - 1.0) * values[name])
+        unit = _divide(difference, (factors[name] - 1.0) * values[name], f"group {name!r}", "(scale - 1) * theta0")
         _check_group(unit, f"group {name!r} ({source}, scale {factors[name]:g})")
         groups.append(unit)
         kept.append(name)
@@ -164,7 +183,13 @@ def groups_from_sets(
         If a set has a DOF the model lacks, a matrix is not positive semidefinite,
         or the total minus the sets is not positive semidefinite.
     """
+    _export(mass, "mass", (LabelledMatrix,))
     names = _names(sets, "sets")
+    for name in names:
+        _export(sets[name], f"sets[{name!r}]", (LabelledMatrix,))
+    if total is not None:
+        _export(total, "total", (LabelledMatrix,))
+    _optional_labels(labels, "labels")
     values = _per_group(1.0 if theta0 is None else theta0, names, "theta0")
     target = labels if labels is not None else (total.labels if total is not None else mass.labels)
     mass_matrix = mass.align(target)
@@ -177,7 +202,7 @@ def groups_from_sets(
     groups = []
     for name in kept:
         _check_group(set_matrices[name], f"set {name!r} ({sets[name].source})")
-        groups.append(set_matrices[name] / values[name])
+        groups.append(_divide(set_matrices[name], values[name], f"set {name!r}", "theta0"))
     fixed = None
     if total is not None:
         fixed = _drop(total.align(target) - sum(set_matrices[name] for name in kept), noise)
@@ -223,6 +248,20 @@ def groups_from_elements(
         DOF that the model lacks and that is not constrained, or a group matrix is
         not positive semidefinite.
     """
+    _export(mass, "mass", (LabelledMatrix,))
+    if not isinstance(elements, Mapping) or not elements:
+        raise ModelError(
+            f"elements must be a non-empty mapping of element id to LabelledMatrix, got {describe(elements)}"
+        )
+    for element, matrix in elements.items():
+        _export(matrix, f"elements[{element!r}]", (LabelledMatrix,))
+    if not isinstance(group_of, Mapping) or not all(
+        isinstance(e, (int, np.integer)) and not isinstance(e, bool) and isinstance(g, str) and g
+        for e, g in group_of.items()
+    ):
+        raise ModelError(f"group_of must map element ids (integers) to group names, got {describe(group_of)}")
+    _optional_labels(labels, "labels")
+    _optional_labels(constrained, "constrained")
     target = labels if labels is not None else mass.labels
     unknown = sorted(set(group_of) - set(elements))
     if unknown:
@@ -242,7 +281,7 @@ def groups_from_elements(
     for name in kept:
         _check_group(sums[name], f"group {name!r}")
     fixed = sums[None] if sums[None].nnz else None
-    groups = [sums[name] / values[name] for name in kept]
+    groups = [_divide(sums[name], values[name], f"group {name!r}", "theta0") for name in kept]
     sources = {name: f"{sum(g == name for g in group_of.values())} elements" for name in kept}
     return _model(mass.align(target), groups, [values[n] for n in kept], fixed, kept, target, no_effect, sources)
 
@@ -272,11 +311,33 @@ def _per_group(value: Any, names: Sequence[str], what: str) -> dict[str, float]:
     else:
         out = dict.fromkeys(names, value)
     for name, v in out.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
-            raise ModelError(f"{what} of group {name!r} must be a finite number, got {v!r}")
-        if what == "theta0" and v == 0:
+        out[name] = real_scalar(v, f"{what} of group {name!r}", ModelError, expected="a finite number")
+        if what == "theta0" and out[name] == 0:
             raise ModelError(f"theta0 of group {name!r} is zero; the group matrix is divided by it")
-    return {name: float(v) for name, v in out.items()}
+    return out
+
+
+def _export(value: Any, name: str, kinds: tuple[type, ...]) -> None:
+    """Refuse an export argument that is not one of ``kinds`` (what the readers return)."""
+    if not isinstance(value, kinds):
+        wanted = " or ".join(kind.__name__ for kind in kinds)
+        raise ModelError(f"{name} must be a {wanted} (what the readers of cvxupdate.io return), got {describe(value)}")
+
+
+def _optional_labels(value: Any, name: str, *, required: bool = False) -> None:
+    if not isinstance(value, DofLabels) and (required or value is not None):
+        raise ModelError(f"{name} must be DofLabels{'' if required else ' or None'}, got {describe(value)}")
+
+
+def _divide(matrix: sp.csr_array, divisor: float, where: str, what: str) -> sp.csr_array:
+    """``matrix / divisor``, refusing a divisor that leaves no finite, non-zero matrix (overflow, underflow)."""
+    largest = _largest(matrix)
+    if not (np.isfinite(divisor) and np.isfinite(largest / divisor) and largest / divisor != 0.0):
+        raise ModelError(
+            f"{where}: dividing its matrix (largest entry {largest:.3g}) by {what} = {divisor:.3g} "
+            "leaves no finite, non-zero matrix; give values of a sensible size"
+        )
+    return matrix / divisor
 
 
 def _largest(matrix: sp.csr_array) -> float:
@@ -285,7 +346,7 @@ def _largest(matrix: sp.csr_array) -> float:
 
 def _drop(matrix: Any, noise: float) -> sp.csr_array:
     """``matrix`` without the entries at or below ``noise`` in magnitude (the exports' printed digits)."""
-    matrix = sp.csr_array(matrix)
+    matrix = sp.csr_array(matrix, copy=True)  # the caller's (read-only) arrays are not changed
     matrix.data[np.abs(matrix.data) <= noise] = 0.0
     matrix.eliminate_zeros()
     return matrix

@@ -17,6 +17,7 @@ from ._ansys import read_ansys_full
 from ._calculix import read_calculix
 from ._fe_export import FEMatrices, LabelledMatrix
 from ._nastran import read_dmig
+from ._paths import file_path, is_file
 
 __all__ = ["EXPORT_FORMATS", "MATRIX_FORMATS", "fe_format", "read_export", "read_export_matrix"]
 
@@ -79,7 +80,9 @@ def read_export(path: str | Path, format: str | None = None, *, key: str | None 
     ModelError
         Naming the file when the format is unknown or the file cannot be read.
     """
-    path = Path(path)
+    path = file_path(path, "the FE export", ModelError)
+    if key is not None and (not isinstance(key, str) or not key):
+        raise ModelError(f"{path}: key must be a non-empty string (a DMIG name) or None, got {describe(key)}")
     name = fe_format(path, format, str(path))
     if name is None:
         raise ModelError(
@@ -94,8 +97,10 @@ def read_export(path: str | Path, format: str | None = None, *, key: str | None 
         return read_abaqus_matrix(path)
     if name == "ansys-full":
         return read_ansys_full(path)
+    if not path.name:
+        raise ModelError(f"{str(path)!r} names no CalculiX job: give run/job or its .sti, .mas or .dof file")
     job = path.with_suffix("") if path.suffix.lower() in EXPORT_FORMATS["calculix"] else path
-    return read_calculix(job, mass=job.with_suffix(".mas").is_file())
+    return read_calculix(job, mass=is_file(job.with_suffix(".mas")))
 
 
 def read_export_matrix(path: Path, format: str, key: str | None, where: str, *, sniffed: bool = False) -> Any:

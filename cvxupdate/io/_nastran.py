@@ -22,9 +22,11 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from .._linalg._checks import describe
 from ..errors import ModelError
 from ._fe_export import LabelledMatrix
 from ._labels import DofLabels
+from ._paths import file_path, is_file
 
 __all__ = ["read_dmig", "read_op4_matrices"]
 
@@ -81,9 +83,11 @@ def read_dmig(path: str | Path, name: str | None = None) -> LabelledMatrix:
         Naming the file: pyyeti missing, no such DMIG (the message lists those
         there are), a complex or non-square matrix, rows and columns of other DOFs.
     """
-    path = Path(path)
+    path = file_path(path, "the DMIG file", ModelError)
+    if name is not None and (not isinstance(name, str) or not name):
+        raise ModelError(f"{path}: the DMIG name must be a non-empty string or None, got {describe(name)}")
     where = f"{path}{'#' + name if name else ''}"
-    if not path.is_file():
+    if not is_file(path):
         raise ModelError(f"{where}: no such file")
     bulk, _ = _pyyeti("DMIG punch files", where)
     try:

@@ -66,6 +66,16 @@ RESULT_FILE.write_bytes(b'{"\xff": 1}')
 scipy.io.mmwrite(FOLDER / "K.mtx", sp.csr_array(KABE.model.stiffness()))
 LABELS_FILE = FOLDER / "labels.csv"
 LABELS_FILE.write_text("node,component\n1,x\n1,y\n")
+#: The FE exports committed in the repository (the CalculiX truss, a DMIG punch file written by Nastran)
+#: and an Abaqus *MATRIX OUTPUT file of one spring (two nodes, x), written here.
+EXPORT = Path(__file__).parents[2] / "examples" / "calculix_truss" / "export"
+DMIG_FILE = Path(__file__).parents[1] / "io" / "data" / "nastran" / "ident.pch"
+ABAQUS_FILE = FOLDER / "spring_STIF1.mtx"
+ABAQUS_FILE.write_text("** one spring\n1,1, 1,1, 2.0\n2,1, 1,1, -1.0\n2,1, 2,1, 2.0\n")
+_FE = cu.io.read_calculix(EXPORT / "nominal")
+_FE_CHORDS = cu.io.read_calculix(EXPORT / "chords", mass=False)
+_FE_SPRING = cu.io.read_abaqus_matrix(ABAQUS_FILE)
+_FE_MASS = cu.io.LabelledMatrix(sp.csr_array(np.eye(2)), _FE_SPRING.labels, "M")
 
 #: One value of each hostile kind (label, value); every argument of every callable gets each of them.
 HOSTILE: list[tuple[str, Any]] = [
@@ -121,7 +131,8 @@ _SPRINGS = [cu.Spring("k", 0, 1), cu.Spring("k", 1)]
 _LABELS = cu.DofLabels.grid(3, (1, 2))
 
 #: entry -> (callable, valid keyword arguments). ``None`` as the arguments: no valid call is built
-#: here (rebuild_model needs a run's result.json), only the hostile ones are tried.
+#: here (rebuild_model needs a run's result.json; the ANSYS readers need the optional `ansys` extra),
+#: only hostile values of the first argument (the file) are tried.
 BASE: dict[str, tuple[Callable[..., Any], dict[str, Any] | None]] = {
     "ParameterizedModel": (cu.ParameterizedModel, {"mass": MASS, "groups": GROUPS, "nominal": NOMINAL, "names": NAMES}),
     "ModalData": (cu.ModalData, {"shapes": SHAPES, "eigenvalues": EIGENVALUES, "dofs": None}),
@@ -208,6 +219,45 @@ BASE: dict[str, tuple[Callable[..., Any], dict[str, Any] | None]] = {
     "io.parse_label": (cu.io.parse_label, {"value": "12:z", "name": "label"}),
     "io.read_labels": (cu.io.read_labels, {"path": LABELS_FILE, "n_dof": 2}),
     "io.update_options": (cu.io.update_options, {}),
+    "io.read_calculix": (cu.io.read_calculix, {"job": EXPORT / "nominal", "mass": True}),
+    "io.read_abaqus_matrix": (cu.io.read_abaqus_matrix, {"path": ABAQUS_FILE}),
+    "io.read_dmig": (cu.io.read_dmig, {"path": DMIG_FILE, "name": "IDENT"}),
+    "io.read_export": (cu.io.read_export, {"path": EXPORT / "nominal.sti", "format": "calculix", "key": None}),
+    # the ANSYS readers need the optional `ansys` extra: no valid call here, only hostile paths
+    "io.read_ansys_full": (cu.io.read_ansys_full, None),
+    "io.read_ansys_emat": (cu.io.read_ansys_emat, None),
+    "io.ansys_element_groups": (cu.io.ansys_element_groups, None),
+    "io.groups_from_differences": (
+        cu.io.groups_from_differences,
+        {"nominal": _FE, "scaled": {"chords": _FE_CHORDS}, "scale": 2.0, "theta0": {"chords": 4.2e8}},
+    ),
+    "io.groups_from_sets": (
+        cu.io.groups_from_sets,
+        {"mass": _FE_MASS, "sets": {"k": _FE_SPRING}, "theta0": {"k": 2.0}, "total": None, "labels": None},
+    ),
+    "io.groups_from_elements": (
+        cu.io.groups_from_elements,
+        {
+            "mass": _FE_MASS,
+            "elements": {1: _FE_SPRING},
+            "group_of": {1: "k"},
+            "theta0": None,
+            "labels": None,
+            "constrained": None,
+        },
+    ),
+    "io.FEMatrices": (
+        cu.io.FEMatrices,
+        {"stiffness": _FE.stiffness, "mass": _FE.mass, "labels": _FE.labels, "source": "truss", "constrained": None},
+    ),
+    "io.LabelledMatrix": (
+        cu.io.LabelledMatrix,
+        {"matrix": _FE_SPRING.matrix, "labels": _FE_SPRING.labels, "source": "spring"},
+    ),
+    "io.FEModel": (
+        cu.io.FEModel,
+        {"model": KABE.model, "labels": cu.DofLabels.grid(8, (1,)), "no_effect": (), "sources": {}},
+    ),
     # methods of the public classes
     "ModalData.from_hz": (cu.ModalData.from_hz, {"shapes": SHAPES, "frequencies_hz": np.sqrt(EIGENVALUES) / 6.28}),
     "ModalData.from_omega": (cu.ModalData.from_omega, {"shapes": SHAPES, "omega": np.sqrt(EIGENVALUES)}),
@@ -269,28 +319,6 @@ NOT_SUBSTITUTED = {
 #: helper's tests cover them in a temporary folder), so they are not fuzzed here.
 WRITERS = {"io.write_modes_csv", "io.write_modes_uff"}
 
-#: Public callables without a base call yet, and why. Unlike KERNELS, a name here need not exist:
-#: issue 17's readers reached main after this module was written, so the merge names them here
-#: until they get base calls (each needs a valid file of its format).
-NOT_YET_HOSTILE = {
-    f"io.{name}": "issue 17's FE-export readers and their record types: base calls need their files"
-    for name in (
-        "FEMatrices",
-        "FEModel",
-        "LabelledMatrix",
-        "ansys_element_groups",
-        "groups_from_differences",
-        "groups_from_elements",
-        "groups_from_sets",
-        "read_abaqus_matrix",
-        "read_ansys_emat",
-        "read_ansys_full",
-        "read_calculix",
-        "read_dmig",
-        "read_export",
-    )
-}
-
 
 def _arguments(entry: str) -> list[str]:
     function, _ = BASE[entry]
@@ -347,7 +375,7 @@ def test_every_public_callable_has_a_base_call():
         and not (inspect.isclass(value) and issubclass(value, Exception))
         and getattr(cu, function, None) is not value  # cu.bounds.resolve_bounds is cu.resolve_bounds
     }
-    uncovered = in_modules - KERNELS - WRITERS - set(NOT_YET_HOSTILE) - set(BASE)
+    uncovered = in_modules - KERNELS - WRITERS - set(BASE)
     assert not uncovered, sorted(uncovered)
     assert KERNELS <= in_modules, sorted(KERNELS - in_modules)
 

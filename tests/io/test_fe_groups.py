@@ -6,7 +6,16 @@ import scipy.sparse as sp
 
 import cvxupdate.io._problem_export as problem_export
 from cvxupdate.errors import ModelError, ProblemFileError
-from cvxupdate.io import DofLabels, LabelledMatrix, groups_from_elements, groups_from_sets, load_problem
+from cvxupdate.io import (
+    DofLabels,
+    FEMatrices,
+    FEModel,
+    LabelledMatrix,
+    groups_from_differences,
+    groups_from_elements,
+    groups_from_sets,
+    load_problem,
+)
 
 SPRING = np.array([[1.0, -1.0], [-1.0, 1.0]])
 
@@ -100,3 +109,55 @@ def test_problem_file_groups_by_element_archive(tmp_path, monkeypatch):
     toml.write_text(toml.read_text().replace('name = "material 2"', 'name = "steel"'))
     with pytest.raises(ProblemFileError, match=r"group\(s\) \['steel'\] are not material groups of model.cdb"):
         load_problem(toml)
+
+
+def test_record_types_check_their_fields():
+    labels = DofLabels([1, 2], [1, 1])
+    with pytest.raises(ModelError, match=r"^LabelledMatrix: labels must be DofLabels, got \[1, 2\]"):
+        LabelledMatrix(sp.csr_array(SPRING), [1, 2])
+    with pytest.raises(ModelError, match=r"^k.mtx: matrix has shape \(3, 3\), expected \(2, 2\)"):
+        LabelledMatrix(sp.csr_array(np.eye(3)), labels, "k.mtx")
+    with pytest.raises(ModelError, match=r"^k.mtx: matrix contains NaN or inf"):
+        LabelledMatrix(sp.csr_array(np.full((2, 2), np.nan)), labels, "k.mtx")
+    with pytest.raises(ModelError, match=r"^LabelledMatrix: source must be a string"):
+        LabelledMatrix(sp.csr_array(SPRING), labels, 3)
+    with pytest.raises(ModelError, match=r"^run: mass has shape \(1, 1\)"):
+        FEMatrices(sp.csr_array(SPRING), sp.csr_array(np.eye(1)), labels, "run")
+    with pytest.raises(ModelError, match=r"^run: constrained must be DofLabels"):
+        FEMatrices(sp.csr_array(SPRING), None, labels, "run", constrained="1:1")
+    model = groups_from_sets(chain()[1], {"a": chain()[2][10]}).model
+    with pytest.raises(ModelError, match=r"^FEModel: 2 DOF labels for a model of 4 DOFs"):
+        FEModel(model, labels)
+    with pytest.raises(ModelError, match=r"^FEModel: model must be a ParameterizedModel"):
+        FEModel(np.eye(4), chain()[0])
+
+
+def test_group_builders_refuse_what_is_not_an_export():
+    _, mass, elements = chain()
+    with pytest.raises(ModelError, match=r"^mass must be a LabelledMatrix \(what the readers"):
+        groups_from_sets(np.eye(4), {"a": elements[10]})
+    with pytest.raises(ModelError, match=r"^sets\['a'\] must be a LabelledMatrix"):
+        groups_from_sets(mass, {"a": np.eye(4)})
+    with pytest.raises(ModelError, match=r"^labels must be DofLabels or None"):
+        groups_from_sets(mass, {"a": elements[10]}, labels=[1, 2, 3, 4])
+    with pytest.raises(ModelError, match=r"^elements must be a non-empty mapping"):
+        groups_from_elements(mass, [elements[10]], {10: "a"})
+    with pytest.raises(ModelError, match=r"^group_of must map element ids \(integers\) to group names"):
+        groups_from_elements(mass, elements, {10: 1})
+    with pytest.raises(ModelError, match=r"^nominal must be a FEMatrices"):
+        groups_from_differences(mass, {"a": elements[10]}, 2.0)
+    with pytest.raises(ModelError, match=r"theta0 of group 'a' is an integer of 401 digits, too large"):
+        groups_from_sets(mass, {"a": elements[10]}, {"a": 10**400})
+
+
+def test_a_theta0_that_overflows_the_group_matrix_is_refused():
+    _, mass, elements = chain()
+    with pytest.raises(ModelError, match=r"set 'a': dividing its matrix .* by theta0 = 1e-310 leaves no finite"):
+        groups_from_sets(mass, {"a": elements[10]}, {"a": 1e-310})
+
+
+def test_building_groups_does_not_change_the_exports():
+    _, mass, elements = chain()
+    before = {e: m.matrix.toarray() for e, m in elements.items()}
+    groups_from_elements(mass, elements, {10: "soft", 11: "soft", 12: "hard"})
+    assert all(np.array_equal(elements[e].matrix.toarray(), before[e]) for e in elements)

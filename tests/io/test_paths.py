@@ -69,3 +69,22 @@ def test_read_modes_checks_n_dof_and_huge_test_dofs(tmp_path):
 def test_read_matrix_refuses_an_array_as_format(tmp_path):
     with pytest.raises(ModelError, match="unknown format"):
         cu.read_matrix(Path(tmp_path / "K.mtx"), format=np.array(["npz", "op4"]))
+
+
+EXPORT = Path(__file__).parents[2] / "examples" / "calculix_truss" / "export"
+
+
+def test_fe_export_readers_check_their_other_arguments():
+    with pytest.raises(ModelError, match="mass must be True or False, got 'no'"):
+        cu.io.read_calculix(EXPORT / "nominal", mass="no")
+    with pytest.raises(ModelError, match="names no job"):
+        cu.io.read_calculix("")
+    with pytest.raises(ModelError, match="names no CalculiX job"):
+        cu.io.read_export("", format="calculix")
+    with pytest.raises(ModelError, match="the DMIG name must be a non-empty string or None, got 5"):
+        cu.io.read_dmig(Path(__file__).parent / "data" / "nastran" / "ident.pch", 5)
+    with pytest.raises(ModelError, match=r"key must be a non-empty string \(a DMIG name\) or None"):
+        cu.io.read_export(EXPORT / "nominal.sti", key=["K"])
+    for reader in (cu.io.read_ansys_full, cu.io.read_ansys_emat, cu.io.ansys_element_groups):
+        with pytest.raises(ModelError, match=r"^the ANSYS file must be a file path"):
+            reader(None)
