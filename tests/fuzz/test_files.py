@@ -1,6 +1,7 @@
 """Malformed files raise a package error that names the file (the io stage of the fuzz corpus)."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -204,3 +205,45 @@ def test_damaged_files_raise_a_package_error_or_read(tmp_path):
             except cu.CvxUpdateError as exc:
                 assert damaged.name in str(exc), str(exc)
             damaged.unlink()
+
+
+EXPORT = Path(__file__).parents[2] / "examples" / "calculix_truss" / "export"
+DMIG_FILE = Path(__file__).parents[1] / "io" / "data" / "nastran" / "ident.pch"
+
+
+def test_damaged_fe_exports_raise_a_package_error_or_read(tmp_path):
+    """The same property for issue 17's FE exports: the CalculiX truss's .sti/.mas/.dof (one file of the
+    job damaged at a time), an Abaqus .mtx written from it (read directly and through read_matrix's
+    sniffing of the banner) and a DMIG punch file written by Nastran (needs pyyeti)."""
+    pytest.importorskip("pyyeti")
+    rng = np.random.default_rng(20261217)
+    truss = cu.io.read_calculix(EXPORT / "nominal")
+    coo = sp.coo_array(sp.tril(truss.stiffness))
+    nodes, components = truss.labels.nodes, truss.labels.components
+    abaqus = "** ASSEMBLED MATRIX INPUT\n" + "".join(
+        f"{nodes[i]},{components[i]}, {nodes[j]},{components[j]}, {v:.15e}\n"
+        for i, j, v in zip(coo.row.tolist(), coo.col.tolist(), coo.data.tolist(), strict=True)
+    )
+    originals = {f"truss{suffix}": (EXPORT / f"nominal{suffix}").read_bytes() for suffix in (".sti", ".mas", ".dof")}
+    originals["truss_STIF1.mtx"] = abaqus.encode()
+    originals["ident.pch"] = DMIG_FILE.read_bytes()
+    for name, raw in originals.items():
+        suffix = Path(name).suffix
+        for k in range(60):
+            job = tmp_path / f"damaged-{k}"
+            for other, content in originals.items():
+                if other.startswith("truss.") and suffix in (".sti", ".mas", ".dof"):
+                    (job.with_suffix(Path(other).suffix)).write_bytes(content)
+            damaged = job.with_suffix(suffix) if suffix in (".sti", ".mas", ".dof") else tmp_path / f"{job.name}-{name}"
+            damaged.write_bytes(_mutate(raw, rng))
+            try:
+                if suffix == ".pch":
+                    cu.io.read_dmig(damaged)
+                elif suffix == ".mtx":
+                    (cu.read_matrix if k % 2 else cu.io.read_abaqus_matrix)(damaged)
+                else:
+                    cu.io.read_calculix(job)
+            except cu.CvxUpdateError as exc:
+                assert job.name in str(exc), str(exc)
+            for file in tmp_path.iterdir():
+                file.unlink()
