@@ -10,12 +10,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from .._linalg._checks import describe, is_choice
 from ..errors import ModelError
 from ._abaqus import read_abaqus_matrix
 from ._ansys import read_ansys_full
 from ._calculix import read_calculix
 from ._fe_export import FEMatrices, LabelledMatrix
 from ._nastran import read_dmig
+from ._paths import file_path, is_file
 
 __all__ = ["EXPORT_FORMATS", "MATRIX_FORMATS", "fe_format", "read_export", "read_export_matrix"]
 
@@ -36,11 +38,10 @@ _BANNER = b"%%matrixmarket"
 def fe_format(path: Path, format: str | None, where: str) -> str | None:
     """The FE export format of ``path`` (given, by suffix, or by sniffing a ``.mtx``), or None for the others."""
     if format is not None:
-        if format in MATRIX_FORMATS:
-            return None
-        if format not in EXPORT_FORMATS:
-            raise ModelError(f"{where}: unknown format {format!r}; use one of {[*MATRIX_FORMATS, *EXPORT_FORMATS]}")
-        return format
+        if not is_choice(format, (*MATRIX_FORMATS, *EXPORT_FORMATS)):
+            known = [*MATRIX_FORMATS, *EXPORT_FORMATS]
+            raise ModelError(f"{where}: unknown format {describe(format)}; use one of {known}")
+        return None if format in MATRIX_FORMATS else format
     suffix = path.suffix.lower()
     if suffix == ".mtx":
         try:
@@ -79,7 +80,9 @@ def read_export(path: str | Path, format: str | None = None, *, key: str | None 
     ModelError
         Naming the file when the format is unknown or the file cannot be read.
     """
-    path = Path(path)
+    path = file_path(path, "the FE export", ModelError)
+    if key is not None and (not isinstance(key, str) or not key):
+        raise ModelError(f"{path}: key must be a non-empty string (a DMIG name) or None, got {describe(key)}")
     name = fe_format(path, format, str(path))
     if name is None:
         raise ModelError(
@@ -94,8 +97,10 @@ def read_export(path: str | Path, format: str | None = None, *, key: str | None 
         return read_abaqus_matrix(path)
     if name == "ansys-full":
         return read_ansys_full(path)
+    if not path.name:
+        raise ModelError(f"{str(path)!r} names no CalculiX job: give run/job or its .sti, .mas or .dof file")
     job = path.with_suffix("") if path.suffix.lower() in EXPORT_FORMATS["calculix"] else path
-    return read_calculix(job, mass=job.with_suffix(".mas").is_file())
+    return read_calculix(job, mass=is_file(job.with_suffix(".mas")))
 
 
 def read_export_matrix(path: Path, format: str, key: str | None, where: str, *, sniffed: bool = False) -> Any:
