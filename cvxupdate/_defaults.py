@@ -292,6 +292,48 @@ EXACT_FIT_RTOL = 1e-9
 STARTS_APART_RTOL = 1e-6
 
 
+#: A Gauss-Newton run whose parameter grows past this multiple of its nominal (or start) magnitude has
+#: diverged (the residual falls toward a limit as the parameter runs away): never reported optimal.
+DIVERGED_FACTOR = 1e8
+
+
+#: The exact path (``reduction="dynamic"``): the expansions of the unmeasured DOFs have converged
+#: when every preconditioned residual ``||K_dd^{-1} rho_i||`` is at most this fraction of ``||u_i||``.
+CONDENSATION_EXPANSION_RTOL = 1e-13
+
+
+#: ... or when that error did not halve in this many subspaces and is below CONDENSATION_ROUNDOFF
+#: (round-off of the residual's evaluation: the expansions cannot improve).
+CONDENSATION_STAGNATION = 2
+
+
+#: The largest expansion error a stagnating exact path may still report as converged.
+CONDENSATION_ROUNDOFF = 1e-9
+
+
+#: A trial theta of the exact path whose reduced fixed-interface eigenvalue lies within this fraction of
+#: the largest of a measured eigenvalue is a pole of that mode's condensation: refused, the step shortened.
+CONDENSATION_POLE_RTOL = 1e-12
+
+
+#: While the expansions have not converged, the exact path's Gauss-Newton runs stop at this fraction
+#: of their last error (a relative change of theta), not at ``tol``.
+CONDENSATION_INNER_RATIO = 1e-2
+
+
+#: Preconditioned Krylov vectors per mode added to the exact path's subspace in each of its iterations.
+CONDENSATION_KRYLOV_STEPS = 1
+
+
+#: A new direction of the exact path's subspace is dropped below this singular value (of unit columns).
+CONDENSATION_BASIS_DROP_RTOL = 1e-10
+
+
+#: One-shot TAM fits warn (naming ``reduction="dynamic"``) when the relative dynamic residual of their
+#: expanded modes in the updated full model exceeds this.
+REDUCTION_ERROR_WARN = 1e-3
+
+
 # ---- Peer methods ----------------------------------------------------------------------------------------
 
 #: Levenberg-Marquardt damping: divided after a successful step, multiplied after

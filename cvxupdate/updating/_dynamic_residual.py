@@ -39,11 +39,17 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .._defaults import DYNAMIC_RESIDUAL_ACTIVE_RTOL, EXACT_FIT_RTOL, MAX_HALVINGS, STARTS_APART_RTOL
+from .._defaults import (
+    DIVERGED_FACTOR,
+    DYNAMIC_RESIDUAL_ACTIVE_RTOL,
+    EXACT_FIT_RTOL,
+    MAX_HALVINGS,
+    STARTS_APART_RTOL,
+)
 from .._linalg._checks import readonly, readonly_sparse
 from .._linalg._gauss_newton import Backtracking, bounded_gauss_newton_step, damped_gauss_newton
 from .._linalg.factorization import SingularMatrixError, lu_solver
-from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError
+from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError, SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..result import (
@@ -73,6 +79,10 @@ START_NAMES = ("nominal", "guyan", "irs", "serep")
 #: Default starts: IRS and SEREP estimates (Eq. 22) after the nominal values, tried only when the
 #: nominal start's fit is not exact.
 DEFAULT_STARTS = ("nominal", "irs", "serep")
+
+
+#: The status of a start whose parameters ran away (``details["starts"]``; such a run never wins).
+DIVERGED = "diverged"
 
 
 class _Residual:
@@ -243,11 +253,13 @@ def dynamic_residual(
     start = np.clip(model.nominal, lower, upper)
     first = _Run("nominal", start)
     errors, jacobian, shapes = residual.evaluate(start)
-    # The measured modes checked at the start's fitted shapes, as build_system checks the expanded ones.
-    notes = collinear_warnings(data, shapes, model) + unit_warnings(data, shapes, model)
+    # The measured modes checked at the start's fitted shapes, as build_system checks the expanded ones
+    # (DataError for the same mode twice); their unit is checked at the solution's shapes (below).
+    notes = collinear_warnings(data, shapes, model)
     residual.diagnose(jacobian).require()
     runs = [first]
     first.finish(*_gauss_newton(residual, start, (errors, jacobian, shapes), lower, upper, tol, max_iter))
+    first.check_divergence(model)
     # Not an exact fit: the objective is not convex, so the stacked-system estimates are starts too.
     for name in names[1:]:
         if any(run.exact(model) for run in runs if run.theta is not None):
@@ -257,10 +269,21 @@ def dynamic_residual(
             theta0 = np.clip(_stacked_estimate(model, data, name), lower, upper)
             runs[-1].theta0 = theta0
             runs[-1].finish(*_gauss_newton(residual, theta0, None, lower, upper, tol, max_iter))
-        except (DataError, IdentifiabilityError, ReductionError) as error:
+            runs[-1].check_divergence(model)
+        except (DataError, IdentifiabilityError, ReductionError, SolverError) as error:
+            # SolverError: the normal equations refused the estimate's stacked system (a start, skipped)
             runs[-1].note = str(error)
-    best = min((run for run in runs if run.theta is not None), key=lambda run: run.residual_norm)
+    finished = [run for run in runs if run.theta is not None and run.status != DIVERGED]
+    if not finished:
+        raise SolverError(
+            "the dynamic residual diverged from every start ("
+            + "; ".join(run.note for run in runs if run.status == DIVERGED)
+            + "): the residual only falls as parameters grow without bound, so it has no minimum there; "
+            "give bounds (e.g. bounds=(0, None)), measure more DOFs or check the data"
+        )
+    best = min(finished, key=lambda run: run.residual_norm)
     result = _result(residual, best, lower, upper, tol, runs)
+    notes += unit_warnings(data, best.shapes, model)  # the fitted shapes reproduce the data: units judged there
     return dataclasses.replace(result, warnings=notes + result.warnings) if notes else result
 
 
@@ -286,6 +309,21 @@ class _Run:
     def residual_norm(self) -> float:
         assert self.errors is not None, "only a run that finished (theta is not None) has a residual"
         return float(np.linalg.norm(self.errors))
+
+    def check_divergence(self, model: ParameterizedModel) -> None:
+        """A run whose parameters ran away (by ``DIVERGED_FACTOR``) ended at no minimum: mark it, never optimal."""
+        if self.theta is None:
+            return
+        scale = np.maximum(np.abs(model.nominal), np.abs(self.theta0 if self.theta0 is not None else model.nominal))
+        scale = np.where(scale > 0, scale, 1.0)
+        runaway = np.flatnonzero(~np.isfinite(self.theta) | (np.abs(self.theta) > DIVERGED_FACTOR * scale))
+        if runaway.size:
+            j = int(runaway[np.argmax(np.abs(self.theta[runaway]) / scale[runaway])])
+            self.note = (
+                f"the {self.start} start diverged: {model.names[j]} ran to {self.theta[j]:.3g} "
+                f"(from {model.nominal[j]:.3g})"
+            )
+            self.status = DIVERGED
 
     def exact(self, model: ParameterizedModel) -> bool:
         """Whether the fit is exact to round-off (no start can lower the residual)."""
@@ -396,13 +434,21 @@ def _result(
         warnings = (f"the dynamic residual did not settle within max_iter = {steps} steps (tol = {tol:g})",)
     elif status == STALLED:
         warnings = ("the line search could not reduce the dynamic residual; theta is the last accepted step",)
-    others = [other for other in runs if other is not run and other.theta is not None]
+    diverged = [other for other in runs if other.status == DIVERGED]
+    if diverged:
+        warnings += (
+            "; ".join(other.note for other in diverged)
+            + ": the residual falls there only as a parameter runs away (no minimum); "
+            f"the result is the lowest stationary point found, from the {run.start} start, and may be a local "
+            "minimum; bounds (e.g. bounds=(0, None)) keep such starts physical",
+        )
+    others = [other for other in runs if other is not run and other.theta is not None and other.status != DIVERGED]
     apart = [
         other
         for other in others
         if other.theta is not None and relative_change(other.theta, run.theta) > STARTS_APART_RTOL
     ]
-    if len(runs) > 1 and not others and not run.exact(model):
+    if len(runs) > 1 and not others and not diverged and not run.exact(model):
         warnings += (
             "only the nominal start ran (no stacked-system estimate could be formed, see details['starts']): "
             "the dynamic residual is not convex, and a residual norm above the data's noise may be a local minimum",

@@ -193,3 +193,59 @@ def test_a_local_minimum_from_the_nominal_start_is_left_for_a_stacked_system_sta
 def test_options_the_dynamic_residual_does_not_use_are_refused(tam, option):
     with pytest.raises(cu.SolverError, match="method='dynamic-residual' builds no TAM"):
         cu.update(tam.model, tam.exact_modes(2), method="dynamic-residual", **option)
+
+
+def _spring_chain() -> cu.ParameterizedModel:
+    """Issue 18, class 14: three unit springs in a chain (ground-0-1-2), unit masses."""
+    from cvxupdate.elements import Spring, assemble
+
+    springs = [Spring("k1", 0), Spring("k2", 0, 1), Spring("k3", 1, 2)]
+    return assemble(springs, np.ones(3), {"k1": 1.0, "k2": 1.0, "k3": 1.0})
+
+
+def test_a_diverging_start_is_never_reported_optimal():
+    """Issue 18, class 14: the SEREP start ran k3 to -5.2e29 and that run was returned as optimal and converged."""
+    data = cu.ModalData([[1, 1], [0.5, -0.3]], [100.0, 250.0], dofs=[0, 1])
+    res = cu.update(_spring_chain(), data, method="dynamic-residual")
+    assert np.all(np.abs(res.theta) < 1e6), res.theta  # the run that won is not the runaway
+    starts = {record.start: record for record in res.details["starts"]}
+    assert starts["serep"].status == "diverged" and "k3 ran to" in starts["serep"].note
+    assert any("diverged" in warning and "no minimum" in warning for warning in res.warnings)
+
+
+def test_every_start_diverging_raises(monkeypatch):
+    """Issue 18, class 14: with no start left that did not run away, a SolverError, not an optimal result."""
+    import cvxupdate.updating._dynamic_residual as module
+
+    data = cu.ModalData([[1, 1], [0.5, -0.3]], [100.0, 250.0], dofs=[0, 1])
+    monkeypatch.setattr(module, "DIVERGED_FACTOR", 10.0)  # the nominal start's end (117, 64, 58) counts too
+    with pytest.raises(cu.SolverError, match="diverged from every start"):
+        cu.update(_spring_chain(), data, method="dynamic-residual")
+
+
+def test_a_start_whose_normal_equations_fail_is_skipped(monkeypatch):
+    """Issue 18, class 15: a start's SolverError (normal equations refused) is skipped, as documented."""
+    import cvxupdate.updating._dynamic_residual as module
+
+    estimate = module._stacked_estimate
+
+    def refuse_irs(model, data, reduction):
+        if reduction == "irs":
+            raise cu.SolverError("cond(L^T L) = 1e+17 is too large for the normal equations; use method='lstsq'")
+        return estimate(model, data, reduction)
+
+    monkeypatch.setattr(module, "_stacked_estimate", refuse_irs)
+    model, data = one_bay_truss()  # the nominal start ends at a local minimum, so the later starts run
+    res = cu.update(model, data, method="dynamic-residual", bounds=(0.01, None))
+    np.testing.assert_allclose(res.theta, [2.0], rtol=1e-8)
+    irs = res.details["starts"][1]
+    assert irs.start == "irs" and irs.theta0 is None and "normal equations" in irs.note
+
+
+def test_the_unit_warning_is_judged_at_the_fitted_shapes(tam):
+    """Issue 18, class 15: correct (rad/s)^2 data draw no unit warning; the same in Hz^2 are named as such."""
+    data = tam.exact_modes(2)
+    assert not [w for w in cu.methods.dynamic_residual(tam.model, data).warnings if "unit" in w or "look" in w]
+    hz = cu.ModalData(data.shapes, data.eigenvalues / (4 * np.pi**2), dofs=data.dofs)
+    warnings = cu.methods.dynamic_residual(tam.model, hz).warnings
+    assert any("Hz squared" in w and "from_hz" in w for w in warnings), warnings

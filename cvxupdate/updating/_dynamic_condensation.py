@@ -1,0 +1,575 @@
+"""The exact path for incomplete DOFs: each mode's dynamic condensation, one factorization for all.
+
+With the test DOFs ``a`` and the others ``d``, an exact mode satisfies
+``(K(theta) - lambda_i M) psi_i = 0`` with ``psi_i = [phi_a,i; u_i]``. Its ``d``
+rows fix the unmeasured part, ``u_i = -D_dd^{-1} D_da phi_a,i`` with
+``D = K(theta) - lambda_i M`` (the dynamic, frequency-dependent expansion), and
+its ``a`` rows leave the residual of the mode's own dynamic condensation
+
+    e_i(theta) = (D_aa - D_ad D_dd^{-1} D_da) phi_a,i,
+
+zero at the exact parameters: no reduction error. The method minimizes
+``sum_i ||e_i(theta)||^2`` by bounded Gauss-Newton with the exact Jacobian of
+``e_i``.
+
+Forming ``D_dd^{-1}`` for every mode and every trial ``theta`` would need one
+factorization each. Instead the unmeasured parts are sought in a subspace
+``V`` of the ``d`` DOFs (Galerkin: ``V^T D (E_a phi_i + V c_i) = 0``), which
+makes every evaluation a dense problem of the subspace's size, and the
+subspace is grown until it holds the exact expansions: after each reduced
+solve the full model's ``d`` rows leave the residuals ``rho_i``, and the
+preconditioned residuals ``K_dd(theta_ref)^{-1} rho_i`` (one block solve with
+the one factorization, at the nominal values moved into the bounds) join
+``V`` (a block Davidson iteration). The subspace starts from the static and
+inertia-loaded Guyan expansions of the measured modes, so the first reduced
+fit already improves on Guyan's TAM; it holds the fixed-interface modes inside
+or below the measured band after a few steps (their residual components grow
+until they are taken in), and the iteration stops when the preconditioned
+residuals, the error of the expansions, fall to round-off. Only the nominal
+``K_dd`` is ever factored: a trial ``theta`` needs no definiteness, only a
+nonsingular reduced ``V^T D V`` (a trial at a pole is refused and the step
+shortened).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+
+from .._defaults import (
+    CONDENSATION_BASIS_DROP_RTOL,
+    CONDENSATION_EXPANSION_RTOL,
+    CONDENSATION_INNER_RATIO,
+    CONDENSATION_KRYLOV_STEPS,
+    CONDENSATION_POLE_RTOL,
+    CONDENSATION_ROUNDOFF,
+    CONDENSATION_STAGNATION,
+    DYNAMIC_RESIDUAL_ACTIVE_RTOL,
+    MAX_HALVINGS,
+)
+from .._linalg._checks import readonly, readonly_sparse
+from .._linalg._gauss_newton import Backtracking, bounded_gauss_newton_step, damped_gauss_newton
+from .._linalg.factorization import factorize
+from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError, SolverError
+from ..modal._modal_data import ModalData
+from ..model._parameterized import ParameterizedModel, require_model
+from ..reduction._base import Reduction
+from ..reduction._guyan import static_condensation
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
+from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
+from ..solvers._solve import solve
+from ..system._build import build_system
+from ..system._identifiability import diagnose_matrix
+from .iterated import check_iteration
+
+__all__ = ["DYNAMIC_REDUCTION", "dynamic_condensation"]
+
+#: The ``reduction=`` name of the exact path in :func:`cvxupdate.update`.
+DYNAMIC_REDUCTION = "dynamic"
+
+#: The method name the exact path's results carry.
+DYNAMIC_CONDENSATION = "dynamic-condensation"
+
+
+class _Condensation:
+    """The modes' dynamic condensations in a growing Galerkin subspace of the unmeasured DOFs."""
+
+    def __init__(self, model: ParameterizedModel, data: ModalData, reference: np.ndarray, backend: str) -> None:
+        self.model, self.data = model, data
+        n = model.n_dof
+        self.a = data.model_dofs(n)
+        self.d = np.setdiff1d(np.arange(n), self.a)
+        self.phi = np.asarray(data.shapes, dtype=np.float64)  # (r, m)
+        self.lam = np.asarray(data.eigenvalues, dtype=np.float64)  # (m,)
+        a, d = self.a, self.d
+        # The group blocks; index p is the fixed part (weight 1).
+        mats = [*model.groups, model.fixed]
+        self.g_dd, self.g_ad, self.g_rows, self.kaa_phi = [], [], [], []
+        self.g_da_rows: list = []
+        for matrix in mats:
+            csr = sp.csr_array(matrix)
+            dd = csr[d][:, d] if d.size else sp.csr_array((0, 0))
+            rows = np.flatnonzero(np.diff(dd.indptr)) if d.size else np.zeros(0, dtype=int)
+            self.g_rows.append(rows)
+            self.g_dd.append(sp.csr_array(dd[rows]))
+            self.g_ad.append(sp.csr_array(csr[a][:, d]) if d.size else sp.csr_array((a.size, 0)))
+            self.g_da_rows.append(sp.csr_array(csr[d[rows]][:, a]) if d.size else sp.csr_array((0, a.size)))
+            self.kaa_phi.append(csr[a][:, a] @ self.phi)
+        self.kaa_phi = np.stack(self.kaa_phi)  # (p + 1, r, m)
+        mass = sp.csr_array(model.mass)
+        self.m_dd = sp.csr_array(mass[d][:, d]) if d.size else None
+        self.m_ad = sp.csr_array(mass[a][:, d]) if d.size else None
+        self.maa_phi = mass[a][:, a] @ self.phi
+        q0 = 0
+        p1 = len(mats)
+        self.basis = np.zeros((d.size, q0))
+        self.kvv = np.zeros((p1, q0, q0))
+        self.kav = np.zeros((p1, a.size, q0))
+        self.mvv = np.zeros((q0, q0))
+        self.mav = np.zeros((a.size, q0))
+        self.kav_phi = np.zeros((p1 - 1, q0, self.lam.size))
+        self.factor = None
+        self.backend = backend
+        self.condensation = None
+        if d.size:
+            self.condensation = static_condensation(model, self.a, reference, backend=backend)
+            self.factor = self.condensation.factor
+
+    def start(self, theta_ref: np.ndarray, theta: np.ndarray) -> None:
+        """The first subspace: the static (Guyan) expansions at ``theta_ref``, their inertia loads, and their
+        change from ``theta_ref`` to ``theta`` (the start), each through the one factorization."""
+        if self.factor is None:
+            return
+        mass = sp.csr_array(self.model.mass)
+        static = -self.factor.solve(self.condensation.coupling @ self.phi)  # (n_d, m)
+        psi = self.shapes_from(static)
+        inertia = ((mass @ psi)[self.d]) * self.lam
+        loads = [inertia]
+        if np.any(theta != theta_ref):
+            loads.append(self.motion(theta_ref, theta, psi))
+        solved = self.factor.solve(np.hstack(loads))
+        self.grow(np.hstack([static, solved]))
+
+    def shapes_from(self, unmeasured: np.ndarray) -> np.ndarray:
+        psi = np.zeros((self.model.n_dof, self.lam.size))
+        psi[self.a] = self.phi
+        psi[self.d] = unmeasured
+        return psi
+
+    @property
+    def size(self) -> int:
+        return self.basis.shape[1]
+
+    def grow(self, vectors: np.ndarray) -> int:
+        """Add the new directions of ``vectors`` (d rows) to the basis; return how many were added."""
+        if vectors.ndim == 1:
+            vectors = vectors[:, None]
+        norms = np.linalg.norm(vectors, axis=0)
+        keep = (norms > 0) & np.isfinite(norms)
+        if not np.any(keep):
+            return 0
+        w = vectors[:, keep] / norms[keep]
+        for _ in range(2):  # classical Gram-Schmidt, twice
+            w = w - self.basis @ (self.basis.T @ w)
+        # The new directions from the small Gram matrix (an SVD of w without its tall factor), twice.
+        values, vectors_ = np.linalg.eigh(w.T @ w)
+        singular = np.sqrt(np.maximum(values, 0.0))
+        kept = singular > CONDENSATION_BASIS_DROP_RTOL
+        rank = int(np.count_nonzero(kept))
+        if rank == 0:
+            return 0
+        new = w @ (vectors_[:, kept] / singular[kept])
+        new = new - self.basis @ (self.basis.T @ new)
+        values, vectors_ = np.linalg.eigh(new.T @ new)
+        kept = values > 0.25  # the unit directions lost less than half their length to the first pass's round-off
+        rank = int(np.count_nonzero(kept))
+        if rank == 0:
+            return 0
+        new = new @ (vectors_[:, kept] / np.sqrt(values[kept]))
+        full = np.hstack([self.basis, new])
+        q_old, q = self.size, full.shape[1]
+        p1 = len(self.g_dd)
+        kvv = np.zeros((p1, q, q))
+        kvv[:, :q_old, :q_old] = self.kvv
+        kav = np.zeros((p1, self.a.size, q))
+        kav[:, :, :q_old] = self.kav
+        for j in range(p1):
+            rows = self.g_rows[j]
+            y = self.g_dd[j] @ new  # (rows_j, w)
+            block = full[rows].T @ y  # (q, w)
+            kvv[j, :, q_old:] = block
+            kvv[j, q_old:, :] = block.T
+            kav[j, :, q_old:] = self.g_ad[j] @ new
+        y = self.m_dd @ new
+        mvv = np.zeros((q, q))
+        mvv[:q_old, :q_old] = self.mvv
+        block = full.T @ y
+        mvv[:, q_old:] = block
+        mvv[q_old:, :] = block.T
+        mav = np.hstack([self.mav, self.m_ad @ new])
+        self.basis, self.kvv, self.kav, self.mvv, self.mav = full, kvv, kav, mvv, mav
+        self.kav_phi = np.einsum("jrq,rm->jqm", kav[:-1], self.phi)  # (p, q, m): V^T K_j,da phi
+        return rank
+
+    def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The residual e (r m,), its exact Jacobian (r m, p) and the coefficients c (q, m); None at a pole."""
+        w = np.append(theta, 1.0)
+        p, m = theta.size, self.lam.size
+        kaa_phi = np.tensordot(w, self.kaa_phi, axes=1)  # (r, m)
+        if self.size == 0:  # every DOF measured: e is linear in theta
+            errors = kaa_phi - self.maa_phi * self.lam
+            jacobian = np.concatenate([self.kaa_phi[:p, :, i].T for i in range(m)])
+            return errors.T.ravel(), jacobian, np.zeros((0, m))
+        kvv = np.tensordot(w, self.kvv, axes=1)
+        kav = np.tensordot(w, self.kav, axes=1)
+        # One generalized eigendecomposition (Kvv, Mvv) = (X, mu) serves every mode:
+        # (Kvv - lambda_i Mvv)^{-1} = X diag(1 / (mu - lambda_i)) X^T.
+        try:
+            mu, x = scipy.linalg.eigh(kvv, self.mvv, check_finite=True)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        gaps = mu[:, None] - self.lam[None, :]  # (q, m)
+        scale = max(float(np.abs(mu).max()), float(self.lam.max()), np.finfo(float).tiny)
+        if np.any(np.abs(gaps) <= CONDENSATION_POLE_RTOL * scale):
+            return None  # a measured eigenvalue on an eigenvalue of the reduced model with the test DOFs fixed
+        inverse = 1.0 / gaps
+        kav_x, mav_x = kav @ x, self.mav @ x  # (r, q)
+        # b_i = (Kav - lambda_i Mav)^T phi_i in the eigenbasis: X^T b_i
+        b = kav_x.T @ self.phi - (mav_x.T @ self.phi) * self.lam  # (q, m)
+        coefficients_x = -b * inverse  # X^{-1} c_i
+        c = x @ coefficients_x  # (q, m)
+        h_c = kav_x @ coefficients_x - (mav_x @ coefficients_x) * self.lam  # (r, m): H_i c_i
+        errors = kaa_phi - self.maa_phi * self.lam + h_c
+        g_a = self.kaa_phi[:p] + self.kav[:p] @ c  # (p, r, m)
+        g_v = self.kav_phi + self.kvv[:p] @ c  # (p, q, m)
+        g_vx = np.einsum("qk,jqm->kmj", x, g_v) * inverse[:, :, None]  # (q, m, p): D_i X^T g_v
+        jacobian = np.empty((m, self.a.size, p))
+        for i, eigenvalue in enumerate(self.lam):
+            h_x = kav_x - eigenvalue * mav_x
+            jacobian[i] = g_a[:, :, i].T - h_x @ g_vx[:, i, :]
+        return errors.T.ravel(), jacobian.reshape(m * self.a.size, p), c
+
+    def refactor(self, theta: np.ndarray) -> bool:
+        """Factor K_dd at ``theta`` for the later preconditioned residuals; keep the old factor where it is not definite."""
+        try:
+            self.factor = factorize(self.model.stiffness(theta)[self.d][:, self.d], self.backend)
+        except ReductionError:
+            return False
+        return True
+
+    def shapes(self, coefficients: np.ndarray) -> np.ndarray:
+        """The expanded modes psi (n, m)."""
+        psi = np.zeros((self.model.n_dof, self.lam.size))
+        psi[self.a] = self.phi
+        if self.size:
+            psi[self.d] = self.basis @ coefficients
+        return psi
+
+    def motion(self, previous: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        """``[(K(theta) - K(previous)) psi_i]_d`` (n_d, m): the load that moves the expansions along the last step."""
+        change = theta - previous
+        out = np.zeros((self.d.size, self.lam.size))
+        for j in np.flatnonzero(change):
+            out[self.g_rows[j]] += change[j] * (self.g_dd[j] @ psi[self.d] + self.g_da(j) @ self.phi)
+        return out
+
+    def g_da(self, j: int) -> sp.csr_array:
+        """Rows ``g_rows[j]`` of group j's ``K_da`` block."""
+        return self.g_da_rows[j]
+
+    def sensitivities(self, psi: np.ndarray) -> np.ndarray:
+        """``[K_j psi_i]_d`` for every group j and mode i (n_d, p m): the loads of the expansions' derivatives."""
+        p, m = len(self.g_dd) - 1, self.lam.size
+        out = np.zeros((self.d.size, p * m))
+        for j in range(p):
+            out[self.g_rows[j], j * m : (j + 1) * m] = self.g_dd[j] @ psi[self.d] + self.g_da_rows[j] @ self.phi
+        return out
+
+    def apply_dynamic(self, theta: np.ndarray, unmeasured: np.ndarray) -> np.ndarray:
+        """``D_dd(theta, lambda_i) w_i`` for each column ``w_i`` (n_d, m)."""
+        psi = np.zeros((self.model.n_dof, self.lam.size))
+        psi[self.d] = unmeasured
+        stiffness = self.model.stiffness(theta)
+        return (stiffness @ psi)[self.d] - (self.model.mass @ psi)[self.d] * self.lam
+
+    def unmeasured_residual(self, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        """The full model's d rows ``[(K - lambda_i M) psi_i]_d`` (n_d, m), zero for the exact expansions."""
+        stiffness = self.model.stiffness(theta)
+        return (stiffness @ psi)[self.d] - (self.model.mass @ psi)[self.d] * self.lam
+
+
+@dataclasses.dataclass
+class _Outer:
+    """Bookkeeping of the subspace iterations."""
+
+    sizes: list[int] = dataclasses.field(default_factory=list)
+    expansion_errors: list[float] = dataclasses.field(default_factory=list)
+    inner_steps: list[int] = dataclasses.field(default_factory=list)
+    thetas: list[np.ndarray] = dataclasses.field(default_factory=list)
+
+
+def dynamic_condensation(
+    model: ParameterizedModel,
+    data: ModalData,
+    *,
+    bounds: Bounds = None,
+    tol: float = 1e-10,
+    max_iter: int = 50,
+    backend: str = "auto",
+    refactor: bool = True,
+) -> UpdateResult:
+    """Update ``theta`` from incomplete modes without reduction error: the exact path for incomplete DOFs.
+
+    Minimizes ``sum_i ||(D_aa - D_ad D_dd^{-1} D_da) phi_a,i||^2`` with
+    ``D = K(theta) - lambda_i M``: the residual of Eq. (2) at the test DOFs
+    once the unmeasured DOFs are eliminated exactly (each mode's dynamic
+    condensation), by bounded Gauss-Newton with the exact Jacobian, in a
+    subspace of the unmeasured DOFs grown by preconditioned residuals until it
+    holds the exact expansions (see the module's notes). One factorization,
+    of ``K_dd`` at the nominal values (moved into the bounds), serves every
+    mode and every iteration. With exact modes the exact ``theta`` makes the
+    residual zero; with noisy modes no reduction error enters. Reached as
+    ``cu.update(model, data, reduction="dynamic")``.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+    data : ModalData
+        Measured shapes at any subset of DOFs and their eigenvalues.
+    bounds : None or (lower, upper)
+        Held in every Gauss-Newton step.
+    tol : float, default 1e-10
+        Stop a Gauss-Newton run when the relative change of theta falls to
+        ``tol``.
+    max_iter : int, default 50
+        At most this many Gauss-Newton steps per subspace, and this many
+        subspaces.
+    backend : str, default "auto"
+        The factorization of ``K_dd`` (:func:`cvxupdate.factorize`).
+
+    Returns
+    -------
+    UpdateResult
+        ``method="dynamic-condensation"``, ``system=None``; ``residual_norm``
+        is ``sqrt(sum_i ||e_i||^2)``; ``details["expanded"]`` the expanded
+        modes, ``details["expansion_error"]`` the largest relative
+        preconditioned residual ``||K_dd^{-1} rho_i|| / ||u_i||`` of the
+        expansions (round-off when converged), ``details["subspace"]`` the
+        subspace size of each outer iteration, ``details["identifiability"]``
+        the diagnosis of the Jacobian at the solution.
+        ``converged`` is True only when both the Gauss-Newton run and the
+        expansions converged.
+
+    Raises
+    ------
+    DataError, ModelError, BoundsError, OptionError
+        On bad input.
+    ReductionError
+        If ``K_dd`` at the nominal values is singular.
+    IdentifiabilityError
+        If the Jacobian at the start is rank-deficient.
+
+    Examples
+    --------
+    Paper Problem 2 (five of eight DOFs measured, exact modes 1 and 2):
+
+    >>> import cvxupdate as cu
+    >>> tam = cu.problems.kabe_tam()
+    >>> res = cu.update(tam.model, tam.exact_modes(2), reduction="dynamic")
+    >>> res.theta.round(8).tolist(), res.converged
+    ([50.0, 40.0, 60.0, 20.0, 30.0, 10.0], True)
+    """
+    require_model(model)
+    if not isinstance(data, ModalData):
+        raise DataError(f"data must be a ModalData, got {type(data).__name__}")
+    tol, max_iter = check_iteration(tol, max_iter)
+    if not isinstance(backend, str):
+        raise OptionError(f"backend must be a string, got {backend!r}")
+    lower, upper = resolve_bounds(bounds, model.nominal, model.names)
+    reference = np.clip(model.nominal, lower, upper)
+    condensation = _Condensation(model, data, reference, backend)
+    theta, start = _guyan_start(condensation, reference, lower, upper)
+    condensation.start(reference, theta)
+    state = condensation.evaluate(theta)
+    if state is None:
+        state = _nudge(condensation, theta, lower, upper)
+    diagnosis = _diagnose(condensation, state[1])
+    diagnosis.require()
+    outer = _Outer()
+    history: list[IterationRecord] = []
+    status, expansion_error = OPTIMAL, 0.0
+    for _ in range(max_iter):
+        previous = theta
+        # Early subspaces need no tight fit: theta moves again once the subspace grows.
+        inner = tol if not outer.expansion_errors else max(tol, CONDENSATION_INNER_RATIO * outer.expansion_errors[-1])
+        theta, state, status = _gauss_newton(condensation, theta, state, lower, upper, inner, max_iter, history)
+        if inner > tol:
+            status = OPTIMAL  # judged by the last run, at tol
+        outer.sizes.append(condensation.size)
+        outer.inner_steps.append(len(history))
+        if condensation.factor is None:
+            break
+        if refactor and len(outer.sizes) == 1:
+            # The preconditioner's quality is the distance of theta from its reference: factor K_dd once
+            # more at the first fit (kept only where it is definite; the bounds need not make it so).
+            condensation.refactor(theta)
+        psi = condensation.shapes(state[2])
+        rho = condensation.unmeasured_residual(theta, psi)
+        # The residuals' corrections, and the expansions' change along the last move of theta (the
+        # direction in which the subspace must hold the expansions next).
+        motion = condensation.motion(previous, theta, psi)
+        solved = condensation.factor.solve(np.hstack([rho, motion]))
+        correction, motion = solved[:, : rho.shape[1]], solved[:, rho.shape[1] :]
+        unmeasured = np.linalg.norm(psi[condensation.d], axis=0)
+        expansion_error = float(np.max(np.linalg.norm(correction, axis=0) / np.where(unmeasured > 0, unmeasured, 1)))
+        outer.expansion_errors.append(expansion_error)
+        outer.thetas.append(theta.copy())
+
+        if expansion_error <= CONDENSATION_EXPANSION_RTOL and inner <= tol:
+            break
+        if _stagnated(outer.expansion_errors):
+            break  # round-off: the expansions no longer improve
+        # More Krylov vectors of each mode's own preconditioned operator K_ref^{-1} D_dd(theta, lambda_i).
+        vectors = [correction, motion]
+        if model.n_groups * data.n_modes <= condensation.a.size:
+            # Few groups: the expansions' derivatives in every group too, so that the next theta is
+            # represented to second order (p m solves, as many as the adjoint assembly's).
+            vectors.append(condensation.factor.solve(condensation.sensitivities(psi)))
+        for _ in range(CONDENSATION_KRYLOV_STEPS - 1):
+            vectors.append(condensation.factor.solve(condensation.apply_dynamic(theta, vectors[-2])))
+        if condensation.grow(np.hstack(vectors)) == 0:
+            break
+        refreshed = condensation.evaluate(theta)
+        if refreshed is None:  # theta sits on a pole of the grown subspace: keep the last evaluation
+            errors_, jacobian_, c_ = state
+            state = (errors_, jacobian_, np.vstack([c_, np.zeros((condensation.size - c_.shape[0], c_.shape[1]))]))
+            break
+        state = refreshed
+    return _result(condensation, theta, state, status, history, outer, expansion_error, lower, upper, tol)
+
+
+def _guyan_start(condensation: _Condensation, reference: np.ndarray, lower: np.ndarray, upper: np.ndarray):
+    """The one-shot Guyan estimate (Eq. 22) through the same factorization, moved into the bounds; the
+    reference (nominal) values where it cannot be formed."""
+    if condensation.condensation is None:
+        return reference, "nominal"
+    reduction = Reduction("guyan", condensation.a, condensation=condensation.condensation)
+    try:
+        system = build_system(condensation.model, condensation.data, reduction, check=False)
+        try:
+            theta = np.asarray(solve(system, "normal").theta)
+        except SolverError:
+            theta = np.asarray(solve(system, "lstsq").theta)
+    except (IdentifiabilityError, SolverError, DataError):
+        return reference, "nominal"
+    theta = np.clip(theta, lower, upper)
+    if condensation.evaluate(theta) is None or not np.all(np.isfinite(theta)):
+        return reference, "nominal"
+    return theta, "guyan"
+
+
+def _nudge(condensation: _Condensation, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple:
+    """The start sits on a pole of a reduced condensation (lambda_i a fixed-interface eigenvalue): move off it."""
+    for scale in (1e-8, 1e-6, 1e-4):
+        trial = np.clip(theta * (1 + scale), lower, upper)
+        state = condensation.evaluate(trial)
+        if state is not None:
+            return state
+    raise DataError(
+        "a measured eigenvalue coincides with an eigenvalue of the model with the test DOFs fixed: "
+        "its unmeasured components are not determined; measure other DOFs"
+    )
+
+
+def _stagnated(errors: list[float]) -> bool:
+    """The expansions' error no longer falls: the last three subspaces did not halve the lowest before them."""
+    return len(errors) > CONDENSATION_STAGNATION and min(errors[-CONDENSATION_STAGNATION:]) > 0.5 * min(
+        errors[:-CONDENSATION_STAGNATION]
+    )
+
+
+def _diagnose(condensation: _Condensation, jacobian: np.ndarray):
+    model = condensation.model
+    return diagnose_matrix(
+        jacobian,
+        model.nominal,
+        model.names,
+        n_test_dofs=condensation.a.size,
+        n_modes=condensation.lam.size,
+        subject="J",
+    )
+
+
+def _gauss_newton(
+    condensation: _Condensation,
+    theta: np.ndarray,
+    state: tuple,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+    max_iter: int,
+    history: list[IterationRecord],
+) -> tuple[np.ndarray, tuple, str]:
+    def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: tuple) -> bool:
+        change = relative_change(theta, previous)
+        record = IterationRecord(len(history) + 1, readonly(theta.copy()), change, float(np.linalg.norm(state[0])))
+        history.append(record)
+        return change <= tol
+
+    damping = Backtracking(
+        step=lambda state, theta: bounded_gauss_newton_step(state[1], state[0], theta, lower, upper),
+        cost=lambda state: float(state[0] @ state[0]),
+        settled=lambda trial, theta: relative_change(trial, theta) <= tol,
+        lower=lower,
+        upper=upper,
+        max_halvings=MAX_HALVINGS,
+    )
+    end = damped_gauss_newton(condensation.evaluate, theta, state, damping, max_iter=max_iter, step_taken=step_taken)
+    status = OPTIMAL if end.converged else (STALLED if end.stalled else MAX_ITER)
+    return end.theta, end.state, status
+
+
+def _result(
+    condensation: _Condensation,
+    theta: np.ndarray,
+    state: tuple,
+    status: str,
+    history: list[IterationRecord],
+    outer: _Outer,
+    expansion_error: float,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+) -> UpdateResult:
+    model = condensation.model
+    theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
+    updated = model.with_nominal(theta)
+    expanded = expansion_error <= CONDENSATION_EXPANSION_RTOL or (
+        _stagnated(outer.expansion_errors) and min(outer.expansion_errors) <= CONDENSATION_ROUNDOFF
+    )
+    warnings: tuple[str, ...] = ()
+    if status == MAX_ITER:
+        warnings += (f"Gauss-Newton did not settle within max_iter steps (tol = {tol:g})",)
+    elif status == STALLED:
+        warnings += ("the line search could not reduce the condensation residual; theta is the last accepted step",)
+    if not expanded:
+        warnings += (
+            f"the expansions of the unmeasured DOFs did not converge (relative error {expansion_error:.3g} "
+            f"after {len(outer.sizes)} subspaces of up to {condensation.size} vectors): theta carries that error",
+        )
+    converged = status == OPTIMAL and expanded
+    errors, jacobian, coefficients = state
+    details = {
+        "expanded": ModalData(condensation.shapes(coefficients), condensation.data.eigenvalues),
+        "expansion_error": expansion_error,
+        "subspace": tuple(outer.sizes),
+        "errors": tuple(outer.expansion_errors),
+        "thetas": tuple(outer.thetas),
+        "iterations": len(history),
+        "identifiability": _diagnose(condensation, jacobian),
+    }
+    message = (
+        f"dynamic condensation by Gauss-Newton in {len(outer.sizes)} subspace(s) of up to {condensation.size} "
+        f"vectors, {len(history)} step(s); expansion error {expansion_error:.3g}"
+    )
+    return UpdateResult(
+        theta=theta,
+        s=readonly(theta - model.nominal),
+        model=updated,
+        stiffness=readonly_sparse(updated.stiffness()),
+        residual_norm=float(np.linalg.norm(errors)),
+        status=status,
+        message=message,
+        method=DYNAMIC_CONDENSATION,
+        active_bounds=active,
+        system=None,
+        history=tuple(history),
+        converged=converged,
+        warnings=warnings,
+        details=MappingProxyType(details),
+    )
