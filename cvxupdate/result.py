@@ -146,6 +146,14 @@ class UpdateResult:
         eigenvalues that look like Hz, or nearly collinear measured modes).
     details : mapping
         Method-specific extras (read-only), documented by each method.
+    reduction_error : float or None
+        For a one-shot fit through a test-analysis model (:func:`cvxupdate.update`
+        with a reduction, not every DOF measured): an a-posteriori estimate of
+        the TAM's reduction error, the largest relative correction
+        ``||K_dd^{-1} [(K(theta) - lambda_i M) psi_i]_d|| / ||psi_i||`` that
+        the updated full model makes to the TAM's expansions ``psi_i = T phi_i``
+        (zero for an exact fit); above ``REDUCTION_ERROR_WARN`` a warning names
+        the exact path, ``reduction="dynamic"``. None otherwise.
     """
 
     theta: np.ndarray | None
@@ -164,6 +172,7 @@ class UpdateResult:
     converged: bool | None = None
     warnings: tuple[str, ...] = ()
     details: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    reduction_error: float | None = None
 
     @property
     def relative_residual(self) -> float | None:

@@ -249,6 +249,8 @@ def _headline(report: Report) -> list[str]:
     ]
     if result.converged is not None:
         lines.append(f"iterations: {len(result.history)}, converged: {'yes' if result.converged else 'no'}")
+    if result.reduction_error is not None:
+        lines.append(f"reduction error (a-posteriori estimate on the measured modes): {result.reduction_error:.3g}")
     if problem.modes.unmatched:
         lines.append(f"measured DOFs with no model DOF (not used): {', '.join(problem.modes.unmatched)}")
     if problem.modes.unused:
@@ -376,6 +378,7 @@ def result_json(report: Report, folder: str | Path) -> dict[str, Any]:
             "message": result.message,
             "residual_norm": result.residual_norm,
             "relative_residual": result.relative_residual,
+            "reduction_error": result.reduction_error,
             "theta": dict(zip(names, result.theta.tolist(), strict=True)),
             "s": dict(zip(names, result.s.tolist(), strict=True)),
             "nominal": dict(zip(names, problem.model.nominal.tolist(), strict=True)),

@@ -34,6 +34,7 @@ shortened).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
 
@@ -51,6 +52,7 @@ from .._defaults import (
     CONDENSATION_STAGNATION,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
     MAX_HALVINGS,
+    REDUCTION_ERROR_WARN,
 )
 from .._linalg._checks import readonly, readonly_sparse
 from .._linalg._gauss_newton import Backtracking, bounded_gauss_newton_step, damped_gauss_newton
@@ -65,9 +67,17 @@ from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_toler
 from ..solvers._solve import solve
 from ..system._build import build_system
 from ..system._identifiability import diagnose_matrix
+from ..system._linear_system import LinearSystem
 from .iterated import check_iteration
 
-__all__ = ["DYNAMIC_REDUCTION", "dynamic_condensation"]
+__all__ = [
+    "DYNAMIC_CONDENSATION",
+    "DYNAMIC_REDUCTION",
+    "check_dynamic_options",
+    "dynamic_condensation",
+    "reduction_error",
+    "with_reduction_error",
+]
 
 #: The ``reduction=`` name of the exact path in :func:`cvxupdate.update`.
 DYNAMIC_REDUCTION = "dynamic"
@@ -573,3 +583,84 @@ def _result(
         warnings=warnings,
         details=MappingProxyType(details),
     )
+
+
+def check_dynamic_options(keywords: Mapping[str, Any], defaults: Mapping[str, Any]) -> None:
+    """The options of :func:`cvxupdate.update` that ``reduction="dynamic"`` does not take, refused by name.
+
+    It takes ``bounds``, ``tol``, ``max_iter`` and ``backend``; ``method`` may
+    stay ``"normal"`` or be ``"lstsq"`` (its steps are least-squares solves).
+
+    Raises
+    ------
+    OptionError
+    """
+    method = keywords["method"]
+    if not (isinstance(method, str) and method in ("normal", "lstsq")):
+        raise OptionError(
+            f"reduction='dynamic' is the exact path, solved by its own bounded Gauss-Newton: method={method!r} "
+            "does not apply (leave method at 'normal'; bounds are honoured)"
+        )
+    given = [
+        name
+        for name in ("weights", "regularization", "lam", "sign", "solver_options")
+        if keywords[name] is not None and keywords[name] is not defaults[name]
+    ]
+    if keywords["psd"] is not False:
+        given.append("psd")
+    if keywords["iterate"] is not False:
+        given.append("iterate")
+    if keywords["assembly"] != defaults["assembly"]:
+        given.append("assembly")
+    if given:
+        raise OptionError(
+            f"{sorted(given)} are options of the stacked-system fit, not of reduction='dynamic' (the exact path "
+            "takes bounds, tol, max_iter and backend; it iterates by itself)"
+        )
+
+
+def reduction_error(system: LinearSystem, theta: np.ndarray, data: ModalData) -> float | None:
+    """The a-posteriori reduction error of a one-shot TAM fit (``UpdateResult.reduction_error``).
+
+    The TAM's expansions ``psi_i = T phi_i`` leave, in the updated full model,
+    the unmeasured rows ``rho_i = [(K(theta) - lambda_i M) psi_i]_d``; the
+    exact expansions differ from ``psi_i`` by about ``K_dd^{-1} rho_i`` (the
+    first step of the exact path). Returns the largest
+    ``||K_dd^{-1} rho_i|| / ||psi_i||``: zero for an exact fit, the relative
+    error of the TAM's expansions otherwise. None when every DOF is measured.
+    ``K_dd`` is the Guyan reduction's factor when there is one, else factored
+    here (IRS, SEREP, a user's reduction).
+    """
+    model, reduction = system.model, system.reduction
+    dofs = reduction.dofs
+    if dofs.size == model.n_dof or theta is None:
+        return None
+    dependent = np.setdiff1d(np.arange(model.n_dof), dofs)
+    condensation = reduction.condensation
+    if condensation is not None:
+        factor = condensation.factor
+    else:
+        try:
+            factor = factorize(model.stiffness()[dependent][:, dependent], name="K_dd")
+        except ReductionError:
+            return None
+    psi = reduction.expand(data.shapes)
+    rho = (model.stiffness(theta) @ psi)[dependent] - (model.mass @ psi)[dependent] * data.eigenvalues
+    correction = factor.solve(rho)
+    norms = np.linalg.norm(psi, axis=0)
+    return float(np.max(np.linalg.norm(correction, axis=0) / np.where(norms > 0, norms, 1.0)))
+
+
+def with_reduction_error(result: UpdateResult, system: LinearSystem, data: ModalData) -> UpdateResult:
+    """``result`` with its :func:`reduction_error` and, when it is large, a warning naming the exact path."""
+    estimate = reduction_error(system, result.theta, data)
+    if estimate is None:
+        return result
+    warnings = result.warnings
+    if estimate > REDUCTION_ERROR_WARN:
+        warnings += (
+            f"the {system.reduction.kind} TAM's expansions of the measured modes are off by up to "
+            f"{estimate:.2g} (relative, a-posteriori estimate in the updated model): that reduction error enters "
+            "theta (with exact modes too); reduction='dynamic' is the exact path for incomplete DOFs",
+        )
+    return dataclasses.replace(result, reduction_error=estimate, warnings=warnings)

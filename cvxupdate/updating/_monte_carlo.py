@@ -36,6 +36,7 @@ from ..solvers._solve import check_solve_keywords, solve_options, solve_paramete
 from ..system._build import build_system
 from ..system._linear_system import LinearSystem
 from ..system.validation import check_modes
+from ._dynamic_condensation import with_reduction_error
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
 
@@ -183,7 +184,7 @@ def monte_carlo(
     fixed_reduction = resolve_reduction(reduction, model, data.model_dofs(model.n_dof))
     system = build_system(model, data, fixed_reduction, check=False)
     options = solve_options(method, update_options, model)  # checked once, before any trial
-    nominal = solve_system(system, options)
+    nominal = with_reduction_error(solve_system(system, options), system, data)  # as update() reports it
     notes = check_modes(model, data, fixed_reduction)  # as update() does: eigenvalue units, look-alike modes
     if notes:
         nominal = replace(nominal, warnings=nominal.warnings + notes)

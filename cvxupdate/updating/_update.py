@@ -16,6 +16,7 @@ from ..solvers._solve import solve_system
 from ..solvers.bounds import Bounds
 from ..system._build import build_system
 from ..system.validation import check_modes
+from ._dynamic_condensation import DYNAMIC_REDUCTION, check_dynamic_options, dynamic_condensation, with_reduction_error
 from ._dynamic_residual import dynamic_residual
 from ._options import UPDATE_METHODS, read_update_options
 from .iterated import iterate_reduction
@@ -56,10 +57,14 @@ def update(
         The analytical model; its nominal values are ``theta0``.
     data : ModalData
         Measured shapes at the test DOFs and eigenvalues.
-    reduction : None, "guyan", "irs", "serep", (name, options), Reduction or callable, default "guyan"
+    reduction : None, "guyan", "irs", "serep", "dynamic", (name, options), Reduction or callable, default "guyan"
         The test-analysis model (:func:`cvxupdate.guyan`, :func:`cvxupdate.irs`,
         :func:`cvxupdate.serep`; options as ``("serep", {"n_modes": 3})``).
         Ignored when the modes cover every DOF, and by the dynamic residual.
+        ``"dynamic"`` is the exact path for incomplete DOFs: each mode's own
+        dynamic condensation, iterated to convergence with one factorization
+        (:func:`cvxupdate.updating._dynamic_condensation.dynamic_condensation`;
+        it takes ``bounds``, ``tol``, ``max_iter`` and ``backend``).
     method : {"normal", "lstsq", "cvxpy", "dynamic-residual"}, default "normal"
         The first three solve the stacked system (see :func:`cvxupdate.solve`);
         ``"dynamic-residual"`` keeps the unmeasured mode components as
@@ -93,6 +98,27 @@ def update(
     Returns
     -------
     UpdateResult
+        A one-shot fit through a TAM carries ``reduction_error``, the
+        a-posteriori estimate of its reduction error, and a warning naming
+        ``reduction="dynamic"`` when it exceeds ``REDUCTION_ERROR_WARN``.
+
+    Notes
+    -----
+    Which path when, for modes measured at some DOFs only:
+
+    - ``reduction="guyan"`` (default), one shot: fastest (about the cost of
+      one factorization of ``K_dd``) and exact only when the modes' inertia at
+      the unmeasured DOFs is negligible; read ``reduction_error``: with 300 of
+      10^5 DOFs measured it was 1e-3..1e-2 and theta was off by 1e-2..3e-1
+      even with exact modes (``benchmarks/RESULTS.md``);
+    - ``reduction="dynamic"``: no reduction error (theta to round-off with
+      exact modes); one factorization and a few block solves, a few times the
+      one-shot fit; use it whenever the one-shot fit warns, or for the answer;
+    - ``method="dynamic-residual"``: the same exactness with a least-squares
+      fit of every row of Eq. (2) (a different weighting of noisy data), one
+      sparse LU per mode and step: small models;
+    - ``iterate=True`` with ``"serep"``: exact at its fixed point, but each
+      fit needs an eigensolution and the iteration can diverge.
 
     Raises
     ------
@@ -128,6 +154,9 @@ def update(
     # The keyword-only parameters of this signature are the one list of update's options; all of them are
     # checked here, before any work (bounds and sign against the model when it is one).
     keywords = {name: value for name, value in locals().items() if name in UPDATE_KEYWORDS}
+    if isinstance(reduction, str) and reduction == DYNAMIC_REDUCTION:  # the exact path for incomplete DOFs
+        check_dynamic_options(keywords, UPDATE_DEFAULTS)
+        return dynamic_condensation(model, data, bounds=bounds, tol=tol, max_iter=max_iter, backend=backend)
     checked_model = model if isinstance(model, ParameterizedModel) else None
     options = read_update_options(keywords, UPDATE_DEFAULTS, checked_model)
     if options.solve is None:
@@ -139,6 +168,7 @@ def update(
         system = build_system(model, data, reduction_, check=False, assembly=options.assembly, backend=options.backend)
         notes = check_modes(system.model, data, system.reduction)  # warnings: eigenvalue units, look-alike modes
         result = solve_system(system, solve)
+        result = with_reduction_error(result, system, data)  # the TAM's a-posteriori error, warned when large
         return replace(result, warnings=result.warnings + notes) if notes else result
 
     if options.iterate:

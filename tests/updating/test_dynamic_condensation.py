@@ -1,0 +1,113 @@
+"""The exact path for incomplete DOFs (``reduction="dynamic"``) and the one-shot fits' reduction-error estimate."""
+
+import numpy as np
+import pytest
+from hypothesis import assume, given
+from hypothesis import settings as hypothesis_settings
+from hypothesis import strategies as st
+
+import cvxupdate as cu
+from cvxupdate.updating._dynamic_condensation import _Condensation, dynamic_condensation
+from tests.strategies import PINNED, RECOVERY_RTOL, measured
+
+
+def test_problem_2_matches_the_dynamic_residual(tam):
+    """Problem 2 (DOFs 2, 5-8, exact modes 1-2): theta to 1e-10 of the dynamic residual's (both exact)."""
+    data = tam.exact_modes(2)
+    res = cu.update(tam.model, data, reduction="dynamic")
+    reference = cu.update(tam.model, data, method="dynamic-residual")
+    np.testing.assert_allclose(res.theta, reference.theta, rtol=1e-10)
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
+    assert res.converged and res.status == "optimal" and res.method == "dynamic-condensation"
+    assert res.system is None and res.warnings == () and res.details["expansion_error"] <= 1e-12
+    # the expanded modes are the exact model's (the d rows eliminated exactly)
+    np.testing.assert_allclose(
+        res.details["expanded"].shapes, cu.normal_modes(tam.exact_model, n_modes=2).shapes, atol=1e-9
+    )
+
+
+def test_the_jacobian_is_exact(tam):
+    """The analytic Jacobian of e(theta) against central differences, on a subspace holding every d direction."""
+    data = tam.exact_modes(2)
+    condensation = _Condensation(tam.model, data, tam.model.nominal, "auto")
+    condensation.grow(np.eye(condensation.d.size))
+    theta = tam.model.nominal * np.linspace(0.8, 1.2, tam.model.n_groups)
+    errors, jacobian, _ = condensation.evaluate(theta)
+    for j in range(theta.size):
+        step = 1e-6 * theta[j]
+        plus, minus = theta.copy(), theta.copy()
+        plus[j] += step
+        minus[j] -= step
+        central = (condensation.evaluate(plus)[0] - condensation.evaluate(minus)[0]) / (2 * step)
+        np.testing.assert_allclose(jacobian[:, j], central, rtol=1e-6, atol=1e-8 * np.abs(jacobian).max())
+
+
+def test_bounds_hold_in_every_step(tam):
+    """A box that excludes the exact values: every iterate inside it, the bound active at the end."""
+    data = tam.exact_modes(2)
+    lower = 0.5 * tam.model.nominal
+    lower[1] = 1.1 * tam.exact_theta[1]  # k2 cannot fall to its exact value 40 from its nominal 50
+    upper = 2.0 * tam.model.nominal
+    res = cu.update(tam.model, data, reduction="dynamic", bounds=(lower, upper))
+    for record in res.history:
+        assert np.all(record.theta >= lower - 1e-12) and np.all(record.theta <= upper + 1e-12)
+    assert res.theta[1] == pytest.approx(lower[1]) and res.active_bounds[1] == -1
+
+
+def test_noisy_data_carry_no_reduction_error_in_the_limit(tam):
+    """Small noise moves theta by about the noise, not by the Guyan TAM's reduction error."""
+    data = tam.exact_modes(2)
+    rng = np.random.default_rng(3)
+    noisy = cu.ModalData(data.shapes * (1 + 1e-6 * rng.standard_normal(data.shapes.shape)), data.eigenvalues, data.dofs)
+    exact_path = cu.update(tam.model, noisy, reduction="dynamic")
+    guyan = cu.update(tam.model, noisy)
+    error = lambda res: np.abs(res.theta / tam.exact_theta - 1).max()  # noqa: E731
+    assert error(exact_path) < 1e-4 < error(guyan)
+
+
+def test_one_shot_fits_report_their_reduction_error(tam, kabe):
+    """Guyan on Problem 2 warns and names the exact path; the iterated SEREP fixed point and complete data do not."""
+    data = tam.exact_modes(2)
+    guyan = cu.update(tam.model, data)
+    assert guyan.reduction_error > 1e-2
+    assert any("reduction='dynamic'" in w for w in guyan.warnings)
+    serep = cu.update(tam.model, data, reduction="serep", iterate=True)
+    assert serep.reduction_error < 1e-9 and not any("reduction='dynamic'" in w for w in serep.warnings)
+    assert cu.update(kabe.model, kabe.simulated).reduction_error is None  # every DOF measured: no TAM
+
+
+@pytest.mark.parametrize(
+    "option",
+    [{"method": "cvxpy"}, {"iterate": True}, {"regularization": "tikhonov", "lam": 1.0}, {"assembly": "adjoint"}],
+)
+def test_options_the_exact_path_does_not_take_are_refused(tam, option):
+    with pytest.raises(cu.OptionError, match="dynamic"):
+        cu.update(tam.model, tam.exact_modes(2), reduction="dynamic", **option)
+
+
+def test_every_dof_measured_is_one_linear_fit(kabe):
+    res = dynamic_condensation(kabe.model, kabe.simulated)
+    np.testing.assert_allclose(res.theta, cu.update(kabe.model, kabe.simulated).theta, rtol=1e-9)
+
+
+@hypothesis_settings(PINNED, max_examples=15)
+@given(measured(), st.integers(1, 3))
+def test_random_structures_match_the_dynamic_residual_with_exact_data(case, n_modes):
+    """Where the dynamic residual recovers the exact values, the exact path does too (1e-10 apart), or says why not."""
+    structure, dofs = case
+    exact = structure.model.with_nominal(structure.exact_theta)
+    data = cu.normal_modes(exact, n_modes=min(n_modes, dofs.size)).at_dofs(dofs)
+    bounds = (0.01 * structure.model.nominal, None)
+    try:
+        assume(cu.identifiability(structure.model, data, method="dynamic-residual").identifiable)
+        reference = cu.update(structure.model, data, method="dynamic-residual", bounds=bounds)
+        res = cu.update(structure.model, data, reduction="dynamic", bounds=bounds)
+    except (cu.DataError, cu.ReductionError, cu.IdentifiabilityError):
+        assume(False)  # collinear modes, a measured eigenvalue of the held structure: no method's case
+    scale = np.abs(structure.exact_theta).max()
+    assume(np.abs(reference.theta - structure.exact_theta).max() <= RECOVERY_RTOL * scale)
+    assert np.all(res.theta >= bounds[0] - 1e-12)
+    if np.abs(res.theta - structure.exact_theta).max() <= 1e3 * RECOVERY_RTOL * scale:
+        np.testing.assert_allclose(res.theta, reference.theta, rtol=1e-10, atol=1e-10 * scale)
+    else:  # a local minimum of the non-convex condensation residual: never an exact fit claimed
+        assert res.residual_norm > 1e-10 * np.abs(res.details["expanded"].shapes).max()
