@@ -57,6 +57,7 @@ HERE = Path(__file__).resolve().parent
 BAYS, CELLS = 200, 3  # booms of 200 bays, 3 x 3 cells: lowest / largest eigenvalue ~ 1e-9
 PEER_CONVERGED_MAX_P = 6  # the sensitivity peer runs to convergence for p <= this
 PEER_ITERATIONS = 0  # and for larger p, max_iter=0: one evaluation (eigensolution + sensitivities)
+NOISE_SHAPE, NOISE_FREQUENCY = 0.01, 0.001  # the noisy case: 1 % on each shape entry, 0.1 % on each frequency
 
 
 def make_model(kind: str, n: float, p: int) -> cu.ParameterizedModel:
@@ -119,7 +120,17 @@ def timed(function, repeat: int) -> tuple[float, float, object]:
     return statistics.median(times), max(peaks), result
 
 
-def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max: float, peer: bool = True) -> dict:
+def run_case(
+    kind: str,
+    n: float,
+    p: int,
+    r: int,
+    m: int,
+    repeat: int,
+    naive_max: float,
+    peer: bool = True,
+    exact_path: bool = True,
+) -> dict:
     model = make_model(kind, n, p)
     data, exact = make_data(model, r, m)
     dofs = data.dofs
@@ -173,6 +184,8 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
             else str(exc).split(";")[0][:100]
         )
     out["theta_err"] = float(np.abs(result.theta - exact).max())
+    out["theta_rel_err"] = float(np.abs(result.theta / exact - 1).max())
+    out["reduction_error"] = result.reduction_error
     held["system"] = result.system
     matrix = result.system.matrix
     del result
@@ -189,10 +202,48 @@ def run_case(kind: str, n: float, p: int, r: int, m: int, repeat: int, naive_max
     out["cvxpy_active"] = int(np.count_nonzero(bounded.active_bounds))
     out["cvxpy_theta_err"] = float(np.abs(bounded.theta - exact).max())
     del held["system"], bounded
+    if exact_path:
+        out.update(exact_path_case(model, data, exact, options))
     if model.n_dof <= naive_max:
         out.update(naive(model, data, repeat))
     if peer:
         out.update(sensitivity(model, data, m, converge=p <= PEER_CONVERGED_MAX_P))
+    return out
+
+
+def noisy_copy(data: cu.ModalData, seed: int = 2) -> cu.ModalData:
+    """The data with NOISE_SHAPE relative noise on every shape entry and NOISE_FREQUENCY on every frequency."""
+    rng = np.random.default_rng(seed)
+    shapes = data.shapes * (1 + NOISE_SHAPE * rng.standard_normal(data.shapes.shape))
+    eigenvalues = data.eigenvalues * (1 + NOISE_FREQUENCY * rng.standard_normal(data.n_modes)) ** 2
+    return cu.ModalData(shapes, eigenvalues, dofs=data.dofs)
+
+
+def exact_path_case(model: cu.ParameterizedModel, data: cu.ModalData, exact: np.ndarray, options: dict) -> dict:
+    """``reduction="dynamic"`` (the exact path) once, with exact and with noisy modes; Guyan's fit of the noisy ones."""
+    out: dict = {}
+    try:
+        seconds, mib, result = timed(lambda: cu.update(model, data, reduction="dynamic"), 1)
+    except cu.CvxUpdateError as exc:
+        return {"exact_error": f"{type(exc).__name__}: {str(exc)[:120]}"}
+    out.update(
+        exact_s=seconds,
+        exact_mib=mib,
+        exact_theta_err=float(np.abs(result.theta / exact - 1).max()),
+        exact_converged=bool(result.converged),
+        exact_subspace=int(result.details["subspace"][-1]),
+        exact_outer=len(result.details["subspace"]),
+        exact_expansion=float(result.details["expansion_error"]),
+    )
+    del result
+    noisy = noisy_copy(data)
+    try:
+        out["noisy_exact_s"], _, result = timed(lambda: cu.update(model, noisy, reduction="dynamic"), 1)
+        out["noisy_exact_err"] = float(np.abs(result.theta / exact - 1).max())
+        guyan = cu.update(model, noisy, **options)
+        out["noisy_guyan_err"] = float(np.abs(guyan.theta / exact - 1).max())
+    except cu.CvxUpdateError as exc:
+        out["noisy_error"] = f"{type(exc).__name__}: {str(exc)[:120]}"
     return out
 
 
@@ -269,6 +320,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None, help="write the Markdown results here")
     parser.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument("--no-peer", action="store_true", help="skip the sensitivity peer")
+    parser.add_argument("--no-exact", action="store_true", help="skip the exact path (reduction='dynamic')")
     parser.add_argument(
         "--huge-pages",
         action="store_true",
@@ -278,7 +330,9 @@ def main() -> None:
     if args.case:
         kind, n, p = args.case
         repeat = args.repeat if float(n) < 5e5 else 1
-        case = run_case(kind, float(n), int(p), args.r, args.m, repeat, args.naive_max, not args.no_peer)
+        case = run_case(
+            kind, float(n), int(p), args.r, args.m, repeat, args.naive_max, not args.no_peer, not args.no_exact
+        )
         print(json.dumps(case))
         return
     started = time.perf_counter()
@@ -291,6 +345,8 @@ def main() -> None:
                 command += ["--m", str(args.m), "--repeat", str(args.repeat), "--naive-max", str(args.naive_max)]
                 if args.no_peer:
                     command.append("--no-peer")
+                if args.no_exact:
+                    command.append("--no-exact")
                 done = subprocess.run(command, capture_output=True, text=True, env=case_environment(args))
                 if done.returncode != 0:
                     reason = done.stderr.strip().splitlines()[-1][:200] if done.stderr.strip() else "failed"
@@ -353,6 +409,32 @@ def format_row(row: dict) -> str:
         f"| {adjoint_cell} | {adjoint_ratio} | {f('cvxpy_s')} | {errors} "
         f"| {naive_cell} | {naive_ratio} | {iteration} | {sens_ratio} | {converged} "
         f"| {memory:.0f} ({row['factor_mib']:.0f}, {row['T_mib']:.0f}) | {multiple:.1f} |"
+    )
+
+
+EXACT_COLUMNS = (
+    "| model | DOFs | p | floor s | Guyan one shot s | Guyan max rel. theta err | Guyan reduction_error "
+    "| exact path s | / floor | exact max rel. theta err | subspaces (size) | noisy: exact err | noisy: Guyan err |"
+)
+
+
+def format_exact_row(row: dict) -> str:
+    head = f"| {row['kind']} | {row.get('n', 0):,} | {row['p']} "
+    if "error" in row:
+        return head + f"| failed: {row['error']} |"
+    if "exact_error" in row:
+        guyan = f"| {row['floor_s']:.3g} | {row['update_s']:.3g} | {row['theta_rel_err']:.2g} "
+        return head + guyan + f"| - | {row['exact_error']} |"
+
+    def g(key, digits=2):
+        value = row.get(key)
+        return "-" if value is None else f"{value:.{digits}g}"
+
+    converged = "" if row.get("exact_converged") else " (not converged)"
+    return (
+        head + f"| {row['floor_s']:.3g} | {row['update_s']:.3g} | {g('theta_rel_err')} | {g('reduction_error')} "
+        f"| {row['exact_s']:.3g} | {row['exact_s'] / row['floor_s']:.2f} | {g('exact_theta_err')}{converged} "
+        f"| {row['exact_outer']} ({row['exact_subspace']}) | {g('noisy_exact_err')} | {g('noisy_guyan_err')} |"
     )
 
 
@@ -449,6 +531,15 @@ def report(rows: list[dict], args, total: float) -> str:
         COLUMNS,
         "|" + "---|" * (COLUMNS.count("|") - 1),
         *[format_row(row) for row in rows],
+        "",
+        '## The exact path (`reduction="dynamic"`) beside the one-shot Guyan fit',
+        "",
+        "Exact modes, then the same modes with 1 % noise on every shape entry and 0.1 % on every frequency",
+        "(seed 2); errors are max |theta / theta_exact - 1|; one run each.",
+        "",
+        EXACT_COLUMNS,
+        "|" + "---|" * (EXACT_COLUMNS.count("|") - 1),
+        *[format_exact_row(row) for row in rows if "exact_s" in row or "exact_error" in row],
         "",
         "## Targets",
         "",

@@ -63,8 +63,8 @@ from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import Reduction
 from ..reduction._guyan import static_condensation
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
-from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..solvers._solve import solve
+from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
 from ..system._identifiability import diagnose_matrix
 from ..system._linear_system import LinearSystem
@@ -99,8 +99,11 @@ class _Condensation:
         a, d = self.a, self.d
         # The group blocks; index p is the fixed part (weight 1).
         mats = [*model.groups, model.fixed]
-        self.g_dd, self.g_ad, self.g_rows, self.kaa_phi = [], [], [], []
-        self.g_da_rows: list = []
+        self.g_dd: list[Any] = []
+        self.g_ad: list[Any] = []
+        self.g_rows: list[np.ndarray] = []
+        self.g_da_rows: list[Any] = []
+        kaa_phi = []
         for matrix in mats:
             csr = sp.csr_array(matrix)
             dd = csr[d][:, d] if d.size else sp.csr_array((0, 0))
@@ -109,8 +112,8 @@ class _Condensation:
             self.g_dd.append(sp.csr_array(dd[rows]))
             self.g_ad.append(sp.csr_array(csr[a][:, d]) if d.size else sp.csr_array((a.size, 0)))
             self.g_da_rows.append(sp.csr_array(csr[d[rows]][:, a]) if d.size else sp.csr_array((0, a.size)))
-            self.kaa_phi.append(csr[a][:, a] @ self.phi)
-        self.kaa_phi = np.stack(self.kaa_phi)  # (p + 1, r, m)
+            kaa_phi.append(csr[a][:, a] @ self.phi)
+        self.kaa_phi = np.stack(kaa_phi)  # (p + 1, r, m): K_j,aa phi
         mass = sp.csr_array(model.mass)
         self.m_dd = sp.csr_array(mass[d][:, d]) if d.size else None
         self.m_ad = sp.csr_array(mass[a][:, d]) if d.size else None
@@ -123,9 +126,9 @@ class _Condensation:
         self.mvv = np.zeros((q0, q0))
         self.mav = np.zeros((a.size, q0))
         self.kav_phi = np.zeros((p1 - 1, q0, self.lam.size))
-        self.factor = None
+        self.factor: Any = None
         self.backend = backend
-        self.condensation = None
+        self.condensation: Any = None
         if d.size:
             self.condensation = static_condensation(model, self.a, reference, backend=backend)
             self.factor = self.condensation.factor
@@ -245,7 +248,7 @@ class _Condensation:
         return errors.T.ravel(), jacobian.reshape(m * self.a.size, p), c
 
     def refactor(self, theta: np.ndarray) -> bool:
-        """Factor K_dd at ``theta`` for the later preconditioned residuals; keep the old factor where it is not definite."""
+        """Factor K_dd at ``theta`` for the later preconditioned residuals (kept only where definite)."""
         try:
             self.factor = factorize(self.model.stiffness(theta)[self.d][:, self.d], self.backend)
         except ReductionError:
@@ -265,12 +268,8 @@ class _Condensation:
         change = theta - previous
         out = np.zeros((self.d.size, self.lam.size))
         for j in np.flatnonzero(change):
-            out[self.g_rows[j]] += change[j] * (self.g_dd[j] @ psi[self.d] + self.g_da(j) @ self.phi)
+            out[self.g_rows[j]] += change[j] * (self.g_dd[j] @ psi[self.d] + self.g_da_rows[j] @ self.phi)
         return out
-
-    def g_da(self, j: int) -> sp.csr_array:
-        """Rows ``g_rows[j]`` of group j's ``K_da`` block."""
-        return self.g_da_rows[j]
 
     def sensitivities(self, psi: np.ndarray) -> np.ndarray:
         """``[K_j psi_i]_d`` for every group j and mode i (n_d, p m): the loads of the expansions' derivatives."""
@@ -383,7 +382,7 @@ def dynamic_condensation(
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     reference = np.clip(model.nominal, lower, upper)
     condensation = _Condensation(model, data, reference, backend)
-    theta, start = _guyan_start(condensation, reference, lower, upper)
+    theta, _ = _guyan_start(condensation, reference, lower, upper)
     condensation.start(reference, theta)
     state = condensation.evaluate(theta)
     if state is None:
@@ -619,7 +618,7 @@ def check_dynamic_options(keywords: Mapping[str, Any], defaults: Mapping[str, An
         )
 
 
-def reduction_error(system: LinearSystem, theta: np.ndarray, data: ModalData) -> float | None:
+def reduction_error(system: LinearSystem, theta: np.ndarray | None, data: ModalData) -> float | None:
     """The a-posteriori reduction error of a one-shot TAM fit (``UpdateResult.reduction_error``).
 
     The TAM's expansions ``psi_i = T phi_i`` leave, in the updated full model,

@@ -283,6 +283,7 @@ def dynamic_residual(
         )
     best = min(finished, key=lambda run: run.residual_norm)
     result = _result(residual, best, lower, upper, tol, runs)
+    assert best.shapes is not None, "a finished run has its shapes"
     notes += unit_warnings(data, best.shapes, model)  # the fitted shapes reproduce the data: units judged there
     return dataclasses.replace(result, warnings=notes + result.warnings) if notes else result
 

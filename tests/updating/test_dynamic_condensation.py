@@ -32,7 +32,7 @@ def test_the_jacobian_is_exact(tam):
     condensation = _Condensation(tam.model, data, tam.model.nominal, "auto")
     condensation.grow(np.eye(condensation.d.size))
     theta = tam.model.nominal * np.linspace(0.8, 1.2, tam.model.n_groups)
-    errors, jacobian, _ = condensation.evaluate(theta)
+    _, jacobian, _ = condensation.evaluate(theta)
     for j in range(theta.size):
         step = 1e-6 * theta[j]
         plus, minus = theta.copy(), theta.copy()
