@@ -325,6 +325,16 @@ CONDENSATION_INNER_RATIO = 1e-2
 CONDENSATION_KRYLOV_STEPS = 1
 
 
+#: Before its first step the exact path grows its subspace at the start until the expansions there are
+#: this accurate (relative), in at most CONDENSATION_START_STEPS block solves.
+CONDENSATION_START_RTOL = 1e-8
+CONDENSATION_START_STEPS = 8
+
+
+#: One subspace's Gauss-Newton fit may move each group value by at most this fraction of its size.
+CONDENSATION_TRUST = 0.25
+
+
 #: A new direction of the exact path's subspace is dropped below this singular value (of unit columns).
 CONDENSATION_BASIS_DROP_RTOL = 1e-10
 

@@ -49,6 +49,9 @@ from .._defaults import (
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_POLE_RTOL,
     CONDENSATION_ROUNDOFF,
+    CONDENSATION_START_RTOL,
+    CONDENSATION_START_STEPS,
+    CONDENSATION_TRUST,
     CONDENSATION_STAGNATION,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
     MAX_HALVINGS,
@@ -145,6 +148,14 @@ class _Condensation:
         loads = [inertia]
         if np.any(theta != theta_ref):
             loads.append(self.motion(theta_ref, theta, psi))
+        if self.model.n_groups * self.lam.size > self.a.size:
+            # Many groups: Guyan's T too (r solves), the static duals of the residual's r rows, so that the
+            # residual at the test DOFs is exact to second order in the expansions' error (goal-oriented).
+            loads.append(
+                self.condensation.coupling.toarray()
+                if sp.issparse(self.condensation.coupling)
+                else np.asarray(self.condensation.coupling)
+            )
         solved = self.factor.solve(np.hstack(loads))
         self.grow(np.hstack([static, solved]))
 
@@ -279,6 +290,11 @@ class _Condensation:
             out[self.g_rows[j], j * m : (j + 1) * m] = self.g_dd[j] @ psi[self.d] + self.g_da_rows[j] @ self.phi
         return out
 
+    def relative(self, correction: np.ndarray, psi: np.ndarray) -> float:
+        """The largest ``||correction_i|| / ||u_i||``: the relative error of the expansions."""
+        unmeasured = np.linalg.norm(psi[self.d], axis=0)
+        return float(np.max(np.linalg.norm(correction, axis=0) / np.where(unmeasured > 0, unmeasured, 1.0)))
+
     def apply_dynamic(self, theta: np.ndarray, unmeasured: np.ndarray) -> np.ndarray:
         """``D_dd(theta, lambda_i) w_i`` for each column ``w_i`` (n_d, m)."""
         psi = np.zeros((self.model.n_dof, self.lam.size))
@@ -392,11 +408,19 @@ def dynamic_condensation(
     outer = _Outer()
     history: list[IterationRecord] = []
     status, expansion_error = OPTIMAL, 0.0
+    state = _converge_at(condensation, theta, state)
     for _ in range(max_iter):
         previous = theta
         # Early subspaces need no tight fit: theta moves again once the subspace grows.
         inner = tol if not outer.expansion_errors else max(tol, CONDENSATION_INNER_RATIO * outer.expansion_errors[-1])
-        theta, state, status = _gauss_newton(condensation, theta, state, lower, upper, inner, max_iter, history)
+        # A trust region: the subspace holds the expansions near the theta it was grown at, so one
+        # subspace's fit may move each value by at most CONDENSATION_TRUST of its size (within the bounds).
+        reach = CONDENSATION_TRUST * np.maximum(np.abs(theta), np.abs(model.nominal))
+        box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
+        theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, inner, max_iter, history)
+        edge = ((theta <= box_lower) & (box_lower > lower)) | ((theta >= box_upper) & (box_upper < upper))
+        if np.any(edge):
+            inner = np.inf  # on the trust region's edge: not a fit of the bounded problem yet
         if inner > tol:
             status = OPTIMAL  # judged by the last run, at tol
         outer.sizes.append(condensation.size)
@@ -414,8 +438,7 @@ def dynamic_condensation(
         motion = condensation.motion(previous, theta, psi)
         solved = condensation.factor.solve(np.hstack([rho, motion]))
         correction, motion = solved[:, : rho.shape[1]], solved[:, rho.shape[1] :]
-        unmeasured = np.linalg.norm(psi[condensation.d], axis=0)
-        expansion_error = float(np.max(np.linalg.norm(correction, axis=0) / np.where(unmeasured > 0, unmeasured, 1)))
+        expansion_error = condensation.relative(correction, psi)
         outer.expansion_errors.append(expansion_error)
         outer.thetas.append(theta.copy())
 
@@ -440,6 +463,23 @@ def dynamic_condensation(
             break
         state = refreshed
     return _result(condensation, theta, state, status, history, outer, expansion_error, lower, upper, tol)
+
+
+def _converge_at(condensation: _Condensation, theta: np.ndarray, state: tuple) -> tuple:
+    """Grow the subspace at the start until it holds the expansions at ``theta`` to CONDENSATION_START_RTOL
+    (preconditioned Krylov steps, m solves each), before any step of theta relies on it."""
+    if condensation.factor is None:
+        return state
+    for _ in range(CONDENSATION_START_STEPS):
+        psi = condensation.shapes(state[2])
+        correction = condensation.factor.solve(condensation.unmeasured_residual(theta, psi))
+        if condensation.relative(correction, psi) <= CONDENSATION_START_RTOL or condensation.grow(correction) == 0:
+            break
+        refreshed = condensation.evaluate(theta)
+        if refreshed is None:
+            break
+        state = refreshed
+    return state
 
 
 def _guyan_start(condensation: _Condensation, reference: np.ndarray, lower: np.ndarray, upper: np.ndarray):
