@@ -49,10 +49,10 @@ from .._defaults import (
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_POLE_RTOL,
     CONDENSATION_ROUNDOFF,
+    CONDENSATION_STAGNATION,
     CONDENSATION_START_RTOL,
     CONDENSATION_START_STEPS,
     CONDENSATION_TRUST,
-    CONDENSATION_STAGNATION,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
     MAX_HALVINGS,
     REDUCTION_ERROR_WARN,
@@ -415,7 +415,8 @@ def dynamic_condensation(
         inner = tol if not outer.expansion_errors else max(tol, CONDENSATION_INNER_RATIO * outer.expansion_errors[-1])
         # A trust region: the subspace holds the expansions near the theta it was grown at, so one
         # subspace's fit may move each value by at most CONDENSATION_TRUST of its size (within the bounds).
-        reach = CONDENSATION_TRUST * np.maximum(np.abs(theta), np.abs(model.nominal))
+        trust = CONDENSATION_TRUST if condensation.factor is not None else np.inf  # complete data: e is linear
+        reach = trust * np.maximum(np.abs(theta), np.abs(model.nominal))
         box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
         theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, inner, max_iter, history)
         edge = ((theta <= box_lower) & (box_lower > lower)) | ((theta >= box_upper) & (box_upper < upper))
