@@ -133,5 +133,6 @@ def _rebuild(
         raise ReductionError(
             f"iteration {iteration}: the reduction cannot be rebuilt from the corrected theta = [{values}]: {exc}; "
             "the fixed-point iteration is diverging: start from a closer model, "
-            "bound theta (method='cvxpy', bounds=...), or use method='dynamic-residual'"
+            "bound theta (method='cvxpy', bounds=...), or use the exact path reduction='dynamic' (it never "
+            "needs K_dd definite at an intermediate theta)"
         ) from None
