@@ -117,6 +117,21 @@ def cases(rng: np.random.Generator) -> list[Case]:
     )
 
     add(
+        "update",
+        "reduction-dynamic",
+        [
+            ("cvxpy", {"method": "cvxpy"}),
+            ("iterate", {"iterate": True}),
+            ("tikhonov", {"regularization": "tikhonov", "lam": 1.0}),
+            ("assembly", {"assembly": "adjoint"}),
+            ("tol", {"tol": -1.0}),
+            ("bounds", {"bounds": (2000.0, 1000.0)}),
+        ],
+        lambda v: cu.update(TAM.model, TAM_DATA, reduction="dynamic", **v),
+        "dynamic|tol|bound",
+    )
+
+    add(
         "monte_carlo",
         "noise",
         [("nan", np.nan), ("negative", -0.1), ("string", "x"), ("triple", (0.1, 0.1, 0.1))],
