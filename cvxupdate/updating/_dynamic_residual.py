@@ -439,9 +439,9 @@ def _result(
     if diverged:
         warnings += (
             "; ".join(other.note for other in diverged)
-            + ": the residual falls there only as a parameter runs away (no minimum); "
-            f"the result is the lowest stationary point found, from the {run.start} start, and may be a local "
-            "minimum; bounds (e.g. bounds=(0, None)) keep such starts physical",
+            + ": the residual falls there only as a parameter runs away (no minimum); the dynamic residual is "
+            f"not convex and the result, the lowest stationary point found (from the {run.start} start), may be a "
+            "local minimum; bounds (e.g. bounds=(0, None)) keep such starts physical",
         )
     others = [other for other in runs if other is not run and other.theta is not None and other.status != DIVERGED]
     apart = [

@@ -86,6 +86,9 @@ def test_exact_parameters_are_the_fixed_point_of_serep_and_the_dynamic_residual_
     except cu.DataError as error:  # modes the test DOFs cannot tell apart: rejected as input, for any method
         assume("collinear" not in str(error))
         raise
+    except cu.SolverError as error:  # every start ran a parameter away (a rigid limit): reported, not returned
+        assert "diverged from every start" in str(error)
+        return
     error = np.abs(res.theta - structure.exact_theta).max() / np.abs(structure.exact_theta).max()
     if error > 1e3 * RECOVERY_RTOL:
         # The objective is not convex and a full-rank Jacobian is only local identifiability: the

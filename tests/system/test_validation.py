@@ -9,6 +9,12 @@ import pytest
 import cvxupdate as cu
 from cvxupdate.elements import Spring, assemble
 
+
+def unit_notes(res) -> list[str]:
+    """The warnings but the TAM's reduction error (``UpdateResult.reduction_error``, tested in tests/updating)."""
+    return [w for w in res.warnings if "reduction='dynamic'" not in w]
+
+
 HZ_SQUARED = (lambda omega: (omega / (2 * np.pi)) ** 2, "Hz squared")  # from_omega(f), or f**2 as eigenvalues
 
 
@@ -27,8 +33,9 @@ def test_eigenvalues_in_the_wrong_unit_are_flagged(problem, given, guess, reques
     modes = problem.exact_modes(3)
     wrong = cu.ModalData(modes.shapes, given(modes.omega), dofs=modes.dofs)
     res = cu.update(problem.model, wrong, method="lstsq")
-    assert len(res.warnings) == 1 and guess in res.warnings[0], res.warnings
-    assert "from_hz" in res.warnings[0]
+    warnings = [w for w in res.warnings if "reduction='dynamic'" not in w]  # the TAM's reduction error (tam)
+    assert len(warnings) == 1 and guess in warnings[0], res.warnings
+    assert "from_hz" in warnings[0]
 
 
 def test_eigenvalues_far_below_the_model_without_a_unit_explanation(kabe):
@@ -44,7 +51,7 @@ def test_no_unit_warning_on_the_paper_problems(kabe, tam):
     cases.append((tam, tam.exact_modes().select([5, 6, 7])))  # modes a 5-DOF TAM cannot represent
     for problem, data in cases:
         for method in cu.METHODS:
-            assert cu.update(problem.model, data, method=method).warnings == ()
+            assert unit_notes(cu.update(problem.model, data, method=method)) == []
 
 
 def test_no_unit_warning_on_noisy_modes(kabe):
@@ -90,7 +97,7 @@ def test_unsquared_omega_of_a_slow_structure_is_not_flagged(tam):
     which a model error could do too (the warning needs a factor 8 on the median)."""
     modes = tam.exact_modes(3)
     res = cu.update(tam.model, cu.ModalData(modes.shapes, modes.omega, dofs=modes.dofs), method="lstsq")
-    assert res.warnings == ()
+    assert unit_notes(res) == []
 
 
 def test_the_dynamic_residual_gets_the_same_mode_checks(tam):
@@ -112,4 +119,4 @@ def test_the_dynamic_residual_gets_the_same_mode_checks(tam):
 def test_no_unit_warning_through_the_other_reductions(tam, reduction, iterate):
     for m in (2, 3, 8):
         res = cu.update(tam.model, tam.exact_modes(m), reduction=reduction, iterate=iterate, method="lstsq")
-        assert res.warnings == ()
+        assert unit_notes(res) == []
