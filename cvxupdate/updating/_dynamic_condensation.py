@@ -335,10 +335,11 @@ def dynamic_condensation(
     once the unmeasured DOFs are eliminated exactly (each mode's dynamic
     condensation), by bounded Gauss-Newton with the exact Jacobian, in a
     subspace of the unmeasured DOFs grown by preconditioned residuals until it
-    holds the exact expansions (see the module's notes). One factorization,
-    of ``K_dd`` at the nominal values (moved into the bounds), serves every
-    mode and every iteration. With exact modes the exact ``theta`` makes the
-    residual zero; with noisy modes no reduction error enters. Reached as
+    holds the exact expansions (see the module's notes). One factorization
+    of ``K_dd`` at the nominal values (moved into the bounds), and one at the
+    first fit, serve every mode and every iteration. With exact modes the
+    exact ``theta`` makes the residual zero; with noisy modes no reduction
+    error enters. Reached as
     ``cu.update(model, data, reduction="dynamic")``.
 
     Parameters
@@ -356,6 +357,10 @@ def dynamic_condensation(
         subspaces.
     backend : str, default "auto"
         The factorization of ``K_dd`` (:func:`cvxupdate.factorize`).
+    refactor : bool, default True
+        Factor ``K_dd`` once more at the first fit (a better preconditioner:
+        its quality is the distance of theta from the factored values); kept
+        only where that ``K_dd`` is positive definite.
 
     Returns
     -------
