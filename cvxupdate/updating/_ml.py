@@ -55,7 +55,7 @@ from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
-from ..system._fisher import OutputError, OutputErrorState, bound_from_information, equation_error_covariance
+from ..system._fisher import OutputError, OutputErrorState, bound_from_information, crlb, equation_error_covariance
 from ..system._noise import NoiseModel, as_noise_model
 
 __all__ = ["ML", "REFINEMENTS", "check_refine", "refine_ml", "with_noise_covariance"]
@@ -235,6 +235,21 @@ def refine_ml(
             }
         ),
     )
+
+
+def with_bound_covariance(result: UpdateResult, data: ModalData, noise: NoiseModel) -> UpdateResult:
+    """The exact incomplete-DOF result with the Cramer-Rao bound at its solution as covariance.
+
+    The exact path (``reduction="dynamic"``) carries no reduction error but is
+    not the maximum-likelihood estimator: the bound at its solution is the
+    covariance it would have if it were efficient (``refine="ml"`` makes it
+    so). ``details["uncertainty"]`` is ``"bound at the solution"``.
+    """
+    if result.theta is None or result.model is None:
+        return result
+    bound = crlb(result.model, data, noise, theta=np.asarray(result.theta))
+    details = MappingProxyType({**result.details, "uncertainty": "bound at the solution"})
+    return replace(result, covariance=bound.covariance, details=details)
 
 
 def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseModel, plain: bool) -> UpdateResult:
