@@ -181,7 +181,7 @@ def check_problem(path: str | Path) -> Check:
         f"equations: q = r*m = {data.n_rows}*{data.n_modes} = {data.n_rows * data.n_modes} "
         f"for p = {model.n_groups} parameters (Eq. 21: q >= p)"
     )
-    subject = "the dynamic-residual Jacobian J" if report.subject == "J" else "L"
+    subject = "the dynamic-residual Jacobian J" if report.subject == "J" else "L"  # also for reduction="dynamic"
     if not report.identifiable:
         lines.append(f"NOT identifiable: {report.explain()}")
         return Check(problem, "\n".join(lines) + "\n", False)

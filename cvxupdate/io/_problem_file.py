@@ -46,6 +46,7 @@ from ..model._parameterized import ParameterizedModel
 from ..reduction._lookup import REDUCTIONS
 from ..result import UpdateResult, canonical_method
 from ..solvers.bounds import resolve_bounds
+from ..updating._dynamic_condensation import DYNAMIC_REDUCTION, check_dynamic_options
 from ..updating._ml import check_refine
 from ..updating._options import read_update_options
 from ..updating._update import UPDATE_DEFAULTS, UPDATE_KEYWORDS, UPDATE_METHODS, update
@@ -365,9 +366,10 @@ def _options(table: Mapping[str, Any], model: ParameterizedModel, path: Path) ->
         options["reduction"] = _reduction(options["reduction"], path)
         spec = options["reduction"]
         name = spec[0] if isinstance(spec, tuple) else spec
-        if name is not None and name not in REDUCTIONS:
+        if name is not None and name not in REDUCTIONS and spec != DYNAMIC_REDUCTION:
             raise ProblemFileError(
-                f"{path}: [update] reduction: unknown {name!r}; choose one of {[*REDUCTIONS, 'none']}"
+                f"{path}: [update] reduction: unknown {name!r}; "
+                f"choose one of {[*REDUCTIONS, 'none', DYNAMIC_REDUCTION]}"
             )
     if "bounds" in options:
         options["bounds"] = _bounds(options["bounds"], model, path)
@@ -376,7 +378,12 @@ def _options(table: Mapping[str, Any], model: ParameterizedModel, path: Path) ->
         except BoundsError as exc:
             raise ProblemFileError(f"{path}: [update] bounds: {exc}") from None
     try:  # every other option, by the one check cvxupdate.update makes, before any work
-        read_update_options({**UPDATE_DEFAULTS, **options}, UPDATE_DEFAULTS, model)
+        if options.get("reduction") == DYNAMIC_REDUCTION:  # the exact path: its own option rule, then the rest
+            check_dynamic_options({**UPDATE_DEFAULTS, **options}, UPDATE_DEFAULTS)
+            stacked = {**UPDATE_DEFAULTS, **options, "reduction": "guyan", "bounds": None}  # bounds checked above
+            read_update_options(stacked, UPDATE_DEFAULTS, model)
+        else:
+            read_update_options({**UPDATE_DEFAULTS, **options}, UPDATE_DEFAULTS, model)
         check_refine(options.get("refine"), options.get("noise"))  # refine = "ml", noise = {shapes = 0.01, ...}
     except CvxUpdateError as exc:
         raise ProblemFileError(f"{path}: [update] {exc}") from None

@@ -12,6 +12,7 @@ from ..reduction._base import ReductionSpec
 from ..result import DYNAMIC_RESIDUAL, canonical_method
 from ..system import Identifiability, diagnose
 from ..system._build import build_system
+from ._dynamic_condensation import DYNAMIC_REDUCTION
 from ._dynamic_residual import dynamic_residual_jacobian
 
 __all__ = ["identifiability"]
@@ -31,9 +32,11 @@ def identifiability(
     ----------
     model : ParameterizedModel
     data : ModalData
-    reduction : None, "guyan", "irs", "serep", (name, options), Reduction or callable, default "guyan"
+    reduction : None, "guyan", "irs", "serep", "dynamic", (name, options), Reduction or callable, default "guyan"
         The test-analysis model of the submatrix method (ignored for the
-        dynamic residual, and when the modes cover every DOF).
+        dynamic residual, and when the modes cover every DOF). ``"dynamic"``,
+        the exact path of :func:`cvxupdate.update`, fits the dynamic residual
+        at the test DOFs, so it is diagnosed as ``method="dynamic-residual"``.
     method : None or "dynamic-residual", default None
         None diagnoses the stacked system ``L`` of the submatrix method (the
         same for every solve method); ``"dynamic-residual"`` the Jacobian of
@@ -72,6 +75,8 @@ def identifiability(
     []
     """
     require_model(model)
+    if is_choice(reduction, (DYNAMIC_REDUCTION,)) and method is None:
+        method = DYNAMIC_RESIDUAL  # the exact path's residual is the dynamic residual at the test DOFs
     if is_choice(canonical_method(method), (DYNAMIC_RESIDUAL,)):
         return dynamic_residual_jacobian(model, data, theta)
     if method is not None:

@@ -268,3 +268,16 @@ def test_update_options_fail_naming_the_file_and_the_key(tmp_path, capsys, lines
     message = capsys.readouterr().err.strip().splitlines()[-1]
     assert message.startswith(f"cvxupdate: error: {toml}: ") and named in message, message
     assert not (tmp_path / "problem-results").exists()
+
+
+def test_a_problem_file_takes_the_exact_path(tmp_path, capsys):
+    """[update] reduction = "dynamic" runs the exact incomplete-DOF path (issue 15): Problem 2's theta exactly."""
+    toml, model, _ = write_problem(tmp_path, update='[update]\nreduction = "dynamic"\nbounds = [0.0, "inf"]\n')
+    assert main(["check", str(toml)]) == 0
+    assert main(["run", str(toml), "--no-plots"]) == 0
+    result = json.loads((tmp_path / "problem-results" / "result.json").read_text())
+    theta = [group["theta"] for group in result["model"]["groups"]]
+    np.testing.assert_allclose(theta, [50.0, 40.0, 60.0, 20.0, 30.0, 10.0], rtol=1e-9)
+    bad, _, _ = write_problem(tmp_path / "bad", update='[update]\nreduction = "dynamic"\nmethod = "cvxpy"\n')
+    assert main(["check", str(bad)]) == 2
+    assert "reduction='dynamic'" in capsys.readouterr().err
