@@ -26,9 +26,10 @@ from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
 from ..modal._modal_data import ModalData
 from ..modal._normal_modes import lowest_modes
 from ..model._parameterized import ParameterizedModel, require_model
-from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._identifiability import diagnose_matrix
+from ..updating._ml import scaled_step_record
 from ._common import group_result, require_data
 
 __all__ = ["DERIVATIVES", "sensitivity"]
@@ -198,18 +199,8 @@ def sensitivity(
     )
 
     def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: _State) -> bool:
-        step_norm = float(np.linalg.norm((theta - previous) / scale))
-        history.append(
-            IterationRecord(
-                iteration,
-                readonly(theta.copy()),
-                relative_change(theta, previous),
-                state.norm,
-                step_norm=step_norm,
-                damping=lm.mu,
-                min_mac=float(state.macs.min()),
-            )
-        )
+        record, step_norm = scaled_step_record(iteration, previous, theta, state, scale, lm.mu)
+        history.append(record)
         # A short step counts only when it is (nearly) the Gauss-Newton step, not one shortened by damping.
         small = step_norm <= tol * max(1.0, float(np.linalg.norm(theta / scale))) and lm.mu <= STEP_TEST_DAMPING
         return small or state.norm <= residual_tol

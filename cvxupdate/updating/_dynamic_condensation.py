@@ -54,23 +54,22 @@ from .._defaults import (
     CONDENSATION_START_STEPS,
     CONDENSATION_TRUST,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
-    MAX_HALVINGS,
     REDUCTION_ERROR_WARN,
 )
 from .._linalg._checks import readonly, readonly_sparse
-from .._linalg._gauss_newton import Backtracking, bounded_gauss_newton_step, damped_gauss_newton
 from .._linalg.factorization import factorize
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError, SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import Reduction
 from ..reduction._guyan import static_condensation
-from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult
 from ..solvers._solve import solve
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
 from ..system._identifiability import diagnose_matrix
 from ..system._linear_system import LinearSystem
+from ._dynamic_residual import bounded_descent
 from .iterated import check_iteration
 
 __all__ = [
@@ -550,23 +549,7 @@ def _gauss_newton(
     max_iter: int,
     history: list[IterationRecord],
 ) -> tuple[np.ndarray, tuple, str]:
-    def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: tuple) -> bool:
-        change = relative_change(theta, previous)
-        record = IterationRecord(len(history) + 1, readonly(theta.copy()), change, float(np.linalg.norm(state[0])))
-        history.append(record)
-        return change <= tol
-
-    damping = Backtracking(
-        step=lambda state, theta: bounded_gauss_newton_step(state[1], state[0], theta, lower, upper),
-        cost=lambda state: float(state[0] @ state[0]),
-        settled=lambda trial, theta: relative_change(trial, theta) <= tol,
-        lower=lower,
-        upper=upper,
-        max_halvings=MAX_HALVINGS,
-    )
-    end = damped_gauss_newton(condensation.evaluate, theta, state, damping, max_iter=max_iter, step_taken=step_taken)
-    status = OPTIMAL if end.converged else (STALLED if end.stalled else MAX_ITER)
-    return end.theta, end.state, status
+    return bounded_descent(condensation.evaluate, theta, state, lower, upper, tol, max_iter, history)
 
 
 def _result(

@@ -32,7 +32,7 @@ dynamic residual of Y. Zhu, Y. Wang et al. for structural model updating.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import MappingProxyType
 from typing import Any
 
@@ -392,9 +392,33 @@ def _gauss_newton(
         except IdentifiabilityError:
             return None  # (K - lambda M)[:, d] loses rank there: the residual is undefined, step back
 
+    end_theta, end_state, status = bounded_descent(evaluate, theta, state, lower, upper, tol, max_iter, history)
+    errors, jacobian, shapes = end_state
+    return end_theta, errors, jacobian, shapes, history, status
+
+
+def bounded_descent(
+    evaluate: Callable[[np.ndarray], tuple | None],
+    theta: np.ndarray,
+    state: tuple,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+    max_iter: int,
+    history: list[IterationRecord],
+) -> tuple[np.ndarray, tuple, str]:
+    """Gauss-Newton with backtracking on the bounded step, for residuals whose state is ``(e, J, ...)``.
+
+    The dynamic residual and the exact path share it: each accepted step is
+    appended to ``history`` (numbered on from its length) and the descent
+    stops when the relative change of theta is at most ``tol``. Returns theta,
+    the state there and the status (optimal, stalled or max_iter).
+    """
+
     def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: tuple) -> bool:
         change = relative_change(theta, previous)
-        history.append(IterationRecord(iteration, readonly(theta.copy()), change, float(np.linalg.norm(state[0]))))
+        record = IterationRecord(len(history) + 1, readonly(theta.copy()), change, float(np.linalg.norm(state[0])))
+        history.append(record)
         return change <= tol
 
     damping = Backtracking(
@@ -407,8 +431,7 @@ def _gauss_newton(
     )
     end = damped_gauss_newton(evaluate, theta, state, damping, max_iter=max_iter, step_taken=step_taken)
     status = OPTIMAL if end.converged else (STALLED if end.stalled else MAX_ITER)
-    errors, jacobian, shapes = end.state
-    return end.theta, errors, jacobian, shapes, history, status
+    return end.theta, end.state, status
 
 
 def _result(

@@ -237,6 +237,28 @@ def refine_ml(
     )
 
 
+def scaled_step_record(
+    iteration: int, previous: np.ndarray, theta: np.ndarray, state: Any, scale: np.ndarray, damping: float
+) -> tuple[IterationRecord, float]:
+    """The record of one Levenberg-Marquardt step of an output-error fit (the ML refinement, the sensitivity peer).
+
+    ``state`` has the residual's ``norm`` and the paired modes' ``macs``; the
+    step is measured in the units of ``scale`` (the parameter scaling), and
+    returned beside the record.
+    """
+    step_norm = float(np.linalg.norm((theta - previous) / scale))
+    record = IterationRecord(
+        iteration,
+        readonly(theta.copy()),
+        relative_change(theta, previous),
+        state.norm,
+        step_norm=step_norm,
+        damping=damping,
+        min_mac=float(state.macs.min()),
+    )
+    return record, step_norm
+
+
 def with_bound_covariance(result: UpdateResult, data: ModalData, noise: NoiseModel) -> UpdateResult:
     """The exact incomplete-DOF result with the Cramer-Rao bound at its solution as covariance.
 
@@ -310,18 +332,8 @@ def _descend(
     costs = [state.cost]
 
     def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: OutputErrorState) -> bool:
-        step_norm = float(np.linalg.norm((theta - previous) / scale))
-        history.append(
-            IterationRecord(
-                iteration,
-                readonly(theta.copy()),
-                relative_change(theta, previous),
-                state.norm,
-                step_norm=step_norm,
-                damping=lm.mu,
-                min_mac=float(state.macs.min()),
-            )
-        )
+        record, step_norm = scaled_step_record(iteration, previous, theta, state, scale, lm.mu)
+        history.append(record)
         drop = costs[-1] - state.cost
         costs.append(state.cost)
         if iteration >= ML_STUCK_STEPS and state.cost > ML_STUCK_FACTOR * implausible:

@@ -272,7 +272,7 @@ def test_update_options_fail_naming_the_file_and_the_key(tmp_path, capsys, lines
 
 def test_a_problem_file_takes_the_exact_path(tmp_path, capsys):
     """[update] reduction = "dynamic" runs the exact incomplete-DOF path (issue 15): Problem 2's theta exactly."""
-    toml, model, _ = write_problem(tmp_path, update='[update]\nreduction = "dynamic"\nbounds = [0.0, "inf"]\n')
+    toml, _, _ = write_problem(tmp_path, update='[update]\nreduction = "dynamic"\nbounds = [0.0, "inf"]\n')
     assert main(["check", str(toml)]) == 0
     assert main(["run", str(toml), "--no-plots"]) == 0
     result = json.loads((tmp_path / "problem-results" / "result.json").read_text())
