@@ -36,7 +36,7 @@ from ._fe_groups import groups_from_differences, groups_from_elements, groups_fr
 from ._fe_read import read_export
 from ._labels import DofLabels
 
-__all__ = ["EXPORT_GROUP_KEYS", "EXPORT_MODEL_KEYS", "problem_export"]
+__all__ = ["EXPORT_GROUP_KEYS", "EXPORT_MODEL_KEYS", "group_name", "problem_export"]
 
 #: The keys of ``[model]`` and of each ``[[model.group]]`` when ``[model] export`` is given.
 EXPORT_MODEL_KEYS = {"export", "format", "mass", "group", "dofs", "elements", "archive", "group_by"}
@@ -94,12 +94,7 @@ def problem_export(
         unknown = sorted(set(group) - EXPORT_GROUP_KEYS)
         if unknown:
             raise ProblemFileError(f"{path}: {where}: unknown key(s) {unknown}; allowed: {sorted(EXPORT_GROUP_KEYS)}")
-        name = group.get("name")
-        if not isinstance(name, str) or not name:
-            raise ProblemFileError(f"{path}: {where}: 'name' must be a non-empty string, got {name!r}")
-        where = f"{where} ({name!r})"
-        if name in names:
-            raise ProblemFileError(f"{path}: {where}: the group name {name!r} is used twice")
+        name, where = group_name(group, names, path, where)
         kind = "export" if "export" in group else "matrix"
         kinds.add(kind)
         file = string(group, kind, path, where)
@@ -211,3 +206,14 @@ def _number(value: Any, path: Path, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ProblemFileError(f"{path}: {where}: must be a finite number, got {value!r}")
     return float(value)
+
+
+def group_name(group: Mapping[str, Any], names: list[str], path: Path, where: str) -> tuple[str, str]:
+    """A ``[[model.group]]``'s name (a non-empty string, not used by an earlier group) and ``where`` naming it."""
+    name = group.get("name")
+    if not isinstance(name, str) or not name:
+        raise ProblemFileError(f"{path}: {where}: 'name' must be a non-empty string, got {name!r}")
+    where = f"{where} ({name!r})"
+    if name in names:
+        raise ProblemFileError(f"{path}: {where}: the group name {name!r} is used twice")
+    return name, where

@@ -54,7 +54,7 @@ from ._labels import DofLabels, read_labels
 from ._matrices import read_array, read_matrix, split_key
 from ._modes import ModeFile, read_modes
 from ._paths import file_path
-from ._problem_export import EXPORT_MODEL_KEYS, problem_export
+from ._problem_export import EXPORT_MODEL_KEYS, group_name, problem_export
 from ._text import read_text
 
 __all__ = ["Problem", "load_problem", "named", "output_dir", "update_options"]
@@ -268,16 +268,12 @@ def _model(table: Mapping[str, Any], base: Path, path: Path) -> tuple[Parameteri
     mass = _matrix(base, mass_file, f"{path}: [model] mass", None, fmt)
     n = mass.shape[0]
     fixed = None if fixed_file is None else _matrix(base, fixed_file, f"{path}: [model] fixed", n, fmt)
-    names, matrices, nominal, specs = [], [], [], []
+    names: list[str] = []
+    matrices, nominal, specs = [], [], []
     for number, group in enumerate(groups, start=1):
         where = f"[[model.group]] {number}"
         _known(group, _GROUP_KEYS, path, where)
-        name = group.get("name")
-        if not isinstance(name, str) or not name:
-            raise ProblemFileError(f"{path}: {where}: 'name' must be a non-empty string, got {name!r}")
-        where = f"{where} ({name!r})"
-        if name in names:
-            raise ProblemFileError(f"{path}: {where}: the group name {name!r} is used twice")
+        name, where = group_name(group, names, path, where)
         matrix_file = _string(group, "matrix", path, where)
         value = group.get("nominal")
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
