@@ -15,6 +15,7 @@ problem is solved or how it is compiled (``gp``, ``qcp``, ``method``,
 from __future__ import annotations
 
 import difflib
+import functools
 import inspect
 from collections.abc import Mapping
 from typing import Any
@@ -59,6 +60,12 @@ def _posing_keywords() -> frozenset[str]:
     return frozenset(names - set(_PASSED)) | {"method"}
 
 
+@functools.cache
+def _installed_solvers() -> tuple[str, ...]:
+    """cvxpy's installed solvers, asked once (each ``cp.installed_solvers()`` tries to import every solver)."""
+    return tuple(cp.installed_solvers())
+
+
 #: The refused keywords, computed once.
 POSING_KEYWORDS = _posing_keywords()
 
@@ -81,6 +88,8 @@ def check_solver_options(solver_options: Mapping[Any, Any]) -> dict[str, Any]:
         Naming ``solver_options`` and the key.
     """
     options = dict(solver_options)
+    if not options:  # the common case: nothing to check (and no solver probed)
+        return options
     for key in options:
         if not isinstance(key, str):
             raise OptionError(f"solver_options keys must be strings, got {key!r}")
@@ -94,11 +103,13 @@ def check_solver_options(solver_options: Mapping[Any, Any]) -> dict[str, Any]:
         if key in options and not isinstance(options[key], (bool, np.bool_)):
             raise OptionError(f"solver_options[{key!r}] must be True or False, got {_shown(options[key])}")
     solver = options.get("solver", cp.CLARABEL)
-    if not isinstance(solver, str) or solver.upper() not in cp.installed_solvers():
+    if not isinstance(solver, str) or solver.upper() not in _installed_solvers():
         raise OptionError(
-            f"solver_options['solver'] = {solver!r} is not an installed cvxpy solver: {cp.installed_solvers()}"
+            f"solver_options['solver'] = {solver!r} is not an installed cvxpy solver: {list(_installed_solvers())}"
         )
     if solver.upper() != cp.CLARABEL:
+        return options
+    if set(options) <= set(_PASSED):  # no Clarabel setting to check (the common case: no probe solver built)
         return options
     settings = clarabel.DefaultSettings()
     for key, value in options.items():
