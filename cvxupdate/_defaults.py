@@ -322,7 +322,7 @@ DIVERGED_FACTOR = 1e8
 
 #: The exact path (``reduction="dynamic"``): the expansions of the unmeasured DOFs have converged
 #: when every preconditioned residual ``||K_dd^{-1} rho_i||`` is at most this fraction of ``||u_i||``.
-CONDENSATION_EXPANSION_RTOL = 1e-13
+CONDENSATION_EXPANSION_RTOL = 1e-11
 
 
 #: ... or when that error did not halve in this many subspaces and is below CONDENSATION_ROUNDOFF

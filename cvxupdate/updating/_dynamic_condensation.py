@@ -122,7 +122,8 @@ class _Condensation:
         self.maa_phi = mass[a][:, a] @ self.phi
         q0 = 0
         p1 = len(mats)
-        self.basis = np.zeros((d.size, q0))
+        self._storage = np.zeros((d.size, q0))
+        self.basis = self._storage
         self.kvv = np.zeros((p1, q0, q0))
         self.kav = np.zeros((p1, a.size, q0))
         self.mvv = np.zeros((q0, q0))
@@ -176,9 +177,10 @@ class _Condensation:
         keep = (norms > 0) & np.isfinite(norms)
         if not np.any(keep):
             return 0
+        basis = self.basis
         w = vectors[:, keep] / norms[keep]
         for _ in range(2):  # classical Gram-Schmidt, twice
-            w = w - self.basis @ (self.basis.T @ w)
+            w = w - basis @ (basis.T @ w)
         # The new directions from the small Gram matrix (an SVD of w without its tall factor), twice.
         values, vectors_ = np.linalg.eigh(w.T @ w)
         singular = np.sqrt(np.maximum(values, 0.0))
@@ -187,37 +189,59 @@ class _Condensation:
         if rank == 0:
             return 0
         new = w @ (vectors_[:, kept] / singular[kept])
-        new = new - self.basis @ (self.basis.T @ new)
+        new = new - basis @ (basis.T @ new)
         values, vectors_ = np.linalg.eigh(new.T @ new)
         kept = values > 0.25  # the unit directions lost less than half their length to the first pass's round-off
         rank = int(np.count_nonzero(kept))
         if rank == 0:
             return 0
         new = new @ (vectors_[:, kept] / np.sqrt(values[kept]))
-        full = np.hstack([self.basis, new])
-        q_old, q = self.size, full.shape[1]
+        q_old = self.size
+        full = self._append(new)
+        q = full.shape[1]
         p1 = len(self.g_dd)
-        kvv = np.zeros((p1, q, q))
+        kvv = np.empty((p1, q, q))
         kvv[:, :q_old, :q_old] = self.kvv
-        kav = np.zeros((p1, self.a.size, q))
+        kav = np.empty((p1, self.a.size, q))
         kav[:, :, :q_old] = self.kav
+        # [K_j,dd new] for every group: local groups projected on their own rows of the basis, groups that
+        # reach most DOFs scattered into one block and projected by one product (no copy of the basis).
+        wide = [j for j in range(p1) if 2 * self.g_rows[j].size > self.d.size]
+        scattered = np.zeros((self.d.size, len(wide) * rank))
+        for slot, j in enumerate(wide):
+            scattered[self.g_rows[j], slot * rank : (slot + 1) * rank] = self.g_dd[j] @ new
+        blocks = (full.T @ scattered).reshape(q, len(wide), rank) if wide else None
         for j in range(p1):
-            rows = self.g_rows[j]
-            y = self.g_dd[j] @ new  # (rows_j, w)
-            block = full[rows].T @ y  # (q, w)
+            if j in wide:
+                block = blocks[:, wide.index(j), :]
+            else:
+                rows = self.g_rows[j]
+                block = full[rows].T @ (self.g_dd[j] @ new)  # (q, w)
             kvv[j, :, q_old:] = block
             kvv[j, q_old:, :] = block.T
             kav[j, :, q_old:] = self.g_ad[j] @ new
-        y = self.m_dd @ new
-        mvv = np.zeros((q, q))
+        block = full.T @ (self.m_dd @ new)
+        mvv = np.empty((q, q))
         mvv[:q_old, :q_old] = self.mvv
-        block = full.T @ y
         mvv[:, q_old:] = block
         mvv[q_old:, :] = block.T
-        mav = np.hstack([self.mav, self.m_ad @ new])
-        self.basis, self.kvv, self.kav, self.mvv, self.mav = full, kvv, kav, mvv, mav
-        self.kav_phi = np.einsum("jrq,rm->jqm", kav[:-1], self.phi)  # (p, q, m): V^T K_j,da phi
+        self.mav = np.hstack([self.mav, self.m_ad @ new])
+        self.kvv, self.kav, self.mvv = kvv, kav, mvv
+        # (p, q, m): V^T K_j,da phi, new rows only
+        added = np.matmul(kav[:-1, :, q_old:].transpose(0, 2, 1), self.phi)
+        self.kav_phi = np.concatenate([self.kav_phi, added], axis=1)
         return rank
+
+    def _append(self, new: np.ndarray) -> np.ndarray:
+        """Put ``new`` after the basis's columns, in storage that grows by doubling; return the basis view."""
+        q_old, q = self.size, self.size + new.shape[1]
+        if q > self._storage.shape[1]:
+            storage = np.empty((self.d.size, max(q, 2 * self._storage.shape[1])))
+            storage[:, :q_old] = self.basis
+            self._storage = storage
+        self._storage[:, q_old:q] = new
+        self.basis = self._storage[:, :q]
+        return self.basis
 
     def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The residual e (r m,), its exact Jacobian (r m, p) and the coefficients c (q, m); None at a pole."""
@@ -248,13 +272,15 @@ class _Condensation:
         c = x @ coefficients_x  # (q, m)
         h_c = kav_x @ coefficients_x - (mav_x @ coefficients_x) * self.lam  # (r, m): H_i c_i
         errors = kaa_phi - self.maa_phi * self.lam + h_c
-        g_a = self.kaa_phi[:p] + self.kav[:p] @ c  # (p, r, m)
-        g_v = self.kav_phi + self.kvv[:p] @ c  # (p, q, m)
-        g_vx = np.einsum("qk,jqm->kmj", x, g_v) * inverse[:, :, None]  # (q, m, p): D_i X^T g_v
-        jacobian = np.empty((m, self.a.size, p))
+        r, q = self.a.size, self.size
+        g_a = self.kaa_phi[:p] + (self.kav[:p].reshape(p * r, q) @ c).reshape(p, r, m)  # (p, r, m)
+        g_v = self.kav_phi + (self.kvv[:p].reshape(p * q, q) @ c).reshape(p, q, m)  # (p, q, m)
+        # D_i X^T g_v for every group and mode in one product: (q, p, m)
+        g_vx = (x.T @ g_v.transpose(1, 0, 2).reshape(q, p * m)).reshape(q, p, m) * inverse[:, None, :]
+        jacobian = np.empty((m, r, p))
         for i, eigenvalue in enumerate(self.lam):
             h_x = kav_x - eigenvalue * mav_x
-            jacobian[i] = g_a[:, :, i].T - h_x @ g_vx[:, i, :]
+            jacobian[i] = g_a[:, :, i].T - h_x @ g_vx[:, :, i]
         return errors.T.ravel(), jacobian.reshape(m * self.a.size, p), c
 
     def refactor(self, theta: np.ndarray) -> bool:
@@ -279,14 +305,6 @@ class _Condensation:
         out = np.zeros((self.d.size, self.lam.size))
         for j in np.flatnonzero(change):
             out[self.g_rows[j]] += change[j] * (self.g_dd[j] @ psi[self.d] + self.g_da_rows[j] @ self.phi)
-        return out
-
-    def sensitivities(self, psi: np.ndarray) -> np.ndarray:
-        """``[K_j psi_i]_d`` for every group j and mode i (n_d, p m): the loads of the expansions' derivatives."""
-        p, m = len(self.g_dd) - 1, self.lam.size
-        out = np.zeros((self.d.size, p * m))
-        for j in range(p):
-            out[self.g_rows[j], j * m : (j + 1) * m] = self.g_dd[j] @ psi[self.d] + self.g_da_rows[j] @ self.phi
         return out
 
     def relative(self, correction: np.ndarray, psi: np.ndarray) -> float:
@@ -453,10 +471,6 @@ def dynamic_condensation(
             break  # round-off: the expansions no longer improve
         # More Krylov vectors of each mode's own preconditioned operator K_ref^{-1} D_dd(theta, lambda_i).
         vectors = [correction, motion]
-        if model.n_groups * data.n_modes <= condensation.a.size:
-            # Few groups: the expansions' derivatives in every group too, so that the next theta is
-            # represented to second order (p m solves, as many as the adjoint assembly's).
-            vectors.append(condensation.factor.solve(condensation.sensitivities(psi)))
         for _ in range(CONDENSATION_KRYLOV_STEPS - 1):
             vectors.append(condensation.factor.solve(condensation.apply_dynamic(theta, vectors[-2])))
         if condensation.grow(np.hstack(vectors)) == 0:
