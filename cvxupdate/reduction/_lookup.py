@@ -14,7 +14,7 @@ from ._guyan import guyan
 from ._irs import irs
 from ._serep import serep
 
-__all__ = ["REDUCTIONS", "resolve_reduction"]
+__all__ = ["REDUCTIONS", "resolve_reduction", "serep_modes"]
 
 #: The reductions ``reduction=`` accepts by name.
 REDUCTIONS = ("guyan", "irs", "serep")
@@ -23,13 +23,17 @@ REDUCTIONS = ("guyan", "irs", "serep")
 _BUILDERS: dict[str, Callable[..., Reduction]] = {"guyan": guyan, "irs": irs, "serep": serep}
 
 
-def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray) -> Reduction:
+def resolve_reduction(
+    spec: ReductionSpec, model: ParameterizedModel, dofs: np.ndarray, *, n_measured: int | None = None
+) -> Reduction:
     """Turn a ``reduction=`` argument into a :class:`Reduction` for these test DOFs.
 
     Names and callables build the reduction from ``model``'s nominal stiffness
     (so ``resolve_reduction(spec, model.with_nominal(theta), dofs)`` rebuilds it
     at ``theta``). When ``dofs`` covers every DOF, no reduction is done whatever
-    ``spec`` says.
+    ``spec`` says. ``n_measured``, the number of measured modes ``m``, sets
+    SEREP's number of retained modes when ``spec`` names ``"serep"`` without
+    ``n_modes`` (:func:`serep_modes`).
 
     Raises
     ------
@@ -48,6 +52,8 @@ def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.n
     if isinstance(spec, Reduction):
         reduction = spec
     elif name is not None:
+        if name == "serep" and "n_modes" not in options and n_measured is not None:
+            options["n_modes"] = serep_modes(n_measured, model.n_groups, dofs.size)
         try:
             reduction = _BUILDERS[name](model, dofs, **options)
         except TypeError as exc:
@@ -61,6 +67,20 @@ def resolve_reduction(spec: ReductionSpec, model: ParameterizedModel, dofs: np.n
     if reduction.n_dof != model.n_dof or not np.array_equal(reduction.dofs, dofs):
         raise DataError("the reduction was built for other test DOFs or another model than the data")
     return reduction
+
+
+def serep_modes(n_measured: int, n_groups: int, n_test_dofs: int) -> int:
+    """SEREP's default number of retained modes when the measured modes are known.
+
+    ``min(r, max(2 m, ceil(p / m) + 1))``: the measured band and as many modes
+    above it, and enough that the ``m`` measured modes supply more than ``p``
+    equations (each gives only ``k`` independent ones). Retaining all ``r``
+    (the direct call's default) makes ``Phi_a`` as ill-conditioned as the
+    highest retained mode: condition 1.1e12 with 300 test DOFs of the
+    9,600-DOF benchmark truss, where SEREP then refused the case.
+    """
+    m = max(int(n_measured), 1)
+    return int(min(n_test_dofs, max(2 * m, -(-n_groups // m) + 1)))
 
 
 def _split_spec(spec: ReductionSpec) -> tuple[str | None, dict[str, Any]]:

@@ -44,9 +44,12 @@ def serep(model: ParameterizedModel, dofs: Any, theta: Any = None, *, n_modes: i
         Group values of the model whose modes are used; nominal when None.
     n_modes : int, optional
         How many of the lowest modes to retain, ``1 <= k <= r``; ``r`` (as
-        many as test DOFs) when None. With ``k < r`` the reduced matrices have
-        rank ``k`` and each measured mode supplies only ``k`` independent
-        equations to ``L s = r``.
+        many as test DOFs) when None. :func:`cvxupdate.update` and the other
+        callers that name ``reduction="serep"`` retain
+        ``min(r, max(2 m, ceil(p / m) + 1))`` for ``m`` measured modes and ``p``
+        groups, unless ``("serep", {"n_modes": k})`` says otherwise. With
+        ``k < r`` the reduced matrices have rank ``k`` and each measured mode
+        supplies only ``k`` independent equations to ``L s = r``.
 
     Returns
     -------

@@ -109,7 +109,7 @@ def build_system(
     else:
         if assembly == "adjoint":
             raise DataError("assembly='adjoint' needs reduction='guyan' and modes at only some DOFs")
-        reduction_ = resolve_reduction(reduction, model, dofs)
+        reduction_ = resolve_reduction(reduction, model, dofs, n_measured=data.n_modes)
     assembly = _choose_assembly(assembly, model, data, reduction_)
     if assembly != "adjoint":
         reduction_.dense_transform()

@@ -212,7 +212,7 @@ def monte_carlo(
         raise DataError(f"levels must be percentiles in [0, 100], got {levels!r}")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise DataError(f"seed must be a non-negative integer or None, got {seed!r}")
-    fixed_reduction = resolve_reduction(reduction, model, data.model_dofs(model.n_dof))
+    fixed_reduction = resolve_reduction(reduction, model, data.model_dofs(model.n_dof), n_measured=data.n_modes)
     system = build_system(model, data, fixed_reduction, check=False)
     options = solve_options(method, update_options, model)  # checked once, before any trial
     nominal = with_reduction_error(solve_system(system, options), system, data)  # as update() reports it

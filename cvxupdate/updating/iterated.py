@@ -88,7 +88,7 @@ def iterate_reduction(
     history: list[IterationRecord] = []
     converged = False
     for iteration in range(1, max_iter + 1):
-        built = _rebuild(reduction, model, theta, dofs, iteration)
+        built = _rebuild(reduction, model, theta, dofs, iteration, data.n_modes)
         result = fit(built)
         if result.theta is None:
             raise DataError(
@@ -122,12 +122,17 @@ def iterate_reduction(
 
 
 def _rebuild(
-    reduction: ReductionSpec, model: ParameterizedModel, theta: np.ndarray, dofs: np.ndarray, iteration: int
+    reduction: ReductionSpec,
+    model: ParameterizedModel,
+    theta: np.ndarray,
+    dofs: np.ndarray,
+    iteration: int,
+    n_measured: int,
 ) -> Reduction:
     if iteration == 1:
-        return resolve_reduction(reduction, model, dofs)
+        return resolve_reduction(reduction, model, dofs, n_measured=n_measured)
     try:
-        return resolve_reduction(reduction, model.with_nominal(theta), dofs)
+        return resolve_reduction(reduction, model.with_nominal(theta), dofs, n_measured=n_measured)
     except (ReductionError, ModelError) as exc:
         values = ", ".join(f"{value:.6g}" for value in theta)
         raise ReductionError(
