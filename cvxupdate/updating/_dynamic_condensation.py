@@ -104,6 +104,7 @@ class _Condensation:
         self.g_dd: list[Any] = []
         self.g_ad: list[Any] = []
         self.g_rows: list[np.ndarray] = []
+        self.g_span: list[tuple[int, int]] = []
         self.g_da_rows: list[Any] = []
         kaa_phi = []
         for matrix in mats:
@@ -111,6 +112,7 @@ class _Condensation:
             dd = csr[d][:, d] if d.size else sp.csr_array((0, 0))
             rows = np.flatnonzero(np.diff(dd.indptr)) if d.size else np.zeros(0, dtype=int)
             self.g_rows.append(rows)
+            self.g_span.append((int(rows.min()), int(rows.max()) + 1) if rows.size else (0, 0))
             self.g_dd.append(sp.csr_array(dd[rows]))
             self.g_ad.append(sp.csr_array(csr[a][:, d]) if d.size else sp.csr_array((a.size, 0)))
             self.g_da_rows.append(sp.csr_array(csr[d[rows]][:, a]) if d.size else sp.csr_array((0, a.size)))
@@ -204,19 +206,13 @@ class _Condensation:
         kvv[:, :q_old, :q_old] = self.kvv
         kav = np.empty((p1, self.a.size, q))
         kav[:, :, :q_old] = self.kav
-        # [K_j,dd new] for every group: local groups projected on their own rows of the basis, groups that
-        # reach most DOFs scattered into one block and projected by one product (no copy of the basis).
-        wide = [j for j in range(p1) if 2 * self.g_rows[j].size > self.d.size]
-        scattered = np.zeros((self.d.size, len(wide) * rank))
-        for slot, j in enumerate(wide):
-            scattered[self.g_rows[j], slot * rank : (slot + 1) * rank] = self.g_dd[j] @ new
-        blocks = (full.T @ scattered).reshape(q, len(wide), rank) if wide else None
+        # V^T K_j,dd new for every group, on the contiguous range of rows the group reaches: a view of the
+        # basis (no copy of it) times the group's product padded to that range.
         for j in range(p1):
-            if j in wide:
-                block = blocks[:, wide.index(j), :]
-            else:
-                rows = self.g_rows[j]
-                block = full[rows].T @ (self.g_dd[j] @ new)  # (q, w)
+            rows, (lo, hi) = self.g_rows[j], self.g_span[j]
+            padded = np.zeros((hi - lo, rank))
+            padded[rows - lo] = self.g_dd[j] @ new
+            block = full[lo:hi].T @ padded  # (q, w)
             kvv[j, :, q_old:] = block
             kvv[j, q_old:, :] = block.T
             kav[j, :, q_old:] = self.g_ad[j] @ new

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import inspect
 from collections.abc import Mapping
 from dataclasses import replace
@@ -214,7 +215,24 @@ def _fast(model: ParameterizedModel, data: ModalData, options: UpdateOptions) ->
         return replace(result, warnings=result.warnings + notes) if notes else result
 
     if options.iterate:
-        return iterate_reduction(fit, model, data, options.reduction, tol=options.tol, max_iter=options.max_iter)
+        # The exact path honours what is left (bounds): it takes over when the TAM cannot be rebuilt.
+        plain = solve.weights is None and solve.regularization is None and solve.sign is None and solve.psd is None
+        fallback = (
+            functools.partial(
+                dynamic_condensation,
+                model,
+                data,
+                bounds=options.bounds,
+                tol=options.tol,
+                max_iter=options.max_iter,
+                backend=options.backend,
+            )
+            if plain
+            else None
+        )
+        return iterate_reduction(
+            fit, model, data, options.reduction, tol=options.tol, max_iter=options.max_iter, fallback=fallback
+        )
     return fit(options.reduction)
 
 

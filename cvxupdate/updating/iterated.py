@@ -37,6 +37,7 @@ def iterate_reduction(
     *,
     tol: float = 1e-10,
     max_iter: int = 50,
+    fallback: Callable[[], UpdateResult] | None = None,
 ) -> UpdateResult:
     """Iterate the TAM: rebuild ``reduction`` at the last corrected ``theta`` and fit again until theta settles.
 
@@ -56,6 +57,12 @@ def iterate_reduction(
         Stop when the relative change of theta falls to ``tol`` or below.
     max_iter : int, default 50
         At most this many fits.
+    fallback : callable, optional
+        ``fallback() -> UpdateResult``, run when the reduction cannot be
+        rebuilt at an intermediate theta (the fixed-point iteration drove
+        ``K_dd`` indefinite, say): :func:`cvxupdate.update` passes the exact
+        path, which never needs ``K_dd`` definite. Its result comes back with
+        a warning that says why; without it the failure is raised.
 
     Returns
     -------
@@ -88,7 +95,14 @@ def iterate_reduction(
     history: list[IterationRecord] = []
     converged = False
     for iteration in range(1, max_iter + 1):
-        built = _rebuild(reduction, model, theta, dofs, iteration, data.n_modes)
+        try:
+            built = _rebuild(reduction, model, theta, dofs, iteration, data.n_modes)
+        except ReductionError as exc:
+            if fallback is None or iteration == 1:
+                raise
+            exact = fallback()
+            note = f"{exc}; fell back to the exact path (reduction='dynamic')"
+            return dataclasses.replace(exact, warnings=(*exact.warnings, note), message=f"{exact.message}; {note}")
         result = fit(built)
         if result.theta is None:
             raise DataError(

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
-from cvxupdate.updating.iterated import IterationRecord
+from cvxupdate.updating.iterated import IterationRecord, iterate_reduction
 
 
 def test_iterated_serep_recovers_the_exact_springs_problem_2(tam):
@@ -106,7 +106,37 @@ def test_paper_report_sets_the_three_problem_2_paths_side_by_side(capsys):
 
 
 def test_a_rebuild_that_fails_names_the_iteration(tam):
-    """From a far start the unbounded SEREP fit drives springs negative; the next SEREP has no modes to use."""
+    """From a far start the unbounded SEREP fit drives springs negative; the next SEREP has no modes to use.
+
+    Without a fallback the iteration raises, naming the iteration; update() falls back to the exact path
+    (issue 15: an iterated TAM must not die at an intermediate theta) and says why in its warnings.
+    """
     far = tam.model.with_nominal([5.0, 100.0, 5.0, 5.0, 100.0, 100.0])
+    data = tam.exact_modes(2)
+
+    def fit(reduction):
+        return cu.solve(cu.build_system(far, data, reduction), "normal")
+
     with pytest.raises(cu.ReductionError, match=r"iteration 2: the reduction cannot be rebuilt .*bound theta"):
-        cu.update(far, tam.exact_modes(2), reduction="serep", iterate=True)
+        iterate_reduction(fit, far, data, "serep")
+    res = cu.update(far, data, reduction="serep", iterate=True)
+    assert res.method == "dynamic-condensation"
+    assert any(
+        "iteration 2: the reduction cannot be rebuilt" in w and "fell back to the exact path" in w for w in res.warnings
+    )
+    exact = cu.update(far, data, reduction="dynamic")
+    np.testing.assert_allclose(res.theta, exact.theta, rtol=1e-12)
+
+
+def test_the_fallback_is_not_taken_when_the_exact_path_cannot_honour_the_options(tam):
+    far = tam.model.with_nominal([5.0, 100.0, 5.0, 5.0, 100.0, 100.0])
+    with pytest.raises(cu.ReductionError, match=r"iteration 2: the reduction cannot be rebuilt"):
+        cu.update(
+            far,
+            tam.exact_modes(2),
+            reduction="serep",
+            iterate=True,
+            method="lstsq",
+            regularization="tikhonov",
+            lam=1e-12,
+        )
