@@ -344,6 +344,12 @@ CONDENSATION_POLE_RTOL = 1e-12
 CONDENSATION_INNER_RATIO = 1e-2
 
 
+#: ... and the first run, in the start's subspace, at this relative change: theta moves on once the
+#: subspace grows, and a tighter first fit did not make the later subspaces converge faster (the
+#: 9,600-DOF benchmark truss with p = 100: the same expansion errors, 15 evaluations instead of 5).
+CONDENSATION_FIRST_INNER = 1e-3
+
+
 #: Preconditioned Krylov vectors per mode added to the exact path's subspace in each of its iterations.
 CONDENSATION_KRYLOV_STEPS = 1
 
@@ -356,6 +362,17 @@ CONDENSATION_START_STEPS = 8
 
 #: One subspace's Gauss-Newton fit may move each group value by at most this fraction of its size.
 CONDENSATION_TRUST = 0.25
+
+
+#: The exact path's Gauss-Newton runs stop when the condensation residual is at most this fraction of
+#: ``||K_aa(theta) phi||``, the size of the terms that cancel in it: its round-off (about 1e-14 of it on
+#: the benchmark truss), where no step can lower it reliably and backtracking only spends evaluations.
+CONDENSATION_RESIDUAL_ROUNDOFF = 1e-13
+
+
+#: The exact path projects each group on runs of the rows it reaches: a gap of more rows than this
+#: starts a new run (a wider gap costs more zero rows in the product than a new run costs).
+CONDENSATION_RUN_GAP = 64
 
 
 #: A new direction of the exact path's subspace is dropped below this singular value (of unit columns).

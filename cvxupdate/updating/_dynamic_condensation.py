@@ -45,10 +45,13 @@ import scipy.sparse as sp
 from .._defaults import (
     CONDENSATION_BASIS_DROP_RTOL,
     CONDENSATION_EXPANSION_RTOL,
+    CONDENSATION_FIRST_INNER,
     CONDENSATION_INNER_RATIO,
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_POLE_RTOL,
+    CONDENSATION_RESIDUAL_ROUNDOFF,
     CONDENSATION_ROUNDOFF,
+    CONDENSATION_RUN_GAP,
     CONDENSATION_STAGNATION,
     CONDENSATION_START_RTOL,
     CONDENSATION_START_STEPS,
@@ -104,7 +107,7 @@ class _Condensation:
         self.g_dd: list[Any] = []
         self.g_ad: list[Any] = []
         self.g_rows: list[np.ndarray] = []
-        self.g_span: list[tuple[int, int]] = []
+        self.g_runs: list[list[tuple[int, int, int, int]]] = []
         self.g_da_rows: list[Any] = []
         kaa_phi = []
         for matrix in mats:
@@ -112,7 +115,7 @@ class _Condensation:
             dd = csr[d][:, d] if d.size else sp.csr_array((0, 0))
             rows = np.flatnonzero(np.diff(dd.indptr)) if d.size else np.zeros(0, dtype=int)
             self.g_rows.append(rows)
-            self.g_span.append((int(rows.min()), int(rows.max()) + 1) if rows.size else (0, 0))
+            self.g_runs.append(_runs(rows))
             self.g_dd.append(sp.csr_array(dd[rows]))
             self.g_ad.append(sp.csr_array(csr[a][:, d]) if d.size else sp.csr_array((a.size, 0)))
             self.g_da_rows.append(sp.csr_array(csr[d[rows]][:, a]) if d.size else sp.csr_array((0, a.size)))
@@ -138,13 +141,17 @@ class _Condensation:
             self.condensation = static_condensation(model, self.a, reference, backend=backend)
             self.factor = self.condensation.factor
 
-    def start(self, theta_ref: np.ndarray, theta: np.ndarray) -> None:
+    def start(self, theta_ref: np.ndarray, theta: np.ndarray, transform: np.ndarray | None = None) -> None:
         """The first subspace: the static (Guyan) expansions at ``theta_ref``, their inertia loads, and their
-        change from ``theta_ref`` to ``theta`` (the start), each through the one factorization."""
+        change from ``theta_ref`` to ``theta`` (the start), each through the one factorization; with many
+        groups Guyan's ``T`` too (``transform``, when the Guyan start formed it, is not solved again)."""
         if self.factor is None:
             return
         mass = sp.csr_array(self.model.mass)
-        static = -self.factor.solve(self.condensation.coupling @ self.phi)  # (n_d, m)
+        if transform is None:
+            static = -self.factor.solve(self.condensation.coupling @ self.phi)  # (n_d, m)
+        else:
+            static = np.asarray(transform[self.d] @ self.phi)
         psi = self.shapes_from(static)
         inertia = ((mass @ psi)[self.d]) * self.lam
         loads = [inertia]
@@ -153,11 +160,11 @@ class _Condensation:
         if self.model.n_groups * self.lam.size > self.a.size:
             # Many groups: Guyan's T too (r solves), the static duals of the residual's r rows, so that the
             # residual at the test DOFs is exact to second order in the expansions' error (goal-oriented).
-            loads.append(
-                self.condensation.coupling.toarray()
-                if sp.issparse(self.condensation.coupling)
-                else np.asarray(self.condensation.coupling)
-            )
+            if transform is None:
+                coupling = self.condensation.coupling
+                loads.append(coupling.toarray() if sp.issparse(coupling) else np.asarray(coupling))
+            else:
+                static = np.hstack([static, transform[self.d]])
         solved = self.factor.solve(np.hstack(loads))
         self.grow(np.hstack([static, solved]))
 
@@ -206,13 +213,15 @@ class _Condensation:
         kvv[:, :q_old, :q_old] = self.kvv
         kav = np.empty((p1, self.a.size, q))
         kav[:, :, :q_old] = self.kav
-        # V^T K_j,dd new for every group, on the contiguous range of rows the group reaches: a view of the
-        # basis (no copy of it) times the group's product padded to that range.
+        # V^T K_j,dd new for every group, run by run of the rows it reaches (nearly contiguous ranges): views
+        # of the basis (no copy of it) times the group's product padded to each range.
         for j in range(p1):
-            rows, (lo, hi) = self.g_rows[j], self.g_span[j]
-            padded = np.zeros((hi - lo, rank))
-            padded[rows - lo] = self.g_dd[j] @ new
-            block = full[lo:hi].T @ padded  # (q, w)
+            product = self.g_dd[j] @ new  # (rows_j, w)
+            block = np.zeros((q, rank))
+            for lo, hi, first, last in self.g_runs[j]:
+                padded = np.zeros((hi - lo, rank))
+                padded[self.g_rows[j][first:last] - lo] = product[first:last]
+                block += full[lo:hi].T @ padded
             kvv[j, :, q_old:] = block
             kvv[j, q_old:, :] = block.T
             kav[j, :, q_old:] = self.g_ad[j] @ new
@@ -321,6 +330,20 @@ class _Condensation:
         return (stiffness @ psi)[self.d] - (self.model.mass @ psi)[self.d] * self.lam
 
 
+def _runs(rows: np.ndarray) -> list[tuple[int, int, int, int]]:
+    """Split sorted ``rows`` into runs whose gaps are at most CONDENSATION_RUN_GAP rows.
+
+    Returns ``(lo, hi, first, last)`` per run: the range ``lo:hi`` of rows it
+    spans and the slice ``first:last`` of ``rows`` it holds.
+    """
+    if rows.size == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(rows) > CONDENSATION_RUN_GAP) + 1
+    starts = np.concatenate([[0], breaks])
+    ends = np.concatenate([breaks, [rows.size]])
+    return [(int(rows[a]), int(rows[b - 1]) + 1, int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
+
+
 @dataclasses.dataclass
 class _Outer:
     """Bookkeeping of the subspace iterations."""
@@ -416,8 +439,8 @@ def dynamic_condensation(
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     reference = np.clip(model.nominal, lower, upper)
     condensation = _Condensation(model, data, reference, backend)
-    theta, _ = _guyan_start(condensation, reference, lower, upper)
-    condensation.start(reference, theta)
+    theta, transform = _guyan_start(condensation, reference, lower, upper)
+    condensation.start(reference, theta, transform)
     state = condensation.evaluate(theta)
     if state is None:
         state = _nudge(condensation, theta, lower, upper)
@@ -430,7 +453,12 @@ def dynamic_condensation(
     for _ in range(max_iter):
         previous = theta
         # Early subspaces need no tight fit: theta moves again once the subspace grows.
-        inner = tol if not outer.expansion_errors else max(tol, CONDENSATION_INNER_RATIO * outer.expansion_errors[-1])
+        if not outer.expansion_errors:
+            inner = max(tol, CONDENSATION_FIRST_INNER)
+        elif outer.expansion_errors[-1] <= CONDENSATION_EXPANSION_RTOL:
+            inner = tol  # the expansions hold: the last fit, at tol
+        else:
+            inner = max(tol, CONDENSATION_INNER_RATIO * outer.expansion_errors[-1])
         # A trust region: the subspace holds the expansions near the theta it was grown at, so one
         # subspace's fit may move each value by at most CONDENSATION_TRUST of its size (within the bounds).
         trust = CONDENSATION_TRUST if condensation.factor is not None else np.inf  # complete data: e is linear
@@ -461,8 +489,10 @@ def dynamic_condensation(
         outer.expansion_errors.append(expansion_error)
         outer.thetas.append(theta.copy())
 
-        if expansion_error <= CONDENSATION_EXPANSION_RTOL and inner <= tol:
-            break
+        if expansion_error <= CONDENSATION_EXPANSION_RTOL:
+            if inner <= tol:
+                break
+            continue  # a loose fit in a subspace that holds the expansions: fit again there, at tol
         if _stagnated(outer.expansion_errors):
             break  # round-off: the expansions no longer improve
         # More Krylov vectors of each mode's own preconditioned operator K_ref^{-1} D_dd(theta, lambda_i).
@@ -497,11 +527,13 @@ def _converge_at(condensation: _Condensation, theta: np.ndarray, state: tuple) -
     return state
 
 
-def _guyan_start(condensation: _Condensation, reference: np.ndarray, lower: np.ndarray, upper: np.ndarray):
-    """The one-shot Guyan estimate (Eq. 22) through the same factorization, moved into the bounds; the
-    reference (nominal) values where it cannot be formed."""
+def _guyan_start(
+    condensation: _Condensation, reference: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The one-shot Guyan estimate (Eq. 22) through the same factorization, moved into the bounds (the
+    reference (nominal) values where it cannot be formed), and Guyan's ``T`` where the fit formed it."""
     if condensation.condensation is None:
-        return reference, "nominal"
+        return reference, None
     reduction = Reduction("guyan", condensation.a, condensation=condensation.condensation)
     try:
         system = build_system(condensation.model, condensation.data, reduction, check=False)
@@ -510,11 +542,11 @@ def _guyan_start(condensation: _Condensation, reference: np.ndarray, lower: np.n
         except SolverError:
             theta = np.asarray(solve(system, "lstsq").theta)
     except (IdentifiabilityError, SolverError, DataError):
-        return reference, "nominal"
+        return reference, reduction.transform
     theta = np.clip(theta, lower, upper)
     if condensation.evaluate(theta) is None or not np.all(np.isfinite(theta)):
-        return reference, "nominal"
-    return theta, "guyan"
+        return reference, reduction.transform
+    return theta, reduction.transform
 
 
 def _nudge(condensation: _Condensation, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple:
@@ -559,7 +591,10 @@ def _gauss_newton(
     max_iter: int,
     history: list[IterationRecord],
 ) -> tuple[np.ndarray, tuple, str]:
-    return bounded_descent(condensation.evaluate, theta, state, lower, upper, tol, max_iter, history)
+    # The residual is the sum of K_aa phi and terms that cancel it: its round-off is a fraction of that size.
+    size = float(np.linalg.norm(np.tensordot(np.append(theta, 1.0), condensation.kaa_phi, axes=1)))
+    floor = (CONDENSATION_RESIDUAL_ROUNDOFF * size) ** 2
+    return bounded_descent(condensation.evaluate, theta, state, lower, upper, tol, max_iter, history, floor)
 
 
 def _result(

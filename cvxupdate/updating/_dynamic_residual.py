@@ -406,20 +406,25 @@ def bounded_descent(
     tol: float,
     max_iter: int,
     history: list[IterationRecord],
+    floor: float = 0.0,
 ) -> tuple[np.ndarray, tuple, str]:
     """Gauss-Newton with backtracking on the bounded step, for residuals whose state is ``(e, J, ...)``.
 
     The dynamic residual and the exact path share it: each accepted step is
     appended to ``history`` (numbered on from its length) and the descent
-    stops when the relative change of theta is at most ``tol``. Returns theta,
-    the state there and the status (optimal, stalled or max_iter).
+    stops when the relative change of theta is at most ``tol``, or when the
+    cost ``||e||^2`` is at most ``floor`` (the round-off of its evaluation:
+    no step can lower it reliably). Returns theta, the state there and the
+    status (optimal, stalled or max_iter).
     """
+    if float(state[0] @ state[0]) <= floor:
+        return theta, state, OPTIMAL
 
     def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: tuple) -> bool:
         change = relative_change(theta, previous)
         record = IterationRecord(len(history) + 1, readonly(theta.copy()), change, float(np.linalg.norm(state[0])))
         history.append(record)
-        return change <= tol
+        return change <= tol or float(state[0] @ state[0]) <= floor
 
     damping = Backtracking(
         step=lambda state, theta: bounded_gauss_newton_step(state[1], state[0], theta, lower, upper),
