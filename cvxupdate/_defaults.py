@@ -355,8 +355,10 @@ CONDENSATION_KRYLOV_STEPS = 1
 
 
 #: Before its first step the exact path grows its subspace at the start until the expansions there are
-#: this accurate (relative), in at most CONDENSATION_START_STEPS block solves.
-CONDENSATION_START_RTOL = 1e-8
+#: this accurate (relative), in at most CONDENSATION_START_STEPS block solves. Loose: theta moves on
+#: anyway, and on the benchmark truss (9,600 DOFs, p = 6 and 100) 1e-8 cost 2-4 more growths for the
+#: same number of subspaces and the same final error.
+CONDENSATION_START_RTOL = 1e-2
 CONDENSATION_START_STEPS = 8
 
 

@@ -121,6 +121,11 @@ class _Condensation:
             self.g_da_rows.append(sp.csr_array(csr[d[rows]][:, a]) if d.size else sp.csr_array((0, a.size)))
             kaa_phi.append(csr[a][:, a] @ self.phi)
         self.kaa_phi = np.stack(kaa_phi)  # (p + 1, r, m): K_j,aa phi
+        # Every group's rows stacked, so that one sparse product serves them all (a product per group
+        # cost several times the flops in call overhead on the 100-group benchmark truss).
+        self.dd_stack = sp.csr_array(sp.vstack(self.g_dd)) if d.size else None
+        self.dd_offsets = np.concatenate([[0], np.cumsum([rows.size for rows in self.g_rows])])
+        self.ad_stack = sp.csr_array(sp.vstack(self.g_ad)) if d.size else None
         mass = sp.csr_array(model.mass)
         self.m_dd = sp.csr_array(mass[d][:, d]) if d.size else None
         self.m_ad = sp.csr_array(mass[a][:, d]) if d.size else None
@@ -215,8 +220,10 @@ class _Condensation:
         kav[:, :, :q_old] = self.kav
         # V^T K_j,dd new for every group, run by run of the rows it reaches (nearly contiguous ranges): views
         # of the basis (no copy of it) times the group's product padded to each range.
+        products = self.dd_stack @ new  # every group's K_j,dd new on its rows
+        coupled = (self.ad_stack @ new).reshape(p1, self.a.size, rank)  # K_j,ad new
         for j in range(p1):
-            product = self.g_dd[j] @ new  # (rows_j, w)
+            product = products[self.dd_offsets[j] : self.dd_offsets[j + 1]]  # (rows_j, w)
             block = np.zeros((q, rank))
             for lo, hi, first, last in self.g_runs[j]:
                 padded = np.zeros((hi - lo, rank))
@@ -224,7 +231,7 @@ class _Condensation:
                 block += full[lo:hi].T @ padded
             kvv[j, :, q_old:] = block
             kvv[j, q_old:, :] = block.T
-            kav[j, :, q_old:] = self.g_ad[j] @ new
+        kav[:, :, q_old:] = coupled
         block = full.T @ (self.m_dd @ new)
         mvv = np.empty((q, q))
         mvv[:q_old, :q_old] = self.mvv
@@ -308,8 +315,9 @@ class _Condensation:
         """``[(K(theta) - K(previous)) psi_i]_d`` (n_d, m): the load that moves the expansions along the last step."""
         change = theta - previous
         out = np.zeros((self.d.size, self.lam.size))
+        unmeasured = psi[self.d]
         for j in np.flatnonzero(change):
-            out[self.g_rows[j]] += change[j] * (self.g_dd[j] @ psi[self.d] + self.g_da_rows[j] @ self.phi)
+            out[self.g_rows[j]] += change[j] * (self.g_dd[j] @ unmeasured + self.g_da_rows[j] @ self.phi)
         return out
 
     def relative(self, correction: np.ndarray, psi: np.ndarray) -> float:
