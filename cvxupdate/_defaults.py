@@ -377,6 +377,11 @@ CONDENSATION_RESIDUAL_ROUNDOFF = 1e-13
 CONDENSATION_RUN_GAP = 64
 
 
+#: ... and orthogonalized against the basis once more when a kept singular value is below this (the
+#: division by it amplifies the round-off left along the basis by its inverse).
+CONDENSATION_REORTHOGONALIZE = 1e-3
+
+
 #: A new direction of the exact path's subspace is dropped below this singular value (of unit columns).
 CONDENSATION_BASIS_DROP_RTOL = 1e-10
 

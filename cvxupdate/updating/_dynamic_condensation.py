@@ -49,6 +49,7 @@ from .._defaults import (
     CONDENSATION_INNER_RATIO,
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_POLE_RTOL,
+    CONDENSATION_REORTHOGONALIZE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
     CONDENSATION_ROUNDOFF,
     CONDENSATION_RUN_GAP,
@@ -203,7 +204,9 @@ class _Condensation:
         if rank == 0:
             return 0
         new = w @ (vectors_[:, kept] / singular[kept])
-        new = new - basis @ (basis.T @ new)
+        if singular[kept].min() < CONDENSATION_REORTHOGONALIZE:
+            # Dividing by a small singular value amplified the round-off left along the basis: once more.
+            new = new - basis @ (basis.T @ new)
         values, vectors_ = np.linalg.eigh(new.T @ new)
         kept = values > 0.25  # the unit directions lost less than half their length to the first pass's round-off
         rank = int(np.count_nonzero(kept))
@@ -245,10 +248,10 @@ class _Condensation:
         return rank
 
     def _append(self, new: np.ndarray) -> np.ndarray:
-        """Put ``new`` after the basis's columns, in storage that grows by doubling; return the basis view."""
+        """Put ``new`` after the basis's columns, in storage that grows by half; return the basis view."""
         q_old, q = self.size, self.size + new.shape[1]
         if q > self._storage.shape[1]:
-            storage = np.empty((self.d.size, max(q, 2 * self._storage.shape[1])))
+            storage = np.empty((self.d.size, max(q + 64, 3 * self._storage.shape[1] // 2)))  # +50 %
             storage[:, :q_old] = self.basis
             self._storage = storage
         self._storage[:, q_old:q] = new
