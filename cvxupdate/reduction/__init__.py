@@ -15,7 +15,7 @@ from ._base import Reduction, ReductionSpec, identity
 from ._expansion import expand_dynamic, expand_guyan, expand_serep
 from ._guyan import StaticCondensation, guyan, static_condensation
 from ._irs import irs
-from ._lookup import REDUCTIONS, resolve_reduction
+from ._lookup import REDUCTIONS, resolve_reduction, serep_modes
 from ._serep import serep
 
 __all__ = [
@@ -31,5 +31,6 @@ __all__ = [
     "irs",
     "resolve_reduction",
     "serep",
+    "serep_modes",
     "static_condensation",
 ]

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._linalg._checks import integer_scalar
 from ..errors import DataError
 from ..model._parameterized import ParameterizedModel
 from ._base import Reduction, ReductionSpec, identity
@@ -42,6 +43,7 @@ def resolve_reduction(
         test DOFs or another model.
     """
     name, options = _split_spec(spec)
+    measured = None if n_measured is None else integer_scalar(n_measured, "n_measured", DataError, low=1)
     if dofs.size == model.n_dof:
         return identity(model, dofs)
     if spec is None:
@@ -52,8 +54,8 @@ def resolve_reduction(
     if isinstance(spec, Reduction):
         reduction = spec
     elif name is not None:
-        if name == "serep" and "n_modes" not in options and n_measured is not None:
-            options["n_modes"] = serep_modes(n_measured, model.n_groups, dofs.size)
+        if name == "serep" and "n_modes" not in options and measured is not None:
+            options["n_modes"] = serep_modes(measured, model.n_groups, dofs.size)
         try:
             reduction = _BUILDERS[name](model, dofs, **options)
         except TypeError as exc:
@@ -72,15 +74,16 @@ def resolve_reduction(
 def serep_modes(n_measured: int, n_groups: int, n_test_dofs: int) -> int:
     """SEREP's default number of retained modes when the measured modes are known.
 
-    ``min(r, max(2 m, ceil(p / m) + 1))``: the measured band and as many modes
-    above it, and enough that the ``m`` measured modes supply more than ``p``
+    ``min(r, max(4 m, ceil(p / m) + 1))``: the measured band and three times as
+    many modes above it (all ``r`` on small problems: Problem 2 keeps its 5),
+    and enough that the ``m`` measured modes supply more than ``p``
     equations (each gives only ``k`` independent ones). Retaining all ``r``
     (the direct call's default) makes ``Phi_a`` as ill-conditioned as the
     highest retained mode: condition 1.1e12 with 300 test DOFs of the
     9,600-DOF benchmark truss, where SEREP then refused the case.
     """
     m = max(int(n_measured), 1)
-    return int(min(n_test_dofs, max(2 * m, -(-n_groups // m) + 1)))
+    return int(min(n_test_dofs, max(4 * m, -(-n_groups // m) + 1)))
 
 
 def _split_spec(spec: ReductionSpec) -> tuple[str | None, dict[str, Any]]:

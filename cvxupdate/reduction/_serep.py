@@ -46,7 +46,7 @@ def serep(model: ParameterizedModel, dofs: Any, theta: Any = None, *, n_modes: i
         How many of the lowest modes to retain, ``1 <= k <= r``; ``r`` (as
         many as test DOFs) when None. :func:`cvxupdate.update` and the other
         callers that name ``reduction="serep"`` retain
-        ``min(r, max(2 m, ceil(p / m) + 1))`` for ``m`` measured modes and ``p``
+        ``min(r, max(4 m, ceil(p / m) + 1))`` for ``m`` measured modes and ``p``
         groups, unless ``("serep", {"n_modes": k})`` says otherwise. With
         ``k < r`` the reduced matrices have rank ``k`` and each measured mode
         supplies only ``k`` independent equations to ``L s = r``.

@@ -180,3 +180,24 @@ def test_reductions_and_expansions_stay_sparse_on_a_large_model():
     nominal = cu.normal_modes(model, n_modes=1).omega[0]
     assert lowest[0] >= lowest[1] >= nominal * (1 - 1e-10)
     np.testing.assert_allclose(lowest[2], nominal, rtol=1e-9)
+
+
+def test_serep_by_name_retains_a_bounded_number_of_modes(tam):
+    """Issue 15: SEREP by name retains min(r, max(4 m, ceil(p / m) + 1)) modes, not always r."""
+    assert cu.reduction.serep_modes(2, 6, 5) == 5  # Problem 2: all five test DOFs
+    assert cu.reduction.serep_modes(10, 6, 300) == 40  # the benchmark truss: 300 would be ill-conditioned
+    assert cu.reduction.serep_modes(10, 1000, 300) == 101  # enough equations for 1000 groups
+    model = cu.problems.plate_lattice(6, groups=4)
+    modes = cu.normal_modes(model, n_modes=2)
+    data = modes.at_dofs(np.arange(0, model.n_dof, 3))  # 28 test DOFs, 2 modes: k = 8
+    named = cu.build_system(model, data, "serep")
+    explicit = cu.build_system(model, data, ("serep", {"n_modes": 8}))
+    np.testing.assert_array_equal(named.matrix, explicit.matrix)
+    every = cu.build_system(model, data, ("serep", {"n_modes": data.dofs.size}))
+    assert not np.allclose(named.matrix, every.matrix)
+
+
+@pytest.mark.parametrize("value", [0, -1, 2.5, "2", True, 10**400])
+def test_n_measured_is_checked(tam, value):
+    with pytest.raises(cu.DataError, match="n_measured"):
+        cu.reduction.resolve_reduction("serep", tam.model, tam.test_dofs, n_measured=value)
