@@ -126,6 +126,7 @@ def test_a_rebuild_that_fails_names_the_iteration(tam):
     )
     exact = cu.update(far, data, reduction="dynamic")
     np.testing.assert_allclose(res.theta, exact.theta, rtol=1e-12)
+    np.testing.assert_allclose(res.theta, [50, 40, 60, 20, 30, 10], rtol=1e-8)  # Table 10's exact springs
 
 
 def test_the_fallback_is_not_taken_when_the_exact_path_cannot_honour_the_options(tam):
