@@ -166,6 +166,11 @@ NULL_PARTICIPATION = 1e-6
 ELEMENT_CHUNK = 20_000
 
 
+#: Above this many bytes for Guyan's dense ``(n, r)`` T, the element assembly of a Guyan fit solves T a
+#: block of columns at a time and never stores it (2.2 GiB at 10^6 DOFs and r = 300; issue 15).
+TRANSFORM_BYTES_LIMIT = 2**30
+
+
 #: Two measured modes with a MAC above this are "the same mode" to the update.
 COLLINEAR_MAC = 0.99
 

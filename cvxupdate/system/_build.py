@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .._defaults import ELEMENT_CHUNK
+from .._defaults import ELEMENT_CHUNK, TRANSFORM_BYTES_LIMIT
 from .._linalg._checks import flag, readonly
 from .._linalg._scaling import column_norms
 from ..errors import DataError
@@ -111,12 +111,17 @@ def build_system(
             raise DataError("assembly='adjoint' needs reduction='guyan' and modes at only some DOFs")
         reduction_ = resolve_reduction(reduction, model, dofs, n_measured=data.n_modes)
     assembly = _choose_assembly(assembly, model, data, reduction_)
-    if assembly != "adjoint":
+    blocked = (
+        assembly == "elements" and reduction_.transform is None and 8 * model.n_dof * dofs.size > TRANSFORM_BYTES_LIMIT
+    )
+    if assembly != "adjoint" and not blocked:
         reduction_.dense_transform()
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported just below
         psi = reduction_.expand(data.shapes)
         if assembly == "adjoint":
             matrix = _adjoint_columns(model, reduction_, psi)
+        elif blocked:
+            matrix = _element_columns_blocked(model, reduction_.condensation, psi)
         elif assembly == "elements":
             matrix = np.column_stack([_element_block(B, k, reduction_.transform, psi) for B, k in model.deformations])
         else:
@@ -154,6 +159,33 @@ def _element_block(B: sp.csr_array, k: np.ndarray, transform: Any, psi: np.ndarr
         forces = k[start : start + ELEMENT_CHUNK, None] * np.asarray(part @ psi)
         block += np.asarray(strained.T @ forces)
     return block.ravel(order="F")
+
+
+def _element_columns_blocked(model: ParameterizedModel, condensation: Any, psi: np.ndarray) -> np.ndarray:
+    """Every ``vec((B_j T)^T diag(k_j) (B_j Psi))`` with Guyan's ``T`` solved a block of columns at a time.
+
+    The element-deformation form of Eq. 15 as :func:`_element_block` forms it,
+    without the ``(n, r)`` ``T``: each block of ``K_dd^{-1} K_da`` columns is
+    strained through every group's elements (in chunks) and dropped, so the
+    memory beyond the factor is one block and the element forces ``k_j B_j Psi``.
+    """
+    active, dependent = condensation.active, condensation.dependent
+    r, m = active.size, psi.shape[1]
+    chunks = []  # (group, B on the dependent DOFs, B on the test DOFs, element forces), ELEMENT_CHUNK rows each
+    for j, (B, k) in enumerate(model.deformations):
+        csr = sp.csr_array(B)
+        for start in range(0, csr.shape[0], ELEMENT_CHUNK):
+            part = csr[start : start + ELEMENT_CHUNK]
+            forces = k[start : start + ELEMENT_CHUNK, None] * np.asarray(part @ psi)
+            csc = sp.csc_array(part)
+            chunks.append((j, sp.csr_array(csc[:, dependent]), sp.csc_array(csc[:, active]), forces))
+    blocks = np.zeros((model.n_groups, r, m))
+    for columns, solution in condensation.factor.solve_blocks(condensation.coupling):
+        for j, on_dependent, on_active, forces in chunks:
+            # B T for these columns of T: identity rows at the test DOFs, -K_dd^{-1} K_da below.
+            strained = on_active[:, columns].toarray() - on_dependent @ solution
+            blocks[j, columns] += strained.T @ forces
+    return np.column_stack([block.ravel(order="F") for block in blocks])
 
 
 def _group_block(group: Any, transform: Any, psi: np.ndarray) -> np.ndarray:

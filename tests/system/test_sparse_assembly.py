@@ -8,6 +8,7 @@ import scipy.sparse as sp
 import cvxupdate as cu
 from cvxupdate._linalg.factorization import available_backends
 from cvxupdate.model import _parameterized as model_module
+from cvxupdate.system import _build as build_module
 
 
 def dense_reference(model, data):
@@ -118,3 +119,17 @@ def test_element_form_against_a_long_double_reference_on_a_slender_boom():
         errors[assembly] = float(np.abs(matrix - reference).max() / np.abs(reference).max())
     assert errors["elements"] < 1e-9
     assert errors["elements"] <= errors["columns"]
+
+
+def test_element_assembly_without_storing_t_matches_the_formed_t(monkeypatch):
+    """Issue 15, item 5: above TRANSFORM_BYTES_LIMIT the Guyan element assembly solves T a block at a time."""
+    truss = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
+    exact = truss.nominal * (1 + 0.1 * np.sin(np.arange(1, 7)))
+    data = cu.normal_modes(truss.with_nominal(exact), n_modes=4).at_dofs(np.arange(0, truss.n_dof, 5))
+    formed = cu.build_system(truss, data, assembly="elements")
+    monkeypatch.setattr(build_module, "TRANSFORM_BYTES_LIMIT", 0)
+    blocked = cu.build_system(truss, data, assembly="elements")
+    assert formed.reduction.transform is not None and blocked.reduction.transform is None
+    scale = np.abs(formed.matrix).max()
+    np.testing.assert_allclose(blocked.matrix, formed.matrix, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(blocked.rhs, formed.rhs, rtol=0, atol=1e-12 * np.abs(formed.rhs).max())
