@@ -130,6 +130,7 @@ def run_case(
     naive_max: float,
     peer: bool = True,
     exact_path: bool = True,
+    noisy: bool = True,
 ) -> dict:
     model = make_model(kind, n, p)
     data, exact = make_data(model, r, m)
@@ -203,7 +204,7 @@ def run_case(
     out["cvxpy_theta_err"] = float(np.abs(bounded.theta - exact).max())
     del held["system"], bounded
     if exact_path:
-        out.update(exact_path_case(model, data, exact, options))
+        out.update(exact_path_case(model, data, exact, options, noisy))
     if model.n_dof <= naive_max:
         out.update(naive(model, data, repeat))
     if peer:
@@ -219,7 +220,9 @@ def noisy_copy(data: cu.ModalData, seed: int = 2) -> cu.ModalData:
     return cu.ModalData(shapes, eigenvalues, dofs=data.dofs)
 
 
-def exact_path_case(model: cu.ParameterizedModel, data: cu.ModalData, exact: np.ndarray, options: dict) -> dict:
+def exact_path_case(
+    model: cu.ParameterizedModel, data: cu.ModalData, exact: np.ndarray, options: dict, with_noise: bool = True
+) -> dict:
     """``reduction="dynamic"`` (the exact path) once, with exact and with noisy modes; Guyan's fit of the noisy ones."""
     out: dict = {}
     try:
@@ -236,6 +239,8 @@ def exact_path_case(model: cu.ParameterizedModel, data: cu.ModalData, exact: np.
         exact_expansion=float(result.details["expansion_error"]),
     )
     del result
+    if not with_noise:
+        return out
     noisy = noisy_copy(data)
     try:
         out["noisy_exact_s"], _, result = timed(lambda: cu.update(model, noisy, reduction="dynamic"), 1)
@@ -321,6 +326,7 @@ def main() -> None:
     parser.add_argument("--case", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument("--no-peer", action="store_true", help="skip the sensitivity peer")
     parser.add_argument("--no-exact", action="store_true", help="skip the exact path (reduction='dynamic')")
+    parser.add_argument("--no-noisy", action="store_true", help="skip the exact path's noisy case")
     parser.add_argument(
         "--huge-pages",
         action="store_true",
@@ -331,7 +337,16 @@ def main() -> None:
         kind, n, p = args.case
         repeat = args.repeat if float(n) < 5e5 else 1
         case = run_case(
-            kind, float(n), int(p), args.r, args.m, repeat, args.naive_max, not args.no_peer, not args.no_exact
+            kind,
+            float(n),
+            int(p),
+            args.r,
+            args.m,
+            repeat,
+            args.naive_max,
+            not args.no_peer,
+            not args.no_exact,
+            not args.no_noisy,
         )
         print(json.dumps(case))
         return
@@ -347,6 +362,8 @@ def main() -> None:
                     command.append("--no-peer")
                 if args.no_exact:
                     command.append("--no-exact")
+                if args.no_noisy:
+                    command.append("--no-noisy")
                 done = subprocess.run(command, capture_output=True, text=True, env=case_environment(args))
                 if done.returncode != 0:
                     reason = done.stderr.strip().splitlines()[-1][:200] if done.stderr.strip() else "failed"
