@@ -1,6 +1,6 @@
-"""The test-analysis models on the large-model benchmark's truss: why IRS is not more accurate than Guyan there.
+"""The test-analysis models on the large-model benchmark's models: why IRS is not more accurate than Guyan there.
 
-On ``bench_large``'s 9,600-DOF truss (r = 300 test DOFs, m = 10 exact modes,
+On ``bench_large``'s 9,600-DOF truss (or its plate, ``--kind plate``) (r = 300 test DOFs, m = 10 exact modes,
 p groups) each TAM is built from the *exact* model, so that only its
 reduction error is left, and measured three ways:
 
@@ -14,7 +14,7 @@ reduction error is left, and measured three ways:
   (``reduction="dynamic"``).
 
 All in one run, on one model. Run:
-``python benchmarks/bench_tams.py [--n 1e4] [--groups 6] [--max-iter 20]``
+``python benchmarks/bench_tams.py [--kind truss] [--n 1e4] [--groups 6] [--max-iter 20]``
 """
 
 from __future__ import annotations
@@ -47,11 +47,12 @@ def tam_errors(model: cu.ParameterizedModel, data: cu.ModalData, name: str) -> t
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--kind", choices=("truss", "plate"), default="truss")
     parser.add_argument("--n", type=float, default=1e4)
     parser.add_argument("--groups", type=int, default=6)
     parser.add_argument("--max-iter", type=int, default=20)
     args = parser.parse_args()
-    model = make_model("truss", args.n, args.groups)
+    model = make_model(args.kind, args.n, args.groups)
     data, exact = make_data(model, 300, 10)
     true_model = model.with_nominal(exact)
     print(

@@ -130,9 +130,10 @@ def update(
       10^5 DOFs measured it was 1e-3..1e-2 and theta was off by 1e-2..3e-1
       even with exact modes (``benchmarks/RESULTS.md``);
     - ``reduction="dynamic"``: no reduction error (theta to round-off with
-      exact modes); one factorization and a growing subspace of block solves,
-      today about 9 times the one-shot fit on a 96,000-DOF truss (p = 6); use
-      it whenever the one-shot fit warns, or for the answer;
+      exact modes: 1.7e-12 to 7e-9 on the benchmark's 10^5-DOF models); two
+      factorizations and a growing subspace of block solves, 7-12 times the
+      floor there (``benchmarks/RESULTS.md``); use it whenever the one-shot
+      fit warns, or for the answer;
     - ``method="dynamic-residual"``: the same exactness with a least-squares
       fit of every row of Eq. (2) (a different weighting of noisy data), one
       sparse LU per mode and step: small models;
