@@ -180,7 +180,8 @@ def _element_columns_blocked(model: ParameterizedModel, condensation: Any, psi: 
             csc = sp.csc_array(part)
             chunks.append((j, sp.csr_array(csc[:, dependent]), sp.csc_array(csc[:, active]), forces))
     blocks = np.zeros((model.n_groups, r, m))
-    for columns, solution in condensation.factor.solve_blocks(condensation.coupling):
+    for columns, solved in condensation.factor.solve_blocks(condensation.coupling):
+        solution = np.ascontiguousarray(solved)  # row-major once: a sparse product would copy it every time
         for j, on_dependent, on_active, forces in chunks:
             # B T for these columns of T: identity rows at the test DOFs, -K_dd^{-1} K_da below.
             strained = on_active[:, columns].toarray() - on_dependent @ solution
