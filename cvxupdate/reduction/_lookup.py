@@ -81,9 +81,16 @@ def serep_modes(n_measured: int, n_groups: int, n_test_dofs: int) -> int:
     (the direct call's default) makes ``Phi_a`` as ill-conditioned as the
     highest retained mode: condition 1.1e12 with 300 test DOFs of the
     9,600-DOF benchmark truss, where SEREP then refused the case.
+
+    Raises
+    ------
+    DataError
+        If an argument is not a positive whole number.
     """
-    m = max(int(n_measured), 1)
-    return int(min(n_test_dofs, max(4 * m, -(-n_groups // m) + 1)))
+    m = integer_scalar(n_measured, "n_measured", DataError, low=1)
+    p = integer_scalar(n_groups, "n_groups", DataError, low=1)
+    r = integer_scalar(n_test_dofs, "n_test_dofs", DataError, low=1)
+    return min(r, max(4 * m, -(-p // m) + 1))
 
 
 def _split_spec(spec: ReductionSpec) -> tuple[str | None, dict[str, Any]]:

@@ -201,3 +201,9 @@ def test_serep_by_name_retains_a_bounded_number_of_modes(tam):
 def test_n_measured_is_checked(tam, value):
     with pytest.raises(cu.DataError, match="n_measured"):
         cu.reduction.resolve_reduction("serep", tam.model, tam.test_dofs, n_measured=value)
+
+
+@pytest.mark.parametrize("value", [0, -3, 1.5, float("nan"), "4", 10**400])
+def test_serep_modes_refuses_what_is_not_a_count(value):
+    with pytest.raises(cu.DataError, match="n_measured"):
+        cu.reduction.serep_modes(value, 6, 300)
