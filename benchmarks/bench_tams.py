@@ -14,7 +14,7 @@ reduction error is left, and measured three ways:
   (``reduction="dynamic"``).
 
 All in one run, on one model. Run:
-``python benchmarks/bench_tams.py [--kind truss] [--n 1e4] [--groups 6] [--max-iter 20]``
+``python benchmarks/bench_tams.py [--kind truss] [--n 1e4] [--groups 6] [--max-iter 20] [--residual]``
 """
 
 from __future__ import annotations
@@ -51,6 +51,7 @@ def main() -> None:
     parser.add_argument("--n", type=float, default=1e4)
     parser.add_argument("--groups", type=int, default=6)
     parser.add_argument("--max-iter", type=int, default=20)
+    parser.add_argument("--residual", action="store_true", help='also method="dynamic-residual" (slow)')
     args = parser.parse_args()
     model = make_model(args.kind, args.n, args.groups)
     data, exact = make_data(model, 300, 10)
@@ -77,6 +78,8 @@ def main() -> None:
         "SEREP, iterated": {"reduction": "serep", "iterate": True},
         "exact path": {"reduction": "dynamic"},
     }
+    if args.residual:
+        cases["dynamic residual"] = {"method": "dynamic-residual"}
     base = None
     for label, options in cases.items():
         if options.get("iterate"):
