@@ -418,7 +418,9 @@ def dynamic_condensation(
         preconditioned residual ``||K_dd^{-1} rho_i|| / ||u_i||`` of the
         expansions (round-off when converged), ``details["subspace"]`` the
         subspace size of each outer iteration, ``details["identifiability"]``
-        the diagnosis of the Jacobian at the solution.
+        the diagnosis of the Jacobian at the solution, ``details["start"]``
+        ``"guyan"`` (the one-shot estimate) or ``"nominal"`` (where the
+        condensation residual is lower there, or no estimate could be formed).
         ``converged`` is True only when both the Gauss-Newton run and the
         expansions converged.
 
@@ -453,6 +455,13 @@ def dynamic_condensation(
     theta, transform = _guyan_start(condensation, reference, lower, upper)
     condensation.start(reference, theta, transform)
     state = condensation.evaluate(theta)
+    start = "guyan" if theta is not reference else "nominal"
+    if theta is not reference:
+        # The one-shot estimate carries the TAM's error, which can be larger than the nominal model's (64
+        # times theta0 on the 998,400-DOF truss at p = 100): start where the condensation residual is lower.
+        at_reference = condensation.evaluate(reference)
+        if at_reference is not None and (state is None or _cost(at_reference) < _cost(state)):
+            theta, state, start = reference, at_reference, "nominal"
     if state is None:
         state = _nudge(condensation, theta, lower, upper)
     diagnosis = _diagnose(condensation, state[1])
@@ -518,7 +527,7 @@ def dynamic_condensation(
             state = (errors_, jacobian_, np.vstack([c_, np.zeros((condensation.size - c_.shape[0], c_.shape[1]))]))
             break
         state = refreshed
-    return _result(condensation, theta, state, status, history, outer, expansion_error, lower, upper, tol)
+    return _result(condensation, theta, state, status, history, outer, expansion_error, lower, upper, tol, start)
 
 
 def _converge_at(condensation: _Condensation, theta: np.ndarray, state: tuple) -> tuple:
@@ -573,6 +582,10 @@ def _nudge(condensation: _Condensation, theta: np.ndarray, lower: np.ndarray, up
     )
 
 
+def _cost(state: tuple) -> float:
+    return float(state[0] @ state[0])
+
+
 def _stagnated(errors: list[float]) -> bool:
     """The expansions' error no longer falls: the last three subspaces did not halve the lowest before them."""
     return len(errors) > CONDENSATION_STAGNATION and min(errors[-CONDENSATION_STAGNATION:]) > 0.5 * min(
@@ -619,6 +632,7 @@ def _result(
     lower: np.ndarray,
     upper: np.ndarray,
     tol: float,
+    start: str,
 ) -> UpdateResult:
     model = condensation.model
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
@@ -646,10 +660,11 @@ def _result(
         "thetas": tuple(outer.thetas),
         "iterations": len(history),
         "identifiability": _diagnose(condensation, jacobian),
+        "start": start,
     }
     message = (
-        f"dynamic condensation by Gauss-Newton in {len(outer.sizes)} subspace(s) of up to {condensation.size} "
-        f"vectors, {len(history)} step(s); expansion error {expansion_error:.3g}"
+        f"dynamic condensation by Gauss-Newton from the {start} start in {len(outer.sizes)} subspace(s) of up to "
+        f"{condensation.size} vectors, {len(history)} step(s); expansion error {expansion_error:.3g}"
     )
     return UpdateResult(
         theta=theta,
