@@ -28,6 +28,7 @@ import scipy.linalg
 from bench_large import make_data, make_model
 
 import cvxupdate as cu
+from cvxupdate._linalg.factorization import available_backends
 
 
 def tam_errors(model: cu.ParameterizedModel, data: cu.ModalData, name: str) -> tuple[float, float]:
@@ -58,7 +59,7 @@ def main() -> None:
     true_model = model.with_nominal(exact)
     print(
         f"truss, {model.n_dof:,} DOFs, p = {model.n_groups}, r = {data.dofs.size}, m = {data.n_modes}; "
-        f"{platform.machine()}, {platform.python_version()}, backends {cu.available_backends()}"
+        f"{platform.machine()}, {platform.python_version()}, backends {available_backends()}"
     )
     print("\n| TAM (built from the exact model) | eigenvalue error | equation error |\n|---|---|---|")
     for name in ("guyan", "irs", "serep"):
