@@ -38,8 +38,11 @@ def tam_errors(model: cu.ParameterizedModel, data: cu.ModalData, name: str) -> t
     t = reduction.dense_transform()
     k_r = t.T @ (model.stiffness() @ t)
     m_r = t.T @ (model.mass @ t)
-    values = scipy.linalg.eigh(k_r, m_r, eigvals_only=True, subset_by_index=[0, data.n_modes - 1])
-    eigen = float(np.max(np.abs(values / data.eigenvalues - 1)))
+    try:
+        values = scipy.linalg.eigh(k_r, m_r, eigvals_only=True, subset_by_index=[0, data.n_modes - 1])
+        eigen = float(np.max(np.abs(values / data.eigenvalues - 1)))
+    except np.linalg.LinAlgError:  # SEREP with k < r: M_R has rank k; its k eigenvalues are exact by construction
+        eigen = float("nan")
     shapes = t[dofs] @ data.shapes  # the identity for Guyan and IRS; SEREP's projector onto its k modes
     residual = k_r @ shapes - (m_r @ shapes) * data.eigenvalues
     equation = float(np.max(np.linalg.norm(residual, axis=0) / np.linalg.norm(k_r @ shapes, axis=0)))
