@@ -10,6 +10,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
+from ._linalg._checks import readonly, readonly_sparse
 from .model._parameterized import ParameterizedModel
 from .system._linear_system import LinearSystem
 
@@ -203,3 +204,56 @@ class UpdateResult:
             f"UpdateResult(method={self.method!r}, status={self.status!r}, theta={theta}, "
             f"residual_norm={self.residual_norm:.6g}, active_bounds={self.active_bounds.tolist()})"
         )
+
+
+def group_result(
+    model: ParameterizedModel,
+    theta: np.ndarray,
+    *,
+    method: str,
+    message: str,
+    residual_norm: float,
+    active_bounds: np.ndarray | None = None,
+    details: Mapping[str, Any] | None = None,
+    **fields: Any,
+) -> UpdateResult:
+    """An UpdateResult for a method that finds group values ``theta`` (the peers, the dynamic residual, the exact
+    path, the maximum-likelihood refinement): the updated model and stiffness formed, ``details`` frozen."""
+    theta = readonly(np.array(theta, dtype=np.float64))
+    updated = model.with_nominal(theta)
+    active = np.zeros(model.n_groups, dtype=np.int8) if active_bounds is None else active_bounds
+    return UpdateResult(
+        theta=theta,
+        s=readonly(theta - model.nominal),
+        model=updated,
+        stiffness=readonly_sparse(updated.stiffness()),
+        residual_norm=float(residual_norm),
+        status=fields.pop("status", OPTIMAL),
+        message=message,
+        method=method,
+        active_bounds=readonly(np.asarray(active, dtype=np.int8)),
+        details=frozen_details(details),
+        **fields,
+    )
+
+
+def frozen_details(details: Mapping[str, Any] | None) -> Mapping[str, Any]:
+    """The ``details`` of a result, frozen as the rest of an UpdateResult is.
+
+    A read-only mapping whose arrays are read-only copies (CSR for sparse
+    matrices), also inside nested mappings, lists and tuples (which become
+    tuples): writing to any of them raises, and none is the caller's array.
+    """
+    return MappingProxyType({key: _frozen(value) for key, value in (details or {}).items()})
+
+
+def _frozen(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value if not value.flags.writeable else readonly(np.array(value))
+    if sp.issparse(value):
+        return readonly_sparse(sp.csr_array(value, copy=True))
+    if isinstance(value, Mapping):
+        return frozen_details(value)
+    if isinstance(value, (list, tuple)) and not hasattr(value, "_fields"):
+        return tuple(_frozen(item) for item in value)
+    return value

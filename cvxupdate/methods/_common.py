@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -13,7 +12,7 @@ from .._linalg._checks import readonly, readonly_sparse
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
-from ..result import OPTIMAL, UpdateResult
+from ..result import OPTIMAL, UpdateResult, frozen_details
 
 
 def require_data(data: Any) -> ModalData:
@@ -36,36 +35,6 @@ def full_shapes(model: ParameterizedModel, data: ModalData, method: str) -> np.n
     return shapes
 
 
-def group_result(
-    model: ParameterizedModel,
-    theta: np.ndarray,
-    *,
-    method: str,
-    message: str,
-    residual_norm: float,
-    active_bounds: np.ndarray | None = None,
-    details: Mapping[str, Any] | None = None,
-    **fields: Any,
-) -> UpdateResult:
-    """An UpdateResult for a method that finds group values ``theta``."""
-    theta = readonly(np.array(theta, dtype=np.float64))
-    updated = model.with_nominal(theta)
-    active = np.zeros(model.n_groups, dtype=np.int8) if active_bounds is None else active_bounds
-    return UpdateResult(
-        theta=theta,
-        s=readonly(theta - model.nominal),
-        model=updated,
-        stiffness=readonly_sparse(updated.stiffness()),
-        residual_norm=float(residual_norm),
-        status=fields.pop("status", OPTIMAL),
-        message=message,
-        method=method,
-        active_bounds=readonly(np.asarray(active, dtype=np.int8)),
-        details=frozen_details(details),
-        **fields,
-    )
-
-
 def matrix_result(
     stiffness: Any, *, method: str, message: str, residual_norm: float, details: Mapping[str, Any] | None = None
 ) -> UpdateResult:
@@ -84,28 +53,6 @@ def matrix_result(
         active_bounds=readonly(np.zeros(0, dtype=np.int8)),
         details=frozen_details(details),
     )
-
-
-def frozen_details(details: Mapping[str, Any] | None) -> Mapping[str, Any]:
-    """The ``details`` of a peer method's result, frozen as the rest of an UpdateResult is.
-
-    A read-only mapping whose arrays are read-only copies (CSR for sparse
-    matrices), also inside nested mappings, lists and tuples (which become
-    tuples): writing to any of them raises, and none is the caller's array.
-    """
-    return MappingProxyType({key: _frozen(value) for key, value in (details or {}).items()})
-
-
-def _frozen(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value if not value.flags.writeable else readonly(np.array(value))
-    if sp.issparse(value):
-        return readonly_sparse(sp.csr_array(value, copy=True))
-    if isinstance(value, Mapping):
-        return frozen_details(value)
-    if isinstance(value, (list, tuple)) and not hasattr(value, "_fields"):
-        return tuple(_frozen(item) for item in value)
-    return value
 
 
 def eigen_residual(stiffness: Any, mass: Any, shapes: np.ndarray, eigenvalues: np.ndarray) -> float:

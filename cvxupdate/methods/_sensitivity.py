@@ -26,11 +26,11 @@ from ..errors import DataError, IdentifiabilityError, ModelError, SolverError
 from ..modal._modal_data import ModalData
 from ..modal._normal_modes import lowest_modes
 from ..model._parameterized import ParameterizedModel, require_model
-from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._identifiability import diagnose_matrix
 from ..updating._ml import scaled_step_record
-from ._common import group_result, require_data
+from ._common import require_data
 
 __all__ = ["DERIVATIVES", "sensitivity"]
 

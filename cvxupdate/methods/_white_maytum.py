@@ -14,9 +14,8 @@ from ..errors import DataError, IdentifiabilityError, SolverError
 from ..modal._modal_data import ModalData
 from ..modal._normal_modes import normal_modes
 from ..model._parameterized import ParameterizedModel, require_model
-from ..result import UpdateResult
+from ..result import UpdateResult, group_result
 from ..system._identifiability import diagnose_matrix
-from ._common import group_result
 
 __all__ = ["white_maytum"]
 

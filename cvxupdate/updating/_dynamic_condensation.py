@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -60,14 +59,13 @@ from .._defaults import (
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
     REDUCTION_ERROR_WARN,
 )
-from .._linalg._checks import readonly, readonly_sparse
 from .._linalg.factorization import factorize
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError, SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import Reduction
 from ..reduction._guyan import static_condensation
-from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
 from ..solvers._solve import solve
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
@@ -636,7 +634,6 @@ def _result(
 ) -> UpdateResult:
     model = condensation.model
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
-    updated = model.with_nominal(theta)
     expanded = expansion_error <= CONDENSATION_EXPANSION_RTOL or (
         _stagnated(outer.expansion_errors) and min(outer.expansion_errors) <= CONDENSATION_ROUNDOFF
     )
@@ -666,21 +663,19 @@ def _result(
         f"dynamic condensation by Gauss-Newton from the {start} start in {len(outer.sizes)} subspace(s) of up to "
         f"{condensation.size} vectors, {len(history)} step(s); expansion error {expansion_error:.3g}"
     )
-    return UpdateResult(
-        theta=theta,
-        s=readonly(theta - model.nominal),
-        model=updated,
-        stiffness=readonly_sparse(updated.stiffness()),
-        residual_norm=float(np.linalg.norm(errors)),
-        status=status,
-        message=message,
+    return group_result(
+        model,
+        theta,
         method=DYNAMIC_CONDENSATION,
+        message=message,
+        residual_norm=float(np.linalg.norm(errors)),
         active_bounds=active,
+        details=details,
+        status=status,
         system=None,
         history=tuple(history),
         converged=converged,
         warnings=warnings,
-        details=MappingProxyType(details),
     )
 
 

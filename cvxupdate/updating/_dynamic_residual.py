@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -46,7 +45,7 @@ from .._defaults import (
     MAX_HALVINGS,
     STARTS_APART_RTOL,
 )
-from .._linalg._checks import is_choice, readonly, readonly_sparse
+from .._linalg._checks import is_choice, readonly
 from .._linalg._gauss_newton import Backtracking, bounded_gauss_newton_step, damped_gauss_newton
 from .._linalg.factorization import SingularMatrixError, lu_solver
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError, SolverError
@@ -60,6 +59,7 @@ from ..result import (
     STALLED,
     IterationRecord,
     UpdateResult,
+    group_result,
     relative_change,
 )
 from ..solvers._solve import solve
@@ -451,7 +451,6 @@ def _result(
     assert run.theta is not None and run.jacobian is not None, "the best run is one that finished"
     theta, history, status = run.theta, run.history, run.status
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
-    updated = model.with_nominal(theta)
     converged = status == OPTIMAL
     steps = len(history)
     last = history[-1].relative_change if history else float("nan")
@@ -495,19 +494,17 @@ def _result(
         "iterations": steps,
         "starts": tuple(each.record() for each in runs),
     }
-    return UpdateResult(
-        theta=theta,
-        s=readonly(theta - model.nominal),
-        model=updated,
-        stiffness=readonly_sparse(updated.stiffness()),
-        residual_norm=run.residual_norm,
-        status=status,
-        message=message,
+    return group_result(
+        model,
+        theta,
         method=DYNAMIC_RESIDUAL,
+        message=message,
+        residual_norm=run.residual_norm,
         active_bounds=active,
+        details=details,
+        status=status,
         system=None,
         history=tuple(history),
         converged=converged,
         warnings=warnings,
-        details=MappingProxyType(details),
     )

@@ -48,12 +48,12 @@ from .._defaults import (
     SENSITIVITY_ACTIVE_RTOL,
     STEP_TEST_DAMPING,
 )
-from .._linalg._checks import is_choice, readonly, readonly_sparse
+from .._linalg._checks import is_choice, readonly
 from .._linalg._gauss_newton import LevenbergMarquardt, damped_gauss_newton
 from ..errors import OptionError, SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
-from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, relative_change
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result, relative_change
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._fisher import OutputError, OutputErrorState, bound_from_information, crlb, equation_error_covariance
 from ..system._noise import NoiseModel, as_noise_model
@@ -201,39 +201,33 @@ def refine_ml(
         names = tuple(name for name, keep in zip(model.names, free, strict=True) if keep)
         bound = bound_from_information(state.information[:, free], theta[free], names, data)
         covariance[np.ix_(free, free)] = bound.covariance
-    theta = readonly(np.array(theta, dtype=np.float64))
-    updated = model.with_nominal(theta)
     status = OPTIMAL if (end.converged or fallback) else (STALLED if end.stalled else MAX_ITER)
-    return UpdateResult(
-        theta=theta,
-        s=readonly(theta - model.nominal),
-        model=updated,
-        stiffness=readonly_sparse(updated.stiffness()),
-        residual_norm=state.norm,
-        status=status,
+    return group_result(
+        model,
+        theta,
+        method=ML,
         message=(
             f"maximum-likelihood refinement of the {start.method!r} estimate: {end.steps} Levenberg-Marquardt "
             f"steps, {problem.eigensolutions} eigensolutions, objective {first_cost:.6g} -> {state.cost:.6g}"
         ),
-        method=ML,
-        active_bounds=readonly(np.asarray(active, dtype=np.int8)),
+        residual_norm=state.norm,
+        active_bounds=active,
+        details={
+            "start": start,
+            "start_theta": readonly(start_theta),
+            "cost": state.cost,
+            "pairs": readonly(state.partners.copy()),
+            "mac": readonly(state.macs.copy()),
+            "scales": readonly(state.scales.copy()),
+            "n_eigensolutions": problem.eigensolutions,
+            "fallback": fallback,
+            "uncertainty": "crlb",
+        },
+        status=status,
         covariance=readonly(covariance),
         history=tuple(history),
         converged=bool(end.converged or fallback),
         warnings=start.warnings + warnings,
-        details=MappingProxyType(
-            {
-                "start": start,
-                "start_theta": readonly(start_theta),
-                "cost": state.cost,
-                "pairs": readonly(state.partners.copy()),
-                "mac": readonly(state.macs.copy()),
-                "scales": readonly(state.scales.copy()),
-                "n_eigensolutions": problem.eigensolutions,
-                "fallback": fallback,
-                "uncertainty": "crlb",
-            }
-        ),
     )
 
 
