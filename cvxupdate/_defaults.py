@@ -539,3 +539,7 @@ ML_BORDERED_LIMIT = 20_000
 #: ... and an executor gets at most this many chunks (larger ones when there are more trials).
 MC_MAX_TASKS = 16
 ML_STUCK_RTOL = 0.02
+
+#: The bounded Gauss-Newton and Levenberg-Marquardt steps use BVLS up to this many parameters and SciPy's
+#: trust-region reflective method above it (BVLS's active-set loop grows with the square of their number).
+BVLS_MAX_PARAMETERS = 200

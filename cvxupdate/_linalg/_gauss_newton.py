@@ -26,6 +26,7 @@ from typing import Any, Generic, Protocol, TypeVar
 import numpy as np
 import scipy.optimize
 
+from .._defaults import BVLS_MAX_PARAMETERS
 from ._scaling import safe_column_norms
 
 __all__ = [
@@ -258,13 +259,27 @@ class LevenbergMarquardt:
 def bounded_gauss_newton_step(
     jacobian: np.ndarray, errors: np.ndarray, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray
 ) -> np.ndarray:
-    """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated."""
+    """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated.
+
+    A tall ``J`` is first reduced to its triangular factor (``J = Q R``: the
+    same minimizers, from a square problem). The unconstrained step is taken
+    when it stays within the bounds (it is then the bounded problem's
+    minimizer too); otherwise the bounded problem is solved, by BVLS up to
+    ``BVLS_MAX_PARAMETERS`` unknowns and by SciPy's trust-region reflective
+    method above that (BVLS's active-set loop grows with their square).
+    """
     norms = safe_column_norms(jacobian)
     scaled = jacobian / norms
-    if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
-        return np.linalg.lstsq(scaled, -errors, rcond=None)[0] / norms
+    rhs = -errors
+    if scaled.shape[0] > 2 * scaled.shape[1]:
+        orthogonal, scaled = np.linalg.qr(scaled)
+        rhs = orthogonal.T @ rhs
+    step = np.linalg.lstsq(scaled, rhs, rcond=None)[0] / norms
+    if np.all(theta + step >= lower) and np.all(theta + step <= upper):
+        return step
     box = ((lower - theta) * norms, (upper - theta) * norms)
-    return scipy.optimize.lsq_linear(scaled, -errors, bounds=box, method="bvls").x / norms
+    method = "bvls" if scaled.shape[1] <= BVLS_MAX_PARAMETERS else "trf"
+    return scipy.optimize.lsq_linear(scaled, rhs, bounds=box, method=method).x / norms
 
 
 def levenberg_marquardt_step(
@@ -285,5 +300,5 @@ def levenberg_marquardt_step(
             free = ~fixed
             step[free] = levenberg_marquardt_step(jacobian[:, free], residual, mu, lower[free], upper[free])
         return step
-    method = "bvls" if p <= 200 else "trf"
+    method = "bvls" if p <= BVLS_MAX_PARAMETERS else "trf"
     return scipy.optimize.lsq_linear(matrix, rhs, bounds=(lower, upper), method=method).x

@@ -102,3 +102,52 @@ def test_levenberg_marquardt_with_a_damping_above_its_maximum_stalls():
     end = damped_gauss_newton(evaluate, theta, evaluate(theta), lm, max_iter=5, step_taken=record([]))
     assert end.stalled and end.steps == 0
     np.testing.assert_array_equal(end.theta, theta)
+
+
+# The bounded step: the free step when it is feasible, else the bounded least-squares minimizer.
+
+
+def _bounded_reference(jacobian, errors, theta, lower, upper):
+    """The bounded step from BVLS on the uncompressed, unscaled problem."""
+    import scipy.optimize
+
+    return scipy.optimize.lsq_linear(jacobian, -errors, bounds=(lower - theta, upper - theta), method="bvls").x
+
+
+def test_bounded_step_is_the_free_step_when_it_is_feasible():
+    from cvxupdate._linalg._gauss_newton import bounded_gauss_newton_step
+
+    rng = np.random.default_rng(3)
+    jacobian, errors, theta = rng.standard_normal((40, 5)), rng.standard_normal(40), np.ones(5)
+    free = np.linalg.lstsq(jacobian, -errors, rcond=None)[0]
+    step = bounded_gauss_newton_step(jacobian, errors, theta, theta - 10 * np.abs(free), theta + 10 * np.abs(free))
+    np.testing.assert_allclose(step, free, rtol=1e-10, atol=1e-12)
+
+
+def test_bounded_step_holds_active_bounds_on_a_tall_jacobian():
+    from cvxupdate._linalg._gauss_newton import bounded_gauss_newton_step
+
+    rng = np.random.default_rng(4)
+    jacobian = rng.standard_normal((60, 6)) * np.logspace(0, 4, 6)  # badly scaled columns
+    errors, theta = rng.standard_normal(60), np.zeros(6)
+    free = np.linalg.lstsq(jacobian, -errors, rcond=None)[0]
+    lower, upper = -0.5 * np.abs(free), 0.5 * np.abs(free)  # every free step component is cut
+    step = bounded_gauss_newton_step(jacobian, errors, theta, lower, upper)
+    assert np.all(step >= lower - 1e-15) and np.all(step <= upper + 1e-15)
+    np.testing.assert_allclose(step, _bounded_reference(jacobian, errors, theta, lower, upper), rtol=1e-8, atol=1e-12)
+
+
+def test_bounded_step_with_many_parameters_uses_a_method_that_scales():
+    from cvxupdate._defaults import BVLS_MAX_PARAMETERS
+    from cvxupdate._linalg._gauss_newton import bounded_gauss_newton_step
+
+    rng = np.random.default_rng(5)
+    p = BVLS_MAX_PARAMETERS + 20
+    jacobian, errors, theta = rng.standard_normal((3 * p, p)), rng.standard_normal(3 * p), np.zeros(p)
+    free = np.linalg.lstsq(jacobian, -errors, rcond=None)[0]
+    lower, upper = np.full(p, -np.inf), np.where(np.arange(p) % 2 == 0, 0.5 * np.abs(free), np.inf)
+    step = bounded_gauss_newton_step(jacobian, errors, theta, lower, upper)
+    assert np.all(step <= upper + 1e-12)
+    reference = _bounded_reference(jacobian, errors, theta, lower, upper)
+    cost = lambda s: float(np.sum((jacobian @ s + errors) ** 2))  # noqa: E731
+    assert cost(step) <= cost(reference) * (1 + 1e-8)
