@@ -277,9 +277,11 @@ def bounded_gauss_newton_step(
     step = np.linalg.lstsq(scaled, rhs, rcond=None)[0] / norms
     if np.all(theta + step >= lower) and np.all(theta + step <= upper):
         return step
-    box = ((lower - theta) * norms, (upper - theta) * norms)
+    # In units of the residual's size: trust-region reflective's stopping tests are absolute.
+    size = float(np.linalg.norm(rhs)) or 1.0
+    box = ((lower - theta) * norms / size, (upper - theta) * norms / size)
     method = "bvls" if scaled.shape[1] <= BVLS_MAX_PARAMETERS else "trf"
-    return scipy.optimize.lsq_linear(scaled, rhs, bounds=box, method=method).x / norms
+    return scipy.optimize.lsq_linear(scaled, rhs / size, bounds=box, method=method).x * size / norms
 
 
 def levenberg_marquardt_step(
