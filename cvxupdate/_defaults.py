@@ -326,8 +326,9 @@ DIVERGED_FACTOR = 1e8
 
 
 #: The exact path (``reduction="dynamic"``): the expansions of the unmeasured DOFs have converged
-#: when every preconditioned residual ``||K_dd^{-1} rho_i||`` is at most this fraction of ``||u_i||``.
-CONDENSATION_EXPANSION_RTOL = 1e-11
+#: when every relative preconditioned residual ``||K_dd^{-1} rho_i|| / ||u_i||``, times the condition
+#: number of the scaled Jacobian (the factor by which it enters theta), is at most this.
+CONDENSATION_EXPANSION_RTOL = 1e-9
 
 
 #: ... or when that error did not halve in this many subspaces and is below CONDENSATION_ROUNDOFF
@@ -344,15 +345,11 @@ CONDENSATION_ROUNDOFF = 1e-9
 CONDENSATION_POLE_RTOL = 1e-12
 
 
-#: While the expansions have not converged, the exact path's Gauss-Newton runs stop at this fraction
-#: of their last error (a relative change of theta), not at ``tol``.
-CONDENSATION_INNER_RATIO = 1e-2
-
-
-#: ... and the first run, in the start's subspace, at this relative change: theta moves on once the
-#: subspace grows, and a tighter first fit did not make the later subspaces converge faster (the
-#: 9,600-DOF benchmark truss with p = 100: the same expansion errors, 15 evaluations instead of 5).
-CONDENSATION_FIRST_INNER = 1e-3
+#: The exact path takes a Gauss-Newton step only where its subspace holds the expansions to this
+#: fraction of the last step (a relative change of theta) over the Jacobian's condition number (the
+#: factor by which the subspace's error enters theta); elsewhere the subspace grows first. The first
+#: step counts the last as CONDENSATION_TRUST.
+CONDENSATION_FORCING = 0.1
 
 
 #: Preconditioned Krylov vectors per mode added to the exact path's subspace in each of its iterations.
@@ -372,9 +369,10 @@ CONDENSATION_TRUST = 0.25
 
 
 #: The exact path's Gauss-Newton runs stop when the condensation residual is at most this fraction of
-#: ``||K_aa(theta) phi||``, the size of the terms that cancel in it: its round-off (about 1e-14 of it on
-#: the benchmark truss), where no step can lower it reliably and backtracking only spends evaluations.
-CONDENSATION_RESIDUAL_ROUNDOFF = 1e-13
+#: ``||K_aa(theta) phi||``, the size of the terms that cancel in it: near its round-off (about 1e-14 of it
+#: on the benchmark truss), where no step can lower it reliably and backtracking only spends evaluations.
+#: 1e-13 stopped the 96,000-DOF truss at p = 100 with theta 2e-8 off; 2e-14, 1.5e-9.
+CONDENSATION_RESIDUAL_ROUNDOFF = 2e-14
 
 
 #: The exact path projects each group on runs of the rows it reaches: a gap of more rows than this

@@ -24,8 +24,12 @@ the one factorization, at the nominal values moved into the bounds) join
 inertia-loaded Guyan expansions of the measured modes, so the first reduced
 fit already improves on Guyan's TAM; it holds the fixed-interface modes inside
 or below the measured band after a few steps (their residual components grow
-until they are taken in), and the iteration stops when the preconditioned
-residuals, the error of the expansions, fall to round-off. Only the nominal
+until they are taken in). The Gauss-Newton iteration is inexact: a step is
+taken only where the subspace holds the expansions to a fraction of the last
+step over the Jacobian's condition number (the factor by which their error
+enters theta), and the subspace grows first where it does not; the iteration
+stops when the steps fall to ``tol`` and the preconditioned residuals, the
+error of the expansions, to round-off. Only the nominal
 ``K_dd`` is ever factored: a trial ``theta`` needs no definiteness, only a
 nonsingular reduced ``V^T D V`` (a trial at a pole is refused and the step
 shortened).
@@ -44,8 +48,7 @@ import scipy.sparse as sp
 from .._defaults import (
     CONDENSATION_BASIS_DROP_RTOL,
     CONDENSATION_EXPANSION_RTOL,
-    CONDENSATION_FIRST_INNER,
-    CONDENSATION_INNER_RATIO,
+    CONDENSATION_FORCING,
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_POLE_RTOL,
     CONDENSATION_REORTHOGONALIZE,
@@ -65,7 +68,7 @@ from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import Reduction
 from ..reduction._guyan import static_condensation
-from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result, relative_change
 from ..solvers._solve import solve
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
@@ -382,7 +385,7 @@ def dynamic_condensation(
     subspace of the unmeasured DOFs grown by preconditioned residuals until it
     holds the exact expansions (see the module's notes). One factorization
     of ``K_dd`` at the nominal values (moved into the bounds), and one at the
-    first fit, serve every mode and every iteration. With exact modes the
+    first step, serve every mode and every iteration. With exact modes the
     exact ``theta`` makes the residual zero; with noisy modes no reduction
     error enters. Reached as
     ``cu.update(model, data, reduction="dynamic")``.
@@ -398,12 +401,12 @@ def dynamic_condensation(
         Stop a Gauss-Newton run when the relative change of theta falls to
         ``tol``.
     max_iter : int, default 50
-        At most this many Gauss-Newton steps per subspace, and this many
-        subspaces.
+        At most this many Gauss-Newton steps, and this many growths of the
+        subspace.
     backend : str, default "auto"
         The factorization of ``K_dd`` (:func:`cvxupdate.factorize`).
     refactor : bool, default True
-        Factor ``K_dd`` once more at the first fit (a better preconditioner:
+        Factor ``K_dd`` once more after the first step (a better preconditioner:
         its quality is the distance of theta from the factored values); kept
         only where that ``K_dd`` is positive definite.
 
@@ -466,66 +469,80 @@ def dynamic_condensation(
     diagnosis.require()
     outer = _Outer()
     history: list[IterationRecord] = []
-    status, expansion_error = OPTIMAL, 0.0
     state = _converge_at(condensation, theta, state)
-    for _ in range(max_iter):
-        previous = theta
-        # Early subspaces need no tight fit: theta moves again once the subspace grows.
-        if not outer.expansion_errors:
-            inner = max(tol, CONDENSATION_FIRST_INNER)
-        elif outer.expansion_errors[-1] <= CONDENSATION_EXPANSION_RTOL:
-            inner = tol  # the expansions hold: the last fit, at tol
-        else:
-            inner = max(tol, CONDENSATION_INNER_RATIO * outer.expansion_errors[-1])
-        # A trust region: the subspace holds the expansions near the theta it was grown at, so one
-        # subspace's fit may move each value by at most CONDENSATION_TRUST of its size (within the bounds).
-        trust = CONDENSATION_TRUST if condensation.factor is not None else np.inf  # complete data: e is linear
-        reach = trust * np.maximum(np.abs(theta), np.abs(model.nominal))
-        box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
-        theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, inner, max_iter, history)
-        edge = ((theta <= box_lower) & (box_lower > lower)) | ((theta >= box_upper) & (box_upper < upper))
-        if np.any(edge):
-            inner = np.inf  # on the trust region's edge: not a fit of the bounded problem yet
-        if inner > tol:
-            status = OPTIMAL  # judged by the last run, at tol
-        outer.sizes.append(condensation.size)
-        outer.inner_steps.append(len(history))
-        if condensation.factor is None:
-            break
-        if refactor and len(outer.sizes) == 1:
-            # The preconditioner's quality is the distance of theta from its reference: factor K_dd once
-            # more at the first fit (kept only where it is definite; the bounds need not make it so).
-            condensation.refactor(theta)
+    if condensation.factor is None:  # complete data: e is linear in theta, no subspace
+        theta, state, status = _gauss_newton(condensation, theta, state, lower, upper, tol, max_iter, history)
+        outer.sizes.append(0)
+        return _result(condensation, theta, state, status, history, outer, 0.0, lower, upper, tol, start, 1.0)
+    # Inexact Gauss-Newton: a step is taken only where the subspace holds the expansions to a fraction of
+    # the last step over the Jacobian's condition number (the factor by which the subspace's error enters
+    # theta); otherwise the subspace grows there first. Many steps in one inaccurate subspace let theta
+    # wander where that subspace's error, not the data, lowers the residual (p = 1000, and 10^6 DOFs).
+    condition = max(float(diagnosis.condition_number), 1.0) if np.isfinite(diagnosis.condition_number) else 1e16
+    converged_at = CONDENSATION_EXPANSION_RTOL / condition  # the expansions' error that theta then carries
+    status, step, settled, refactored = OPTIMAL, CONDENSATION_TRUST, False, not refactor
+    anchor, growths, steps = theta, 0, 0
+    here: list[float] = []  # the expansion errors at this theta (since the last step)
+    while True:
         psi = condensation.shapes(state[2])
         rho = condensation.unmeasured_residual(theta, psi)
-        # The residuals' corrections, and the expansions' change along the last move of theta (the
-        # direction in which the subspace must hold the expansions next).
-        motion = condensation.motion(previous, theta, psi)
-        solved = condensation.factor.solve(np.hstack([rho, motion]))
+        # The residuals' corrections, and the expansions' change since the subspace last grew (the
+        # direction in which it must hold them next).
+        solved = condensation.factor.solve(np.hstack([rho, condensation.motion(anchor, theta, psi)]))
         correction, motion = solved[:, : rho.shape[1]], solved[:, rho.shape[1] :]
         expansion_error = condensation.relative(correction, psi)
-        outer.expansion_errors.append(expansion_error)
-        outer.thetas.append(theta.copy())
-
-        if expansion_error <= CONDENSATION_EXPANSION_RTOL:
-            if inner <= tol:
+        if expansion_error <= converged_at and settled:
+            break
+        target = max(CONDENSATION_EXPANSION_RTOL, CONDENSATION_FORCING * step) / condition
+        if settled or expansion_error > target:
+            outer.sizes.append(condensation.size)
+            outer.expansion_errors.append(expansion_error)
+            outer.thetas.append(theta.copy())
+            outer.inner_steps.append(len(history))
+            here.append(expansion_error)
+            if growths >= max_iter or _stagnated(here):
+                break  # out of subspaces, or round-off: the expansions no longer improve at this theta
+            # More Krylov vectors of each mode's own preconditioned operator K_ref^{-1} D_dd(theta, lambda_i).
+            vectors = [correction, motion]
+            for _ in range(CONDENSATION_KRYLOV_STEPS - 1):
+                vectors.append(condensation.factor.solve(condensation.apply_dynamic(theta, vectors[-2])))
+            if condensation.grow(np.hstack(vectors)) == 0:
                 break
-            continue  # a loose fit in a subspace that holds the expansions: fit again there, at tol
-        if _stagnated(outer.expansion_errors):
-            break  # round-off: the expansions no longer improve
-        # More Krylov vectors of each mode's own preconditioned operator K_ref^{-1} D_dd(theta, lambda_i).
-        vectors = [correction, motion]
-        for _ in range(CONDENSATION_KRYLOV_STEPS - 1):
-            vectors.append(condensation.factor.solve(condensation.apply_dynamic(theta, vectors[-2])))
-        if condensation.grow(np.hstack(vectors)) == 0:
+            growths, anchor = growths + 1, theta
+            refreshed = condensation.evaluate(theta)
+            if refreshed is None:  # theta sits on a pole of the grown subspace: keep the last evaluation
+                errors_, jacobian_, c_ = state
+                state = (errors_, jacobian_, np.vstack([c_, np.zeros((condensation.size - c_.shape[0], c_.shape[1]))]))
+                break
+            state, settled = refreshed, False
+            continue
+        if steps >= max_iter:
+            status = MAX_ITER
             break
-        refreshed = condensation.evaluate(theta)
-        if refreshed is None:  # theta sits on a pole of the grown subspace: keep the last evaluation
-            errors_, jacobian_, c_ = state
-            state = (errors_, jacobian_, np.vstack([c_, np.zeros((condensation.size - c_.shape[0], c_.shape[1]))]))
-            break
-        state = refreshed
-    return _result(condensation, theta, state, status, history, outer, expansion_error, lower, upper, tol, start)
+        # A trust region: the subspace holds the expansions near the theta it was grown at, so one step
+        # may move each value by at most CONDENSATION_TRUST of its size (within the bounds).
+        reach = CONDENSATION_TRUST * np.maximum(np.abs(theta), np.abs(model.nominal))
+        box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
+        previous = theta
+        theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
+        steps += 1
+        step = relative_change(theta, previous)
+        if step > 0:
+            here = []
+        # Settled: the step was at most tol (or the residual at round-off), or no step lowers the residual
+        # in this subspace; either way only a larger subspace can tell more.
+        settled = status != MAX_ITER
+        if status == MAX_ITER:
+            status = OPTIMAL
+        if not refactored:
+            # The preconditioner's quality is the distance of theta from its reference: factor K_dd once
+            # more after the first step (kept only where it is definite; the bounds need not make it so).
+            condensation.refactor(theta)
+            refactored = True
+    outer.sizes.append(condensation.size)
+    return _result(
+        condensation, theta, state, status, history, outer, expansion_error, lower, upper, tol, start, converged_at
+    )
 
 
 def _converge_at(condensation: _Condensation, theta: np.ndarray, state: tuple) -> tuple:
@@ -631,10 +648,11 @@ def _result(
     upper: np.ndarray,
     tol: float,
     start: str,
+    converged_at: float,
 ) -> UpdateResult:
     model = condensation.model
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
-    expanded = expansion_error <= CONDENSATION_EXPANSION_RTOL or (
+    expanded = expansion_error <= converged_at or (
         _stagnated(outer.expansion_errors) and min(outer.expansion_errors) <= CONDENSATION_ROUNDOFF
     )
     warnings: tuple[str, ...] = ()
