@@ -367,6 +367,10 @@ CONDENSATION_START_STEPS = 8
 #: One subspace's Gauss-Newton fit may move each group value by at most this fraction of its size.
 CONDENSATION_TRUST = 0.25
 
+#: ... shrunk by 4 each time a step, judged again once the subspace holds the expansions where it led,
+#: raised the residual; below this radius no step is left (stalled).
+CONDENSATION_MIN_TRUST = 1e-8
+
 
 #: The exact path's Gauss-Newton runs stop when the condensation residual is at most this fraction of
 #: ``||K_aa(theta) phi||``, the size of the terms that cancel in it: near its round-off (about 1e-14 of it

@@ -50,6 +50,7 @@ from .._defaults import (
     CONDENSATION_EXPANSION_RTOL,
     CONDENSATION_FORCING,
     CONDENSATION_KRYLOV_STEPS,
+    CONDENSATION_MIN_TRUST,
     CONDENSATION_POLE_RTOL,
     CONDENSATION_REORTHOGONALIZE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
@@ -364,6 +365,7 @@ class _Outer:
     expansion_errors: list[float] = dataclasses.field(default_factory=list)
     inner_steps: list[int] = dataclasses.field(default_factory=list)
     thetas: list[np.ndarray] = dataclasses.field(default_factory=list)
+    rejected: int = 0
 
 
 def dynamic_condensation(
@@ -421,7 +423,9 @@ def dynamic_condensation(
         subspace size of each outer iteration, ``details["identifiability"]``
         the diagnosis of the Jacobian at the solution, ``details["start"]``
         ``"guyan"`` (the one-shot estimate) or ``"nominal"`` (where the
-        condensation residual is lower there, or no estimate could be formed).
+        condensation residual is lower there, or no estimate could be formed),
+        ``details["rejected"]`` how many steps were undone once the subspace
+        showed that they raised the residual.
         ``converged`` is True only when both the Gauss-Newton run and the
         expansions converged.
 
@@ -481,8 +485,11 @@ def dynamic_condensation(
     condition = max(float(diagnosis.condition_number), 1.0) if np.isfinite(diagnosis.condition_number) else 1e16
     converged_at = CONDENSATION_EXPANSION_RTOL / condition  # the expansions' error that theta then carries
     status, step, settled, refactored = OPTIMAL, CONDENSATION_TRUST, False, not refactor
-    anchor, growths, steps = theta, 0, 0
+    anchor, growths, steps, radius = theta, 0, 0, CONDENSATION_TRUST
     here: list[float] = []  # the expansion errors at this theta (since the last step)
+    # The point before the last step, to judge that step once the subspace has grown where it led.
+    before: np.ndarray | None = None
+    grown_since_step = False
     while True:
         psi = condensation.shapes(state[2])
         rho = condensation.unmeasured_residual(theta, psi)
@@ -508,7 +515,7 @@ def dynamic_condensation(
                 vectors.append(condensation.factor.solve(condensation.apply_dynamic(theta, vectors[-2])))
             if condensation.grow(np.hstack(vectors)) == 0:
                 break
-            growths, anchor = growths + 1, theta
+            growths, anchor, grown_since_step = growths + 1, theta, True
             refreshed = condensation.evaluate(theta)
             if refreshed is None:  # theta sits on a pole of the grown subspace: keep the last evaluation
                 errors_, jacobian_, c_ = state
@@ -516,17 +523,33 @@ def dynamic_condensation(
                 break
             state, settled = refreshed, False
             continue
+        if before is not None and grown_since_step:
+            # The last step was taken in a subspace that did not yet hold the expansions where it led: judge
+            # it again now that it does. Where it raised the residual it is undone and the trust region
+            # shrinks (a trust-region method on the exact residual, whose value is known only once the
+            # subspace holds the expansions there).
+            at_before = condensation.evaluate(before)
+            if at_before is not None and _cost(at_before) < _cost(state):
+                theta, state, radius, here, settled = before, at_before, radius / 4, [], False
+                outer.rejected += 1
+                before = None
+                if radius < CONDENSATION_MIN_TRUST:
+                    status = STALLED
+                    break
+                continue
+            radius = min(2 * radius, CONDENSATION_TRUST)
         if steps >= max_iter:
             status = MAX_ITER
             break
         # A trust region: the subspace holds the expansions near the theta it was grown at, so one step
-        # may move each value by at most CONDENSATION_TRUST of its size (within the bounds).
-        reach = CONDENSATION_TRUST * np.maximum(np.abs(theta), np.abs(model.nominal))
+        # may move each value by at most ``radius`` (at most CONDENSATION_TRUST) of its size.
+        reach = radius * np.maximum(np.abs(theta), np.abs(model.nominal))
         box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
         previous = theta
         theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
         steps += 1
         step = relative_change(theta, previous)
+        before, grown_since_step = previous, False
         if step > 0:
             here = []
         # Settled: the step was at most tol (or the residual at round-off), or no step lowers the residual
@@ -676,6 +699,7 @@ def _result(
         "iterations": len(history),
         "identifiability": _diagnose(condensation, jacobian),
         "start": start,
+        "rejected": outer.rejected,
     }
     message = (
         f"dynamic condensation by Gauss-Newton from the {start} start in {len(outer.sizes)} subspace(s) of up to "
