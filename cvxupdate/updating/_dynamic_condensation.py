@@ -260,15 +260,16 @@ class _Condensation:
         self.basis = self._storage[:, :q]
         return self.basis
 
-    def evaluate(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """The residual e (r m,), its exact Jacobian (r m, p) and the coefficients c (q, m); None at a pole."""
+    def evaluate(self, theta: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, Any, np.ndarray] | None:
+        """The residual e (r m,), its exact Jacobian (r m, p; None unless ``jacobian``) and the coefficients
+        c (q, m); None at a pole."""
         w = np.append(theta, 1.0)
         p, m = theta.size, self.lam.size
         kaa_phi = np.tensordot(w, self.kaa_phi, axes=1)  # (r, m)
         if self.size == 0:  # every DOF measured: e is linear in theta
             errors = kaa_phi - self.maa_phi * self.lam
-            jacobian = np.concatenate([self.kaa_phi[:p, :, i].T for i in range(m)])
-            return errors.T.ravel(), jacobian, np.zeros((0, m))
+            linear = np.concatenate([self.kaa_phi[:p, :, i].T for i in range(m)])
+            return errors.T.ravel(), linear, np.zeros((0, m))
         kvv = np.tensordot(w, self.kvv, axes=1)
         kav = np.tensordot(w, self.kav, axes=1)
         # One generalized eigendecomposition (Kvv, Mvv) = (X, mu) serves every mode:
@@ -289,16 +290,18 @@ class _Condensation:
         c = x @ coefficients_x  # (q, m)
         h_c = kav_x @ coefficients_x - (mav_x @ coefficients_x) * self.lam  # (r, m): H_i c_i
         errors = kaa_phi - self.maa_phi * self.lam + h_c
+        if not jacobian:
+            return errors.T.ravel(), None, c
         r, q = self.a.size, self.size
         g_a = self.kaa_phi[:p] + (self.kav[:p].reshape(p * r, q) @ c).reshape(p, r, m)  # (p, r, m)
         g_v = self.kav_phi + (self.kvv[:p].reshape(p * q, q) @ c).reshape(p, q, m)  # (p, q, m)
         # D_i X^T g_v for every group and mode in one product: (q, p, m)
         g_vx = (x.T @ g_v.transpose(1, 0, 2).reshape(q, p * m)).reshape(q, p, m) * inverse[:, None, :]
-        jacobian = np.empty((m, r, p))
+        derivative = np.empty((m, r, p))
         for i, eigenvalue in enumerate(self.lam):
             h_x = kav_x - eigenvalue * mav_x
-            jacobian[i] = g_a[:, :, i].T - h_x @ g_vx[:, :, i]
-        return errors.T.ravel(), jacobian.reshape(m * self.a.size, p), c
+            derivative[i] = g_a[:, :, i].T - h_x @ g_vx[:, :, i]
+        return errors.T.ravel(), derivative.reshape(m * self.a.size, p), c
 
     def refactor(self, theta: np.ndarray) -> bool:
         """Factor K_dd at ``theta`` for the later preconditioned residuals (kept only where definite)."""
@@ -528,8 +531,10 @@ def dynamic_condensation(
             # it again now that it does. Where it raised the residual it is undone and the trust region
             # shrinks (a trust-region method on the exact residual, whose value is known only once the
             # subspace holds the expansions there).
-            at_before = condensation.evaluate(before)
+            at_before = condensation.evaluate(before, jacobian=False)
             if at_before is not None and _cost(at_before) < _cost(state):
+                at_before = condensation.evaluate(before)
+                assert at_before is not None, "the same theta and subspace evaluated a moment ago"
                 theta, state, radius, here, settled = before, at_before, radius / 4, [], False
                 outer.rejected += 1
                 before = None
