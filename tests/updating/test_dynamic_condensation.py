@@ -126,3 +126,31 @@ def test_the_exact_path_with_a_noise_model_reports_the_bound_and_refines():
     np.testing.assert_allclose(refined.theta, exact.theta, rtol=1e-8)
     with pytest.raises(cu.OptionError, match="refine"):
         cu.update(tam.model, data, reduction="dynamic", refine="ml")
+
+
+def test_the_residual_alone_is_the_residual_of_the_full_evaluation(tam):
+    """``evaluate(theta, jacobian=False)``, used to judge a step again, returns the same residual and no Jacobian."""
+    data = tam.exact_modes(2)
+    condensation = _Condensation(tam.model, data, tam.model.nominal, "auto")
+    condensation.grow(np.eye(condensation.d.size)[:, :2])
+    theta = tam.model.nominal * np.linspace(0.9, 1.1, tam.model.n_groups)
+    full, alone = condensation.evaluate(theta), condensation.evaluate(theta, jacobian=False)
+    assert alone[1] is None
+    np.testing.assert_array_equal(alone[0], full[0])
+    np.testing.assert_array_equal(alone[2], full[2])
+
+
+def test_running_out_of_subspaces_is_reported():
+    """With one growth allowed the expansions of a 480-DOF truss from 30 test DOFs cannot converge: it says so."""
+    model = cu.problems.space_truss(10, 1, 4, booms=1)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
+    modes = cu.normal_modes(model.with_nominal(exact), n_modes=4)
+    dofs = np.arange(0, model.n_dof, model.n_dof // 30)[:30]
+    data = modes.at_dofs(dofs)
+    short = cu.update(model, data, reduction="dynamic", max_iter=1)
+    assert not short.converged
+    assert any("did not converge" in warning for warning in short.warnings)
+    full = cu.update(model, data, reduction="dynamic")
+    assert full.converged and full.warnings == ()
+    np.testing.assert_allclose(full.theta, exact, rtol=1e-8)
+    assert isinstance(full.details["rejected"], int)
