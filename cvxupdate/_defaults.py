@@ -326,9 +326,11 @@ DIVERGED_FACTOR = 1e8
 
 
 #: The exact path (``reduction="dynamic"``): the expansions of the unmeasured DOFs have converged
-#: when every relative preconditioned residual ``||K_dd^{-1} rho_i|| / ||u_i||``, times the condition
-#: number of the scaled Jacobian (the factor by which it enters theta), is at most this.
-CONDENSATION_EXPANSION_RTOL = 1e-9
+#: when every relative preconditioned residual ``||K_dd^{-1} rho_i|| / ||u_i||`` is at most this, and,
+#: times the condition number of the scaled Jacobian (the factor by which it enters theta), at most
+#: CONDENSATION_THETA_RTOL.
+CONDENSATION_EXPANSION_RTOL = 1e-11
+CONDENSATION_THETA_RTOL = 1e-9
 
 
 #: ... or when that error did not halve in this many subspaces and is below CONDENSATION_ROUNDOFF

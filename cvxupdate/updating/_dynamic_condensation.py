@@ -59,6 +59,7 @@ from .._defaults import (
     CONDENSATION_STAGNATION,
     CONDENSATION_START_RTOL,
     CONDENSATION_START_STEPS,
+    CONDENSATION_THETA_RTOL,
     CONDENSATION_TRUST,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
     REDUCTION_ERROR_WARN,
@@ -486,7 +487,8 @@ def dynamic_condensation(
     # theta); otherwise the subspace grows there first. Many steps in one inaccurate subspace let theta
     # wander where that subspace's error, not the data, lowers the residual (p = 1000, and 10^6 DOFs).
     condition = max(float(diagnosis.condition_number), 1.0) if np.isfinite(diagnosis.condition_number) else 1e16
-    converged_at = CONDENSATION_EXPANSION_RTOL / condition  # the expansions' error that theta then carries
+    # The expansions' error that theta then carries, at most CONDENSATION_THETA_RTOL.
+    converged_at = min(CONDENSATION_EXPANSION_RTOL, CONDENSATION_THETA_RTOL / condition)
     status, step, settled, refactored = OPTIMAL, CONDENSATION_TRUST, False, not refactor
     anchor, growths, steps, radius = theta, 0, 0, CONDENSATION_TRUST
     here: list[float] = []  # the expansion errors at this theta (since the last step)
@@ -503,7 +505,7 @@ def dynamic_condensation(
         expansion_error = condensation.relative(correction, psi)
         if expansion_error <= converged_at and settled:
             break
-        target = max(CONDENSATION_EXPANSION_RTOL, CONDENSATION_FORCING * step) / condition
+        target = max(converged_at, CONDENSATION_FORCING * step / condition)
         if settled or expansion_error > target:
             outer.sizes.append(condensation.size)
             outer.expansion_errors.append(expansion_error)
