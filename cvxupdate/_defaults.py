@@ -366,7 +366,7 @@ CONDENSATION_START_RTOL = 1e-2
 CONDENSATION_START_STEPS = 8
 
 
-#: One subspace's Gauss-Newton fit may move each group value by at most this fraction of its size.
+#: One Gauss-Newton step of the exact path may move each group value by at most this fraction of its size.
 CONDENSATION_TRUST = 0.25
 
 #: ... shrunk by 4 each time a step, judged again once the subspace holds the expansions where it led,

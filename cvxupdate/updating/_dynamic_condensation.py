@@ -262,8 +262,8 @@ class _Condensation:
         return self.basis
 
     def evaluate(self, theta: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, Any, np.ndarray] | None:
-        """The residual e (r m,), its exact Jacobian (r m, p; None unless ``jacobian``) and the coefficients
-        c (q, m); None at a pole."""
+        """The residual e (r m,), its exact Jacobian (r m, p; None unless ``jacobian``, except with every
+        DOF measured, where it is the constant one) and the coefficients c (q, m); None at a pole."""
         w = np.append(theta, 1.0)
         p, m = theta.size, self.lam.size
         kaa_phi = np.tensordot(w, self.kaa_phi, axes=1)  # (r, m)
@@ -494,7 +494,7 @@ def dynamic_condensation(
     here: list[float] = []  # the expansion errors at this theta (since the last step)
     # The point before the last step, to judge that step once the subspace has grown where it led.
     before: np.ndarray | None = None
-    grown_since_step = False
+    grown_since_step = exhausted = False
     while True:
         psi = condensation.shapes(state[2])
         rho = condensation.unmeasured_residual(theta, psi)
@@ -503,7 +503,7 @@ def dynamic_condensation(
         solved = condensation.factor.solve(np.hstack([rho, condensation.motion(anchor, theta, psi)]))
         correction, motion = solved[:, : rho.shape[1]], solved[:, rho.shape[1] :]
         expansion_error = condensation.relative(correction, psi)
-        if expansion_error <= converged_at and settled:
+        if exhausted or (expansion_error <= converged_at and settled):
             break
         target = max(converged_at, CONDENSATION_FORCING * step / condition)
         if settled or expansion_error > target:
@@ -537,12 +537,13 @@ def dynamic_condensation(
             if at_before is not None and _cost(at_before) < _cost(state):
                 at_before = condensation.evaluate(before)
                 assert at_before is not None, "the same theta and subspace evaluated a moment ago"
+                if history and np.array_equal(history[-1].theta, theta):
+                    history.pop()  # the step is undone
                 theta, state, radius, here, settled = before, at_before, radius / 4, [], False
                 outer.rejected += 1
                 before = None
                 if radius < CONDENSATION_MIN_TRUST:
-                    status = STALLED
-                    break
+                    status, exhausted = STALLED, True  # measured once more at theta, then the end
                 continue
             radius = min(2 * radius, CONDENSATION_TRUST)
         if steps >= max_iter:
@@ -560,8 +561,10 @@ def dynamic_condensation(
         if step > 0:
             here = []
         # Settled: the step was at most tol (or the residual at round-off), or no step lowers the residual
-        # in this subspace; either way only a larger subspace can tell more.
-        settled = status != MAX_ITER
+        # in this subspace; either way only a larger subspace can tell more. A step cut by the trust region
+        # has not settled, however short (the region shrinks after a rejected step).
+        edge = ((theta <= box_lower) & (box_lower > lower)) | ((theta >= box_upper) & (box_upper < upper))
+        settled = status != MAX_ITER and not (step > 0 and np.any(edge))
         if status == MAX_ITER:
             status = OPTIMAL
         if not refactored:
@@ -569,7 +572,10 @@ def dynamic_condensation(
             # more after the first step (kept only where it is definite; the bounds need not make it so).
             condensation.refactor(theta)
             refactored = True
-    outer.sizes.append(condensation.size)
+    if status == OPTIMAL and not settled:
+        status = MAX_ITER  # the subspace stopped growing (or the step limit came) before Gauss-Newton settled
+    if not outer.sizes or outer.sizes[-1] != condensation.size:
+        outer.sizes.append(condensation.size)
     return _result(
         condensation, theta, state, status, history, outer, expansion_error, lower, upper, tol, start, converged_at
     )
@@ -687,7 +693,11 @@ def _result(
     )
     warnings: tuple[str, ...] = ()
     if status == MAX_ITER:
-        warnings += (f"Gauss-Newton did not settle within max_iter steps (tol = {tol:g})",)
+        last = f"{history[-1].relative_change:.3g}" if history else "none"
+        warnings += (
+            f"Gauss-Newton did not settle (last relative step {last}, tol = {tol:g}) within max_iter steps "
+            "and growths, or before the subspace could grow no further",
+        )
     elif status == STALLED:
         warnings += ("the line search could not reduce the condensation residual; theta is the last accepted step",)
     if not expanded:

@@ -148,9 +148,24 @@ def test_running_out_of_subspaces_is_reported():
     dofs = np.arange(0, model.n_dof, model.n_dof // 30)[:30]
     data = modes.at_dofs(dofs)
     short = cu.update(model, data, reduction="dynamic", max_iter=1)
-    assert not short.converged
+    assert not short.converged and short.status == "max_iter"
     assert any("did not converge" in warning for warning in short.warnings)
+    assert any("did not settle" in warning for warning in short.warnings)
     full = cu.update(model, data, reduction="dynamic")
-    assert full.converged and full.warnings == ()
+    assert full.converged and full.status == "optimal" and full.warnings == ()
     np.testing.assert_allclose(full.theta, exact, rtol=1e-8)
-    assert isinstance(full.details["rejected"], int)
+    assert full.history[-1].relative_change <= 1e-10 or full.residual_norm <= 1e-12
+
+
+def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
+    """20 of 480 DOFs and 6 modes: the subspace stops growing (a pole) with the last step 6e-8; that is reported."""
+    model = cu.problems.space_truss(20, 1, 4)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
+    modes = cu.normal_modes(model.with_nominal(exact), n_modes=6)
+    dofs = np.arange(0, model.n_dof, model.n_dof // 20)[:20]
+    res = cu.update(model, modes.at_dofs(dofs), reduction="dynamic")
+    if res.history[-1].relative_change > 1e-10:
+        assert res.status != "optimal" and not res.converged
+        assert any("did not settle" in warning for warning in res.warnings)
+    else:
+        np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
