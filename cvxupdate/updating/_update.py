@@ -132,7 +132,7 @@ def update(
     - ``reduction="dynamic"``: no reduction error (theta to round-off with
       exact modes: 1.2e-12 to 2.6e-9 on the benchmark's 10^5-DOF models with
       p = 6 and 100); two factorizations and a growing subspace of block
-      solves, 10-17 times the floor there (``benchmarks/RESULTS.md``); use it
+      solves, 9-17 times the floor there (``benchmarks/RESULTS.md``); use it
       whenever the one-shot fit warns, or for the answer. It does not converge
       (and says so: ``converged`` False, a warning) where the model with the
       test DOFs fixed resonates just above the measured band (10^6 DOFs, 300
