@@ -169,3 +169,25 @@ def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
         assert any("did not settle" in warning for warning in res.warnings)
     else:
         np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
+
+
+def test_a_step_the_grown_subspace_refutes_is_undone(monkeypatch):
+    """A judge that always finds the point before a step better: each step judged again is undone and the trust
+    region shrinks, and the run still ends at the exact values (the undone steps cost steps, not accuracy)."""
+    original = _Condensation.evaluate
+
+    def judged(self, theta, jacobian=True):
+        state = original(self, theta, jacobian)
+        if state is None or jacobian:
+            return state
+        return 0.0 * state[0], state[1], state[2]  # the point before the step looks exact
+
+    model = cu.problems.space_truss(10, 1, 4, booms=1)  # 30 of its DOFs measured: the subspace grows
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=4).at_dofs(np.arange(0, model.n_dof, 16)[:30])
+    plain = cu.update(model, data, reduction="dynamic")
+    monkeypatch.setattr(_Condensation, "evaluate", judged)
+    res = cu.update(model, data, reduction="dynamic")
+    assert res.details["rejected"] > plain.details["rejected"]
+    assert res.converged and res.status == "optimal"
+    np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
