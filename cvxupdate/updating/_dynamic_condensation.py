@@ -367,7 +367,6 @@ class _Outer:
 
     sizes: list[int] = dataclasses.field(default_factory=list)
     expansion_errors: list[float] = dataclasses.field(default_factory=list)
-    inner_steps: list[int] = dataclasses.field(default_factory=list)
     thetas: list[np.ndarray] = dataclasses.field(default_factory=list)
     rejected: int = 0
 
@@ -510,7 +509,6 @@ def dynamic_condensation(
             outer.sizes.append(condensation.size)
             outer.expansion_errors.append(expansion_error)
             outer.thetas.append(theta.copy())
-            outer.inner_steps.append(len(history))
             here.append(expansion_error)
             if growths >= max_iter or _stagnated(here):
                 break  # out of subspaces, or round-off: the expansions no longer improve at this theta
