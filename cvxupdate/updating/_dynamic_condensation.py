@@ -76,7 +76,7 @@ from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_toler
 from ..system._build import build_system
 from ..system._identifiability import diagnose_matrix
 from ..system._linear_system import LinearSystem
-from ._dynamic_residual import bounded_descent
+from ._dynamic_residual import bounded_descent, residual_cost
 from .iterated import check_iteration
 
 __all__ = [
@@ -468,7 +468,7 @@ def dynamic_condensation(
         # The one-shot estimate carries the TAM's error, which can be larger than the nominal model's (64
         # times theta0 on the 998,400-DOF truss at p = 100): start where the condensation residual is lower.
         at_reference = condensation.evaluate(reference)
-        if at_reference is not None and (state is None or _cost(at_reference) < _cost(state)):
+        if at_reference is not None and (state is None or residual_cost(at_reference) < residual_cost(state)):
             theta, state, start = reference, at_reference, "nominal"
     if state is None:
         state = _nudge(condensation, theta, lower, upper)
@@ -532,7 +532,7 @@ def dynamic_condensation(
             # shrinks (a trust-region method on the exact residual, whose value is known only once the
             # subspace holds the expansions there).
             at_before = condensation.evaluate(before, jacobian=False)
-            if at_before is not None and _cost(at_before) < _cost(state):
+            if at_before is not None and residual_cost(at_before) < residual_cost(state):
                 at_before = condensation.evaluate(before)
                 assert at_before is not None, "the same theta and subspace evaluated a moment ago"
                 if history and np.array_equal(history[-1].theta, theta):
@@ -629,10 +629,6 @@ def _nudge(condensation: _Condensation, theta: np.ndarray, lower: np.ndarray, up
         "a measured eigenvalue coincides with an eigenvalue of the model with the test DOFs fixed: "
         "its unmeasured components are not determined; measure other DOFs"
     )
-
-
-def _cost(state: tuple) -> float:
-    return float(state[0] @ state[0])
 
 
 def _stagnated(errors: list[float]) -> bool:

@@ -397,6 +397,11 @@ def _gauss_newton(
     return end_theta, errors, jacobian, shapes, history, status
 
 
+def residual_cost(state: tuple) -> float:
+    """``||e||^2`` of a state ``(e, J, ...)``: what the bounded descent lowers."""
+    return float(state[0] @ state[0])
+
+
 def bounded_descent(
     evaluate: Callable[[np.ndarray], tuple | None],
     theta: np.ndarray,
@@ -417,18 +422,18 @@ def bounded_descent(
     no step can lower it reliably). Returns theta, the state there and the
     status (optimal, stalled or max_iter).
     """
-    if float(state[0] @ state[0]) <= floor:
+    if residual_cost(state) <= floor:
         return theta, state, OPTIMAL
 
     def step_taken(iteration: int, previous: np.ndarray, theta: np.ndarray, state: tuple) -> bool:
         change = relative_change(theta, previous)
         record = IterationRecord(len(history) + 1, readonly(theta.copy()), change, float(np.linalg.norm(state[0])))
         history.append(record)
-        return change <= tol or float(state[0] @ state[0]) <= floor
+        return change <= tol or residual_cost(state) <= floor
 
     damping = Backtracking(
         step=lambda state, theta: bounded_gauss_newton_step(state[1], state[0], theta, lower, upper),
-        cost=lambda state: float(state[0] @ state[0]),
+        cost=residual_cost,
         settled=lambda trial, theta: relative_change(trial, theta) <= tol,
         lower=lower,
         upper=upper,
