@@ -1,8 +1,15 @@
 """The one bounded, damped Gauss-Newton loop and its two dampings."""
 
 import numpy as np
+import scipy.optimize
 
-from cvxupdate._linalg._gauss_newton import Backtracking, LevenbergMarquardt, damped_gauss_newton
+from cvxupdate._defaults import BVLS_MAX_PARAMETERS
+from cvxupdate._linalg._gauss_newton import (
+    Backtracking,
+    LevenbergMarquardt,
+    bounded_gauss_newton_step,
+    damped_gauss_newton,
+)
 
 # A small nonlinear least-squares problem: e(theta) = (theta_0^2 - 4, theta_0 theta_1 - 6), zero at (2, 3).
 
@@ -109,14 +116,10 @@ def test_levenberg_marquardt_with_a_damping_above_its_maximum_stalls():
 
 def _bounded_reference(jacobian, errors, theta, lower, upper):
     """The bounded step from BVLS on the uncompressed, unscaled problem."""
-    import scipy.optimize
-
     return scipy.optimize.lsq_linear(jacobian, -errors, bounds=(lower - theta, upper - theta), method="bvls").x
 
 
 def test_bounded_step_is_the_free_step_when_it_is_feasible():
-    from cvxupdate._linalg._gauss_newton import bounded_gauss_newton_step
-
     rng = np.random.default_rng(3)
     jacobian, errors, theta = rng.standard_normal((40, 5)), rng.standard_normal(40), np.ones(5)
     free = np.linalg.lstsq(jacobian, -errors, rcond=None)[0]
@@ -125,8 +128,6 @@ def test_bounded_step_is_the_free_step_when_it_is_feasible():
 
 
 def test_bounded_step_holds_active_bounds_on_a_tall_jacobian():
-    from cvxupdate._linalg._gauss_newton import bounded_gauss_newton_step
-
     rng = np.random.default_rng(4)
     jacobian = rng.standard_normal((60, 6)) * np.logspace(0, 4, 6)  # badly scaled columns
     errors, theta = rng.standard_normal(60), np.zeros(6)
@@ -138,9 +139,6 @@ def test_bounded_step_holds_active_bounds_on_a_tall_jacobian():
 
 
 def test_bounded_step_with_many_parameters_uses_a_method_that_scales():
-    from cvxupdate._defaults import BVLS_MAX_PARAMETERS
-    from cvxupdate._linalg._gauss_newton import bounded_gauss_newton_step
-
     rng = np.random.default_rng(5)
     p = BVLS_MAX_PARAMETERS + 20
     jacobian, errors, theta = rng.standard_normal((3 * p, p)), rng.standard_normal(3 * p), np.zeros(p)
