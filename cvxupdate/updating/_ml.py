@@ -55,7 +55,7 @@ from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result, relative_change
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
-from ..system._fisher import OutputError, OutputErrorState, bound_from_information, crlb, equation_error_covariance
+from ..system._fisher import OutputError, OutputErrorState, bound_from_information, equation_error_covariance
 from ..system._noise import NoiseModel, as_noise_model
 
 __all__ = ["ML", "REFINEMENTS", "check_refine", "refine_ml", "with_noise_covariance"]
@@ -122,7 +122,10 @@ def refine_ml(
         ``"cost"`` (``||residual||^2``, twice the negative log-likelihood up to a
         constant), ``"pairs"``, ``"mac"``, ``"scales"``, ``"n_eigensolutions"``,
         ``"fallback"`` (True when no step lowered the objective), ``"uncertainty"``
-        (``"crlb"``: where the covariance comes from).
+        (``"crlb"``: where the covariance comes from), ``"chi2"`` and
+        ``"chi2_dof"`` (the cost and its degrees of freedom; a cost above
+        ``dof + ML_CHI2_SIGMAS sqrt(2 dof)`` is warned). The start's warnings
+        are kept, each prefixed by the start's method: they describe it.
 
     Raises
     ------
@@ -155,8 +158,7 @@ def refine_ml(
     scale = np.where(reference > 0, reference, 1.0)
     # A fit far worse than the noise explains (the chi-square of its degrees of freedom) is a local
     # minimum: the other starts are tried, until one is plausible, and the lowest end is kept.
-    dof = max(state.residual.size - model.n_groups - (data.n_modes if noise.uses_shapes else 0), 1)
-    limit = dof + ML_CHI2_SIGMAS * np.sqrt(2.0 * dof)
+    limit = chi_square_limit(degrees_of_freedom(state, model, data, noise))
     runs = [_descend(problem, theta, state, lower, upper, scale, int(max_iter), limit)]
     for other, other_state in starts[1:]:
         if min(run[0].state.cost for run in runs) <= limit:
@@ -194,6 +196,12 @@ def refine_ml(
         warnings = (f"the maximum-likelihood refinement did not meet its stopping rule in {max_iter} steps",)
     if state.macs.min() < 0.5:
         warnings += (f"a measured mode pairs with MAC {state.macs.min():.3f} < 0.5; check the pairing",)
+    consistency, inconsistent = _consistency(state, model, data, noise)
+    if inconsistent:
+        warnings += (
+            f"the maximum-likelihood fit {inconsistent}: the noise model understates the noise, the model "
+            "cannot reproduce the data (model-form error), or the refinement ended in a local minimum",
+        )
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, SENSITIVITY_ACTIVE_RTOL, scale))
     free = active == 0
     covariance = np.zeros((model.n_groups, model.n_groups))
@@ -222,12 +230,14 @@ def refine_ml(
             "n_eigensolutions": problem.eigensolutions,
             "fallback": fallback,
             "uncertainty": "crlb",
+            **consistency,
         },
         status=status,
         covariance=readonly(covariance),
         history=tuple(history),
         converged=bool(end.converged or fallback),
-        warnings=start.warnings + warnings,
+        # The fast estimate's warnings describe the start (its reduction error, its iteration), not this result.
+        warnings=tuple(f"the {start.method!r} start: {warning}" for warning in start.warnings) + warnings,
     )
 
 
@@ -259,13 +269,23 @@ def with_bound_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     The exact path (``reduction="dynamic"``) carries no reduction error but is
     not the maximum-likelihood estimator: the bound at its solution is the
     covariance it would have if it were efficient (``refine="ml"`` makes it
-    so). ``details["uncertainty"]`` is ``"bound at the solution"``.
+    so). ``details["uncertainty"]`` is ``"bound at the solution"``;
+    ``details["chi2"]`` and ``details["chi2_dof"]`` the output-error cost at the
+    solution and its degrees of freedom, and a cost that the noise model
+    cannot explain (the estimate is biased by the shape noise) is warned,
+    naming ``refine="ml"``.
     """
     if result.theta is None or result.model is None:
         return result
-    bound = crlb(result.model, data, noise, theta=np.asarray(result.theta))
-    details = MappingProxyType({**result.details, "uncertainty": "bound at the solution"})
-    return replace(result, covariance=bound.covariance, details=details)
+    model, theta = result.model, np.array(result.theta, dtype=np.float64)
+    state = OutputError(model, data, noise).evaluate(theta, reject_failure=True)
+    if state is None:
+        return replace(result, warnings=(*result.warnings, _NOT_DEFINITE))
+    bound = bound_from_information(state.information, theta, model.names, data)
+    consistency, inconsistent = _consistency(state, model, data, noise)
+    details = MappingProxyType({**result.details, "uncertainty": "bound at the solution", **consistency})
+    warnings = result.warnings + ((_biased(inconsistent),) if inconsistent else ())
+    return replace(result, covariance=bound.covariance, details=details, warnings=warnings)
 
 
 def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseModel, plain: bool) -> UpdateResult:
@@ -275,7 +295,10 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     is the least-squares map of Eq. 22 whose first-order sandwich
     :func:`~cvxupdate.system._fisher.equation_error_covariance` is; otherwise the
     result keeps its covariance, with a warning. ``details["uncertainty"]`` is
-    ``"sandwich"`` when the covariance is replaced.
+    ``"sandwich"`` when the covariance is replaced. The estimate is tested
+    against the noise model as in :func:`with_bound_covariance` (one
+    eigensolution): a sandwich covariance describes the spread of a fit, not
+    its bias, which noisy shapes make large.
     """
     if result.system is None or result.theta is None:
         return result
@@ -286,11 +309,66 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
         )
         return replace(result, warnings=(*result.warnings, note))
     free = np.asarray(result.active_bounds) == 0
-    covariance = equation_error_covariance(
-        result.system.model, data, noise, result.system.reduction, np.asarray(result.theta), free
+    model, theta = result.system.model, np.array(result.theta, dtype=np.float64)
+    covariance = equation_error_covariance(model, data, noise, result.system.reduction, theta, free)
+    details = {**result.details, "uncertainty": "sandwich"}
+    warnings = result.warnings
+    state = OutputError(model, data, noise).evaluate(theta, reject_failure=True)
+    if state is None:
+        warnings += (_NOT_DEFINITE,)
+    else:
+        consistency, inconsistent = _consistency(state, model, data, noise)
+        details.update(consistency)
+        if inconsistent:
+            warnings += (_biased(inconsistent),)
+    return replace(result, covariance=covariance, details=MappingProxyType(details), warnings=warnings)
+
+
+#: The warning of a fast estimate at which ``K(theta)`` is not positive definite (no output-error state there).
+_NOT_DEFINITE = (
+    "K(theta) is not positive definite at the estimate, so it cannot be the structure the noisy data come from "
+    "(the equation-error fit is biased by the shape noise); refine='ml' gives the maximum-likelihood estimate"
+)
+
+
+def degrees_of_freedom(state: OutputErrorState, model: ParameterizedModel, data: ModalData, noise: NoiseModel) -> int:
+    """The output-error residuals less the fitted group values and shape scales (at least 1)."""
+    return max(state.residual.size - model.n_groups - (data.n_modes if noise.uses_shapes else 0), 1)
+
+
+def chi_square_limit(dof: int) -> float:
+    """The largest output-error cost an estimate within the noise plausibly has: ML_CHI2_SIGMAS above the mean."""
+    return dof + ML_CHI2_SIGMAS * np.sqrt(2.0 * dof)
+
+
+def _consistency(
+    state: OutputErrorState, model: ParameterizedModel, data: ModalData, noise: NoiseModel
+) -> tuple[dict[str, float], str]:
+    """The chi-square test of an estimate against the noise model.
+
+    At the true values the whitened output-error residuals are standard
+    normal, so their cost ``||residual||^2`` is about ``chi2(dof)``
+    (``dof`` the residuals less the fitted values and scales). Returns
+    ``details`` entries ``"chi2"`` and ``"chi2_dof"``, and a description of
+    the misfit when the cost exceeds :func:`chi_square_limit` ("" otherwise).
+    """
+    dof = degrees_of_freedom(state, model, data, noise)
+    cost = state.cost
+    entries = {"chi2": cost, "chi2_dof": float(dof)}
+    if cost <= chi_square_limit(dof):
+        return entries, ""
+    return entries, (
+        f"leaves an output-error chi-square of {cost:.3g} where the noise model explains {dof} +- "
+        f"{np.sqrt(2.0 * dof):.3g} ({cost / dof:.3g} times)"
     )
-    details = MappingProxyType({**result.details, "uncertainty": "sandwich"})
-    return replace(result, covariance=covariance, details=details)
+
+
+def _biased(inconsistent: str) -> str:
+    """The warning of a fast estimate that the noise model refutes."""
+    return (
+        f"the estimate is not consistent with the noise model: it {inconsistent}. An equation-error fit is biased "
+        "by noisy shapes (the group values shrink); refine='ml' gives the maximum-likelihood estimate"
+    )
 
 
 def _descend(

@@ -1,10 +1,12 @@
 """The maximum-likelihood refinement: cu.update(..., refine="ml", noise=...) (cvxupdate.updating._ml)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 import cvxupdate as cu
-from cvxupdate.updating._ml import refine_ml
+from cvxupdate.updating._ml import refine_ml, with_bound_covariance, with_noise_covariance
 
 NOISE = cu.NoiseModel(frequency=0.005, shapes=0.03)
 
@@ -92,3 +94,51 @@ def test_refine_options_are_checked(kabe):
         cu.update(kabe.model, data, refine="ml", noise="3 %")
     with pytest.raises(cu.BoundsError):
         cu.update(kabe.model, data, refine="ml", noise=NOISE, bounds=(0, [1, 2]))
+
+
+@pytest.fixture(scope="module")
+def incomplete_truss():
+    """A 270-DOF truss measured at 20 DOFs (6 modes): 1 % noise on the shapes biases the equation-error fits."""
+    model = cu.problems.space_truss(10, 2, 6)
+    exact = model.nominal * (1.0 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
+    modes = cu.normal_modes(model.with_nominal(exact), n_modes=6)
+    moving = np.flatnonzero(np.sum(modes.shapes**2, axis=1) > 1e-3 * np.sum(modes.shapes**2, axis=1).max())
+    dofs = np.sort(np.random.default_rng(0).choice(moving, size=20, replace=False))
+    data = modes.at_dofs(dofs)
+    return model, exact, data, noisy(data, np.random.default_rng(2), level=0.01, frequency=0.0005)
+
+
+def test_a_fast_fit_that_the_noise_model_refutes_says_so_and_the_refinement_does_not(incomplete_truss):
+    model, exact, data, measured = incomplete_truss
+    noise = cu.NoiseModel(frequency=0.0005, shapes=0.01)
+    bound = cu.crlb(model, data, noise, theta=exact)
+    fast = cu.update(model, measured, noise=noise)
+    # The Guyan fit of the noisy shapes lies dozens of bounds off, and its chi-square says so.
+    assert np.abs((fast.theta - exact) / bound.bound).max() > 20
+    dof = fast.details["chi2_dof"]
+    assert fast.details["chi2"] > dof + 5 * np.sqrt(2 * dof)
+    assert any("not consistent with the noise model" in w and "refine='ml'" in w for w in fast.warnings)
+    refined = cu.update(model, measured, noise=noise, refine="ml")
+    assert np.abs((refined.theta - exact) / bound.bound).max() < 5
+    assert refined.details["chi2"] <= dof + 5 * np.sqrt(2 * dof)
+    assert not any("not consistent" in w or "chi-square" in w for w in refined.warnings)
+    # The start's warnings are kept, marked as the start's.
+    assert fast.warnings and all(w.startswith("the 'normal' start: ") for w in refined.warnings)
+
+
+def test_an_exact_fit_is_consistent_with_any_noise_model(incomplete_truss):
+    model, exact, data, _ = incomplete_truss
+    result = cu.update(model, data, noise=cu.NoiseModel(frequency=0.0005, shapes=0.01), reduction="dynamic")
+    np.testing.assert_allclose(result.theta, exact, rtol=1e-8)
+    assert result.details["chi2"] < 1e-6 and not result.warnings
+
+
+def test_an_estimate_where_k_is_not_definite_is_warned_not_refused(kabe):
+    result = cu.update(kabe.model, kabe.exact_modes(3))
+    indefinite = replace(result, theta=-np.asarray(result.theta))
+    for checked in (
+        with_noise_covariance(indefinite, kabe.exact_modes(3), NOISE, True),
+        with_bound_covariance(indefinite, kabe.exact_modes(3), NOISE),
+    ):
+        assert any("not positive definite at the estimate" in w for w in checked.warnings)
+        assert "chi2" not in checked.details
