@@ -57,7 +57,9 @@ HERE = Path(__file__).resolve().parent
 BAYS, CELLS = 200, 3  # booms of 200 bays, 3 x 3 cells: lowest / largest eigenvalue ~ 1e-9
 PEER_CONVERGED_MAX_P = 6  # the sensitivity peer runs to convergence for p <= this
 PEER_ITERATIONS = 0  # and for larger p, max_iter=0: one evaluation (eigensolution + sensitivities)
-NOISE_SHAPE, NOISE_FREQUENCY = 0.01, 0.001  # the noisy case: 1 % on each shape entry, 0.1 % on each frequency
+NOISE_SHAPE, NOISE_FREQUENCY = 0.01, 0.001  # the noisy case: 1 % of each mode's peak on every entry, 0.1 % on each f
+NOISE = cu.NoiseModel(frequency=NOISE_FREQUENCY, shapes=NOISE_SHAPE)  # the same, as the fits are told it
+ML_MAX_P = 6  # the maximum-likelihood refinement of the noisy case runs for p <= this (--ml-max-p)
 
 
 def make_model(kind: str, n: float, p: int) -> cu.ParameterizedModel:
@@ -131,6 +133,7 @@ def run_case(
     peer: bool = True,
     exact_path: bool = True,
     noisy: bool = True,
+    ml_max_p: int = ML_MAX_P,
 ) -> dict:
     model = make_model(kind, n, p)
     data, exact = make_data(model, r, m)
@@ -204,7 +207,7 @@ def run_case(
     out["cvxpy_theta_err"] = float(np.abs(bounded.theta - exact).max())
     del held["system"], bounded
     if exact_path:
-        out.update(exact_path_case(model, data, exact, options, noisy))
+        out.update(exact_path_case(model, data, exact, options, noisy, ml_max_p))
     if model.n_dof <= naive_max:
         out.update(naive(model, data, repeat))
     if peer:
@@ -213,17 +216,40 @@ def run_case(
 
 
 def noisy_copy(data: cu.ModalData, seed: int = 2) -> cu.ModalData:
-    """The data with NOISE_SHAPE relative noise on every shape entry and NOISE_FREQUENCY on every frequency."""
+    """The data with the noise of NOISE: NOISE_SHAPE times each mode's peak on every shape entry, NOISE_FREQUENCY
+    (relative) on every frequency."""
     rng = np.random.default_rng(seed)
-    shapes = data.shapes * (1 + NOISE_SHAPE * rng.standard_normal(data.shapes.shape))
+    peaks = np.abs(data.shapes).max(axis=0)
+    shapes = data.shapes + NOISE_SHAPE * peaks * rng.standard_normal(data.shapes.shape)
     eigenvalues = data.eigenvalues * (1 + NOISE_FREQUENCY * rng.standard_normal(data.n_modes)) ** 2
     return cu.ModalData(shapes, eigenvalues, dofs=data.dofs)
 
 
+def noisy_fit(label: str, fit, exact: np.ndarray, bound: np.ndarray) -> dict:
+    """One fit of the noisy data: its time, largest relative error, largest error in Cramer-Rao bounds, the
+    chi-square of its output error over the degrees of freedom, and whether it warned that it is inconsistent."""
+    seconds, _, result = timed(fit, 1)
+    chi2, dof = result.details.get("chi2"), result.details.get("chi2_dof")
+    return {
+        f"{label}_s": seconds,
+        f"{label}_err": float(np.abs(result.theta / exact - 1).max()),
+        f"{label}_z": float(np.abs((result.theta - exact) / bound).max()),
+        f"{label}_chi2": None if chi2 is None else float(chi2 / dof),
+        f"{label}_warns": any("not consistent" in w or "not positive definite at the" in w for w in result.warnings),
+    }
+
+
 def exact_path_case(
-    model: cu.ParameterizedModel, data: cu.ModalData, exact: np.ndarray, options: dict, with_noise: bool = True
+    model: cu.ParameterizedModel,
+    data: cu.ModalData,
+    exact: np.ndarray,
+    options: dict,
+    with_noise: bool = True,
+    ml_max_p: int = ML_MAX_P,
 ) -> dict:
-    """``reduction="dynamic"`` (the exact path) once, with exact and with noisy modes; Guyan's fit of the noisy ones."""
+    """``reduction="dynamic"`` (the exact path) once, with exact and with noisy modes; Guyan's fit of the noisy
+    ones, and, for p <= ``ml_max_p``, its maximum-likelihood refinement; each noisy fit told the noise (NOISE)
+    and measured against the Cramer-Rao bound at the exact values."""
     out: dict = {}
     try:
         seconds, mib, result = timed(lambda: cu.update(model, data, reduction="dynamic"), 1)
@@ -243,10 +269,15 @@ def exact_path_case(
         return out
     noisy = noisy_copy(data)
     try:
-        out["noisy_exact_s"], _, result = timed(lambda: cu.update(model, noisy, reduction="dynamic"), 1)
-        out["noisy_exact_err"] = float(np.abs(result.theta / exact - 1).max())
-        guyan = cu.update(model, noisy, **options)
-        out["noisy_guyan_err"] = float(np.abs(guyan.theta / exact - 1).max())
+        out["crlb_s"], _, bound = timed(lambda: cu.crlb(model, data, NOISE, theta=exact), 1)
+        out["crlb_rel"] = float(bound.relative.max())
+        sd = np.asarray(bound.bound)
+        out.update(
+            noisy_fit("noisy_exact", lambda: cu.update(model, noisy, reduction="dynamic", noise=NOISE), exact, sd)
+        )
+        out.update(noisy_fit("noisy_guyan", lambda: cu.update(model, noisy, noise=NOISE, **options), exact, sd))
+        if model.n_groups <= ml_max_p:
+            out.update(noisy_fit("noisy_ml", lambda: cu.update(model, noisy, noise=NOISE, refine="ml"), exact, sd))
     except cu.CvxUpdateError as exc:
         out["noisy_error"] = f"{type(exc).__name__}: {str(exc)[:120]}"
     return out
@@ -328,6 +359,9 @@ def main() -> None:
     parser.add_argument("--no-exact", action="store_true", help="skip the exact path (reduction='dynamic')")
     parser.add_argument("--no-noisy", action="store_true", help="skip the exact path's noisy case")
     parser.add_argument(
+        "--ml-max-p", type=int, default=ML_MAX_P, help="refine the noisy case by maximum likelihood for p <= this"
+    )
+    parser.add_argument(
         "--huge-pages",
         action="store_true",
         help="keep numpy's madvise(MADV_HUGEPAGE) on large arrays (off by default: see HUGE_PAGES_NOTE)",
@@ -347,6 +381,7 @@ def main() -> None:
             not args.no_peer,
             not args.no_exact,
             not args.no_noisy,
+            args.ml_max_p,
         )
         print(json.dumps(case))
         return
@@ -358,6 +393,7 @@ def main() -> None:
             for p in args.groups:
                 command = [sys.executable, __file__, "--case", kind, str(n), str(p), "--r", str(args.r)]
                 command += ["--m", str(args.m), "--repeat", str(args.repeat), "--naive-max", str(args.naive_max)]
+                command += ["--ml-max-p", str(args.ml_max_p)]
                 if args.no_peer:
                     command.append("--no-peer")
                 if args.no_exact:
@@ -433,6 +469,32 @@ EXACT_COLUMNS = (
     "| model | DOFs | p | floor s | Guyan one shot s | Guyan max rel. theta err | Guyan reduction_error "
     "| exact path s | / floor | exact max rel. theta err | subspaces (size) | noisy: exact err | noisy: Guyan err |"
 )
+
+NOISY_COLUMNS = (
+    "| model | DOFs | p | CRLB s | CRLB max rel. sd | fit | s | max rel. theta err | max err / CRLB "
+    "| chi2 / dof | warns |"
+)
+NOISY_FITS = (("noisy_guyan", "Guyan one shot"), ("noisy_exact", "exact path"), ("noisy_ml", "Guyan + refine='ml'"))
+
+
+def format_noisy_rows(row: dict) -> list[str]:
+    """The noisy case's fits, one line each, against the Cramer-Rao bound at the exact values."""
+    head = f"| {row['kind']} | {row.get('n', 0):,} | {row['p']} "
+    if "noisy_error" in row:
+        return [head + f"| failed: {row['noisy_error']} |"]
+    if "crlb_s" not in row:
+        return []
+    lines = []
+    for key, label in NOISY_FITS:
+        if f"{key}_s" not in row:
+            continue
+        chi2 = row[f"{key}_chi2"]
+        lines.append(
+            head + f"| {row['crlb_s']:.3g} | {row['crlb_rel']:.2g} | {label} | {row[f'{key}_s']:.3g} "
+            f"| {row[f'{key}_err']:.2g} | {row[f'{key}_z']:.3g} | {'-' if chi2 is None else f'{chi2:.3g}'} "
+            f"| {'yes' if row[f'{key}_warns'] else 'no'} |"
+        )
+    return lines
 
 
 def format_exact_row(row: dict) -> str:
@@ -551,12 +613,25 @@ def report(rows: list[dict], args, total: float) -> str:
         "",
         '## The exact path (`reduction="dynamic"`) beside the one-shot Guyan fit',
         "",
-        "Exact modes, then the same modes with 1 % noise on every shape entry and 0.1 % on every frequency",
-        "(seed 2); errors are max |theta / theta_exact - 1|; one run each.",
+        "Exact modes, then the same modes with noise of 1 % of each mode's peak on every shape entry and 0.1 %",
+        "on every frequency (seed 2); errors are max |theta / theta_exact - 1|; one run each.",
         "",
         EXACT_COLUMNS,
         "|" + "---|" * (EXACT_COLUMNS.count("|") - 1),
         *[format_exact_row(row) for row in rows if "exact_s" in row or "exact_error" in row],
+        "",
+        "## The noisy case against the Cramer-Rao bound",
+        "",
+        "The same noisy modes, every fit told the noise (`noise=cu.NoiseModel(frequency=0.001, shapes=0.01)`):",
+        "max err / CRLB is max |theta_j - theta_exact,j| / sd_j with sd the bound at the exact values",
+        "(`cu.crlb`; about 2-3 for an efficient estimator over p groups in one trial); chi2 / dof is the",
+        "output-error cost at the estimate over its degrees of freedom (about 1 within the noise), and warns",
+        "whether the result says that the noise model refutes it. The maximum-likelihood refinement runs for",
+        f"p <= {args.ml_max_p} (`--ml-max-p`). One run each.",
+        "",
+        NOISY_COLUMNS,
+        "|" + "---|" * (NOISY_COLUMNS.count("|") - 1),
+        *[line for row in rows for line in format_noisy_rows(row)],
         "",
         "## Targets",
         "",

@@ -423,6 +423,7 @@ def equation_error_covariance(
     reduction: Reduction,
     theta: np.ndarray,
     free: np.ndarray | None = None,
+    matrix: np.ndarray | None = None,
 ) -> np.ndarray:
     """First-order (sandwich) covariance of the submatrix least-squares estimate under shape and eigenvalue noise.
 
@@ -442,6 +443,11 @@ def equation_error_covariance(
         The estimate.
     free : (p,) numpy.ndarray of bool, optional
         Groups not held on a bound; the others get zero variance.
+    matrix : (r m, p) numpy.ndarray, optional
+        ``L`` of the fit (``LinearSystem.matrix``: rows mode by mode, each in
+        the order of ``data``'s DOFs), which then is not formed again: without
+        it every ``K_jR`` is reduced (``p`` products with the dense ``T``),
+        with it only ``K_R(theta)`` and ``M_R``.
 
     Returns
     -------
@@ -455,11 +461,15 @@ def equation_error_covariance(
     order = np.array([position[int(d)] for d in reduction.dofs])
     shapes = np.asarray(data.shapes)[order]
     lam = data.eigenvalues
-    groups = [reduction.apply(group) for group in model.groups]
     mass = reduction.apply(model.mass)
     stiffness = reduction.apply(model.stiffness(theta))
     r, m = shapes.shape
-    matrix = np.vstack([np.column_stack([g @ shapes[:, i] for g in groups]) for i in range(m)])[:, free]
+    if matrix is None:
+        groups = [reduction.apply(group) for group in model.groups]
+        matrix = np.vstack([np.column_stack([g @ shapes[:, i] for g in groups]) for i in range(m)])
+    else:  # the fit's L, its rows put in the reduction's DOF order
+        matrix = np.asarray(matrix).reshape(m, r, p)[:, order, :].reshape(m * r, p)
+    matrix = matrix[:, free]
     eig_cov = noise.eigenvalue_covariance_of(data)
     sensitivity = np.zeros((r * m, m))
     blocks = np.zeros((r * m, r * m))

@@ -310,7 +310,8 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
         return replace(result, warnings=(*result.warnings, note))
     free = np.asarray(result.active_bounds) == 0
     model, theta = result.system.model, np.array(result.theta, dtype=np.float64)
-    covariance = equation_error_covariance(model, data, noise, result.system.reduction, theta, free)
+    system = result.system
+    covariance = equation_error_covariance(model, data, noise, system.reduction, theta, free, system.matrix)
     details = {**result.details, "uncertainty": "sandwich"}
     warnings = result.warnings
     state = OutputError(model, data, noise).evaluate(theta, reject_failure=True)

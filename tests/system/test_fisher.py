@@ -169,3 +169,18 @@ def test_sandwich_covariance_is_the_linearized_least_squares_map(kabe, m):
     gain = np.column_stack(columns)
     expected = gain @ np.diag(variances) @ gain.T
     np.testing.assert_allclose(computed, expected, rtol=1e-4, atol=1e-6 * abs(expected).max())
+
+
+@pytest.mark.parametrize("shuffle", [False, True])
+def test_sandwich_from_the_fits_own_l_equals_the_one_it_forms(tam, shuffle):
+    """Passing LinearSystem.matrix (rows in the data's DOF order) gives the covariance that reducing every K_j gives."""
+    data = tam.exact_modes(3)
+    if shuffle:
+        order = np.array([3, 0, 4, 1, 2])
+        data = cu.ModalData(np.asarray(data.shapes)[order], data.eigenvalues, dofs=np.asarray(data.dofs)[order])
+    noise = cu.NoiseModel(frequency=0.005, shapes=0.03)
+    fit = cu.update(tam.model, data)
+    theta = np.asarray(fit.theta)
+    formed = equation_error_covariance(tam.model, data, noise, fit.system.reduction, theta)
+    reused = equation_error_covariance(tam.model, data, noise, fit.system.reduction, theta, matrix=fit.system.matrix)
+    np.testing.assert_allclose(reused, formed, rtol=1e-10, atol=1e-12 * np.abs(formed).max())
