@@ -536,9 +536,12 @@ ML_STALL_RTOL = 1e-6
 ML_STUCK_STEPS = 20
 ML_STUCK_FACTOR = 10.0
 
-#: Above this many DOFs the output-error evaluations take the eigenvector derivatives from the computed
-#: modes plus a static correction (one factorization of K(theta)) instead of one bordered sparse LU per mode.
-ML_BORDERED_LIMIT = 20_000
+#: Above ML_DENSE_LIMIT DOFs the output-error evaluations take the eigenvector derivatives from the
+#: computed modes plus the iterated static correction of the truncated ones (one Cholesky factorization of
+#: K(theta)) instead of one bordered sparse LU per mode: on a 9,600-DOF truss 0.32 s against 37.6 s an
+#: evaluation. The series is summed until a term changes no derivative by more than MODAL_DERIVATIVE_RTOL.
+MODAL_DERIVATIVE_RTOL = 1e-8
+MODAL_DERIVATIVE_MAX_TERMS = 40
 
 #: ... and an executor gets at most this many chunks (larger ones when there are more trials).
 MC_MAX_TASKS = 16

@@ -20,7 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._defaults import DENSE_EIGEN_LIMIT
+from .._defaults import DENSE_EIGEN_LIMIT, MODAL_DERIVATIVE_MAX_TERMS, MODAL_DERIVATIVE_RTOL
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
 
@@ -146,17 +146,23 @@ def modal_acceleration_derivatives(
     partners: np.ndarray,
     dofs: np.ndarray,
     solve: Any,
+    *,
+    rtol: float = MODAL_DERIVATIVE_RTOL,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Eigen-derivatives of the modes ``partners`` from the computed modes and a static correction.
+    """Eigen-derivatives of the modes ``partners`` from the computed modes and an iterated static correction.
 
     For large models, instead of one bordered factorization per mode: with
     ``F_i = -(K_j - dlambda_ij M) phi_i`` and the computed modes ``C``,
     ``d phi_i = sum_{k in C, k != i} phi_k phi_k^T F_i / (lambda_k - lambda_i)``
     plus the truncated modes' part
-    ``sum_{k not in C} phi_k phi_k^T F_i / (lambda_k - lambda_i)``, expanded to
-    second order in ``lambda_i / lambda_k`` through ``K^-1`` (the modal
-    acceleration method; Wang, AIAA J. 29, 1991): two solves with one
-    factorization of ``K(theta)`` for every mode and group.
+    ``sum_{k not in C} phi_k phi_k^T F_i / (lambda_k - lambda_i)
+    = sum_n lambda_i^n (P K^-1 M)^n P K^-1 F_i``, with ``P = I - Phi_C Phi_C^T M``
+    the projection off the computed modes: the modal acceleration method
+    (Wang, AIAA J. 29, 1991) is its first two terms, and the series, whose
+    terms fall by ``lambda_i / lambda_(K+1)`` each, is summed here until a
+    term changes no derivative at ``dofs`` by more than ``rtol`` (at most
+    ``MODAL_DERIVATIVE_MAX_TERMS`` terms). Each term is one block solve with
+    one factorization of ``K(theta)`` for every mode and group.
 
     Parameters
     ----------
@@ -170,6 +176,8 @@ def modal_acceleration_derivatives(
         Rows returned.
     solve : callable
         ``solve(B)`` returns ``K(theta)^-1 B`` for an ``(n, k)`` block.
+    rtol : float, default MODAL_DERIVATIVE_RTOL
+        The relative size of the last term summed.
 
     Returns
     -------
@@ -180,21 +188,28 @@ def modal_acceleration_derivatives(
     m, p = partners.size, model.n_groups
     k_phi = np.stack([group @ paired for group in model.groups], axis=2)  # (n, m, p)
     d_lambda = np.einsum("nm,nmp->mp", paired, k_phi)
-    m_paired = np.asarray(model.mass @ paired)
-    forces = -(k_phi - m_paired[:, :, None] * d_lambda[None, :, :])  # (n, m, p)
+    mass = model.mass
+    m_paired = np.asarray(mass @ paired)
     n = shapes.shape[0]
-    block = forces.reshape(n, m * p)
-    static = solve(block)  # K^-1 F
-    second = solve(np.asarray(model.mass @ static))  # K^-1 M K^-1 F
-    coefficients = shapes.T @ block  # (K, m p): phi_k^T F
-    d_phi = np.empty((m, dofs.size, p))
-    for i, mode in enumerate(partners):
-        columns = slice(i * p, (i + 1) * p)
-        value = eigenvalues[mode]
-        gaps = eigenvalues - value
-        exact = np.divide(1.0, gaps, out=np.zeros_like(gaps), where=np.arange(gaps.size) != mode)
-        # the computed modes exactly, the others by K^-1 (1 + lambda_i K^-1 M) less the computed modes' share
-        weights = exact - 1.0 / eigenvalues - value / eigenvalues**2
-        correction = static[:, columns] + value * second[:, columns]
-        d_phi[i] = (shapes[dofs] @ (weights[:, None] * coefficients[:, columns])) + correction[dofs]
-    return d_lambda, d_phi
+    block = -(k_phi - m_paired[:, :, None] * d_lambda[None, :, :]).reshape(n, m * p)  # F, column (i, j) = i p + j
+    del k_phi
+    # The computed modes' share, exactly: 1 / (lambda_k - lambda_i) for k != i.
+    gaps = eigenvalues[:, None] - eigenvalues[partners][None, :]  # (K, m)
+    weights = np.divide(1.0, gaps, out=np.zeros_like(gaps), where=np.arange(gaps.shape[0])[:, None] != partners)
+    derivative = shapes[dofs] @ (np.repeat(weights, p, axis=1) * (shapes.T @ block))  # (r, m p)
+    column_values = np.repeat(eigenvalues[partners], p)
+
+    def off_computed(vectors: np.ndarray) -> np.ndarray:
+        return vectors - shapes @ (shapes.T @ np.asarray(mass @ vectors))
+
+    term = off_computed(solve(block))  # P K^-1 F; the n-th term carries lambda_i^n in its columns
+    for count in range(MODAL_DERIVATIVE_MAX_TERMS):
+        change = term[dofs]
+        derivative += change
+        scale = np.linalg.norm(derivative, axis=0)
+        if np.all(np.linalg.norm(change, axis=0) <= rtol * np.where(scale > 0, scale, np.inf)):
+            break
+        if count + 1 < MODAL_DERIVATIVE_MAX_TERMS:
+            term = off_computed(solve(np.asarray(mass @ term))) * column_values
+    d_phi = derivative.reshape(dofs.size, m, p).transpose(1, 0, 2)
+    return d_lambda, np.ascontiguousarray(d_phi)

@@ -10,7 +10,7 @@ import scipy.sparse.linalg as spla
 
 from .._defaults import DENSE_EIGEN_LIMIT, RIGID_EIGENVALUE_FLOOR, RIGID_EIGENVALUE_RTOL, SINGULAR_STIFFNESS_SHIFT
 from .._linalg._checks import index_scalar
-from .._linalg.factorization import factorize
+from .._linalg.factorization import Factorization, factorize
 from ..errors import ModelError, ReductionError
 from ..model._parameterized import ParameterizedModel, require_model
 from ._modal_data import ModalData
@@ -56,7 +56,16 @@ def lowest_modes(
     solves on a large model. With ``definite=True`` it raises :class:`ModelError`
     as soon as the factorization fails.
     """
+    return lowest_modes_and_factor(model, theta, n_modes, definite=definite)[0]
+
+
+def lowest_modes_and_factor(
+    model: ParameterizedModel, theta: Any = None, n_modes: int | None = None, *, definite: bool = False
+) -> tuple[ModalData, Factorization | None]:
+    """:func:`lowest_modes` and the Cholesky factorization of ``K(theta)`` its shift-invert used (None on the
+    dense path, or where ``K(theta)`` is singular), for callers that solve with ``K(theta)`` too."""
     model = require_model(model)
+    factor: Factorization | None = None
     stiffness = model.stiffness(theta)
     n = model.n_dof
     if n_modes is not None:
@@ -116,7 +125,7 @@ def lowest_modes(
         )
     peak = vectors[np.argmax(np.abs(vectors), axis=0), np.arange(vectors.shape[1])]
     vectors = vectors * np.sign(peak)
-    return ModalData(vectors, values)
+    return ModalData(vectors, values), factor
 
 
 def _positive_definite(matrix: Any) -> bool:

@@ -12,7 +12,9 @@ noise-weighted residuals are ``W_l (lambda - lambda(theta))`` and, with the
 scales projected out (variable projection, Golub and Pereyra 1973),
 ``(I - P_a) W y_i`` where ``a = W phi_i[dofs]``. Their Jacobian with respect to
 ``theta`` uses ``d lambda_i / d theta_j = phi_i^T K_j phi_i`` and the
-eigenvector derivatives of :func:`~cvxupdate.modal._derivatives.eigen_derivatives`.
+eigenvector derivatives of :func:`~cvxupdate.modal._derivatives.eigen_derivatives` (dense, up to
+``ML_DENSE_LIMIT`` DOFs) or :func:`~cvxupdate.modal._derivatives.modal_acceleration_derivatives`
+(above: the computed modes and an iterated static correction, one factorization of ``K(theta)``).
 The Fisher information of ``theta`` (the scales eliminated by their Schur
 complement) is ``F = sum_i J_i^T J_i + D^T Sigma_l^-1 D`` with
 ``J_i = (I - P_a) W (c_i d phi_i[dofs] / d theta)`` and ``D = d lambda / d theta``;
@@ -32,14 +34,14 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from .._defaults import ML_BORDERED_LIMIT, ML_DENSE_LIMIT, RANK_RTOL, RIGID_EIGENVALUE_RTOL
+from .._defaults import ML_DENSE_LIMIT, RANK_RTOL, RIGID_EIGENVALUE_RTOL
 from .._linalg._checks import finite_vector, integer_scalar, readonly
 from .._linalg.factorization import factorize
 from ..correlation._mac import model_mac
 from ..errors import DataError, ModelError, ReductionError
 from ..modal._derivatives import eigen_derivatives, modal_acceleration_derivatives
 from ..modal._modal_data import ModalData
-from ..modal._normal_modes import lowest_modes
+from ..modal._normal_modes import lowest_modes_and_factor
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import Reduction
 from ._identifiability import Identifiability, diagnose_matrix
@@ -139,6 +141,7 @@ class OutputError:
             paired eigenvalue is repeated.
         """
         model, data = self.model, self.data
+        factor: Any = None  # the eigensolver's factorization of K(theta), on the sparse path
         if self.dense is not None:
             fixed, mass, groups = self.dense
             stiffness = fixed + np.tensordot(theta, groups, axes=1)
@@ -150,7 +153,7 @@ class OutputError:
             dense: tuple[np.ndarray, np.ndarray, np.ndarray] | None = (stiffness, mass, groups)
         else:
             try:
-                modes = lowest_modes(model, theta, n_modes=self.n_modes, definite=reject_failure)
+                modes, factor = lowest_modes_and_factor(model, theta, n_modes=self.n_modes, definite=reject_failure)
             except ModelError:
                 if reject_failure:
                     return None
@@ -158,15 +161,16 @@ class OutputError:
             phi, lam = np.array(modes.shapes), np.array(modes.eigenvalues)
             dense = None
         self.eigensolutions += 1
-        large = self.dense is None and model.n_dof > ML_BORDERED_LIMIT and bool(self.shape_white)
+        large = self.dense is None and bool(self.shape_white)
         macs_all = model_mac(self.measured_unit, phi[self.dofs])
         rows, cols = scipy.optimize.linear_sum_assignment(self._pair_costs(phi, lam, macs_all))
         partners = cols[np.argsort(rows)]
         macs = macs_all[np.arange(partners.size), partners]
         try:
             d_phi: np.ndarray | None
-            if large:  # one factorization of K(theta) instead of one bordered one per mode
-                factor = factorize(model.stiffness(theta), name="K(theta)")
+            if large:  # one factorization of K(theta) (the eigensolver's) instead of one bordered one per mode
+                if factor is None:
+                    factor = factorize(model.stiffness(theta), name="K(theta)")
                 d_lambda, d_phi = modal_acceleration_derivatives(model, phi, lam, partners, self.dofs, factor.solve)
             else:
                 vectors = bool(self.shape_white)

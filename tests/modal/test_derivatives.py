@@ -58,8 +58,9 @@ def test_modal_acceleration_is_exact_with_every_mode(kabe):
     np.testing.assert_allclose(d_v, exact_v, rtol=1e-7, atol=1e-9 * abs(exact_v).max())
 
 
-def test_modal_acceleration_with_truncated_modes_is_close():
-    """A 300-DOF chain, 30 computed modes, the lowest 4 differentiated: the static correction keeps it close."""
+def test_modal_acceleration_with_truncated_modes_is_exact_to_its_tolerance():
+    """A 300-DOF chain, 30 computed modes, the lowest 4 differentiated: the iterated static correction sums the
+    truncated modes' part, so the derivatives match the bordered solve's (two terms alone left 1e-3 of them)."""
     n = 300
     springs = [cu.Spring(("a", "b", "c")[(3 * i) // n], i, i + 1) for i in range(n - 1)] + [cu.Spring("d", 0)]
     model = cu.assemble(springs, np.ones(n), {"a": 1000.0, "b": 1200.0, "c": 900.0, "d": 500.0})
@@ -69,4 +70,7 @@ def test_modal_acceleration_with_truncated_modes_is_close():
     exact_l, exact_v = eigen_derivatives(model, theta, shapes[:, partners], values[partners], dofs)
     d_l, d_v = modal_acceleration_derivatives(model, shapes, values, partners, dofs, _solver(model, theta))
     np.testing.assert_allclose(d_l, exact_l, rtol=1e-10)
-    np.testing.assert_allclose(d_v, exact_v, rtol=0, atol=1e-3 * abs(exact_v).max())
+    np.testing.assert_allclose(d_v, exact_v, rtol=0, atol=1e-7 * abs(exact_v).max())
+    # Summed to a loose tolerance, the series stops early and the derivatives are correspondingly less exact.
+    _, loose = modal_acceleration_derivatives(model, shapes, values, partners, dofs, _solver(model, theta), rtol=0.5)
+    assert 1e-7 < np.abs(loose - exact_v).max() / abs(exact_v).max() < 0.5
