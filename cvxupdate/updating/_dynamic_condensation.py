@@ -134,6 +134,16 @@ class _Condensation:
         self.m_dd = sp.csr_array(mass[d][:, d]) if d.size else None
         self.m_ad = sp.csr_array(mass[a][:, d]) if d.size else None
         self.maa_phi = mass[a][:, a] @ self.phi
+        # The d rows of K(theta) psi without assembling K(theta): every group's product on its rows (one sparse
+        # product), scattered to the d rows weighted by its value (a matrix with one entry per stacked row).
+        stacked_rows = np.concatenate(self.g_rows) if d.size else np.zeros(0, dtype=int)
+        self.row_counts = np.array([rows.size for rows in self.g_rows])
+        self.scatter = sp.csc_array(
+            (np.ones(stacked_rows.size), stacked_rows, np.arange(stacked_rows.size + 1)),
+            shape=(d.size, stacked_rows.size),
+        )
+        self.da_phi = sp.vstack(self.g_da_rows) @ self.phi if d.size else np.zeros((0, self.lam.size))
+        self.mda_phi = self.m_ad.T @ self.phi if d.size else np.zeros((0, self.lam.size))
         q0 = 0
         p1 = len(mats)
         self._storage = np.zeros((d.size, q0))
@@ -336,15 +346,19 @@ class _Condensation:
 
     def apply_dynamic(self, theta: np.ndarray, unmeasured: np.ndarray) -> np.ndarray:
         """``D_dd(theta, lambda_i) w_i`` for each column ``w_i`` (n_d, m)."""
-        psi = np.zeros((self.model.n_dof, self.lam.size))
-        psi[self.d] = unmeasured
-        stiffness = self.model.stiffness(theta)
-        return (stiffness @ psi)[self.d] - (self.model.mass @ psi)[self.d] * self.lam
+        return self._weighted(theta) @ (self.dd_stack @ unmeasured) - (self.m_dd @ unmeasured) * self.lam
 
     def unmeasured_residual(self, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """The full model's d rows ``[(K - lambda_i M) psi_i]_d`` (n_d, m), zero for the exact expansions."""
-        stiffness = self.model.stiffness(theta)
-        return (stiffness @ psi)[self.d] - (self.model.mass @ psi)[self.d] * self.lam
+        unmeasured = psi[self.d]
+        stiffness_part = self._weighted(theta) @ (self.dd_stack @ unmeasured + self.da_phi)
+        return stiffness_part - (self.m_dd @ unmeasured + self.mda_phi) * self.lam
+
+    def _weighted(self, theta: np.ndarray) -> Any:
+        """The scatter of the stacked group rows to the d rows, each group's weighted by its value (1: fixed)."""
+        scatter = self.scatter.copy()
+        scatter.data = np.repeat(np.append(theta, 1.0), self.row_counts)
+        return scatter
 
 
 def _runs(rows: np.ndarray) -> list[tuple[int, int, int, int]]:
@@ -497,10 +511,7 @@ def dynamic_condensation(
     while True:
         psi = condensation.shapes(state[2])
         rho = condensation.unmeasured_residual(theta, psi)
-        # The residuals' corrections, and the expansions' change since the subspace last grew (the
-        # direction in which it must hold them next).
-        solved = condensation.factor.solve(np.hstack([rho, condensation.motion(anchor, theta, psi)]))
-        correction, motion = solved[:, : rho.shape[1]], solved[:, rho.shape[1] :]
+        correction = condensation.factor.solve(rho)  # the residuals' corrections
         expansion_error = condensation.relative(correction, psi)
         if exhausted or (expansion_error <= converged_at and settled):
             break
@@ -512,8 +523,11 @@ def dynamic_condensation(
             here.append(expansion_error)
             if growths >= max_iter or _stagnated(here):
                 break  # out of subspaces, or round-off: the expansions no longer improve at this theta
-            # More Krylov vectors of each mode's own preconditioned operator K_ref^{-1} D_dd(theta, lambda_i).
-            vectors = [correction, motion]
+            # The expansions' change since the subspace last grew (the direction in which it must hold them
+            # next), and more Krylov vectors of each mode's own preconditioned operator
+            # K_ref^{-1} D_dd(theta, lambda_i).
+            load = condensation.motion(anchor, theta, psi)
+            vectors = [correction, condensation.factor.solve(load) if np.any(load) else load]
             for _ in range(CONDENSATION_KRYLOV_STEPS - 1):
                 vectors.append(condensation.factor.solve(condensation.apply_dynamic(theta, vectors[-2])))
             if condensation.grow(np.hstack(vectors)) == 0:
