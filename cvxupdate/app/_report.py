@@ -268,6 +268,12 @@ def _headline(report: Report) -> list[str]:
         lines.append(f"iterations: {len(result.history)}, converged: {'yes' if result.converged else 'no'}")
     if result.reduction_error is not None:
         lines.append(f"reduction error (a-posteriori estimate on the measured modes): {result.reduction_error:.3g}")
+    if "chi2" in result.details:
+        chi2, dof = result.details["chi2"], result.details["chi2_dof"]
+        lines.append(
+            f"output-error chi-square against the noise model: {chi2:.4g} for {dof:.0f} degrees of freedom "
+            f"({chi2 / dof:.3g} per degree; about 1 within the noise)"
+        )
     if problem.modes.unmatched:
         lines.append(f"measured DOFs with no model DOF (not used): {', '.join(problem.modes.unmatched)}")
     if problem.modes.unused:
@@ -396,6 +402,8 @@ def result_json(report: Report, folder: str | Path) -> dict[str, Any]:
             "residual_norm": result.residual_norm,
             "relative_residual": result.relative_residual,
             "reduction_error": result.reduction_error,
+            "chi2": result.details.get("chi2"),
+            "chi2_dof": result.details.get("chi2_dof"),
             "theta": dict(zip(names, result.theta.tolist(), strict=True)),
             "s": dict(zip(names, result.s.tolist(), strict=True)),
             "nominal": dict(zip(names, problem.model.nominal.tolist(), strict=True)),

@@ -186,6 +186,9 @@ def test_run_with_a_noise_model_prints_standard_errors(tmp_path, capsys):
     expected = cu.update(model, data, refine="ml", noise=cu.NoiseModel(frequency=0.005, shapes=0.01))
     assert result["method"] == "ml"
     assert [result["theta"][name] for name in model.names] == expected.theta.tolist()
+    # The result's test against the noise model, in the report and the JSON.
+    assert result["chi2"] == pytest.approx(expected.details["chi2"]) and result["chi2_dof"] > 0
+    assert "output-error chi-square against the noise model" in printed
     for error in expected.standard_errors:
         assert f"{error:.3g}" in printed
 
