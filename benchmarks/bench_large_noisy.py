@@ -1,0 +1,49 @@
+"""The noisy case of ``bench_large.py`` alone: the Cramer-Rao bound and ``refine="ml"`` on its 10^5-DOF models.
+
+For each (model, p) in one run: the bound at the exact values (``cu.crlb``, its
+time and the worst group's relative sd) and, for p <= ``--ml-max-p``, the
+maximum-likelihood refinement of the Guyan fit of the same noisy modes as
+``bench_large.py`` draws (its time, error, error in bounds, chi-square per degree
+of freedom). One JSON line per case.
+
+Run:  python benchmarks/bench_large_noisy.py [--n 1e5] [--groups 6 100] [--ml-max-p 6]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+from bench_large import ML_MAX_P, NOISE, make_data, make_model, noisy_copy, noisy_fit, timed
+
+import cvxupdate as cu
+
+
+def noisy_case(kind: str, n: float, p: int, ml_max_p: int) -> dict:
+    """The bound and, for p <= ``ml_max_p``, the refinement, on one model."""
+    model = make_model(kind, n, p)
+    data, exact = make_data(model, 300, 10)
+    noisy = noisy_copy(data)
+    out: dict = {"kind": kind, "n": model.n_dof, "p": p}
+    out["crlb_s"], _, bound = timed(lambda: cu.crlb(model, data, NOISE, theta=exact), 1)
+    out["crlb_rel"] = float(bound.relative.max())
+    if p <= ml_max_p:
+        refine = lambda: cu.update(model, noisy, noise=NOISE, refine="ml")  # noqa: E731
+        out.update(noisy_fit("noisy_ml", refine, exact, np.asarray(bound.bound)))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=float, default=1e5)
+    parser.add_argument("--groups", type=int, nargs="+", default=[6, 100])
+    parser.add_argument("--ml-max-p", type=int, default=ML_MAX_P)
+    args = parser.parse_args()
+    for p in args.groups:
+        for kind in ("truss", "plate"):
+            print(json.dumps(noisy_case(kind, args.n, p, args.ml_max_p)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
