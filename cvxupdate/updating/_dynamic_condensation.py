@@ -143,7 +143,7 @@ class _Condensation:
             shape=(d.size, stacked_rows.size),
         )
         self.da_phi = sp.vstack(self.g_da_rows) @ self.phi if d.size else np.zeros((0, self.lam.size))
-        self.mda_phi = self.m_ad.T @ self.phi if d.size else np.zeros((0, self.lam.size))
+        self.mda_phi = mass[d][:, a] @ self.phi if d.size else np.zeros((0, self.lam.size))
         q0 = 0
         p1 = len(mats)
         self._storage = np.zeros((d.size, q0))
