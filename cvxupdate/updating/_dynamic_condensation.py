@@ -117,12 +117,14 @@ class _Condensation:
         for matrix in mats:
             csr = sp.csr_array(matrix)
             dd = csr[d][:, d] if d.size else sp.csr_array((0, 0))
-            rows = np.flatnonzero(np.diff(dd.indptr)) if d.size else np.zeros(0, dtype=int)
+            da = csr[d][:, a] if d.size else sp.csr_array((0, a.size))
+            # The d rows the matrix reaches: through K_dd or through its coupling K_da to the test DOFs.
+            rows = np.flatnonzero(np.diff(dd.indptr) + np.diff(da.indptr)) if d.size else np.zeros(0, dtype=int)
             self.g_rows.append(rows)
             self.g_runs.append(_runs(rows))
             self.g_dd.append(sp.csr_array(dd[rows]))
             self.g_ad.append(sp.csr_array(csr[a][:, d]) if d.size else sp.csr_array((a.size, 0)))
-            self.g_da_rows.append(sp.csr_array(csr[d[rows]][:, a]) if d.size else sp.csr_array((0, a.size)))
+            self.g_da_rows.append(sp.csr_array(da[rows]))
             kaa_phi.append(csr[a][:, a] @ self.phi)
         self.kaa_phi = np.stack(kaa_phi)  # (p + 1, r, m): K_j,aa phi
         # Every group's rows stacked, so that one sparse product serves them all (a product per group

@@ -191,3 +191,26 @@ def test_a_step_the_grown_subspace_refutes_is_undone(monkeypatch):
     assert res.details["rejected"] > plain.details["rejected"]
     assert res.converged and res.status == "optimal"
     np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
+
+
+def test_a_coupling_to_the_test_dofs_alone_enters_the_residual():
+    """A matrix whose only entry at an unmeasured DOF couples it to a measured one (no K_dd entry there) still
+    loads that DOF's row of (K - lambda M) psi: the exact values come back."""
+    n = 6
+
+    def spring(i, j):
+        k = np.zeros((n, n))
+        k[[i, j], [i, j]] = 1.0
+        k[i, j] = k[j, i] = -1.0
+        return k
+
+    ground = [np.diag(np.eye(n)[i]) for i in range(n)]
+    groups = [spring(0, 1) + spring(1, 2), spring(2, 3) + spring(3, 4), spring(4, 5) + ground[0] + ground[5]]
+    fixed = np.zeros((n, n))
+    fixed[4, 0] = fixed[0, 4] = 0.3  # unmeasured DOF 4 to measured DOF 0, nothing on K_dd
+    model = cu.ParameterizedModel(np.eye(n), groups, [10.0, 12.0, 9.0], fixed=fixed)
+    exact = np.array([11.0, 10.0, 8.0])
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=3).at_dofs(np.array([0, 1, 3]))
+    result = cu.update(model, data, reduction="dynamic")
+    assert result.converged
+    np.testing.assert_allclose(result.theta, exact, rtol=1e-8)
