@@ -270,9 +270,9 @@ def _headline(report: Report) -> list[str]:
         lines.append(f"reduction error (a-posteriori estimate on the measured modes): {result.reduction_error:.3g}")
     if "chi2" in result.details:
         chi2, dof = result.details["chi2"], result.details["chi2_dof"]
+        verdict = f"{chi2 / dof:.3g} per degree; about 1 within the noise" if dof > 0 else "none left: no test"
         lines.append(
-            f"output-error chi-square against the noise model: {chi2:.4g} for {dof:.0f} degrees of freedom "
-            f"({chi2 / dof:.3g} per degree; about 1 within the noise)"
+            f"output-error chi-square against the noise model: {chi2:.4g} for {dof:.0f} degrees of freedom ({verdict})"
         )
     if problem.modes.unmatched:
         lines.append(f"measured DOFs with no model DOF (not used): {', '.join(problem.modes.unmatched)}")

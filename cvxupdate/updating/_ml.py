@@ -158,7 +158,7 @@ def refine_ml(
     scale = np.where(reference > 0, reference, 1.0)
     # A fit far worse than the noise explains (the chi-square of its degrees of freedom) is a local
     # minimum: the other starts are tried, until one is plausible, and the lowest end is kept.
-    limit = chi_square_limit(degrees_of_freedom(state, model, data, noise))
+    limit = chi_square_limit(max(degrees_of_freedom(state, model, data, noise), 1))
     runs = [_descend(problem, theta, state, lower, upper, scale, int(max_iter), limit)]
     for other, other_state in starts[1:]:
         if min(run[0].state.cost for run in runs) <= limit:
@@ -280,7 +280,7 @@ def with_bound_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     model, theta = result.model, np.array(result.theta, dtype=np.float64)
     state = OutputError(model, data, noise).evaluate(theta, reject_failure=True)
     if state is None:
-        return replace(result, warnings=(*result.warnings, _NOT_DEFINITE))
+        return replace(result, warnings=(*result.warnings, _NO_STATE))
     bound = bound_from_information(state.information, theta, model.names, data)
     consistency, inconsistent = _consistency(state, model, data, noise)
     details = MappingProxyType({**result.details, "uncertainty": "bound at the solution", **consistency})
@@ -295,46 +295,55 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     is the least-squares map of Eq. 22 whose first-order sandwich
     :func:`~cvxupdate.system._fisher.equation_error_covariance` is; otherwise the
     result keeps its covariance, with a warning. ``details["uncertainty"]`` is
-    ``"sandwich"`` when the covariance is replaced. The estimate is tested
-    against the noise model as in :func:`with_bound_covariance` (one
-    eigensolution): a sandwich covariance describes the spread of a fit, not
-    its bias, which noisy shapes make large.
+    ``"sandwich"`` when the covariance is replaced. Every estimate, weighted,
+    regularized or from the dynamic residual too, is tested against the noise
+    model as in :func:`with_bound_covariance` (one eigensolution): a sandwich
+    covariance describes the spread of a fit, not its bias, which noisy
+    shapes make large.
     """
-    if result.system is None or result.theta is None:
+    model = result.system.model if result.system is not None else result.model
+    if result.theta is None or model is None:
         return result
+    theta = np.array(result.theta, dtype=np.float64)
+    tested = _tested(result, model, theta, data, noise)
+    if result.system is None:  # the dynamic residual: tested, no sandwich
+        return tested
     if not plain:
         note = (
             "the noise model's covariance is the sandwich of the plain least-squares fit; this fit is weighted or "
             "regularized, so its covariance is left as the solver's"
         )
-        return replace(result, warnings=(*result.warnings, note))
+        return replace(tested, warnings=(*tested.warnings, note))
     free = np.asarray(result.active_bounds) == 0
-    model, theta = result.system.model, np.array(result.theta, dtype=np.float64)
     system = result.system
     covariance = equation_error_covariance(model, data, noise, system.reduction, theta, free, system.matrix)
-    details = {**result.details, "uncertainty": "sandwich"}
-    warnings = result.warnings
+    details = MappingProxyType({**tested.details, "uncertainty": "sandwich"})
+    return replace(tested, covariance=covariance, details=details)
+
+
+def _tested(
+    result: UpdateResult, model: ParameterizedModel, theta: np.ndarray, data: ModalData, noise: NoiseModel
+) -> UpdateResult:
+    """``result`` with the chi-square test of its estimate (details and, where it fails, a warning)."""
     state = OutputError(model, data, noise).evaluate(theta, reject_failure=True)
     if state is None:
-        warnings += (_NOT_DEFINITE,)
-    else:
-        consistency, inconsistent = _consistency(state, model, data, noise)
-        details.update(consistency)
-        if inconsistent:
-            warnings += (_biased(inconsistent),)
-    return replace(result, covariance=covariance, details=MappingProxyType(details), warnings=warnings)
+        return replace(result, warnings=(*result.warnings, _NO_STATE))
+    consistency, inconsistent = _consistency(state, model, data, noise)
+    warnings = result.warnings + ((_biased(inconsistent),) if inconsistent else ())
+    return replace(result, details=MappingProxyType({**result.details, **consistency}), warnings=warnings)
 
 
-#: The warning of a fast estimate at which ``K(theta)`` is not positive definite (no output-error state there).
-_NOT_DEFINITE = (
-    "K(theta) is not positive definite at the estimate, so it cannot be the structure the noisy data come from "
-    "(the equation-error fit is biased by the shape noise); refine='ml' gives the maximum-likelihood estimate"
+#: The warning of a fast estimate with no output-error state (``K(theta)`` not positive definite, or no eigensolution).
+_NO_STATE = (
+    "the model at the estimate has no modes to compare with the data (K(theta) is not positive definite there, or "
+    "its eigensolution failed), so it cannot be the structure the data come from; an equation-error fit of noisy "
+    "shapes is biased so (the group values shrink): refine='ml' gives the maximum-likelihood estimate"
 )
 
 
 def degrees_of_freedom(state: OutputErrorState, model: ParameterizedModel, data: ModalData, noise: NoiseModel) -> int:
-    """The output-error residuals less the fitted group values and shape scales (at least 1)."""
-    return max(state.residual.size - model.n_groups - (data.n_modes if noise.uses_shapes else 0), 1)
+    """The output-error residuals less the fitted group values and shape scales (zero or less: no test)."""
+    return state.residual.size - model.n_groups - (data.n_modes if noise.uses_shapes else 0)
 
 
 def chi_square_limit(dof: int) -> float:
@@ -355,8 +364,8 @@ def _consistency(
     """
     dof = degrees_of_freedom(state, model, data, noise)
     cost = state.cost
-    entries = {"chi2": cost, "chi2_dof": float(dof)}
-    if cost <= chi_square_limit(dof):
+    entries = {"chi2": cost, "chi2_dof": float(max(dof, 0))}
+    if dof <= 0 or cost <= chi_square_limit(dof):  # no residual left over the fitted values: nothing to test
         return entries, ""
     return entries, (
         f"leaves an output-error chi-square of {cost:.3g} where the noise model explains {dof} +- "
@@ -367,8 +376,10 @@ def _consistency(
 def _biased(inconsistent: str) -> str:
     """The warning of a fast estimate that the noise model refutes."""
     return (
-        f"the estimate is not consistent with the noise model: it {inconsistent}. An equation-error fit is biased "
-        "by noisy shapes (the group values shrink); refine='ml' gives the maximum-likelihood estimate"
+        f"the estimate is not consistent with the noise model: it {inconsistent}. The causes: noisy shapes bias an "
+        "equation-error fit (the group values shrink), a reduction error (reduction_error), a noise model that "
+        "understates the noise, or a model-form error; refine='ml' (the maximum-likelihood estimate, on the full "
+        "model) removes the first two"
     )
 
 

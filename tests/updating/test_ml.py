@@ -140,5 +140,18 @@ def test_an_estimate_where_k_is_not_definite_is_warned_not_refused(kabe):
         with_noise_covariance(indefinite, kabe.exact_modes(3), NOISE, True),
         with_bound_covariance(indefinite, kabe.exact_modes(3), NOISE),
     ):
-        assert any("not positive definite at the estimate" in w for w in checked.warnings)
+        assert any("no modes to compare with the data" in w for w in checked.warnings)
         assert "chi2" not in checked.details
+
+
+def test_weighted_and_dynamic_residual_fits_are_tested_and_no_dof_means_no_verdict(incomplete_truss, kabe):
+    model, _, _, measured = incomplete_truss
+    noise = cu.NoiseModel(frequency=0.0005, shapes=0.01)
+    weighted = cu.update(model, measured, noise=noise, weights=np.full(measured.n_rows * measured.n_modes, 2.0))
+    assert weighted.details["chi2"] > 0 and any("not consistent with the noise model" in w for w in weighted.warnings)
+    residual = cu.update(kabe.model, kabe.exact_modes(3), method="dynamic-residual", noise=NOISE)
+    assert residual.details["chi2"] < 1e-6 and residual.details["chi2_dof"] > 0
+    # Eigenvalues alone, 3 of them, for 6 groups: no residual is left over the fit, so no test and no warning.
+    frequencies = cu.update(kabe.model, kabe.exact_modes(3), noise=cu.NoiseModel(frequency=0.005))
+    assert frequencies.details["chi2_dof"] == 0
+    assert not any("not consistent" in w for w in frequencies.warnings)
