@@ -42,7 +42,11 @@ def main() -> None:
     args = parser.parse_args()
     for p in args.groups:
         for kind in ("truss", "plate"):
-            print(json.dumps(noisy_case(kind, args.n, p, args.ml_max_p)), flush=True)
+            try:
+                out = noisy_case(kind, args.n, p, args.ml_max_p)
+            except cu.CvxUpdateError as exc:  # one case's failure is its row, not the end of the run
+                out = {"kind": kind, "p": p, "error": f"{type(exc).__name__}: {str(exc)[:120]}"}
+            print(json.dumps(out), flush=True)
 
 
 if __name__ == "__main__":

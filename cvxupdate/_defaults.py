@@ -537,13 +537,16 @@ ML_STUCK_STEPS = 20
 ML_STUCK_FACTOR = 10.0
 
 #: Above ML_DENSE_LIMIT DOFs the output-error evaluations take the eigenvector derivatives from the
-#: computed modes plus the iterated static correction of the truncated ones (one Cholesky factorization of
-#: K(theta)) instead of one bordered sparse LU per mode: on a 9,600-DOF truss 0.32 s against 37.6 s an
-#: evaluation. The series is summed until a term changes no derivative by more than MODAL_DERIVATIVE_RTOL:
+#: computed modes plus the iterated static correction of the truncated ones (the eigensolver's factorization
+#: of K(theta)) instead of one bordered sparse LU per mode: on a 9,600-DOF truss 0.4-0.8 s against 29-50 s
+#: an evaluation. The series is summed until a term changes no derivative by more than MODAL_DERIVATIVE_RTOL:
 #: a bound or a Gauss-Newton step needs no more digits, and each one costs a block solve of m p columns
 #: (to 1e-8, the Cramer-Rao bound of the 10^5-DOF benchmark cases took 2-6 times as long, and came out the same).
 MODAL_DERIVATIVE_RTOL = 1e-4
 MODAL_DERIVATIVE_MAX_TERMS = 40
+#: Two computed eigenvalues closer than this (relative to the largest) are one repeated eigenvalue: the
+#: eigenvector of either has no unique derivative.
+REPEATED_EIGENVALUE_RTOL = 1e-12
 
 #: ... and an executor gets at most this many chunks (larger ones when there are more trials).
 MC_MAX_TASKS = 16

@@ -20,7 +20,12 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._defaults import DENSE_EIGEN_LIMIT, MODAL_DERIVATIVE_MAX_TERMS, MODAL_DERIVATIVE_RTOL
+from .._defaults import (
+    DENSE_EIGEN_LIMIT,
+    MODAL_DERIVATIVE_MAX_TERMS,
+    MODAL_DERIVATIVE_RTOL,
+    REPEATED_EIGENVALUE_RTOL,
+)
 from ..errors import ModelError
 from ..model._parameterized import ParameterizedModel
 
@@ -148,6 +153,7 @@ def modal_acceleration_derivatives(
     solve: Any,
     *,
     rtol: float = MODAL_DERIVATIVE_RTOL,
+    theta: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Eigen-derivatives of the modes ``partners`` from the computed modes and an iterated static correction.
 
@@ -159,10 +165,14 @@ def modal_acceleration_derivatives(
     = sum_n lambda_i^n (P K^-1 M)^n P K^-1 F_i``, with ``P = I - Phi_C Phi_C^T M``
     the projection off the computed modes: the modal acceleration method
     (Wang, AIAA J. 29, 1991) is its first two terms, and the series, whose
-    terms fall by ``lambda_i / lambda_(K+1)`` each, is summed here until a
-    term changes no derivative at ``dofs`` by more than ``rtol`` (at most
-    ``MODAL_DERIVATIVE_MAX_TERMS`` terms). Each term is one block solve with
-    one factorization of ``K(theta)`` for every mode and group.
+    terms fall by ``lambda_i / lambda_(K+1)`` each, is summed here until
+    neither the last term nor the tail it predicts (from the ratio of the
+    last two) changes a derivative at ``dofs`` by more than ``rtol`` of it.
+    Each term is one block solve with one factorization of ``K(theta)`` for
+    every mode and group. A mode whose series has not converged in
+    ``MODAL_DERIVATIVE_MAX_TERMS`` terms (its eigenvalue close to the first
+    truncated one) takes the bordered solve of :func:`eigen_derivatives`
+    instead, when ``theta`` is given.
 
     Parameters
     ----------
@@ -177,7 +187,15 @@ def modal_acceleration_derivatives(
     solve : callable
         ``solve(B)`` returns ``K(theta)^-1 B`` for an ``(n, k)`` block.
     rtol : float, default MODAL_DERIVATIVE_RTOL
-        The relative size of the last term summed.
+        The relative size of the last term summed and of the tail it predicts.
+    theta : (p,) numpy.ndarray, optional
+        Where the modes were computed: the bordered solve's ``K(theta)`` for
+        the modes whose series does not converge (left as summed without it).
+
+    Raises
+    ------
+    ModelError
+        If a differentiated mode's eigenvalue is repeated among the computed ones.
 
     Returns
     -------
@@ -195,7 +213,15 @@ def modal_acceleration_derivatives(
     del k_phi
     # The computed modes' share, exactly: 1 / (lambda_k - lambda_i) for k != i.
     gaps = eigenvalues[:, None] - eigenvalues[partners][None, :]  # (K, m)
-    weights = np.divide(1.0, gaps, out=np.zeros_like(gaps), where=np.arange(gaps.shape[0])[:, None] != partners)
+    others = np.arange(gaps.shape[0])[:, None] != partners
+    repeated = others & (np.abs(gaps) <= REPEATED_EIGENVALUE_RTOL * np.abs(eigenvalues).max())
+    if np.any(repeated):
+        i = int(np.flatnonzero(repeated.any(axis=0))[0])
+        raise ModelError(
+            f"mode {partners[i] + 1} (eigenvalue {eigenvalues[partners[i]]:.6g}) is repeated: its eigenvector has "
+            "no unique derivative"
+        )
+    weights = np.divide(1.0, gaps, out=np.zeros_like(gaps), where=others)
     derivative = shapes[dofs] @ (np.repeat(weights, p, axis=1) * (shapes.T @ block))  # (r, m p)
     column_values = np.repeat(eigenvalues[partners], p)
 
@@ -203,13 +229,29 @@ def modal_acceleration_derivatives(
         return vectors - shapes @ (shapes.T @ np.asarray(mass @ vectors))
 
     term = off_computed(solve(block))  # P K^-1 F; the n-th term carries lambda_i^n in its columns
+    previous = np.full(m * p, np.inf)
+    converged = np.zeros(m * p, dtype=bool)
     for count in range(MODAL_DERIVATIVE_MAX_TERMS):
         change = term[dofs]
         derivative += change
+        size = np.linalg.norm(change, axis=0)
+        # The terms fall geometrically (by lambda_i / lambda_(K+1)): the tail after this one is about
+        # size q / (1 - q), q the ratio of the last two.
+        ratio = np.divide(size, previous, out=np.zeros_like(size), where=previous > 0)
+        tail = np.where(ratio < 1, size * ratio / np.maximum(1 - ratio, 1e-300), np.inf)
         scale = np.linalg.norm(derivative, axis=0)
-        if np.all(np.linalg.norm(change, axis=0) <= rtol * np.where(scale > 0, scale, np.inf)):
+        converged = np.maximum(size, tail) <= rtol * np.where(scale > 0, scale, np.inf)
+        if np.all(converged | (size == 0)):
+            converged[:] = True
             break
+        previous = size
         if count + 1 < MODAL_DERIVATIVE_MAX_TERMS:
             term = off_computed(solve(np.asarray(mass @ term))) * column_values
     d_phi = derivative.reshape(dofs.size, m, p).transpose(1, 0, 2)
+    slow = np.flatnonzero(~converged.reshape(m, p).all(axis=1))
+    if slow.size and theta is not None:
+        # A mode too close to the first truncated one for the series: its derivatives by the bordered solve.
+        _, exact = eigen_derivatives(model, theta, paired[:, slow], eigenvalues[partners][slow], dofs)
+        assert exact is not None
+        d_phi[slow] = exact
     return d_lambda, np.ascontiguousarray(d_phi)

@@ -171,7 +171,9 @@ class OutputError:
             if large:  # one factorization of K(theta) (the eigensolver's) instead of one bordered one per mode
                 if factor is None:
                     factor = factorize(model.stiffness(theta), name="K(theta)")
-                d_lambda, d_phi = modal_acceleration_derivatives(model, phi, lam, partners, self.dofs, factor.solve)
+                d_lambda, d_phi = modal_acceleration_derivatives(
+                    model, phi, lam, partners, self.dofs, factor.solve, theta=theta
+                )
             else:
                 vectors = bool(self.shape_white)
                 d_lambda, d_phi = eigen_derivatives(
@@ -449,9 +451,9 @@ def equation_error_covariance(
         Groups not held on a bound; the others get zero variance.
     matrix : (r m, p) numpy.ndarray, optional
         ``L`` of the fit (``LinearSystem.matrix``: rows mode by mode, each in
-        the order of ``data``'s DOFs), which then is not formed again: without
-        it every ``K_jR`` is reduced (``p`` products with the dense ``T``),
-        with it only ``K_R(theta)`` and ``M_R``.
+        the order of ``reduction.dofs``), which then is not formed again:
+        without it every ``K_jR`` is reduced (``p`` products with the dense
+        ``T``), with it only ``K_R(theta)`` and ``M_R``.
 
     Returns
     -------
@@ -471,8 +473,8 @@ def equation_error_covariance(
     if matrix is None:
         groups = [reduction.apply(group) for group in model.groups]
         matrix = np.vstack([np.column_stack([g @ shapes[:, i] for g in groups]) for i in range(m)])
-    else:  # the fit's L, its rows put in the reduction's DOF order
-        matrix = np.asarray(matrix).reshape(m, r, p)[:, order, :].reshape(m * r, p)
+    else:  # the fit's L (T^T K_j T y_i, already in the reduction's DOF order)
+        matrix = np.asarray(matrix)
     matrix = matrix[:, free]
     eig_cov = noise.eigenvalue_covariance_of(data)
     sensitivity = np.zeros((r * m, m))

@@ -74,3 +74,25 @@ def test_modal_acceleration_with_truncated_modes_is_exact_to_its_tolerance():
     # Summed to a loose tolerance, the series stops early and the derivatives are correspondingly less exact.
     _, loose = modal_acceleration_derivatives(model, shapes, values, partners, dofs, _solver(model, theta), rtol=0.5)
     assert 1e-7 < np.abs(loose - exact_v).max() / abs(exact_v).max() < 0.5
+
+
+def test_a_mode_too_close_to_the_truncated_ones_takes_the_bordered_solve():
+    """14 computed modes of the 300-DOF chain, the 14th differentiated (its eigenvalue 0.86 of the 15th): the
+    series would need hundreds of terms; with theta given, that mode's derivatives come from the bordered solve.
+    A repeated eigenvalue among the computed modes is refused, as the bordered solve refuses it."""
+    n = 300
+    springs = [cu.Spring(("a", "b", "c")[(3 * i) // n], i, i + 1) for i in range(n - 1)] + [cu.Spring("d", 0)]
+    model = cu.assemble(springs, np.ones(n), {"a": 1000.0, "b": 1200.0, "c": 900.0, "d": 500.0})
+    theta = np.array(model.nominal)
+    shapes, values = _modes(model, theta, 14)
+    partners, dofs = np.array([0, 1, 13]), np.arange(0, n, 15)
+    _, exact_v = eigen_derivatives(model, theta, shapes[:, partners], values[partners], dofs)
+    solve = _solver(model, theta)
+    _, summed = modal_acceleration_derivatives(model, shapes, values, partners, dofs, solve)
+    assert np.abs(summed[2] - exact_v[2]).max() > 1e-4 * abs(exact_v[2]).max()  # 40 terms are not enough
+    _, d_v = modal_acceleration_derivatives(model, shapes, values, partners, dofs, solve, theta=theta)
+    np.testing.assert_allclose(d_v, exact_v, rtol=0, atol=1e-8 * abs(exact_v).max())
+    repeated = values.copy()
+    repeated[1] = repeated[0]
+    with pytest.raises(cu.ModelError, match="repeated"):
+        modal_acceleration_derivatives(model, shapes, repeated, partners, dofs, solve)
