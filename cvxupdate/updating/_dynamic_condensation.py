@@ -334,12 +334,7 @@ class _Condensation:
 
     def motion(self, previous: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """``[(K(theta) - K(previous)) psi_i]_d`` (n_d, m): the load that moves the expansions along the last step."""
-        change = theta - previous
-        out = np.zeros((self.d.size, self.lam.size))
-        unmeasured = psi[self.d]
-        for j in np.flatnonzero(change):
-            out[self.g_rows[j]] += change[j] * (self.g_dd[j] @ unmeasured + self.g_da_rows[j] @ self.phi)
-        return out
+        return self._stiffness_rows(np.append(theta - previous, 0.0), psi[self.d], coupled=True)
 
     def relative(self, correction: np.ndarray, psi: np.ndarray) -> float:
         """The largest ``||correction_i|| / ||u_i||``: the relative error of the expansions."""
@@ -348,19 +343,23 @@ class _Condensation:
 
     def apply_dynamic(self, theta: np.ndarray, unmeasured: np.ndarray) -> np.ndarray:
         """``D_dd(theta, lambda_i) w_i`` for each column ``w_i`` (n_d, m)."""
-        return self._weighted(theta) @ (self.dd_stack @ unmeasured) - (self.m_dd @ unmeasured) * self.lam
+        stiffness_part = self._stiffness_rows(np.append(theta, 1.0), unmeasured, coupled=False)
+        return stiffness_part - (self.m_dd @ unmeasured) * self.lam
 
     def unmeasured_residual(self, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """The full model's d rows ``[(K - lambda_i M) psi_i]_d`` (n_d, m), zero for the exact expansions."""
         unmeasured = psi[self.d]
-        stiffness_part = self._weighted(theta) @ (self.dd_stack @ unmeasured + self.da_phi)
+        stiffness_part = self._stiffness_rows(np.append(theta, 1.0), unmeasured, coupled=True)
         return stiffness_part - (self.m_dd @ unmeasured + self.mda_phi) * self.lam
 
-    def _weighted(self, theta: np.ndarray) -> Any:
-        """The scatter of the stacked group rows to the d rows, each group's weighted by its value (1: fixed)."""
-        scatter = self.scatter.copy()
-        scatter.data = np.repeat(np.append(theta, 1.0), self.row_counts)
-        return scatter
+    def _stiffness_rows(self, weights: np.ndarray, unmeasured: np.ndarray, coupled: bool) -> np.ndarray:
+        """``sum_j weights_j [K_j psi]_d`` (n_d, m) for ``psi = [phi; unmeasured]`` (``[0; unmeasured]`` unless
+        ``coupled``), the fixed part's weight last: every group's rows in one stacked product, each weighted
+        by its value and scattered to the d rows."""
+        stacked = self.dd_stack @ unmeasured
+        if coupled:
+            stacked = stacked + self.da_phi
+        return self.scatter @ (np.repeat(weights, self.row_counts)[:, None] * stacked)
 
 
 def _runs(rows: np.ndarray) -> list[tuple[int, int, int, int]]:
