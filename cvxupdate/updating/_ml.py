@@ -278,14 +278,12 @@ def with_bound_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     if result.theta is None or result.model is None:
         return result
     model, theta = result.model, np.array(result.theta, dtype=np.float64)
-    state = OutputError(model, data, noise).evaluate(theta, reject_failure=True)
+    tested, state = _tested(result, model, theta, data, noise)
     if state is None:
-        return replace(result, warnings=(*result.warnings, _NO_STATE))
+        return tested
     bound = bound_from_information(state.information, theta, model.names, data)
-    consistency, inconsistent = _consistency(state, model, data, noise)
-    details = MappingProxyType({**result.details, "uncertainty": "bound at the solution", **consistency})
-    warnings = result.warnings + ((_biased(inconsistent),) if inconsistent else ())
-    return replace(result, covariance=bound.covariance, details=details, warnings=warnings)
+    details = MappingProxyType({**tested.details, "uncertainty": "bound at the solution"})
+    return replace(tested, covariance=bound.covariance, details=details)
 
 
 def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseModel, plain: bool) -> UpdateResult:
@@ -305,7 +303,7 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     if result.theta is None or model is None:
         return result
     theta = np.array(result.theta, dtype=np.float64)
-    tested = _tested(result, model, theta, data, noise)
+    tested, _ = _tested(result, model, theta, data, noise)
     if result.system is None:  # the dynamic residual: tested, no sandwich
         return tested
     if not plain:
@@ -323,14 +321,15 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
 
 def _tested(
     result: UpdateResult, model: ParameterizedModel, theta: np.ndarray, data: ModalData, noise: NoiseModel
-) -> UpdateResult:
-    """``result`` with the chi-square test of its estimate (details and, where it fails, a warning)."""
+) -> tuple[UpdateResult, OutputErrorState | None]:
+    """``result`` with the chi-square test of its estimate (details and, where it fails, a warning), and the
+    output-error state at the estimate (None where there is none: warned)."""
     state = OutputError(model, data, noise).evaluate(theta, reject_failure=True)
     if state is None:
-        return replace(result, warnings=(*result.warnings, _NO_STATE))
+        return replace(result, warnings=(*result.warnings, _NO_STATE)), None
     consistency, inconsistent = _consistency(state, model, data, noise)
     warnings = result.warnings + ((_biased(inconsistent),) if inconsistent else ())
-    return replace(result, details=MappingProxyType({**result.details, **consistency}), warnings=warnings)
+    return replace(result, details=MappingProxyType({**result.details, **consistency}), warnings=warnings), state
 
 
 #: The warning of a fast estimate with no output-error state (``K(theta)`` not positive definite, or no eigensolution).
