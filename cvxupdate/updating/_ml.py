@@ -18,7 +18,10 @@ that keep it from running away:
   positive definite is refused (the step is damped);
 - the start is the better (lower objective) of the fast estimate, projected on
   the bounds, and the nominal values;
-- when no step lowers the objective, the start is returned with a warning.
+- when no step lowers the objective, the start is returned with a warning;
+- it stops when a step no longer matters statistically: the Gauss-Newton step from the accepted point
+  would lower the objective (a chi-square) by at most ``ML_DECREASE_ATOL`` (theta would move by about
+  1e-3 standard deviations), besides the step and decrease tests that an exact fit converges by.
 """
 
 from __future__ import annotations
@@ -36,6 +39,8 @@ from .._defaults import (
     ML_CHI2_SIGMAS,
     ML_COST_RTOL,
     ML_DAMPING,
+    ML_DECREASE_ATOL,
+    ML_DECREASE_RTOL,
     ML_EXACT_COST,
     ML_MAX_DAMPING,
     ML_MAX_ITER,
@@ -382,6 +387,23 @@ def _biased(inconsistent: str) -> str:
     )
 
 
+def _predicted_decrease(state: OutputErrorState) -> float:
+    """How much the (unbounded) Gauss-Newton step from ``state`` would lower its objective: ``||P_J r||^2``,
+    the residual's part in the range of the Jacobian (the square of the step's length in the Fisher metric)."""
+    if state.residual.size == 0:
+        return 0.0
+    orthogonal = np.linalg.qr(state.jacobian)[0]
+    return float(np.sum((orthogonal.T @ state.residual) ** 2))
+
+
+def _resolved(state: OutputErrorState) -> bool:
+    """Whether no step from ``state`` can matter: the Gauss-Newton step would lower the objective by at most
+    ML_DECREASE_ATOL (it would move theta by about 1e-3 standard deviations) and by at most
+    ML_DECREASE_RTOL of it (an exact fit of exact data goes on to round-off)."""
+    decrease = _predicted_decrease(state)
+    return decrease <= ML_DECREASE_ATOL and decrease <= ML_DECREASE_RTOL * state.cost
+
+
 def _descend(
     problem: OutputError,
     theta: np.ndarray,
@@ -425,7 +447,8 @@ def _descend(
                 return True
         small = step_norm <= ML_STEP_TOL * max(1.0, float(np.linalg.norm(theta / scale))) and lm.mu <= STEP_TEST_DAMPING
         # like the step, the decrease counts only for a (nearly) undamped step
-        return small or (drop <= ML_COST_RTOL * max(state.cost, 1e-300) and lm.mu <= STEP_TEST_DAMPING)
+        flat = drop <= ML_COST_RTOL * max(state.cost, 1e-300) and lm.mu <= STEP_TEST_DAMPING
+        return small or flat or _resolved(state)
 
     end = damped_gauss_newton(
         lambda trial: problem.evaluate(trial, reject_failure=True),

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
+from cvxupdate.updating import _ml
 from cvxupdate.updating._ml import refine_ml, with_bound_covariance, with_noise_covariance
 
 NOISE = cu.NoiseModel(frequency=0.005, shapes=0.03)
@@ -155,3 +156,31 @@ def test_weighted_and_dynamic_residual_fits_are_tested_and_no_dof_means_no_verdi
     frequencies = cu.update(kabe.model, kabe.exact_modes(3), noise=cu.NoiseModel(frequency=0.005))
     assert frequencies.details["chi2_dof"] == 0
     assert not any("not consistent" in w for w in frequencies.warnings)
+
+
+def test_the_predicted_decrease_is_that_of_the_gauss_newton_step():
+    rng = np.random.default_rng(4)
+    jacobian, residual = rng.standard_normal((30, 4)), rng.standard_normal(30)
+    step = np.linalg.lstsq(jacobian, residual, rcond=None)[0]
+    expected = residual @ residual - np.sum((residual - jacobian @ step) ** 2)
+
+    class State:  # the two fields the test reads
+        pass
+
+    fake = State()
+    fake.jacobian, fake.residual = jacobian, residual
+    assert np.isclose(_ml._predicted_decrease(fake), expected, rtol=1e-12)
+
+
+def test_the_refinement_stops_once_no_step_can_matter(incomplete_truss, monkeypatch):
+    """Stopped by the predicted decrease (1e-6 of a chi-square: 1e-3 standard deviations), the refinement ends
+    where the one without that rule ends, to a small fraction of the bound, in fewer eigensolutions."""
+    model, exact, data, measured = incomplete_truss
+    noise = cu.NoiseModel(frequency=0.0005, shapes=0.01)
+    bound = cu.crlb(model, data, noise, theta=exact).bound
+    refined = cu.update(model, measured, noise=noise, refine="ml")
+    monkeypatch.setattr(_ml, "ML_DECREASE_ATOL", 0.0)
+    without = cu.update(model, measured, noise=noise, refine="ml")
+    assert refined.converged and without.converged
+    assert np.abs((refined.theta - without.theta) / bound).max() < 1e-2
+    assert refined.details["n_eigensolutions"] < without.details["n_eigensolutions"]
