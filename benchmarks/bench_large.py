@@ -122,6 +122,29 @@ def timed(function, repeat: int) -> tuple[float, float, object]:
     return statistics.median(times), max(peaks), result
 
 
+def make_floor(model: cu.ParameterizedModel, data: cu.ModalData):
+    """The floor (module notes, 1) as a callable, and the list its factorizations' peak memories go to."""
+    dofs = data.dofs
+    stiffness = model.stiffness()
+    dependent = np.setdiff1d(np.arange(model.n_dof), dofs)
+    k_dd = stiffness[dependent][:, dependent]
+    k_da = stiffness[dependent][:, dofs]
+    block = np.random.default_rng(1).standard_normal((dependent.size, min(dofs.size, model.n_groups * data.n_modes)))
+    factor_peaks: list[float] = []  # the factorization's own peak memory, for peak / (factor + T)
+
+    def floor():
+        with PeakMemory() as memory:
+            factor = factorize(k_dd)
+        factor_peaks.append(memory.mib)
+        # The solves alone: each block is solved and dropped, so storing the results is not charged.
+        for _ in factor.solve_blocks(k_da @ data.shapes):
+            pass
+        for _ in factor.solve_blocks(block):
+            pass
+
+    return floor, factor_peaks
+
+
 def run_case(
     kind: str,
     n: float,
@@ -140,29 +163,12 @@ def run_case(
     dofs = data.dofs
     r = dofs.size
     out = {"kind": kind, "n": model.n_dof, "p": model.n_groups, "r": r, "m": m, "backend": available_backends()[0]}
-    stiffness = model.stiffness()
-    dependent = np.setdiff1d(np.arange(model.n_dof), dofs)
-    k_dd = stiffness[dependent][:, dependent]
-    k_da = stiffness[dependent][:, dofs]
-    unavoidable = min(r, p * m)
-    held = {"block": np.random.default_rng(1).standard_normal((dependent.size, unavoidable))}
-
-    factor_peaks = []  # the factorization's own peak memory, for peak / (factor + T)
-
-    def floor():
-        with PeakMemory() as memory:
-            factor = factorize(k_dd)
-        factor_peaks.append(memory.mib)
-        # The solves alone: each block is solved and dropped, so storing the results is not charged.
-        for _ in factor.solve_blocks(k_da @ data.shapes):
-            pass
-        for _ in factor.solve_blocks(held["block"]):
-            pass
-
+    floor, factor_peaks = make_floor(model, data)
     out["floor_s"], out["floor_mib"], _ = timed(floor, repeat)
     out["factor_mib"] = max(factor_peaks)
     out["T_mib"] = 8 * model.n_dof * r / 2**20
-    del held["block"]
+    del floor  # and with it the floor's random block
+    held: dict = {}  # what a timed call needs, dropped before the next one's memory is measured
     options: dict = {}  # what the update needs beyond the defaults (QR, or regularization when unidentifiable)
     solve_options: dict = {}  # and what the bounded cvxpy solve needs of those
     try:
@@ -235,7 +241,11 @@ def noisy_fit(label: str, fit, exact: np.ndarray, bound: np.ndarray) -> dict:
         f"{label}_err": float(np.abs(result.theta / exact - 1).max()),
         f"{label}_z": float(np.abs((result.theta - exact) / bound).max()),
         f"{label}_chi2": None if chi2 is None else float(chi2 / dof),
-        f"{label}_warns": any("not consistent" in w or "not positive definite at the" in w for w in result.warnings),
+        f"{label}_warns": any(
+            "not consistent" in w or "not positive definite at the" in w or "no modes to compare" in w
+            for w in result.warnings
+        ),
+        f"{label}_eigensolutions": result.details.get("n_eigensolutions"),
     }
 
 
