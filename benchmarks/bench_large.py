@@ -233,7 +233,8 @@ def noisy_copy(data: cu.ModalData, seed: int = 2) -> cu.ModalData:
 
 def noisy_fit(label: str, fit, exact: np.ndarray, bound: np.ndarray) -> dict:
     """One fit of the noisy data: its time, largest relative error, largest error in Cramer-Rao bounds, the
-    chi-square of its output error over the degrees of freedom, and whether it warned that it is inconsistent."""
+    chi-square of its output error over the degrees of freedom, whether it warned that it is inconsistent (or
+    that ``K(theta)`` has no modes at the estimate) and its eigensolutions (the refinement's)."""
     seconds, _, result = timed(fit, 1)
     chi2, dof = result.details.get("chi2"), result.details.get("chi2_dof")
     return {

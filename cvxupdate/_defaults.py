@@ -504,8 +504,8 @@ ML_COST_RTOL = 1e-10
 
 #: ... or when the Gauss-Newton step from the accepted point would lower the objective (a chi-square:
 #: twice the negative log-likelihood) by at most ML_DECREASE_ATOL and by at most ML_DECREASE_RTOL of
-#: it: the step would move theta by about sqrt(ML_DECREASE_ATOL) = 1e-3 of its standard deviations
-#: (in the Fisher metric), far below the data's resolution, and the objective's own round-off (about
+#: it: the step would move each value by at most sqrt(ML_DECREASE_ATOL) = 1e-3 of its standard deviation
+#: (its length in the Fisher metric), far below the data's resolution, and the objective's own round-off (about
 #: 1e-8 of it on the 10^5-DOF benchmark, from the eigensolutions) would hide its decrease. The relative
 #: test keeps an exact fit of exact data (objective near zero) converging to round-off.
 ML_DECREASE_ATOL = 1e-6

@@ -20,7 +20,7 @@ that keep it from running away:
   the bounds, and the nominal values;
 - when no step lowers the objective, the start is returned with a warning;
 - it stops when a step no longer matters statistically: the Gauss-Newton step from the accepted point
-  would lower the objective (a chi-square) by at most ``ML_DECREASE_ATOL`` (theta would move by about
+  would lower the objective (a chi-square) by at most ``ML_DECREASE_ATOL`` (theta would move by at most
   1e-3 standard deviations), besides the step and decrease tests that an exact fit converges by.
 """
 
@@ -389,7 +389,9 @@ def _biased(inconsistent: str) -> str:
 
 def _predicted_decrease(state: OutputErrorState) -> float:
     """How much the (unbounded) Gauss-Newton step from ``state`` would lower its objective: ``||P_J r||^2``,
-    the residual's part in the range of the Jacobian (the square of the step's length in the Fisher metric)."""
+    the residual's part in the range of the Jacobian (the square of the step's length in the Fisher metric).
+    Never less than the decrease a bounded or rank-deficient step can give (a plain QR spans at least the
+    range), so the test it serves can only stop later, never too early."""
     if state.residual.size == 0:
         return 0.0
     orthogonal = np.linalg.qr(state.jacobian)[0]
@@ -398,7 +400,7 @@ def _predicted_decrease(state: OutputErrorState) -> float:
 
 def _resolved(state: OutputErrorState) -> bool:
     """Whether no step from ``state`` can matter: the Gauss-Newton step would lower the objective by at most
-    ML_DECREASE_ATOL (it would move theta by about 1e-3 standard deviations) and by at most
+    ML_DECREASE_ATOL (it would move each value by at most 1e-3 of its standard deviation) and by at most
     ML_DECREASE_RTOL of it (an exact fit of exact data goes on to round-off)."""
     decrease = _predicted_decrease(state)
     return decrease <= ML_DECREASE_ATOL and decrease <= ML_DECREASE_RTOL * state.cost

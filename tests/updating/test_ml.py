@@ -1,6 +1,7 @@
 """The maximum-likelihood refinement: cu.update(..., refine="ml", noise=...) (cvxupdate.updating._ml)."""
 
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -164,16 +165,12 @@ def test_the_predicted_decrease_is_that_of_the_gauss_newton_step():
     step = np.linalg.lstsq(jacobian, residual, rcond=None)[0]
     expected = residual @ residual - np.sum((residual - jacobian @ step) ** 2)
 
-    class State:  # the two fields the test reads
-        pass
-
-    fake = State()
-    fake.jacobian, fake.residual = jacobian, residual
-    assert np.isclose(_ml._predicted_decrease(fake), expected, rtol=1e-12)
+    state = SimpleNamespace(jacobian=jacobian, residual=residual)  # the two fields it reads
+    assert np.isclose(_ml._predicted_decrease(state), expected, rtol=1e-12)
 
 
 def test_the_refinement_stops_once_no_step_can_matter(incomplete_truss, monkeypatch):
-    """Stopped by the predicted decrease (1e-6 of a chi-square: 1e-3 standard deviations), the refinement ends
+    """Stopped by the predicted decrease (1e-6 of a chi-square: at most 1e-3 standard deviations), it ends
     where the one without that rule ends, to a small fraction of the bound, in fewer eigensolutions."""
     model, exact, data, measured = incomplete_truss
     noise = cu.NoiseModel(frequency=0.0005, shapes=0.01)
