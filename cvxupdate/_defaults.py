@@ -511,6 +511,13 @@ ML_COST_RTOL = 1e-10
 ML_DECREASE_ATOL = 1e-6
 ML_DECREASE_RTOL = 1e-6
 
+#: A covariance from the noise model (the bound at the solution, or the sandwich) whose standard
+#: deviation of a group exceeds this fraction of ``max(|theta|, |theta0|)`` is warned: so far from the
+#: values, the first-order (linearized) covariance no longer describes the estimate's spread (the
+#: modes are nonlinear in theta, and a group may be driven through zero), so neither the estimate nor
+#: its covariance is reliable for that group.
+WEAK_GROUP_SD_RTOL = 0.3
+
 #: At most this many accepted Gauss-Newton steps of the refinement.
 ML_MAX_ITER = 50
 

@@ -52,6 +52,7 @@ from .._defaults import (
     ML_TRUST_RADIUS,
     SENSITIVITY_ACTIVE_RTOL,
     STEP_TEST_DAMPING,
+    WEAK_GROUP_SD_RTOL,
 )
 from .._linalg._checks import is_choice, readonly
 from .._linalg._gauss_newton import LevenbergMarquardt, damped_gauss_newton
@@ -214,6 +215,7 @@ def refine_ml(
         names = tuple(name for name, keep in zip(model.names, free, strict=True) if keep)
         bound = bound_from_information(state.information[:, free], theta[free], names, data)
         covariance[np.ix_(free, free)] = bound.covariance
+    warnings += _weakly_determined(covariance, theta, model.nominal, model.names, "Cramer-Rao bound at the solution")
     status = OPTIMAL if (end.converged or fallback) else (STALLED if end.stalled else MAX_ITER)
     return group_result(
         model,
@@ -288,7 +290,10 @@ def with_bound_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
         return tested
     bound = bound_from_information(state.information, theta, model.names, data)
     details = MappingProxyType({**tested.details, "uncertainty": "bound at the solution"})
-    return replace(tested, covariance=bound.covariance, details=details)
+    weak = _weakly_determined(
+        bound.covariance, theta, _nominal(result), model.names, "Cramer-Rao bound at the solution"
+    )
+    return replace(tested, covariance=bound.covariance, details=details, warnings=(*tested.warnings, *weak))
 
 
 def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseModel, plain: bool) -> UpdateResult:
@@ -321,7 +326,35 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     system = result.system
     covariance = equation_error_covariance(model, data, noise, system.reduction, theta, free, system.matrix)
     details = MappingProxyType({**tested.details, "uncertainty": "sandwich"})
-    return replace(tested, covariance=covariance, details=details)
+    weak = _weakly_determined(covariance, theta, _nominal(result), model.names, "sandwich covariance")
+    return replace(tested, covariance=covariance, details=details, warnings=(*tested.warnings, *weak))
+
+
+def _nominal(result: UpdateResult) -> np.ndarray:
+    """The analytical model's values: ``theta - s`` (a result's ``model`` is the updated one; theta without s)."""
+    theta = np.asarray(result.theta, dtype=np.float64)
+    return theta if result.s is None else theta - np.asarray(result.s, dtype=np.float64)
+
+
+def _weakly_determined(
+    covariance: np.ndarray, theta: np.ndarray, nominal: np.ndarray, names: tuple[str, ...], source: str
+) -> tuple[str, ...]:
+    """A warning naming the groups whose standard deviation exceeds WEAK_GROUP_SD_RTOL of
+    ``max(|theta|, |theta0|)`` (none when every group is determined closer than that)."""
+    scale = np.maximum(np.abs(theta), np.abs(np.asarray(nominal, dtype=np.float64)))
+    relative = np.sqrt(np.maximum(np.diag(covariance), 0.0)) / np.where(scale > 0, scale, 1.0)
+    weak = np.flatnonzero(relative > WEAK_GROUP_SD_RTOL)
+    if weak.size == 0:
+        return ()
+    order = weak[np.argsort(-relative[weak])]
+    shown = ", ".join(f"{names[j]} ({relative[j]:.0%})" for j in order[:5])
+    more = f" and {order.size - 5} more" if order.size > 5 else ""
+    return (
+        f"the data determine {shown}{more} only weakly: the {source} gives a standard deviation above "
+        f"{WEAK_GROUP_SD_RTOL:.0%} of the value, where that first-order covariance no longer describes the "
+        "estimate's spread; neither the estimate nor its uncertainty is reliable there (more modes, "
+        "more test DOFs, less noise, or bounds or regularization on them)",
+    )
 
 
 def _tested(

@@ -123,7 +123,7 @@ def test_a_fast_fit_that_the_noise_model_refutes_says_so_and_the_refinement_does
     refined = cu.update(model, measured, noise=noise, refine="ml")
     assert np.abs((refined.theta - exact) / bound.bound).max() < 5
     assert refined.details["chi2"] <= dof + 5 * np.sqrt(2 * dof)
-    assert not any("not consistent" in w or "chi-square" in w for w in refined.warnings)
+    assert not any("not consistent" in w or "chi-square" in w or "only weakly" in w for w in refined.warnings)
     # The start's warnings are kept, marked as the start's.
     assert fast.warnings and all(w.startswith("the 'normal' start: ") for w in refined.warnings)
 
@@ -181,3 +181,24 @@ def test_the_refinement_stops_once_no_step_can_matter(incomplete_truss, monkeypa
     assert refined.converged and without.converged
     assert np.abs((refined.theta - without.theta) / bound).max() < 1e-2
     assert refined.details["n_eigensolutions"] < without.details["n_eigensolutions"]
+
+
+def test_a_covariance_far_wider_than_the_values_is_warned(incomplete_truss):
+    """At 10 % shape noise the bound of some springs exceeds their values: the refinement and the exact path
+    name exactly the groups whose reported standard deviation is above 30 % of max(|theta|, |theta0|), and
+    the sandwich of the Guyan fit does the same with its own (at 1 % noise none is named: the test above)."""
+    model, exact, data, _ = incomplete_truss
+    noise = cu.NoiseModel(frequency=0.005, shapes=0.1)
+    assert cu.crlb(model, data, noise, theta=exact).relative.max() > 1.0
+    loud = noisy(data, np.random.default_rng(5), level=0.1, frequency=0.005)
+    for result, must_warn in (
+        (cu.update(model, loud, noise=noise, refine="ml"), True),
+        (cu.update(model, loud, noise=noise, reduction="dynamic"), True),
+        (cu.update(model, loud, noise=noise), False),
+    ):
+        scale = np.maximum(np.abs(result.theta), np.abs(model.nominal))
+        weak = np.sqrt(np.diag(result.covariance)) / scale > 0.3
+        warnings = [w for w in result.warnings if "only weakly" in w and "start:" not in w]
+        assert len(warnings) == int(weak.any()) and (weak.any() or not must_warn), (result.method, warnings)
+        named = np.array([any(f"{name} (" in w for w in warnings) for name in model.names])
+        np.testing.assert_array_equal(named, weak)
