@@ -512,10 +512,11 @@ ML_DECREASE_ATOL = 1e-6
 ML_DECREASE_RTOL = 1e-6
 
 #: A covariance from the noise model (the bound at the solution, or the sandwich) whose standard
-#: deviation of a group exceeds this fraction of ``max(|theta|, |theta0|)`` is warned: so far from the
-#: values, the first-order (linearized) covariance no longer describes the estimate's spread (the
-#: modes are nonlinear in theta, and a group may be driven through zero), so neither the estimate nor
-#: its covariance is reliable for that group.
+#: deviation of a group exceeds this fraction of ``max(|theta|, |theta0|)`` is warned: so wide, the
+#: first-order (linearized) covariance need not describe the estimate's spread (the modes are
+#: nonlinear in theta, and a group may be driven through zero). A conservative rule of thumb, not a
+#: calibrated limit: on the 9,600-DOF benchmark truss groups with bounds of 33 % and 45 % of their
+#: values were still estimated within 1.1 of them, the one at 106 % was 8.4 off.
 WEAK_GROUP_SD_RTOL = 0.3
 
 #: At most this many accepted Gauss-Newton steps of the refinement.

@@ -288,12 +288,16 @@ def with_bound_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     tested, state = _tested(result, model, theta, data, noise)
     if state is None:
         return tested
-    bound = bound_from_information(state.information, theta, model.names, data)
+    # The free groups' bound; a group held on a bound has none (zero, as in the refinement).
+    free = np.asarray(result.active_bounds) == 0
+    covariance = np.zeros((model.n_groups, model.n_groups))
+    if free.any():
+        names = tuple(name for name, keep in zip(model.names, free, strict=True) if keep)
+        bound = bound_from_information(state.information[:, free], theta[free], names, data)
+        covariance[np.ix_(free, free)] = bound.covariance
     details = MappingProxyType({**tested.details, "uncertainty": "bound at the solution"})
-    weak = _weakly_determined(
-        bound.covariance, theta, _nominal(result), model.names, "Cramer-Rao bound at the solution"
-    )
-    return replace(tested, covariance=bound.covariance, details=details, warnings=(*tested.warnings, *weak))
+    weak = _weakly_determined(covariance, theta, _nominal(result), model.names, "Cramer-Rao bound at the solution")
+    return replace(tested, covariance=readonly(covariance), details=details, warnings=(*tested.warnings, *weak))
 
 
 def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseModel, plain: bool) -> UpdateResult:
@@ -326,7 +330,7 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     system = result.system
     covariance = equation_error_covariance(model, data, noise, system.reduction, theta, free, system.matrix)
     details = MappingProxyType({**tested.details, "uncertainty": "sandwich"})
-    weak = _weakly_determined(covariance, theta, _nominal(result), model.names, "sandwich covariance")
+    weak = _weakly_determined(covariance, theta, model.nominal, model.names, "sandwich covariance")
     return replace(tested, covariance=covariance, details=details, warnings=(*tested.warnings, *weak))
 
 
@@ -339,21 +343,36 @@ def _nominal(result: UpdateResult) -> np.ndarray:
 def _weakly_determined(
     covariance: np.ndarray, theta: np.ndarray, nominal: np.ndarray, names: tuple[str, ...], source: str
 ) -> tuple[str, ...]:
-    """A warning naming the groups whose standard deviation exceeds WEAK_GROUP_SD_RTOL of
-    ``max(|theta|, |theta0|)`` (none when every group is determined closer than that)."""
+    """A warning naming the groups whose standard deviation is infinite (not determined) or exceeds
+    WEAK_GROUP_SD_RTOL of ``max(|theta|, |theta0|)``, NaN counted as such; none when every group is
+    determined closer than that. A group whose scale is zero (theta and theta0 both 0) has no relative
+    spread to judge and is skipped; so is one with zero variance (held on a bound)."""
     scale = np.maximum(np.abs(theta), np.abs(np.asarray(nominal, dtype=np.float64)))
-    relative = np.sqrt(np.maximum(np.diag(covariance), 0.0)) / np.where(scale > 0, scale, 1.0)
-    weak = np.flatnonzero(relative > WEAK_GROUP_SD_RTOL)
-    if weak.size == 0:
+    variance = np.diag(covariance)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        relative = np.sqrt(np.abs(variance)) / scale
+    judged = (scale > 0) & (variance != 0)
+    undetermined = judged & np.isposinf(variance)
+    weak = judged & ~undetermined & ~(relative <= WEAK_GROUP_SD_RTOL)
+    if not (weak.any() or undetermined.any()):
         return ()
-    order = weak[np.argsort(-relative[weak])]
-    shown = ", ".join(f"{names[j]} ({relative[j]:.0%})" for j in order[:5])
-    more = f" and {order.size - 5} more" if order.size > 5 else ""
+    parts = []
+    if weak.any():
+        order = np.flatnonzero(weak)[np.argsort(-np.nan_to_num(relative[weak], nan=np.inf))]
+        shown = ", ".join(f"{names[j]} ({relative[j]:.0%})" for j in order[:5])
+        more = f" and {order.size - 5} more" if order.size > 5 else ""
+        parts.append(
+            f"the data determine {shown}{more} only weakly: the {source} gives a standard deviation above "
+            f"{WEAK_GROUP_SD_RTOL:.0%} of max(|estimate|, |nominal|)"
+        )
+    if undetermined.any():
+        listed = ", ".join(names[j] for j in np.flatnonzero(undetermined)[:5])
+        more = f" and {int(undetermined.sum()) - 5} more" if undetermined.sum() > 5 else ""
+        parts.append(f"the data do not determine {listed}{more} (the {source} is infinite)")
     return (
-        f"the data determine {shown}{more} only weakly: the {source} gives a standard deviation above "
-        f"{WEAK_GROUP_SD_RTOL:.0%} of the value, where that first-order covariance no longer describes the "
-        "estimate's spread; neither the estimate nor its uncertainty is reliable there (more modes, "
-        "more test DOFs, less noise, or bounds or regularization on them)",
+        "; ".join(parts) + ": so wide, that first-order covariance need not describe the estimate's spread, "
+        "and neither the estimate nor its uncertainty should be trusted there (more modes, or test DOFs "
+        "where these groups strain the structure, less noise, or merging them with a neighbouring group)",
     )
 
 

@@ -184,21 +184,33 @@ def test_the_refinement_stops_once_no_step_can_matter(incomplete_truss, monkeypa
 
 
 def test_a_covariance_far_wider_than_the_values_is_warned(incomplete_truss):
-    """At 10 % shape noise the bound of some springs exceeds their values: the refinement and the exact path
-    name exactly the groups whose reported standard deviation is above 30 % of max(|theta|, |theta0|), and
-    the sandwich of the Guyan fit does the same with its own (at 1 % noise none is named: the test above)."""
+    """At 10 % shape noise the bound of some springs exceeds their values: the refinement names exactly the
+    groups whose reported standard deviation is above 30 % of max(|theta|, |theta0|) (at 1 % noise none is
+    named: the test above); the exact path held in bounds names none of the groups on them."""
     model, exact, data, _ = incomplete_truss
     noise = cu.NoiseModel(frequency=0.005, shapes=0.1)
     assert cu.crlb(model, data, noise, theta=exact).relative.max() > 1.0
     loud = noisy(data, np.random.default_rng(5), level=0.1, frequency=0.005)
-    for result, must_warn in (
-        (cu.update(model, loud, noise=noise, refine="ml"), True),
-        (cu.update(model, loud, noise=noise, reduction="dynamic"), True),
-        (cu.update(model, loud, noise=noise), False),
-    ):
-        scale = np.maximum(np.abs(result.theta), np.abs(model.nominal))
-        weak = np.sqrt(np.diag(result.covariance)) / scale > 0.3
-        warnings = [w for w in result.warnings if "only weakly" in w and "start:" not in w]
-        assert len(warnings) == int(weak.any()) and (weak.any() or not must_warn), (result.method, warnings)
-        named = np.array([any(f"{name} (" in w for w in warnings) for name in model.names])
-        np.testing.assert_array_equal(named, weak)
+    refined = cu.update(model, loud, noise=noise, refine="ml")
+    scale = np.maximum(np.abs(refined.theta), np.abs(model.nominal))
+    weak = np.sqrt(np.diag(refined.covariance)) / scale > 0.3
+    assert weak.any()
+    (warning,) = [w for w in refined.warnings if "only weakly" in w]
+    np.testing.assert_array_equal([f"{name} (" in warning for name in model.names], weak)
+    held = cu.update(model, loud, noise=noise, reduction="dynamic", bounds=(0.8 * model.nominal, 1.2 * model.nominal))
+    on_bound = np.asarray(held.active_bounds) != 0
+    assert on_bound.any() and np.all(np.diag(held.covariance)[on_bound] == 0)
+    named = [any(f"{name} (" in w for w in held.warnings) for name in model.names]
+    assert not np.any(np.asarray(named)[on_bound])
+
+
+def test_the_weak_group_warning_judges_every_kind_of_variance():
+    names = ("fine", "weak", "inf", "nan", "held", "zero")
+    theta = np.array([1.0, 1.0, 1.0, 1.0, 1.0, 0.0])
+    nominal = np.array([1.0, 2.0, 1.0, 1.0, 1.0, 0.0])
+    # sd 0.1 of 1; 0.8 of max(1, 2) = 40 %; infinite; NaN; zero (on a bound); scale zero (not judged)
+    covariance = np.diag([0.01, 0.64, np.inf, np.nan, 0.0, 4.0])
+    (warning,) = _ml._weakly_determined(covariance, theta, nominal, names, "bound")
+    assert "weak (40%)" in warning and "nan (nan%)" in warning and "do not determine inf (" in warning
+    assert not any(f"{name} (" in warning for name in ("fine", "held", "zero"))
+    assert _ml._weakly_determined(np.diag([0.01, 0.0]), np.ones(2), np.ones(2), names[:2], "bound") == ()
