@@ -209,12 +209,7 @@ def refine_ml(
             "cannot reproduce the data (model-form error), or the refinement ended in a local minimum",
         )
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, SENSITIVITY_ACTIVE_RTOL, scale))
-    free = active == 0
-    covariance = np.zeros((model.n_groups, model.n_groups))
-    if free.any():
-        names = tuple(name for name, keep in zip(model.names, free, strict=True) if keep)
-        bound = bound_from_information(state.information[:, free], theta[free], names, data)
-        covariance[np.ix_(free, free)] = bound.covariance
+    covariance = _free_bound(state, theta, active == 0, model.names, data)
     warnings += _weakly_determined(covariance, theta, model.nominal, model.names, "Cramer-Rao bound at the solution")
     status = OPTIMAL if (end.converged or fallback) else (STALLED if end.stalled else MAX_ITER)
     return group_result(
@@ -288,13 +283,7 @@ def with_bound_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     tested, state = _tested(result, model, theta, data, noise)
     if state is None:
         return tested
-    # The free groups' bound; a group held on a bound has none (zero, as in the refinement).
-    free = np.asarray(result.active_bounds) == 0
-    covariance = np.zeros((model.n_groups, model.n_groups))
-    if free.any():
-        names = tuple(name for name, keep in zip(model.names, free, strict=True) if keep)
-        bound = bound_from_information(state.information[:, free], theta[free], names, data)
-        covariance[np.ix_(free, free)] = bound.covariance
+    covariance = _free_bound(state, theta, np.asarray(result.active_bounds) == 0, model.names, data)
     details = MappingProxyType({**tested.details, "uncertainty": "bound at the solution"})
     weak = _weakly_determined(covariance, theta, _nominal(result), model.names, "Cramer-Rao bound at the solution")
     return replace(tested, covariance=readonly(covariance), details=details, warnings=(*tested.warnings, *weak))
@@ -332,6 +321,19 @@ def with_noise_covariance(result: UpdateResult, data: ModalData, noise: NoiseMod
     details = MappingProxyType({**tested.details, "uncertainty": "sandwich"})
     weak = _weakly_determined(covariance, theta, model.nominal, model.names, "sandwich covariance")
     return replace(tested, covariance=covariance, details=details, warnings=(*tested.warnings, *weak))
+
+
+def _free_bound(
+    state: OutputErrorState, theta: np.ndarray, free: np.ndarray, names: tuple[str, ...], data: ModalData
+) -> np.ndarray:
+    """The Cramer-Rao bound at ``theta`` over the ``free`` groups; a group held on a bound has none (zero)."""
+    covariance = np.zeros((theta.size, theta.size))
+    if free.any():
+        kept = tuple(name for name, keep in zip(names, free, strict=True) if keep)
+        covariance[np.ix_(free, free)] = bound_from_information(
+            state.information[:, free], theta[free], kept, data
+        ).covariance
+    return covariance
 
 
 def _nominal(result: UpdateResult) -> np.ndarray:
