@@ -514,9 +514,9 @@ ML_DECREASE_RTOL = 1e-6
 #: A covariance from the noise model (the bound at the solution, or the sandwich) whose standard
 #: deviation of a group exceeds this fraction of ``max(|theta|, |theta0|)`` is warned: so wide, the
 #: first-order (linearized) covariance need not describe the estimate's spread (the modes are
-#: nonlinear in theta, and a group may be driven through zero). A conservative rule of thumb, not a
-#: calibrated limit: on the 9,600-DOF benchmark truss groups with bounds of 33 % and 45 % of their
-#: values were still estimated within 1.1 of them, the one at 106 % was 8.4 off.
+#: nonlinear in theta, and a group may be driven through zero). Measured on one structure
+#: (``benchmarks/bench_weak_groups.py``: a 270-DOF truss, 40 refinements per noise level): every group
+#: whose bound was at most 26 % of its value had an RMSE of 0.83-1.17 bounds; at 38 % and above, 1.4-15.
 WEAK_GROUP_SD_RTOL = 0.3
 
 #: At most this many accepted Gauss-Newton steps of the refinement.
