@@ -116,6 +116,12 @@ RIGID_EIGENVALUE_RTOL = 1e-10
 RIGID_EIGENVALUE_FLOOR = 1e-15
 
 
+#: :func:`normal_modes` signs each mode by its largest-magnitude entry; entries within this fraction of
+#: that magnitude count as tied with it, and the first of them (in DOF order) decides. A symmetric truss's
+#: modes have equal and opposite peaks that round-off alone told apart, differently on two CPUs.
+MODE_SIGN_TIE_RTOL = 1e-6
+
+
 # ---- Correlation -----------------------------------------------------------------------------------------
 
 #: Default MAC below which a measured and an analytical mode are not paired.

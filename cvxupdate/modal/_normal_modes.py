@@ -8,7 +8,13 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
 
-from .._defaults import DENSE_EIGEN_LIMIT, RIGID_EIGENVALUE_FLOOR, RIGID_EIGENVALUE_RTOL, SINGULAR_STIFFNESS_SHIFT
+from .._defaults import (
+    DENSE_EIGEN_LIMIT,
+    MODE_SIGN_TIE_RTOL,
+    RIGID_EIGENVALUE_FLOOR,
+    RIGID_EIGENVALUE_RTOL,
+    SINGULAR_STIFFNESS_SHIFT,
+)
 from .._linalg._checks import index_scalar
 from .._linalg.factorization import Factorization, factorize
 from ..errors import ModelError, ReductionError
@@ -32,8 +38,11 @@ def normal_modes(model: ParameterizedModel, theta: Any = None, n_modes: int | No
     Returns
     -------
     ModalData
-        Shapes at every DOF with ``phi^T M phi = I``, each scaled so that its
-        largest-magnitude entry is positive.
+        Shapes at every DOF with ``phi^T M phi = I``, each signed so that its
+        largest-magnitude entry is positive; where several entries share that
+        magnitude (to ``MODE_SIGN_TIE_RTOL``, as on a symmetric structure) the
+        first of them in DOF order is, so that the sign does not depend on the
+        machine's round-off.
 
     Raises
     ------
@@ -123,9 +132,22 @@ def lowest_modes_and_factor(
             f"the model has {rigid.size} rigid-body mode(s) or mechanism(s) (eigenvalue ~ 0); "
             "support it, or add stiffness, before computing its elastic modes"
         )
-    peak = vectors[np.argmax(np.abs(vectors), axis=0), np.arange(vectors.shape[1])]
-    vectors = vectors * np.sign(peak)
-    return ModalData(vectors, values), factor
+    return ModalData(vectors * _sign_convention(vectors), values), factor
+
+
+def _sign_convention(vectors: np.ndarray) -> np.ndarray:
+    """Each mode's sign: that of its first entry (in DOF order) whose magnitude is within
+    ``MODE_SIGN_TIE_RTOL`` of its largest.
+
+    The largest entry alone is not enough: a symmetric structure's mode has equal peaks of opposite
+    sign, and which of them ``argmax`` picks then depends on the last bit, i.e. on the BLAS kernel of
+    the machine (a noise realization added to such modes, and every number derived from it, changed
+    between two CPUs).
+    """
+    magnitude = np.abs(vectors)
+    near_peak = magnitude >= (1.0 - MODE_SIGN_TIE_RTOL) * magnitude.max(axis=0)
+    first = np.argmax(near_peak, axis=0)
+    return np.sign(vectors[first, np.arange(vectors.shape[1])])
 
 
 def _positive_definite(matrix: Any) -> bool:

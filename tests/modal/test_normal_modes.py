@@ -4,6 +4,7 @@ import numpy as np
 import scipy.linalg
 
 import cvxupdate as cu
+from cvxupdate.modal._normal_modes import _sign_convention
 
 
 def test_normal_modes_are_mass_normalized_table_4(kabe):
@@ -61,3 +62,20 @@ def test_sparse_eigensolution_path_matches_dense():
     np.testing.assert_allclose(np.abs(sparse.shapes.T @ model.mass @ dense_vectors), np.eye(3), atol=1e-8)
     again = cu.normal_modes(model, n_modes=3)
     np.testing.assert_array_equal(sparse.shapes, again.shapes)  # reproducible
+
+
+def test_a_mode_with_equal_and_opposite_peaks_is_signed_by_the_first_of_them():
+    # A symmetric truss's modes have tied peaks; argmax told them apart by round-off alone, so the sign (and a
+    # noise realization added to the modes) changed between two CPUs' BLAS kernels.
+    truss = cu.problems.space_truss(10, 2, 6)
+    modes = cu.normal_modes(truss, n_modes=6)
+    magnitude = np.abs(modes.shapes)
+    tied = magnitude >= (1 - 1e-6) * magnitude.max(axis=0)
+    assert (tied.sum(axis=0) > 1).any()  # the case this convention is for
+    first = np.argmax(tied, axis=0)
+    assert (modes.shapes[first, np.arange(6)] > 0).all()
+    # Round-off in the peaks does not flip a sign: the same modes with their peaks nudged by 1e-12.
+    nudged = modes.shapes.copy()
+    last = magnitude.shape[0] - 1 - np.argmax(tied[::-1], axis=0)
+    nudged[last, np.arange(6)] *= 1 + 1e-12
+    np.testing.assert_array_equal(_sign_convention(nudged), np.ones(6))
