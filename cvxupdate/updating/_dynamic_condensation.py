@@ -27,7 +27,8 @@ or below the measured band after a few steps (their residual components grow
 until they are taken in). The Gauss-Newton iteration is inexact: a step is
 taken only where the subspace holds the expansions to a fraction of the last
 step over the Jacobian's condition number (the factor by which their error
-enters theta), and the subspace grows first where it does not; the iteration
+enters theta), and the subspace grows first where it does not, and after
+every step (by the expansions' change along it); the iteration
 stops when the steps fall to ``tol`` and the preconditioned residuals, the
 error of the expansions, to round-off. Only the nominal
 ``K_dd`` is ever factored: a trial ``theta`` needs no definiteness, only a
@@ -500,6 +501,11 @@ def dynamic_condensation(
     # the last step over the Jacobian's condition number (the factor by which the subspace's error enters
     # theta); otherwise the subspace grows there first. Many steps in one inaccurate subspace let theta
     # wander where that subspace's error, not the data, lowers the residual (p = 1000, and 10^6 DOFs).
+    # One step per subspace: after a step the subspace grows by the expansions' change along it (the
+    # motion load) before the next step, unless it already holds the expansions to convergence; a second
+    # step in the same subspace only settles Gauss-Newton on a reduced model that the growth then revises
+    # (on the benchmark's 10^5-DOF models at p = 6 it cost 15 % of the time and no subspace less). Not
+    # while the trust region is shrunk after an undone step: there steps in one subspace make the progress.
     condition = max(float(diagnosis.condition_number), 1.0) if np.isfinite(diagnosis.condition_number) else 1e16
     # The expansions' error that theta then carries, at most CONDENSATION_THETA_RTOL.
     converged_at = min(CONDENSATION_EXPANSION_RTOL, CONDENSATION_THETA_RTOL / condition)
@@ -508,7 +514,7 @@ def dynamic_condensation(
     here: list[float] = []  # the expansion errors at this theta (since the last step)
     # The point before the last step, to judge that step once the subspace has grown where it led.
     before: np.ndarray | None = None
-    grown_since_step = exhausted = False
+    grown_since_step = exhausted = stepped = False
     while True:
         psi = condensation.shapes(state[2])
         rho = condensation.unmeasured_residual(theta, psi)
@@ -517,7 +523,7 @@ def dynamic_condensation(
         if exhausted or (expansion_error <= converged_at and settled):
             break
         target = max(converged_at, CONDENSATION_FORCING * step / condition)
-        if settled or expansion_error > target:
+        if settled or expansion_error > target or (stepped and expansion_error > converged_at):
             outer.sizes.append(condensation.size)
             outer.expansion_errors.append(expansion_error)
             outer.thetas.append(theta.copy())
@@ -533,7 +539,7 @@ def dynamic_condensation(
                 vectors.append(condensation.factor.solve(condensation.apply_dynamic(theta, vectors[-2])))
             if condensation.grow(np.hstack(vectors)) == 0:
                 break
-            growths, anchor, grown_since_step = growths + 1, theta, True
+            growths, anchor, grown_since_step, stepped = growths + 1, theta, True, False
             refreshed = condensation.evaluate(theta)
             if refreshed is None:  # theta sits on a pole of the grown subspace: keep the last evaluation
                 errors_, jacobian_, c_ = state
@@ -570,7 +576,7 @@ def dynamic_condensation(
         theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
         steps += 1
         step = relative_change(theta, previous)
-        before, grown_since_step = previous, False
+        before, grown_since_step, stepped = previous, False, step > 0 and radius >= CONDENSATION_TRUST
         if step > 0:
             here = []
         # Settled: the step was at most tol (or the residual at round-off), or no step lowers the residual

@@ -157,6 +157,22 @@ def test_running_out_of_subspaces_is_reported():
     assert full.history[-1].relative_change <= 1e-10 or full.residual_norm <= 1e-12
 
 
+def test_one_step_per_subspace():
+    """After a step the subspace grows by the expansions' change along it before the next step: on a 4,800-DOF
+    tied truss from 100 test DOFs the run takes at most one step more than it has subspaces (a second step in
+    each subspace took 12 steps in 9 subspaces), and comes back exact."""
+    model = cu.problems.space_truss(100, 3, 6, booms=1, tied=True)
+    exact = model.nominal * (1.0 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
+    modes = cu.normal_modes(model.with_nominal(exact), n_modes=10)
+    energy = np.sum(modes.shapes**2, axis=1)
+    moving = np.flatnonzero(energy > 1e-3 * energy.max())
+    data = modes.at_dofs(np.sort(np.random.default_rng(0).choice(moving, size=100, replace=False)))
+    res = cu.update(model, data, reduction="dynamic")
+    assert res.converged and res.status == "optimal"
+    assert len(res.history) <= len(res.details["subspace"]) + 1
+    np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
+
+
 def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
     """20 of 480 DOFs and 6 modes: the subspace stops growing (a pole) with the last step 6e-8; that is reported."""
     model = cu.problems.space_truss(20, 1, 4)
