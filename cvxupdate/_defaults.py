@@ -392,6 +392,15 @@ CONDENSATION_RESIDUAL_ROUNDOFF = 2e-14
 CONDENSATION_RUN_GAP = 64
 
 
+#: The exact path's subspace (its basis and its ``p + 1`` reduced group matrices, ``8 (n_d q + 2 (p + 1) q
+#: (q + r))`` bytes while it grows) stops growing, with a warning, where the next growth would take more than
+#: this fraction of the machine's physical memory: with p = 1000 groups on the 96,000-DOF benchmark truss
+#: the run passed 20 GiB of this 24 GiB machine after 22 minutes, still growing.
+CONDENSATION_MEMORY_FRACTION = 0.5
+#: The limit in bytes where the system does not report its physical memory.
+CONDENSATION_MEMORY_FALLBACK = 8 * 2**30
+
+
 #: ... and orthogonalized against the basis once more when a kept singular value is below this (the
 #: division by it amplifies the round-off left along the basis by its inverse).
 CONDENSATION_REORTHOGONALIZE = 1e-3

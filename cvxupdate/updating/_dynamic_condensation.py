@@ -39,6 +39,7 @@ shortened).
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Mapping
 from typing import Any
 
@@ -51,6 +52,8 @@ from .._defaults import (
     CONDENSATION_EXPANSION_RTOL,
     CONDENSATION_FORCING,
     CONDENSATION_KRYLOV_STEPS,
+    CONDENSATION_MEMORY_FALLBACK,
+    CONDENSATION_MEMORY_FRACTION,
     CONDENSATION_MIN_TRUST,
     CONDENSATION_POLE_RTOL,
     CONDENSATION_REORTHOGONALIZE,
@@ -199,6 +202,12 @@ class _Condensation:
     @property
     def size(self) -> int:
         return self.basis.shape[1]
+
+    def bytes_at(self, q: int) -> int:
+        """The memory a subspace of ``q`` vectors takes while it grows: the basis, and the reduced group
+        matrices ``V^T K_j V`` and ``K_j,ad V`` (``p + 1`` of each), old and new side by side."""
+        p1 = len(self.g_dd)
+        return 8 * (self.d.size * q + 2 * p1 * q * (q + self.a.size))
 
     def grow(self, vectors: np.ndarray) -> int:
         """Add the new directions of ``vectors`` (d rows) to the basis; return how many were added."""
@@ -363,6 +372,16 @@ class _Condensation:
         return self.scatter @ (np.repeat(weights, self.row_counts)[:, None] * stacked)
 
 
+def subspace_memory_limit() -> float:
+    """The most memory the exact path's subspace may take: CONDENSATION_MEMORY_FRACTION of the machine's
+    physical memory (CONDENSATION_MEMORY_FALLBACK bytes where the system does not say)."""
+    try:
+        physical = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return float(CONDENSATION_MEMORY_FALLBACK)
+    return CONDENSATION_MEMORY_FRACTION * physical if physical > 0 else float(CONDENSATION_MEMORY_FALLBACK)
+
+
 def _runs(rows: np.ndarray) -> list[tuple[int, int, int, int]]:
     """Split sorted ``rows`` into runs whose gaps are at most CONDENSATION_RUN_GAP rows.
 
@@ -385,6 +404,10 @@ class _Outer:
     expansion_errors: list[float] = dataclasses.field(default_factory=list)
     thetas: list[np.ndarray] = dataclasses.field(default_factory=list)
     rejected: int = 0
+    #: The subspace stops growing where its memory (:meth:`_Condensation.bytes_at`) would exceed this.
+    memory_limit: float = dataclasses.field(default_factory=lambda: subspace_memory_limit())
+    #: What the growth that was not made would have needed (0: none was refused).
+    memory_needed: int = 0
 
 
 def dynamic_condensation(
@@ -446,7 +469,10 @@ def dynamic_condensation(
         ``details["rejected"]`` how many steps were undone once the subspace
         showed that they raised the residual.
         ``converged`` is True only when both the Gauss-Newton run and the
-        expansions converged.
+        expansions converged. The subspace stops growing, with a warning,
+        where its next growth would take more than
+        ``CONDENSATION_MEMORY_FRACTION`` of the machine's memory (the basis
+        and ``p + 1`` reduced group matrices: many groups).
 
     Raises
     ------
@@ -530,6 +556,10 @@ def dynamic_condensation(
             here.append(expansion_error)
             if growths >= max_iter or _stagnated(here):
                 break  # out of subspaces, or round-off: the expansions no longer improve at this theta
+            needed = condensation.bytes_at(condensation.size + (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size)
+            if needed > outer.memory_limit:
+                outer.memory_needed = needed  # the next growth would not fit: stop here, and say so
+                break
             # The expansions' change since the subspace last grew (the direction in which it must hold them
             # next), and more Krylov vectors of each mode's own preconditioned operator
             # K_ref^{-1} D_dd(theta, lambda_i).
@@ -719,6 +749,14 @@ def _result(
         warnings += (
             f"the expansions of the unmeasured DOFs did not converge (relative error {expansion_error:.3g} "
             f"after {len(outer.sizes)} subspaces of up to {condensation.size} vectors): theta carries that error",
+        )
+    if outer.memory_needed:
+        warnings += (
+            f"the subspace stopped growing at {condensation.size} vectors: the next growth would need "
+            f"{outer.memory_needed / 2**30:.1f} GiB (the basis and the p + 1 = {model.n_groups + 1} reduced group "
+            f"matrices), above the limit of {outer.memory_limit / 2**30:.1f} GiB "
+            f"({CONDENSATION_MEMORY_FRACTION:.0%} of this machine's memory); fewer groups (grouped, or "
+            "regularized) or more test DOFs need a smaller subspace",
         )
     converged = status == OPTIMAL and expanded
     errors, jacobian, coefficients = state

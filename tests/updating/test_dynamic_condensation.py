@@ -173,6 +173,27 @@ def test_one_step_per_subspace():
     np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
 
 
+def test_a_subspace_that_would_outgrow_the_memory_limit_stops_and_says_so(monkeypatch):
+    """The subspace's memory (basis and reduced group matrices) is checked before each growth: with a limit
+    that the first subspace already nearly fills, the run stops growing, is not converged, and names the limit
+    (with p = 1000 on the 96,000-DOF truss the run passed 20 GiB still growing)."""
+    from cvxupdate.updating import _dynamic_condensation as condensation_module
+
+    model = cu.problems.space_truss(10, 1, 4, booms=1)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=4).at_dofs(np.arange(0, model.n_dof, 16)[:30])
+    full = cu.update(model, data, reduction="dynamic")
+    assert full.converged and not any("memory" in w for w in full.warnings)
+    first = full.details["subspace"][0]
+    sized = condensation_module._Condensation(model, data, model.nominal, "auto")
+    limit = float(sized.bytes_at(first + 1))  # the first subspace fits, no growth of it does
+    monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
+    capped = cu.update(model, data, reduction="dynamic")
+    assert not capped.converged
+    assert capped.details["subspace"][-1] == first
+    assert any("stopped growing at" in w and "GiB" in w for w in capped.warnings)
+
+
 def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
     """20 of 480 DOFs and 6 modes: the subspace stops growing (a pole) with the last step 6e-8; that is reported."""
     model = cu.problems.space_truss(20, 1, 4)
