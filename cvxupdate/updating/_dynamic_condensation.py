@@ -152,6 +152,20 @@ class _Condensation:
         self.mda_phi = mass[d][:, a] @ self.phi if d.size else np.zeros((0, self.lam.size))
         q0 = 0
         p1 = len(mats)
+        # The element-deformation form of V^T K_j,dd V = (B_j,d V)^T diag(k_j) (B_j,d V), for a model built
+        # from elements, where its elements are fewer than the rows the runs below span (fewer flops, one
+        # product per group): the strains B_j,d V are kept, stacked by group, and grow with the basis.
+        self.strain_b: list[Any] = []
+        self.strain_k: list[np.ndarray] = []
+        self.strain_offsets = np.zeros(1, dtype=int)
+        if model.deformations is not None and d.size:
+            span = sum(hi - lo for runs in self.g_runs[:-1] for lo, hi, _, _ in runs)
+            if sum(B.shape[0] for B, _ in model.deformations) < span:
+                for B, k in model.deformations:
+                    self.strain_b.append(sp.csr_array(sp.csc_array(B)[:, d]))
+                    self.strain_k.append(np.asarray(k, dtype=np.float64)[:, None])
+                self.strain_offsets = np.concatenate([[0], np.cumsum([B.shape[0] for B in self.strain_b])])
+        self._strains = np.zeros((int(self.strain_offsets[-1]), q0))
         self._storage = np.zeros((d.size, q0))
         self.basis = self._storage
         self.kvv = np.zeros((p1, q0, q0))
@@ -204,10 +218,11 @@ class _Condensation:
         return self.basis.shape[1]
 
     def bytes_at(self, q: int) -> int:
-        """The memory a subspace of ``q`` vectors takes while it grows: the basis, and the reduced group
-        matrices ``V^T K_j V`` and ``K_j,ad V`` (``p + 1`` of each), old and new side by side."""
+        """The memory a subspace of ``q`` vectors takes while it grows: the basis (and the element strains
+        ``B_j,d V`` where they are kept), and the reduced group matrices ``V^T K_j V`` and ``K_j,ad V``
+        (``p + 1`` of each), old and new side by side."""
         p1 = len(self.g_dd)
-        return 8 * (self.d.size * q + 2 * p1 * q * (q + self.a.size))
+        return 8 * ((self.d.size + int(self.strain_offsets[-1])) * q + 2 * p1 * q * (q + self.a.size))
 
     def grow(self, vectors: np.ndarray) -> int:
         """Add the new directions of ``vectors`` (d rows) to the basis; return how many were added."""
@@ -250,7 +265,14 @@ class _Condensation:
         # of the basis (no copy of it) times the group's product padded to each range.
         products = self.dd_stack @ new  # every group's K_j,dd new on its rows
         coupled = (self.ad_stack @ new).reshape(p1, self.a.size, rank)  # K_j,ad new
+        strains = self._append_strains(new, q_old, q) if self.strain_b else None
         for j in range(p1):
+            if strains is not None and j < p1 - 1:
+                rows = slice(self.strain_offsets[j], self.strain_offsets[j + 1])
+                block = strains[rows].T @ (self.strain_k[j] * strains[rows, q_old:])
+                kvv[j, :, q_old:] = block
+                kvv[j, q_old:, :] = block.T
+                continue
             product = products[self.dd_offsets[j] : self.dd_offsets[j + 1]]  # (rows_j, w)
             block = np.zeros((q, rank))
             for lo, hi, first, last in self.g_runs[j]:
@@ -271,6 +293,16 @@ class _Condensation:
         added = np.matmul(kav[:-1, :, q_old:].transpose(0, 2, 1), self.phi)
         self.kav_phi = np.concatenate([self.kav_phi, added], axis=1)
         return rank
+
+    def _append_strains(self, new: np.ndarray, q_old: int, q: int) -> np.ndarray:
+        """The element strains ``B_j,d V`` of every group (stacked) with the new vectors' appended; their view."""
+        if q > self._strains.shape[1]:
+            storage = np.empty((self._strains.shape[0], self._storage.shape[1]))  # the basis's capacity
+            storage[:, :q_old] = self._strains[:, :q_old]
+            self._strains = storage
+        for j, B in enumerate(self.strain_b):
+            self._strains[self.strain_offsets[j] : self.strain_offsets[j + 1], q_old:q] = B @ new
+        return self._strains[:, :q]
 
     def _append(self, new: np.ndarray) -> np.ndarray:
         """Put ``new`` after the basis's columns, in storage that grows by half; return the basis view."""

@@ -194,6 +194,27 @@ def test_a_subspace_that_would_outgrow_the_memory_limit_stops_and_says_so(monkey
     assert any("stopped growing at" in w and "GiB" in w for w in capped.warnings)
 
 
+def test_the_element_form_of_the_reduced_group_matrices_equals_the_row_form():
+    """For a model built from elements the reduced group matrices are formed from the element strains,
+    (B_j,d V)^T diag(k_j) (B_j,d V); they equal V^T K_j,dd V from the group's rows to round-off."""
+    from cvxupdate.updating._dynamic_condensation import _Condensation
+
+    model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=6).at_dofs(np.arange(0, model.n_dof, 9)[:60])
+    reduced = []
+    for elements in (True, False):
+        condensation = _Condensation(model, data, model.nominal, "auto")
+        assert condensation.strain_b  # fewer elements than the rows the groups reach
+        if not elements:
+            condensation.strain_b = []
+        condensation.start(model.nominal, exact)
+        condensation.grow(np.random.default_rng(0).standard_normal((condensation.d.size, 7)))  # a second growth
+        reduced.append(condensation.kvv)
+    assert reduced[0].shape == reduced[1].shape and reduced[0].shape[1] > 7
+    np.testing.assert_allclose(reduced[0], reduced[1], rtol=0, atol=1e-13 * np.abs(reduced[1]).max())
+
+
 def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
     """20 of 480 DOFs and 6 modes: the subspace stops growing (a pole) with the last step 6e-8; that is reported."""
     model = cu.problems.space_truss(20, 1, 4)

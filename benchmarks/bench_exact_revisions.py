@@ -1,0 +1,106 @@
+"""The exact path for incomplete DOFs at two revisions of cvxupdate, in one run, against one floor.
+
+A change to the exact path (``cu.update(model, data, reduction="dynamic")``) is
+judged by its time over the floor and its error, before and after, on the cases
+of ``bench_large.py`` (r = 300 test DOFs, m = 10 exact modes, theta = theta0 (1 +
+0.1 sin(1.7 j))): this box's speed varies between runs by more than most changes
+save, so both revisions run here, alternately, one process per run (imported from
+the two source trees given), with the floor (``bench_large.make_floor``: one
+factorization of ``K_dd`` and its right-hand sides; median of 3) from the second
+tree. Printed: one Markdown row per case with both times, their ratios to the
+floor, the largest relative theta error, the steps and the subspaces.
+
+Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [--repeat 1]
+      (a tree is a checkout's root, e.g. made by ``git worktree add /tmp/before <rev>``)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+CASES = (("truss", 6), ("plate", 6), ("truss", 100), ("plate", 100))
+
+CHILD = r"""
+import json, sys, time, warnings
+import numpy as np
+sys.path.insert(0, sys.argv[4])
+from bench_large import make_data, make_floor, make_model
+import cvxupdate as cu
+kind, p, what = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+model = make_model(kind, 1e5, p)
+data, exact = make_data(model, 300, 10)
+if what == "floor":
+    floor, _ = make_floor(model, data)
+    times = []
+    for _ in range(3):
+        start = time.perf_counter()
+        floor()
+        times.append(time.perf_counter() - start)
+    print(json.dumps({"time": sorted(times)[1]}))
+else:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        start = time.perf_counter()
+        result = cu.update(model, data, reduction="dynamic")
+        elapsed = time.perf_counter() - start
+    print(json.dumps({
+        "time": elapsed, "error": float(np.abs(result.theta / exact - 1).max()), "steps": len(result.history),
+        "subspaces": len(result.details["subspace"]), "converged": bool(result.converged), "file": cu.__file__,
+    }))
+"""
+
+
+def run(tree: Path, kind: str, p: int, what: str) -> dict:
+    """One measurement in a fresh process that imports cvxupdate from ``tree``."""
+    env = dict(os.environ, PYTHONPATH=str(tree), NUMPY_MADVISE_HUGEPAGE="0")
+    benchmarks = str(Path(__file__).resolve().parent)
+    done = subprocess.run(
+        [sys.executable, "-c", CHILD, kind, str(p), what, benchmarks],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd="/",
+        check=True,
+    )
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    if what != "floor" and not result["file"].startswith(str(tree)):
+        raise RuntimeError(f"{tree}: imported cvxupdate from {result['file']}")
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("before", type=Path)
+    parser.add_argument("after", type=Path)
+    parser.add_argument("--repeat", type=int, default=1, help="runs of each revision per case (median)")
+    args = parser.parse_args()
+    before, after = args.before.resolve(), args.after.resolve()
+    print(f"before: {before}\nafter: {after}\n")
+    columns = "s | / floor | err | steps (subspaces)"
+    print(f"| model | p | floor s | before {columns} | after {columns} |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for kind, p in CASES:
+        floor = run(after, kind, p, "floor")["time"]
+        runs: dict[Path, list[dict]] = {before: [], after: []}
+        for _ in range(args.repeat):
+            for tree in (before, after):
+                runs[tree].append(run(tree, kind, p, "exact"))
+        cells = []
+        for tree in (before, after):
+            time_ = statistics.median(r["time"] for r in runs[tree])
+            last = runs[tree][-1]
+            flag = "" if last["converged"] else ", not converged"
+            cells.append(
+                f"{time_:.1f} | {time_ / floor:.1f} | {last['error']:.1e} | {last['steps']} ({last['subspaces']}{flag})"
+            )
+        print(f"| {kind} | {p} | {floor:.2f} | {cells[0]} | {cells[1]} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
