@@ -1,16 +1,16 @@
-"""The exact path for incomplete DOFs at two revisions of cvxupdate, in one run, against one floor.
+"""The exact path for incomplete DOFs at several revisions of cvxupdate, in one run, against one floor.
 
 A change to the exact path (``cu.update(model, data, reduction="dynamic")``) is
 judged by its time over the floor and its error, before and after, on the cases
 of ``bench_large.py`` (r = 300 test DOFs, m = 10 exact modes, theta = theta0 (1 +
 0.1 sin(1.7 j))): this box's speed varies between runs by more than most changes
-save, so both revisions run here, alternately, one process per run (imported from
-the two source trees given), with the floor (``bench_large.make_floor``: one
-factorization of ``K_dd`` and its right-hand sides; median of 3) from the second
-tree. Printed: one Markdown row per case with both times, their ratios to the
-floor, the largest relative theta error, the steps and the subspaces.
+save, so every revision runs here, in turn, one process per run (imported from
+the source trees given), with the floor (``bench_large.make_floor``: one
+factorization of ``K_dd`` and its right-hand sides; median of 3) from the last
+tree. Printed: one Markdown row per case with every revision's time, its ratio
+to the floor, the largest relative theta error, the steps and the subspaces.
 
-Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [--repeat 1]
+Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [MORE_TREES ...] [--repeat 1]
       (a tree is a checkout's root, e.g. made by ``git worktree add /tmp/before <rev>``)
 """
 
@@ -76,30 +76,30 @@ def run(tree: Path, kind: str, p: int, what: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("before", type=Path)
-    parser.add_argument("after", type=Path)
+    parser.add_argument("trees", type=Path, nargs="+", help="checkouts, oldest first")
     parser.add_argument("--repeat", type=int, default=1, help="runs of each revision per case (median)")
     args = parser.parse_args()
-    before, after = args.before.resolve(), args.after.resolve()
-    print(f"before: {before}\nafter: {after}\n")
+    trees = [tree.resolve() for tree in args.trees]
+    for number, tree in enumerate(trees, 1):
+        print(f"{number}: {tree}")
     columns = "s | / floor | err | steps (subspaces)"
-    print(f"| model | p | floor s | before {columns} | after {columns} |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n| model | p | floor s | " + " | ".join(f"{n} {columns}" for n in range(1, len(trees) + 1)) + " |")
+    print("|---|---|---|" + "---|---|---|---|" * len(trees))
     for kind, p in CASES:
-        floor = run(after, kind, p, "floor")["time"]
-        runs: dict[Path, list[dict]] = {before: [], after: []}
+        floor = run(trees[-1], kind, p, "floor")["time"]
+        runs: dict[Path, list[dict]] = {tree: [] for tree in trees}
         for _ in range(args.repeat):
-            for tree in (before, after):
+            for tree in trees:
                 runs[tree].append(run(tree, kind, p, "exact"))
         cells = []
-        for tree in (before, after):
+        for tree in trees:
             time_ = statistics.median(r["time"] for r in runs[tree])
             last = runs[tree][-1]
             flag = "" if last["converged"] else ", not converged"
             cells.append(
                 f"{time_:.1f} | {time_ / floor:.1f} | {last['error']:.1e} | {last['steps']} ({last['subspaces']}{flag})"
             )
-        print(f"| {kind} | {p} | {floor:.2f} | {cells[0]} | {cells[1]} |", flush=True)
+        print(f"| {kind} | {p} | {floor:.2f} | " + " | ".join(cells) + " |", flush=True)
 
 
 if __name__ == "__main__":

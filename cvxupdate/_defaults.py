@@ -392,13 +392,20 @@ CONDENSATION_RESIDUAL_ROUNDOFF = 2e-14
 CONDENSATION_RUN_GAP = 64
 
 
-#: The exact path's subspace (its basis and its ``p + 1`` reduced group matrices, ``8 (n_d q + 2 (p + 1) q
-#: (q + r))`` bytes while it grows) stops growing, with a warning, where the next growth would take more than
-#: this fraction of the machine's physical memory: with p = 1000 groups on the 96,000-DOF benchmark truss
-#: the run passed 20 GiB of this 24 GiB machine after 22 minutes, still growing.
+#: The exact path's subspace (its basis, the element strains where they are kept, and its ``p + 1``
+#: reduced group matrices: ``8 (n_d q + 2 (p + 1) q (q + r))`` bytes and more while it grows) stops growing,
+#: with a warning, where the next growth would take more than this fraction of the memory the process may
+#: use (the machine's, or its control group's limit): with p = 1000 groups on the 96,000-DOF benchmark
+#: truss the run passed 20 GiB of this 24 GiB machine after 22 minutes, still growing.
 CONDENSATION_MEMORY_FRACTION = 0.5
 #: The limit in bytes where the system does not report its physical memory.
 CONDENSATION_MEMORY_FALLBACK = 8 * 2**30
+
+
+#: The exact path forms its reduced group matrices from the element strains only where the elements give
+#: each group's ``K_dd`` to this fraction of its largest entry (a model's element data need match its group
+#: matrices only to ``DEFORMATION_RTOL``, and a mismatch of 4e-11 left the run 1e-6 off, not converged).
+CONDENSATION_STRAIN_RTOL = 1e-13
 
 
 #: ... and orthogonalized against the basis once more when a kept singular value is below this (the

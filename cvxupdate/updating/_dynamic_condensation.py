@@ -28,7 +28,8 @@ until they are taken in). The Gauss-Newton iteration is inexact: a step is
 taken only where the subspace holds the expansions to a fraction of the last
 step over the Jacobian's condition number (the factor by which their error
 enters theta), and the subspace grows first where it does not, and after
-every step (by the expansions' change along it); the iteration
+each step (by the expansions' change along it) unless the expansions have
+converged or the trust region is shrunk after an undone step; the iteration
 stops when the steps fall to ``tol`` and the preconditioned residuals, the
 error of the expansions, to round-off. Only the nominal
 ``K_dd`` is ever factored: a trial ``theta`` needs no definiteness, only a
@@ -63,6 +64,7 @@ from .._defaults import (
     CONDENSATION_STAGNATION,
     CONDENSATION_START_RTOL,
     CONDENSATION_START_STEPS,
+    CONDENSATION_STRAIN_RTOL,
     CONDENSATION_THETA_RTOL,
     CONDENSATION_TRUST,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
@@ -161,10 +163,17 @@ class _Condensation:
         if model.deformations is not None and d.size:
             span = sum(hi - lo for runs in self.g_runs[:-1] for lo, hi, _, _ in runs)
             if sum(B.shape[0] for B, _ in model.deformations) < span:
-                for B, k in model.deformations:
-                    self.strain_b.append(sp.csr_array(sp.csc_array(B)[:, d]))
-                    self.strain_k.append(np.asarray(k, dtype=np.float64)[:, None])
-                self.strain_offsets = np.concatenate([[0], np.cumsum([B.shape[0] for B in self.strain_b])])
+                strains = [
+                    (sp.csr_array(sp.csc_array(B)[:, d]), np.asarray(k, dtype=np.float64))
+                    for B, k in model.deformations
+                ]
+                # Only where the elements give the group's K_dd to round-off: the residual that judges the
+                # expansions is formed from the group matrices, and a model may carry element data that
+                # reproduces them only to ParameterizedModel's looser check.
+                if all(_reproduces(B, k, group[d][:, d]) for (B, k), group in zip(strains, model.groups, strict=True)):
+                    self.strain_b = [B for B, _ in strains]
+                    self.strain_k = [k[:, None] for _, k in strains]
+                    self.strain_offsets = np.concatenate([[0], np.cumsum([B.shape[0] for B in self.strain_b])])
         self._strains = np.zeros((int(self.strain_offsets[-1]), q0))
         self._storage = np.zeros((d.size, q0))
         self.basis = self._storage
@@ -222,7 +231,11 @@ class _Condensation:
         ``B_j,d V`` where they are kept), and the reduced group matrices ``V^T K_j V`` and ``K_j,ad V``
         (``p + 1`` of each), old and new side by side."""
         p1 = len(self.g_dd)
-        return 8 * ((self.d.size + int(self.strain_offsets[-1])) * q + 2 * p1 * q * (q + self.a.size))
+        capacity = self._storage.shape[1]
+        # The basis and the strains are stored with room to grow (by half); a growth past that room
+        # allocates the larger storage beside the old one.
+        stored = capacity if q <= capacity else _capacity(q, capacity) + capacity
+        return 8 * ((self.d.size + int(self.strain_offsets[-1])) * stored + 2 * p1 * q * (q + self.a.size))
 
     def grow(self, vectors: np.ndarray) -> int:
         """Add the new directions of ``vectors`` (d rows) to the basis; return how many were added."""
@@ -308,7 +321,7 @@ class _Condensation:
         """Put ``new`` after the basis's columns, in storage that grows by half; return the basis view."""
         q_old, q = self.size, self.size + new.shape[1]
         if q > self._storage.shape[1]:
-            storage = np.empty((self.d.size, max(q + 64, 3 * self._storage.shape[1] // 2)))  # +50 %
+            storage = np.empty((self.d.size, _capacity(q, self._storage.shape[1])))
             storage[:, :q_old] = self.basis
             self._storage = storage
         self._storage[:, q_old:q] = new
@@ -404,14 +417,46 @@ class _Condensation:
         return self.scatter @ (np.repeat(weights, self.row_counts)[:, None] * stacked)
 
 
+def _capacity(q: int, capacity: int) -> int:
+    """The columns the basis's storage takes when ``q`` vectors outgrow ``capacity``: half as many again."""
+    return max(q + 64, 3 * capacity // 2)
+
+
+def _reproduces(strain: Any, stiffness: np.ndarray, group_dd: Any) -> bool:
+    """Whether ``strain^T diag(stiffness) strain`` is ``group_dd`` to CONDENSATION_STRAIN_RTOL of its largest entry."""
+    group_dd = sp.csr_array(group_dd)
+    scale = float(abs(group_dd).max()) if group_dd.nnz else 0.0
+    difference = sp.csr_array(strain.T @ (strain * stiffness[:, None]) - group_dd)
+    return (float(abs(difference).max()) if difference.nnz else 0.0) <= CONDENSATION_STRAIN_RTOL * scale
+
+
 def subspace_memory_limit() -> float:
-    """The most memory the exact path's subspace may take: CONDENSATION_MEMORY_FRACTION of the machine's
-    physical memory (CONDENSATION_MEMORY_FALLBACK bytes where the system does not say)."""
+    """The most memory the exact path's subspace may take, in bytes.
+
+    Returns
+    -------
+    float
+        CONDENSATION_MEMORY_FRACTION of the machine's physical memory, or of its
+        control group's limit where that is lower; CONDENSATION_MEMORY_FALLBACK
+        where neither is known.
+    """
     try:
-        physical = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        physical = float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
     except (AttributeError, ValueError, OSError):
-        return float(CONDENSATION_MEMORY_FALLBACK)
+        physical = 0.0
+    for path in CGROUP_MEMORY_LIMITS:  # a container's own limit, where it is lower
+        try:
+            with open(path) as file:
+                value = file.read().strip()
+        except OSError:
+            continue
+        if value.isdigit() and 0 < int(value) < (physical or float("inf")):
+            physical = float(value)
     return CONDENSATION_MEMORY_FRACTION * physical if physical > 0 else float(CONDENSATION_MEMORY_FALLBACK)
+
+
+#: Where Linux says how much memory the process's control group may take (cgroup v2, then v1).
+CGROUP_MEMORY_LIMITS = ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes")
 
 
 def _runs(rows: np.ndarray) -> list[tuple[int, int, int, int]]:
@@ -503,8 +548,10 @@ def dynamic_condensation(
         ``converged`` is True only when both the Gauss-Newton run and the
         expansions converged. The subspace stops growing, with a warning,
         where its next growth would take more than
-        ``CONDENSATION_MEMORY_FRACTION`` of the machine's memory (the basis
-        and ``p + 1`` reduced group matrices: many groups).
+        ``CONDENSATION_MEMORY_FRACTION`` of the memory the process may use
+        (the basis and ``p + 1`` reduced group matrices: many groups;
+        ``details["memory_limited"]``). The first subspace, formed before the
+        loop, is not checked.
 
     Raises
     ------
@@ -581,7 +628,8 @@ def dynamic_condensation(
         if exhausted or (expansion_error <= converged_at and settled):
             break
         target = max(converged_at, CONDENSATION_FORCING * step / condition)
-        if settled or expansion_error > target or (stepped and expansion_error > converged_at):
+        forced = stepped and expansion_error > converged_at and growths < max_iter
+        if settled or expansion_error > target or forced:
             outer.sizes.append(condensation.size)
             outer.expansion_errors.append(expansion_error)
             outer.thetas.append(theta.copy())
@@ -638,7 +686,7 @@ def dynamic_condensation(
         theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
         steps += 1
         step = relative_change(theta, previous)
-        before, grown_since_step, stepped = previous, False, step > 0 and radius >= CONDENSATION_TRUST
+        before, grown_since_step, stepped = previous, False, step > tol and radius >= CONDENSATION_TRUST
         if step > 0:
             here = []
         # Settled: the step was at most tol (or the residual at round-off), or no step lowers the residual
@@ -787,8 +835,9 @@ def _result(
             f"the subspace stopped growing at {condensation.size} vectors: the next growth would need "
             f"{outer.memory_needed / 2**30:.1f} GiB (the basis and the p + 1 = {model.n_groups + 1} reduced group "
             f"matrices), above the limit of {outer.memory_limit / 2**30:.1f} GiB "
-            f"({CONDENSATION_MEMORY_FRACTION:.0%} of this machine's memory); fewer groups (grouped, or "
-            "regularized) or more test DOFs need a smaller subspace",
+            f"(CONDENSATION_MEMORY_FRACTION, {CONDENSATION_MEMORY_FRACTION:.0%}, of the memory this process may "
+            "use); fewer groups (merge groups the data cannot tell apart) or more test DOFs need a smaller "
+            "subspace",
         )
     converged = status == OPTIMAL and expanded
     errors, jacobian, coefficients = state
@@ -802,6 +851,7 @@ def _result(
         "identifiability": _diagnose(condensation, jacobian),
         "start": start,
         "rejected": outer.rejected,
+        "memory_limited": bool(outer.memory_needed),
     }
     message = (
         f"dynamic condensation by Gauss-Newton from the {start} start in {len(outer.sizes)} subspace(s) of up to "

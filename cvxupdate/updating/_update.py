@@ -130,13 +130,14 @@ def update(
       10^5 DOFs measured it was 1e-3..1e-2 and theta was off by 1e-2..3e-1
       even with exact modes (``benchmarks/RESULTS.md``);
     - ``reduction="dynamic"``: no reduction error (theta to round-off with
-      exact modes: 1.3e-12 to 2.1e-9 on the benchmark's 10^5-DOF models with
+      exact modes: 8.4e-13 to 5.2e-9 on the benchmark's 10^5-DOF models with
       p = 6 and 100); two factorizations and a growing subspace of block
-      solves, 8-15 times the floor there (``benchmarks/RESULTS.md``); use it
+      solves, 8-13 times the floor there (``benchmarks/RESULTS.md``); use it
       whenever the one-shot fit warns, or for the answer. It does not converge
       (and says so: ``converged`` False, a warning) where the model with the
       test DOFs fixed resonates just above the measured band (10^6 DOFs, 300
-      test DOFs) or with 1000 groups;
+      test DOFs) or with 1000 groups (0.18 off after 50 growths at 9,600
+      DOFs; at 96,000 its subspace stopped at half the machine's memory);
     - with noisy shapes every one of these is an equation-error fit, biased
       by the noise (the group values shrink): give ``noise=`` (each result is
       then tested against it, ``details["chi2"]``, and warns where it is

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from hypothesis import assume, given
 from hypothesis import settings as hypothesis_settings
 from hypothesis import strategies as st
@@ -192,13 +193,13 @@ def test_a_subspace_that_would_outgrow_the_memory_limit_stops_and_says_so(monkey
     assert not capped.converged
     assert capped.details["subspace"][-1] == first
     assert any("stopped growing at" in w and "GiB" in w for w in capped.warnings)
+    assert capped.details["memory_limited"] and not full.details["memory_limited"]
 
 
 def test_the_element_form_of_the_reduced_group_matrices_equals_the_row_form():
     """For a model built from elements the reduced group matrices are formed from the element strains,
-    (B_j,d V)^T diag(k_j) (B_j,d V); they equal V^T K_j,dd V from the group's rows to round-off."""
-    from cvxupdate.updating._dynamic_condensation import _Condensation
-
+    (B_j,d V)^T diag(k_j) (B_j,d V); they equal V^T K_j,dd V from the group's rows to round-off, also after
+    the storage has grown."""
     model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
     data = cu.normal_modes(model.with_nominal(exact), n_modes=6).at_dofs(np.arange(0, model.n_dof, 9)[:60])
@@ -209,10 +210,37 @@ def test_the_element_form_of_the_reduced_group_matrices_equals_the_row_form():
         if not elements:
             condensation.strain_b = []
         condensation.start(model.nominal, exact)
-        condensation.grow(np.random.default_rng(0).standard_normal((condensation.d.size, 7)))  # a second growth
+        rng = np.random.default_rng(0)
+        for _ in range(6):  # past the storage's first capacity: the strains are copied into the larger one
+            condensation.grow(rng.standard_normal((condensation.d.size, 20)))
         reduced.append(condensation.kvv)
-    assert reduced[0].shape == reduced[1].shape and reduced[0].shape[1] > 7
+        if elements:
+            strains = condensation._strains[:, : condensation.size]
+            np.testing.assert_allclose(strains, sp.vstack(condensation.strain_b) @ condensation.basis, atol=1e-12)
+    assert reduced[0].shape == reduced[1].shape and reduced[0].shape[1] > 120
     np.testing.assert_allclose(reduced[0], reduced[1], rtol=0, atol=1e-13 * np.abs(reduced[1]).max())
+
+
+def test_element_data_that_only_nearly_reproduce_the_groups_are_not_used():
+    """A model's element data need match its group matrices only to 1e-10; the exact path's residual uses the
+    group matrices, so reduced matrices from elements 4e-11 off left the run 1e-6 off and not converged. The
+    element form is taken only where the elements give each group's K_dd to round-off."""
+    truss = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
+    rng = np.random.default_rng(3)
+    nudged = []
+    for group in truss.groups:
+        noise = sp.random_array(group.shape, density=0.01, random_state=rng)
+        nudged.append(sp.csr_array(group + 4e-11 * abs(group).max() * (noise + noise.T) / 2))
+    model = cu.ParameterizedModel(
+        truss.mass, nudged, truss.nominal, fixed=truss.fixed, names=truss.names, deformations=truss.deformations
+    )
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=6).at_dofs(np.arange(0, model.n_dof, 9)[:60])
+    assert not _Condensation(model, data, model.nominal, "auto").strain_b
+    assert _Condensation(truss, data, truss.nominal, "auto").strain_b
+    res = cu.update(model, data, reduction="dynamic")
+    assert res.converged
+    np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
 
 
 def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
