@@ -8,13 +8,15 @@ import pytest
 from tests.helpers import EXAMPLES
 
 #: Arguments that keep a script quick (a few seconds at most); a script not listed runs as it is.
-QUICK = {
-    "damage_localization.py": ("--bays", "2", "--trials", "2", "--plot", "damage.png"),
-    "noisy_modes.py": ("--trials", "5", "--levels", "0.03", "--modes", "1", "--plot", ""),
-    "problem_files.py": ("frame_demo",),
-}
+QUICK = {"problem_files.py": ("frame_demo",)}
 #: The optional package a script needs (with these arguments): skipped without it.
 NEEDS = {"damage_localization.py": "matplotlib", "skfem_plate.py": "skfem"}
+#: Scripts that a test of their own already runs (and checks what they print): not run again below.
+COVERED = {
+    "reproduce_paper.py": "test_reproduce_paper_example",
+    "noisy_modes.py": "test_noisy_modes_is_seeded (twice, with the quick arguments)",
+    "damage_localization.py": "tests/solvers/test_sign_and_l1.py::test_damage_localization_example_runs",
+}
 
 
 def run(script, *args, cwd=None):
@@ -50,16 +52,16 @@ def test_noisy_modes_is_seeded(tmp_path):
     assert not list(tmp_path.iterdir())  # --plot '' saves nothing
 
 
-@pytest.mark.parametrize("script", sorted(path.name for path in EXAMPLES.glob("*.py")))
+@pytest.mark.parametrize("script", sorted(path.name for path in EXAMPLES.glob("*.py") if path.name not in COVERED))
 def test_every_example_runs(script, tmp_path):
-    """Every script in examples/, exit code 0, whatever it writes kept in a temporary folder."""
+    """Every other script in examples/, exit code 0, whatever it writes kept in a temporary folder."""
     if script in NEEDS:
         pytest.importorskip(NEEDS[script])
     run(script, *QUICK.get(script, ()), cwd=tmp_path)
 
 
 def test_the_quick_arguments_name_existing_examples():
-    assert set(QUICK) | set(NEEDS) <= {path.name for path in EXAMPLES.glob("*.py")}
+    assert set(QUICK) | set(NEEDS) | set(COVERED) <= {path.name for path in EXAMPLES.glob("*.py")}
 
 
 def test_noisy_modes_crlb_study_runs(tmp_path):

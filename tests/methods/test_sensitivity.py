@@ -94,13 +94,15 @@ def test_bad_input_is_rejected_before_any_eigensolution(kabe):
         cu.methods.sensitivity(kabe.model, data, bounds=(1.0, 0.0))
 
 
-def test_a_trial_point_with_a_mechanism_is_refused_without_an_eigensolution():
+def test_a_trial_point_with_a_mechanism_is_refused_without_an_eigensolution(monkeypatch):
     # Above the dense limit a K(theta) that is not positive definite must fail at its Cholesky
     # factorization (definite=True), not after an LU-based eigensolution that counts rigid modes.
     from cvxupdate.errors import ModelError
-    from cvxupdate.modal import lowest_modes
+    from cvxupdate.modal import _normal_modes, lowest_modes
 
-    model = cu.problems.plate_lattice(32, groups=3)  # 2112 DOFs: the sparse path
+    model = cu.problems.plate_lattice(12, groups=3)
+    monkeypatch.setattr(_normal_modes, "DENSE_EIGEN_LIMIT", model.n_dof - 1)  # the sparse path (the
+    # eigensolution that counts the mechanism's modes took 8 s on the 2,112-DOF plate above the real limit)
     without_diagonals = np.array([1.0, 1.0, 0.0])  # a grid of squares without bracing is a mechanism
     with pytest.raises(ModelError, match="not positive definite"):
         lowest_modes(model, without_diagonals, n_modes=4, definite=True)

@@ -223,9 +223,9 @@ def test_the_element_form_of_the_reduced_group_matrices_equals_the_row_form():
 
 def test_element_data_that_only_nearly_reproduce_the_groups_are_not_used():
     """A model's element data need match its group matrices only to 1e-10; the exact path's residual uses the
-    group matrices, so reduced matrices from elements 4e-11 off left the run 1e-6 off and not converged. The
-    element form is taken only where the elements give each group's K_dd to round-off."""
-    truss = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
+    group matrices, so reduced matrices from elements 4e-11 off left a 1,080-DOF truss 1e-6 off and not
+    converged. The element form is taken only where the elements give each group's K_dd to round-off."""
+    truss = cu.problems.space_truss(12, 2, 6, booms=2, tied=True)
     rng = np.random.default_rng(3)
     nudged = []
     for group in truss.groups:
@@ -235,7 +235,7 @@ def test_element_data_that_only_nearly_reproduce_the_groups_are_not_used():
         truss.mass, nudged, truss.nominal, fixed=truss.fixed, names=truss.names, deformations=truss.deformations
     )
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
-    data = cu.normal_modes(model.with_nominal(exact), n_modes=6).at_dofs(np.arange(0, model.n_dof, 9)[:60])
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=6).at_dofs(np.arange(0, model.n_dof, 7)[:40])
     assert not _Condensation(model, data, model.nominal, "auto").strain_b
     assert _Condensation(truss, data, truss.nominal, "auto").strain_b
     res = cu.update(model, data, reduction="dynamic")
