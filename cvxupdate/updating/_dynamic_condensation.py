@@ -167,10 +167,11 @@ class _Condensation:
                     (sp.csr_array(sp.csc_array(B)[:, d]), np.asarray(k, dtype=np.float64))
                     for B, k in model.deformations
                 ]
-                # Only where the elements give the group's K_dd to round-off: the residual that judges the
-                # expansions is formed from the group matrices, and a model may carry element data that
-                # reproduces them only to ParameterizedModel's looser check.
-                if all(_reproduces(B, k, group[d][:, d]) for (B, k), group in zip(strains, model.groups, strict=True)):
+                # Only where the elements give each group's K_dd to round-off (on a random probe): the
+                # residual that judges the expansions is formed from the group matrices, and a model may
+                # carry element data that reproduces them only to ParameterizedModel's looser check.
+                probe = np.random.default_rng(0).standard_normal((d.size, 2))
+                if all(self._reproduces(j, B, k, probe) for j, (B, k) in enumerate(strains)):
                     self.strain_b = [B for B, _ in strains]
                     self.strain_k = [k[:, None] for _, k in strains]
                     self.strain_offsets = np.concatenate([[0], np.cumsum([B.shape[0] for B in self.strain_b])])
@@ -221,6 +222,15 @@ class _Condensation:
         psi[self.a] = self.phi
         psi[self.d] = unmeasured
         return psi
+
+    def _reproduces(self, j: int, strain: Any, stiffness: np.ndarray, probe: np.ndarray) -> bool:
+        """Whether ``strain^T diag(stiffness) strain`` acts on ``probe`` as group ``j``'s ``K_dd`` does, to
+        CONDENSATION_STRAIN_RTOL of that product."""
+        from_elements = strain.T @ (stiffness[:, None] * (strain @ probe))
+        from_rows = np.zeros_like(from_elements)
+        from_rows[self.g_rows[j]] = self.g_dd[j] @ probe
+        scale = float(np.linalg.norm(from_rows))
+        return float(np.linalg.norm(from_elements - from_rows)) <= CONDENSATION_STRAIN_RTOL * scale
 
     @property
     def size(self) -> int:
@@ -420,14 +430,6 @@ class _Condensation:
 def _capacity(q: int, capacity: int) -> int:
     """The columns the basis's storage takes when ``q`` vectors outgrow ``capacity``: half as many again."""
     return max(q + 64, 3 * capacity // 2)
-
-
-def _reproduces(strain: Any, stiffness: np.ndarray, group_dd: Any) -> bool:
-    """Whether ``strain^T diag(stiffness) strain`` is ``group_dd`` to CONDENSATION_STRAIN_RTOL of its largest entry."""
-    group_dd = sp.csr_array(group_dd)
-    scale = float(abs(group_dd).max()) if group_dd.nnz else 0.0
-    difference = sp.csr_array(strain.T @ (strain * stiffness[:, None]) - group_dd)
-    return (float(abs(difference).max()) if difference.nnz else 0.0) <= CONDENSATION_STRAIN_RTOL * scale
 
 
 def subspace_memory_limit() -> float:
