@@ -403,8 +403,8 @@ CONDENSATION_MEMORY_FALLBACK = 8 * 2**30
 
 
 #: The exact path forms its reduced group matrices from the element strains only where the elements give
-#: each group's ``K_dd`` to this fraction (relative, on a random probe) (a model's element data need match its group
-#: matrices only to ``DEFORMATION_RTOL``, and a mismatch of 4e-11 left the run 1e-6 off, not converged).
+#: each group's ``K_dd`` to this fraction, relative, on a random probe: a model's element data need match its
+#: group matrices only to ``DEFORMATION_RTOL``, and a mismatch of 4e-11 left the run 1e-6 off, not converged.
 CONDENSATION_STRAIN_RTOL = 1e-13
 
 

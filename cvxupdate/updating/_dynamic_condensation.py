@@ -286,9 +286,10 @@ class _Condensation:
         kav[:, :, :q_old] = self.kav
         # V^T K_j,dd new for every group, run by run of the rows it reaches (nearly contiguous ranges): views
         # of the basis (no copy of it) times the group's product padded to each range.
-        products = self.dd_stack @ new  # every group's K_j,dd new on its rows
         coupled = (self.ad_stack @ new).reshape(p1, self.a.size, rank)  # K_j,ad new
         strains = self._append_strains(new, q_old, q) if self.strain_b else None
+        # Every group's K_j,dd new on its rows (one stacked product); with the strains only the fixed part's.
+        products = self.dd_stack @ new if strains is None else None
         for j in range(p1):
             if strains is not None and j < p1 - 1:
                 rows = slice(self.strain_offsets[j], self.strain_offsets[j + 1])
@@ -296,7 +297,7 @@ class _Condensation:
                 kvv[j, :, q_old:] = block
                 kvv[j, q_old:, :] = block.T
                 continue
-            product = products[self.dd_offsets[j] : self.dd_offsets[j + 1]]  # (rows_j, w)
+            product = self.g_dd[j] @ new if products is None else products[self.dd_offsets[j] : self.dd_offsets[j + 1]]
             block = np.zeros((q, rank))
             for lo, hi, first, last in self.g_runs[j]:
                 padded = np.zeros((hi - lo, rank))
@@ -611,8 +612,9 @@ def dynamic_condensation(
     # One step per subspace: after a step the subspace grows by the expansions' change along it (the
     # motion load) before the next step, unless it already holds the expansions to convergence; a second
     # step in the same subspace only settles Gauss-Newton on a reduced model that the growth then revises
-    # (on the benchmark's 10^5-DOF models at p = 6 it cost 15 % of the time and no subspace less). Not
-    # while the trust region is shrunk after an undone step: there steps in one subspace make the progress.
+    # (on the benchmark's 10^5-DOF models at p = 6 it cost the plate 21 % more time and the truss 0-20 %, in
+    # as many or more subspaces). Not while the trust region is shrunk after an undone step: there steps in
+    # one subspace make the progress.
     condition = max(float(diagnosis.condition_number), 1.0) if np.isfinite(diagnosis.condition_number) else 1e16
     # The expansions' error that theta then carries, at most CONDENSATION_THETA_RTOL.
     converged_at = min(CONDENSATION_EXPANSION_RTOL, CONDENSATION_THETA_RTOL / condition)

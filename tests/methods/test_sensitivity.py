@@ -6,6 +6,7 @@ import pytest
 import cvxupdate as cu
 from cvxupdate.errors import BoundsError, DataError, IdentifiabilityError
 from cvxupdate.methods._sensitivity import _Problem
+from cvxupdate.modal import _normal_modes
 
 
 def test_converges_on_problem_1_from_the_analytical_model_with_exact_modes(kabe):
@@ -98,7 +99,7 @@ def test_a_trial_point_with_a_mechanism_is_refused_without_an_eigensolution(monk
     # Above the dense limit a K(theta) that is not positive definite must fail at its Cholesky
     # factorization (definite=True), not after an LU-based eigensolution that counts rigid modes.
     from cvxupdate.errors import ModelError
-    from cvxupdate.modal import _normal_modes, lowest_modes
+    from cvxupdate.modal import lowest_modes
 
     model = cu.problems.plate_lattice(12, groups=3)
     monkeypatch.setattr(_normal_modes, "DENSE_EIGEN_LIMIT", model.n_dof - 1)  # the sparse path (the

@@ -8,6 +8,7 @@ from hypothesis import settings as hypothesis_settings
 from hypothesis import strategies as st
 
 import cvxupdate as cu
+from cvxupdate.updating import _dynamic_condensation as condensation_module
 from cvxupdate.updating._dynamic_condensation import _Condensation, dynamic_condensation
 from tests.strategies import PINNED, RECOVERY_RTOL, measured
 
@@ -161,7 +162,7 @@ def test_running_out_of_subspaces_is_reported():
 def test_one_step_per_subspace():
     """After a step the subspace grows by the expansions' change along it before the next step: on a 4,800-DOF
     tied truss from 100 test DOFs the run takes at most one step more than it has subspaces (a second step in
-    each subspace took 12 steps in 9 subspaces), and comes back exact."""
+    each subspace took 12 steps in 8 subspaces), and comes back exact."""
     model = cu.problems.space_truss(100, 3, 6, booms=1, tied=True)
     exact = model.nominal * (1.0 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
     modes = cu.normal_modes(model.with_nominal(exact), n_modes=10)
@@ -178,15 +179,13 @@ def test_a_subspace_that_would_outgrow_the_memory_limit_stops_and_says_so(monkey
     """The subspace's memory (basis and reduced group matrices) is checked before each growth: with a limit
     that the first subspace already nearly fills, the run stops growing, is not converged, and names the limit
     (with p = 1000 on the 96,000-DOF truss the run passed 20 GiB still growing)."""
-    from cvxupdate.updating import _dynamic_condensation as condensation_module
-
     model = cu.problems.space_truss(10, 1, 4, booms=1)
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
     data = cu.normal_modes(model.with_nominal(exact), n_modes=4).at_dofs(np.arange(0, model.n_dof, 16)[:30])
     full = cu.update(model, data, reduction="dynamic")
     assert full.converged and not any("memory" in w for w in full.warnings)
     first = full.details["subspace"][0]
-    sized = condensation_module._Condensation(model, data, model.nominal, "auto")
+    sized = _Condensation(model, data, model.nominal, "auto")
     limit = float(sized.bytes_at(first + 1))  # the first subspace fits, no growth of it does
     monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
     capped = cu.update(model, data, reduction="dynamic")
