@@ -348,6 +348,15 @@ CONDENSATION_STAGNATION = 2
 CONDENSATION_ROUNDOFF = 1e-9
 
 
+#: An exact-path result that did not converge says why where the lowest eigenvalue of the model with the
+#: test DOFs fixed (its Ritz value in the subspace) lies below this many times the highest measured one: in
+#: the band the condensations have poles between the start and the solution (30 test DOFs on the
+#: 96,000-DOF truss: 0.44 times, the run ended 5 off); just above it the expansions converge slowly (the
+#: 998,400-DOF truss with 300 test DOFs: 1.55 times, not converged; 60 test DOFs on the 96,000-DOF truss:
+#: 2.15 times, stopped at the expansions' round-off 1.9e-8 off; the benchmark's 300 on it: 41 times, exact).
+CONDENSATION_NEAR_BAND = 3.0
+
+
 #: A trial theta of the exact path whose reduced fixed-interface eigenvalue lies within this fraction of
 #: the largest of a measured eigenvalue is a pole of that mode's condensation: refused, the step shortened.
 CONDENSATION_POLE_RTOL = 1e-12

@@ -56,6 +56,7 @@ from .._defaults import (
     CONDENSATION_MEMORY_FALLBACK,
     CONDENSATION_MEMORY_FRACTION,
     CONDENSATION_MIN_TRUST,
+    CONDENSATION_NEAR_BAND,
     CONDENSATION_POLE_RTOL,
     CONDENSATION_REORTHOGONALIZE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
@@ -175,8 +176,10 @@ class _Condensation:
                     self.strain_b = [B for B, _ in strains]
                     self.strain_k = [k[:, None] for _, k in strains]
                     self.strain_offsets = np.concatenate([[0], np.cumsum([B.shape[0] for B in self.strain_b])])
-        self._strains = np.zeros((int(self.strain_offsets[-1]), q0))
-        self._storage = np.zeros((d.size, q0))
+        # Column-major storage, reserved (not touched) for as many vectors as the memory limit allows, so that
+        # a growth writes only its new columns: no copy of the basis or the strains, no page touched twice.
+        self._strains = np.zeros((int(self.strain_offsets[-1]), q0), order="F")
+        self._storage = np.zeros((d.size, q0), order="F")
         self.basis = self._storage
         self.kvv = np.zeros((p1, q0, q0))
         self.kav = np.zeros((p1, a.size, q0))
@@ -239,13 +242,25 @@ class _Condensation:
     def bytes_at(self, q: int) -> int:
         """The memory a subspace of ``q`` vectors takes while it grows: the basis (and the element strains
         ``B_j,d V`` where they are kept), and the reduced group matrices ``V^T K_j V`` and ``K_j,ad V``
-        (``p + 1`` of each), old and new side by side."""
+        (``p + 1`` of each), old and new side by side. The basis and the strains occupy only the columns
+        written (their storage is reserved, see :meth:`_reserve`)."""
         p1 = len(self.g_dd)
-        capacity = self._storage.shape[1]
-        # The basis and the strains are stored with room to grow (by half); a growth past that room
-        # allocates the larger storage beside the old one.
-        stored = capacity if q <= capacity else _capacity(q, capacity) + capacity
-        return 8 * ((self.d.size + int(self.strain_offsets[-1])) * stored + 2 * p1 * q * (q + self.a.size))
+        return 8 * ((self.d.size + int(self.strain_offsets[-1])) * q + 2 * p1 * q * (q + self.a.size))
+
+    def _reserve(self, q: int) -> int:
+        """The columns to reserve for the basis and the strains once ``q`` vectors outgrow the storage: as
+        many as fit in the memory limit (the loop grows no further), at most ``n_d``, at least ``q`` (and 64
+        more, for the growths before the loop, which are not checked). Reserved columns that are never
+        written are never resident."""
+        top, limit = max(self.d.size, q), subspace_memory_limit()
+        fits, above = q, top + 1  # bytes_at(fits) <= limit (or fits == q); bytes_at(above) > limit
+        while above - fits > 1:
+            middle = (fits + above) // 2
+            if middle > top or self.bytes_at(middle) > limit:
+                above = middle
+            else:
+                fits = middle
+        return max(fits, min(top, q + 64))
 
     def grow(self, vectors: np.ndarray) -> int:
         """Add the new directions of ``vectors`` (d rows) to the basis; return how many were added."""
@@ -321,7 +336,7 @@ class _Condensation:
     def _append_strains(self, new: np.ndarray, q_old: int, q: int) -> np.ndarray:
         """The element strains ``B_j,d V`` of every group (stacked) with the new vectors' appended; their view."""
         if q > self._strains.shape[1]:
-            storage = np.empty((self._strains.shape[0], self._storage.shape[1]))  # the basis's capacity
+            storage = np.empty((self._strains.shape[0], self._storage.shape[1]), order="F")  # the basis's capacity
             storage[:, :q_old] = self._strains[:, :q_old]
             self._strains = storage
         for j, B in enumerate(self.strain_b):
@@ -332,7 +347,7 @@ class _Condensation:
         """Put ``new`` after the basis's columns, in storage that grows by half; return the basis view."""
         q_old, q = self.size, self.size + new.shape[1]
         if q > self._storage.shape[1]:
-            storage = np.empty((self.d.size, _capacity(q, self._storage.shape[1])))
+            storage = np.empty((self.d.size, self._reserve(q)), order="F")
             storage[:, :q_old] = self.basis
             self._storage = storage
         self._storage[:, q_old:q] = new
@@ -382,6 +397,19 @@ class _Condensation:
             derivative[i] = g_a[:, :, i].T - h_x @ g_vx[:, :, i]
         return errors.T.ravel(), derivative.reshape(m * self.a.size, p), c
 
+    def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
+        """The Ritz values, over the highest measured eigenvalue, of the model with the test DOFs fixed,
+        ``(K_dd(theta), M_dd)``, in the subspace (each at least the true eigenvalue of its rank: Courant-Fischer),
+        and, for those below ``below``, the model DOF at which each Ritz vector moves most."""
+        if self.size == 0:
+            return np.zeros(0), np.zeros(0, dtype=int)
+        kvv = np.tensordot(np.append(theta, 1.0), self.kvv, axes=1)
+        values, vectors = scipy.linalg.eigh(kvv, self.mvv)
+        ratios = values / float(self.lam.max())
+        near = ratios < below
+        peaks = np.argmax(np.abs(self.basis @ vectors[:, near]), axis=0) if np.any(near) else np.zeros(0, dtype=int)
+        return ratios, self.d[peaks]
+
     def refactor(self, theta: np.ndarray) -> bool:
         """Factor K_dd at ``theta`` for the later preconditioned residuals (kept only where definite)."""
         try:
@@ -426,11 +454,6 @@ class _Condensation:
         if coupled:
             stacked = stacked + self.da_phi
         return self.scatter @ (np.repeat(weights, self.row_counts)[:, None] * stacked)
-
-
-def _capacity(q: int, capacity: int) -> int:
-    """The columns the basis's storage takes when ``q`` vectors outgrow ``capacity``: half as many again."""
-    return max(q + 64, 3 * capacity // 2)
 
 
 def subspace_memory_limit() -> float:
@@ -547,7 +570,16 @@ def dynamic_condensation(
         ``"guyan"`` (the one-shot estimate) or ``"nominal"`` (where the
         condensation residual is lower there, or no estimate could be formed),
         ``details["rejected"]`` how many steps were undone once the subspace
-        showed that they raised the residual.
+        showed that they raised the residual, ``details["fixed_interface"]``
+        the lowest eigenvalue of the model with the test DOFs fixed,
+        ``(K_dd(theta), M_dd)``, over the highest measured one (its Ritz value
+        in the subspace: an upper bound) and ``details["fixed_interface_dofs"]``
+        the unmeasured DOFs where those below ``CONDENSATION_NEAR_BAND``
+        times it move most (where more test DOFs would move them up). A
+        result that did not converge with that ratio below
+        ``CONDENSATION_NEAR_BAND`` says so in a warning: in the band the
+        condensations have poles, just above it the expansions converge
+        slowly.
         ``converged`` is True only when both the Gauss-Newton run and the
         expansions converged. The subspace stops growing, with a warning,
         where its next growth would take more than
@@ -844,6 +876,33 @@ def _result(
             "subspace",
         )
     converged = status == OPTIMAL and expanded
+    ratios, near_dofs = condensation.fixed_interface(theta, CONDENSATION_NEAR_BAND)
+    lowest = float(ratios[0]) if ratios.size else np.inf
+    if not converged and lowest < CONDENSATION_NEAR_BAND:
+        in_band = int(np.count_nonzero(ratios <= 1.0))
+        if lowest <= 0:
+            why = (
+                f"K_dd(theta) is not positive definite at this theta ({in_band} Ritz values of the model with the "
+                "test DOFs fixed at or below the highest measured eigenvalue, the lowest negative): the "
+                "condensations have poles between it and any positive definite theta"
+            )
+        elif in_band:
+            why = (
+                f"{in_band} eigenvalue(s) of the model with the test DOFs fixed lie at or below the highest "
+                f"measured one (the lowest at {lowest:.3g} times it): each mode's condensation has poles where "
+                "theta moves them across its eigenvalue, and Gauss-Newton can stop short of the solution or at "
+                "another minimum"
+            )
+        else:
+            why = (
+                f"the lowest eigenvalue of the model with the test DOFs fixed lies at {lowest:.3g} times the "
+                "highest measured one: the expansions converge slowly (by about that ratio's inverse per growth) "
+                "and swing with theta"
+            )
+        warnings += (
+            f"{why}; test DOFs where those modes move (details['fixed_interface_dofs']: {near_dofs[:8].tolist()}"
+            f"{' ...' if near_dofs.size > 8 else ''}) move them out of the band",
+        )
     errors, jacobian, coefficients = state
     details = {
         "expanded": ModalData(condensation.shapes(coefficients), condensation.data.eigenvalues),
@@ -856,6 +915,8 @@ def _result(
         "start": start,
         "rejected": outer.rejected,
         "memory_limited": bool(outer.memory_needed),
+        "fixed_interface": lowest,
+        "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),
     }
     message = (
         f"dynamic condensation by Gauss-Newton from the {start} start in {len(outer.sizes)} subspace(s) of up to "

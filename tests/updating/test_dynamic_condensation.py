@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.sparse as sp
 from hypothesis import assume, given
 from hypothesis import settings as hypothesis_settings
@@ -195,10 +196,13 @@ def test_a_subspace_that_would_outgrow_the_memory_limit_stops_and_says_so(monkey
     assert capped.details["memory_limited"] and not full.details["memory_limited"]
 
 
-def test_the_element_form_of_the_reduced_group_matrices_equals_the_row_form():
+@pytest.mark.parametrize("tight", [False, True])
+def test_the_element_form_of_the_reduced_group_matrices_equals_the_row_form(monkeypatch, tight):
     """For a model built from elements the reduced group matrices are formed from the element strains,
-    (B_j,d V)^T diag(k_j) (B_j,d V); they equal V^T K_j,dd V from the group's rows to round-off, also after
-    the storage has grown."""
+    (B_j,d V)^T diag(k_j) (B_j,d V); they equal V^T K_j,dd V from the group's rows to round-off, also where a
+    tight memory limit leaves the storage no room to grow in place (the basis and strains are copied)."""
+    if tight:
+        monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: 1.0)
     model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
     data = cu.normal_modes(model.with_nominal(exact), n_modes=6).at_dofs(np.arange(0, model.n_dof, 9)[:60])
@@ -209,9 +213,13 @@ def test_the_element_form_of_the_reduced_group_matrices_equals_the_row_form():
         if not elements:
             condensation.strain_b = []
         condensation.start(model.nominal, exact)
+        storage = condensation._storage
         rng = np.random.default_rng(0)
-        for _ in range(6):  # past the storage's first capacity: the strains are copied into the larger one
+        for _ in range(6):
             condensation.grow(rng.standard_normal((condensation.d.size, 20)))
+        # In place within the reserve; with the tight limit past it (the storage was copied into a larger one).
+        assert (condensation._storage is storage) is not tight
+        assert np.shares_memory(condensation.basis, condensation._storage)
         reduced.append(condensation.kvv)
         if elements:
             strains = condensation._strains[:, : condensation.size]
@@ -299,3 +307,71 @@ def test_a_coupling_to_the_test_dofs_alone_enters_the_residual():
     result = cu.update(model, data, reduction="dynamic")
     assert result.converged
     np.testing.assert_allclose(result.theta, exact, rtol=1e-8)
+
+
+def test_the_reserved_storage_fits_the_memory_limit(monkeypatch):
+    """The basis and strains reserve as many columns as the memory limit admits (so that growths write in
+    place), and no more than the unmeasured DOFs."""
+    model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
+    data = cu.normal_modes(model, n_modes=6).at_dofs(np.arange(0, model.n_dof, 9)[:60])
+    condensation = _Condensation(model, data, model.nominal, "auto")
+    assert condensation._reserve(10) == condensation.d.size  # this small model fits whole
+    limit = float(condensation.bytes_at(300))
+    monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
+    assert condensation._reserve(10) == 300
+    assert condensation._reserve(290) == 354  # at least 64 more than asked (for the unchecked first growths)
+
+
+def _measured_at_few_dofs():
+    """A 1,920-DOF truss measured at 10 DOFs: three eigenvalues with those DOFs fixed lie in the measured band."""
+    model = cu.problems.space_truss(20, 3, 6, booms=2, tied=True)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
+    modes = cu.normal_modes(model.with_nominal(exact), n_modes=6)
+    energy = np.sum(modes.shapes**2, axis=1)
+    moving = np.flatnonzero(energy > 1e-3 * energy.max())
+    dofs = np.sort(np.random.default_rng(0).choice(moving, size=10, replace=False))
+    return model, modes.at_dofs(dofs), exact
+
+
+def test_the_fixed_interface_eigenvalues_are_reported_from_the_subspace():
+    """details["fixed_interface"] is the lowest Ritz value of (K_dd(theta), M_dd) in the subspace over the highest
+    measured eigenvalue: at least the true lowest (Courant-Fischer), and close to it where the subspace holds
+    the expansions; the DOFs listed are unmeasured DOFs where those modes move most."""
+    model, data, exact = _measured_at_few_dofs()
+    res = cu.update(model, data, reduction="dynamic")
+    assert res.converged
+    np.testing.assert_allclose(res.theta, exact, rtol=1e-8)  # poles in the band need not stop it
+    d = np.setdiff1d(np.arange(model.n_dof), data.dofs)
+    stiffness, mass = model.stiffness(res.theta).toarray()[np.ix_(d, d)], model.mass.toarray()[np.ix_(d, d)]
+    true = scipy.linalg.eigh(stiffness, mass, eigvals_only=True) / data.eigenvalues.max()
+    assert np.count_nonzero(true <= 1.0) == 3
+    lowest = res.details["fixed_interface"]
+    assert true[0] * (1 - 1e-12) <= lowest <= true[0] * (1 + 1e-3)
+    dofs = res.details["fixed_interface_dofs"]
+    assert dofs and not set(dofs) & set(data.dofs.tolist()) and max(dofs) < model.n_dof
+    assert not res.warnings  # converged: nothing to explain
+
+
+def test_a_run_that_stops_short_with_poles_in_the_band_says_why():
+    model, data, _ = _measured_at_few_dofs()
+    res = cu.update(model, data, reduction="dynamic", max_iter=1)
+    assert not res.converged
+    (why,) = [w for w in res.warnings if "test DOFs fixed" in w]
+    assert "lie at or below the highest measured one" in why and "fixed_interface_dofs" in why
+    assert str(list(res.details["fixed_interface_dofs"][:3]))[1:-1] in why
+
+
+def test_a_run_that_stops_short_with_a_pole_just_above_the_band_says_why():
+    """With the lowest fixed-interface eigenvalue above the band's top but below CONDENSATION_NEAR_BAND times
+    it (the three lowest modes: 1.68 times) the warning says that the expansions converge slowly; far above
+    it (the lowest two: 5.3 times) no such warning."""
+    model, data, _ = _measured_at_few_dofs()
+    said = []
+    for k in (3, 2):
+        low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
+        res = cu.update(model, low, reduction="dynamic", max_iter=1)
+        assert not res.converged
+        said.append((res.details["fixed_interface"], any("converge slowly" in w for w in res.warnings)))
+    (near, warned_near), (far, warned_far) = said
+    assert 1 < near < condensation_module.CONDENSATION_NEAR_BAND < far
+    assert warned_near and not warned_far
