@@ -333,6 +333,12 @@ class _Condensation:
         self.kav_phi = np.concatenate([self.kav_phi, added], axis=1)
         return rank
 
+    def drop_strains(self) -> None:
+        """Form the reduced group matrices from the groups' rows from now on, and free the element strains."""
+        self.strain_b, self.strain_k = [], []
+        self.strain_offsets = np.zeros(1, dtype=int)
+        self._strains = np.zeros((0, 0), order="F")
+
     def _append_strains(self, new: np.ndarray, q_old: int, q: int) -> np.ndarray:
         """The element strains ``B_j,d V`` of every group (stacked) with the new vectors' appended; their view."""
         if q > self._strains.shape[1]:
@@ -511,6 +517,8 @@ class _Outer:
     memory_limit: float = dataclasses.field(default_factory=lambda: subspace_memory_limit())
     #: What the growth that was not made would have needed (0: none was refused).
     memory_needed: int = 0
+    #: The subspace size at which the element strains were dropped to stay within the limit (0: never).
+    strains_dropped_at: int = 0
 
 
 def dynamic_condensation(
@@ -585,8 +593,11 @@ def dynamic_condensation(
         where its next growth would take more than
         ``CONDENSATION_MEMORY_FRACTION`` of the memory the process may use
         (the basis and ``p + 1`` reduced group matrices: many groups;
-        ``details["memory_limited"]``). The first subspace, formed before the
-        loop, is not checked.
+        ``details["memory_limited"]``); where the element strains are kept
+        (a model built from elements), they are dropped first and the growth
+        goes on from the groups' rows (``details["strains_dropped_at"]``, the
+        subspace size then; 0 if never). The first subspace, formed before
+        the loop, is not checked.
 
     Raises
     ------
@@ -672,7 +683,14 @@ def dynamic_condensation(
             here.append(expansion_error)
             if growths >= max_iter or _stagnated(here):
                 break  # out of subspaces, or round-off: the expansions no longer improve at this theta
-            needed = condensation.bytes_at(condensation.size + (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size)
+            grown = condensation.size + (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size
+            needed = condensation.bytes_at(grown)
+            if needed > outer.memory_limit and condensation.strain_b:
+                # The element strains (as many rows as elements, more than the basis's on a truss) go first:
+                # the row form needs none, and the subspace grows on, with more flops per growth.
+                condensation.drop_strains()
+                outer.strains_dropped_at = condensation.size
+                needed = condensation.bytes_at(grown)
             if needed > outer.memory_limit:
                 outer.memory_needed = needed  # the next growth would not fit: stop here, and say so
                 break
@@ -915,6 +933,7 @@ def _result(
         "start": start,
         "rejected": outer.rejected,
         "memory_limited": bool(outer.memory_needed),
+        "strains_dropped_at": outer.strains_dropped_at,
         "fixed_interface": lowest,
         "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),
     }

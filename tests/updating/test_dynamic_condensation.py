@@ -375,3 +375,23 @@ def test_a_run_that_stops_short_with_a_pole_just_above_the_band_says_why():
     (near, warned_near), (far, warned_far) = said
     assert 1 < near < condensation_module.CONDENSATION_NEAR_BAND < far
     assert warned_near and not warned_far
+
+
+def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(monkeypatch):
+    """Where the next growth would pass the limit with the element strains kept but not without them, the
+    strains are dropped and the run goes on in the row form, to the same answer."""
+    model, data, exact = _measured_at_few_dofs()
+    full = cu.update(model, data, reduction="dynamic")
+    first = full.details["subspace"][0]
+    sized = _Condensation(model, data, model.nominal, "auto")
+    assert sized.strain_b
+    with_strains = sized.bytes_at(first + 12)
+    sized.drop_strains()
+    limit = float(sized.bytes_at(4 * first))  # room for the run in the row form, not for its strains
+    assert limit < with_strains * 4
+    monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
+    lean = cu.update(model, data, reduction="dynamic")
+    assert lean.converged and not lean.details["memory_limited"]
+    assert first <= lean.details["strains_dropped_at"] < lean.details["subspace"][-1]
+    np.testing.assert_allclose(lean.theta, exact, rtol=1e-8)
+    assert full.details["strains_dropped_at"] == 0
