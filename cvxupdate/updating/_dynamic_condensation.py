@@ -350,7 +350,8 @@ class _Condensation:
         return self._strains[:, :q]
 
     def _append(self, new: np.ndarray) -> np.ndarray:
-        """Put ``new`` after the basis's columns, in storage that grows by half; return the basis view."""
+        """Put ``new`` after the basis's columns (in the reserved storage, reserving more where it is full);
+        return the basis view."""
         q_old, q = self.size, self.size + new.shape[1]
         if q > self._storage.shape[1]:
             storage = np.empty((self.d.size, self._reserve(q)), order="F")
@@ -410,7 +411,10 @@ class _Condensation:
         if self.size == 0:
             return np.zeros(0), np.zeros(0, dtype=int)
         kvv = np.tensordot(np.append(theta, 1.0), self.kvv, axes=1)
-        values, vectors = scipy.linalg.eigh(kvv, self.mvv)
+        try:
+            values, vectors = scipy.linalg.eigh(kvv, self.mvv)
+        except (ValueError, np.linalg.LinAlgError):  # not finite, or V^T M V not definite to round-off
+            return np.zeros(0), np.zeros(0, dtype=int)
         ratios = values / float(self.lam.max())
         near = ratios < below
         peaks = np.argmax(np.abs(self.basis @ vectors[:, near]), axis=0) if np.any(near) else np.zeros(0, dtype=int)
@@ -900,9 +904,9 @@ def _result(
         in_band = int(np.count_nonzero(ratios <= 1.0))
         if lowest <= 0:
             why = (
-                f"K_dd(theta) is not positive definite at this theta ({in_band} Ritz values of the model with the "
-                "test DOFs fixed at or below the highest measured eigenvalue, the lowest negative): the "
-                "condensations have poles between it and any positive definite theta"
+                "K_dd(theta) is not positive definite at this theta (the model with the test DOFs fixed has a "
+                f"negative Ritz value, and {in_band} at or below the highest measured eigenvalue): the estimate "
+                "is not a physical stiffness"
             )
         elif in_band:
             why = (

@@ -9,6 +9,7 @@ from hypothesis import settings as hypothesis_settings
 from hypothesis import strategies as st
 
 import cvxupdate as cu
+from cvxupdate._defaults import CONDENSATION_NEAR_BAND
 from cvxupdate.updating import _dynamic_condensation as condensation_module
 from cvxupdate.updating._dynamic_condensation import _Condensation, dynamic_condensation
 from tests.strategies import PINNED, RECOVERY_RTOL, measured
@@ -395,3 +396,19 @@ def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(m
     assert first <= lean.details["strains_dropped_at"] < lean.details["subspace"][-1]
     np.testing.assert_allclose(lean.theta, exact, rtol=1e-8)
     assert full.details["strains_dropped_at"] == 0
+
+
+def test_the_fixed_interface_ritz_values_bound_the_true_ones_at_an_indefinite_theta():
+    """At a theta that makes K_dd indefinite (a group at -1) the lowest Ritz value is negative and, as at any
+    theta, no lower than the true lowest eigenvalue of (K_dd(theta), M_dd)."""
+    model, data, exact = _measured_at_few_dofs()
+    condensation = _Condensation(model, data, model.nominal, "auto")
+    condensation.start(model.nominal, exact)
+    theta = exact.copy()
+    theta[0] = -1.0
+    ratios, _ = condensation.fixed_interface(theta, CONDENSATION_NEAR_BAND)
+    d = condensation.d
+    stiffness, mass = model.stiffness(theta).toarray()[np.ix_(d, d)], model.mass.toarray()[np.ix_(d, d)]
+    true = scipy.linalg.eigh(stiffness, mass, eigvals_only=True) / data.eigenvalues.max()
+    assert true[0] < 0 and ratios[0] < 0
+    assert np.all(ratios[:5] >= true[:5] - 1e-9 * np.abs(true).max())
