@@ -352,8 +352,9 @@ CONDENSATION_ROUNDOFF = 1e-9
 #: test DOFs fixed (its Ritz value in the subspace) lies below this many times the highest measured one: in
 #: the band the condensations have poles between the start and the solution (30 test DOFs on the
 #: 96,000-DOF truss: 0.44 times, the run ended 5 off); just above it the expansions converge slowly (the
-#: 998,400-DOF truss with 300 test DOFs: 1.55 times, not converged; 60 test DOFs on the 96,000-DOF truss:
-#: 2.15 times, stopped at the expansions' round-off 1.9e-8 off; the benchmark's 300 on it: 41 times, exact).
+#: 998,400-DOF truss with 300 test DOFs: 1.55-1.57 times, not converged; 60 test DOFs on the 96,000-DOF
+#: truss: 2.06 and 2.15 times at p = 6 and 20, stopped at the expansions' round-off 2.2e-8 and 8.5e-9 off;
+#: the benchmark's 300 on it: 41-67 times, exact; benchmarks/bench_few_test_dofs.py).
 CONDENSATION_NEAR_BAND = 3.0
 
 

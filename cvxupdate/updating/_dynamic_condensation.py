@@ -188,6 +188,8 @@ class _Condensation:
         self.kav_phi = np.zeros((p1 - 1, q0, self.lam.size))
         self.factor: Any = None
         self.backend = backend
+        #: The subspace stops growing where its memory (:meth:`bytes_at`) would exceed this (bytes).
+        self.memory_limit = subspace_memory_limit()
         self.condensation: Any = None
         if d.size:
             self.condensation = static_condensation(model, self.a, reference, backend=backend)
@@ -239,24 +241,30 @@ class _Condensation:
     def size(self) -> int:
         return self.basis.shape[1]
 
-    def bytes_at(self, q: int) -> int:
+    def bytes_at(self, q: int, strains: bool = True) -> int:
         """The memory a subspace of ``q`` vectors takes while it grows: the basis (and the element strains
-        ``B_j,d V`` where they are kept), and the reduced group matrices ``V^T K_j V`` and ``K_j,ad V``
-        (``p + 1`` of each), old and new side by side. The basis and the strains occupy only the columns
-        written (their storage is reserved, see :meth:`_reserve`)."""
+        ``B_j,d V`` where they are kept, unless not ``strains``), and the reduced group matrices ``V^T K_j V``
+        and ``K_j,ad V`` (``p + 1`` of each), old and new side by side. The basis and the strains occupy only
+        the columns written (their storage is reserved, see :meth:`_reserve`); a growth past the reserve
+        copies them into a larger one, beside the old."""
         p1 = len(self.g_dd)
-        return 8 * ((self.d.size + int(self.strain_offsets[-1])) * q + 2 * p1 * q * (q + self.a.size))
+        rows = self.d.size + (int(self.strain_offsets[-1]) if strains else 0)
+        copied = self.size if q > self._storage.shape[1] else 0
+        return 8 * (rows * (q + copied) + 2 * p1 * q * (q + self.a.size))
 
     def _reserve(self, q: int) -> int:
-        """The columns to reserve for the basis and the strains once ``q`` vectors outgrow the storage: as
-        many as fit in the memory limit (the loop grows no further), at most ``n_d``, at least ``q`` (and 64
+        """The columns to reserve for the basis and the strains once ``q`` vectors outgrow the storage: four
+        times ``q`` (a run's subspace seldom grows more than that past its first), at most what fits in the
+        memory limit without the strains (which may be dropped to grow on) and ``n_d``, at least ``q`` (and 64
         more, for the growths before the loop, which are not checked). Reserved columns that are never
-        written are never resident."""
-        top, limit = max(self.d.size, q), subspace_memory_limit()
-        fits, above = q, top + 1  # bytes_at(fits) <= limit (or fits == q); bytes_at(above) > limit
+        written are never resident where memory is committed lazily (Linux, macOS); the factor of four
+        bounds what a system that commits at once (Windows) reserves."""
+        top = max(self.d.size, q)
+        fits, above = q, min(top, max(4 * q, q + 256)) + 1  # bytes_at(fits) <= limit (or fits == q)
+        p1 = len(self.g_dd)
         while above - fits > 1:
             middle = (fits + above) // 2
-            if middle > top or self.bytes_at(middle) > limit:
+            if 8 * (self.d.size * middle + 2 * p1 * middle * (middle + self.a.size)) > self.memory_limit:
                 above = middle
             else:
                 fits = middle
@@ -407,7 +415,8 @@ class _Condensation:
     def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
         """The Ritz values, over the highest measured eigenvalue, of the model with the test DOFs fixed,
         ``(K_dd(theta), M_dd)``, in the subspace (each at least the true eigenvalue of its rank: Courant-Fischer),
-        and, for those below ``below``, the model DOF at which each Ritz vector moves most."""
+        and, for those below ``below``, the model DOFs at which the Ritz vectors move most (each once).
+        None of either where the subspace is empty or ``V^T M V`` is not definite to round-off."""
         if self.size == 0:
             return np.zeros(0), np.zeros(0, dtype=int)
         kvv = np.tensordot(np.append(theta, 1.0), self.kvv, axes=1)
@@ -418,7 +427,7 @@ class _Condensation:
         ratios = values / float(self.lam.max())
         near = ratios < below
         peaks = np.argmax(np.abs(self.basis @ vectors[:, near]), axis=0) if np.any(near) else np.zeros(0, dtype=int)
-        return ratios, self.d[peaks]
+        return ratios, self.d[list(dict.fromkeys(peaks.tolist()))]  # each DOF once, lowest mode first
 
     def refactor(self, theta: np.ndarray) -> bool:
         """Factor K_dd at ``theta`` for the later preconditioned residuals (kept only where definite)."""
@@ -513,12 +522,12 @@ def _runs(rows: np.ndarray) -> list[tuple[int, int, int, int]]:
 class _Outer:
     """Bookkeeping of the subspace iterations."""
 
+    #: The subspace stops growing where its memory (:meth:`_Condensation.bytes_at`) would exceed this.
+    memory_limit: float
     sizes: list[int] = dataclasses.field(default_factory=list)
     expansion_errors: list[float] = dataclasses.field(default_factory=list)
     thetas: list[np.ndarray] = dataclasses.field(default_factory=list)
     rejected: int = 0
-    #: The subspace stops growing where its memory (:meth:`_Condensation.bytes_at`) would exceed this.
-    memory_limit: float = dataclasses.field(default_factory=lambda: subspace_memory_limit())
     #: What the growth that was not made would have needed (0: none was refused).
     memory_needed: int = 0
     #: The subspace size at which the element strains were dropped to stay within the limit (0: never).
@@ -585,7 +594,8 @@ def dynamic_condensation(
         showed that they raised the residual, ``details["fixed_interface"]``
         the lowest eigenvalue of the model with the test DOFs fixed,
         ``(K_dd(theta), M_dd)``, over the highest measured one (its Ritz value
-        in the subspace: an upper bound) and ``details["fixed_interface_dofs"]``
+        in the subspace: an upper bound; inf with every DOF measured) and
+        ``details["fixed_interface_dofs"]``
         the unmeasured DOFs where those below ``CONDENSATION_NEAR_BAND``
         times it move most (where more test DOFs would move them up). A
         result that did not converge with that ratio below
@@ -645,7 +655,7 @@ def dynamic_condensation(
         state = _nudge(condensation, theta, lower, upper)
     diagnosis = _diagnose(condensation, state[1])
     diagnosis.require()
-    outer = _Outer()
+    outer = _Outer(memory_limit=condensation.memory_limit)
     history: list[IterationRecord] = []
     state = _converge_at(condensation, theta, state)
     if condensation.factor is None:  # complete data: e is linear in theta, no subspace
@@ -690,11 +700,12 @@ def dynamic_condensation(
             grown = condensation.size + (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size
             needed = condensation.bytes_at(grown)
             if needed > outer.memory_limit and condensation.strain_b:
-                # The element strains (as many rows as elements, more than the basis's on a truss) go first:
-                # the row form needs none, and the subspace grows on, with more flops per growth.
-                condensation.drop_strains()
-                outer.strains_dropped_at = condensation.size
-                needed = condensation.bytes_at(grown)
+                if condensation.bytes_at(grown, strains=False) <= outer.memory_limit:
+                    # The element strains (as many rows as elements, more than the basis's on a truss) go
+                    # first: the row form needs none, and the subspace grows on, with more flops per growth.
+                    condensation.drop_strains()
+                    outer.strains_dropped_at = condensation.size
+                    needed = condensation.bytes_at(grown)
             if needed > outer.memory_limit:
                 outer.memory_needed = needed  # the next growth would not fit: stop here, and say so
                 break
@@ -903,28 +914,30 @@ def _result(
     if not converged and lowest < CONDENSATION_NEAR_BAND:
         in_band = int(np.count_nonzero(ratios <= 1.0))
         if lowest <= 0:
-            why = (
+            warnings += (
                 "K_dd(theta) is not positive definite at this theta (the model with the test DOFs fixed has a "
-                f"negative Ritz value, and {in_band} at or below the highest measured eigenvalue): the estimate "
-                "is not a physical stiffness"
-            )
-        elif in_band:
-            why = (
-                f"{in_band} eigenvalue(s) of the model with the test DOFs fixed lie at or below the highest "
-                f"measured one (the lowest at {lowest:.3g} times it): each mode's condensation has poles where "
-                "theta moves them across its eigenvalue, and Gauss-Newton can stop short of the solution or at "
-                "another minimum"
+                "non-positive Ritz value): the estimate is not a physical stiffness; bounds that keep it "
+                "physical (bounds=cu.bounds.physical()) hold in every step",
             )
         else:
-            why = (
-                f"the lowest eigenvalue of the model with the test DOFs fixed lies at {lowest:.3g} times the "
-                "highest measured one: the expansions converge slowly (by about that ratio's inverse per growth) "
-                "and swing with theta"
+            if in_band:
+                why = (
+                    f"at least {in_band} eigenvalue(s) of the model with the test DOFs fixed lie at or below the "
+                    f"highest measured one (the lowest at most {lowest:.3g} times it): each mode's condensation "
+                    "has poles where theta moves them across its eigenvalue, and Gauss-Newton can stop short of "
+                    "the solution or at another minimum"
+                )
+            else:
+                why = (
+                    "the lowest eigenvalue of the model with the test DOFs fixed lies at most "
+                    f"{lowest:.3g} times the highest measured one: the expansions converge slowly (by about "
+                    "that ratio's inverse per growth) and swing with theta"
+                )
+            shown = near_dofs[:8].tolist()
+            warnings += (
+                f"{why}; test DOFs where those modes move (details['fixed_interface_dofs']: {shown}"
+                f"{' ...' if near_dofs.size > 8 else ''}) raise them",
             )
-        warnings += (
-            f"{why}; test DOFs where those modes move (details['fixed_interface_dofs']: {near_dofs[:8].tolist()}"
-            f"{' ...' if near_dofs.size > 8 else ''}) move them out of the band",
-        )
     errors, jacobian, coefficients = state
     details = {
         "expanded": ModalData(condensation.shapes(coefficients), condensation.data.eigenvalues),

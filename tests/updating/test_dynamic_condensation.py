@@ -195,6 +195,7 @@ def test_a_subspace_that_would_outgrow_the_memory_limit_stops_and_says_so(monkey
     assert capped.details["subspace"][-1] == first
     assert any("stopped growing at" in w and "GiB" in w for w in capped.warnings)
     assert capped.details["memory_limited"] and not full.details["memory_limited"]
+    assert capped.details["strains_dropped_at"] == 0  # without them the growth would not fit either: kept
 
 
 @pytest.mark.parametrize("tight", [False, True])
@@ -212,7 +213,7 @@ def test_the_element_form_of_the_reduced_group_matrices_equals_the_row_form(monk
         condensation = _Condensation(model, data, model.nominal, "auto")
         assert condensation.strain_b  # fewer elements than the rows the groups reach
         if not elements:
-            condensation.strain_b = []
+            condensation.drop_strains()
         condensation.start(model.nominal, exact)
         storage = condensation._storage
         rng = np.random.default_rng(0)
@@ -316,10 +317,12 @@ def test_the_reserved_storage_fits_the_memory_limit(monkeypatch):
     model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
     data = cu.normal_modes(model, n_modes=6).at_dofs(np.arange(0, model.n_dof, 9)[:60])
     condensation = _Condensation(model, data, model.nominal, "auto")
-    assert condensation._reserve(10) == condensation.d.size  # this small model fits whole
-    limit = float(condensation.bytes_at(300))
-    monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
-    assert condensation._reserve(10) == 300
+    condensation.memory_limit = 1e15
+    assert condensation._reserve(100) == 400  # four times what is asked
+    assert condensation._reserve(1000) == condensation.d.size  # no more than the unmeasured DOFs
+    condensation.memory_limit = float(condensation.bytes_at(300, strains=False))
+    assert condensation._reserve(10) == 266  # 256 more than asked, the least reserve
+    assert condensation._reserve(100) == 300  # what fits in the limit
     assert condensation._reserve(290) == 354  # at least 64 more than asked (for the unchecked first growths)
 
 
@@ -386,12 +389,21 @@ def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(m
     first = full.details["subspace"][0]
     sized = _Condensation(model, data, model.nominal, "auto")
     assert sized.strain_b
-    with_strains = sized.bytes_at(first + 12)
-    sized.drop_strains()
-    limit = float(sized.bytes_at(4 * first))  # room for the run in the row form, not for its strains
-    assert limit < with_strains * 4
+    limit = float(sized.bytes_at(4 * first, strains=False))  # room for the run in the row form
     monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
+    dropped = []
+    drop = _Condensation.drop_strains
+
+    def spy(self):
+        # Dropped only where the next growth fits without the strains and not with them.
+        grown = self.size + 2 * self.lam.size
+        dropped.append((self.bytes_at(grown) > limit, self.bytes_at(grown, strains=False) <= limit))
+        drop(self)
+        assert self._strains.size == 0 and self.strain_offsets[-1] == 0
+
+    monkeypatch.setattr(_Condensation, "drop_strains", spy)
     lean = cu.update(model, data, reduction="dynamic")
+    assert dropped == [(True, True)]
     assert lean.converged and not lean.details["memory_limited"]
     assert first <= lean.details["strains_dropped_at"] < lean.details["subspace"][-1]
     np.testing.assert_allclose(lean.theta, exact, rtol=1e-8)
