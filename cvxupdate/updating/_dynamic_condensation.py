@@ -280,8 +280,8 @@ class _Condensation:
             return 0
         basis = self.basis
         w = vectors[:, keep] / norms[keep]
-        for _ in range(2):  # classical Gram-Schmidt, twice
-            w = w - basis @ (basis.T @ w)
+        for _ in range(2 if basis.shape[1] else 0):  # classical Gram-Schmidt, twice, in place
+            w -= basis @ (basis.T @ w)
         # The new directions from the small Gram matrix (an SVD of w without its tall factor), twice.
         values, vectors_ = np.linalg.eigh(w.T @ w)
         singular = np.sqrt(np.maximum(values, 0.0))
@@ -290,6 +290,7 @@ class _Condensation:
         if rank == 0:
             return 0
         new = w @ (vectors_[:, kept] / singular[kept])
+        del w  # (n_d, k) each: the first subspace's 340 columns take 2.7 GB at 10^6 DOFs
         if singular[kept].min() < CONDENSATION_REORTHOGONALIZE:
             # Dividing by a small singular value amplified the round-off left along the basis: once more.
             new = new - basis @ (basis.T @ new)
@@ -643,6 +644,7 @@ def dynamic_condensation(
     condensation = _Condensation(model, data, reference, backend)
     theta, transform = _guyan_start(condensation, reference, lower, upper)
     condensation.start(reference, theta, transform)
+    del transform  # Guyan's n x r T: 2.4 GB at 10^6 DOFs, no longer needed
     state = condensation.evaluate(theta)
     start = "guyan" if theta is not reference else "nominal"
     if theta is not reference:
