@@ -327,8 +327,8 @@ def test_the_reserved_storage_fits_the_memory_limit(monkeypatch):
 
 
 def _measured_at_few_dofs():
-    """A 1,920-DOF truss measured at 10 DOFs: three eigenvalues with those DOFs fixed lie in the measured band."""
-    model = cu.problems.space_truss(20, 3, 6, booms=2, tied=True)
+    """A 1,080-DOF truss measured at 10 DOFs: two eigenvalues with those DOFs fixed lie in the measured band."""
+    model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
     modes = cu.normal_modes(model.with_nominal(exact), n_modes=6)
     energy = np.sum(modes.shapes**2, axis=1)
@@ -347,8 +347,8 @@ def test_the_fixed_interface_eigenvalues_are_reported_from_the_subspace():
     np.testing.assert_allclose(res.theta, exact, rtol=1e-8)  # poles in the band need not stop it
     d = np.setdiff1d(np.arange(model.n_dof), data.dofs)
     stiffness, mass = model.stiffness(res.theta).toarray()[np.ix_(d, d)], model.mass.toarray()[np.ix_(d, d)]
-    true = scipy.linalg.eigh(stiffness, mass, eigvals_only=True) / data.eigenvalues.max()
-    assert np.count_nonzero(true <= 1.0) == 3
+    true = scipy.linalg.eigh(stiffness, mass, eigvals_only=True, subset_by_index=[0, 5]) / data.eigenvalues.max()
+    assert np.count_nonzero(true <= 1.0) == 2
     lowest = res.details["fixed_interface"]
     assert true[0] * (1 - 1e-12) <= lowest <= true[0] * (1 + 1e-3)
     dofs = res.details["fixed_interface_dofs"]
@@ -367,11 +367,11 @@ def test_a_run_that_stops_short_with_poles_in_the_band_says_why():
 
 def test_a_run_that_stops_short_with_a_pole_just_above_the_band_says_why():
     """With the lowest fixed-interface eigenvalue above the band's top but below CONDENSATION_NEAR_BAND times
-    it (the three lowest modes: 1.68 times) the warning says that the expansions converge slowly; far above
-    it (the lowest two: 5.3 times) no such warning."""
+    it (the two lowest modes: 1.98 times) the warning says that the expansions converge slowly; above it (the
+    lowest mode alone: 3.7 times) no such warning."""
     model, data, _ = _measured_at_few_dofs()
     said = []
-    for k in (3, 2):
+    for k in (2, 1):
         low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
         res = cu.update(model, low, reduction="dynamic", max_iter=1)
         assert not res.converged
@@ -389,7 +389,8 @@ def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(m
     first = full.details["subspace"][0]
     sized = _Condensation(model, data, model.nominal, "auto")
     assert sized.strain_b
-    limit = float(sized.bytes_at(4 * first, strains=False))  # room for the run in the row form
+    # Room for every growth of the run in the row form, not with the strains.
+    limit = float(sized.bytes_at(full.details["subspace"][-1] + 20, strains=False))
     monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
     dropped = []
     drop = _Condensation.drop_strains
@@ -421,6 +422,6 @@ def test_the_fixed_interface_ritz_values_bound_the_true_ones_at_an_indefinite_th
     ratios, _ = condensation.fixed_interface(theta, CONDENSATION_NEAR_BAND)
     d = condensation.d
     stiffness, mass = model.stiffness(theta).toarray()[np.ix_(d, d)], model.mass.toarray()[np.ix_(d, d)]
-    true = scipy.linalg.eigh(stiffness, mass, eigvals_only=True) / data.eigenvalues.max()
+    true = scipy.linalg.eigh(stiffness, mass, eigvals_only=True, subset_by_index=[0, 4]) / data.eigenvalues.max()
     assert true[0] < 0 and ratios[0] < 0
     assert np.all(ratios[:5] >= true[:5] - 1e-9 * np.abs(true).max())
