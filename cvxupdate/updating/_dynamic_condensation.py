@@ -247,10 +247,17 @@ class _Condensation:
         and ``K_j,ad V`` (``p + 1`` of each), old and new side by side. The basis and the strains occupy only
         the columns written (their storage is reserved, see :meth:`_reserve`); a growth past the reserve
         copies them into a larger one, beside the old."""
-        p1 = len(self.g_dd)
-        rows = self.d.size + (int(self.strain_offsets[-1]) if strains else 0)
         copied = self.size if q > self._storage.shape[1] else 0
-        return 8 * (rows * (q + copied) + 2 * p1 * q * (q + self.a.size))
+        return self._resident(q, strains) + 8 * self._rows(strains) * copied
+
+    def _rows(self, strains: bool) -> int:
+        """The rows of the basis, and of the element strains where they are kept and counted."""
+        return self.d.size + (int(self.strain_offsets[-1]) if strains else 0)
+
+    def _resident(self, q: int, strains: bool) -> int:
+        """The bytes of a subspace of ``q`` vectors once grown: its columns of the basis (and strains) and the
+        reduced group matrices, old and new side by side."""
+        return 8 * (self._rows(strains) * q + 2 * len(self.g_dd) * q * (q + self.a.size))
 
     def _reserve(self, q: int) -> int:
         """The columns to reserve for the basis and the strains once ``q`` vectors outgrow the storage: four
@@ -260,11 +267,10 @@ class _Condensation:
         written are never resident where memory is committed lazily (Linux, macOS); the factor of four
         bounds what a system that commits at once (Windows) reserves."""
         top = max(self.d.size, q)
-        fits, above = q, min(top, max(4 * q, q + 256)) + 1  # bytes_at(fits) <= limit (or fits == q)
-        p1 = len(self.g_dd)
+        fits, above = q, min(top, max(4 * q, q + 256)) + 1  # _resident(fits) <= limit (or fits == q)
         while above - fits > 1:
             middle = (fits + above) // 2
-            if 8 * (self.d.size * middle + 2 * p1 * middle * (middle + self.a.size)) > self.memory_limit:
+            if self._resident(middle, strains=False) > self.memory_limit:
                 above = middle
             else:
                 fits = middle
