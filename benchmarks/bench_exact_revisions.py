@@ -11,6 +11,7 @@ tree. Printed: one Markdown row per case with every revision's time, its ratio
 to the floor, the largest relative theta error, the steps and the subspaces.
 
 Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [MORE_TREES ...] [--repeat 1]
+      [--case truss:100 ...]
       (a tree is a checkout's root, e.g. made by ``git worktree add /tmp/before <rev>``)
 """
 
@@ -78,14 +79,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("trees", type=Path, nargs="+", help="checkouts, oldest first")
     parser.add_argument("--repeat", type=int, default=1, help="runs of each revision per case (median)")
+    parser.add_argument(
+        "--case", action="append", default=None, metavar="KIND:P", help="only this case, e.g. truss:100 (repeatable)"
+    )
     args = parser.parse_args()
+    cases = CASES if args.case is None else tuple((kind, int(p)) for kind, p in (c.split(":") for c in args.case))
     trees = [tree.resolve() for tree in args.trees]
     for number, tree in enumerate(trees, 1):
         print(f"{number}: {tree}")
     columns = "s | / floor | err | steps (subspaces)"
     print("\n| model | p | floor s | " + " | ".join(f"{n} {columns}" for n in range(1, len(trees) + 1)) + " |")
     print("|---|---|---|" + "---|---|---|---|" * len(trees))
-    for kind, p in CASES:
+    for kind, p in cases:
         floor = run(trees[-1], kind, p, "floor")["time"]
         runs: dict[Path, list[dict]] = {tree: [] for tree in trees}
         for _ in range(args.repeat):

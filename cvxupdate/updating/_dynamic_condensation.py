@@ -116,7 +116,10 @@ class _Condensation:
         # The group blocks; index p is the fixed part (weight 1).
         mats = [*model.groups, model.fixed]
         self.g_dd: list[Any] = []
-        self.g_ad: list[Any] = []
+        # K_j,ad on the test DOFs group j couples to (a few of the r: 633 rows in all for the 101 blocks of
+        # the benchmark truss at p = 100, against 30,300 for dense (p + 1, r) blocks).
+        coupled_ad: list[Any] = []
+        coupled_rows: list[np.ndarray] = []
         self.g_rows: list[np.ndarray] = []
         self.g_runs: list[list[tuple[int, int, int, int]]] = []
         self.g_da_rows: list[Any] = []
@@ -130,7 +133,10 @@ class _Condensation:
             self.g_rows.append(rows)
             self.g_runs.append(_runs(rows))
             self.g_dd.append(sp.csr_array(dd[rows]))
-            self.g_ad.append(sp.csr_array(csr[a][:, d]) if d.size else sp.csr_array((a.size, 0)))
+            ad = sp.csr_array(csr[a][:, d]) if d.size else sp.csr_array((a.size, 0))
+            coupled = np.flatnonzero(np.diff(ad.indptr))
+            coupled_rows.append(coupled)
+            coupled_ad.append(sp.csr_array(ad[coupled]))
             self.g_da_rows.append(sp.csr_array(da[rows]))
             kaa_phi.append(csr[a][:, a] @ self.phi)
         self.kaa_phi = np.stack(kaa_phi)  # (p + 1, r, m): K_j,aa phi
@@ -138,7 +144,23 @@ class _Condensation:
         # cost several times the flops in call overhead on the 100-group benchmark truss).
         self.dd_stack = sp.csr_array(sp.vstack(self.g_dd)) if d.size else None
         self.dd_offsets = np.concatenate([[0], np.cumsum([rows.size for rows in self.g_rows])])
-        self.ad_stack = sp.csr_array(sp.vstack(self.g_ad)) if d.size else None
+        # The coupled rows of every group stacked: K_j,ad V is kept only there ((R, q), R = sum_j r_j), with the
+        # test DOF (coupled_rows) and the group (coupled_group) of each stacked row.
+        self.ad_stack = sp.csr_array(sp.vstack(coupled_ad)) if d.size else None
+        self.coupled_rows = np.concatenate(coupled_rows).astype(np.intp)
+        counts = np.array([rows.size for rows in coupled_rows])
+        self.coupled_group = np.repeat(np.arange(len(mats)), counts)
+        stacked = self.coupled_rows.size
+        # sum_j w_j K_j,ad V = coupled_scatter @ (w[coupled_group] * K_ad V) (one entry per stacked row), and
+        # the per-group sums of the stacked rows (coupled_sum, (p + 1) x R).
+        self.coupled_scatter = sp.csc_array(
+            (np.ones(stacked), self.coupled_rows, np.arange(stacked + 1)), shape=(a.size, stacked)
+        )
+        self.coupled_sum = sp.csr_array(
+            (np.ones(stacked), self.coupled_group, np.arange(stacked + 1)), shape=(stacked, len(mats))
+        ).T.tocsr()
+        # The stacked rows of the groups (the fixed part's come last).
+        self.coupled_free = int(np.searchsorted(self.coupled_group, len(mats) - 1))
         mass = sp.csr_array(model.mass)
         self.m_dd = sp.csr_array(mass[d][:, d]) if d.size else None
         self.m_ad = sp.csr_array(mass[a][:, d]) if d.size else None
@@ -182,7 +204,7 @@ class _Condensation:
         self._storage = np.zeros((d.size, q0), order="F")
         self.basis = self._storage
         self.kvv = np.zeros((p1, q0, q0))
-        self.kav = np.zeros((p1, a.size, q0))
+        self.kav = np.zeros((self.coupled_rows.size, q0))  # K_j,ad V on the coupled rows, stacked
         self.mvv = np.zeros((q0, q0))
         self.mav = np.zeros((a.size, q0))
         self.kav_phi = np.zeros((p1 - 1, q0, self.lam.size))
@@ -244,9 +266,9 @@ class _Condensation:
     def bytes_at(self, q: int, strains: bool = True) -> int:
         """The memory a subspace of ``q`` vectors takes while it grows: the basis (and the element strains
         ``B_j,d V`` where they are kept, unless not ``strains``), and the reduced group matrices ``V^T K_j V``
-        and ``K_j,ad V`` (``p + 1`` of each), old and new side by side. The basis and the strains occupy only
-        the columns written (their storage is reserved, see :meth:`_reserve`); a growth past the reserve
-        copies them into a larger one, beside the old."""
+        (``p + 1``) and ``K_j,ad V`` (on the test DOFs each group couples to), old and new side by side. The
+        basis and the strains occupy only the columns written (their storage is reserved, see
+        :meth:`_reserve`); a growth past the reserve copies them into a larger one, beside the old."""
         copied = self.size if q > self._storage.shape[1] else 0
         return self._resident(q, strains) + 8 * self._rows(strains) * copied
 
@@ -257,7 +279,7 @@ class _Condensation:
     def _resident(self, q: int, strains: bool) -> int:
         """The bytes of a subspace of ``q`` vectors once grown: its columns of the basis (and strains) and the
         reduced group matrices, old and new side by side."""
-        return 8 * (self._rows(strains) * q + 2 * len(self.g_dd) * q * (q + self.a.size))
+        return 8 * (self._rows(strains) * q + 2 * q * (len(self.g_dd) * q + self.coupled_rows.size))
 
     def _reserve(self, q: int) -> int:
         """The columns to reserve for the basis and the strains once ``q`` vectors outgrow the storage: four
@@ -312,11 +334,9 @@ class _Condensation:
         p1 = len(self.g_dd)
         kvv = np.empty((p1, q, q))
         kvv[:, :q_old, :q_old] = self.kvv
-        kav = np.empty((p1, self.a.size, q))
-        kav[:, :, :q_old] = self.kav
         # V^T K_j,dd new for every group, run by run of the rows it reaches (nearly contiguous ranges): views
         # of the basis (no copy of it) times the group's product padded to each range.
-        coupled = (self.ad_stack @ new).reshape(p1, self.a.size, rank)  # K_j,ad new
+        coupled = self.ad_stack @ new  # K_j,ad new on the coupled rows (R, rank)
         strains = self._append_strains(new, q_old, q) if self.strain_b else None
         # Every group's K_j,dd new on its rows (one stacked product); with the strains only the fixed part's.
         products = self.dd_stack @ new if strains is None else None
@@ -335,16 +355,16 @@ class _Condensation:
                 block += full[lo:hi].T @ padded
             kvv[j, :, q_old:] = block
             kvv[j, q_old:, :] = block.T
-        kav[:, :, q_old:] = coupled
         block = full.T @ (self.m_dd @ new)
         mvv = np.empty((q, q))
         mvv[:q_old, :q_old] = self.mvv
         mvv[:, q_old:] = block
         mvv[q_old:, :] = block.T
         self.mav = np.hstack([self.mav, self.m_ad @ new])
-        self.kvv, self.kav, self.mvv = kvv, kav, mvv
-        # (p, q, m): V^T K_j,da phi, new rows only
-        added = np.matmul(kav[:-1, :, q_old:].transpose(0, 2, 1), self.phi)
+        self.kvv, self.kav, self.mvv = kvv, np.hstack([self.kav, coupled]), mvv
+        # (p, q, m): V^T K_j,da phi, new rows only: per group, the sum over its coupled rows s of new_s^T phi_s
+        outer = coupled[:, :, None] * self.phi[self.coupled_rows][:, None, :]  # (R, rank, m)
+        added = (self.coupled_sum @ outer.reshape(outer.shape[0], -1)).reshape(p1, rank, self.lam.size)[:-1]
         self.kav_phi = np.concatenate([self.kav_phi, added], axis=1)
         return rank
 
@@ -387,7 +407,7 @@ class _Condensation:
             linear = np.concatenate([self.kaa_phi[:p, :, i].T for i in range(m)])
             return errors.T.ravel(), linear, np.zeros((0, m))
         kvv = np.tensordot(w, self.kvv, axes=1)
-        kav = np.tensordot(w, self.kav, axes=1)
+        kav = self.coupled_scatter @ (w[self.coupled_group][:, None] * self.kav)  # (r, q): K_av(theta)
         # One generalized eigendecomposition (Kvv, Mvv) = (X, mu) serves every mode:
         # (Kvv - lambda_i Mvv)^{-1} = X diag(1 / (mu - lambda_i)) X^T.
         try:
@@ -409,7 +429,9 @@ class _Condensation:
         if not jacobian:
             return errors.T.ravel(), None, c
         r, q = self.a.size, self.size
-        g_a = self.kaa_phi[:p] + (self.kav[:p].reshape(p * r, q) @ c).reshape(p, r, m)  # (p, r, m)
+        g_a = self.kaa_phi[:p].copy()  # (p, r, m): K_j,aa phi + K_j,av c, the latter on each group's coupled rows
+        free = self.coupled_free
+        g_a[self.coupled_group[:free], self.coupled_rows[:free]] += self.kav[:free] @ c
         g_v = self.kav_phi + (self.kvv[:p].reshape(p * q, q) @ c).reshape(p, q, m)  # (p, q, m)
         # D_i X^T g_v for every group and mode in one product: (q, p, m)
         g_vx = (x.T @ g_v.transpose(1, 0, 2).reshape(q, p * m)).reshape(q, p, m) * inverse[:, None, :]
