@@ -227,22 +227,20 @@ class _Condensation:
         if transform is None:
             static = -self.factor.solve(self.condensation.coupling @ self.phi)  # (n_d, m)
         else:
-            static = np.asarray(transform[self.d] @ self.phi)
+            static = np.asarray(transform @ self.phi)[self.d]
         psi = self.shapes_from(static)
         inertia = ((mass @ psi)[self.d]) * self.lam
         loads = [inertia]
         if np.any(theta != theta_ref):
             loads.append(self.motion(theta_ref, theta, psi))
-        if self.model.n_groups * self.lam.size > self.a.size:
-            # Many groups: Guyan's T too (r solves), the static duals of the residual's r rows, so that the
-            # residual at the test DOFs is exact to second order in the expansions' error (goal-oriented).
-            if transform is None:
-                coupling = self.condensation.coupling
-                loads.append(coupling.toarray() if sp.issparse(coupling) else np.asarray(coupling))
-            else:
-                static = np.hstack([static, transform[self.d]])
+        # Many groups: Guyan's T too (r solves), the static duals of the residual's r rows, so that the
+        # residual at the test DOFs is exact to second order in the expansions' error (goal-oriented).
+        many = self.model.n_groups * self.lam.size > self.a.size
+        if many and transform is None:
+            coupling = self.condensation.coupling
+            loads.append(coupling.toarray() if sp.issparse(coupling) else np.asarray(coupling))
         solved = self.factor.solve(np.hstack(loads))
-        self.grow(np.hstack([static, solved]))
+        self.grow([static, transform[self.d], solved] if many and transform is not None else [static, solved])
 
     def shapes_from(self, unmeasured: np.ndarray) -> np.ndarray:
         psi = np.zeros((self.model.n_dof, self.lam.size))
@@ -298,16 +296,27 @@ class _Condensation:
                 fits = middle
         return max(fits, min(top, q + 64))
 
-    def grow(self, vectors: np.ndarray) -> int:
-        """Add the new directions of ``vectors`` (d rows) to the basis; return how many were added."""
-        if vectors.ndim == 1:
-            vectors = vectors[:, None]
-        norms = np.linalg.norm(vectors, axis=0)
+    def grow(self, vectors: np.ndarray | list[np.ndarray]) -> int:
+        """Add the new directions of ``vectors`` (d rows; or a list of such blocks, side by side) to the basis;
+        return how many were added."""
+        blocks = [vectors] if isinstance(vectors, np.ndarray) else list(vectors)
+        blocks = [block[:, None] if block.ndim == 1 else block for block in blocks]
+        norms = np.concatenate([np.sqrt(np.einsum("ij,ij->j", block, block)) for block in blocks])
         keep = (norms > 0) & np.isfinite(norms)
         if not np.any(keep):
             return 0
         basis = self.basis
-        w = vectors[:, keep] / norms[keep]
+        # The kept columns at unit length in one column-major array, written once (no stacked copy first; the
+        # products below are twice as fast on it as on a row-major one).
+        w = np.empty((self.d.size, int(np.count_nonzero(keep))), order="F")
+        column = first = 0
+        for block in blocks:
+            kept, scale = keep[first : first + block.shape[1]], norms[first : first + block.shape[1]]
+            count = int(np.count_nonzero(kept))
+            if count:
+                source = block if count == kept.size else block[:, kept]
+                np.divide(source, scale[kept], out=w[:, column : column + count])
+            column, first = column + count, first + block.shape[1]
         for _ in range(2 if basis.shape[1] else 0):  # classical Gram-Schmidt, twice, in place
             w -= basis @ (basis.T @ w)
         # The new directions from the small Gram matrix (an SVD of w without its tall factor), twice.
@@ -746,7 +755,7 @@ def dynamic_condensation(
             vectors = [correction, condensation.factor.solve(load) if np.any(load) else load]
             for _ in range(CONDENSATION_KRYLOV_STEPS - 1):
                 vectors.append(condensation.factor.solve(condensation.apply_dynamic(theta, vectors[-2])))
-            if condensation.grow(np.hstack(vectors)) == 0:
+            if condensation.grow(vectors) == 0:
                 break
             growths, anchor, grown_since_step, stepped = growths + 1, theta, True, False
             refreshed = condensation.evaluate(theta)
