@@ -420,7 +420,7 @@ class _Condensation:
         # One generalized eigendecomposition (Kvv, Mvv) = (X, mu) serves every mode:
         # (Kvv - lambda_i Mvv)^{-1} = X diag(1 / (mu - lambda_i)) X^T.
         try:
-            mu, x = scipy.linalg.eigh(kvv, self.mvv, check_finite=True)
+            mu, x = scipy.linalg.eigh(kvv, self.mvv, driver="gvd", check_finite=True)
         except (ValueError, np.linalg.LinAlgError):
             return None
         gaps = mu[:, None] - self.lam[None, :]  # (q, m)
@@ -459,7 +459,7 @@ class _Condensation:
             return np.zeros(0), np.zeros(0, dtype=int)
         kvv = np.tensordot(np.append(theta, 1.0), self.kvv, axes=1)
         try:
-            values, vectors = scipy.linalg.eigh(kvv, self.mvv)
+            values, vectors = scipy.linalg.eigh(kvv, self.mvv, driver="gvd")
         except (ValueError, np.linalg.LinAlgError):  # not finite, or V^T M V not definite to round-off
             return np.zeros(0), np.zeros(0, dtype=int)
         ratios = values / float(self.lam.max())
