@@ -163,6 +163,10 @@ class _Condensation:
         self.coupled_free = int(np.searchsorted(self.coupled_group, len(mats) - 1))
         mass = sp.csr_array(model.mass)
         self.m_dd = sp.csr_array(mass[d][:, d]) if d.size else None
+        # A lumped (diagonal) M_dd multiplies as a column of weights: faster than the sparse product, and on
+        # both cores.
+        diagonal = self.m_dd is not None and self.m_dd.nnz == np.count_nonzero(self.m_dd.diagonal()) == d.size
+        self.m_dd_diagonal = self.m_dd.diagonal()[:, None] if diagonal else None
         self.m_ad = sp.csr_array(mass[a][:, d]) if d.size else None
         self.maa_phi = mass[a][:, a] @ self.phi
         # The d rows of K(theta) psi without assembling K(theta): every group's product on its rows (one sparse
@@ -328,7 +332,7 @@ class _Condensation:
             return 0
         new = w @ (vectors_[:, kept] / singular[kept])
         del w  # (n_d, k) each: the first subspace's 340 columns take 2.7 GB at 10^6 DOFs
-        if singular[kept].min() < CONDENSATION_REORTHOGONALIZE:
+        if basis.shape[1] and singular[kept].min() < CONDENSATION_REORTHOGONALIZE:
             # Dividing by a small singular value amplified the round-off left along the basis: once more.
             new = new - basis @ (basis.T @ new)
         values, vectors_ = np.linalg.eigh(new.T @ new)
@@ -364,7 +368,7 @@ class _Condensation:
                 block += full[lo:hi].T @ padded
             kvv[j, :, q_old:] = block
             kvv[j, q_old:, :] = block.T
-        block = full.T @ (self.m_dd @ new)
+        block = full.T @ self.mass_dd(new)
         mvv = np.empty((q, q))
         mvv[:q_old, :q_old] = self.mvv
         mvv[:, q_old:] = block
@@ -389,6 +393,8 @@ class _Condensation:
             storage = np.empty((self._strains.shape[0], self._storage.shape[1]), order="F")  # the basis's capacity
             storage[:, :q_old] = self._strains[:, :q_old]
             self._strains = storage
+        # Group by group: one stacked product was 2.5 times slower on the benchmark truss (its 400 MB result
+        # fresh, then transposed into the column-major storage), where each group's product stays in cache.
         for j, B in enumerate(self.strain_b):
             self._strains[self.strain_offsets[j] : self.strain_offsets[j + 1], q_old:q] = B @ new
         return self._strains[:, :q]
@@ -495,13 +501,17 @@ class _Condensation:
     def apply_dynamic(self, theta: np.ndarray, unmeasured: np.ndarray) -> np.ndarray:
         """``D_dd(theta, lambda_i) w_i`` for each column ``w_i`` (n_d, m)."""
         stiffness_part = self._stiffness_rows(np.append(theta, 1.0), unmeasured, coupled=False)
-        return stiffness_part - (self.m_dd @ unmeasured) * self.lam
+        return stiffness_part - self.mass_dd(unmeasured) * self.lam
+
+    def mass_dd(self, vectors: np.ndarray) -> np.ndarray:
+        """``M_dd vectors`` (n_d, k)."""
+        return self.m_dd_diagonal * vectors if self.m_dd_diagonal is not None else self.m_dd @ vectors
 
     def unmeasured_residual(self, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """The full model's d rows ``[(K - lambda_i M) psi_i]_d`` (n_d, m), zero for the exact expansions."""
         unmeasured = psi[self.d]
         stiffness_part = self._stiffness_rows(np.append(theta, 1.0), unmeasured, coupled=True)
-        return stiffness_part - (self.m_dd @ unmeasured + self.mda_phi) * self.lam
+        return stiffness_part - (self.mass_dd(unmeasured) + self.mda_phi) * self.lam
 
     def _stiffness_rows(self, weights: np.ndarray, unmeasured: np.ndarray, coupled: bool) -> np.ndarray:
         """``sum_j weights_j [K_j psi]_d`` (n_d, m) for ``psi = [phi; unmeasured]`` (``[0; unmeasured]`` unless

@@ -1,5 +1,7 @@
 """The exact path for incomplete DOFs (``reduction="dynamic"``) and the one-shot fits' reduction-error estimate."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -425,3 +427,33 @@ def test_the_fixed_interface_ritz_values_bound_the_true_ones_at_an_indefinite_th
     true = scipy.linalg.eigh(stiffness, mass, eigvals_only=True, subset_by_index=[0, 4]) / data.eigenvalues.max()
     assert true[0] < 0 and ratios[0] < 0
     assert np.all(ratios[:5] >= true[:5] - 1e-9 * np.abs(true).max())
+
+
+@pytest.mark.parametrize("lumped", [True, False])
+def test_the_coupled_rows_and_the_mass_reproduce_the_dense_blocks(lumped):
+    """``K_j,ad V`` is kept only on the test DOFs group j couples to, and a lumped ``M_dd`` multiplies as a
+    column of weights: both give the dense blocks ``K_j[a, d] V`` and ``M_dd V``, and the scatter at a theta
+    gives ``K_ad(theta) V``."""
+    model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
+    if not lumped:  # a consistent-like mass: the lumped one plus a small symmetric coupling of neighbours
+        mass = sp.csr_array(model.mass)
+        coupling = 0.01 * sp.diags_array(mass.diagonal()[1:], offsets=1)
+        model = dataclasses.replace(model, mass=mass + coupling + coupling.T)
+    data = cu.normal_modes(model, n_modes=4).at_dofs(np.arange(0, model.n_dof, 9)[:60])
+    condensation = _Condensation(model, data, model.nominal, "auto")
+    assert (condensation.m_dd_diagonal is not None) is lumped
+    assert condensation.coupled_rows.size < (model.n_groups + 1) * condensation.a.size
+    condensation.grow(np.random.default_rng(0).standard_normal((condensation.d.size, 30)))
+    a, d, basis = condensation.a, condensation.d, condensation.basis
+    np.testing.assert_allclose(condensation.mass_dd(basis), sp.csr_array(model.mass)[d][:, d] @ basis, atol=1e-14)
+    theta = model.nominal * np.linspace(0.7, 1.3, model.n_groups)
+    expected = np.zeros((a.size, basis.shape[1]))
+    for j, matrix in enumerate([*model.groups, model.fixed]):
+        dense = sp.csr_array(matrix)[a][:, d] @ basis
+        mine = np.zeros_like(dense)
+        rows = condensation.coupled_group == j
+        mine[condensation.coupled_rows[rows]] = condensation.kav[rows]
+        np.testing.assert_allclose(mine, dense, atol=1e-12 * max(1.0, np.abs(dense).max()))
+        expected += np.append(theta, 1.0)[j] * dense
+    weights = np.append(theta, 1.0)[condensation.coupled_group][:, None]
+    np.testing.assert_allclose(condensation.coupled_scatter @ (weights * condensation.kav), expected, atol=1e-10)
