@@ -214,6 +214,7 @@ class _Condensation:
         self.kav_phi = np.zeros((p1 - 1, q0, self.lam.size))
         self.factor: Any = None
         self.backend = backend
+        self._eigen: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         #: The subspace stops growing where its memory (:meth:`bytes_at`) would exceed this (bytes).
         self.memory_limit = subspace_memory_limit()
         self.condensation: Any = None
@@ -429,6 +430,7 @@ class _Condensation:
             mu, x = scipy.linalg.eigh(kvv, self.mvv, driver="gvd", check_finite=True)
         except (ValueError, np.linalg.LinAlgError):
             return None
+        self._eigen = (theta.copy(), mu, x)  # the last evaluation's, for fixed_interface at the same theta
         gaps = mu[:, None] - self.lam[None, :]  # (q, m)
         scale = max(float(np.abs(mu).max()), float(self.lam.max()), np.finfo(float).tiny)
         if np.any(np.abs(gaps) <= CONDENSATION_POLE_RTOL * scale):
@@ -463,11 +465,15 @@ class _Condensation:
         None of either where the subspace is empty or ``V^T M V`` is not definite to round-off."""
         if self.size == 0:
             return np.zeros(0), np.zeros(0, dtype=int)
-        kvv = np.tensordot(np.append(theta, 1.0), self.kvv, axes=1)
-        try:
-            values, vectors = scipy.linalg.eigh(kvv, self.mvv, driver="gvd")
-        except (ValueError, np.linalg.LinAlgError):  # not finite, or V^T M V not definite to round-off
-            return np.zeros(0), np.zeros(0, dtype=int)
+        last = self._eigen
+        if last is not None and last[1].size == self.size and np.array_equal(last[0], theta):
+            values, vectors = last[1], last[2]  # the last evaluation solved this eigenproblem
+        else:
+            kvv = np.tensordot(np.append(theta, 1.0), self.kvv, axes=1)
+            try:
+                values, vectors = scipy.linalg.eigh(kvv, self.mvv, driver="gvd")
+            except (ValueError, np.linalg.LinAlgError):  # not finite, or V^T M V not definite to round-off
+                return np.zeros(0), np.zeros(0, dtype=int)
         ratios = values / float(self.lam.max())
         near = ratios < below
         peaks = np.argmax(np.abs(self.basis @ vectors[:, near]), axis=0) if np.any(near) else np.zeros(0, dtype=int)

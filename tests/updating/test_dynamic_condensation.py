@@ -457,3 +457,24 @@ def test_the_coupled_rows_and_the_mass_reproduce_the_dense_blocks(lumped):
         expected += np.append(theta, 1.0)[j] * dense
     weights = np.append(theta, 1.0)[condensation.coupled_group][:, None]
     np.testing.assert_allclose(condensation.coupled_scatter @ (weights * condensation.kav), expected, atol=1e-10)
+
+
+def test_the_fixed_interface_ritz_values_reuse_the_last_evaluation_only_at_its_theta(tam):
+    """``fixed_interface`` takes the eigenpairs of the last evaluation where theta and the subspace are its,
+    and solves them afresh elsewhere: the same values either way."""
+    data = tam.exact_modes(2)
+    condensation = _Condensation(tam.model, data, tam.model.nominal, "auto")
+    condensation.grow(np.random.default_rng(1).standard_normal((condensation.d.size, 2)))
+    theta = tam.model.nominal * 1.1
+    condensation.evaluate(theta)
+    reused, _ = condensation.fixed_interface(theta, 3.0)
+    condensation._eigen = None
+    fresh, _ = condensation.fixed_interface(theta, 3.0)
+    np.testing.assert_allclose(reused, fresh, rtol=1e-12)
+    condensation.evaluate(theta)
+    elsewhere, _ = condensation.fixed_interface(0.9 * tam.model.nominal, 3.0)
+    condensation._eigen = None
+    np.testing.assert_allclose(elsewhere, condensation.fixed_interface(0.9 * tam.model.nominal, 3.0)[0], rtol=1e-12)
+    assert not np.allclose(elsewhere, reused)
+    condensation.grow(np.random.default_rng(2).standard_normal((condensation.d.size, 1)))
+    assert condensation.fixed_interface(theta, 3.0)[0].size == condensation.size == 3
