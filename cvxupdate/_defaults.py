@@ -363,6 +363,11 @@ CONDENSATION_NEAR_BAND = 3.0
 CONDENSATION_POLE_RTOL = 1e-12
 
 
+#: The exact path's orthonormalization multiplies its new vectors by a small matrix in place, a block of
+#: rows of at most this many bytes at a time (the block's product is the only workspace).
+CONDENSATION_IN_PLACE_BYTES = 32 * 2**20
+
+
 #: The exact path takes a Gauss-Newton step only where its subspace holds the expansions to this
 #: fraction of the last step (a relative change of theta) over the Jacobian's condition number (the
 #: factor by which the subspace's error enters theta); elsewhere the subspace grows first. The first

@@ -52,6 +52,7 @@ from .._defaults import (
     CONDENSATION_BASIS_DROP_RTOL,
     CONDENSATION_EXPANSION_RTOL,
     CONDENSATION_FORCING,
+    CONDENSATION_IN_PLACE_BYTES,
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_MEMORY_FALLBACK,
     CONDENSATION_MEMORY_FRACTION,
@@ -229,23 +230,38 @@ class _Condensation:
         if self.factor is None:
             return
         mass = sp.csr_array(self.model.mass)
+        m, r = self.lam.size, self.a.size
         if transform is None:
             static = -self.factor.solve(self.condensation.coupling @ self.phi)  # (n_d, m)
         else:
             static = np.asarray(transform @ self.phi)[self.d]
         psi = self.shapes_from(static)
-        inertia = ((mass @ psi)[self.d]) * self.lam
-        loads = [inertia]
+        loads = [((mass @ psi)[self.d]) * self.lam]  # the inertia loads
         if np.any(theta != theta_ref):
             loads.append(self.motion(theta_ref, theta, psi))
         # Many groups: Guyan's T too (r solves), the static duals of the residual's r rows, so that the
         # residual at the test DOFs is exact to second order in the expansions' error (goal-oriented).
-        many = self.model.n_groups * self.lam.size > self.a.size
+        many = self.model.n_groups * m > r
+        # Every vector solved (or read from T) straight into one column-major block that the growth then
+        # normalizes and orthonormalizes in place: at 10^6 DOFs each (n_d, 340) array is 2.7 GB.
+        vectors = np.empty((self.d.size, m * (1 + len(loads)) + (r if many else 0)), order="F")
+        vectors[:, :m] = static
+        column = m
+        del static, psi
+        for load in loads:
+            column = self._solve_into(load, vectors, column)
         if many and transform is None:
-            coupling = self.condensation.coupling
-            loads.append(coupling.toarray() if sp.issparse(coupling) else np.asarray(coupling))
-        solved = self.factor.solve(np.hstack(loads))
-        self.grow([static, transform[self.d], solved] if many and transform is not None else [static, solved])
+            column = self._solve_into(self.condensation.coupling, vectors, column)  # the sparse K_da, in blocks
+        elif many:
+            np.take(transform, self.d, axis=0, out=vectors[:, column : column + r], mode="clip")
+        del loads
+        self.grow(vectors, overwrite=True)
+
+    def _solve_into(self, rhs: Any, out: np.ndarray, column: int) -> int:
+        """``K_dd^{-1} rhs`` into ``out``'s columns from ``column``, a block at a time; the next free column."""
+        for columns, solution in self.factor.solve_blocks(rhs):
+            out[:, column + columns.start : column + columns.stop] = solution
+        return column + rhs.shape[1]
 
     def shapes_from(self, unmeasured: np.ndarray) -> np.ndarray:
         psi = np.zeros((self.model.n_dof, self.lam.size))
@@ -301,9 +317,10 @@ class _Condensation:
                 fits = middle
         return max(fits, min(top, q + 64))
 
-    def grow(self, vectors: np.ndarray | list[np.ndarray]) -> int:
+    def grow(self, vectors: np.ndarray | list[np.ndarray], overwrite: bool = False) -> int:
         """Add the new directions of ``vectors`` (d rows; or a list of such blocks, side by side) to the basis;
-        return how many were added."""
+        return how many were added. With ``overwrite``, a column-major ``vectors`` (one block) is the
+        workspace: normalized and orthonormalized in place, its contents lost."""
         blocks = [vectors] if isinstance(vectors, np.ndarray) else list(vectors)
         blocks = [block[:, None] if block.ndim == 1 else block for block in blocks]
         norms = np.concatenate([np.sqrt(np.einsum("ij,ij->j", block, block)) for block in blocks])
@@ -311,17 +328,22 @@ class _Condensation:
         if not np.any(keep):
             return 0
         basis = self.basis
-        # The kept columns at unit length in one column-major array, written once (no stacked copy first; the
-        # products below are twice as fast on it as on a row-major one).
-        w = np.empty((self.d.size, int(np.count_nonzero(keep))), order="F")
-        column = first = 0
-        for block in blocks:
-            kept, scale = keep[first : first + block.shape[1]], norms[first : first + block.shape[1]]
-            count = int(np.count_nonzero(kept))
-            if count:
-                source = block if count == kept.size else block[:, kept]
-                np.divide(source, scale[kept], out=w[:, column : column + count])
-            column, first = column + count, first + block.shape[1]
+        if overwrite and len(blocks) == 1 and keep.all() and blocks[0].flags.f_contiguous:
+            w = blocks[0]
+            w /= norms
+        else:
+            # The kept columns at unit length in one column-major array, written once (no stacked copy first;
+            # the products below are twice as fast on it as on a row-major one).
+            w = np.empty((self.d.size, int(np.count_nonzero(keep))), order="F")
+            column = first = 0
+            for block in blocks:
+                kept, scale = keep[first : first + block.shape[1]], norms[first : first + block.shape[1]]
+                count = int(np.count_nonzero(kept))
+                if count:
+                    source = block if count == kept.size else block[:, kept]
+                    np.divide(source, scale[kept], out=w[:, column : column + count])
+                column, first = column + count, first + block.shape[1]
+        del blocks
         for _ in range(2 if basis.shape[1] else 0):  # classical Gram-Schmidt, twice, in place
             w -= basis @ (basis.T @ w)
         # The new directions from the small Gram matrix (an SVD of w without its tall factor), twice.
@@ -331,17 +353,18 @@ class _Condensation:
         rank = int(np.count_nonzero(kept))
         if rank == 0:
             return 0
-        new = w @ (vectors_[:, kept] / singular[kept])
-        del w  # (n_d, k) each: the first subspace's 340 columns take 2.7 GB at 10^6 DOFs
+        # In place, by row blocks: no second (n_d, k) array (the first subspace's 340 columns take 2.7 GB at
+        # 10^6 DOFs).
+        new = _times_in_place(w, vectors_[:, kept] / singular[kept])
         if basis.shape[1] and singular[kept].min() < CONDENSATION_REORTHOGONALIZE:
             # Dividing by a small singular value amplified the round-off left along the basis: once more.
-            new = new - basis @ (basis.T @ new)
+            new -= basis @ (basis.T @ new)
         values, vectors_ = np.linalg.eigh(new.T @ new)
         kept = values > 0.25  # the unit directions lost less than half their length to the first pass's round-off
         rank = int(np.count_nonzero(kept))
         if rank == 0:
             return 0
-        new = new @ (vectors_[:, kept] / np.sqrt(values[kept]))
+        new = _times_in_place(new, vectors_[:, kept] / np.sqrt(values[kept]))
         q_old = self.size
         full = self._append(new)
         q = full.shape[1]
@@ -556,6 +579,16 @@ def subspace_memory_limit() -> float:
 
 #: Where Linux says how much memory the process's control group may take (cgroup v2, then v1).
 CGROUP_MEMORY_LIMITS = ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes")
+
+
+def _times_in_place(w: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """``w @ matrix`` written over ``w``'s first columns (``matrix`` has at most as many columns as ``w``), a
+    block of rows at a time (each row of the product needs only its own row of ``w``); that view."""
+    width = matrix.shape[1]
+    rows = max(1, CONDENSATION_IN_PLACE_BYTES // (8 * max(w.shape[1], 1)))
+    for lo in range(0, w.shape[0], rows):
+        w[lo : lo + rows, :width] = w[lo : lo + rows] @ matrix
+    return w[:, :width]
 
 
 def _runs(rows: np.ndarray) -> list[tuple[int, int, int, int]]:

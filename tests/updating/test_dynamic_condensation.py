@@ -478,3 +478,26 @@ def test_the_fixed_interface_ritz_values_reuse_the_last_evaluation_only_at_its_t
     assert not np.allclose(elsewhere, reused)
     condensation.grow(np.random.default_rng(2).standard_normal((condensation.d.size, 1)))
     assert condensation.fixed_interface(theta, 3.0)[0].size == condensation.size == 3
+
+
+def test_the_orthonormalization_in_place_equals_the_product(monkeypatch):
+    """The product ``w @ matrix`` written over ``w`` by blocks of rows (here 7 rows a block) equals the plain one,
+    and a growth that may overwrite its column-major input gives the basis of one that copies it."""
+    monkeypatch.setattr(condensation_module, "CONDENSATION_IN_PLACE_BYTES", 7 * 8 * 5)
+    rng = np.random.default_rng(3)
+    w = np.asfortranarray(rng.standard_normal((50, 5)))
+    matrix = rng.standard_normal((5, 3))
+    expected = w @ matrix
+    np.testing.assert_allclose(condensation_module._times_in_place(w, matrix), expected, rtol=1e-14)
+    model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
+    data = cu.normal_modes(model, n_modes=4).at_dofs(np.arange(0, model.n_dof, 9)[:60])
+    vectors = rng.standard_normal((model.n_dof - 60, 12))
+    bases = []
+    for overwrite in (False, True):
+        condensation = _Condensation(model, data, model.nominal, "auto")
+        given = np.asfortranarray(vectors)
+        assert condensation.grow(given, overwrite=overwrite) == 12
+        assert np.array_equal(given, vectors) is not overwrite  # the workspace only where allowed
+        bases.append(condensation.basis.copy())
+    np.testing.assert_allclose(bases[0], bases[1], atol=1e-13)
+    np.testing.assert_allclose(bases[1].T @ bases[1], np.eye(12), atol=1e-13)
