@@ -363,9 +363,10 @@ CONDENSATION_NEAR_BAND = 3.0
 CONDENSATION_POLE_RTOL = 1e-12
 
 
-#: The exact path's orthonormalization multiplies its new vectors by a small matrix in place, a block of
-#: rows of at most this many bytes at a time (the block's product is the only workspace).
-CONDENSATION_IN_PLACE_BYTES = 32 * 2**20
+#: The exact path's workspace for products with its new vectors: the orthonormalization's in place, a
+#: block of rows at a time, and the sparse ones with a column-major block, a few columns at a time (SciPy
+#: copies a block that is not row-major whole first), each block at most this many bytes.
+CONDENSATION_BLOCK_BYTES = 32 * 2**20
 
 
 #: The exact path takes a Gauss-Newton step only where its subspace holds the expansions to this

@@ -50,9 +50,9 @@ import scipy.sparse as sp
 
 from .._defaults import (
     CONDENSATION_BASIS_DROP_RTOL,
+    CONDENSATION_BLOCK_BYTES,
     CONDENSATION_EXPANSION_RTOL,
     CONDENSATION_FORCING,
-    CONDENSATION_IN_PLACE_BYTES,
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_MEMORY_FALLBACK,
     CONDENSATION_MEMORY_FRACTION,
@@ -373,10 +373,10 @@ class _Condensation:
         kvv[:, :q_old, :q_old] = self.kvv
         # V^T K_j,dd new for every group, run by run of the rows it reaches (nearly contiguous ranges): views
         # of the basis (no copy of it) times the group's product padded to each range.
-        coupled = self.ad_stack @ new  # K_j,ad new on the coupled rows (R, rank)
+        coupled = _sparse_times(self.ad_stack, new)  # K_j,ad new on the coupled rows (R, rank)
         strains = self._append_strains(new, q_old, q) if self.strain_b else None
         # Every group's K_j,dd new on its rows (one stacked product); with the strains only the fixed part's.
-        products = self.dd_stack @ new if strains is None else None
+        products = _sparse_times(self.dd_stack, new) if strains is None else None
         for j in range(p1):
             if strains is not None and j < p1 - 1:
                 rows = slice(self.strain_offsets[j], self.strain_offsets[j + 1])
@@ -384,7 +384,10 @@ class _Condensation:
                 kvv[j, :, q_old:] = block
                 kvv[j, q_old:, :] = block.T
                 continue
-            product = self.g_dd[j] @ new if products is None else products[self.dd_offsets[j] : self.dd_offsets[j + 1]]
+            if products is None:
+                product = _sparse_times(self.g_dd[j], new)
+            else:
+                product = products[self.dd_offsets[j] : self.dd_offsets[j + 1]]
             block = np.zeros((q, rank))
             for lo, hi, first, last in self.g_runs[j]:
                 padded = np.zeros((hi - lo, rank))
@@ -397,7 +400,7 @@ class _Condensation:
         mvv[:q_old, :q_old] = self.mvv
         mvv[:, q_old:] = block
         mvv[q_old:, :] = block.T
-        self.mav = np.hstack([self.mav, self.m_ad @ new])
+        self.mav = np.hstack([self.mav, _sparse_times(self.m_ad, new)])
         self.kvv, self.kav, self.mvv = kvv, np.hstack([self.kav, coupled]), mvv
         # (p, q, m): V^T K_j,da phi, new rows only: per group, the sum over its coupled rows s of new_s^T phi_s
         outer = coupled[:, :, None] * self.phi[self.coupled_rows][:, None, :]  # (R, rank, m)
@@ -417,10 +420,14 @@ class _Condensation:
             storage = np.empty((self._strains.shape[0], self._storage.shape[1]), order="F")  # the basis's capacity
             storage[:, :q_old] = self._strains[:, :q_old]
             self._strains = storage
-        # Group by group: one stacked product was 2.5 times slower on the benchmark truss (its 400 MB result
-        # fresh, then transposed into the column-major storage), where each group's product stays in cache.
-        for j, B in enumerate(self.strain_b):
-            self._strains[self.strain_offsets[j] : self.strain_offsets[j + 1], q_old:q] = B @ new
+        # Group by group (one stacked product was 2.5 times slower on the benchmark truss: its 400 MB result
+        # fresh, then transposed into the column-major storage), a few row-major columns of ``new`` at a time.
+        step = _columns_per_block(new.shape[0])
+        for lo in range(0, new.shape[1], step):
+            columns = np.ascontiguousarray(new[:, lo : lo + step])
+            for j, B in enumerate(self.strain_b):
+                rows = slice(self.strain_offsets[j], self.strain_offsets[j + 1])
+                self._strains[rows, q_old + lo : q_old + lo + columns.shape[1]] = B @ columns
         return self._strains[:, :q]
 
     def _append(self, new: np.ndarray) -> np.ndarray:
@@ -534,7 +541,7 @@ class _Condensation:
 
     def mass_dd(self, vectors: np.ndarray) -> np.ndarray:
         """``M_dd vectors`` (n_d, k)."""
-        return self.m_dd_diagonal * vectors if self.m_dd_diagonal is not None else self.m_dd @ vectors
+        return self.m_dd_diagonal * vectors if self.m_dd_diagonal is not None else _sparse_times(self.m_dd, vectors)
 
     def unmeasured_residual(self, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """The full model's d rows ``[(K - lambda_i M) psi_i]_d`` (n_d, m), zero for the exact expansions."""
@@ -581,11 +588,28 @@ def subspace_memory_limit() -> float:
 CGROUP_MEMORY_LIMITS = ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes")
 
 
+def _columns_per_block(rows: int) -> int:
+    """How many columns of ``rows`` rows fit in CONDENSATION_BLOCK_BYTES (at least one)."""
+    return max(1, CONDENSATION_BLOCK_BYTES // (8 * max(rows, 1)))
+
+
+def _sparse_times(matrix: Any, dense: np.ndarray) -> np.ndarray:
+    """``matrix @ dense`` for a sparse ``matrix``: a block that is not row-major a few columns at a time (SciPy's
+    product would copy it whole into a row-major one first: 2.7 GB at 10^6 DOFs for the first subspace)."""
+    if dense.flags.c_contiguous:
+        return matrix @ dense
+    out = np.empty((matrix.shape[0], dense.shape[1]))
+    step = _columns_per_block(dense.shape[0])
+    for lo in range(0, dense.shape[1], step):
+        out[:, lo : lo + step] = matrix @ np.ascontiguousarray(dense[:, lo : lo + step])
+    return out
+
+
 def _times_in_place(w: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """``w @ matrix`` written over ``w``'s first columns (``matrix`` has at most as many columns as ``w``), a
     block of rows at a time (each row of the product needs only its own row of ``w``); that view."""
     width = matrix.shape[1]
-    rows = max(1, CONDENSATION_IN_PLACE_BYTES // (8 * max(w.shape[1], 1)))
+    rows = max(1, CONDENSATION_BLOCK_BYTES // (8 * max(w.shape[1], 1)))
     for lo in range(0, w.shape[0], rows):
         w[lo : lo + rows, :width] = w[lo : lo + rows] @ matrix
     return w[:, :width]

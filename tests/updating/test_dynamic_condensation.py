@@ -482,13 +482,19 @@ def test_the_fixed_interface_ritz_values_reuse_the_last_evaluation_only_at_its_t
 
 def test_the_orthonormalization_in_place_equals_the_product(monkeypatch):
     """The product ``w @ matrix`` written over ``w`` by blocks of rows (here 7 rows a block) equals the plain one,
-    and a growth that may overwrite its column-major input gives the basis of one that copies it."""
-    monkeypatch.setattr(condensation_module, "CONDENSATION_IN_PLACE_BYTES", 7 * 8 * 5)
+    as does a sparse product with a column-major block taken a few columns at a time, and a growth that may
+    overwrite its column-major input gives the basis of one that copies it."""
+    monkeypatch.setattr(condensation_module, "CONDENSATION_BLOCK_BYTES", 7 * 8 * 5)
     rng = np.random.default_rng(3)
     w = np.asfortranarray(rng.standard_normal((50, 5)))
     matrix = rng.standard_normal((5, 3))
     expected = w @ matrix
     np.testing.assert_allclose(condensation_module._times_in_place(w, matrix), expected, rtol=1e-14)
+    sparse = sp.random_array((30, 50), density=0.2, random_state=4, format="csr")
+    column_major = np.asfortranarray(rng.standard_normal((50, 4)))  # one column a block here
+    np.testing.assert_allclose(
+        condensation_module._sparse_times(sparse, column_major), sparse @ column_major, rtol=1e-14
+    )
     model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
     data = cu.normal_modes(model, n_modes=4).at_dofs(np.arange(0, model.n_dof, 9)[:60])
     vectors = rng.standard_normal((model.n_dof - 60, 12))
