@@ -395,7 +395,7 @@ class _Condensation:
                 block += full[lo:hi].T @ padded
             kvv[j, :, q_old:] = block
             kvv[j, q_old:, :] = block.T
-        block = full.T @ self.mass_dd(new)
+        block = self._mass_products(full, new)
         mvv = np.empty((q, q))
         mvv[:q_old, :q_old] = self.mvv
         mvv[:, q_old:] = block
@@ -538,6 +538,16 @@ class _Condensation:
         """``D_dd(theta, lambda_i) w_i`` for each column ``w_i`` (n_d, m)."""
         stiffness_part = self._stiffness_rows(np.append(theta, 1.0), unmeasured, coupled=False)
         return stiffness_part - self.mass_dd(unmeasured) * self.lam
+
+    def _mass_products(self, basis: np.ndarray, new: np.ndarray) -> np.ndarray:
+        """``basis^T M_dd new``; with a lumped ``M_dd`` a block of rows at a time (no ``(n_d, k)`` workspace)."""
+        if self.m_dd_diagonal is None:
+            return basis.T @ self.mass_dd(new)
+        out = np.zeros((basis.shape[1], new.shape[1]))
+        rows = max(1, CONDENSATION_BLOCK_BYTES // (8 * max(new.shape[1], 1)))
+        for lo in range(0, new.shape[0], rows):
+            out += basis[lo : lo + rows].T @ (self.m_dd_diagonal[lo : lo + rows] * new[lo : lo + rows])
+        return out
 
     def mass_dd(self, vectors: np.ndarray) -> np.ndarray:
         """``M_dd vectors`` (n_d, k)."""

@@ -445,7 +445,11 @@ def test_the_coupled_rows_and_the_mass_reproduce_the_dense_blocks(lumped):
     assert condensation.coupled_rows.size < (model.n_groups + 1) * condensation.a.size
     condensation.grow(np.random.default_rng(0).standard_normal((condensation.d.size, 30)))
     a, d, basis = condensation.a, condensation.d, condensation.basis
-    np.testing.assert_allclose(condensation.mass_dd(basis), sp.csr_array(model.mass)[d][:, d] @ basis, atol=1e-14)
+    m_dd = sp.csr_array(model.mass)[d][:, d]
+    np.testing.assert_allclose(condensation.mass_dd(basis), m_dd @ basis, atol=1e-14)
+    np.testing.assert_allclose(
+        condensation._mass_products(basis, basis[:, :7]), basis.T @ (m_dd @ basis[:, :7]), atol=1e-13
+    )
     theta = model.nominal * np.linspace(0.7, 1.3, model.n_groups)
     expected = np.zeros((a.size, basis.shape[1]))
     for j, matrix in enumerate([*model.groups, model.fixed]):
