@@ -8,10 +8,11 @@ save, so every revision runs here, in turn, one process per run (imported from
 the source trees given), with the floor (``bench_large.make_floor``: one
 factorization of ``K_dd`` and its right-hand sides; median of 3) from the last
 tree. Printed: one Markdown row per case with every revision's time, its ratio
-to the floor, the largest relative theta error, the steps and the subspaces.
+to the floor, the largest relative theta error, the steps and the subspaces, and the peak resident
+memory above the model and data during the call (``bench_large.PeakMemory``).
 
 Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [MORE_TREES ...] [--repeat 1]
-      [--case truss:100 ...]
+      [--case truss:100 ...] [--dofs 1e6] [--max-iter 1]
       (a tree is a checkout's root, e.g. made by ``git worktree add /tmp/before <rev>``)
 """
 
@@ -31,10 +32,10 @@ CHILD = r"""
 import json, sys, time, warnings
 import numpy as np
 sys.path.insert(0, sys.argv[4])
-from bench_large import make_data, make_floor, make_model
+from bench_large import PeakMemory, make_data, make_floor, make_model
 import cvxupdate as cu
-kind, p, what = sys.argv[1], int(sys.argv[2]), sys.argv[3]
-model = make_model(kind, 1e5, p)
+kind, p, what, n, max_iter = sys.argv[1], int(sys.argv[2]), sys.argv[3], float(sys.argv[5]), int(sys.argv[6])
+model = make_model(kind, n, p)
 data, exact = make_data(model, 300, 10)
 if what == "floor":
     floor, _ = make_floor(model, data)
@@ -45,24 +46,25 @@ if what == "floor":
         times.append(time.perf_counter() - start)
     print(json.dumps({"time": sorted(times)[1]}))
 else:
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), PeakMemory() as memory:
         warnings.simplefilter("ignore")
         start = time.perf_counter()
-        result = cu.update(model, data, reduction="dynamic")
+        result = cu.update(model, data, reduction="dynamic", max_iter=max_iter)
         elapsed = time.perf_counter() - start
     print(json.dumps({
         "time": elapsed, "error": float(np.abs(result.theta / exact - 1).max()), "steps": len(result.history),
         "subspaces": len(result.details["subspace"]), "converged": bool(result.converged), "file": cu.__file__,
+        "peak": memory.mib / 1024,
     }))
 """
 
 
-def run(tree: Path, kind: str, p: int, what: str) -> dict:
+def run(tree: Path, kind: str, p: int, what: str, n: float = 1e5, max_iter: int = 50) -> dict:
     """One measurement in a fresh process that imports cvxupdate from ``tree``."""
     env = dict(os.environ, PYTHONPATH=str(tree), NUMPY_MADVISE_HUGEPAGE="0")
     benchmarks = str(Path(__file__).resolve().parent)
     done = subprocess.run(
-        [sys.executable, "-c", CHILD, kind, str(p), what, benchmarks],
+        [sys.executable, "-c", CHILD, kind, str(p), what, benchmarks, str(n), str(max_iter)],
         env=env,
         capture_output=True,
         text=True,
@@ -82,20 +84,22 @@ def main() -> None:
     parser.add_argument(
         "--case", action="append", default=None, metavar="KIND:P", help="only this case, e.g. truss:100 (repeatable)"
     )
+    parser.add_argument("--dofs", type=float, default=1e5, help="model size (bench_large.make_model's n)")
+    parser.add_argument("--max-iter", type=int, default=50, help="the exact path's max_iter (1: its start alone)")
     args = parser.parse_args()
     cases = CASES if args.case is None else tuple((kind, int(p)) for kind, p in (c.split(":") for c in args.case))
     trees = [tree.resolve() for tree in args.trees]
     for number, tree in enumerate(trees, 1):
         print(f"{number}: {tree}")
-    columns = "s | / floor | err | steps (subspaces)"
+    columns = "s | / floor | err | steps (subspaces) | peak GiB"
     print("\n| model | p | floor s | " + " | ".join(f"{n} {columns}" for n in range(1, len(trees) + 1)) + " |")
-    print("|---|---|---|" + "---|---|---|---|" * len(trees))
+    print("|---|---|---|" + "---|---|---|---|---|" * len(trees))
     for kind, p in cases:
-        floor = run(trees[-1], kind, p, "floor")["time"]
+        floor = run(trees[-1], kind, p, "floor", args.dofs)["time"]
         runs: dict[Path, list[dict]] = {tree: [] for tree in trees}
         for _ in range(args.repeat):
             for tree in trees:
-                runs[tree].append(run(tree, kind, p, "exact"))
+                runs[tree].append(run(tree, kind, p, "exact", args.dofs, args.max_iter))
         cells = []
         for tree in trees:
             time_ = statistics.median(r["time"] for r in runs[tree])
@@ -103,6 +107,7 @@ def main() -> None:
             flag = "" if last["converged"] else ", not converged"
             cells.append(
                 f"{time_:.1f} | {time_ / floor:.1f} | {last['error']:.1e} | {last['steps']} ({last['subspaces']}{flag})"
+                f" | {max(r['peak'] for r in runs[tree]):.2f}"
             )
         print(f"| {kind} | {p} | {floor:.2f} | " + " | ".join(cells) + " |", flush=True)
 
