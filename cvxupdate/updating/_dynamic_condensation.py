@@ -166,8 +166,9 @@ class _Condensation:
         self.m_dd = sp.csr_array(mass[d][:, d]) if d.size else None
         # A lumped (diagonal) M_dd multiplies as a column of weights: faster than the sparse product, and on
         # both cores.
-        diagonal = self.m_dd is not None and self.m_dd.nnz == np.count_nonzero(self.m_dd.diagonal()) == d.size
-        self.m_dd_diagonal = self.m_dd.diagonal()[:, None] if diagonal else None
+        self.m_dd_diagonal: np.ndarray | None = None
+        if self.m_dd is not None and self.m_dd.nnz == np.count_nonzero(self.m_dd.diagonal()) == d.size:
+            self.m_dd_diagonal = self.m_dd.diagonal()[:, None]
         self.m_ad = sp.csr_array(mass[a][:, d]) if d.size else None
         self.maa_phi = mass[a][:, a] @ self.phi
         # The d rows of K(theta) psi without assembling K(theta): every group's product on its rows (one sparse
@@ -250,10 +251,11 @@ class _Condensation:
         del static, psi
         for load in loads:
             column = self._solve_into(load, vectors, column)
-        if many and transform is None:
-            column = self._solve_into(self.condensation.coupling, vectors, column)  # the sparse K_da, in blocks
-        elif many:
-            np.take(transform, self.d, axis=0, out=vectors[:, column : column + r], mode="clip")
+        if many:
+            if transform is None:
+                column = self._solve_into(self.condensation.coupling, vectors, column)  # the sparse K_da, in blocks
+            else:
+                np.take(transform, self.d, axis=0, out=vectors[:, column : column + r], mode="clip")
         del loads
         self.grow(vectors, overwrite=True)
 
