@@ -433,6 +433,12 @@ CONDENSATION_REORTHOGONALIZE = 1e-3
 CONDENSATION_BASIS_DROP_RTOL = 1e-10
 
 
+#: The exact path warns where its condensation residual at the estimate exceeds this fraction of the
+#: size of its terms (``||K_aa(theta) phi||``): the data are not reproduced there (exact modes leave
+#: round-off; 1 % shape noise about 1e-2), a local minimum or a model that cannot reproduce them.
+CONDENSATION_RESIDUAL_WARN = 0.05
+
+
 #: One-shot TAM fits warn (naming ``reduction="dynamic"``) when the relative dynamic residual of their
 #: expanded modes in the updated full model exceeds this.
 REDUCTION_ERROR_WARN = 1e-3

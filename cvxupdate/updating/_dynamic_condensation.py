@@ -61,6 +61,7 @@ from .._defaults import (
     CONDENSATION_POLE_RTOL,
     CONDENSATION_REORTHOGONALIZE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
+    CONDENSATION_RESIDUAL_WARN,
     CONDENSATION_ROUNDOFF,
     CONDENSATION_RUN_GAP,
     CONDENSATION_STAGNATION,
@@ -254,8 +255,12 @@ class _Condensation:
         if many:
             if transform is None:
                 column = self._solve_into(self.condensation.coupling, vectors, column)  # the sparse K_da, in blocks
-            else:
-                np.take(transform, self.d, axis=0, out=vectors[:, column : column + r], mode="clip")
+            else:  # T's d rows, a block of rows at a time (np.take into this slice would copy them all first)
+                step = _rows_per_block(r)
+                for lo in range(0, self.d.size, step):
+                    vectors[lo : lo + step, column : column + r] = transform[self.d[lo : lo + step]]
+                column += r
+        assert column == vectors.shape[1], "every column of the block written"
         del loads
         self.grow(vectors, overwrite=True)
 
@@ -299,8 +304,12 @@ class _Condensation:
 
     def _resident(self, q: int, strains: bool) -> int:
         """The bytes of a subspace of ``q`` vectors once grown: its columns of the basis (and strains) and the
-        reduced group matrices, old and new side by side."""
-        return 8 * (self._rows(strains) * q + 2 * q * (len(self.g_dd) * q + self.coupled_rows.size))
+        reduced group matrices, old and new side by side, and what an evaluation holds beside them (``K_av``
+        and ``M_av`` and their products with the eigenvectors, ``V^T K_j,da phi`` and the Jacobian's
+        ``(p, q, m)`` terms, the reduced matrices and their eigenvectors)."""
+        p1, r, m = len(self.g_dd), self.a.size, self.lam.size
+        evaluation = q * (4 * r + 3 * p1 * m + 3 * q)
+        return 8 * (self._rows(strains) * q + 2 * q * (p1 * q + self.coupled_rows.size) + evaluation)
 
     def _reserve(self, q: int) -> int:
         """The columns to reserve for the basis and the strains once ``q`` vectors outgrow the storage: four
@@ -330,9 +339,14 @@ class _Condensation:
         if not np.any(keep):
             return 0
         basis = self.basis
-        if overwrite and len(blocks) == 1 and keep.all() and blocks[0].flags.f_contiguous:
+        if overwrite and len(blocks) == 1 and blocks[0].flags.f_contiguous:
             w = blocks[0]
-            w /= norms
+            kept_columns = np.flatnonzero(keep)
+            for position, index in enumerate(kept_columns.tolist()):  # the kept columns moved left, in place
+                if position != index:
+                    w[:, position] = w[:, index]
+            w = w[:, : kept_columns.size]
+            w /= norms[keep]
         else:
             # The kept columns at unit length in one column-major array, written once (no stacked copy first;
             # the products below are twice as fast on it as on a row-major one).
@@ -404,9 +418,11 @@ class _Condensation:
         mvv[q_old:, :] = block.T
         self.mav = np.hstack([self.mav, _sparse_times(self.m_ad, new)])
         self.kvv, self.kav, self.mvv = kvv, np.hstack([self.kav, coupled]), mvv
+        self._eigen = None  # the reduced matrices changed
         # (p, q, m): V^T K_j,da phi, new rows only: per group, the sum over its coupled rows s of new_s^T phi_s
-        outer = coupled[:, :, None] * self.phi[self.coupled_rows][:, None, :]  # (R, rank, m)
-        added = (self.coupled_sum @ outer.reshape(outer.shape[0], -1)).reshape(p1, rank, self.lam.size)[:-1]
+        added = np.empty((p1 - 1, rank, self.lam.size))
+        for i in range(self.lam.size):  # mode by mode: no (R, rank, m) workspace
+            added[:, :, i] = (self.coupled_sum @ (coupled * self.phi[self.coupled_rows, i][:, None]))[:-1]
         self.kav_phi = np.concatenate([self.kav_phi, added], axis=1)
         return rank
 
@@ -459,7 +475,7 @@ class _Condensation:
         # One generalized eigendecomposition (Kvv, Mvv) = (X, mu) serves every mode:
         # (Kvv - lambda_i Mvv)^{-1} = X diag(1 / (mu - lambda_i)) X^T.
         try:
-            mu, x = scipy.linalg.eigh(kvv, self.mvv, driver="gvd", check_finite=True)
+            mu, x = scipy.linalg.eigh(kvv, self.mvv, check_finite=True)
         except (ValueError, np.linalg.LinAlgError):
             return None
         self._eigen = (theta.copy(), mu, x)  # the last evaluation's, for fixed_interface at the same theta
@@ -503,7 +519,7 @@ class _Condensation:
         else:
             kvv = np.tensordot(np.append(theta, 1.0), self.kvv, axes=1)
             try:
-                values, vectors = scipy.linalg.eigh(kvv, self.mvv, driver="gvd")
+                values, vectors = scipy.linalg.eigh(kvv, self.mvv)
             except (ValueError, np.linalg.LinAlgError):  # not finite, or V^T M V not definite to round-off
                 return np.zeros(0), np.zeros(0, dtype=int)
         ratios = values / float(self.lam.max())
@@ -546,7 +562,7 @@ class _Condensation:
         if self.m_dd_diagonal is None:
             return basis.T @ self.mass_dd(new)
         out = np.zeros((basis.shape[1], new.shape[1]))
-        rows = max(1, CONDENSATION_BLOCK_BYTES // (8 * max(new.shape[1], 1)))
+        rows = _rows_per_block(new.shape[1])
         for lo in range(0, new.shape[0], rows):
             out += basis[lo : lo + rows].T @ (self.m_dd_diagonal[lo : lo + rows] * new[lo : lo + rows])
         return out
@@ -605,13 +621,18 @@ def _columns_per_block(rows: int) -> int:
     return max(1, CONDENSATION_BLOCK_BYTES // (8 * max(rows, 1)))
 
 
+def _rows_per_block(columns: int) -> int:
+    """How many rows of ``columns`` columns fit in CONDENSATION_BLOCK_BYTES (at least one)."""
+    return _columns_per_block(columns)
+
+
 def _sparse_times(matrix: Any, dense: np.ndarray) -> np.ndarray:
     """``matrix @ dense`` for a sparse ``matrix``: a block that is not row-major a few columns at a time (SciPy's
     product would copy it whole into a row-major one first: 2.7 GB at 10^6 DOFs for the first subspace)."""
     if dense.flags.c_contiguous:
         return matrix @ dense
     out = np.empty((matrix.shape[0], dense.shape[1]))
-    step = _columns_per_block(dense.shape[0])
+    step = _columns_per_block(max(matrix.shape[0], dense.shape[0]))  # the chunk and its product both bounded
     for lo in range(0, dense.shape[1], step):
         out[:, lo : lo + step] = matrix @ np.ascontiguousarray(dense[:, lo : lo + step])
     return out
@@ -621,7 +642,7 @@ def _times_in_place(w: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """``w @ matrix`` written over ``w``'s first columns (``matrix`` has at most as many columns as ``w``), a
     block of rows at a time (each row of the product needs only its own row of ``w``); that view."""
     width = matrix.shape[1]
-    rows = max(1, CONDENSATION_BLOCK_BYTES // (8 * max(w.shape[1], 1)))
+    rows = _rows_per_block(w.shape[1])
     for lo in range(0, w.shape[0], rows):
         w[lo : lo + rows, :width] = w[lo : lo + rows] @ matrix
     return w[:, :width]
@@ -714,7 +735,11 @@ def dynamic_condensation(
         ``"guyan"`` (the one-shot estimate) or ``"nominal"`` (where the
         condensation residual is lower there, or no estimate could be formed),
         ``details["rejected"]`` how many steps were undone once the subspace
-        showed that they raised the residual, ``details["fixed_interface"]``
+        showed that they raised the residual, ``details["relative_residual"]``
+        ``residual_norm`` over ``||K_aa(theta) phi||`` (round-off for exact
+        modes; above ``CONDENSATION_RESIDUAL_WARN`` a warning says the data
+        are not reproduced: a local minimum, or a model or noise that leaves
+        that much), ``details["fixed_interface"]``
         the lowest eigenvalue of the model with the test DOFs fixed,
         ``(K_dd(theta), M_dd)``, over the highest measured one (its Ritz value
         in the subspace: an upper bound; inf with every DOF measured) and
@@ -1063,6 +1088,15 @@ def _result(
                 f"{' ...' if near_dofs.size > 8 else ''}) raise them",
             )
     errors, jacobian, coefficients = state
+    size = float(np.linalg.norm(np.tensordot(np.append(theta, 1.0), condensation.kaa_phi, axes=1)))
+    relative_residual = float(np.linalg.norm(errors)) / size if size > 0 else float(np.linalg.norm(errors))
+    if relative_residual > CONDENSATION_RESIDUAL_WARN:
+        warnings += (
+            f"the condensation residual at this theta is {relative_residual:.2g} of the size of its terms "
+            "(||K_aa(theta) phi||; exact modes leave round-off, 1 % shape noise about 1e-2): the data are not "
+            "reproduced, a local minimum or a model that cannot reproduce them; a start nearer the answer "
+            "(model.with_nominal) or method='dynamic-residual' may find another",
+        )
     details = {
         "expanded": ModalData(condensation.shapes(coefficients), condensation.data.eigenvalues),
         "expansion_error": expansion_error,
@@ -1076,6 +1110,7 @@ def _result(
         "memory_limited": bool(outer.memory_needed),
         "strains_dropped_at": outer.strains_dropped_at,
         "fixed_interface": lowest,
+        "relative_residual": relative_residual,
         "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),
     }
     message = (

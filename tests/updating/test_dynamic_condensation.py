@@ -502,12 +502,59 @@ def test_the_orthonormalization_in_place_equals_the_product(monkeypatch):
     model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
     data = cu.normal_modes(model, n_modes=4).at_dofs(np.arange(0, model.n_dof, 9)[:60])
     vectors = rng.standard_normal((model.n_dof - 60, 12))
+    vectors[:, 4] = 0.0  # dropped: the kept columns move left within the workspace
     bases = []
     for overwrite in (False, True):
         condensation = _Condensation(model, data, model.nominal, "auto")
         given = np.asfortranarray(vectors)
-        assert condensation.grow(given, overwrite=overwrite) == 12
+        assert condensation.grow(given, overwrite=overwrite) == 11
         assert np.array_equal(given, vectors) is not overwrite  # the workspace only where allowed
         bases.append(condensation.basis.copy())
     np.testing.assert_allclose(bases[0], bases[1], atol=1e-13)
-    np.testing.assert_allclose(bases[1].T @ bases[1], np.eye(12), atol=1e-13)
+    np.testing.assert_allclose(bases[1].T @ bases[1], np.eye(11), atol=1e-13)
+
+
+@pytest.mark.parametrize("nominal", [1.8, 1.0])
+def test_test_dofs_coupled_to_the_rest_through_the_mass_alone(nominal):
+    """No group (nor the fixed part) couples a test DOF to an unmeasured one, only the mass does: no coupled
+    rows at all. From a start near the answer the exact path comes back exact; from the nominal 1.0 it stops
+    in a local minimum (theta 1.08, where the dynamic residual finds 2), and says that the data are not
+    reproduced."""
+    n = 10
+    chain = np.zeros((n, n))
+    for i, j in [(0, 1), *((k, k + 1) for k in range(2, n - 1))]:  # 0-1 and 2-...-9, no spring from 1 to 2
+        chain[np.ix_([i, j], [i, j])] += [[1.0, -1.0], [-1.0, 1.0]]
+    chain += np.eye(n)  # grounded
+    mass = np.eye(n)
+    mass[1, 2] = mass[2, 1] = 0.3
+    model = cu.ParameterizedModel(mass, [chain], nominal=[nominal])
+    data = cu.normal_modes(model.with_nominal([2.0]), n_modes=2).at_dofs([0, 1])
+    condensation = _Condensation(model, data, model.nominal, "auto")
+    assert condensation.coupled_rows.size == 0
+    res = cu.update(model, data, reduction="dynamic")
+    (warned,) = [w for w in res.warnings if "data are not reproduced" in w] or [None]
+    if nominal == 1.8:
+        np.testing.assert_allclose(res.theta, [2.0], rtol=1e-10)
+        assert res.converged and res.details["relative_residual"] < 1e-12 and warned is None
+    else:
+        assert abs(res.theta[0] - 2.0) > 0.5 and res.details["relative_residual"] > 0.1
+        assert warned is not None and f"{res.details['relative_residual']:.2g}" in warned
+
+
+def test_the_first_subspace_from_guyans_transform_spans_the_solved_one():
+    """With many groups the first subspace holds Guyan's T: taken from the T the one-shot start formed, or
+    solved afresh, the same span."""
+    model, data, exact = _measured_at_few_dofs()
+    assert model.n_groups * data.n_modes > data.dofs.size  # many groups: T joins the first subspace
+    bases = []
+    for formed in (False, True):
+        condensation = _Condensation(model, data, model.nominal, "auto")
+        transform = None
+        if formed:
+            reduction = condensation_module.Reduction("guyan", condensation.a, condensation=condensation.condensation)
+            transform = reduction.dense_transform()
+        condensation.start(model.nominal, exact, transform)
+        bases.append(condensation.basis.copy())
+    assert bases[0].shape == bases[1].shape
+    cosines = np.linalg.svd(bases[0].T @ bases[1], compute_uv=False)
+    np.testing.assert_allclose(cosines, 1.0, atol=1e-8)
