@@ -365,8 +365,9 @@ CONDENSATION_POLE_RTOL = 1e-12
 
 #: The exact path's workspace for products with its new vectors: the orthonormalization's in place, a
 #: block of rows at a time, and the sparse ones with a column-major block, a few columns at a time (SciPy
-#: copies a block that is not row-major whole first), each block at most this many bytes.
-CONDENSATION_BLOCK_BYTES = 32 * 2**20
+#: copies a block that is not row-major whole first), each block copied at most this many bytes (the
+#: loop's growths, about 30 vectors, fit whole at 10^6 DOFs: one pass over each sparse matrix).
+CONDENSATION_BLOCK_BYTES = 256 * 2**20
 
 
 #: The exact path takes a Gauss-Newton step only where its subspace holds the expansions to this

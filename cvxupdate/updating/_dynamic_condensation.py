@@ -632,7 +632,9 @@ def _sparse_times(matrix: Any, dense: np.ndarray) -> np.ndarray:
     if dense.flags.c_contiguous:
         return matrix @ dense
     out = np.empty((matrix.shape[0], dense.shape[1]))
-    step = _columns_per_block(max(matrix.shape[0], dense.shape[0]))  # the chunk and its product both bounded
+    # The chunk's row-major copy is bounded (its product has the matrix's rows: a few times more for the stacked
+    # group rows); bounding the product too made the row form one matrix pass per column at 10^6 DOFs.
+    step = _columns_per_block(dense.shape[0])
     for lo in range(0, dense.shape[1], step):
         out[:, lo : lo + step] = matrix @ np.ascontiguousarray(dense[:, lo : lo + step])
     return out
