@@ -436,7 +436,8 @@ CONDENSATION_BASIS_DROP_RTOL = 1e-10
 
 #: The exact path warns where its condensation residual at the estimate exceeds this fraction of the
 #: size of its terms (``||K_aa(theta) phi||``): the data are not reproduced there (exact modes leave
-#: round-off; 1 % shape noise about 1e-2), a local minimum or a model that cannot reproduce them.
+#: round-off; 1 % shape and 0.1 % eigenvalue noise left 2e-4 to 6e-4 on Problem 2, five draws), a local
+#: minimum or a model that cannot reproduce them.
 CONDENSATION_RESIDUAL_WARN = 0.05
 
 

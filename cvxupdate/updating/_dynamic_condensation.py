@@ -1095,7 +1095,7 @@ def _result(
     if relative_residual > CONDENSATION_RESIDUAL_WARN:
         warnings += (
             f"the condensation residual at this theta is {relative_residual:.2g} of the size of its terms "
-            "(||K_aa(theta) phi||; exact modes leave round-off, 1 % shape noise about 1e-2): the data are not "
+            "(||K_aa(theta) phi||; exact modes leave round-off, 1 % shape noise a few 1e-4): the data are not "
             "reproduced, a local minimum or a model that cannot reproduce them; a start nearer the answer "
             "(model.with_nominal) or method='dynamic-residual' may find another",
         )
