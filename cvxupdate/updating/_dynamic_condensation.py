@@ -256,7 +256,7 @@ class _Condensation:
             if transform is None:
                 column = self._solve_into(self.condensation.coupling, vectors, column)  # the sparse K_da, in blocks
             else:  # T's d rows, a block of rows at a time (np.take into this slice would copy them all first)
-                step = _rows_per_block(r)
+                step = _per_block(r)
                 for lo in range(0, self.d.size, step):
                     vectors[lo : lo + step, column : column + r] = transform[self.d[lo : lo + step]]
                 column += r
@@ -440,7 +440,7 @@ class _Condensation:
             self._strains = storage
         # Group by group (one stacked product was 2.5 times slower on the benchmark truss: its 400 MB result
         # fresh, then transposed into the column-major storage), a few row-major columns of ``new`` at a time.
-        step = _columns_per_block(new.shape[0])
+        step = _per_block(new.shape[0])
         for lo in range(0, new.shape[1], step):
             columns = np.ascontiguousarray(new[:, lo : lo + step])
             for j, B in enumerate(self.strain_b):
@@ -506,6 +506,11 @@ class _Condensation:
             derivative[i] = g_a[:, :, i].T - h_x @ g_vx[:, :, i]
         return errors.T.ravel(), derivative.reshape(m * self.a.size, p), c
 
+    def residual_scale(self, theta: np.ndarray) -> float:
+        """``||K_aa(theta) phi||``: the size of the residual's terms (its round-off and its relative size are
+        fractions of it)."""
+        return float(np.linalg.norm(np.tensordot(np.append(theta, 1.0), self.kaa_phi, axes=1)))
+
     def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
         """The Ritz values, over the highest measured eigenvalue, of the model with the test DOFs fixed,
         ``(K_dd(theta), M_dd)``, in the subspace (each at least the true eigenvalue of its rank: Courant-Fischer),
@@ -562,7 +567,7 @@ class _Condensation:
         if self.m_dd_diagonal is None:
             return basis.T @ self.mass_dd(new)
         out = np.zeros((basis.shape[1], new.shape[1]))
-        rows = _rows_per_block(new.shape[1])
+        rows = _per_block(new.shape[1])
         for lo in range(0, new.shape[0], rows):
             out += basis[lo : lo + rows].T @ (self.m_dd_diagonal[lo : lo + rows] * new[lo : lo + rows])
         return out
@@ -616,14 +621,10 @@ def subspace_memory_limit() -> float:
 CGROUP_MEMORY_LIMITS = ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes")
 
 
-def _columns_per_block(rows: int) -> int:
-    """How many columns of ``rows`` rows fit in CONDENSATION_BLOCK_BYTES (at least one)."""
-    return max(1, CONDENSATION_BLOCK_BYTES // (8 * max(rows, 1)))
-
-
-def _rows_per_block(columns: int) -> int:
-    """How many rows of ``columns`` columns fit in CONDENSATION_BLOCK_BYTES (at least one)."""
-    return _columns_per_block(columns)
+def _per_block(length: int) -> int:
+    """How many float64 vectors of ``length`` entries (columns of that many rows, or rows of that many
+    columns) fit in CONDENSATION_BLOCK_BYTES; at least one."""
+    return max(1, CONDENSATION_BLOCK_BYTES // (8 * max(length, 1)))
 
 
 def _sparse_times(matrix: Any, dense: np.ndarray) -> np.ndarray:
@@ -634,7 +635,7 @@ def _sparse_times(matrix: Any, dense: np.ndarray) -> np.ndarray:
     out = np.empty((matrix.shape[0], dense.shape[1]))
     # The chunk's row-major copy is bounded (its product has the matrix's rows: a few times more for the stacked
     # group rows); bounding the product too made the row form one matrix pass per column at 10^6 DOFs.
-    step = _columns_per_block(dense.shape[0])
+    step = _per_block(dense.shape[0])
     for lo in range(0, dense.shape[1], step):
         out[:, lo : lo + step] = matrix @ np.ascontiguousarray(dense[:, lo : lo + step])
     return out
@@ -644,7 +645,7 @@ def _times_in_place(w: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     """``w @ matrix`` written over ``w``'s first columns (``matrix`` has at most as many columns as ``w``), a
     block of rows at a time (each row of the product needs only its own row of ``w``); that view."""
     width = matrix.shape[1]
-    rows = _rows_per_block(w.shape[1])
+    rows = _per_block(w.shape[1])
     for lo in range(0, w.shape[0], rows):
         w[lo : lo + rows, :width] = w[lo : lo + rows] @ matrix
     return w[:, :width]
@@ -1012,8 +1013,7 @@ def _gauss_newton(
     history: list[IterationRecord],
 ) -> tuple[np.ndarray, tuple, str]:
     # The residual is the sum of K_aa phi and terms that cancel it: its round-off is a fraction of that size.
-    size = float(np.linalg.norm(np.tensordot(np.append(theta, 1.0), condensation.kaa_phi, axes=1)))
-    floor = (CONDENSATION_RESIDUAL_ROUNDOFF * size) ** 2
+    floor = (CONDENSATION_RESIDUAL_ROUNDOFF * condensation.residual_scale(theta)) ** 2
     return bounded_descent(condensation.evaluate, theta, state, lower, upper, tol, max_iter, history, floor)
 
 
@@ -1090,7 +1090,7 @@ def _result(
                 f"{' ...' if near_dofs.size > 8 else ''}) raise them",
             )
     errors, jacobian, coefficients = state
-    size = float(np.linalg.norm(np.tensordot(np.append(theta, 1.0), condensation.kaa_phi, axes=1)))
+    size = condensation.residual_scale(theta)
     relative_residual = float(np.linalg.norm(errors)) / size if size > 0 else float(np.linalg.norm(errors))
     if relative_residual > CONDENSATION_RESIDUAL_WARN:
         warnings += (
