@@ -3,7 +3,7 @@
 A change to the exact path (``cu.update(model, data, reduction="dynamic")``) is
 judged by its time over the floor and its error, before and after, on the cases
 of ``bench_large.py`` (r = 300 test DOFs, m = 10 exact modes, theta = theta0 (1 +
-0.1 sin(1.7 j))): this box's speed varies between runs by more than most changes
+0.1 sin(1.7 j)); ``--test-dofs`` another r): this box's speed varies between runs by more than most changes
 save, so every revision runs here, in turn, one process per run (imported from
 the source trees given), with the floor (``bench_large.make_floor``: one
 factorization of ``K_dd`` and its right-hand sides; median of 3) from the last
@@ -12,7 +12,7 @@ to the floor, the largest relative theta error, the steps and the subspaces, and
 memory above the model and data during the call (``bench_large.PeakMemory``).
 
 Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [MORE_TREES ...] [--repeat 1]
-      [--case truss:100 ...] [--dofs 1e6] [--max-iter 1]
+      [--case truss:100 ...] [--dofs 1e6] [--max-iter 1] [--test-dofs 60]
       (a tree is a checkout's root, e.g. made by ``git worktree add /tmp/before <rev>``)
 """
 
@@ -36,7 +36,7 @@ from bench_large import PeakMemory, make_data, make_floor, make_model
 import cvxupdate as cu
 kind, p, what, n, max_iter = sys.argv[1], int(sys.argv[2]), sys.argv[3], float(sys.argv[5]), int(sys.argv[6])
 model = make_model(kind, n, p)
-data, exact = make_data(model, 300, 10)
+data, exact = make_data(model, int(sys.argv[7]), 10)
 if what == "floor":
     floor, _ = make_floor(model, data)
     times = []
@@ -59,12 +59,12 @@ else:
 """
 
 
-def run(tree: Path, kind: str, p: int, what: str, n: float = 1e5, max_iter: int = 50) -> dict:
+def run(tree: Path, kind: str, p: int, what: str, n: float = 1e5, max_iter: int = 50, test_dofs: int = 300) -> dict:
     """One measurement in a fresh process that imports cvxupdate from ``tree``."""
     env = dict(os.environ, PYTHONPATH=str(tree), NUMPY_MADVISE_HUGEPAGE="0")
     benchmarks = str(Path(__file__).resolve().parent)
     done = subprocess.run(
-        [sys.executable, "-c", CHILD, kind, str(p), what, benchmarks, str(n), str(max_iter)],
+        [sys.executable, "-c", CHILD, kind, str(p), what, benchmarks, str(n), str(max_iter), str(test_dofs)],
         env=env,
         capture_output=True,
         text=True,
@@ -86,6 +86,7 @@ def main() -> None:
     )
     parser.add_argument("--dofs", type=float, default=1e5, help="model size (bench_large.make_model's n)")
     parser.add_argument("--max-iter", type=int, default=50, help="the exact path's max_iter (1: its start alone)")
+    parser.add_argument("--test-dofs", type=int, default=300, help="measured DOFs (bench_large.make_data's r)")
     args = parser.parse_args()
     cases = CASES if args.case is None else tuple((kind, int(p)) for kind, p in (c.split(":") for c in args.case))
     trees = [tree.resolve() for tree in args.trees]
@@ -95,11 +96,11 @@ def main() -> None:
     print("\n| model | p | floor s | " + " | ".join(f"{n} {columns}" for n in range(1, len(trees) + 1)) + " |")
     print("|---|---|---|" + "---|---|---|---|---|" * len(trees))
     for kind, p in cases:
-        floor = run(trees[-1], kind, p, "floor", args.dofs)["time"]
+        floor = run(trees[-1], kind, p, "floor", args.dofs, test_dofs=args.test_dofs)["time"]
         runs: dict[Path, list[dict]] = {tree: [] for tree in trees}
         for _ in range(args.repeat):
             for tree in trees:
-                runs[tree].append(run(tree, kind, p, "exact", args.dofs, args.max_iter))
+                runs[tree].append(run(tree, kind, p, "exact", args.dofs, args.max_iter, args.test_dofs))
         cells = []
         for tree in trees:
             time_ = statistics.median(r["time"] for r in runs[tree])

@@ -381,6 +381,14 @@ CONDENSATION_FORCING = 0.1
 CONDENSATION_KRYLOV_STEPS = 1
 
 
+#: Before each Gauss-Newton step the exact path grows its subspace by the expansions' preconditioned
+#: derivatives along the step and along this many of the equilibrated Jacobian's weakest directions (its
+#: right singular vectors of the smallest singular values), one vector per mode each: the Galerkin
+#: Jacobian is exact along a direction only where the subspace holds the expansions' derivative along it,
+#: and an error along a weak direction enters the step divided by its singular value.
+CONDENSATION_WEAK_DIRECTIONS = 2
+
+
 #: Before its first step the exact path grows its subspace at the start until the expansions there are
 #: this accurate (relative), in at most CONDENSATION_START_STEPS block solves. Loose: theta moves on
 #: anyway, and on the benchmark truss (9,600 DOFs, p = 6 and 100) 1e-8 cost 2-4 more growths for the

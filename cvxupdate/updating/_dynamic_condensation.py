@@ -70,9 +70,12 @@ from .._defaults import (
     CONDENSATION_STRAIN_RTOL,
     CONDENSATION_THETA_RTOL,
     CONDENSATION_TRUST,
+    CONDENSATION_WEAK_DIRECTIONS,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
     REDUCTION_ERROR_WARN,
 )
+from .._linalg._gauss_newton import bounded_gauss_newton_step
+from .._linalg._scaling import safe_column_norms
 from .._linalg.factorization import factorize
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError, SolverError
 from ..modal._modal_data import ModalData
@@ -550,7 +553,12 @@ class _Condensation:
 
     def motion(self, previous: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """``[(K(theta) - K(previous)) psi_i]_d`` (n_d, m): the load that moves the expansions along the last step."""
-        return self._stiffness_rows(np.append(theta - previous, 0.0), psi[self.d], coupled=True)
+        return self.derivative_load(theta - previous, psi)
+
+    def derivative_load(self, direction: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        """``[(sum_j direction_j K_j) psi_i]_d`` (n_d, m): minus ``D_dd`` times the expansions' derivative along
+        ``direction`` (their change for a unit step along it, ``D_dd du_i = -[dK psi_i]_d``)."""
+        return self._stiffness_rows(np.append(direction, 0.0), psi[self.d], coupled=True)
 
     def relative(self, correction: np.ndarray, psi: np.ndarray) -> float:
         """The largest ``||correction_i|| / ||u_i||``: the relative error of the expansions."""
@@ -903,6 +911,7 @@ def dynamic_condensation(
         # may move each value by at most ``radius`` (at most CONDENSATION_TRUST) of its size.
         reach = radius * np.maximum(np.abs(theta), np.abs(model.nominal))
         box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
+        state = _grow_before_step(condensation, theta, state, box_lower, box_upper, outer)
         previous = theta
         theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
         steps += 1
@@ -929,6 +938,55 @@ def dynamic_condensation(
     return _result(
         condensation, theta, state, status, history, outer, expansion_error, lower, upper, tol, start, converged_at
     )
+
+
+def _grow_before_step(
+    condensation: _Condensation,
+    theta: np.ndarray,
+    state: tuple,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    outer: _Outer,
+) -> tuple:
+    """Grow the subspace, before a Gauss-Newton step from ``theta``, by the expansions' derivatives along the
+    step and along the Jacobian's CONDENSATION_WEAK_DIRECTIONS weakest directions (each ``K_ref^{-1}`` of
+    its :meth:`~_Condensation.derivative_load`, one vector per mode); the state at ``theta`` in the grown
+    subspace (the old one, its coefficients padded, where the grown one puts ``theta`` on a pole).
+
+    The Galerkin Jacobian is the derivative of the residual in the subspace: it differs from the exact
+    one along a direction by the part of the expansions' derivative along it that the subspace misses,
+    and the step takes that error divided by the direction's singular value. On the 96,000-DOF truss
+    with 60 test DOFs (p = 20) the step from 0.32 off came to 0.29 off in the subspace the path had
+    grown, and to 0.095 in the run's final one at the same theta, with the same residual (RESULTS.md).
+    Only where the model with the test DOFs fixed has a Ritz value below CONDENSATION_NEAR_BAND times the
+    highest measured eigenvalue (there ``K_ref^{-1}``, which builds the subspace, approximates each mode's
+    ``D_dd^{-1}`` poorly; far above the band the growths after each step hold those derivatives already:
+    on the benchmark's 10^5-DOF models, 41 times the band on the truss, the growth took fewer steps but
+    1.3 to 1.8 times the time), and not where it would pass the memory limit: the step is then taken in
+    the subspace as it is.
+    """
+    ratios, _ = condensation.fixed_interface(theta, below=-np.inf)
+    if not ratios.size or ratios.min() >= CONDENSATION_NEAR_BAND:
+        return state
+    errors, jacobian, coefficients = state
+    norms = safe_column_norms(jacobian)
+    _, _, weak = np.linalg.svd(jacobian / norms, full_matrices=False)
+    directions = [row / norms for row in weak[weak.shape[0] - min(CONDENSATION_WEAK_DIRECTIONS, weak.shape[0]) :]]
+    step = bounded_gauss_newton_step(jacobian, errors, theta, lower, upper)
+    if np.any(step):
+        directions.append(step)
+    grown = condensation.size + len(directions) * condensation.lam.size
+    if condensation.bytes_at(grown) > outer.memory_limit:
+        return state
+    psi = condensation.shapes(coefficients)
+    vectors = [condensation.factor.solve(condensation.derivative_load(direction, psi)) for direction in directions]
+    if condensation.grow(vectors) == 0:
+        return state
+    refreshed = condensation.evaluate(theta)
+    if refreshed is None:
+        padding = np.zeros((condensation.size - coefficients.shape[0], coefficients.shape[1]))
+        return errors, jacobian, np.vstack([coefficients, padding])
+    return refreshed
 
 
 def _converge_at(condensation: _Condensation, theta: np.ndarray, state: tuple) -> tuple:

@@ -383,6 +383,72 @@ def test_a_run_that_stops_short_with_a_pole_just_above_the_band_says_why():
     assert warned_near and not warned_far
 
 
+def _weakest_direction(jacobian):
+    norms = np.linalg.norm(jacobian, axis=0)
+    return np.linalg.svd(jacobian / norms)[2][-1] / norms
+
+
+def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivatives():
+    """Near the band (the two lowest modes: a fixed-interface Ritz value 2 times the band's top) the growth
+    before a step adds, for each mode, K_ref^{-1} of the derivative load along the Jacobian's weakest
+    directions and along the step: the grown basis spans them, and the state returned is the grown
+    subspace's own evaluation. Far above it (the lowest mode alone: 3.7 times) nothing is added."""
+    model, data, _ = _measured_at_few_dofs()
+    grown = []
+    for k in (2, 1):
+        low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
+        theta = model.nominal
+        condensation = _Condensation(model, low, theta, "auto")
+        condensation.start(theta, theta)
+        state = condensation.evaluate(theta)
+        size = condensation.size
+        psi = condensation.shapes(state[2])
+        expected = condensation.factor.solve(condensation.derivative_load(_weakest_direction(state[1]), psi))
+        unbounded = np.full(theta.size, np.inf)
+        outer = condensation_module._Outer(memory_limit=np.inf)
+        after = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
+        grown.append(condensation.size - size)
+        if k == 2:
+            basis = condensation.basis
+            np.testing.assert_allclose(basis.T @ basis, np.eye(condensation.size), atol=1e-10)
+            missed = expected - basis @ (basis.T @ expected)
+            assert np.linalg.norm(missed) <= 1e-8 * np.linalg.norm(expected)
+            np.testing.assert_array_equal(after[0], condensation.evaluate(theta)[0])
+        else:
+            assert after is state
+    assert grown == [(condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2, 0]
+
+
+def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
+    """The same near-band case run to its end: exact either way, in fewer Gauss-Newton steps with the growth
+    before each step than without it (8 against 11 when written)."""
+    model, data, exact = _measured_at_few_dofs()
+    low = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
+    steps = []
+    for grow in (True, False):
+        if not grow:
+            monkeypatch.setattr(condensation_module, "_grow_before_step", lambda c, theta, state, *rest: state)
+        res = cu.update(model, low, reduction="dynamic")
+        assert res.converged
+        np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
+        steps.append(len(res.history))
+    assert steps[0] < steps[1]
+
+
+def test_the_growth_before_a_step_stays_within_the_memory_limit():
+    """Where the growth before a step would pass the memory limit it is not made: the state comes back as it was."""
+    model, data, _ = _measured_at_few_dofs()
+    theta = model.nominal
+    condensation = _Condensation(model, data, theta, "auto")
+    condensation.start(theta, theta)
+    state = condensation.evaluate(theta)
+    size = condensation.size
+    unbounded = np.full(theta.size, np.inf)
+    outer = condensation_module._Outer(memory_limit=float(condensation.bytes_at(size + 1)))
+    assert condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer) is state
+    assert condensation.size == size
+
+
 def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(monkeypatch):
     """Where the next growth would pass the limit with the element strains kept but not without them, the
     strains are dropped and the run goes on in the row form, to the same answer."""
