@@ -8,7 +8,8 @@ save, so every revision runs here, in turn, one process per run (imported from
 the source trees given), with the floor (``bench_large.make_floor``: one
 factorization of ``K_dd`` and its right-hand sides; median of 3) from the last
 tree. Printed: one Markdown row per case with every revision's time, its ratio
-to the floor, the largest relative theta error, the steps and the subspaces, and the peak resident
+to the floor, the largest relative theta error, the steps and the subspaces
+(and whether the subspace stopped at the memory limit), and the peak resident
 memory above the model and data during the call (``bench_large.PeakMemory``).
 
 Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [MORE_TREES ...] [--repeat 1]
@@ -54,6 +55,7 @@ else:
     print(json.dumps({
         "time": elapsed, "error": float(np.abs(result.theta / exact - 1).max()), "steps": len(result.history),
         "subspaces": len(result.details["subspace"]), "converged": bool(result.converged), "file": cu.__file__,
+        "memory_limited": bool(result.details.get("memory_limited", False)),
         "peak": memory.mib / 1024,
     }))
 """
@@ -106,6 +108,7 @@ def main() -> None:
             time_ = statistics.median(r["time"] for r in runs[tree])
             last = runs[tree][-1]
             flag = "" if last["converged"] else ", not converged"
+            flag += ", memory-limited" if last.get("memory_limited") else ""
             cells.append(
                 f"{time_:.1f} | {time_ / floor:.1f} | {last['error']:.1e} | {last['steps']} ({last['subspaces']}{flag})"
                 f" | {max(r['peak'] for r in runs[tree]):.2f}"

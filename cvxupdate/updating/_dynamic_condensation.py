@@ -74,7 +74,6 @@ from .._defaults import (
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
     REDUCTION_ERROR_WARN,
 )
-from .._linalg._gauss_newton import bounded_gauss_newton_step
 from .._linalg._scaling import safe_column_norms
 from .._linalg.factorization import factorize
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError, SolverError
@@ -911,7 +910,7 @@ def dynamic_condensation(
         # may move each value by at most ``radius`` (at most CONDENSATION_TRUST) of its size.
         reach = radius * np.maximum(np.abs(theta), np.abs(model.nominal))
         box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
-        state = _grow_before_step(condensation, theta, state, box_lower, box_upper, outer)
+        state = _grow_before_step(condensation, theta, state, outer)
         previous = theta
         theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
         steps += 1
@@ -940,17 +939,10 @@ def dynamic_condensation(
     )
 
 
-def _grow_before_step(
-    condensation: _Condensation,
-    theta: np.ndarray,
-    state: tuple,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    outer: _Outer,
-) -> tuple:
+def _grow_before_step(condensation: _Condensation, theta: np.ndarray, state: tuple, outer: _Outer) -> tuple:
     """Grow the subspace, before a Gauss-Newton step from ``theta``, by the expansions' derivatives along the
-    step and along the Jacobian's CONDENSATION_WEAK_DIRECTIONS weakest directions (each ``K_ref^{-1}`` of
-    its :meth:`~_Condensation.derivative_load`, one vector per mode); the state at ``theta`` in the grown
+    Jacobian's CONDENSATION_WEAK_DIRECTIONS weakest directions (each ``K_ref^{-1}`` of its
+    :meth:`~_Condensation.derivative_load`, one vector per mode); the state at ``theta`` in the grown
     subspace (the old one, its coefficients padded, where the grown one puts ``theta`` on a pole).
 
     The Galerkin Jacobian is the derivative of the residual in the subspace: it differs from the exact
@@ -972,9 +964,6 @@ def _grow_before_step(
     norms = safe_column_norms(jacobian)
     _, _, weak = np.linalg.svd(jacobian / norms, full_matrices=False)
     directions = [row / norms for row in weak[weak.shape[0] - min(CONDENSATION_WEAK_DIRECTIONS, weak.shape[0]) :]]
-    step = bounded_gauss_newton_step(jacobian, errors, theta, lower, upper)
-    if np.any(step):
-        directions.append(step)
     grown = condensation.size + len(directions) * condensation.lam.size
     if condensation.bytes_at(grown) > outer.memory_limit:
         return state

@@ -391,7 +391,7 @@ def _weakest_direction(jacobian):
 def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivatives():
     """Near the band (the two lowest modes: a fixed-interface Ritz value 2 times the band's top) the growth
     before a step adds, for each mode, K_ref^{-1} of the derivative load along the Jacobian's weakest
-    directions and along the step: the grown basis spans them, and the state returned is the grown
+    directions: the grown basis spans them, and the state returned is the grown
     subspace's own evaluation. Far above it (the lowest mode alone: 3.7 times) nothing is added."""
     model, data, _ = _measured_at_few_dofs()
     grown = []
@@ -404,9 +404,8 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
         size = condensation.size
         psi = condensation.shapes(state[2])
         expected = condensation.factor.solve(condensation.derivative_load(_weakest_direction(state[1]), psi))
-        unbounded = np.full(theta.size, np.inf)
         outer = condensation_module._Outer(memory_limit=np.inf)
-        after = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
+        after = condensation_module._grow_before_step(condensation, theta, state, outer)
         grown.append(condensation.size - size)
         if k == 2:
             basis = condensation.basis
@@ -416,7 +415,7 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
             np.testing.assert_array_equal(after[0], condensation.evaluate(theta)[0])
         else:
             assert after is state
-    assert grown == [(condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2, 0]
+    assert grown == [condensation_module.CONDENSATION_WEAK_DIRECTIONS * 2, 0]
 
 
 def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
@@ -427,7 +426,7 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     steps = []
     for grow in (True, False):
         if not grow:
-            monkeypatch.setattr(condensation_module, "_grow_before_step", lambda c, theta, state, *rest: state)
+            monkeypatch.setattr(condensation_module, "_grow_before_step", lambda c, theta, state, outer: state)
         res = cu.update(model, low, reduction="dynamic")
         assert res.converged
         np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
@@ -443,9 +442,8 @@ def test_the_growth_before_a_step_stays_within_the_memory_limit():
     condensation.start(theta, theta)
     state = condensation.evaluate(theta)
     size = condensation.size
-    unbounded = np.full(theta.size, np.inf)
     outer = condensation_module._Outer(memory_limit=float(condensation.bytes_at(size + 1)))
-    assert condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer) is state
+    assert condensation_module._grow_before_step(condensation, theta, state, outer) is state
     assert condensation.size == size
 
 
