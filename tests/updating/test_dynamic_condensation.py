@@ -391,7 +391,7 @@ def _weakest_direction(jacobian):
 def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivatives():
     """Near the band (the two lowest modes: a fixed-interface Ritz value 2 times the band's top) the growth
     before a step adds, for each mode, K_ref^{-1} of the derivative load along the Jacobian's weakest
-    directions: the grown basis spans them, and the state returned is the grown
+    directions and along the step: the grown basis spans them, and the state returned is the grown
     subspace's own evaluation. Far above it (the lowest mode alone: 3.7 times) nothing is added."""
     model, data, _ = _measured_at_few_dofs()
     grown = []
@@ -405,7 +405,8 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
         psi = condensation.shapes(state[2])
         expected = condensation.factor.solve(condensation.derivative_load(_weakest_direction(state[1]), psi))
         outer = condensation_module._Outer(memory_limit=np.inf)
-        after = condensation_module._grow_before_step(condensation, theta, state, outer)
+        unbounded = np.full(theta.size, np.inf)
+        after, grew = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
         grown.append(condensation.size - size)
         if k == 2:
             basis = condensation.basis
@@ -413,9 +414,10 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
             missed = expected - basis @ (basis.T @ expected)
             assert np.linalg.norm(missed) <= 1e-8 * np.linalg.norm(expected)
             np.testing.assert_array_equal(after[0], condensation.evaluate(theta)[0])
+            assert grew
         else:
-            assert after is state
-    assert grown == [condensation_module.CONDENSATION_WEAK_DIRECTIONS * 2, 0]
+            assert after is state and not grew
+    assert grown == [(condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2, 0]
 
 
 def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
@@ -426,7 +428,7 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     steps = []
     for grow in (True, False):
         if not grow:
-            monkeypatch.setattr(condensation_module, "_grow_before_step", lambda c, theta, state, outer: state)
+            monkeypatch.setattr(condensation_module, "_grow_before_step", lambda c, theta, state, *rest: (state, False))
         res = cu.update(model, low, reduction="dynamic")
         assert res.converged
         np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
@@ -443,7 +445,9 @@ def test_the_growth_before_a_step_stays_within_the_memory_limit():
     state = condensation.evaluate(theta)
     size = condensation.size
     outer = condensation_module._Outer(memory_limit=float(condensation.bytes_at(size + 1)))
-    assert condensation_module._grow_before_step(condensation, theta, state, outer) is state
+    unbounded = np.full(theta.size, np.inf)
+    after, grew = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
+    assert after is state and not grew
     assert condensation.size == size
 
 
