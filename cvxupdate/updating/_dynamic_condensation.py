@@ -845,7 +845,6 @@ def dynamic_condensation(
     # The point before the last step, to judge that step once the subspace has grown where it led.
     before: np.ndarray | None = None
     grown_since_step = exhausted = stepped = False
-    derivative_from: np.ndarray | None = None  # theta where the growth before the last step was made
     while True:
         psi = condensation.shapes(state[2])
         rho = condensation.unmeasured_residual(theta, psi)
@@ -878,8 +877,6 @@ def dynamic_condensation(
             # next), and more Krylov vectors of each mode's own preconditioned operator
             # K_ref^{-1} D_dd(theta, lambda_i).
             load = condensation.motion(anchor, theta, psi)
-            if derivative_from is not None and np.array_equal(derivative_from, anchor):
-                load = np.zeros_like(load)  # the growth before the step took its derivative along the step
             vectors = [correction, condensation.factor.solve(load) if np.any(load) else load]
             for _ in range(CONDENSATION_KRYLOV_STEPS - 1):
                 vectors.append(condensation.factor.solve(condensation.apply_dynamic(theta, vectors[-2])))
@@ -918,13 +915,12 @@ def dynamic_condensation(
         # may move each value by at most ``radius`` (at most CONDENSATION_TRUST) of its size.
         reach = radius * np.maximum(np.abs(theta), np.abs(model.nominal))
         box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
-        state, grown_before = _grow_before_step(condensation, theta, state, box_lower, box_upper, outer)
+        state = _grow_before_step(condensation, theta, state, box_lower, box_upper, outer)
         previous = theta
         theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
         steps += 1
         step = relative_change(theta, previous)
         before, grown_since_step, stepped = previous, False, step > tol and radius >= CONDENSATION_TRUST
-        derivative_from = previous if grown_before else None
         if step > 0:
             here = []
         # Settled: the step was at most tol (or the residual at round-off), or no step lowers the residual
@@ -955,13 +951,13 @@ def _grow_before_step(
     lower: np.ndarray,
     upper: np.ndarray,
     outer: _Outer,
-) -> tuple[tuple, bool]:
+) -> tuple:
     """Grow the subspace, before a Gauss-Newton step from ``theta`` within ``lower`` and ``upper``, by the
     expansions' derivatives along the step and along the Jacobian's CONDENSATION_WEAK_DIRECTIONS weakest
-    directions (each ``K_ref^{-1}`` of its :meth:`~_Condensation.derivative_load`, one vector per mode).
-    Returns the state at ``theta`` in the grown subspace (the old one, its coefficients padded, where the
-    grown one puts ``theta`` on a pole) and whether the subspace grew (then the growth after the step
-    needs no motion load: it would repeat the derivative along the step).
+    directions (each ``K_ref^{-1}`` of its :meth:`~_Condensation.derivative_load`, one vector per mode);
+    the state at ``theta`` in the grown subspace (the old one, its coefficients padded, where the grown
+    one puts ``theta`` on a pole). The growth after the step still takes the motion load along it (with
+    ``theta``'s expansions): leaving it out cost the 998,400-DOF run three more steps (RESULTS.md).
 
     The Galerkin Jacobian is the derivative of the residual in the subspace: it differs from the exact
     one along a direction by the part of the expansions' derivative along it that the subspace misses,
@@ -977,7 +973,7 @@ def _grow_before_step(
     """
     ratios, _ = condensation.fixed_interface(theta, below=-np.inf)
     if not ratios.size or ratios.min() >= CONDENSATION_NEAR_BAND:
-        return state, False
+        return state
     errors, jacobian, coefficients = state
     norms = safe_column_norms(jacobian)
     _, _, weak = np.linalg.svd(jacobian / norms, full_matrices=False)
@@ -988,16 +984,16 @@ def _grow_before_step(
         directions.append(step)
     grown = condensation.size + len(directions) * condensation.lam.size
     if condensation.bytes_at(grown) > outer.memory_limit:
-        return state, False
+        return state
     psi = condensation.shapes(coefficients)
     vectors = [condensation.factor.solve(condensation.derivative_load(direction, psi)) for direction in directions]
     if condensation.grow(vectors) == 0:
-        return state, False
+        return state
     refreshed = condensation.evaluate(theta)
     if refreshed is None:
         padding = np.zeros((condensation.size - coefficients.shape[0], coefficients.shape[1]))
-        return (errors, jacobian, np.vstack([coefficients, padding])), True
-    return refreshed, True
+        return errors, jacobian, np.vstack([coefficients, padding])
+    return refreshed
 
 
 def _converge_at(condensation: _Condensation, theta: np.ndarray, state: tuple) -> tuple:

@@ -406,7 +406,7 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
         expected = condensation.factor.solve(condensation.derivative_load(_weakest_direction(state[1]), psi))
         outer = condensation_module._Outer(memory_limit=np.inf)
         unbounded = np.full(theta.size, np.inf)
-        after, grew = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
+        after = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
         grown.append(condensation.size - size)
         if k == 2:
             basis = condensation.basis
@@ -414,9 +414,8 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
             missed = expected - basis @ (basis.T @ expected)
             assert np.linalg.norm(missed) <= 1e-8 * np.linalg.norm(expected)
             np.testing.assert_array_equal(after[0], condensation.evaluate(theta)[0])
-            assert grew
         else:
-            assert after is state and not grew
+            assert after is state
     assert grown == [(condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2, 0]
 
 
@@ -428,7 +427,7 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     steps = []
     for grow in (True, False):
         if not grow:
-            monkeypatch.setattr(condensation_module, "_grow_before_step", lambda c, theta, state, *rest: (state, False))
+            monkeypatch.setattr(condensation_module, "_grow_before_step", lambda c, theta, state, *rest: state)
         res = cu.update(model, low, reduction="dynamic")
         assert res.converged
         np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
@@ -446,8 +445,8 @@ def test_the_growth_before_a_step_stays_within_the_memory_limit():
     size = condensation.size
     outer = condensation_module._Outer(memory_limit=float(condensation.bytes_at(size + 1)))
     unbounded = np.full(theta.size, np.inf)
-    after, grew = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
-    assert after is state and not grew
+    after = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
+    assert after is state
     assert condensation.size == size
 
 
