@@ -388,6 +388,14 @@ CONDENSATION_KRYLOV_STEPS = 1
 #: and an error along a weak direction enters the step divided by its singular value.
 CONDENSATION_WEAK_DIRECTIONS = 2
 
+#: ... only where the lowest fixed-interface Ritz value lies between the band's top and this many times
+#: it, where the expansions converge slowest (by about that ratio's inverse per growth). Measured (issue
+#: 15, RESULTS.md "Near the band"): at 1.57 (the 998,400-DOF truss) the run ended 1.6e-6 off instead of
+#: 0.35; at 2.06, 2.15 and 2.56 (60 test DOFs on the 96,000-DOF truss, the 100,800-DOF plate) it took fewer
+#: steps but as much or more time (up to twice); in the band (0.44: 30 test DOFs) 6 times the time and 250
+#: off instead of 5 (neither near the answer).
+CONDENSATION_WEAK_BAND = 2.0
+
 
 #: Before its first step the exact path grows its subspace at the start until the expansions there are
 #: this accurate (relative), in at most CONDENSATION_START_STEPS block solves. Loose: theta moves on

@@ -30,7 +30,7 @@ step over the Jacobian's condition number (the factor by which their error
 enters theta), and the subspace grows first where it does not, and after
 each step (by the expansions' change along it) unless the expansions have
 converged or the trust region is shrunk after an undone step. Where the model
-with the test DOFs fixed resonates near the band the subspace also grows
+with the test DOFs fixed resonates just above the band the subspace also grows
 before each step, by the expansions' derivatives along the Jacobian's weakest
 directions: there the residual in the subspace is right before its Jacobian
 is, and a Jacobian wrong along a weak direction gives a wrong step. The iteration
@@ -74,6 +74,7 @@ from .._defaults import (
     CONDENSATION_STRAIN_RTOL,
     CONDENSATION_THETA_RTOL,
     CONDENSATION_TRUST,
+    CONDENSATION_WEAK_BAND,
     CONDENSATION_WEAK_DIRECTIONS,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
     REDUCTION_ERROR_WARN,
@@ -964,15 +965,15 @@ def _grow_before_step(
     and the step takes that error divided by the direction's singular value. On the 96,000-DOF truss
     with 60 test DOFs (p = 20) the step from 0.32 off came to 0.29 off in the subspace the path had
     grown, and to 0.095 in the run's final one at the same theta, with the same residual (RESULTS.md).
-    Only where the model with the test DOFs fixed has a Ritz value below CONDENSATION_NEAR_BAND times the
-    highest measured eigenvalue (there ``K_ref^{-1}``, which builds the subspace, approximates each mode's
-    ``D_dd^{-1}`` poorly; far above the band the growths after each step hold those derivatives already:
-    on the benchmark's 10^5-DOF models, 41 times the band on the truss, the growth took fewer steps but
-    1.3 to 1.8 times the time), and not where it would pass the memory limit: the step is then taken in
-    the subspace as it is.
+    Only where the lowest Ritz value of the model with the test DOFs fixed lies above the highest measured
+    eigenvalue and below CONDENSATION_WEAK_BAND times it: there ``K_ref^{-1}``, which builds the subspace,
+    approximates each mode's ``D_dd^{-1}`` worst. Farther above the band the growths after each step
+    hold those derivatives well enough (on the benchmark's 10^5-DOF models the growth took fewer steps
+    but up to twice the time); in the band (poles) it made a run that fails anyway slower and farther
+    off. And not where it would pass the memory limit: the step is then taken in the subspace as it is.
     """
     ratios, _ = condensation.fixed_interface(theta, below=-np.inf)
-    if not ratios.size or ratios.min() >= CONDENSATION_NEAR_BAND:
+    if not ratios.size or not 1.0 < ratios.min() < CONDENSATION_WEAK_BAND:
         return state
     errors, jacobian, coefficients = state
     norms = safe_column_norms(jacobian)

@@ -388,14 +388,16 @@ def _weakest_direction(jacobian):
     return np.linalg.svd(jacobian / norms)[2][-1] / norms
 
 
-def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivatives():
-    """Near the band (the two lowest modes: a fixed-interface Ritz value 2 times the band's top) the growth
-    before a step adds, for each mode, K_ref^{-1} of the derivative load along the Jacobian's weakest
-    directions and along the step: the grown basis spans them, and the state returned is the grown
-    subspace's own evaluation. Far above it (the lowest mode alone: 3.7 times) nothing is added."""
+def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivatives(monkeypatch):
+    """Just above the band (the two lowest modes: a fixed-interface Ritz value 2 times the band's top, below
+    a CONDENSATION_WEAK_BAND of 3 here) the growth before a step adds, for each mode, K_ref^{-1} of the
+    derivative load along the Jacobian's weakest directions and along the step: the grown basis spans
+    them, and the state returned is the grown subspace's own evaluation. Farther above it (the lowest mode
+    alone: 3.7 times) and in the band (all six modes: poles) nothing is added."""
+    monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
     model, data, _ = _measured_at_few_dofs()
     grown = []
-    for k in (2, 1):
+    for k in (2, 1, 6):
         low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
         theta = model.nominal
         condensation = _Condensation(model, low, theta, "auto")
@@ -416,12 +418,13 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
             np.testing.assert_array_equal(after[0], condensation.evaluate(theta)[0])
         else:
             assert after is state
-    assert grown == [(condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2, 0]
+    assert grown == [(condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2, 0, 0]
 
 
 def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     """The same near-band case run to its end: exact either way, in fewer Gauss-Newton steps with the growth
     before each step than without it (8 against 11 when written)."""
+    monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
     model, data, exact = _measured_at_few_dofs()
     low = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     steps = []
@@ -435,9 +438,11 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     assert steps[0] < steps[1]
 
 
-def test_the_growth_before_a_step_stays_within_the_memory_limit():
+def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch):
     """Where the growth before a step would pass the memory limit it is not made: the state comes back as it was."""
+    monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
     model, data, _ = _measured_at_few_dofs()
+    data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     theta = model.nominal
     condensation = _Condensation(model, data, theta, "auto")
     condensation.start(theta, theta)
