@@ -422,8 +422,9 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
 
 
 def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
-    """The same near-band case run to its end: exact either way, in fewer Gauss-Newton steps with the growth
-    before each step than without it (8 against 11 when written)."""
+    """The same near-band case run to its end: exact either way, and within 1e-6 of the answer in fewer
+    Gauss-Newton steps with the growth before each step than without it (4 against 8 when written; the
+    steps after that are the round-off's, and their number depends on the factorization)."""
     monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
     model, data, exact = _measured_at_few_dofs()
     low = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
@@ -434,7 +435,8 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
         res = cu.update(model, low, reduction="dynamic")
         assert res.converged
         np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
-        steps.append(len(res.history))
+        errors = [np.max(np.abs(record.theta / exact - 1)) for record in res.history]
+        steps.append(1 + next(i for i, error in enumerate(errors) if error <= 1e-6))
     assert steps[0] < steps[1]
 
 
