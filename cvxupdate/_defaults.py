@@ -431,6 +431,9 @@ CONDENSATION_RUN_GAP = 64
 #: use (the machine's, or its control group's limit): with p = 1000 groups on the 96,000-DOF benchmark
 #: truss the run passed 20 GiB of this 24 GiB machine after 22 minutes, still growing.
 CONDENSATION_MEMORY_FRACTION = 0.5
+#: ... and, before it stops, the subspace is compressed to this fraction of its vectors, keeping the
+#: expansions and the lowest Ritz vectors of the model with the test DOFs fixed (a thick restart).
+CONDENSATION_RESTART_KEEP = 0.5
 #: The limit in bytes where the system does not report its physical memory.
 CONDENSATION_MEMORY_FALLBACK = 8 * 2**30
 

@@ -66,6 +66,7 @@ from .._defaults import (
     CONDENSATION_REORTHOGONALIZE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
     CONDENSATION_RESIDUAL_WARN,
+    CONDENSATION_RESTART_KEEP,
     CONDENSATION_ROUNDOFF,
     CONDENSATION_RUN_GAP,
     CONDENSATION_STAGNATION,
@@ -434,6 +435,42 @@ class _Condensation:
         self.kav_phi = np.concatenate([self.kav_phi, added], axis=1)
         return rank
 
+    def compress(self, theta: np.ndarray, coefficients: np.ndarray, keep: int) -> int:
+        """Restart the subspace in place on the span of the expansions (``coefficients``, (q, m)) and the
+        ``keep`` lowest Ritz vectors of the model with the test DOFs fixed at ``theta``; its new size.
+
+        The new basis is ``V Y`` with ``Y`` an orthonormal basis of those coefficient vectors, written over
+        the old basis's first columns a block of rows at a time (no second basis), and every reduced matrix
+        is transformed, not formed again (``Y^T (V^T K_j V) Y``): no sparse product, no solve. The
+        expansions at ``theta`` are the same in the compressed subspace (each mode's Galerkin solution lies
+        in it, so it is the Galerkin solution there too), and the fixed-interface modes that the
+        preconditioner ``K_ref^{-1}`` resolves worst (the lowest: the expansions converge by about
+        ``lambda_max / mu`` per growth) are kept converged, deflated, where a plain restart would build
+        them again.
+        """
+        q = self.size
+        kvv = np.tensordot(np.append(theta, 1.0), self.kvv, axes=1)
+        try:
+            _, ritz = scipy.linalg.eigh(kvv, self.mvv, subset_by_index=[0, min(keep, q) - 1])
+        except (ValueError, np.linalg.LinAlgError):
+            return q
+        left, singular, _ = np.linalg.svd(np.hstack([coefficients, ritz]), full_matrices=False)
+        y = left[:, singular > CONDENSATION_BASIS_DROP_RTOL * singular[0]]
+        k = y.shape[1]
+        if k >= q:
+            return q
+        self.basis = _times_in_place(self._storage[:, :q], y)
+        if self.strain_b:
+            _times_in_place(self._strains[:, :q], y)
+        self.kvv = np.stack([y.T @ block @ y for block in self.kvv])
+        self.kvv = 0.5 * (self.kvv + self.kvv.transpose(0, 2, 1))
+        mvv = y.T @ self.mvv @ y
+        self.mvv = 0.5 * (mvv + mvv.T)
+        self.kav, self.mav = self.kav @ y, self.mav @ y
+        self.kav_phi = np.einsum("qk,pqm->pkm", y, self.kav_phi)
+        self._eigen = None
+        return k
+
     def drop_strains(self) -> None:
         """Form the reduced group matrices from the groups' rows from now on, and free the element strains."""
         self.strain_b, self.strain_k = [], []
@@ -692,6 +729,9 @@ class _Outer:
     memory_needed: int = 0
     #: The subspace size at which the element strains were dropped to stay within the limit (0: never).
     strains_dropped_at: int = 0
+    #: The subspace sizes at which it was compressed to stay within the limit, and its size after the last.
+    compressions: list[int] = dataclasses.field(default_factory=list)
+    compressed_at: int = 0
 
 
 def dynamic_condensation(
@@ -872,8 +912,11 @@ def dynamic_condensation(
                     outer.strains_dropped_at = condensation.size
                     needed = condensation.bytes_at(grown)
             if needed > outer.memory_limit:
-                outer.memory_needed = needed  # the next growth would not fit: stop here, and say so
-                break
+                compressed = _make_room(condensation, theta, state, grown - condensation.size, outer)
+                if compressed is None:
+                    outer.memory_needed = needed  # the next growth would not fit: stop here, and say so
+                    break
+                state = compressed
             # The expansions' change since the subspace last grew (the direction in which it must hold them
             # next), and more Krylov vectors of each mode's own preconditioned operator
             # K_ref^{-1} D_dd(theta, lambda_i).
@@ -983,9 +1026,12 @@ def _grow_before_step(
     step = bounded_gauss_newton_step(jacobian, errors, theta, lower, upper)
     if np.any(step):
         directions.append(step)
-    grown = condensation.size + len(directions) * condensation.lam.size
-    if condensation.bytes_at(grown) > outer.memory_limit:
-        return state
+    added = len(directions) * condensation.lam.size
+    if condensation.bytes_at(condensation.size + added) > outer.memory_limit:
+        compressed = _make_room(condensation, theta, state, added, outer)
+        if compressed is None:
+            return state
+        errors, jacobian, coefficients = state = compressed
     psi = condensation.shapes(coefficients)
     vectors = [condensation.factor.solve(condensation.derivative_load(direction, psi)) for direction in directions]
     if condensation.grow(vectors) == 0:
@@ -994,6 +1040,24 @@ def _grow_before_step(
     if refreshed is None:
         padding = np.zeros((condensation.size - coefficients.shape[0], coefficients.shape[1]))
         return errors, jacobian, np.vstack([coefficients, padding])
+    return refreshed
+
+
+def _make_room(condensation: _Condensation, theta: np.ndarray, state: tuple, added: int, outer: _Outer) -> tuple | None:
+    """Compress the subspace (:meth:`_Condensation.compress`, keeping CONDENSATION_RESTART_KEEP of it) so
+    that a growth by ``added`` vectors fits in the memory limit; the state at ``theta`` there (the same
+    residual and expansions, the Jacobian of the smaller subspace), or None where it would not fit even
+    so, or where the subspace has not grown since it was last compressed."""
+    q, m = condensation.size, condensation.lam.size
+    keep = int(CONDENSATION_RESTART_KEEP * q) - m
+    if keep < m or q == outer.compressed_at or condensation.bytes_at(keep + m + added) > outer.memory_limit:
+        return None
+    size = condensation.compress(theta, state[2], keep)
+    refreshed = condensation.evaluate(theta) if size < q else None
+    if refreshed is None:
+        return None
+    outer.compressions.append(q)
+    outer.compressed_at = size
     return refreshed
 
 
@@ -1177,6 +1241,7 @@ def _result(
         "rejected": outer.rejected,
         "memory_limited": bool(outer.memory_needed),
         "strains_dropped_at": outer.strains_dropped_at,
+        "compressions": tuple(outer.compressions),
         "fixed_interface": lowest,
         "relative_residual": relative_residual,
         "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),

@@ -179,24 +179,47 @@ def test_one_step_per_subspace():
     np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
 
 
-def test_a_subspace_that_would_outgrow_the_memory_limit_stops_and_says_so(monkeypatch):
-    """The subspace's memory (basis and reduced group matrices) is checked before each growth: with a limit
-    that the first subspace already nearly fills, the run stops growing, is not converged, and names the limit
-    (with p = 1000 on the 96,000-DOF truss the run passed 20 GiB still growing)."""
+def _truss_at_30_dofs():
     model = cu.problems.space_truss(10, 1, 4, booms=1)
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
     data = cu.normal_modes(model.with_nominal(exact), n_modes=4).at_dofs(np.arange(0, model.n_dof, 16)[:30])
+    return model, data, exact
+
+
+def test_a_subspace_at_the_memory_limit_is_compressed_and_the_run_goes_on(monkeypatch):
+    """The subspace's memory (basis and reduced group matrices) is checked before each growth: with a limit
+    that the first subspace already nearly fills, the subspace is compressed (to half, keeping the expansions
+    and the lowest fixed-interface Ritz vectors) each time the next growth would not fit, and the run still
+    comes back exact, within the limit, without a memory warning."""
+    model, data, exact = _truss_at_30_dofs()
     full = cu.update(model, data, reduction="dynamic")
-    assert full.converged and not any("memory" in w for w in full.warnings)
+    assert full.converged and not any("memory" in w for w in full.warnings) and full.details["compressions"] == ()
     first = full.details["subspace"][0]
     sized = _Condensation(model, data, model.nominal, "auto")
     limit = float(sized.bytes_at(first + 1))  # the first subspace fits, no growth of it does
     monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
+    compressed = cu.update(model, data, reduction="dynamic")
+    assert compressed.converged and compressed.warnings == ()
+    assert compressed.details["compressions"] and not compressed.details["memory_limited"]
+    # Every subspace within the limit (the element strains dropped on the way: the row form takes less).
+    assert sized.bytes_at(max(compressed.details["subspace"]), strains=False) <= limit
+    np.testing.assert_allclose(compressed.theta, exact, rtol=1e-8)
+
+
+def test_a_subspace_that_cannot_grow_even_compressed_stops_and_says_so(monkeypatch):
+    """With a limit that not even the compressed subspace can grow in, the run stops growing, is not
+    converged, and names the limit (with p = 1000 on the 96,000-DOF truss the run passed 20 GiB still
+    growing)."""
+    model, data, _ = _truss_at_30_dofs()
+    first = cu.update(model, data, reduction="dynamic").details["subspace"][0]
+    sized = _Condensation(model, data, model.nominal, "auto")
+    limit = float(sized.bytes_at(2 * data.eigenvalues.size))
+    monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
     capped = cu.update(model, data, reduction="dynamic")
     assert not capped.converged
-    assert capped.details["subspace"][-1] == first
+    assert capped.details["subspace"][-1] == first and capped.details["compressions"] == ()
     assert any("stopped growing at" in w and "GiB" in w for w in capped.warnings)
-    assert capped.details["memory_limited"] and not full.details["memory_limited"]
+    assert capped.details["memory_limited"]
     assert capped.details["strains_dropped_at"] == 0  # without them the growth would not fit either: kept
 
 
@@ -440,8 +463,11 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     assert steps[0] < steps[1]
 
 
-def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch):
-    """Where the growth before a step would pass the memory limit it is not made: the state comes back as it was."""
+@pytest.mark.parametrize("room", ["compressed", "none"])
+def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch, room):
+    """Where the growth before a step would pass the memory limit the subspace is compressed first, and the
+    growth made in the smaller one; where even that would not fit, nothing is made: the state comes back as
+    it was."""
     monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
     model, data, _ = _measured_at_few_dofs()
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
@@ -450,11 +476,16 @@ def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch):
     condensation.start(theta, theta)
     state = condensation.evaluate(theta)
     size = condensation.size
-    outer = condensation_module._Outer(memory_limit=float(condensation.bytes_at(size + 1)))
+    limit = float(condensation.bytes_at(size + 1 if room == "compressed" else 2 * data.eigenvalues.size))
+    outer = condensation_module._Outer(memory_limit=limit)
     unbounded = np.full(theta.size, np.inf)
     after = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
-    assert after is state
-    assert condensation.size == size
+    if room == "none":
+        assert after is state and condensation.size == size and outer.compressions == []
+        return
+    assert outer.compressions == [size] and condensation.size <= size
+    assert condensation.bytes_at(condensation.size) <= limit
+    np.testing.assert_array_equal(after[0], condensation.evaluate(theta)[0])  # the grown subspace's own
 
 
 def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(monkeypatch):
@@ -485,6 +516,47 @@ def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(m
     assert first <= lean.details["strains_dropped_at"] < lean.details["subspace"][-1]
     np.testing.assert_allclose(lean.theta, exact, rtol=1e-8)
     assert full.details["strains_dropped_at"] == 0
+
+
+def test_a_compressed_subspace_keeps_the_expansions_and_its_reduced_matrices_are_its_own():
+    """The compression (a thick restart) writes ``V Y`` over the basis and transforms every reduced matrix: the
+    residual and the expansions at theta are those of the subspace before it (each mode's Galerkin solution
+    lies in the smaller one), the basis stays orthonormal, and the reduced matrices and element strains equal
+    those formed from the compressed basis afresh."""
+    model, data, _ = _measured_at_few_dofs()
+    data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
+    theta = model.nominal * 1.05
+    condensation = _Condensation(model, data, model.nominal, "auto")
+    condensation.start(model.nominal, theta)
+    assert condensation.strain_b
+    before = condensation.evaluate(theta)
+    psi = condensation.shapes(before[2])
+    q = condensation.size
+    size = condensation.compress(theta, before[2], keep=q // 4)
+    assert 0 < size <= q // 4 + 2 < q
+    after = condensation.evaluate(theta)
+    np.testing.assert_allclose(after[0], before[0], rtol=1e-8, atol=1e-10 * np.abs(before[0]).max())
+    np.testing.assert_allclose(condensation.shapes(after[2]), psi, rtol=0, atol=1e-9 * np.abs(psi).max())
+    basis = condensation.basis
+    np.testing.assert_allclose(basis.T @ basis, np.eye(size), atol=1e-12)
+    fresh = _Condensation(model, data, model.nominal, "auto")
+    fresh.grow(np.asfortranarray(basis.copy()))
+    rotation = basis.T @ fresh.basis  # the same span: fresh's basis is this one rotated
+    np.testing.assert_allclose(rotation.T @ rotation, np.eye(size), atol=1e-10)
+    transformed = {
+        "kvv": rotation.T @ condensation.kvv @ rotation,
+        "mvv": rotation.T @ condensation.mvv @ rotation,
+        "kav": condensation.kav @ rotation,
+        "mav": condensation.mav @ rotation,
+        "kav_phi": np.einsum("qk,pqm->pkm", rotation, condensation.kav_phi),
+        "strains": condensation._strains[:, :size] @ rotation,
+    }
+    for name, mine in transformed.items():
+        theirs = fresh._strains[:, :size] if name == "strains" else getattr(fresh, name)
+        np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-9 * np.abs(theirs).max(), err_msg=name)
+    # The compressed subspace grows on: the next vectors are orthogonalized against the compressed basis.
+    assert condensation.grow(np.random.default_rng(1).standard_normal((condensation.d.size, 3))) == 3
+    np.testing.assert_allclose(condensation.basis.T @ condensation.basis, np.eye(size + 3), atol=1e-12)
 
 
 def test_the_fixed_interface_ritz_values_bound_the_true_ones_at_an_indefinite_theta():
