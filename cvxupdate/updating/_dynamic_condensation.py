@@ -807,15 +807,19 @@ def dynamic_condensation(
         condensations have poles, just above it the expansions converge
         slowly.
         ``converged`` is True only when both the Gauss-Newton run and the
-        expansions converged. The subspace stops growing, with a warning,
-        where its next growth would take more than
-        ``CONDENSATION_MEMORY_FRACTION`` of the memory the process may use
-        (the basis and ``p + 1`` reduced group matrices: many groups;
-        ``details["memory_limited"]``); where the element strains are kept
-        (a model built from elements), they are dropped first and the growth
-        goes on from the groups' rows (``details["strains_dropped_at"]``, the
-        subspace size then; 0 if never). The first subspace, formed before
-        the loop, is not checked.
+        expansions converged. Where the subspace's next growth would take
+        more than ``CONDENSATION_MEMORY_FRACTION`` of the memory the process
+        may use (the basis and ``p + 1`` reduced group matrices), the element
+        strains, where they are kept (a model built from elements), are
+        dropped first and the growth goes on from the groups' rows
+        (``details["strains_dropped_at"]``, the subspace size then; 0 if
+        never); then the subspace is compressed to
+        ``CONDENSATION_RESTART_KEEP`` of its vectors, keeping the expansions
+        and the lowest Ritz vectors of the model with the test DOFs fixed (a
+        thick restart; ``details["compressions"]``, the sizes compressed);
+        where even the compressed subspace could not grow it stops, with a
+        warning (``details["memory_limited"]``). The first subspace, formed
+        before the loop, is not checked.
 
     Raises
     ------
