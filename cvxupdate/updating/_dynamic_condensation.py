@@ -890,7 +890,6 @@ def dynamic_condensation(
     # The point before the last step, to judge that step once the subspace has grown where it led.
     before: np.ndarray | None = None
     grown_since_step = exhausted = stepped = False
-    steps_taken: list[float] = []  # the relative change of each step
     while True:
         psi = condensation.shapes(state[2])
         rho = condensation.unmeasured_residual(theta, psi)
@@ -900,24 +899,13 @@ def dynamic_condensation(
             break
         target = max(converged_at, CONDENSATION_FORCING * step / condition)
         forced = stepped and expansion_error > converged_at and growths < max_iter
-        grow = settled or expansion_error > target or forced
-        if grow:
+        if settled or expansion_error > target or forced:
             outer.sizes.append(condensation.size)
             outer.expansion_errors.append(expansion_error)
             outer.thetas.append(theta.copy())
             here.append(expansion_error)
-            # Round-off: the expansions no longer improve at this theta. Where Gauss-Newton's steps still
-            # contract (each at most half the one before) a step is taken with the expansions as they are:
-            # on the 998,400-DOF truss they stalled at 6e-11, above the step's target, with theta 1.2e-6 off
-            # and the steps falling by 5 each.
-            stalled = _stagnated(here)
-            contracting = len(steps_taken) > 1 and 0 < steps_taken[-1] <= 0.5 * steps_taken[-2]
-            if growths >= max_iter or (
-                stalled and (settled or expansion_error > CONDENSATION_ROUNDOFF or not contracting)
-            ):
-                break  # out of subspaces, or round-off
-            grow = not stalled
-        if grow:
+            if growths >= max_iter or _stagnated(here):
+                break  # out of subspaces, or round-off: the expansions no longer improve at this theta
             grown = condensation.size + (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size
             needed = condensation.bytes_at(grown)
             if needed > outer.memory_limit and condensation.strain_b:
@@ -980,7 +968,6 @@ def dynamic_condensation(
         theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
         steps += 1
         step = relative_change(theta, previous)
-        steps_taken.append(step)
         before, grown_since_step, stepped = previous, False, step > tol and radius >= CONDENSATION_TRUST
         if step > 0:
             here = []
