@@ -435,9 +435,10 @@ class _Condensation:
         self.kav_phi = np.concatenate([self.kav_phi, added], axis=1)
         return rank
 
-    def compress(self, theta: np.ndarray, coefficients: np.ndarray, keep: int) -> int:
+    def compress(self, theta: np.ndarray, coefficients: np.ndarray, keep: int) -> np.ndarray | None:
         """Restart the subspace in place on the span of the expansions (``coefficients``, (q, m)) and the
-        ``keep`` lowest Ritz vectors of the model with the test DOFs fixed at ``theta``; its new size.
+        ``keep`` lowest Ritz vectors of the model with the test DOFs fixed at ``theta``; the map ``Y`` (q, k)
+        from the old coefficients to the new (``Y^T c``), or None where the subspace is left as it was.
 
         The new basis is ``V Y`` with ``Y`` an orthonormal basis of those coefficient vectors, written over
         the old basis's first columns a block of rows at a time (no second basis), and every reduced matrix
@@ -453,12 +454,11 @@ class _Condensation:
         try:
             _, ritz = scipy.linalg.eigh(kvv, self.mvv, subset_by_index=[0, min(keep, q) - 1])
         except (ValueError, np.linalg.LinAlgError):
-            return q
+            return None
         left, singular, _ = np.linalg.svd(np.hstack([coefficients, ritz]), full_matrices=False)
         y = left[:, singular > CONDENSATION_BASIS_DROP_RTOL * singular[0]]
-        k = y.shape[1]
-        if k >= q:
-            return q
+        if y.shape[1] >= q:
+            return None
         self.basis = _times_in_place(self._storage[:, :q], y)
         if self.strain_b:
             _times_in_place(self._strains[:, :q], y)
@@ -469,7 +469,7 @@ class _Condensation:
         self.kav, self.mav = self.kav @ y, self.mav @ y
         self.kav_phi = np.einsum("qk,pqm->pkm", y, self.kav_phi)
         self._eigen = None
-        return k
+        return y
 
     def drop_strains(self) -> None:
         """Form the reduced group matrices from the groups' rows from now on, and free the element strains."""
@@ -1056,12 +1056,15 @@ def _make_room(condensation: _Condensation, theta: np.ndarray, state: tuple, add
     keep = int(CONDENSATION_RESTART_KEEP * q) - m
     if keep < m or q == outer.compressed_at or condensation.bytes_at(keep + m + added) > outer.memory_limit:
         return None
-    size = condensation.compress(theta, state[2], keep)
-    refreshed = condensation.evaluate(theta) if size < q else None
-    if refreshed is None:
+    transform = condensation.compress(theta, state[2], keep)
+    if transform is None:
         return None
     outer.compressions.append(q)
-    outer.compressed_at = size
+    outer.compressed_at = condensation.size
+    refreshed = condensation.evaluate(theta)
+    if refreshed is None:  # theta on a pole of the compressed subspace: the last evaluation, its coefficients mapped
+        errors, jacobian, coefficients = state
+        return errors, jacobian, transform.T @ coefficients
     return refreshed
 
 

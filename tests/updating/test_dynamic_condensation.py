@@ -179,6 +179,23 @@ def test_one_step_per_subspace():
     np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
 
 
+def test_a_pole_in_the_compressed_subspace_keeps_the_last_evaluation_mapped(monkeypatch):
+    """Where theta falls on a pole of the compressed subspace, the last evaluation is kept with its coefficients
+    mapped into the compressed basis: the same expansions, the right shape."""
+    model, data, _ = _measured_at_few_dofs()
+    data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
+    condensation = _Condensation(model, data, model.nominal, "auto")
+    condensation.start(model.nominal, model.nominal * 1.05)
+    state = condensation.evaluate(model.nominal)
+    psi = condensation.shapes(state[2])
+    outer = condensation_module._Outer(memory_limit=np.inf)
+    monkeypatch.setattr(condensation, "evaluate", lambda theta, jacobian=True: None)
+    after = condensation_module._make_room(condensation, model.nominal, state, 1, outer)
+    assert outer.compressions and after[2].shape == (condensation.size, data.eigenvalues.size)
+    assert after[0] is state[0]
+    np.testing.assert_allclose(condensation.shapes(after[2]), psi, rtol=0, atol=1e-9 * np.abs(psi).max())
+
+
 def _truss_at_30_dofs():
     model = cu.problems.space_truss(10, 1, 4, booms=1)
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
@@ -532,9 +549,11 @@ def test_a_compressed_subspace_keeps_the_expansions_and_its_reduced_matrices_are
     before = condensation.evaluate(theta)
     psi = condensation.shapes(before[2])
     q = condensation.size
-    size = condensation.compress(theta, before[2], keep=q // 4)
-    assert 0 < size <= q // 4 + 2 < q
+    transform = condensation.compress(theta, before[2], keep=q // 4)
+    size = condensation.size
+    assert transform.shape == (q, size) and 0 < size <= q // 4 + 2 < q
     after = condensation.evaluate(theta)
+    np.testing.assert_allclose(after[2], transform.T @ before[2], rtol=0, atol=1e-9 * np.abs(before[2]).max())
     np.testing.assert_allclose(after[0], before[0], rtol=1e-8, atol=1e-10 * np.abs(before[0]).max())
     np.testing.assert_allclose(condensation.shapes(after[2]), psi, rtol=0, atol=1e-9 * np.abs(psi).max())
     basis = condensation.basis
