@@ -455,7 +455,9 @@ class _Condensation:
             _, ritz = scipy.linalg.eigh(kvv, self.mvv, subset_by_index=[0, min(keep, q) - 1])
         except (ValueError, np.linalg.LinAlgError):
             return None
-        left, singular, _ = np.linalg.svd(np.hstack([coefficients, ritz]), full_matrices=False)
+        kept = np.hstack([coefficients, ritz])
+        kept = kept / np.where((norms := np.linalg.norm(kept, axis=0)) > 0, norms, 1.0)  # unit columns
+        left, singular, _ = np.linalg.svd(kept, full_matrices=False)
         y = left[:, singular > CONDENSATION_BASIS_DROP_RTOL * singular[0]]
         if y.shape[1] >= q:
             return None
@@ -906,21 +908,17 @@ def dynamic_condensation(
             here.append(expansion_error)
             if growths >= max_iter or _stagnated(here):
                 break  # out of subspaces, or round-off: the expansions no longer improve at this theta
-            grown = condensation.size + (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size
-            needed = condensation.bytes_at(grown)
-            if needed > outer.memory_limit and condensation.strain_b:
-                if condensation.bytes_at(grown, strains=False) <= outer.memory_limit:
-                    # The element strains (as many rows as elements, more than the basis's on a truss) go
-                    # first: the row form needs none, and the subspace grows on, with more flops per growth.
-                    condensation.drop_strains()
-                    outer.strains_dropped_at = condensation.size
-                    needed = condensation.bytes_at(grown)
+            added = (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size
+            needed = condensation.bytes_at(condensation.size + added)
             if needed > outer.memory_limit:
-                compressed = _make_room(condensation, theta, state, grown - condensation.size, outer)
+                compressed = _make_room(condensation, theta, state, added, outer)
                 if compressed is None:
                     outer.memory_needed = needed  # the next growth would not fit: stop here, and say so
                     break
-                state = compressed
+                if compressed is not state:
+                    # Compressed: the subspace no longer holds the expansions at the point before the last
+                    # step (that step is not judged again), and its errors at theta start afresh.
+                    state, before, here = compressed, None, []
             # The expansions' change since the subspace last grew (the direction in which it must hold them
             # next), and more Krylov vectors of each mode's own preconditioned operator
             # K_ref^{-1} D_dd(theta, lambda_i).
@@ -1048,11 +1046,19 @@ def _grow_before_step(
 
 
 def _make_room(condensation: _Condensation, theta: np.ndarray, state: tuple, added: int, outer: _Outer) -> tuple | None:
-    """Compress the subspace (:meth:`_Condensation.compress`, keeping CONDENSATION_RESTART_KEEP of it) so
-    that a growth by ``added`` vectors fits in the memory limit; the state at ``theta`` there (the same
-    residual and expansions, the Jacobian of the smaller subspace), or None where it would not fit even
-    so, or where the subspace has not grown since it was last compressed."""
+    """Make room in the memory limit for a growth by ``added`` vectors: drop the element strains where that
+    is enough (``state`` itself comes back), else compress the subspace (:meth:`_Condensation.compress`,
+    keeping CONDENSATION_RESTART_KEEP of it) and return the state at ``theta`` there (the same residual and
+    expansions, the Jacobian of the smaller subspace; at a pole of it, the last evaluation with its
+    coefficients mapped); None where it would not fit even so, or where the subspace has not grown since it
+    was last compressed."""
     q, m = condensation.size, condensation.lam.size
+    if condensation.strain_b and condensation.bytes_at(q + added, strains=False) <= outer.memory_limit:
+        # The element strains (as many rows as elements, more than the basis's on a truss) go first: the row
+        # form needs none, and the subspace grows on, with more flops per growth.
+        condensation.drop_strains()
+        outer.strains_dropped_at = q
+        return state
     keep = int(CONDENSATION_RESTART_KEEP * q) - m
     if keep < m or q == outer.compressed_at or condensation.bytes_at(keep + m + added) > outer.memory_limit:
         return None

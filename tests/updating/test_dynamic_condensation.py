@@ -186,6 +186,7 @@ def test_a_pole_in_the_compressed_subspace_keeps_the_last_evaluation_mapped(monk
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     condensation = _Condensation(model, data, model.nominal, "auto")
     condensation.start(model.nominal, model.nominal * 1.05)
+    condensation.drop_strains()  # else dropping them would make the room
     state = condensation.evaluate(model.nominal)
     psi = condensation.shapes(state[2])
     outer = condensation_module._Outer(memory_limit=np.inf)
@@ -218,7 +219,8 @@ def test_a_subspace_at_the_memory_limit_is_compressed_and_the_run_goes_on(monkey
     compressed = cu.update(model, data, reduction="dynamic")
     assert compressed.converged and compressed.warnings == ()
     assert compressed.details["compressions"] and not compressed.details["memory_limited"]
-    # Every subspace within the limit (the element strains dropped on the way: the row form takes less).
+    # Every subspace within the limit (the element strains dropped first: the row form takes less).
+    assert 0 < compressed.details["strains_dropped_at"] <= min(compressed.details["compressions"])
     assert sized.bytes_at(max(compressed.details["subspace"]), strains=False) <= limit
     np.testing.assert_allclose(compressed.theta, exact, rtol=1e-8)
 
@@ -480,27 +482,38 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     assert steps[0] < steps[1]
 
 
-@pytest.mark.parametrize("room", ["compressed", "none"])
+@pytest.mark.parametrize("room", ["strains", "compressed", "none"])
 def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch, room):
-    """Where the growth before a step would pass the memory limit the subspace is compressed first, and the
-    growth made in the smaller one; where even that would not fit, nothing is made: the state comes back as
-    it was."""
+    """Where the growth before a step would pass the memory limit the element strains go first where that is
+    enough, else the subspace is compressed, and the growth made in the smaller one; where even that would
+    not fit, nothing is made: the state comes back as it was."""
     monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
     model, data, _ = _measured_at_few_dofs()
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     theta = model.nominal
     condensation = _Condensation(model, data, theta, "auto")
     condensation.start(theta, theta)
+    if room == "strains":
+        grown = condensation.size + (condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2
+        assert condensation.strain_b
+        limit = float(condensation.bytes_at(grown, strains=False))
+    else:
+        condensation.drop_strains()  # else dropping them would make the room
     state = condensation.evaluate(theta)
     size = condensation.size
-    limit = float(condensation.bytes_at(size + 1 if room == "compressed" else 2 * data.eigenvalues.size))
+    if room != "strains":
+        limit = float(condensation.bytes_at(size + 1 if room == "compressed" else 2 * data.eigenvalues.size))
     outer = condensation_module._Outer(memory_limit=limit)
     unbounded = np.full(theta.size, np.inf)
     after = condensation_module._grow_before_step(condensation, theta, state, -unbounded, unbounded, outer)
     if room == "none":
         assert after is state and condensation.size == size and outer.compressions == []
         return
-    assert outer.compressions == [size] and condensation.size <= size
+    if room == "strains":
+        assert not condensation.strain_b and outer.strains_dropped_at == size and outer.compressions == []
+        assert condensation.size == grown
+        return
+    assert outer.compressions == [size] and outer.compressed_at < condensation.size <= size  # then grown
     assert condensation.bytes_at(condensation.size) <= limit
     np.testing.assert_array_equal(after[0], condensation.evaluate(theta)[0])  # the grown subspace's own
 
