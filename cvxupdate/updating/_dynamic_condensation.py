@@ -1060,8 +1060,15 @@ def _make_room(condensation: _Condensation, theta: np.ndarray, state: tuple, add
         outer.strains_dropped_at = q
         return state
     keep = int(CONDENSATION_RESTART_KEEP * q) - m
-    if keep < m or q == outer.compressed_at or condensation.bytes_at(keep + m + added) > outer.memory_limit:
+    if (
+        keep < m
+        or q == outer.compressed_at
+        or condensation.bytes_at(keep + m + added, strains=False) > outer.memory_limit
+    ):
         return None
+    if condensation.strain_b and condensation.bytes_at(keep + m + added) > outer.memory_limit:
+        condensation.drop_strains()  # the compressed subspace fits without them only: both
+        outer.strains_dropped_at = q
     transform = condensation.compress(theta, state[2], keep)
     if transform is None:
         return None

@@ -482,26 +482,28 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     assert steps[0] < steps[1]
 
 
-@pytest.mark.parametrize("room", ["strains", "compressed", "none"])
+@pytest.mark.parametrize("room", ["strains", "both", "compressed", "none"])
 def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch, room):
     """Where the growth before a step would pass the memory limit the element strains go first where that is
-    enough, else the subspace is compressed, and the growth made in the smaller one; where even that would
-    not fit, nothing is made: the state comes back as it was."""
+    enough, else the subspace is compressed (the strains dropped too where it fits only without them), and
+    the growth made in the smaller one; where even that would not fit, nothing is made: the state comes back
+    as it was."""
     monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
     model, data, _ = _measured_at_few_dofs()
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     theta = model.nominal
     condensation = _Condensation(model, data, theta, "auto")
     condensation.start(theta, theta)
-    if room == "strains":
-        grown = condensation.size + (condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2
+    added = (condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2
+    if room in ("strains", "both"):
         assert condensation.strain_b
+        grown = condensation.size + added if room == "strains" else condensation.size // 2 + added
         limit = float(condensation.bytes_at(grown, strains=False))
     else:
         condensation.drop_strains()  # else dropping them would make the room
     state = condensation.evaluate(theta)
     size = condensation.size
-    if room != "strains":
+    if room not in ("strains", "both"):
         limit = float(condensation.bytes_at(size + 1 if room == "compressed" else 2 * data.eigenvalues.size))
     outer = condensation_module._Outer(memory_limit=limit)
     unbounded = np.full(theta.size, np.inf)
@@ -514,6 +516,7 @@ def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch, roo
         assert condensation.size == grown
         return
     assert outer.compressions == [size] and outer.compressed_at < condensation.size <= size  # then grown
+    assert not condensation.strain_b and outer.strains_dropped_at == (size if room == "both" else 0)
     assert condensation.bytes_at(condensation.size) <= limit
     np.testing.assert_array_equal(after[0], condensation.evaluate(theta)[0])  # the grown subspace's own
 
