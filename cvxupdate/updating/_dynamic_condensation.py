@@ -456,8 +456,7 @@ class _Condensation:
         except (ValueError, np.linalg.LinAlgError):
             return None
         kept = np.hstack([coefficients, ritz])
-        kept = kept / np.where((norms := np.linalg.norm(kept, axis=0)) > 0, norms, 1.0)  # unit columns
-        left, singular, _ = np.linalg.svd(kept, full_matrices=False)
+        left, singular, _ = np.linalg.svd(kept / safe_column_norms(kept), full_matrices=False)  # unit columns
         y = left[:, singular > CONDENSATION_BASIS_DROP_RTOL * singular[0]]
         if y.shape[1] >= q:
             return None
