@@ -637,3 +637,13 @@ ML_STUCK_RTOL = 0.02
 #: The bounded Gauss-Newton and Levenberg-Marquardt steps use BVLS up to this many parameters and SciPy's
 #: trust-region reflective method above it (BVLS's active-set loop grows with the square of their number).
 BVLS_MAX_PARAMETERS = 200
+
+
+#: Where the exact path's first Gauss-Newton step would move a group by more than CONDENSATION_TRUST of its
+#: nominal value, its steps are iteratively regularized toward the nominal values (``min ||e + J d||^2 +
+#: alpha ||(theta + d - theta0) / theta0||^2``), starting from the smallest ``alpha`` that keeps that step within
+#: the trust region, and ``alpha`` falls by this factor after each step ...
+CONDENSATION_PRIOR_DECAY = 0.1
+
+#: ... until it is below this fraction of ``||J diag(theta0)||_2^2`` at the first step, where it is dropped.
+CONDENSATION_PRIOR_FLOOR = 1e-18

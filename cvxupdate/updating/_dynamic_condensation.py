@@ -63,6 +63,8 @@ from .._defaults import (
     CONDENSATION_MIN_TRUST,
     CONDENSATION_NEAR_BAND,
     CONDENSATION_POLE_RTOL,
+    CONDENSATION_PRIOR_DECAY,
+    CONDENSATION_PRIOR_FLOOR,
     CONDENSATION_REORTHOGONALIZE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
     CONDENSATION_RESIDUAL_WARN,
@@ -81,6 +83,7 @@ from .._defaults import (
     REDUCTION_ERROR_WARN,
 )
 from .._linalg._gauss_newton import bounded_gauss_newton_step
+from .._linalg._iterative_regularization import IterativeRegularization
 from .._linalg._scaling import safe_column_norms
 from .._linalg.factorization import factorize
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError, SolverError
@@ -94,6 +97,7 @@ from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_toler
 from ..system._build import build_system
 from ..system._identifiability import diagnose_matrix
 from ..system._linear_system import LinearSystem
+from ._direct_condensation import direct_condensation
 from ._dynamic_residual import bounded_descent, residual_cost
 from .iterated import check_iteration
 
@@ -110,7 +114,10 @@ __all__ = [
 DYNAMIC_REDUCTION = "dynamic"
 
 #: The method name the exact path's results carry.
-DYNAMIC_CONDENSATION = "dynamic-condensation"
+DYNAMIC_CONDENSATION = METHOD_NAME = "dynamic-condensation"
+
+#: The ``elimination=`` choices of the exact path: the Galerkin subspace, or a factorization per mode.
+ELIMINATIONS = ("subspace", "direct")
 
 
 class _Condensation:
@@ -733,6 +740,8 @@ class _Outer:
     #: The subspace sizes at which it was compressed to stay within the limit, and its size after the last.
     compressions: list[int] = dataclasses.field(default_factory=list)
     compressed_at: int = 0
+    #: The first step's prior weight over ||J diag(|theta0|)||_2^2 (0: the steps were not regularized).
+    prior_weight: float = 0.0
 
 
 def dynamic_condensation(
@@ -744,6 +753,7 @@ def dynamic_condensation(
     max_iter: int = 50,
     backend: str = "auto",
     refactor: bool = True,
+    elimination: str = "subspace",
 ) -> UpdateResult:
     """Update ``theta`` from incomplete modes without reduction error: the exact path for incomplete DOFs.
 
@@ -778,6 +788,13 @@ def dynamic_condensation(
         Factor ``K_dd`` once more after the first step (a better preconditioner:
         its quality is the distance of theta from the factored values); kept
         only where that ``K_dd`` is positive definite.
+    elimination : {"subspace", "direct"}, default "subspace"
+        ``"subspace"``: the unmeasured DOFs in the growing Galerkin subspace
+        (above). ``"direct"``: one factorization of ``K_dd - lambda_i M_dd``
+        per mode and evaluation, and the exact Jacobian by adjoint solves
+        (:func:`~cvxupdate.updating._direct_condensation.direct_condensation`):
+        the path for hundreds of groups, whose cost per step does not grow
+        with ``p``.
 
     Returns
     -------
@@ -847,8 +864,22 @@ def dynamic_condensation(
     tol, max_iter = check_iteration(tol, max_iter)
     if not isinstance(backend, str):
         raise OptionError(f"backend must be a string, got {backend!r}")
+    if not (isinstance(elimination, str) and elimination in ELIMINATIONS):
+        raise OptionError(f"elimination must be one of {list(ELIMINATIONS)}, got {elimination!r}")
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     reference = np.clip(model.nominal, lower, upper)
+    if elimination == "direct" and data.dofs is not None and data.n_rows < model.n_dof:
+        return direct_condensation(
+            model,
+            data,
+            reference,
+            lower,
+            upper,
+            tol=tol,
+            max_iter=max_iter,
+            backend=backend,
+            method=DYNAMIC_CONDENSATION,
+        )
     condensation = _Condensation(model, data, reference, backend)
     theta, transform = _guyan_start(condensation, reference, lower, upper)
     condensation.start(reference, theta, transform)
@@ -891,6 +922,9 @@ def dynamic_condensation(
     # The point before the last step, to judge that step once the subspace has grown where it led.
     before: np.ndarray | None = None
     grown_since_step = exhausted = stepped = False
+    # Iteratively regularized Gauss-Newton where the first step would leave the trust region: each step
+    # pulled toward the nominal values by a weight that falls by CONDENSATION_PRIOR_DECAY per step.
+    prior: IterativeRegularization | None = None
     while True:
         psi = condensation.shapes(state[2])
         rho = condensation.unmeasured_residual(theta, psi)
@@ -960,10 +994,22 @@ def dynamic_condensation(
         # may move each value by at most ``radius`` (at most CONDENSATION_TRUST) of its size.
         reach = radius * np.maximum(np.abs(theta), np.abs(model.nominal))
         box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
-        state = _grow_before_step(condensation, theta, state, box_lower, box_upper, outer)
+        if steps == 0:
+            prior = IterativeRegularization.start(
+                state[1],
+                state[0],
+                theta,
+                reference,
+                max_step=CONDENSATION_TRUST,
+                decay=CONDENSATION_PRIOR_DECAY,
+                floor=CONDENSATION_PRIOR_FLOOR,
+            )
+            outer.prior_weight = prior.relative if prior is not None else 0.0
+        state = _grow_before_step(condensation, theta, state, box_lower, box_upper, outer, prior)
         previous = theta
-        theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
+        theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history, prior)
         steps += 1
+        prior = prior.decayed() if prior is not None else None
         step = relative_change(theta, previous)
         before, grown_since_step, stepped = previous, False, step > tol and radius >= CONDENSATION_TRUST
         if step > 0:
@@ -996,6 +1042,7 @@ def _grow_before_step(
     lower: np.ndarray,
     upper: np.ndarray,
     outer: _Outer,
+    prior: IterativeRegularization | None = None,
 ) -> tuple:
     """Grow the subspace, before a Gauss-Newton step from ``theta`` within ``lower`` and ``upper``, by the
     expansions' derivatives along the step and along the Jacobian's CONDENSATION_WEAK_DIRECTIONS weakest
@@ -1024,7 +1071,8 @@ def _grow_before_step(
     _, _, weak = np.linalg.svd(jacobian / norms, full_matrices=False)
     directions = [row / norms for row in weak[weak.shape[0] - min(CONDENSATION_WEAK_DIRECTIONS, weak.shape[0]) :]]
     # Along the step too: without it the 998,400-DOF run ended 0.30 off, not 1.6e-6 (RESULTS.md).
-    step = bounded_gauss_newton_step(jacobian, errors, theta, lower, upper)
+    along = (errors, jacobian) if prior is None else prior.augment(theta, state)[:2]
+    step = bounded_gauss_newton_step(along[1], along[0], theta, lower, upper)
     if np.any(step):
         directions.append(step)
     added = len(directions) * condensation.lam.size
@@ -1160,10 +1208,29 @@ def _gauss_newton(
     tol: float,
     max_iter: int,
     history: list[IterationRecord],
+    prior: IterativeRegularization | None = None,
 ) -> tuple[np.ndarray, tuple, str]:
+    """Bounded Gauss-Newton on the condensation residual; with a ``prior``, one step on the Tikhonov
+    functional ``||e||^2 + alpha ||(theta - center) / scale||^2`` (its record carries the residual's own norm
+    and ``alpha`` over ``||J diag(scale)||_2^2`` as its ``damping``)."""
     # The residual is the sum of K_aa phi and terms that cancel it: its round-off is a fraction of that size.
     floor = (CONDENSATION_RESIDUAL_ROUNDOFF * condensation.residual_scale(theta)) ** 2
-    return bounded_descent(condensation.evaluate, theta, state, lower, upper, tol, max_iter, history, floor)
+    if prior is None:
+        return bounded_descent(condensation.evaluate, theta, state, lower, upper, tol, max_iter, history, floor)
+    assert max_iter == 1, "the prior's weight is one step's"
+    recorded = len(history)
+
+    def regularized(trial: np.ndarray) -> tuple | None:
+        evaluated = condensation.evaluate(trial)
+        return None if evaluated is None else prior.augment(trial, evaluated)
+
+    theta, augmented, status = bounded_descent(
+        regularized, theta, prior.augment(theta, state), lower, upper, tol, 1, history, floor
+    )
+    state = prior.strip(augmented)
+    if len(history) > recorded:
+        history[-1] = history[-1]._replace(residual_norm=float(np.linalg.norm(state[0])), damping=prior.relative)
+    return theta, state, status
 
 
 def _result(
@@ -1261,6 +1328,7 @@ def _result(
         "memory_limited": bool(outer.memory_needed),
         "strains_dropped_at": outer.strains_dropped_at,
         "compressions": tuple(outer.compressions),
+        "prior_weight": outer.prior_weight,
         "fixed_interface": lowest,
         "relative_residual": relative_residual,
         "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),

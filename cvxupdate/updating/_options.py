@@ -91,6 +91,12 @@ def read_update_options(
     method = canonical_method(keywords["method"])
     if not (isinstance(method, str) and method in UPDATE_METHODS):
         raise OptionError(f"unknown method {method!r}; choose one of {list(UPDATE_METHODS)}")
+    elimination = keywords["elimination"]
+    if not (isinstance(elimination, str) and elimination == defaults["elimination"]):
+        raise OptionError(
+            f"elimination={elimination!r} is an option of the exact path (reduction='dynamic'), not of "
+            "the stacked-system fit or the dynamic residual"
+        )
     solve_keywords = {name: keywords[name] for name in SOLVE_KEYWORDS}
     if method == DYNAMIC_RESIDUAL:
         _reject_for_dynamic_residual(keywords, defaults)

@@ -44,6 +44,7 @@ def update(
     psd: bool | float = False,
     assembly: str = "auto",
     backend: str = "auto",
+    elimination: str = "subspace",
     refine: str | None = None,
     noise: Any = None,
 ) -> UpdateResult:
@@ -68,7 +69,7 @@ def update(
         ``"dynamic"`` is the exact path for incomplete DOFs: each mode's own
         dynamic condensation, iterated to convergence with one factorization
         (:func:`cvxupdate.updating._dynamic_condensation.dynamic_condensation`;
-        it takes ``bounds``, ``tol``, ``max_iter`` and ``backend``).
+        it takes ``bounds``, ``tol``, ``max_iter``, ``backend`` and ``elimination``).
     method : {"normal", "lstsq", "cvxpy", "dynamic-residual"}, default "normal"
         The first three solve the stacked system (see :func:`cvxupdate.solve`);
         ``"dynamic-residual"`` keeps the unmeasured mode components as
@@ -98,6 +99,14 @@ def update(
     backend : {"auto", "cholmod", "pardiso", "superlu"}, default "auto"
         The sparse factorization of ``K_dd`` for the Guyan reduction
         (:func:`cvxupdate.factorization.factorize`).
+    elimination : {"subspace", "direct"}, default "subspace"
+        ``reduction="dynamic"`` only: how each mode's unmeasured DOFs are
+        eliminated. ``"subspace"``: in one Galerkin subspace grown with one
+        factorization of ``K_dd`` (fast with tens to a hundred groups).
+        ``"direct"``: one factorization of ``K_dd - lambda_i M_dd`` per mode
+        and evaluation, and the exact Jacobian by ``r`` adjoint solves per mode,
+        whatever the number of groups: for hundreds of groups or more, where
+        the subspace's Jacobian misleads the steps (RESULTS.md: p = 1000).
     refine : None or "ml", default None
         ``"ml"`` refines the fast estimate to the maximum-likelihood estimate
         under ``noise`` (the weighted output-error fit, one eigensolution per
@@ -187,7 +196,9 @@ def update(
     noise_model = check_refine(refine, noise)
     if isinstance(reduction, str) and reduction == DYNAMIC_REDUCTION:  # the exact path for incomplete DOFs
         check_dynamic_options(keywords, UPDATE_DEFAULTS)
-        exact = dynamic_condensation(model, data, bounds=bounds, tol=tol, max_iter=max_iter, backend=backend)
+        exact = dynamic_condensation(
+            model, data, bounds=bounds, tol=tol, max_iter=max_iter, backend=backend, elimination=elimination
+        )
         if noise_model is None:
             return exact
         if refine == ML:

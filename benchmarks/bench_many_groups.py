@@ -1,0 +1,70 @@
+"""Many groups (p = 1000): the exact path's two eliminations of the unmeasured DOFs, in one run.
+
+The exact path (``cu.update(model, data, reduction="dynamic")``) minimizes each
+mode's dynamic condensation residual by Gauss-Newton. It eliminates the unmeasured
+DOFs either in one Galerkin subspace grown with one factorization of ``K_dd``
+(``elimination="subspace"``, the default) or by one factorization of ``K_dd -
+lambda_i M_dd`` per mode and evaluation with the exact Jacobian by ``r`` adjoint
+solves per mode (``elimination="direct"``). This benchmark compares the two on
+``bench_large.py``'s truss (default 9,600 DOFs), r = 300 test DOFs, m = 10 exact
+modes, theta = theta0 (1 + 0.1 sin(1.7 j)), p = 1000 groups (rank 1000 on Guyan's
+``L``). Printed, in one run: the floor (``bench_large.make_floor``: one
+factorization of ``K_dd`` and its right-hand sides, median of 3), then for each
+elimination its time, its ratio to the floor, the largest relative theta error,
+the steps, whether the result says it converged, and the peak resident memory
+above the model and data (``bench_large.PeakMemory``); then the error after each
+step of each run.
+
+Run:  NUMPY_MADVISE_HUGEPAGE=0 python benchmarks/bench_many_groups.py [--dofs 1e4] [--groups 1000]
+      [--only direct]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+
+import numpy as np
+from bench_large import PeakMemory, make_data, make_floor, make_model
+from common import median_time
+
+import cvxupdate as cu
+
+ELIMINATIONS = ("subspace", "direct")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dofs", type=float, default=1e4)
+    parser.add_argument("--groups", type=int, default=1000)
+    parser.add_argument("--only", choices=ELIMINATIONS, help="run one elimination only")
+    args = parser.parse_args()
+    model = make_model("truss", args.dofs, args.groups)
+    data, exact = make_data(model, 300, 10)
+    floor, _ = make_floor(model, data)
+    floor_time = median_time(floor, 3, warmup=False)
+    print(f"truss, {model.n_dof} DOFs, p = {model.n_groups}, r = {data.n_rows}, m = {data.n_modes}")
+    print(f"floor {floor_time:.3f} s\n")
+    print("| elimination | s | / floor | theta err | steps | converged | peak GiB |")
+    print("|---|---|---|---|---|---|---|")
+    traces = {}
+    for elimination in (args.only,) if args.only else ELIMINATIONS:
+        with warnings.catch_warnings(), PeakMemory() as memory:
+            warnings.simplefilter("ignore")
+            start = time.perf_counter()
+            result = cu.update(model, data, reduction="dynamic", elimination=elimination)
+            elapsed = time.perf_counter() - start
+        error = np.abs(result.theta / exact - 1).max()
+        traces[elimination] = [np.abs(record.theta / exact - 1).max() for record in result.history]
+        print(
+            f"| {elimination} | {elapsed:.1f} | {elapsed / floor_time:.0f} | {error:.2g} | {len(result.history)} "
+            f"| {result.converged} | {memory.mib / 1024:.2f} |",
+            flush=True,
+        )
+    for elimination, trace in traces.items():
+        print(f"\n{elimination}: error after each step", ", ".join(f"{e:.2g}" for e in trace))
+
+
+if __name__ == "__main__":
+    main()

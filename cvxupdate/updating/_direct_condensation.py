@@ -1,0 +1,302 @@
+"""The exact path with no subspace: each mode's dynamic condensation by its own factorization.
+
+The residual is the subspace path's (:mod:`._dynamic_condensation`): with the test
+DOFs ``a``, the others ``d`` and ``D = K(theta) - lambda_i M``,
+
+    e_i(theta) = D_aa phi_a,i + D_ad u_i,   u_i = -D_dd^{-1} D_da phi_a,i,
+
+zero at the exact parameters. Here every evaluation factors ``D_dd(theta, lambda_i)``
+for every mode (Cholesky where it is definite, LU where the model with the test DOFs
+fixed has eigenvalues below ``lambda_i``) and forms the exact Jacobian by the adjoint
+of all ``p`` columns at once,
+
+    J_i = [K_j psi_i]_a - Z_i^T [K_j psi_i]_d,   Z_i = D_dd^{-1} D_da   (r solves),
+
+with ``psi_i = [phi_a,i; u_i]``. An evaluation costs ``m`` factorizations and ``m r``
+solves whatever ``p`` is. The subspace path instead needs its subspace to hold the
+expansions' derivatives along every direction its steps take, and at p = 1000 (the
+benchmark truss, RESULTS.md) its Galerkin Jacobian led the steps astray; this path
+is the one for many groups. The steps are the subspace path's: bounded Gauss-Newton
+in a trust region, iteratively regularized toward the nominal values where the first
+step would leave it (:class:`~cvxupdate._linalg._iterative_regularization.IterativeRegularization`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._defaults import (
+    CONDENSATION_PRIOR_DECAY,
+    CONDENSATION_PRIOR_FLOOR,
+    CONDENSATION_RESIDUAL_ROUNDOFF,
+    CONDENSATION_RESIDUAL_WARN,
+    CONDENSATION_TRUST,
+    DYNAMIC_RESIDUAL_ACTIVE_RTOL,
+)
+from .._linalg._iterative_regularization import IterativeRegularization
+from .._linalg.factorization import SingularMatrixError, factorize, lu_solver
+from ..errors import DataError, ReductionError
+from ..modal._modal_data import ModalData
+from ..model._parameterized import ParameterizedModel
+from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
+from ..solvers.bounds import snap_to_bounds, value_tolerance
+from ..system._identifiability import diagnose_matrix
+from ._dynamic_residual import bounded_descent
+
+__all__ = ["direct_condensation"]
+
+
+class _DirectCondensation:
+    """Every mode's condensation residual and its exact Jacobian at any theta, one factorization per mode."""
+
+    def __init__(self, model: ParameterizedModel, data: ModalData, backend: str) -> None:
+        self.model, self.backend = model, backend
+        self.phi, self.lam = np.asarray(data.shapes), np.asarray(data.eigenvalues)
+        self.a = np.asarray(data.dofs)
+        self.d = np.setdiff1d(np.arange(model.n_dof), self.a)
+        self.m_dd, self.m_da, self.m_aa = self._blocks(model.mass.tocsr())
+        parts = [sp.coo_array(group) for group in model.groups]
+        # Every group's entries with their owner: K_j psi for all j is one sparse (n, p) matrix.
+        self.rows = np.concatenate([part.coords[0] for part in parts])
+        self.cols = np.concatenate([part.coords[1] for part in parts])
+        self.entries = np.concatenate([part.data for part in parts])
+        self.owner = np.repeat(np.arange(len(parts)), [part.nnz for part in parts])
+        self.factorizations = 0
+
+    def _blocks(self, matrix: sp.csr_array) -> tuple[Any, Any, Any]:
+        rows_d = matrix[self.d]
+        return rows_d[:, self.d].tocsc(), rows_d[:, self.a], matrix[self.a][:, self.a]
+
+    def _solver(self, matrix: sp.csc_array):
+        """``D_dd^{-1}``: Cholesky where definite, else LU; None where singular (a pole)."""
+        self.factorizations += 1
+        try:
+            return factorize(matrix, self.backend).solve
+        except ReductionError:
+            pass
+        try:
+            return lu_solver(matrix, scale=float(abs(matrix).max()))
+        except SingularMatrixError:
+            return None
+
+    def residual_scale(self, theta: np.ndarray) -> float:
+        """``||K_aa(theta) phi||``: the size of the terms that cancel in the residual."""
+        k_aa = self.model.stiffness(theta)[self.a][:, self.a]
+        return float(np.linalg.norm(k_aa @ self.phi))
+
+    def evaluate(self, theta: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, Any, np.ndarray] | None:
+        """The stacked residual (r m,), its exact Jacobian (r m, p; None unless ``jacobian``) and the
+        expansions ``u`` (n_d, m); None where some ``D_dd(theta, lambda_i)`` is singular."""
+        k_dd, k_da, k_aa = self._blocks(self.model.stiffness(theta))
+        n, p, m = self.model.n_dof, self.model.n_groups, self.lam.size
+        residuals, jacobians = [], []
+        unmeasured = np.empty((self.d.size, m))
+        for i, lam in enumerate(self.lam):
+            solve = self._solver((k_dd - lam * self.m_dd).tocsc())
+            if solve is None:
+                return None
+            d_da = k_da - lam * self.m_da
+            phi = self.phi[:, i]
+            unmeasured[:, i] = -solve(d_da @ phi)
+            residuals.append((k_aa - lam * self.m_aa) @ phi + d_da.T @ unmeasured[:, i])
+            if jacobian:
+                psi = np.empty(n)
+                psi[self.a], psi[self.d] = phi, unmeasured[:, i]
+                loads = sp.coo_array(
+                    (self.entries * psi[self.cols], (self.rows, self.owner)), shape=(n, p)
+                ).tocsr()  # column j: K_j psi_i
+                adjoint = solve(d_da.toarray())  # Z_i = D_dd^{-1} D_da
+                jacobians.append(loads[self.a].toarray() - (loads[self.d].T @ adjoint).T)
+        return np.concatenate(residuals), (np.vstack(jacobians) if jacobian else None), unmeasured
+
+    def diagnose(self, jacobian: np.ndarray):
+        model = self.model
+        return diagnose_matrix(
+            jacobian, model.nominal, model.names, n_test_dofs=self.a.size, n_modes=self.lam.size, subject="J"
+        )
+
+
+def direct_condensation(
+    model: ParameterizedModel,
+    data: ModalData,
+    reference: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    *,
+    tol: float,
+    max_iter: int,
+    backend: str,
+    method: str,
+) -> UpdateResult:
+    """Minimize ``sum_i ||e_i(theta)||^2`` (Eq. 2 at the test DOFs, each mode's unmeasured DOFs eliminated
+    exactly) by Gauss-Newton with the exact Jacobian, one factorization per mode and evaluation.
+
+    Reached as ``cu.update(model, data, reduction="dynamic", elimination="direct")``; the
+    inputs are checked there (:func:`~cvxupdate.updating._dynamic_condensation.dynamic_condensation`).
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+    data : ModalData
+        Measured shapes at a subset of the DOFs and their eigenvalues.
+    reference : (p,) numpy.ndarray
+        The nominal values moved into the bounds: the start, and the prior's center.
+    lower, upper : (p,) numpy.ndarray
+        Held in every step.
+    tol : float
+        Stop when the relative change of theta falls to ``tol`` (or the residual to its round-off).
+    max_iter : int
+        At most this many Gauss-Newton steps.
+    backend : str
+        The factorization of each ``D_dd`` where it is definite (:func:`cvxupdate.factorize`).
+    method : str
+        The method name the result carries (the exact path's).
+
+    Returns
+    -------
+    UpdateResult
+        ``details["condensation"]`` is ``"direct"``,
+        ``details["factorizations"]`` how many ``D_dd`` were factored, ``details["prior_weight"]``
+        the first step's prior weight over ``||J diag(|theta0|)||_2^2`` (0: not regularized),
+        ``details["expanded"]``, ``details["identifiability"]`` and ``details["relative_residual"]``
+        as on the subspace path.
+
+    Raises
+    ------
+    DataError
+        If a measured eigenvalue is an eigenvalue of the model with the test DOFs fixed at the start.
+    IdentifiabilityError
+        If the Jacobian at the start does not determine every group.
+    """
+    problem = _DirectCondensation(model, data, backend)
+    theta = reference.copy()
+    state = problem.evaluate(theta)
+    if state is None:
+        raise DataError(
+            "a measured eigenvalue coincides with an eigenvalue of the model with the test DOFs fixed at the "
+            "nominal values: its unmeasured components are not determined; measure other DOFs"
+        )
+    problem.diagnose(state[1]).require()
+    prior = IterativeRegularization.start(
+        state[1],
+        state[0],
+        theta,
+        reference,
+        max_step=CONDENSATION_TRUST,
+        decay=CONDENSATION_PRIOR_DECAY,
+        floor=CONDENSATION_PRIOR_FLOOR,
+    )
+    prior_weight = prior.relative if prior is not None else 0.0
+    history: list[IterationRecord] = []
+    status = MAX_ITER
+    for _ in range(max_iter):
+        floor = (CONDENSATION_RESIDUAL_ROUNDOFF * problem.residual_scale(theta)) ** 2
+        reach = CONDENSATION_TRUST * np.maximum(np.abs(theta), np.abs(model.nominal))
+        box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
+        theta, state, status = _step(problem, theta, state, box_lower, box_upper, tol, history, floor, prior)
+        prior = prior.decayed() if prior is not None else None
+        if status == STALLED or (status == OPTIMAL and not _at_box_edge(theta, box_lower, box_upper, lower, upper)):
+            break
+        status = MAX_ITER
+    return _result(problem, theta, state, status, history, lower, upper, tol, prior_weight, method)
+
+
+def _step(
+    problem: _DirectCondensation,
+    theta: np.ndarray,
+    state: tuple,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+    history: list[IterationRecord],
+    floor: float,
+    prior: IterativeRegularization | None,
+) -> tuple[np.ndarray, tuple, str]:
+    """One bounded Gauss-Newton step (with a ``prior``, on the Tikhonov functional; its record carries the
+    residual's own norm and the prior's relative weight as ``damping``)."""
+    if prior is None:
+        return bounded_descent(problem.evaluate, theta, state, lower, upper, tol, 1, history, floor)
+    recorded = len(history)
+
+    def regularized(trial: np.ndarray) -> tuple | None:
+        evaluated = problem.evaluate(trial)
+        return None if evaluated is None else prior.augment(trial, evaluated)
+
+    theta, augmented, status = bounded_descent(
+        regularized, theta, prior.augment(theta, state), lower, upper, tol, 1, history, floor
+    )
+    state = prior.strip(augmented)
+    if len(history) > recorded:
+        history[-1] = history[-1]._replace(residual_norm=float(np.linalg.norm(state[0])), damping=prior.relative)
+    return theta, state, status
+
+
+def _at_box_edge(
+    theta: np.ndarray, box_lower: np.ndarray, box_upper: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> bool:
+    """A step cut by the trust region (not by the bounds) has not settled, however short."""
+    return bool(np.any(((theta <= box_lower) & (box_lower > lower)) | ((theta >= box_upper) & (box_upper < upper))))
+
+
+def _result(
+    problem: _DirectCondensation,
+    theta: np.ndarray,
+    state: tuple,
+    status: str,
+    history: list[IterationRecord],
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+    prior_weight: float,
+    method: str,
+) -> UpdateResult:
+    model = problem.model
+    theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
+    errors, jacobian, unmeasured = state
+    warnings: tuple[str, ...] = ()
+    if status == MAX_ITER:
+        last = f"{history[-1].relative_change:.3g}" if history else "none"
+        warnings += (f"Gauss-Newton did not settle (last relative step {last}, tol = {tol:g}) within max_iter steps",)
+    elif status == STALLED:
+        warnings += ("the line search could not reduce the condensation residual; theta is the last accepted step",)
+    size = problem.residual_scale(theta)
+    relative_residual = float(np.linalg.norm(errors)) / size if size > 0 else float(np.linalg.norm(errors))
+    if relative_residual > CONDENSATION_RESIDUAL_WARN:
+        warnings += (
+            f"the condensation residual at this theta is {relative_residual:.2g} of the size of its terms "
+            "(||K_aa(theta) phi||; exact modes leave round-off, 1 % shape noise a few 1e-4): the data are not "
+            "reproduced, a local minimum or a model that cannot reproduce them",
+        )
+    shapes = np.empty((model.n_dof, problem.lam.size))
+    shapes[problem.a], shapes[problem.d] = problem.phi, unmeasured
+    details = {
+        "condensation": "direct",
+        "expanded": ModalData(shapes, problem.lam),
+        "iterations": len(history),
+        "identifiability": problem.diagnose(jacobian),
+        "start": "nominal",
+        "factorizations": problem.factorizations,
+        "prior_weight": prior_weight,
+        "relative_residual": relative_residual,
+    }
+    message = (
+        f"dynamic condensation by Gauss-Newton from the nominal start, one factorization per mode and "
+        f"evaluation ({problem.factorizations} in all), {len(history)} step(s)"
+    )
+    return group_result(
+        model,
+        theta,
+        method=method,
+        message=message,
+        residual_norm=float(np.linalg.norm(errors)),
+        active_bounds=active,
+        details=details,
+        status=status,
+        system=None,
+        history=tuple(history),
+        converged=status == OPTIMAL,
+        warnings=warnings,
+    )

@@ -1,0 +1,167 @@
+"""The exact path without a subspace (``reduction="dynamic", elimination="direct"``) and its regularized steps."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import assume, given
+from hypothesis import settings as hypothesis_settings
+from hypothesis import strategies as st
+
+import cvxupdate as cu
+from cvxupdate._linalg._iterative_regularization import IterativeRegularization
+from cvxupdate.updating._direct_condensation import _DirectCondensation
+from cvxupdate.updating._dynamic_condensation import _Condensation
+from tests.strategies import PINNED, RECOVERY_RTOL, measured
+
+
+def test_problem_2_comes_back_exact(tam):
+    """Problem 2 (DOFs 2, 5-8, exact modes 1-2): the exact values to 1e-10, the exact model's modes expanded."""
+    data = tam.exact_modes(2)
+    res = cu.update(tam.model, data, reduction="dynamic", elimination="direct")
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
+    assert res.converged and res.status == "optimal" and res.method == "dynamic-condensation"
+    assert res.details["condensation"] == "direct" and res.warnings == ()
+    assert res.details["factorizations"] >= 2 * len(res.history)  # two modes, at least one evaluation per step
+    np.testing.assert_allclose(
+        res.details["expanded"].shapes, cu.normal_modes(tam.exact_model, n_modes=2).shapes, atol=1e-9
+    )
+
+
+def test_the_residual_and_jacobian_are_the_subspace_paths_with_every_direction(tam):
+    """With a subspace holding every unmeasured direction the Galerkin residual is exact: both paths agree."""
+    data = tam.exact_modes(2)
+    theta = tam.model.nominal * np.linspace(0.8, 1.2, tam.model.n_groups)
+    subspace = _Condensation(tam.model, data, tam.model.nominal, "auto")
+    subspace.grow(np.eye(subspace.d.size))
+    errors, jacobian, _ = subspace.evaluate(theta)
+    direct_errors, direct_jacobian, _ = _DirectCondensation(tam.model, data, "auto").evaluate(theta)
+    np.testing.assert_allclose(direct_errors, errors, rtol=1e-9, atol=1e-12 * np.abs(errors).max())
+    np.testing.assert_allclose(direct_jacobian, jacobian, rtol=1e-9, atol=1e-12 * np.abs(jacobian).max())
+
+
+def test_the_jacobian_is_exact(tam):
+    """The adjoint Jacobian against central differences of the residual."""
+    problem = _DirectCondensation(tam.model, tam.exact_modes(2), "auto")
+    theta = tam.model.nominal * np.linspace(1.2, 0.8, tam.model.n_groups)
+    _, jacobian, _ = problem.evaluate(theta)
+    for j in range(theta.size):
+        step = 1e-6 * theta[j]
+        plus, minus = theta.copy(), theta.copy()
+        plus[j] += step
+        minus[j] -= step
+        central = (problem.evaluate(plus, jacobian=False)[0] - problem.evaluate(minus, jacobian=False)[0]) / (2 * step)
+        np.testing.assert_allclose(jacobian[:, j], central, rtol=1e-6, atol=1e-8 * np.abs(jacobian).max())
+
+
+def test_an_indefinite_block_is_factored_by_lu():
+    """Above the lowest fixed-interface eigenvalue ``K_dd - lambda M_dd`` is indefinite: LU solves it."""
+    problem = _DirectCondensation(cu.problems.kabe_tam().model, cu.problems.kabe_tam().exact_modes(2), "auto")
+    matrix = sp.csc_array(np.diag([2.0, -1.0, 3.0]) + 0.1)
+    solve = problem._solver(matrix)
+    rhs = np.array([1.0, 2.0, 3.0])
+    np.testing.assert_allclose(matrix @ solve(rhs), rhs, atol=1e-12)
+    assert problem._solver(sp.csc_array(np.zeros((2, 2)) + 1.0)) is None  # singular: a pole, refused
+
+
+def test_bounds_hold_in_every_step(tam):
+    """A box that excludes the exact values: every iterate inside it, the bound active at the end."""
+    data = tam.exact_modes(2)
+    lower = 0.5 * tam.model.nominal
+    lower[1] = 1.1 * tam.exact_theta[1]  # k2 cannot fall to its exact value 40 from its nominal 50
+    upper = 2.0 * tam.model.nominal
+    res = cu.update(tam.model, data, reduction="dynamic", elimination="direct", bounds=(lower, upper))
+    for record in res.history:
+        assert np.all(record.theta >= lower - 1e-12) and np.all(record.theta <= upper + 1e-12)
+    assert res.theta[1] == pytest.approx(lower[1]) and res.active_bounds[1] == -1
+
+
+def test_a_far_start_is_regularized_and_still_comes_back_exact(tam):
+    """From nominal values three times the exact ones the first step would leave the trust region: the steps
+    are pulled toward the nominal values, and the pull, falling each step, leaves no bias."""
+    model = tam.model.with_nominal(3.0 * tam.exact_theta)
+    res = cu.update(model, tam.exact_modes(2), reduction="dynamic", elimination="direct")
+    assert res.details["prior_weight"] > 0
+    assert res.history[0].damping == pytest.approx(res.details["prior_weight"])
+    assert res.history[1].damping == pytest.approx(0.1 * res.details["prior_weight"])
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-9)
+    assert res.converged
+
+
+@hypothesis_settings(PINNED, max_examples=10)
+@given(measured(), st.integers(1, 3))
+def test_random_structures_match_the_dynamic_residual_with_exact_data(case, n_modes):
+    """Where the dynamic residual recovers the exact values, the direct path does too (1e-10 apart), or says why not."""
+    structure, dofs = case
+    exact = structure.model.with_nominal(structure.exact_theta)
+    data = cu.normal_modes(exact, n_modes=min(n_modes, dofs.size)).at_dofs(dofs)
+    bounds = (0.01 * structure.model.nominal, None)
+    try:
+        assume(cu.identifiability(structure.model, data, method="dynamic-residual").identifiable)
+        reference = cu.update(structure.model, data, method="dynamic-residual", bounds=bounds)
+        res = cu.update(structure.model, data, reduction="dynamic", elimination="direct", bounds=bounds)
+    except (cu.DataError, cu.ReductionError, cu.IdentifiabilityError):
+        assume(False)  # collinear modes, a measured eigenvalue of the held structure: no method's case
+    scale = np.abs(structure.exact_theta).max()
+    assume(np.abs(reference.theta - structure.exact_theta).max() <= RECOVERY_RTOL * scale)
+    assert np.all(res.theta >= bounds[0] - 1e-12)
+    if np.abs(res.theta - structure.exact_theta).max() <= 1e3 * RECOVERY_RTOL * scale:
+        np.testing.assert_allclose(res.theta, reference.theta, rtol=1e-10, atol=1e-10 * scale)
+    else:  # a local minimum of the non-convex condensation residual: never an exact fit claimed
+        assert res.residual_norm > 1e-10 * np.abs(res.details["expanded"].shapes).max()
+
+
+def test_the_option_is_checked(tam):
+    data = tam.exact_modes(2)
+    with pytest.raises(cu.OptionError, match="elimination must be one of"):
+        cu.update(tam.model, data, reduction="dynamic", elimination="dense")
+    with pytest.raises(cu.OptionError, match="elimination='direct' is an option of the exact path"):
+        cu.update(tam.model, data, elimination="direct")
+
+
+class TestIterativeRegularization:
+    """The prior term: its first weight, its decay, and the rows it adds."""
+
+    def setup_method(self):
+        rng = np.random.default_rng(0)
+        self.jacobian = rng.standard_normal((12, 4)) @ np.diag([1.0, 1.0, 1e-3, 1e-4])
+        self.center = np.array([1.0, 2.0, 3.0, 4.0])
+
+    def start(self, errors, theta=None):
+        theta = self.center if theta is None else theta
+        return IterativeRegularization.start(
+            self.jacobian, errors, theta, self.center, max_step=0.25, decay=0.1, floor=1e-18
+        )
+
+    def test_no_prior_where_the_plain_step_is_short(self):
+        short = -self.jacobian @ (0.01 * self.center)  # the Gauss-Newton step moves each value by 1 %
+        assert self.start(short) is None
+
+    def test_the_first_weight_holds_the_step_within_the_trust_region(self):
+        rng = np.random.default_rng(1)
+        errors = rng.standard_normal(12)  # along the weak columns the plain step is huge
+        prior = self.start(errors)
+        assert prior is not None and prior.weight > 0
+        augmented = prior.augment(self.center, (errors, self.jacobian, None))
+        step = np.linalg.lstsq(augmented[1], -augmented[0], rcond=None)[0]
+        assert np.abs(step / self.center).max() == pytest.approx(0.25, rel=1e-2)
+        # the smallest such weight: a tenth of it lets the step out
+        weaker = IterativeRegularization(prior.center, prior.scale, 0.1 * prior.weight, prior.reference, 0.1, 1e-18)
+        augmented = weaker.augment(self.center, (errors, self.jacobian, None))
+        assert np.abs(np.linalg.lstsq(augmented[1], -augmented[0], rcond=None)[0] / self.center).max() > 0.25
+
+    def test_the_weight_decays_and_is_dropped_below_its_floor(self):
+        prior = IterativeRegularization(self.center, self.center, 1e-3, 1.0, 0.1, 1e-5)
+        assert prior.decayed().weight == pytest.approx(1e-4) and prior.decayed().relative == pytest.approx(1e-4)
+        assert prior.decayed().decayed().decayed() is None
+
+    def test_augment_and_strip_are_inverse(self):
+        prior = IterativeRegularization(self.center, self.center, 4.0, 1.0, 0.1, 1e-18)
+        errors, theta = np.arange(12.0), 2 * self.center
+        augmented = prior.augment(theta, (errors, self.jacobian, "rest"))
+        np.testing.assert_allclose(augmented[0][12:], 2.0 * (theta - self.center) / self.center)
+        np.testing.assert_allclose(augmented[1][12:], np.diag(2.0 / self.center))
+        stripped = prior.strip(augmented)
+        np.testing.assert_array_equal(stripped[0], errors)
+        np.testing.assert_array_equal(stripped[1], self.jacobian)
+        assert stripped[2] == "rest"
+        assert prior.augment(theta, (errors, None))[1] is None
