@@ -12,13 +12,15 @@ of all ``p`` columns at once,
 
     J_i = [K_j psi_i]_a - Z_i^T [K_j psi_i]_d,   Z_i = D_dd^{-1} D_da   (r solves),
 
-with ``psi_i = [phi_a,i; u_i]``. An evaluation costs ``m`` factorizations and ``m r``
-solves whatever ``p`` is. The subspace path instead needs its subspace to hold the
-expansions' derivatives along every direction its steps take, and at p = 1000 (the
-benchmark truss, RESULTS.md) its Galerkin Jacobian led the steps astray; this path
-is the one for many groups. The steps are the subspace path's: bounded Gauss-Newton
-in a trust region, iteratively regularized toward the nominal values where the first
-step would leave it (:class:`~cvxupdate._linalg._iterative_regularization.IterativeRegularization`).
+with ``psi_i = [phi_a,i; u_i]`` (or, with fewer groups than test DOFs, ``D_dd^{-1}``
+of the ``p`` columns ``[K_j psi_i]_d`` directly). An evaluation costs ``m``
+factorizations and ``m min(p, r)`` solves, however many groups there are. The
+subspace path instead needs its subspace to hold the expansions' derivatives along
+every direction its steps take, and at p = 1000 (the benchmark truss, RESULTS.md)
+its Galerkin Jacobian led the steps astray; this path is the one for many groups.
+The steps are the subspace path's: bounded Gauss-Newton in a trust region,
+iteratively regularized toward the nominal values where the first step would leave
+it (:class:`~cvxupdate._linalg._iterative_regularization.IterativeRegularization`).
 """
 
 from __future__ import annotations
@@ -108,8 +110,11 @@ class _DirectCondensation:
                 loads = sp.coo_array(
                     (self.entries * psi[self.cols], (self.rows, self.owner)), shape=(n, p)
                 ).tocsr()  # column j: K_j psi_i
-                adjoint = solve(d_da.toarray())  # Z_i = D_dd^{-1} D_da
-                jacobians.append(loads[self.a].toarray() - (loads[self.d].T @ adjoint).T)
+                if p < self.a.size:  # D_ad D_dd^{-1} [K_j psi_i]_d: p solves
+                    jacobians.append(loads[self.a].toarray() - d_da.T @ solve(loads[self.d].toarray()))
+                else:  # by the adjoint Z_i = D_dd^{-1} D_da: r solves
+                    adjoint = solve(d_da.toarray())
+                    jacobians.append(loads[self.a].toarray() - (loads[self.d].T @ adjoint).T)
         return np.concatenate(residuals), (np.vstack(jacobians) if jacobian else None), unmeasured
 
     def diagnose(self, jacobian: np.ndarray):

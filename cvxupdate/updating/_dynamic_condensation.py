@@ -1276,6 +1276,13 @@ def _result(
             "subspace",
         )
     converged = status == OPTIMAL and expanded
+    if not converged and model.n_groups > condensation.a.size:
+        warnings += (
+            f"with more groups (p = {model.n_groups}) than test DOFs (r = {condensation.a.size}) the subspace's "
+            "Jacobian needs the expansions' derivatives along more directions than it holds; "
+            "elimination='direct' (a factorization per mode and step, the exact Jacobian) converged on the "
+            "benchmark's p = 1000 cases where this did not (RESULTS.md, 'Many groups')",
+        )
     ratios, near_dofs = condensation.fixed_interface(theta, CONDENSATION_NEAR_BAND)
     lowest = float(ratios[0]) if ratios.size else np.inf
     if not converged and lowest < CONDENSATION_NEAR_BAND:

@@ -739,3 +739,17 @@ def test_the_first_subspace_from_guyans_transform_spans_the_solved_one():
     assert bases[0].shape == bases[1].shape
     cosines = np.linalg.svd(bases[0].T @ bases[1], compute_uv=False)
     np.testing.assert_allclose(cosines, 1.0, atol=1e-8)
+
+
+def test_a_run_short_of_convergence_with_more_groups_than_test_dofs_names_the_direct_elimination(tam):
+    """Problem 2 has six groups and five test DOFs: a run cut short points to elimination='direct'; a run
+    with fewer groups than test DOFs does not."""
+    short = cu.update(tam.model, tam.exact_modes(2), reduction="dynamic", max_iter=1)
+    assert not short.converged
+    assert any("elimination='direct'" in warning for warning in short.warnings)
+    model = cu.problems.space_truss(10, 1, 4, booms=1)
+    modes = cu.normal_modes(model.with_nominal(model.nominal * 1.05), n_modes=4)
+    dofs = np.arange(0, model.n_dof, model.n_dof // 30)[:30]  # four groups, 30 test DOFs
+    few_groups = cu.update(model, modes.at_dofs(dofs), reduction="dynamic", max_iter=1)
+    assert not few_groups.converged
+    assert not any("elimination='direct'" in warning for warning in few_groups.warnings)
