@@ -63,8 +63,6 @@ from .._defaults import (
     CONDENSATION_MIN_TRUST,
     CONDENSATION_NEAR_BAND,
     CONDENSATION_POLE_RTOL,
-    CONDENSATION_PRIOR_DECAY,
-    CONDENSATION_PRIOR_FLOOR,
     CONDENSATION_REORTHOGONALIZE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
     CONDENSATION_RESIDUAL_WARN,
@@ -83,7 +81,6 @@ from .._defaults import (
     REDUCTION_ERROR_WARN,
 )
 from .._linalg._gauss_newton import bounded_gauss_newton_step
-from .._linalg._iterative_regularization import IterativeRegularization
 from .._linalg._scaling import safe_column_norms
 from .._linalg.factorization import factorize
 from ..errors import DataError, IdentifiabilityError, OptionError, ReductionError, SolverError
@@ -114,7 +111,7 @@ __all__ = [
 DYNAMIC_REDUCTION = "dynamic"
 
 #: The method name the exact path's results carry.
-DYNAMIC_CONDENSATION = METHOD_NAME = "dynamic-condensation"
+DYNAMIC_CONDENSATION = "dynamic-condensation"
 
 #: The ``elimination=`` choices of the exact path: the Galerkin subspace, or a factorization per mode.
 ELIMINATIONS = ("subspace", "direct")
@@ -740,8 +737,6 @@ class _Outer:
     #: The subspace sizes at which it was compressed to stay within the limit, and its size after the last.
     compressions: list[int] = dataclasses.field(default_factory=list)
     compressed_at: int = 0
-    #: The first step's prior weight over ||J diag(|theta0|)||_2^2 (0: the steps were not regularized).
-    prior_weight: float = 0.0
 
 
 def dynamic_condensation(
@@ -922,9 +917,6 @@ def dynamic_condensation(
     # The point before the last step, to judge that step once the subspace has grown where it led.
     before: np.ndarray | None = None
     grown_since_step = exhausted = stepped = False
-    # Iteratively regularized Gauss-Newton where the first step would leave the trust region: each step
-    # pulled toward the nominal values by a weight that falls by CONDENSATION_PRIOR_DECAY per step.
-    prior: IterativeRegularization | None = None
     while True:
         psi = condensation.shapes(state[2])
         rho = condensation.unmeasured_residual(theta, psi)
@@ -994,22 +986,10 @@ def dynamic_condensation(
         # may move each value by at most ``radius`` (at most CONDENSATION_TRUST) of its size.
         reach = radius * np.maximum(np.abs(theta), np.abs(model.nominal))
         box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
-        if steps == 0:
-            prior = IterativeRegularization.start(
-                state[1],
-                state[0],
-                theta,
-                reference,
-                max_step=CONDENSATION_TRUST,
-                decay=CONDENSATION_PRIOR_DECAY,
-                floor=CONDENSATION_PRIOR_FLOOR,
-            )
-            outer.prior_weight = prior.relative if prior is not None else 0.0
-        state = _grow_before_step(condensation, theta, state, box_lower, box_upper, outer, prior)
+        state = _grow_before_step(condensation, theta, state, box_lower, box_upper, outer)
         previous = theta
-        theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history, prior)
+        theta, state, status = _gauss_newton(condensation, theta, state, box_lower, box_upper, tol, 1, history)
         steps += 1
-        prior = prior.decayed() if prior is not None else None
         step = relative_change(theta, previous)
         before, grown_since_step, stepped = previous, False, step > tol and radius >= CONDENSATION_TRUST
         if step > 0:
@@ -1042,7 +1022,6 @@ def _grow_before_step(
     lower: np.ndarray,
     upper: np.ndarray,
     outer: _Outer,
-    prior: IterativeRegularization | None = None,
 ) -> tuple:
     """Grow the subspace, before a Gauss-Newton step from ``theta`` within ``lower`` and ``upper``, by the
     expansions' derivatives along the step and along the Jacobian's CONDENSATION_WEAK_DIRECTIONS weakest
@@ -1071,8 +1050,7 @@ def _grow_before_step(
     _, _, weak = np.linalg.svd(jacobian / norms, full_matrices=False)
     directions = [row / norms for row in weak[weak.shape[0] - min(CONDENSATION_WEAK_DIRECTIONS, weak.shape[0]) :]]
     # Along the step too: without it the 998,400-DOF run ended 0.30 off, not 1.6e-6 (RESULTS.md).
-    along = (errors, jacobian) if prior is None else prior.augment(theta, state)[:2]
-    step = bounded_gauss_newton_step(along[1], along[0], theta, lower, upper)
+    step = bounded_gauss_newton_step(jacobian, errors, theta, lower, upper)
     if np.any(step):
         directions.append(step)
     added = len(directions) * condensation.lam.size
@@ -1208,29 +1186,10 @@ def _gauss_newton(
     tol: float,
     max_iter: int,
     history: list[IterationRecord],
-    prior: IterativeRegularization | None = None,
 ) -> tuple[np.ndarray, tuple, str]:
-    """Bounded Gauss-Newton on the condensation residual; with a ``prior``, one step on the Tikhonov
-    functional ``||e||^2 + alpha ||(theta - center) / scale||^2`` (its record carries the residual's own norm
-    and ``alpha`` over ``||J diag(scale)||_2^2`` as its ``damping``)."""
     # The residual is the sum of K_aa phi and terms that cancel it: its round-off is a fraction of that size.
     floor = (CONDENSATION_RESIDUAL_ROUNDOFF * condensation.residual_scale(theta)) ** 2
-    if prior is None:
-        return bounded_descent(condensation.evaluate, theta, state, lower, upper, tol, max_iter, history, floor)
-    assert max_iter == 1, "the prior's weight is one step's"
-    recorded = len(history)
-
-    def regularized(trial: np.ndarray) -> tuple | None:
-        evaluated = condensation.evaluate(trial)
-        return None if evaluated is None else prior.augment(trial, evaluated)
-
-    theta, augmented, status = bounded_descent(
-        regularized, theta, prior.augment(theta, state), lower, upper, tol, 1, history, floor
-    )
-    state = prior.strip(augmented)
-    if len(history) > recorded:
-        history[-1] = history[-1]._replace(residual_norm=float(np.linalg.norm(state[0])), damping=prior.relative)
-    return theta, state, status
+    return bounded_descent(condensation.evaluate, theta, state, lower, upper, tol, max_iter, history, floor)
 
 
 def _result(
@@ -1335,7 +1294,6 @@ def _result(
         "memory_limited": bool(outer.memory_needed),
         "strains_dropped_at": outer.strains_dropped_at,
         "compressions": tuple(outer.compressions),
-        "prior_weight": outer.prior_weight,
         "fixed_interface": lowest,
         "relative_residual": relative_residual,
         "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),
