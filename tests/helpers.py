@@ -46,3 +46,14 @@ def assert_printed(computed, printed, label=""):
         assert abs(value - float(text)) <= tolerance, (
             f"{label}[{k}]: computed {value:.6g}, printed {text} (tolerance {tolerance:.2g})"
         )
+
+
+def assert_jacobian_by_central_differences(residual, jacobian, theta, rtol=1e-6):
+    """Each column of ``jacobian`` at ``theta`` against central differences of ``residual`` (steps 1e-6 theta_j)."""
+    for j in range(theta.size):
+        step = 1e-6 * theta[j]
+        plus, minus = theta.copy(), theta.copy()
+        plus[j] += step
+        minus[j] -= step
+        central = (residual(plus) - residual(minus)) / (2 * step)
+        np.testing.assert_allclose(jacobian[:, j], central, rtol=rtol, atol=1e-8 * np.abs(jacobian).max())

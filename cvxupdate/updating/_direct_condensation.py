@@ -34,7 +34,6 @@ from .._defaults import (
     CONDENSATION_PRIOR_DECAY,
     CONDENSATION_PRIOR_FLOOR,
     CONDENSATION_RESIDUAL_ROUNDOFF,
-    CONDENSATION_RESIDUAL_WARN,
     CONDENSATION_TRUST,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
 )
@@ -46,6 +45,7 @@ from ..model._parameterized import ParameterizedModel
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
 from ..solvers.bounds import snap_to_bounds, value_tolerance
 from ..system._identifiability import diagnose_matrix
+from ._condensation_warnings import residual_warnings, stop_warnings
 from ._dynamic_residual import bounded_descent
 
 __all__ = ["direct_condensation"]
@@ -261,20 +261,10 @@ def _result(
     model = problem.model
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
     errors, jacobian, unmeasured = state
-    warnings: tuple[str, ...] = ()
-    if status == MAX_ITER:
-        last = f"{history[-1].relative_change:.3g}" if history else "none"
-        warnings += (f"Gauss-Newton did not settle (last relative step {last}, tol = {tol:g}) within max_iter steps",)
-    elif status == STALLED:
-        warnings += ("the line search could not reduce the condensation residual; theta is the last accepted step",)
+    warnings = stop_warnings(status, history, tol, "max_iter steps")
     size = problem.residual_scale(theta)
     relative_residual = float(np.linalg.norm(errors)) / size if size > 0 else float(np.linalg.norm(errors))
-    if relative_residual > CONDENSATION_RESIDUAL_WARN:
-        warnings += (
-            f"the condensation residual at this theta is {relative_residual:.2g} of the size of its terms "
-            "(||K_aa(theta) phi||; exact modes leave round-off, 1 % shape noise a few 1e-4): the data are not "
-            "reproduced, a local minimum or a model that cannot reproduce them",
-        )
+    warnings += residual_warnings(relative_residual)
     shapes = np.empty((model.n_dof, problem.lam.size))
     shapes[problem.a], shapes[problem.d] = problem.phi, unmeasured
     details = {

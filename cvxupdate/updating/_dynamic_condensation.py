@@ -65,7 +65,6 @@ from .._defaults import (
     CONDENSATION_POLE_RTOL,
     CONDENSATION_REORTHOGONALIZE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
-    CONDENSATION_RESIDUAL_WARN,
     CONDENSATION_RESTART_KEEP,
     CONDENSATION_ROUNDOFF,
     CONDENSATION_RUN_GAP,
@@ -94,6 +93,7 @@ from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_toler
 from ..system._build import build_system
 from ..system._identifiability import diagnose_matrix
 from ..system._linear_system import LinearSystem
+from ._condensation_warnings import residual_warnings, stop_warnings
 from ._direct_condensation import direct_condensation
 from ._dynamic_residual import bounded_descent, residual_cost
 from .iterated import check_iteration
@@ -1211,15 +1211,8 @@ def _result(
     expanded = expansion_error <= converged_at or (
         _stagnated(outer.expansion_errors) and min(outer.expansion_errors) <= CONDENSATION_ROUNDOFF
     )
-    warnings: tuple[str, ...] = ()
-    if status == MAX_ITER:
-        last = f"{history[-1].relative_change:.3g}" if history else "none"
-        warnings += (
-            f"Gauss-Newton did not settle (last relative step {last}, tol = {tol:g}) within max_iter steps "
-            "and growths, or before the subspace could grow no further",
-        )
-    elif status == STALLED:
-        warnings += ("the line search could not reduce the condensation residual; theta is the last accepted step",)
+    limits = "max_iter steps and growths, or before the subspace could grow no further"
+    warnings = stop_warnings(status, history, tol, limits)
     if not expanded:
         warnings += (
             f"the expansions of the unmeasured DOFs did not converge (relative error {expansion_error:.3g} "
@@ -1274,13 +1267,8 @@ def _result(
     errors, jacobian, coefficients = state
     size = condensation.residual_scale(theta)
     relative_residual = float(np.linalg.norm(errors)) / size if size > 0 else float(np.linalg.norm(errors))
-    if relative_residual > CONDENSATION_RESIDUAL_WARN:
-        warnings += (
-            f"the condensation residual at this theta is {relative_residual:.2g} of the size of its terms "
-            "(||K_aa(theta) phi||; exact modes leave round-off, 1 % shape noise a few 1e-4): the data are not "
-            "reproduced, a local minimum or a model that cannot reproduce them; a start nearer the answer "
-            "(model.with_nominal) or method='dynamic-residual' may find another",
-        )
+    remedy = "; a start nearer the answer (model.with_nominal) or method='dynamic-residual' may find another"
+    warnings += residual_warnings(relative_residual, remedy)
     details = {
         "expanded": ModalData(condensation.shapes(coefficients), condensation.data.eigenvalues),
         "expansion_error": expansion_error,

@@ -3,15 +3,12 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from hypothesis import assume, given
-from hypothesis import settings as hypothesis_settings
-from hypothesis import strategies as st
 
 import cvxupdate as cu
 from cvxupdate._linalg._iterative_regularization import IterativeRegularization
 from cvxupdate.updating._direct_condensation import _DirectCondensation
 from cvxupdate.updating._dynamic_condensation import _Condensation
-from tests.strategies import PINNED, RECOVERY_RTOL, measured
+from tests.helpers import assert_jacobian_by_central_differences
 
 
 def test_problem_2_comes_back_exact(tam):
@@ -44,13 +41,7 @@ def test_the_jacobian_is_exact(tam):
     problem = _DirectCondensation(tam.model, tam.exact_modes(2), "auto")
     theta = tam.model.nominal * np.linspace(1.2, 0.8, tam.model.n_groups)
     _, jacobian, _ = problem.evaluate(theta)
-    for j in range(theta.size):
-        step = 1e-6 * theta[j]
-        plus, minus = theta.copy(), theta.copy()
-        plus[j] += step
-        minus[j] -= step
-        central = (problem.evaluate(plus, jacobian=False)[0] - problem.evaluate(minus, jacobian=False)[0]) / (2 * step)
-        np.testing.assert_allclose(jacobian[:, j], central, rtol=1e-6, atol=1e-8 * np.abs(jacobian).max())
+    assert_jacobian_by_central_differences(lambda t: problem.evaluate(t, jacobian=False)[0], jacobian, theta)
 
 
 def test_an_indefinite_block_is_factored_by_lu():
@@ -85,29 +76,6 @@ def test_a_far_start_is_regularized_and_still_comes_back_exact(tam):
     assert res.history[1].damping == pytest.approx(0.1 * res.details["prior_weight"])
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-9)
     assert res.converged
-
-
-@hypothesis_settings(PINNED, max_examples=10)
-@given(measured(), st.integers(1, 3))
-def test_random_structures_match_the_dynamic_residual_with_exact_data(case, n_modes):
-    """Where the dynamic residual recovers the exact values, the direct path does too (1e-10 apart), or says why not."""
-    structure, dofs = case
-    exact = structure.model.with_nominal(structure.exact_theta)
-    data = cu.normal_modes(exact, n_modes=min(n_modes, dofs.size)).at_dofs(dofs)
-    bounds = (0.01 * structure.model.nominal, None)
-    try:
-        assume(cu.identifiability(structure.model, data, method="dynamic-residual").identifiable)
-        reference = cu.update(structure.model, data, method="dynamic-residual", bounds=bounds)
-        res = cu.update(structure.model, data, reduction="dynamic", elimination="direct", bounds=bounds)
-    except (cu.DataError, cu.ReductionError, cu.IdentifiabilityError):
-        assume(False)  # collinear modes, a measured eigenvalue of the held structure: no method's case
-    scale = np.abs(structure.exact_theta).max()
-    assume(np.abs(reference.theta - structure.exact_theta).max() <= RECOVERY_RTOL * scale)
-    assert np.all(res.theta >= bounds[0] - 1e-12)
-    if np.abs(res.theta - structure.exact_theta).max() <= 1e3 * RECOVERY_RTOL * scale:
-        np.testing.assert_allclose(res.theta, reference.theta, rtol=1e-10, atol=1e-10 * scale)
-    else:  # a local minimum of the non-convex condensation residual: never an exact fit claimed
-        assert res.residual_norm > 1e-10 * np.abs(res.details["expanded"].shapes).max()
 
 
 def test_the_option_is_checked(tam):

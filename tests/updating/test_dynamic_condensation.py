@@ -14,6 +14,7 @@ import cvxupdate as cu
 from cvxupdate._defaults import CONDENSATION_NEAR_BAND
 from cvxupdate.updating import _dynamic_condensation as condensation_module
 from cvxupdate.updating._dynamic_condensation import _Condensation, dynamic_condensation
+from tests.helpers import assert_jacobian_by_central_differences
 from tests.strategies import PINNED, RECOVERY_RTOL, measured
 
 
@@ -39,13 +40,7 @@ def test_the_jacobian_is_exact(tam):
     condensation.grow(np.eye(condensation.d.size))
     theta = tam.model.nominal * np.linspace(0.8, 1.2, tam.model.n_groups)
     _, jacobian, _ = condensation.evaluate(theta)
-    for j in range(theta.size):
-        step = 1e-6 * theta[j]
-        plus, minus = theta.copy(), theta.copy()
-        plus[j] += step
-        minus[j] -= step
-        central = (condensation.evaluate(plus)[0] - condensation.evaluate(minus)[0]) / (2 * step)
-        np.testing.assert_allclose(jacobian[:, j], central, rtol=1e-6, atol=1e-8 * np.abs(jacobian).max())
+    assert_jacobian_by_central_differences(lambda t: condensation.evaluate(t)[0], jacobian, theta)
 
 
 def test_bounds_hold_in_every_step(tam):
@@ -96,10 +91,12 @@ def test_every_dof_measured_is_one_linear_fit(kabe):
     np.testing.assert_allclose(res.theta, cu.update(kabe.model, kabe.simulated).theta, rtol=1e-9)
 
 
+@pytest.mark.parametrize("elimination", ["subspace", "direct"])
 @hypothesis_settings(PINNED, max_examples=15)
 @given(measured(), st.integers(1, 3))
-def test_random_structures_match_the_dynamic_residual_with_exact_data(case, n_modes):
-    """Where the dynamic residual recovers the exact values, the exact path does too (1e-10 apart), or says why not."""
+def test_random_structures_match_the_dynamic_residual_with_exact_data(elimination, case, n_modes):
+    """Where the dynamic residual recovers the exact values, the exact path does too (1e-10 apart), with either
+    elimination, or says why not."""
     structure, dofs = case
     exact = structure.model.with_nominal(structure.exact_theta)
     data = cu.normal_modes(exact, n_modes=min(n_modes, dofs.size)).at_dofs(dofs)
@@ -107,7 +104,7 @@ def test_random_structures_match_the_dynamic_residual_with_exact_data(case, n_mo
     try:
         assume(cu.identifiability(structure.model, data, method="dynamic-residual").identifiable)
         reference = cu.update(structure.model, data, method="dynamic-residual", bounds=bounds)
-        res = cu.update(structure.model, data, reduction="dynamic", bounds=bounds)
+        res = cu.update(structure.model, data, reduction="dynamic", bounds=bounds, elimination=elimination)
     except (cu.DataError, cu.ReductionError, cu.IdentifiabilityError):
         assume(False)  # collinear modes, a measured eigenvalue of the held structure: no method's case
     scale = np.abs(structure.exact_theta).max()
