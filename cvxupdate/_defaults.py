@@ -648,3 +648,8 @@ CONDENSATION_PRIOR_DECAY = 0.1
 
 #: ... until it is below this fraction of ``||J diag(theta0)||_2^2`` at the first step, where it is dropped.
 CONDENSATION_PRIOR_FLOOR = 1e-18
+
+#: ... or until the plain Gauss-Newton step moves no group by more than this fraction of its nominal value,
+#: where the prior is dropped: from there plain Gauss-Newton converges quadratically, where the falling
+#: weight would take one digit per step.
+CONDENSATION_PRIOR_RELEASE = 1e-2

@@ -49,6 +49,10 @@ class IterativeRegularization:
         ``q``: the factor by which the weight falls after each step.
     floor : float
         Below ``floor * reference`` the weight is dropped (:meth:`decayed` returns None).
+    release : float
+        Where the plain Gauss-Newton step moves no value by more than ``release`` times its scale the
+        prior is no longer needed (:meth:`released`): the weight's tail would only slow the last steps
+        to one digit each.
     """
 
     center: np.ndarray
@@ -57,6 +61,7 @@ class IterativeRegularization:
     reference: float
     decay: float
     floor: float
+    release: float = 0.0
 
     @classmethod
     def start(
@@ -69,6 +74,7 @@ class IterativeRegularization:
         max_step: float,
         decay: float,
         floor: float,
+        release: float = 0.0,
     ) -> IterativeRegularization | None:
         """The first weight: the smallest that keeps the step within ``max_step`` of each value's scale.
 
@@ -109,7 +115,7 @@ class IterativeRegularization:
                 high = middle
             else:
                 low = middle
-        return cls(np.asarray(center, dtype=float), scale, 10.0**high * reference, reference, decay, floor)
+        return cls(np.asarray(center, dtype=float), scale, 10.0**high * reference, reference, decay, floor, release)
 
     @property
     def relative(self) -> float:
@@ -121,7 +127,15 @@ class IterativeRegularization:
         weight = self.weight * self.decay
         if weight < self.floor * self.reference:
             return None
-        return IterativeRegularization(self.center, self.scale, weight, self.reference, self.decay, self.floor)
+        return IterativeRegularization(
+            self.center, self.scale, weight, self.reference, self.decay, self.floor, self.release
+        )
+
+    def released(self, jacobian: np.ndarray, errors: np.ndarray, theta: np.ndarray) -> bool:
+        """Whether the plain (unbounded) Gauss-Newton step from ``theta`` moves no value by more than
+        ``release`` times its scale."""
+        step = np.linalg.lstsq(jacobian * self.scale, -errors, rcond=None)[0]
+        return bool(np.abs(step).max() <= self.release)
 
     def augment(self, theta: np.ndarray, state: tuple) -> tuple:
         """``state = (e, J, *rest)`` with the prior's rows below ``e`` and ``J`` (a ``J`` of None stays None)."""

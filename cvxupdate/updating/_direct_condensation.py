@@ -33,6 +33,7 @@ import scipy.sparse as sp
 from .._defaults import (
     CONDENSATION_PRIOR_DECAY,
     CONDENSATION_PRIOR_FLOOR,
+    CONDENSATION_PRIOR_RELEASE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
     CONDENSATION_TRUST,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
@@ -193,6 +194,7 @@ def direct_condensation(
         max_step=CONDENSATION_TRUST,
         decay=CONDENSATION_PRIOR_DECAY,
         floor=CONDENSATION_PRIOR_FLOOR,
+        release=CONDENSATION_PRIOR_RELEASE,
     )
     prior_weight = prior.relative if prior is not None else 0.0
     history: list[IterationRecord] = []
@@ -201,6 +203,8 @@ def direct_condensation(
         floor = (CONDENSATION_RESIDUAL_ROUNDOFF * problem.residual_scale(theta)) ** 2
         reach = CONDENSATION_TRUST * np.maximum(np.abs(theta), np.abs(model.nominal))
         box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
+        if prior is not None and prior.released(state[1], state[0], theta):
+            prior = None  # in the linearization's reach: plain Gauss-Newton converges quadratically from here
         theta, state, status = _step(problem, theta, state, box_lower, box_upper, tol, history, floor, prior)
         prior = prior.decayed() if prior is not None else None
         if status == STALLED or (status == OPTIMAL and not _at_box_edge(theta, box_lower, box_upper, lower, upper)):

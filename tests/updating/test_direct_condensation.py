@@ -68,12 +68,16 @@ def test_bounds_hold_in_every_step(tam):
 
 def test_a_far_start_is_regularized_and_still_comes_back_exact(tam):
     """From nominal values three times the exact ones the first step would leave the trust region: the steps
-    are pulled toward the nominal values, and the pull, falling each step, leaves no bias."""
+    are pulled toward the nominal values, and the pull, falling each step and dropped once the plain step is
+    short, leaves no bias."""
     model = tam.model.with_nominal(3.0 * tam.exact_theta)
     res = cu.update(model, tam.exact_modes(2), reduction="dynamic", elimination="direct")
     assert res.details["prior_weight"] > 0
     assert res.history[0].damping == pytest.approx(res.details["prior_weight"])
     assert res.history[1].damping == pytest.approx(0.1 * res.details["prior_weight"])
+    weights = [record.damping for record in res.history]
+    released = weights.index(None)  # plain Gauss-Newton from there on
+    assert 1 < released < len(weights) and all(weight is None for weight in weights[released:])
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-9)
     assert res.converged
 
@@ -116,6 +120,11 @@ class TestIterativeRegularization:
         weaker = IterativeRegularization(prior.center, prior.scale, 0.1 * prior.weight, prior.reference, 0.1, 1e-18)
         augmented = weaker.augment(self.center, (errors, self.jacobian, None))
         assert np.abs(np.linalg.lstsq(augmented[1], -augmented[0], rcond=None)[0] / self.center).max() > 0.25
+
+    def test_the_prior_is_released_where_the_plain_step_is_short(self):
+        prior = IterativeRegularization(self.center, self.center, 1.0, 1.0, 0.1, 1e-18, release=0.01)
+        assert prior.released(self.jacobian, -self.jacobian @ (0.005 * self.center), self.center)
+        assert not prior.released(self.jacobian, -self.jacobian @ (0.05 * self.center), self.center)
 
     def test_the_weight_decays_and_is_dropped_below_its_floor(self):
         prior = IterativeRegularization(self.center, self.center, 1e-3, 1.0, 0.1, 1e-5)
