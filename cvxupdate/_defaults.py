@@ -643,7 +643,7 @@ BVLS_MAX_PARAMETERS = 200
 #: CONDENSATION_TRUST of its nominal value, its steps are iteratively regularized toward the nominal values
 #: (``min ||e + J d||^2 + alpha ||(theta + d - theta0) / theta0||^2``), starting from the smallest ``alpha`` that
 #: keeps that step within the trust region, and ``alpha`` falls by this factor after each step (on the
-#: 9,600-DOF truss at p = 1000 the plain steps crept 0.15 off; regularized, 12 steps to 2.4e-8) ...
+#: 9,600-DOF truss at p = 1000 the plain steps crept 0.15 off; regularized, 8 steps to 4.2e-9 with the release) ...
 CONDENSATION_PRIOR_DECAY = 0.1
 
 #: ... until it is below this fraction of ``||J diag(theta0)||_2^2`` at the first step, where it is dropped.
