@@ -4,7 +4,7 @@ The exact path (``cu.update(model, data, reduction="dynamic")``) minimizes each
 mode's dynamic condensation residual by Gauss-Newton. It eliminates the unmeasured
 DOFs either in one Galerkin subspace grown with one factorization of ``K_dd``
 (``elimination="subspace"``, the default) or by one factorization of ``K_dd -
-lambda_i M_dd`` per mode and evaluation with the exact Jacobian by ``r`` adjoint
+lambda_i M_dd`` per mode and evaluation with the exact Jacobian by ``min(p, r)``
 solves per mode (``elimination="direct"``). This benchmark compares the two on
 ``bench_large.py``'s truss (default 9,600 DOFs), r = 300 test DOFs, m = 10 exact
 modes, theta = theta0 (1 + 0.1 sin(1.7 j)), p = 1000 groups (rank 1000 on Guyan's

@@ -82,11 +82,14 @@ class IterationRecord(NamedTuple):
     residual_norm : float
         The residual norm after this step: ``||L s - r||`` of its stacked
         system for the iterated TAM, the dynamic residual for that method, the
-        weighted eigen-residual for sensitivity updating.
+        weighted eigen-residual for sensitivity updating, the condensation
+        residual (without the prior's rows) for the exact path.
     step_norm : float or None
         Sensitivity updating: ``||delta theta / |theta0| ||`` of the accepted step.
     damping : float or None
-        Sensitivity updating: the Levenberg-Marquardt damping ``mu`` after the step.
+        Sensitivity updating: the Levenberg-Marquardt damping ``mu`` after the step. The exact path's
+        direct elimination: the prior's weight in the step over ``||J diag(|theta0|)||_2^2`` (None once
+        the prior is released or where the steps were not regularized).
     min_mac : float or None
         Sensitivity updating: the smallest MAC of the paired modes after the step.
     """

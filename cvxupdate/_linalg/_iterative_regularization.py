@@ -76,13 +76,16 @@ class IterativeRegularization:
         floor: float,
         release: float = 0.0,
     ) -> IterativeRegularization | None:
-        """The first weight: the smallest that keeps the step within ``max_step`` of each value's scale.
+        """The first weight: one that keeps the step within ``max_step`` of each value's scale.
 
         None where the plain Gauss-Newton step already moves no value by more than
-        ``max_step`` times its scale (``|center|``, or the largest ``|center|`` where
-        one is zero): there the linearization is trusted and no prior is needed.
-        The weight is found by bisection on its logarithm, from the singular value
-        decomposition of the scaled Jacobian (one decomposition for every trial).
+        ``max_step`` times its scale (``|center|``, or the largest ``|center|``, at
+        least 1, where one is zero): there the linearization is trusted and no prior
+        is needed. The weight is found by bisection on its logarithm between
+        ``floor`` and 100 (relative), from the singular value decomposition of the
+        scaled Jacobian (one decomposition for every trial); where the largest step
+        falls monotonically with the weight (a start at the center: the step's norm
+        does) it is the smallest such weight to 0.1 % of a decade.
         """
         magnitude = np.abs(np.asarray(center, dtype=float))
         scale = np.where(magnitude > 0, magnitude, max(float(magnitude.max()), 1.0))

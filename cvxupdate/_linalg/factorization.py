@@ -249,6 +249,37 @@ def factorize(
     return factor
 
 
+def factor_if_definite(matrix: Any, backend: str = "auto") -> Factorization | None:
+    """Factor a sparse symmetric matrix that may be indefinite or singular; None (at once, with no
+    diagnosis of the moving rows) where the backend cannot.
+
+    Where :func:`factorize` would name the rows of a singular or indefinite matrix (a dense eigensolution
+    or a second factorization), this only tries: for a caller that then turns to an LU factorization.
+    SuperLU (the backend where neither CHOLMOD nor PARDISO is installed) factors an indefinite matrix
+    as well.
+
+    Raises
+    ------
+    ReductionError
+        If the backend is unknown or not installed.
+    """
+    chosen = _choose(backend)
+    matrix = sp.csc_array(matrix, dtype=np.float64)
+    diagonal = matrix.diagonal()
+    scale = float(np.abs(diagonal).max()) if matrix.shape[0] else 0.0
+    if scale == 0.0 or (chosen != "superlu" and np.any(diagonal <= 0.0)):
+        return None
+    try:
+        factor = _FACTORIZERS[chosen](matrix, scale)
+    except SingularMatrixError:
+        return None
+    probe = np.random.default_rng(0).standard_normal(matrix.shape[0])
+    x = factor.solve(probe)
+    if not np.all(np.isfinite(x)) or np.linalg.norm(x) * scale > np.linalg.norm(probe) / SINGULAR_PIVOT_RTOL:
+        return None
+    return factor
+
+
 class SingularMatrixError(np.linalg.LinAlgError):
     """The one singular-matrix error of the factorizations: a zero, tiny or (SPD) negative pivot, or a
     non-finite solution. :func:`factorize` turns it into the ReductionError that names the DOFs;

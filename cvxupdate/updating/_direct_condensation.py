@@ -6,8 +6,8 @@ DOFs ``a``, the others ``d`` and ``D = K(theta) - lambda_i M``,
     e_i(theta) = D_aa phi_a,i + D_ad u_i,   u_i = -D_dd^{-1} D_da phi_a,i,
 
 zero at the exact parameters. Here every evaluation factors ``D_dd(theta, lambda_i)``
-for every mode (Cholesky where it is definite, LU where the model with the test DOFs
-fixed has eigenvalues below ``lambda_i``) and forms the exact Jacobian by the adjoint
+for every mode (Cholesky where it is definite; where the model with the test DOFs
+fixed has eigenvalues below ``lambda_i``, a failed Cholesky and then LU) and forms the exact Jacobian by the adjoint
 of all ``p`` columns at once,
 
     J_i = [K_j psi_i]_a - Z_i^T [K_j psi_i]_d,   Z_i = D_dd^{-1} D_da   (r solves),
@@ -25,6 +25,7 @@ it (:class:`~cvxupdate._linalg._iterative_regularization.IterativeRegularization
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -39,13 +40,13 @@ from .._defaults import (
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
 )
 from .._linalg._iterative_regularization import IterativeRegularization
-from .._linalg.factorization import SingularMatrixError, factorize, lu_solver
-from ..errors import DataError, ReductionError
+from .._linalg.factorization import SingularMatrixError, factor_if_definite, lu_solver
+from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
 from ..solvers.bounds import snap_to_bounds, value_tolerance
-from ..system._identifiability import diagnose_matrix
+from ..system._identifiability import Identifiability, diagnose_matrix
 from ._condensation_warnings import residual_warnings, stop_warnings
 from ._dynamic_residual import bounded_descent
 
@@ -73,13 +74,14 @@ class _DirectCondensation:
         rows_d = matrix[self.d]
         return rows_d[:, self.d].tocsc(), rows_d[:, self.a], matrix[self.a][:, self.a]
 
-    def _solver(self, matrix: sp.csc_array):
-        """``D_dd^{-1}``: Cholesky where definite, else LU; None where singular (a pole)."""
+    def _solver(self, matrix: sp.csc_array) -> Callable[[np.ndarray], np.ndarray] | None:
+        """``D_dd^{-1}``: Cholesky where definite, else LU (both counted in ``factorizations``); None where
+        singular (a pole)."""
         self.factorizations += 1
-        try:
-            return factorize(matrix, self.backend).solve
-        except ReductionError:
-            pass
+        factor = factor_if_definite(matrix, self.backend)
+        if factor is not None:
+            return factor.solve
+        self.factorizations += 1
         try:
             return lu_solver(matrix, scale=float(abs(matrix).max()))
         except SingularMatrixError:
@@ -94,6 +96,12 @@ class _DirectCondensation:
         """The stacked residual (r m,), its exact Jacobian (r m, p; None unless ``jacobian``) and the
         expansions ``u`` (n_d, m); None where some ``D_dd(theta, lambda_i)`` is singular."""
         k_dd, k_da, k_aa = self._blocks(self.model.stiffness(theta))
+        try:
+            return self._evaluate(k_dd, k_da, k_aa, jacobian)
+        except SingularMatrixError:  # an LU solve that was not finite: a pole, like a singular block
+            return None
+
+    def _evaluate(self, k_dd: Any, k_da: Any, k_aa: Any, jacobian: bool) -> tuple[np.ndarray, Any, np.ndarray] | None:
         n, p, m = self.model.n_dof, self.model.n_groups, self.lam.size
         residuals, jacobians = [], []
         unmeasured = np.empty((self.d.size, m))
@@ -118,7 +126,8 @@ class _DirectCondensation:
                     jacobians.append(loads[self.a].toarray() - (loads[self.d].T @ adjoint).T)
         return np.concatenate(residuals), (np.vstack(jacobians) if jacobian else None), unmeasured
 
-    def diagnose(self, jacobian: np.ndarray):
+    def diagnose(self, jacobian: np.ndarray) -> Identifiability:
+        """The identifiability diagnosis of the Jacobian (``J``, its columns the groups)."""
         model = self.model
         return diagnose_matrix(
             jacobian, model.nominal, model.names, n_test_dofs=self.a.size, n_modes=self.lam.size, subject="J"
@@ -183,7 +192,8 @@ def direct_condensation(
     if state is None:
         raise DataError(
             "a measured eigenvalue coincides with an eigenvalue of the model with the test DOFs fixed at the "
-            "nominal values: its unmeasured components are not determined; measure other DOFs"
+            "start (the nominal values moved into the bounds): its unmeasured components are not determined; "
+            "measure other DOFs"
         )
     problem.diagnose(state[1]).require()
     prior = IterativeRegularization.start(
@@ -201,13 +211,16 @@ def direct_condensation(
     status = MAX_ITER
     for _ in range(max_iter):
         floor = (CONDENSATION_RESIDUAL_ROUNDOFF * problem.residual_scale(theta)) ** 2
-        reach = CONDENSATION_TRUST * np.maximum(np.abs(theta), np.abs(model.nominal))
+        reach = CONDENSATION_TRUST * _sizes(theta, model.nominal)
         box_lower, box_upper = np.maximum(lower, theta - reach), np.minimum(upper, theta + reach)
         if prior is not None and prior.released(state[1], state[0], theta):
             prior = None  # in the linearization's reach: plain Gauss-Newton converges quadratically from here
         theta, state, status = _step(problem, theta, state, box_lower, box_upper, tol, history, floor, prior)
         prior = prior.decayed() if prior is not None else None
-        if status == STALLED or (status == OPTIMAL and not _at_box_edge(theta, box_lower, box_upper, lower, upper)):
+        # Settled only once the prior is gone: a weakly determined direction it still holds moves little
+        # per step, and a short step there is not the answer.
+        settled = status == OPTIMAL and prior is None and not _at_box_edge(theta, box_lower, box_upper, lower, upper)
+        if status == STALLED or settled:
             break
         status = MAX_ITER
     return _result(problem, theta, state, status, history, lower, upper, tol, prior_weight, method)
@@ -241,6 +254,13 @@ def _step(
     if len(history) > recorded:
         history[-1] = history[-1]._replace(residual_norm=float(np.linalg.norm(state[0])), damping=prior.relative)
     return theta, state, status
+
+
+def _sizes(theta: np.ndarray, nominal: np.ndarray) -> np.ndarray:
+    """Each group's size for the trust region: ``max(|theta|, |theta0|)``, or the largest of those (at least
+    1) where both are zero."""
+    size = np.maximum(np.abs(theta), np.abs(nominal))
+    return np.where(size > 0, size, max(float(size.max()), 1.0))
 
 
 def _at_box_edge(

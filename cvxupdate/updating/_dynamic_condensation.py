@@ -1231,7 +1231,7 @@ def _result(
     if not converged and model.n_groups > condensation.a.size:
         warnings += (
             f"with more groups (p = {model.n_groups}) than test DOFs (r = {condensation.a.size}) the subspace's "
-            "Jacobian needs the expansions' derivatives along more directions than it holds; "
+            "Jacobian may need the expansions' derivatives along more directions than it holds; "
             "elimination='direct' (a factorization per mode and step, the exact Jacobian) converged on the "
             "benchmark's p = 1000 cases where this did not (RESULTS.md, 'Many groups')",
         )

@@ -104,7 +104,7 @@ def update(
         eliminated. ``"subspace"``: in one Galerkin subspace grown with one
         factorization of ``K_dd`` (fast with tens to a hundred groups).
         ``"direct"``: one factorization of ``K_dd - lambda_i M_dd`` per mode
-        and evaluation, and the exact Jacobian by ``r`` adjoint solves per mode,
+        and evaluation, and the exact Jacobian by ``min(p, r)`` solves per mode,
         whatever the number of groups: for hundreds of groups or more, where
         the subspace's Jacobian misleads the steps (RESULTS.md: p = 1000).
     refine : None or "ml", default None

@@ -44,14 +44,35 @@ def test_the_jacobian_is_exact(tam):
     assert_jacobian_by_central_differences(lambda t: problem.evaluate(t, jacobian=False)[0], jacobian, theta)
 
 
-def test_an_indefinite_block_is_factored_by_lu():
-    """Above the lowest fixed-interface eigenvalue ``K_dd - lambda M_dd`` is indefinite: LU solves it."""
-    problem = _DirectCondensation(cu.problems.kabe_tam().model, cu.problems.kabe_tam().exact_modes(2), "auto")
-    matrix = sp.csc_array(np.diag([2.0, -1.0, 3.0]) + 0.1)
+@pytest.mark.parametrize(
+    "matrix",
+    [np.diag([2.0, -1.0, 3.0]) + 0.1, np.array([[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 3.0]])],
+    ids=["negative-diagonal", "positive-diagonal"],
+)
+def test_an_indefinite_block_is_factored_by_lu(tam, matrix):
+    """Above the lowest fixed-interface eigenvalue ``K_dd - lambda M_dd`` is indefinite: LU solves it, after one
+    failed attempt at most (no diagnosis of the moving rows)."""
+    problem = _DirectCondensation(tam.model, tam.exact_modes(2), "auto")
+    matrix = sp.csc_array(matrix)
     solve = problem._solver(matrix)
     rhs = np.array([1.0, 2.0, 3.0])
     np.testing.assert_allclose(matrix @ solve(rhs), rhs, atol=1e-12)
+    assert problem.factorizations <= 2
     assert problem._solver(sp.csc_array(np.zeros((2, 2)) + 1.0)) is None  # singular: a pole, refused
+
+
+def test_an_unknown_backend_is_refused(tam):
+    with pytest.raises(cu.ReductionError, match="unknown factorization backend"):
+        cu.update(tam.model, tam.exact_modes(2), reduction="dynamic", elimination="direct", backend="bogus")
+
+
+def test_a_group_at_zero_moves_off_it(tam):
+    """A nominal value of zero (and theta there) still gives the trust region a size: the group moves."""
+    nominal = tam.model.nominal.copy()
+    nominal[5] = 0.0
+    res = cu.update(tam.model.with_nominal(nominal), tam.exact_modes(2), reduction="dynamic", elimination="direct")
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-9)
+    assert res.converged
 
 
 def test_bounds_hold_in_every_step(tam):
@@ -76,7 +97,7 @@ def test_a_far_start_is_regularized_and_still_comes_back_exact(tam):
     assert res.history[0].damping == pytest.approx(res.details["prior_weight"])
     assert res.history[1].damping == pytest.approx(0.1 * res.details["prior_weight"])
     weights = [record.damping for record in res.history]
-    released = weights.index(None)  # plain Gauss-Newton from there on
+    released = weights.index(None)  # plain Gauss-Newton from there on: the run ends only without the prior
     assert 1 < released < len(weights) and all(weight is None for weight in weights[released:])
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-9)
     assert res.converged
