@@ -50,7 +50,7 @@ from ..system._identifiability import Identifiability, diagnose_matrix
 from ._condensation_warnings import residual_warnings, stop_warnings
 from ._dynamic_residual import bounded_descent
 
-__all__ = ["direct_condensation"]
+__all__ = ["at_box_edge", "direct_condensation"]
 
 
 class _DirectCondensation:
@@ -219,7 +219,7 @@ def direct_condensation(
         prior = prior.decayed() if prior is not None else None
         # Settled only once the prior is gone: a weakly determined direction it still holds moves little
         # per step, and a short step there is not the answer.
-        settled = status == OPTIMAL and prior is None and not _at_box_edge(theta, box_lower, box_upper, lower, upper)
+        settled = status == OPTIMAL and prior is None and not at_box_edge(theta, box_lower, box_upper, lower, upper)
         if status == STALLED or settled:
             break
         status = MAX_ITER
@@ -263,10 +263,11 @@ def _sizes(theta: np.ndarray, nominal: np.ndarray) -> np.ndarray:
     return np.where(size > 0, size, max(float(size.max()), 1.0))
 
 
-def _at_box_edge(
+def at_box_edge(
     theta: np.ndarray, box_lower: np.ndarray, box_upper: np.ndarray, lower: np.ndarray, upper: np.ndarray
 ) -> bool:
-    """A step cut by the trust region (not by the bounds) has not settled, however short."""
+    """Whether theta sits on the trust region's edge where that edge is not a bound: a step cut by the trust
+    region has not settled, however short (both eliminations' stopping rule)."""
     return bool(np.any(((theta <= box_lower) & (box_lower > lower)) | ((theta >= box_upper) & (box_upper < upper))))
 
 
@@ -302,8 +303,8 @@ def _result(
         "relative_residual": relative_residual,
     }
     message = (
-        f"dynamic condensation by Gauss-Newton from the nominal start, one factorization per mode and "
-        f"evaluation ({problem.factorizations} in all), {len(history)} step(s)"
+        f"dynamic condensation by Gauss-Newton from the nominal start, each mode's block factored at every "
+        f"evaluation ({problem.factorizations} factorizations in all), {len(history)} step(s)"
     )
     return group_result(
         model,

@@ -94,7 +94,7 @@ from ..system._build import build_system
 from ..system._identifiability import diagnose_matrix
 from ..system._linear_system import LinearSystem
 from ._condensation_warnings import residual_warnings, stop_warnings
-from ._direct_condensation import direct_condensation
+from ._direct_condensation import at_box_edge, direct_condensation
 from ._dynamic_residual import bounded_descent, residual_cost
 from .iterated import check_iteration
 
@@ -997,8 +997,7 @@ def dynamic_condensation(
         # Settled: the step was at most tol (or the residual at round-off), or no step lowers the residual
         # in this subspace; either way only a larger subspace can tell more. A step cut by the trust region
         # has not settled, however short (the region shrinks after a rejected step).
-        edge = ((theta <= box_lower) & (box_lower > lower)) | ((theta >= box_upper) & (box_upper < upper))
-        settled = status != MAX_ITER and not (step > 0 and np.any(edge))
+        settled = status != MAX_ITER and not (step > 0 and at_box_edge(theta, box_lower, box_upper, lower, upper))
         if status == MAX_ITER:
             status = OPTIMAL
         if not refactored:
