@@ -11,6 +11,9 @@ tree. Printed: one Markdown row per case with every revision's time, its ratio
 to the floor, the largest relative theta error, the steps and the subspaces
 (and whether the subspace stopped at the memory limit), and the peak resident
 memory above the model and data during the call (``bench_large.PeakMemory``).
+The BLAS that CHOLMOD runs on is printed first: on Debian's reference BLAS
+(``libsuitesparse-dev`` without ``libopenblas0-pthread``) the floor is 1.5-2
+times slower, and the ratios smaller than on an optimized BLAS.
 
 Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [MORE_TREES ...] [--repeat 1]
       [--case truss:100 ...] [--dofs 1e6] [--max-iter 1] [--test-dofs 60]
@@ -26,6 +29,8 @@ import statistics
 import subprocess
 import sys
 from pathlib import Path
+
+from bench_large import cholmod_blas
 
 CASES = (("truss", 6), ("plate", 6), ("truss", 100), ("plate", 100))
 
@@ -94,6 +99,7 @@ def main() -> None:
     trees = [tree.resolve() for tree in args.trees]
     for number, tree in enumerate(trees, 1):
         print(f"{number}: {tree}")
+    print(f"CHOLMOD's BLAS: {cholmod_blas()}")
     columns = "s | / floor | err | steps (subspaces) | peak GiB"
     print("\n| model | p | floor s | " + " | ".join(f"{n} {columns}" for n in range(1, len(trees) + 1)) + " |")
     print("|---|---|---|" + "---|---|---|---|---|" * len(trees))

@@ -13,7 +13,9 @@ factorization of ``K_dd`` and its right-hand sides, median of 3), then for each
 elimination its time, its ratio to the floor, the largest relative theta error,
 the steps, whether the result says it converged, and the peak resident memory
 above the model and data (``bench_large.PeakMemory``); then the error after each
-step of each run.
+step of each run. The BLAS that CHOLMOD runs on is printed first: Debian's
+reference BLAS (``libsuitesparse-dev`` without ``libopenblas0-pthread``) makes
+the floor 1.5-2 times slower and the ratios smaller.
 
 Run:  NUMPY_MADVISE_HUGEPAGE=0 python benchmarks/bench_many_groups.py [--dofs 1e4] [--groups 1000]
       [--only direct]
@@ -26,7 +28,7 @@ import time
 import warnings
 
 import numpy as np
-from bench_large import PeakMemory, make_data, make_floor, make_model
+from bench_large import PeakMemory, cholmod_blas, make_data, make_floor, make_model
 from common import median_time
 
 import cvxupdate as cu
@@ -45,6 +47,7 @@ def main() -> None:
     floor, _ = make_floor(model, data)
     floor_time = median_time(floor, 3, warmup=False)
     print(f"truss, {model.n_dof} DOFs, p = {model.n_groups}, r = {data.n_rows}, m = {data.n_modes}")
+    print(f"CHOLMOD's BLAS: {cholmod_blas()}")
     print(f"floor {floor_time:.3f} s\n")
     print("| elimination | s | / floor | theta err | steps | converged | peak GiB |")
     print("|---|---|---|---|---|---|---|")
