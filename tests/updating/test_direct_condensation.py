@@ -5,6 +5,7 @@ import pytest
 import scipy.sparse as sp
 
 import cvxupdate as cu
+from cvxupdate._defaults import CONDENSATION_PRIOR_DECAY
 from cvxupdate._linalg._iterative_regularization import IterativeRegularization
 from cvxupdate.updating._direct_condensation import _DirectCondensation
 from cvxupdate.updating._dynamic_condensation import _Condensation
@@ -95,7 +96,7 @@ def test_a_far_start_is_regularized_and_still_comes_back_exact(tam):
     res = cu.update(model, tam.exact_modes(2), reduction="dynamic", elimination="direct")
     assert res.details["prior_weight"] > 0
     assert res.history[0].damping == pytest.approx(res.details["prior_weight"])
-    assert res.history[1].damping == pytest.approx(0.1 * res.details["prior_weight"])
+    assert res.history[1].damping == pytest.approx(CONDENSATION_PRIOR_DECAY * res.details["prior_weight"])
     weights = [record.damping for record in res.history]
     released = weights.index(None)  # plain Gauss-Newton from there on: the run ends only without the prior
     assert 1 < released < len(weights) and all(weight is None for weight in weights[released:])
