@@ -262,7 +262,8 @@ def bounded_gauss_newton_step(
     """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated.
 
     A tall ``J`` is first reduced to its triangular factor (``J = Q R``: the
-    same minimizers, from a square problem). The unconstrained step is taken
+    same minimizers, from a square problem; ``Q`` is never formed, ``Q^T e`` is
+    the last column of the triangular factor of ``[J, e]``). The unconstrained step is taken
     when it stays within the bounds (it is then the bounded problem's
     minimizer too); otherwise the bounded problem is solved, by BVLS up to
     ``BVLS_MAX_PARAMETERS`` unknowns and by SciPy's trust-region reflective
@@ -272,8 +273,9 @@ def bounded_gauss_newton_step(
     scaled = jacobian / norms
     rhs = -errors
     if scaled.shape[0] > 2 * scaled.shape[1]:
-        orthogonal, scaled = np.linalg.qr(scaled)
-        rhs = orthogonal.T @ rhs
+        p = scaled.shape[1]
+        triangle = np.linalg.qr(np.column_stack([scaled, rhs]), mode="r")
+        scaled, rhs = triangle[:p, :p], triangle[:p, p]
     step = np.linalg.lstsq(scaled, rhs, rcond=None)[0] / norms
     if np.all(theta + step >= lower) and np.all(theta + step <= upper):
         return step
