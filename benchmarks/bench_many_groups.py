@@ -9,13 +9,14 @@ solves per mode (``elimination="direct"``). This benchmark compares the two on
 ``bench_large.py``'s truss (default 9,600 DOFs), r = 300 test DOFs, m = 10 exact
 modes, theta = theta0 (1 + 0.1 sin(1.7 j)), p = 1000 groups (rank 1000 on Guyan's
 ``L``). Printed, in one run: the floor (``bench_large.make_floor``: one
-factorization of ``K_dd`` and its right-hand sides, median of 3), then for each
+factorization of ``K_dd`` and its right-hand sides; the mean of its medians of 3
+before and after the runs, both printed), then for each
 elimination its time, its ratio to the floor, the largest relative theta error,
 the steps, whether the result says it converged, and the peak resident memory
 above the model and data (``bench_large.PeakMemory``); then the error after each
 step of each run. The BLAS that CHOLMOD runs on is printed first: Debian's
 reference BLAS (``libsuitesparse-dev`` without ``libopenblas0-pthread``) makes
-the floor 1.5-2 times slower and the ratios smaller.
+the floor 1.4-3.4 times slower (measured) and the ratios smaller.
 
 Run:  NUMPY_MADVISE_HUGEPAGE=0 python benchmarks/bench_many_groups.py [--dofs 1e4] [--groups 1000]
       [--only direct]
@@ -45,13 +46,10 @@ def main() -> None:
     model = make_model("truss", args.dofs, args.groups)
     data, exact = make_data(model, 300, 10)
     floor, _ = make_floor(model, data)
-    floor_time = median_time(floor, 3, warmup=False)
     print(f"truss, {model.n_dof} DOFs, p = {model.n_groups}, r = {data.n_rows}, m = {data.n_modes}")
     print(f"CHOLMOD's BLAS: {cholmod_blas()}")
-    print(f"floor {floor_time:.3f} s\n")
-    print("| elimination | s | / floor | theta err | steps | converged | peak GiB |")
-    print("|---|---|---|---|---|---|---|")
-    traces = {}
+    rows, traces = [], {}
+    floors = [median_time(floor, 3, warmup=False)]
     for elimination in (args.only,) if args.only else ELIMINATIONS:
         with warnings.catch_warnings(), PeakMemory() as memory:
             warnings.simplefilter("ignore")
@@ -60,10 +58,18 @@ def main() -> None:
             elapsed = time.perf_counter() - start
         error = np.abs(result.theta / exact - 1).max()
         traces[elimination] = [np.abs(record.theta / exact - 1).max() for record in result.history]
+        rows.append((elimination, elapsed, error, len(result.history), result.converged, memory.mib / 1024))
+        print(f"{elimination}: {elapsed:.1f} s", flush=True)
+    # The floor again after the runs: this box's speed drifts by up to 1.5 times within one run.
+    floors.append(median_time(floor, 3, warmup=False))
+    floor_time = float(np.mean(floors))
+    print(f"floor {floor_time:.3f} s (before and after the runs: {floors[0]:.3f}, {floors[1]:.3f})\n")
+    print("| elimination | s | / floor | theta err | steps | converged | peak GiB |")
+    print("|---|---|---|---|---|---|---|")
+    for elimination, elapsed, error, steps, converged, peak in rows:
         print(
-            f"| {elimination} | {elapsed:.1f} | {elapsed / floor_time:.0f} | {error:.2g} | {len(result.history)} "
-            f"| {result.converged} | {memory.mib / 1024:.2f} |",
-            flush=True,
+            f"| {elimination} | {elapsed:.1f} | {elapsed / floor_time:.0f} | {error:.2g} | {steps} "
+            f"| {converged} | {peak:.2f} |"
         )
     for elimination, trace in traces.items():
         print(f"\n{elimination}: error after each step", ", ".join(f"{e:.2g}" for e in trace))
