@@ -12,8 +12,8 @@ to the floor, the largest relative theta error, the steps and the subspaces
 (and whether the subspace stopped at the memory limit), and the peak resident
 memory above the model and data during the call (``bench_large.PeakMemory``).
 The BLAS that CHOLMOD runs on is printed first: on Debian's reference BLAS
-(``libsuitesparse-dev`` without ``libopenblas0-pthread``) the floor was 1.3-3.4
-times slower, and the ratios smaller than on an optimized BLAS.
+(``libsuitesparse-dev`` without ``libopenblas0-pthread``) the floor was 1.3-2.5
+times slower on these cases, and the ratios smaller than on an optimized BLAS.
 
 Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [MORE_TREES ...] [--repeat 1]
       [--case truss:100 ...] [--dofs 1e6] [--max-iter 1] [--test-dofs 60]
