@@ -274,7 +274,7 @@ def bounded_gauss_newton_step(
     rhs = -errors
     if scaled.shape[0] > 2 * scaled.shape[1]:
         p = scaled.shape[1]
-        triangle = np.linalg.qr(np.column_stack([scaled, rhs]), mode="r")
+        triangle = np.asarray(np.linalg.qr(np.column_stack([scaled, rhs]), mode="r"))  # R alone (an array)
         scaled, rhs = triangle[:p, :p], triangle[:p, p]
     step = np.linalg.lstsq(scaled, rhs, rcond=None)[0] / norms
     if np.all(theta + step >= lower) and np.all(theta + step <= upper):

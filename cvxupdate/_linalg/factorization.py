@@ -263,17 +263,70 @@ def factor_if_definite(matrix: Any, backend: str = "auto") -> Factorization | No
     ReductionError
         If the backend is unknown or not installed.
     """
-    chosen = _choose(backend)
-    matrix = sp.csc_array(matrix, dtype=np.float64)
-    diagonal = matrix.diagonal()
-    scale = float(np.abs(diagonal).max()) if matrix.shape[0] else 0.0
-    if scale == 0.0 or (chosen != "superlu" and np.any(diagonal <= 0.0)):
-        return None
-    try:
-        factor = _FACTORIZERS[chosen](matrix, scale)
-    except SingularMatrixError:
-        return None
-    probe = np.random.default_rng(0).standard_normal(matrix.shape[0])
+    return PatternFactorizer(backend).factor_if_definite(matrix)
+
+
+class PatternFactorizer:
+    """:func:`factor_if_definite` for many matrices of one sparsity pattern (the shifted blocks
+    ``K_dd(theta) - lambda_i M_dd`` of every mode and evaluation).
+
+    With CHOLMOD the fill-reducing ordering and the symbolic factorization of the first matrix serve
+    every later one of the same pattern (compared entry by entry; another pattern is analyzed afresh):
+    on the 96,000-DOF benchmark truss a factorization took 0.30 s for 0.45 s, and the direct elimination's
+    evaluation without the Jacobian (ten of them and ten solves) 5.0 s for 6.0 s. The other backends
+    factor each matrix from the start.
+
+    Raises
+    ------
+    ReductionError
+        If the backend is unknown or not installed (when constructed).
+    """
+
+    def __init__(self, backend: str = "auto") -> None:
+        self.backend = _choose(backend)
+        self._pattern: tuple[np.ndarray, np.ndarray] | None = None
+        self._symbolic: Any = None
+
+    def factor_if_definite(self, matrix: Any) -> Factorization | None:
+        """The matrix's Cholesky factorization (SuperLU's LU where that is the backend); None where it is
+        not positive definite to the pivot tolerance, or singular."""
+        chosen = self.backend
+        matrix = sp.csc_array(matrix, dtype=np.float64)
+        if not matrix.has_sorted_indices:
+            matrix = matrix.sorted_indices()  # a copy: the caller's matrix is left as it was
+        diagonal = matrix.diagonal()
+        scale = float(np.abs(diagonal).max()) if matrix.shape[0] else 0.0
+        if scale == 0.0 or (chosen != "superlu" and np.any(diagonal <= 0.0)):
+            return None
+        try:
+            factor = self._cholmod(matrix, scale) if chosen == "cholmod" else _FACTORIZERS[chosen](matrix, scale)
+        except SingularMatrixError:
+            return None
+        return _if_nonsingular(factor, matrix.shape[0], scale)
+
+    def _cholmod(self, matrix: sp.csc_array, scale: float) -> Factorization:
+        from sksparse.cholmod import CholmodNotPositiveDefiniteError, analyze
+
+        pattern = self._pattern
+        same = (
+            pattern is not None
+            and np.array_equal(pattern[0], matrix.indptr)
+            and np.array_equal(pattern[1], matrix.indices)
+        )
+        legacy = sp.csc_matrix(matrix)
+        if not same:
+            self._symbolic = analyze(legacy)
+            self._pattern = (matrix.indptr.copy(), matrix.indices.copy())
+        try:
+            factor = self._symbolic.cholesky(legacy)
+        except CholmodNotPositiveDefiniteError:
+            raise SingularMatrixError from None
+        return _cholmod_checked(factor, matrix.shape[0], scale)
+
+
+def _if_nonsingular(factor: Factorization, n: int, scale: float) -> Factorization | None:
+    """``factor``, or None where a probe solve shows it singular to SINGULAR_PIVOT_RTOL."""
+    probe = np.random.default_rng(0).standard_normal(n)
     x = factor.solve(probe)
     if not np.all(np.isfinite(x)) or np.linalg.norm(x) * scale > np.linalg.norm(probe) / SINGULAR_PIVOT_RTOL:
         return None
@@ -319,11 +372,17 @@ def _cholmod(matrix: sp.csc_array, scale: float) -> Factorization:
         factor = cholesky(sp.csc_matrix(matrix))
     except CholmodNotPositiveDefiniteError:
         raise SingularMatrixError from None
+    return _cholmod_checked(factor, matrix.shape[0], scale)
+
+
+def _cholmod_checked(factor: Any, n: int, scale: float) -> Factorization:
+    """A CHOLMOD factor as a Factorization; SingularMatrixError where a pivot is at most
+    SINGULAR_PIVOT_RTOL of ``scale``."""
     pivots = factor.D()
     if pivots.min() <= SINGULAR_PIVOT_RTOL * scale:
         raise SingularMatrixError
-    nnz = int(factor.L().nnz) if matrix.shape[0] <= FACTOR_NNZ_LIMIT else None
-    return Factorization("cholmod", matrix.shape[0], nnz, factor, None)
+    nnz = int(factor.L().nnz) if n <= FACTOR_NNZ_LIMIT else None
+    return Factorization("cholmod", n, nnz, factor, None)
 
 
 def _pardiso(matrix: sp.csc_array, scale: float) -> Factorization:

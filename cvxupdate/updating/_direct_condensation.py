@@ -40,7 +40,7 @@ from .._defaults import (
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
 )
 from .._linalg._iterative_regularization import IterativeRegularization
-from .._linalg.factorization import SingularMatrixError, factor_if_definite, lu_solver
+from .._linalg.factorization import PatternFactorizer, SingularMatrixError, lu_solver
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
@@ -69,6 +69,9 @@ class _DirectCondensation:
         self.entries = np.concatenate([part.data for part in parts])
         self.owner = np.repeat(np.arange(len(parts)), [part.nnz for part in parts])
         self.factorizations = 0
+        # Every mode's D_dd at every theta has K_dd's pattern (a lumped M_dd adds none): one symbolic
+        # analysis for them all where the backend keeps one (CHOLMOD).
+        self.factorizer = PatternFactorizer(backend)
 
     def _blocks(self, matrix: sp.csr_array) -> tuple[Any, Any, Any]:
         rows_d = matrix[self.d]
@@ -78,7 +81,7 @@ class _DirectCondensation:
         """``D_dd^{-1}``: Cholesky where definite, else LU (both counted in ``factorizations``); None where
         singular (a pole)."""
         self.factorizations += 1
-        factor = factor_if_definite(matrix, self.backend)
+        factor = self.factorizer.factor_if_definite(matrix)
         if factor is not None:
             return factor.solve
         self.factorizations += 1

@@ -6,7 +6,13 @@ import scipy.sparse as sp
 
 import cvxupdate as cu
 from cvxupdate import factorization
-from cvxupdate._linalg.factorization import SingularMatrixError, available_backends, factorize, lu_solver
+from cvxupdate._linalg.factorization import (
+    PatternFactorizer,
+    SingularMatrixError,
+    available_backends,
+    factorize,
+    lu_solver,
+)
 from cvxupdate.elements import from_deformations
 
 BACKENDS = available_backends()
@@ -108,3 +114,34 @@ def test_one_singular_matrix_error_for_spd_and_lu():
     assert issubclass(SingularMatrixError, np.linalg.LinAlgError)
     with pytest.raises(cu.ReductionError, match=r"singular|not positive definite"):
         factorize(singular, backend="superlu")
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_one_pattern_factorizer_serves_every_matrix_of_the_pattern(backend):
+    """The shifted blocks of every mode share a pattern: each is factored right (on CHOLMOD from the first
+    one's symbolic analysis), another pattern is analyzed afresh, and an indefinite one gives None."""
+    factorizer = PatternFactorizer(backend)
+    A = laplacian(300) + sp.eye_array(300) * 0.5
+    rhs = np.random.default_rng(2).standard_normal(300)
+    analyses = []  # held, so that no analysis is freed (and its id reused) in between
+    for shift in (0.0, 0.3, 0.45):
+        shifted = sp.csc_array(A - shift * sp.eye_array(300))
+        kept = shifted.copy()
+        factor = factorizer.factor_if_definite(shifted)
+        assert factor is not None and factor.backend == backend
+        np.testing.assert_allclose(factor.solve(rhs), np.linalg.solve(shifted.toarray(), rhs), rtol=1e-10)
+        assert (shifted != kept).nnz == 0
+        analyses.append(factorizer._symbolic)
+    assert all(analysis is analyses[0] for analysis in analyses)  # one (CHOLMOD's; None on the others)
+    wider = sp.csc_array(
+        A + sp.diags_array([0.1 * np.ones(298)], offsets=[2]) + sp.diags_array([0.1 * np.ones(298)], offsets=[-2])
+    )
+    np.testing.assert_allclose(
+        factorizer.factor_if_definite(wider).solve(rhs), np.linalg.solve(wider.toarray(), rhs), rtol=1e-10
+    )
+    assert (factorizer._symbolic is analyses[0]) == (backend != "cholmod")  # the new pattern analyzed afresh
+    indefinite = sp.csc_array(A - 1.0 * sp.eye_array(300))  # an eigenvalue of the Laplacian below the shift
+    if backend == "superlu":
+        assert factorizer.factor_if_definite(indefinite) is not None  # SuperLU factors it as well (LU)
+    else:
+        assert factorizer.factor_if_definite(indefinite) is None
