@@ -7,6 +7,9 @@ import pytest
 #: The BLAS and OpenMP thread pools each pytest-xdist worker may start.
 _THREAD_POOL_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
+#: The environment variable that names (comma-separated) the ones this file set.
+SET_BY_CONFTEST = "CVXUPDATE_TEST_THREAD_POOLS"
+
 
 def pytest_configure(config: pytest.Config) -> None:
     """Give each xdist worker one BLAS thread, unless the caller chose otherwise.
@@ -17,5 +20,7 @@ def pytest_configure(config: pytest.Config) -> None:
     inherit the environment; the controller runs no test.
     """
     if config.getoption("numprocesses", default=None) and not hasattr(config, "workerinput"):
-        for name in _THREAD_POOL_VARIABLES:
-            os.environ.setdefault(name, "1")
+        chosen = [name for name in _THREAD_POOL_VARIABLES if name not in os.environ]
+        for name in chosen:
+            os.environ[name] = "1"
+        os.environ[SET_BY_CONFTEST] = ",".join(chosen)  # what the workers' own check may expect

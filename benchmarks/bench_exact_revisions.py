@@ -11,9 +11,10 @@ tree. Printed: one Markdown row per case with every revision's time, its ratio
 to the floor, the largest relative theta error, the steps and the subspaces
 (and whether the subspace stopped at the memory limit), and the peak resident
 memory above the model and data during the call (``bench_large.PeakMemory``).
-The BLAS that CHOLMOD runs on is printed first: on Debian's reference BLAS
-(``libsuitesparse-dev`` without ``libopenblas0-pthread``) the floor was 1.3-2.5
-times slower on these cases, and the ratios smaller than on an optimized BLAS.
+The BLAS that CHOLMOD runs on is printed last: on Debian's reference BLAS
+(``libsuitesparse-dev`` without ``libopenblas0-pthread``) the floor was 1.2-4.4
+times slower on these cases (the plates the most), and the ratios smaller than on an
+optimized BLAS.
 
 Run:  python benchmarks/bench_exact_revisions.py BEFORE_TREE AFTER_TREE [MORE_TREES ...] [--repeat 1]
       [--case truss:100 ...] [--dofs 1e6] [--max-iter 1] [--test-dofs 60]
@@ -30,15 +31,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-from bench_large import cholmod_blas
-
 CASES = (("truss", 6), ("plate", 6), ("truss", 100), ("plate", 100))
 
 CHILD = r"""
 import json, sys, time, warnings
 import numpy as np
 sys.path.insert(0, sys.argv[4])
-from bench_large import PeakMemory, make_data, make_floor, make_model
+from bench_large import PeakMemory, cholmod_blas, make_data, make_floor, make_model
 import cvxupdate as cu
 kind, p, what, n, max_iter = sys.argv[1], int(sys.argv[2]), sys.argv[3], float(sys.argv[5]), int(sys.argv[6])
 model = make_model(kind, n, p)
@@ -50,7 +49,7 @@ if what == "floor":
         start = time.perf_counter()
         floor()
         times.append(time.perf_counter() - start)
-    print(json.dumps({"time": sorted(times)[1]}))
+    print(json.dumps({"time": sorted(times)[1], "blas": cholmod_blas()}))
 else:
     with warnings.catch_warnings(), PeakMemory() as memory:
         warnings.simplefilter("ignore")
@@ -99,12 +98,13 @@ def main() -> None:
     trees = [tree.resolve() for tree in args.trees]
     for number, tree in enumerate(trees, 1):
         print(f"{number}: {tree}")
-    print(f"CHOLMOD's BLAS: {cholmod_blas()}")
     columns = "s | / floor | err | steps (subspaces) | peak GiB"
     print("\n| model | p | floor s | " + " | ".join(f"{n} {columns}" for n in range(1, len(trees) + 1)) + " |")
     print("|---|---|---|" + "---|---|---|---|---|" * len(trees))
     for kind, p in cases:
-        floor = run(trees[-1], kind, p, "floor", args.dofs, test_dofs=args.test_dofs)["time"]
+        measured = run(trees[-1], kind, p, "floor", args.dofs, test_dofs=args.test_dofs)
+        floor = measured["time"]
+        blas = measured["blas"]
         runs: dict[Path, list[dict]] = {tree: [] for tree in trees}
         for _ in range(args.repeat):
             for tree in trees:
@@ -120,6 +120,7 @@ def main() -> None:
                 f" | {max(r['peak'] for r in runs[tree]):.2f}"
             )
         print(f"| {kind} | {p} | {floor:.2f} | " + " | ".join(cells) + " |", flush=True)
+    print(f"\nCHOLMOD's BLAS (in the floor's process): {blas}")
 
 
 if __name__ == "__main__":

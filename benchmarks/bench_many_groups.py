@@ -16,7 +16,7 @@ the steps, whether the result says it converged, and the peak resident memory
 above the model and data (``bench_large.PeakMemory``); then the error after each
 step of each run. The BLAS that CHOLMOD runs on is printed first: Debian's
 reference BLAS (``libsuitesparse-dev`` without ``libopenblas0-pthread``) made
-the floor 1.3-3.9 times slower on this benchmark's cases, and the ratios smaller.
+the floor 1.5-2.6 times slower on this benchmark's cases, and the ratios smaller.
 
 Run:  NUMPY_MADVISE_HUGEPAGE=0 python benchmarks/bench_many_groups.py [--dofs 1e4] [--groups 1000]
       [--only direct]

@@ -644,8 +644,9 @@ BVLS_MAX_PARAMETERS = 200
 #: (``min ||e + J d||^2 + alpha ||(theta + d - theta0) / theta0||^2``), starting from the smallest ``alpha`` that
 #: keeps that step within the trust region, and ``alpha`` falls by this factor after each step (on the
 #: 9,600-DOF truss at p = 1000 the plain steps crept 0.15 off; regularized, with the release, 6 steps to
-#: 3.2e-9, and from nominal values 15 % and 30 % farther off 8 and 10 steps, where a tenfold decay took 8,
-#: 12 and 17 to the same errors; 6 steps at 96,000 DOFs for 8, 169 s for 224 s; benchmarks/RESULTS.md) ...
+#: 5.7e-9, and from nominal values 15 % and 30 % farther off 8 and 10 steps (to 4.5e-9 and 4.9e-9), where a
+#: tenfold decay took 8, 12 and 17 (to 5.8e-9, 3.5e-9 and 3.5e-9); at 96,000 DOFs, in one run, 6 steps and 153.9 s
+#: for 8 and 199.7 s; benchmarks/RESULTS.md, "Many groups") ...
 CONDENSATION_PRIOR_DECAY = 0.01
 
 #: ... until it is below this fraction of ``||J diag(theta0)||_2^2`` at the first step, where it is dropped.

@@ -262,8 +262,8 @@ def bounded_gauss_newton_step(
     """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated.
 
     A tall ``J`` is first reduced to its triangular factor (``J = Q R``: the
-    same minimizers, from a square problem; ``Q`` is never formed, ``Q^T e`` is
-    the last column of the triangular factor of ``[J, e]``). The unconstrained step is taken
+    same minimizers, from a square problem; ``Q`` is never formed, ``-Q^T e`` is
+    the last column of the triangular factor of ``[J, -e]``, J's columns equilibrated). The unconstrained step is taken
     when it stays within the bounds (it is then the bounded problem's
     minimizer too); otherwise the bounded problem is solved, by BVLS up to
     ``BVLS_MAX_PARAMETERS`` unknowns and by SciPy's trust-region reflective

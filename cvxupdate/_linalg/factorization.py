@@ -249,29 +249,19 @@ def factorize(
     return factor
 
 
-def factor_if_definite(matrix: Any, backend: str = "auto") -> Factorization | None:
-    """Factor a sparse symmetric matrix that may be indefinite or singular; None (at once, with no
-    diagnosis of the moving rows) where the backend cannot.
+class PatternFactorizer:
+    """Factor sparse symmetric matrices that may be indefinite or singular, many of one sparsity pattern
+    (the shifted blocks ``K_dd(theta) - lambda_i M_dd`` of every mode and evaluation); None (at once,
+    with no diagnosis of the moving rows) where the backend cannot.
 
     Where :func:`factorize` would name the rows of a singular or indefinite matrix (a dense eigensolution
     or a second factorization), this only tries: for a caller that then turns to an LU factorization.
     SuperLU (the backend where neither CHOLMOD nor PARDISO is installed) factors an indefinite matrix
     as well.
 
-    Raises
-    ------
-    ReductionError
-        If the backend is unknown or not installed.
-    """
-    return PatternFactorizer(backend).factor_if_definite(matrix)
-
-
-class PatternFactorizer:
-    """:func:`factor_if_definite` for many matrices of one sparsity pattern (the shifted blocks
-    ``K_dd(theta) - lambda_i M_dd`` of every mode and evaluation).
-
     With CHOLMOD the fill-reducing ordering and the symbolic factorization of the first matrix serve
-    every later one of the same pattern (compared entry by entry; another pattern is analyzed afresh):
+    every later one of the same pattern (its index arrays, and their integer type, compared entry by
+    entry; another pattern is analyzed afresh):
     on the 96,000-DOF benchmark truss a factorization took 0.30 s for 0.45 s, and the direct elimination's
     evaluation without the Jacobian (ten of them and ten solves) 5.0 s for 6.0 s. The other backends
     factor each matrix from the start.
@@ -310,6 +300,8 @@ class PatternFactorizer:
         pattern = self._pattern
         same = (
             pattern is not None
+            and pattern[0].dtype == matrix.indptr.dtype
+            and pattern[1].dtype == matrix.indices.dtype
             and np.array_equal(pattern[0], matrix.indptr)
             and np.array_equal(pattern[1], matrix.indices)
         )

@@ -69,8 +69,9 @@ class _DirectCondensation:
         self.entries = np.concatenate([part.data for part in parts])
         self.owner = np.repeat(np.arange(len(parts)), [part.nnz for part in parts])
         self.factorizations = 0
-        # Every mode's D_dd at every theta has K_dd's pattern (a lumped M_dd adds none): one symbolic
-        # analysis for them all where the backend keeps one (CHOLMOD).
+        # Every mode's D_dd at every theta has one pattern (K_dd's and M_dd's, unless an entry cancels to
+        # zero or a group is at zero): one symbolic analysis serves them while it lasts, where the backend
+        # keeps one (CHOLMOD); another pattern is analyzed afresh.
         self.factorizer = PatternFactorizer(backend)
 
     def _blocks(self, matrix: sp.csr_array) -> tuple[Any, Any, Any]:

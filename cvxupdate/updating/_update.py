@@ -141,7 +141,7 @@ def update(
     - ``reduction="dynamic"``: no reduction error (theta to round-off with
       exact modes: 8.9e-13 to 5.2e-9 on the benchmark's 10^5-DOF models with
       p = 6 and 100); two factorizations and a growing subspace of block
-      solves, 7-15 times the floor there (``benchmarks/RESULTS.md``); use it
+      solves, 5.5-15 times the floor there (``benchmarks/RESULTS.md``); use it
       whenever the one-shot fit warns, or for the answer. It does not converge
       (and says so: ``converged`` False, a warning) where the model with the
       test DOFs fixed resonates just above the measured band (10^6 DOFs, 300

@@ -116,32 +116,51 @@ def test_one_singular_matrix_error_for_spd_and_lu():
         factorize(singular, backend="superlu")
 
 
+def laplacian_3d(n):
+    """The 7-point Laplacian on an n x n x n grid (CHOLMOD factors it supernodally, as it does the models)."""
+    line, eye = laplacian(n), sp.eye_array(n)
+    return sp.csc_array(
+        sp.kron(sp.kron(line, eye), eye) + sp.kron(sp.kron(eye, line), eye) + sp.kron(sp.kron(eye, eye), line)
+    )
+
+
+def with_unsorted_indices(matrix):
+    """The same CSC matrix with each column's row indices in reverse order."""
+    spans = list(zip(matrix.indptr[:-1], matrix.indptr[1:], strict=True))
+    indices = np.concatenate([matrix.indices[a:b][::-1] for a, b in spans])
+    data = np.concatenate([matrix.data[a:b][::-1] for a, b in spans])
+    return sp.csc_array((data, indices, matrix.indptr.copy()), shape=matrix.shape)
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_one_pattern_factorizer_serves_every_matrix_of_the_pattern(backend):
     """The shifted blocks of every mode share a pattern: each is factored right (on CHOLMOD from the first
-    one's symbolic analysis), another pattern is analyzed afresh, and an indefinite one gives None."""
+    one's symbolic analysis, also after an indefinite one failed on it), another pattern is analyzed
+    afresh, an indefinite one gives None, and the caller's matrix (unsorted indices too) is left as it was."""
     factorizer = PatternFactorizer(backend)
-    A = laplacian(300) + sp.eye_array(300) * 0.5
-    rhs = np.random.default_rng(2).standard_normal(300)
+    A = laplacian_3d(12) + 0.5 * sp.eye_array(12**3)
+    n = A.shape[0]
+    rhs = np.random.default_rng(2).standard_normal(n)
     analyses = []  # held, so that no analysis is freed (and its id reused) in between
-    for shift in (0.0, 0.3, 0.45):
-        shifted = sp.csc_array(A - shift * sp.eye_array(300))
-        kept = shifted.copy()
-        factor = factorizer.factor_if_definite(shifted)
+
+    def factored_right(matrix):
+        factor = factorizer.factor_if_definite(matrix)
         assert factor is not None and factor.backend == backend
-        np.testing.assert_allclose(factor.solve(rhs), np.linalg.solve(shifted.toarray(), rhs), rtol=1e-10)
-        assert (shifted != kept).nnz == 0
+        np.testing.assert_allclose(factor.solve(rhs), np.linalg.solve(matrix.toarray(), rhs), rtol=1e-9)
         analyses.append(factorizer._symbolic)
-    assert all(analysis is analyses[0] for analysis in analyses)  # one (CHOLMOD's; None on the others)
-    wider = sp.csc_array(
-        A + sp.diags_array([0.1 * np.ones(298)], offsets=[2]) + sp.diags_array([0.1 * np.ones(298)], offsets=[-2])
-    )
-    np.testing.assert_allclose(
-        factorizer.factor_if_definite(wider).solve(rhs), np.linalg.solve(wider.toarray(), rhs), rtol=1e-10
-    )
-    assert (factorizer._symbolic is analyses[0]) == (backend != "cholmod")  # the new pattern analyzed afresh
-    indefinite = sp.csc_array(A - 1.0 * sp.eye_array(300))  # an eigenvalue of the Laplacian below the shift
+
+    for shift in (0.0, 0.3, 0.45):
+        shifted = with_unsorted_indices(sp.csc_array(A - shift * sp.eye_array(n)))
+        indices, data = shifted.indices.copy(), shifted.data.copy()
+        factored_right(shifted)
+        assert np.array_equal(shifted.indices, indices) and np.array_equal(shifted.data, data)
+    indefinite = sp.csc_array(A - 1.0 * sp.eye_array(n))  # the same pattern, eigenvalues below the shift
     if backend == "superlu":
         assert factorizer.factor_if_definite(indefinite) is not None  # SuperLU factors it as well (LU)
     else:
         assert factorizer.factor_if_definite(indefinite) is None
+    factored_right(sp.csc_array(A - 0.2 * sp.eye_array(n)))  # the analysis still serves after the failure
+    assert all(analysis is analyses[0] for analysis in analyses)  # one (CHOLMOD's; None on the others)
+    wider = sp.csc_array(A + 0.01 * sp.diags_array([np.ones(n - 2), np.ones(n - 2)], offsets=[2, -2]))
+    factored_right(wider)
+    assert (analyses[-1] is analyses[0]) == (backend != "cholmod")  # the new pattern analyzed afresh
