@@ -261,10 +261,9 @@ class PatternFactorizer:
 
     With CHOLMOD the fill-reducing ordering and the symbolic factorization of the first matrix serve
     every later one of the same pattern (its index arrays, and their integer type, compared entry by
-    entry; another pattern is analyzed afresh):
-    on the 96,000-DOF benchmark truss a factorization took 0.30 s for 0.45 s, and the direct elimination's
-    evaluation without the Jacobian (ten of them and ten solves) 5.0 s for 6.0 s. The other backends
-    factor each matrix from the start.
+    entry; another pattern is analyzed afresh): on the 96,000-DOF benchmark truss a factorization took
+    0.30-0.42 s for 0.45-0.60 s, and the direct elimination's evaluation without the Jacobian (ten of
+    them and ten solves) 5.0 s for 6.0 s. The other backends factor each matrix from the start.
 
     Raises
     ------
