@@ -7,6 +7,11 @@ is killed, a full disk or a file-size limit, therefore sees the previous file or
 the complete new one, never a torn one; on any error the temporary file is
 removed and the previous file is left as it was.
 
+A target that exists and is not a regular file or a folder (a device such as
+``/dev/null`` or ``/dev/stdout``, a named pipe) is written into directly: it
+holds no previous file to keep, and renaming onto it would replace the device
+itself with a file (as root, in ``/dev``).
+
 The temporary file is named ``.<name>.<random>.partial<suffix>`` (hidden; the
 suffix kept so that writers which pick the format from it, such as matplotlib,
 still do). A process killed with SIGKILL cannot remove it: such a file is litter
@@ -18,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import os
 import secrets
+import stat
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -36,8 +42,12 @@ def replacing(path: str | Path) -> Iterator[Path]:
     step; if the block raises (or the rename fails) it is deleted and ``path`` is
     unchanged. Nest several (e.g. with :class:`contextlib.ExitStack`) to write a
     set of files first and rename them all at the end, the first entered last.
+    A target that is a device or a pipe is yielded itself, and written into.
     """
     path = Path(path)
+    if _is_stream(path):
+        yield path  # a device or a pipe: written into, never replaced
+        return
     partial = _create(path)
     try:
         yield partial
@@ -48,6 +58,15 @@ def replacing(path: str | Path) -> Iterator[Path]:
             partial.unlink()
         raise
     _flush_folder(path.parent)
+
+
+def _is_stream(path: Path) -> bool:
+    """Whether ``path`` exists and is neither a regular file nor a folder (a device, a pipe, a socket)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not stat.S_ISREG(mode) and not stat.S_ISDIR(mode)
 
 
 def _create(path: Path) -> Path:
@@ -80,11 +99,15 @@ def write_together(contents: Mapping[Path, bytes]) -> None:
     ``contents`` (put the file that describes the others last), and the folders
     flushed. If any write fails, no file is replaced and every temporary file is
     removed. Between two renames (microseconds) a crash leaves some files of the
-    new set and some of the old one, each complete.
+    new set and some of the old one, each complete. Targets that are devices or
+    pipes are written into last, once the files are in place.
     """
     partials: dict[Path, Path] = {}
+    streams = {path: data for path, data in contents.items() if _is_stream(Path(path))}
     try:
         for path, data in contents.items():
+            if path in streams:
+                continue
             partials[path] = _create(path)
             with partials[path].open("wb") as handle:
                 handle.write(data)
@@ -97,7 +120,10 @@ def write_together(contents: Mapping[Path, bytes]) -> None:
             with contextlib.suppress(OSError):
                 partial.unlink()
         raise
-    for folder in {path.parent for path in contents}:
+    for path, data in streams.items():
+        with Path(path).open("wb") as handle:
+            handle.write(data)
+    for folder in {Path(path).parent for path in partials}:
         _flush_folder(folder)
 
 

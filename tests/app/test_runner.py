@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -22,7 +23,7 @@ import pytest
 import cvxupdate as cu
 from cvxupdate.app import main, run_problem
 from cvxupdate.app._runner import OUTPUTS
-from cvxupdate.io._atomic import PARTIAL, replacing, write_atomic
+from cvxupdate.io._atomic import PARTIAL, replacing, write_atomic, write_together
 from tests.problem_dir import write_problem
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -106,6 +107,23 @@ def test_an_interrupted_write_leaves_the_previous_file(tmp_path):
     assert target.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["result.json"]
     write_atomic(target, b"new\n")
     assert target.read_bytes() == b"new\n" and oct(target.stat().st_mode & 0o777) != oct(0o600)
+
+
+def test_a_device_is_written_into_not_replaced(tmp_path):
+    """``--out /dev/null`` and the like: a target that is a device is written into; renaming a temporary
+    file onto it would put a regular file where the device was (as root, /dev/null itself)."""
+    device = tmp_path / "null"
+    try:
+        os.mknod(device, 0o666 | stat.S_IFCHR, os.makedev(1, 3))  # the null device's own numbers
+    except (PermissionError, AttributeError):
+        pytest.skip("making a device node needs root (CAP_MKNOD) on POSIX")
+    write_atomic(device, b"a figure")
+    with replacing(device) as partial:
+        assert partial == device
+        partial.write_bytes(b"a mode file")
+    write_together({device: b"a set", tmp_path / "result.json": b"{}"})
+    assert stat.S_ISCHR(device.stat().st_mode) and (tmp_path / "result.json").read_bytes() == b"{}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["null", "result.json"]  # no temporary file left
 
 
 def test_the_mode_writers_are_atomic(tmp_path):
