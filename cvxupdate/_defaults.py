@@ -358,6 +358,12 @@ CONDENSATION_ROUNDOFF = 1e-9
 CONDENSATION_NEAR_BAND = 3.0
 
 
+#: The direct elimination reports this many of the lowest eigenvalues of the model with the test DOFs fixed
+#: at its result (a shift-invert eigensolution about zero: one factorization of ``K_dd(theta)``), for the
+#: report and the warning the subspace path takes from its Ritz values.
+CONDENSATION_FIXED_INTERFACE_MODES = 6
+
+
 #: A trial theta of the exact path whose reduced fixed-interface eigenvalue lies within this fraction of
 #: the largest of a measured eigenvalue is a pole of that mode's condensation: refused, the step shortened.
 CONDENSATION_POLE_RTOL = 1e-12

@@ -57,3 +57,15 @@ def assert_jacobian_by_central_differences(residual, jacobian, theta, rtol=1e-6)
         minus[j] -= step
         central = (residual(plus) - residual(minus)) / (2 * step)
         np.testing.assert_allclose(jacobian[:, j], central, rtol=rtol, atol=1e-8 * np.abs(jacobian).max())
+
+
+def measured_at_few_dofs():
+    """A 1,080-DOF truss measured at 10 DOFs, its 6 lowest exact modes, and the exact theta: two eigenvalues of
+    the model with those DOFs fixed lie in the measured band (the exact path's fixed-interface tests)."""
+    model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
+    modes = cu.normal_modes(model.with_nominal(exact), n_modes=6)
+    energy = np.sum(modes.shapes**2, axis=1)
+    moving = np.flatnonzero(energy > 1e-3 * energy.max())
+    dofs = np.sort(np.random.default_rng(0).choice(moving, size=10, replace=False))
+    return model, modes.at_dofs(dofs), exact

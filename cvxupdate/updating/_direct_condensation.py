@@ -29,14 +29,19 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from .._defaults import (
+    CONDENSATION_FIXED_INTERFACE_MODES,
+    CONDENSATION_NEAR_BAND,
     CONDENSATION_PRIOR_DECAY,
     CONDENSATION_PRIOR_FLOOR,
     CONDENSATION_PRIOR_RELEASE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
     CONDENSATION_TRUST,
+    DENSE_EIGEN_LIMIT,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
 )
 from .._linalg._iterative_regularization import IterativeRegularization
@@ -47,10 +52,15 @@ from ..model._parameterized import ParameterizedModel
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
 from ..solvers.bounds import snap_to_bounds, value_tolerance
 from ..system._identifiability import Identifiability, diagnose_matrix
-from ._condensation_warnings import residual_warnings, stop_warnings
+from ._condensation_warnings import fixed_interface_warnings, residual_warnings, stop_warnings
 from ._dynamic_residual import bounded_descent
 
 __all__ = ["at_box_edge", "direct_condensation"]
+
+#: Why a fixed-interface eigenvalue just above the band matters here: the condensations' poles are near.
+NEAR_POLES = (
+    "each mode's condensation has a pole there, near enough to bend the residual between the start and the solution"
+)
 
 
 class _DirectCondensation:
@@ -130,6 +140,36 @@ class _DirectCondensation:
                     jacobians.append(loads[self.a].toarray() - (loads[self.d].T @ adjoint).T)
         return np.concatenate(residuals), (np.vstack(jacobians) if jacobian else None), unmeasured
 
+    def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
+        """The lowest ``CONDENSATION_FIXED_INTERFACE_MODES`` eigenvalues of the model with the test DOFs fixed,
+        ``(K_dd(theta), M_dd)``, over the highest measured one (ascending), and, for those below ``below``,
+        the model DOFs at which their modes move most (each once); empty where ``M_dd`` is not definite,
+        ``K_dd(theta)`` is singular or the eigensolution fails."""
+        k_dd = self._blocks(self.model.stiffness(theta))[0]
+        try:
+            values, vectors = self._lowest_modes(k_dd)
+        except (np.linalg.LinAlgError, ValueError, spla.ArpackError):  # SingularMatrixError is a LinAlgError
+            return np.zeros(0), np.zeros(0, dtype=int)
+        order = np.argsort(values)
+        ratios, vectors = values[order] / float(self.lam.max()), vectors[:, order]
+        near = ratios < below
+        peaks = np.argmax(np.abs(vectors[:, near]), axis=0) if np.any(near) else np.zeros(0, dtype=int)
+        return ratios, self.d[list(dict.fromkeys(peaks.tolist()))]
+
+    def _lowest_modes(self, k_dd: sp.csc_array) -> tuple[np.ndarray, np.ndarray]:
+        """The lowest eigenpairs of ``(K_dd, M_dd)``: dense up to ``DENSE_EIGEN_LIMIT`` DOFs, else by
+        shift-invert about zero with one factorization of ``K_dd`` (Cholesky where definite, else LU)."""
+        n = self.d.size
+        if n <= DENSE_EIGEN_LIMIT:
+            last = min(CONDENSATION_FIXED_INTERFACE_MODES, n) - 1
+            return scipy.linalg.eigh(k_dd.toarray(), self.m_dd.toarray(), subset_by_index=(0, last))
+        factor = self.factorizer.factor_if_definite(k_dd)
+        solve = factor.solve if factor is not None else lu_solver(k_dd, scale=float(abs(k_dd).max()))
+        inverse = spla.LinearOperator((n, n), matvec=solve, dtype=np.float64)
+        start = np.random.default_rng(0).standard_normal(n)  # a fixed start vector: a reproducible report
+        count = min(CONDENSATION_FIXED_INTERFACE_MODES, n - 1)
+        return spla.eigsh(k_dd, k=count, M=self.m_dd, sigma=0.0, which="LM", OPinv=inverse, v0=start)
+
     def diagnose(self, jacobian: np.ndarray) -> Identifiability:
         """The identifiability diagnosis of the Jacobian (``J``, its columns the groups)."""
         model = self.model
@@ -177,11 +217,13 @@ def direct_condensation(
     Returns
     -------
     UpdateResult
-        ``details["condensation"]`` is ``"direct"``,
+        ``details["elimination"]`` is ``"direct"``,
         ``details["factorizations"]`` how many ``D_dd`` were factored, ``details["prior_weight"]``
         the first step's prior weight over ``||J diag(|theta0|)||_2^2`` (0: not regularized),
-        ``details["expanded"]``, ``details["identifiability"]`` and ``details["relative_residual"]``
-        as on the subspace path.
+        ``details["expanded"]``, ``details["identifiability"]``, ``details["relative_residual"]``,
+        ``details["fixed_interface"]`` and ``details["fixed_interface_dofs"]`` as on the subspace path
+        (the fixed-interface ratio from the lowest ``CONDENSATION_FIXED_INTERFACE_MODES`` eigenvalues
+        of ``(K_dd(theta), M_dd)`` at the result, not from Ritz values: exact, not an upper bound).
 
     Raises
     ------
@@ -294,10 +336,13 @@ def _result(
     size = problem.residual_scale(theta)
     relative_residual = float(np.linalg.norm(errors)) / size if size > 0 else float(np.linalg.norm(errors))
     warnings += residual_warnings(relative_residual)
+    ratios, near_dofs = problem.fixed_interface(theta, CONDENSATION_NEAR_BAND)
+    if status != OPTIMAL:
+        warnings += fixed_interface_warnings(ratios, near_dofs, near=NEAR_POLES)
     shapes = np.empty((model.n_dof, problem.lam.size))
     shapes[problem.a], shapes[problem.d] = problem.phi, unmeasured
     details = {
-        "condensation": "direct",
+        "elimination": "direct",
         "expanded": ModalData(shapes, problem.lam),
         "iterations": len(history),
         "identifiability": problem.diagnose(jacobian),
@@ -305,6 +350,8 @@ def _result(
         "factorizations": problem.factorizations,
         "prior_weight": prior_weight,
         "relative_residual": relative_residual,
+        "fixed_interface": float(ratios[0]) if ratios.size else np.inf,
+        "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),
     }
     message = (
         f"dynamic condensation by Gauss-Newton from the nominal start, each mode's block factored at every "

@@ -93,7 +93,7 @@ from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_toler
 from ..system._build import build_system
 from ..system._identifiability import diagnose_matrix
 from ..system._linear_system import LinearSystem
-from ._condensation_warnings import residual_warnings, stop_warnings
+from ._condensation_warnings import fixed_interface_warnings, residual_warnings, stop_warnings
 from ._direct_condensation import at_box_edge, direct_condensation
 from ._dynamic_residual import bounded_descent, residual_cost
 from .iterated import check_iteration
@@ -102,6 +102,7 @@ __all__ = [
     "DYNAMIC_CONDENSATION",
     "DYNAMIC_REDUCTION",
     "check_dynamic_options",
+    "choose_elimination",
     "dynamic_condensation",
     "reduction_error",
     "with_reduction_error",
@@ -113,8 +114,22 @@ DYNAMIC_REDUCTION = "dynamic"
 #: The method name the exact path's results carry.
 DYNAMIC_CONDENSATION = "dynamic-condensation"
 
-#: The ``elimination=`` choices of the exact path: the Galerkin subspace, or a factorization per mode.
-ELIMINATIONS = ("subspace", "direct")
+#: The ``elimination=`` choices of the exact path: chosen by the problem's shape, the Galerkin subspace, or a
+#: factorization per mode.
+ELIMINATIONS = ("auto", "subspace", "direct")
+
+
+def choose_elimination(elimination: str, n_groups: int, n_test_dofs: int) -> str:
+    """The elimination ``elimination="auto"`` stands for: ``"direct"`` with more groups than test DOFs.
+
+    With ``p > r`` the subspace's Jacobian needs the expansions' derivatives along more directions
+    than a subspace grown from the modes' residuals holds, and its steps did not reach the answer on
+    the benchmark truss at p = 1000 (RESULTS.md, "Many groups"), where the direct elimination, whose
+    cost per step does not grow with ``p``, converged; with ``p <= r`` the subspace is the faster.
+    """
+    if elimination != "auto":
+        return elimination
+    return "direct" if n_groups > n_test_dofs else "subspace"
 
 
 class _Condensation:
@@ -748,7 +763,7 @@ def dynamic_condensation(
     max_iter: int = 50,
     backend: str = "auto",
     refactor: bool = True,
-    elimination: str = "subspace",
+    elimination: str = "auto",
 ) -> UpdateResult:
     """Update ``theta`` from incomplete modes without reduction error: the exact path for incomplete DOFs.
 
@@ -783,13 +798,15 @@ def dynamic_condensation(
         Factor ``K_dd`` once more after the first step (a better preconditioner:
         its quality is the distance of theta from the factored values); kept
         only where that ``K_dd`` is positive definite.
-    elimination : {"subspace", "direct"}, default "subspace"
+    elimination : {"auto", "subspace", "direct"}, default "auto"
         ``"subspace"``: the unmeasured DOFs in the growing Galerkin subspace
         (above). ``"direct"``: one factorization of ``K_dd - lambda_i M_dd``
         per mode and evaluation, and the exact Jacobian by adjoint solves
         (:func:`~cvxupdate.updating._direct_condensation.direct_condensation`):
         the path for hundreds of groups, whose cost per step does not grow
-        with ``p``.
+        with ``p``. ``"auto"``: ``"direct"`` with more groups than test DOFs
+        (``p > r``), else ``"subspace"`` (:func:`choose_elimination`); the
+        result's ``details["elimination"]`` says which ran.
 
     Returns
     -------
@@ -863,6 +880,7 @@ def dynamic_condensation(
         raise OptionError(f"elimination must be one of {list(ELIMINATIONS)}, got {elimination!r}")
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     reference = np.clip(model.nominal, lower, upper)
+    elimination = choose_elimination(elimination, model.n_groups, data.n_rows)
     if elimination == "direct" and data.dofs is not None and data.n_rows < model.n_dof:
         return direct_condensation(
             model,
@@ -1236,39 +1254,15 @@ def _result(
         )
     ratios, near_dofs = condensation.fixed_interface(theta, CONDENSATION_NEAR_BAND)
     lowest = float(ratios[0]) if ratios.size else np.inf
-    if not converged and lowest < CONDENSATION_NEAR_BAND:
-        in_band = int(np.count_nonzero(ratios <= 1.0))
-        if lowest <= 0:
-            warnings += (
-                "K_dd(theta) is not positive definite at this theta (the model with the test DOFs fixed has a "
-                "non-positive Ritz value): the estimate is not a physical stiffness; bounds that keep it "
-                "physical (bounds=cu.bounds.physical()) hold in every step",
-            )
-        else:
-            if in_band:
-                why = (
-                    f"at least {in_band} eigenvalue(s) of the model with the test DOFs fixed lie at or below the "
-                    f"highest measured one (the lowest at most {lowest:.3g} times it): each mode's condensation "
-                    "has poles where theta moves them across its eigenvalue, and Gauss-Newton can stop short of "
-                    "the solution or at another minimum"
-                )
-            else:
-                why = (
-                    "the lowest eigenvalue of the model with the test DOFs fixed lies at most "
-                    f"{lowest:.3g} times the highest measured one: the expansions converge slowly (by about "
-                    "that ratio's inverse per growth) and swing with theta"
-                )
-            shown = near_dofs[:8].tolist()
-            warnings += (
-                f"{why}; test DOFs where those modes move (details['fixed_interface_dofs']: {shown}"
-                f"{' ...' if near_dofs.size > 8 else ''}) raise them",
-            )
+    if not converged:
+        warnings += fixed_interface_warnings(ratios, near_dofs)
     errors, jacobian, coefficients = state
     size = condensation.residual_scale(theta)
     relative_residual = float(np.linalg.norm(errors)) / size if size > 0 else float(np.linalg.norm(errors))
     remedy = "; a start nearer the answer (model.with_nominal) or method='dynamic-residual' may find another"
     warnings += residual_warnings(relative_residual, remedy)
     details = {
+        "elimination": "subspace",
         "expanded": ModalData(condensation.shapes(coefficients), condensation.data.eigenvalues),
         "expansion_error": expansion_error,
         "subspace": tuple(outer.sizes),

@@ -44,7 +44,7 @@ def update(
     psd: bool | float = False,
     assembly: str = "auto",
     backend: str = "auto",
-    elimination: str = "subspace",
+    elimination: str = "auto",
     refine: str | None = None,
     noise: Any = None,
 ) -> UpdateResult:
@@ -99,7 +99,7 @@ def update(
     backend : {"auto", "cholmod", "pardiso", "superlu"}, default "auto"
         The sparse factorization of ``K_dd`` for the Guyan reduction
         (:func:`cvxupdate.factorization.factorize`).
-    elimination : {"subspace", "direct"}, default "subspace"
+    elimination : {"auto", "subspace", "direct"}, default "auto"
         ``reduction="dynamic"`` only: how each mode's unmeasured DOFs are
         eliminated. ``"subspace"``: in one Galerkin subspace grown with one
         factorization of ``K_dd`` (fast with tens to a hundred groups).
@@ -107,6 +107,8 @@ def update(
         and evaluation, and the exact Jacobian by ``min(p, r)`` solves per mode,
         whatever the number of groups: for hundreds of groups or more, where
         the subspace's Jacobian misleads the steps (RESULTS.md: p = 1000).
+        ``"auto"``: ``"direct"`` with more groups than test DOFs, else
+        ``"subspace"``; ``details["elimination"]`` says which ran.
     refine : None or "ml", default None
         ``"ml"`` refines the fast estimate to the maximum-likelihood estimate
         under ``noise`` (the weighted output-error fit, one eigensolution per

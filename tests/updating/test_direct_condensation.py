@@ -2,14 +2,16 @@
 
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.sparse as sp
 
 import cvxupdate as cu
-from cvxupdate._defaults import CONDENSATION_PRIOR_DECAY
+from cvxupdate._defaults import CONDENSATION_FIXED_INTERFACE_MODES, CONDENSATION_NEAR_BAND, CONDENSATION_PRIOR_DECAY
 from cvxupdate._linalg._iterative_regularization import IterativeRegularization
+from cvxupdate.updating import _direct_condensation as direct_module
 from cvxupdate.updating._direct_condensation import _DirectCondensation
-from cvxupdate.updating._dynamic_condensation import _Condensation
-from tests.helpers import assert_jacobian_by_central_differences
+from cvxupdate.updating._dynamic_condensation import _Condensation, choose_elimination
+from tests.helpers import assert_jacobian_by_central_differences, measured_at_few_dofs
 
 
 def test_problem_2_comes_back_exact(tam):
@@ -18,7 +20,7 @@ def test_problem_2_comes_back_exact(tam):
     res = cu.update(tam.model, data, reduction="dynamic", elimination="direct")
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
     assert res.converged and res.status == "optimal" and res.method == "dynamic-condensation"
-    assert res.details["condensation"] == "direct" and res.warnings == ()
+    assert res.details["elimination"] == "direct" and res.warnings == ()
     assert res.details["factorizations"] >= 2 * len(res.history)  # two modes, at least one evaluation per step
     np.testing.assert_allclose(
         res.details["expanded"].shapes, cu.normal_modes(tam.exact_model, n_modes=2).shapes, atol=1e-9
@@ -110,6 +112,70 @@ def test_the_option_is_checked(tam):
         cu.update(tam.model, data, reduction="dynamic", elimination="dense")
     with pytest.raises(cu.OptionError, match="elimination='direct' is an option of the exact path"):
         cu.update(tam.model, data, elimination="direct")
+
+
+def test_auto_takes_the_direct_elimination_with_more_groups_than_test_dofs(tam):
+    """``elimination="auto"`` (the default): direct where p > r (Problem 2: p = 6, r = 5), the subspace where
+    p <= r (the same model measured at 6 DOFs); an explicit choice is kept; the result says which ran."""
+    assert choose_elimination("auto", 1000, 300) == "direct"
+    assert choose_elimination("auto", 300, 300) == choose_elimination("auto", 100, 300) == "subspace"
+    assert choose_elimination("subspace", 1000, 300) == "subspace"
+    assert choose_elimination("direct", 6, 300) == "direct"
+    data = tam.exact_modes(2)
+    assert cu.update(tam.model, data, reduction="dynamic").details["elimination"] == "direct"
+    forced = cu.update(tam.model, data, reduction="dynamic", elimination="subspace")
+    assert forced.details["elimination"] == "subspace" and forced.details["subspace"]
+    modes = cu.normal_modes(tam.exact_model, n_modes=2)
+    six = modes.at_dofs(np.array([0, 1, 4, 5, 6, 7]))
+    res = cu.update(tam.model, six, reduction="dynamic")
+    assert res.details["elimination"] == "subspace"
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
+
+
+@pytest.mark.parametrize("dense_limit", [None, 0], ids=["dense", "shift-invert"])
+def test_the_fixed_interface_eigenvalues_are_reported_exactly(monkeypatch, dense_limit):
+    """details["fixed_interface"] is the lowest eigenvalue of (K_dd(theta), M_dd) over the highest measured one
+    (dense, or by shift-invert about zero where the unmeasured DOFs are many); the DOFs listed are unmeasured
+    DOFs where the modes below CONDENSATION_NEAR_BAND times the band move most."""
+    if dense_limit is not None:
+        monkeypatch.setattr(direct_module, "DENSE_EIGEN_LIMIT", dense_limit)
+    model, data, exact = measured_at_few_dofs()
+    res = cu.update(model, data, reduction="dynamic", elimination="direct")
+    assert res.converged
+    np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
+    d = np.setdiff1d(np.arange(model.n_dof), data.dofs)
+    stiffness, mass = model.stiffness(res.theta).toarray()[np.ix_(d, d)], model.mass.toarray()[np.ix_(d, d)]
+    last = CONDENSATION_FIXED_INTERFACE_MODES - 1
+    true = scipy.linalg.eigh(stiffness, mass, eigvals_only=True, subset_by_index=[0, last]) / data.eigenvalues.max()
+    assert res.details["fixed_interface"] == pytest.approx(true[0], rel=1e-8)
+    dofs = res.details["fixed_interface_dofs"]
+    assert 1 <= len(dofs) <= np.count_nonzero(true < CONDENSATION_NEAR_BAND)
+    assert not set(dofs) & set(data.dofs.tolist()) and len(set(dofs)) == len(dofs)
+    assert not res.warnings  # converged: nothing to explain
+
+
+def test_a_direct_run_that_stops_short_with_poles_in_the_band_says_why():
+    model, data, _ = measured_at_few_dofs()
+    res = cu.update(model, data, reduction="dynamic", elimination="direct", max_iter=1)
+    assert not res.converged
+    (why,) = [w for w in res.warnings if "test DOFs fixed" in w]
+    assert "lie at or below the highest measured one" in why
+    assert str(list(res.details["fixed_interface_dofs"][:3]))[1:-1] in why
+
+
+def test_a_direct_run_that_stops_short_with_a_pole_just_above_the_band_says_why():
+    """The two lowest modes: the lowest fixed-interface eigenvalue 1.98 times the band's top, named with its
+    poles; the lowest mode alone (3.7 times): no such warning."""
+    model, data, _ = measured_at_few_dofs()
+    said = []
+    for k in (2, 1):
+        low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
+        res = cu.update(model, low, reduction="dynamic", elimination="direct", max_iter=1)
+        assert not res.converged
+        said.append((res.details["fixed_interface"], any(direct_module.NEAR_POLES in w for w in res.warnings)))
+    (near, warned_near), (far, warned_far) = said
+    assert 1 < near < CONDENSATION_NEAR_BAND < far
+    assert warned_near and not warned_far
 
 
 class TestIterativeRegularization:

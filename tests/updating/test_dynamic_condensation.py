@@ -14,14 +14,15 @@ import cvxupdate as cu
 from cvxupdate._defaults import CONDENSATION_NEAR_BAND
 from cvxupdate.updating import _dynamic_condensation as condensation_module
 from cvxupdate.updating._dynamic_condensation import _Condensation, dynamic_condensation
-from tests.helpers import assert_jacobian_by_central_differences
+from tests.helpers import assert_jacobian_by_central_differences, measured_at_few_dofs
 from tests.strategies import PINNED, RECOVERY_RTOL, measured
 
 
 def test_problem_2_matches_the_dynamic_residual(tam):
-    """Problem 2 (DOFs 2, 5-8, exact modes 1-2): theta to 1e-10 of the dynamic residual's (both exact)."""
+    """Problem 2 (DOFs 2, 5-8, exact modes 1-2): theta to 1e-10 of the dynamic residual's (both exact). Six
+    groups and five test DOFs: the default takes the direct elimination (its tests), so the subspace is asked."""
     data = tam.exact_modes(2)
-    res = cu.update(tam.model, data, reduction="dynamic")
+    res = cu.update(tam.model, data, reduction="dynamic", elimination="subspace")
     reference = cu.update(tam.model, data, method="dynamic-residual")
     np.testing.assert_allclose(res.theta, reference.theta, rtol=1e-10)
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
@@ -179,7 +180,7 @@ def test_one_step_per_subspace():
 def test_a_pole_in_the_compressed_subspace_keeps_the_last_evaluation_mapped(monkeypatch):
     """Where theta falls on a pole of the compressed subspace, the last evaluation is kept with its coefficients
     mapped into the compressed basis: the same expansions, the right shape."""
-    model, data, _ = _measured_at_few_dofs()
+    model, data, _ = measured_at_few_dofs()
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     condensation = _Condensation(model, data, model.nominal, "auto")
     condensation.start(model.nominal, model.nominal * 1.05)
@@ -367,22 +368,11 @@ def test_the_reserved_storage_fits_the_memory_limit(monkeypatch):
     assert condensation._reserve(290) == 354  # at least 64 more than asked (for the unchecked first growths)
 
 
-def _measured_at_few_dofs():
-    """A 1,080-DOF truss measured at 10 DOFs: two eigenvalues with those DOFs fixed lie in the measured band."""
-    model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
-    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
-    modes = cu.normal_modes(model.with_nominal(exact), n_modes=6)
-    energy = np.sum(modes.shapes**2, axis=1)
-    moving = np.flatnonzero(energy > 1e-3 * energy.max())
-    dofs = np.sort(np.random.default_rng(0).choice(moving, size=10, replace=False))
-    return model, modes.at_dofs(dofs), exact
-
-
 def test_the_fixed_interface_eigenvalues_are_reported_from_the_subspace():
     """details["fixed_interface"] is the lowest Ritz value of (K_dd(theta), M_dd) in the subspace over the highest
     measured eigenvalue: at least the true lowest (Courant-Fischer), and close to it where the subspace holds
     the expansions; the DOFs listed are unmeasured DOFs where those modes move most."""
-    model, data, exact = _measured_at_few_dofs()
+    model, data, exact = measured_at_few_dofs()
     res = cu.update(model, data, reduction="dynamic")
     assert res.converged
     np.testing.assert_allclose(res.theta, exact, rtol=1e-8)  # poles in the band need not stop it
@@ -398,7 +388,7 @@ def test_the_fixed_interface_eigenvalues_are_reported_from_the_subspace():
 
 
 def test_a_run_that_stops_short_with_poles_in_the_band_says_why():
-    model, data, _ = _measured_at_few_dofs()
+    model, data, _ = measured_at_few_dofs()
     res = cu.update(model, data, reduction="dynamic", max_iter=1)
     assert not res.converged
     (why,) = [w for w in res.warnings if "test DOFs fixed" in w]
@@ -410,7 +400,7 @@ def test_a_run_that_stops_short_with_a_pole_just_above_the_band_says_why():
     """With the lowest fixed-interface eigenvalue above the band's top but below CONDENSATION_NEAR_BAND times
     it (the two lowest modes: 1.98 times) the warning says that the expansions converge slowly; above it (the
     lowest mode alone: 3.7 times) no such warning."""
-    model, data, _ = _measured_at_few_dofs()
+    model, data, _ = measured_at_few_dofs()
     said = []
     for k in (2, 1):
         low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
@@ -434,7 +424,7 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
     them, and the state returned is the grown subspace's own evaluation. Farther above it (the lowest mode
     alone: 3.7 times) and in the band (all six modes: poles) nothing is added."""
     monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
-    model, data, _ = _measured_at_few_dofs()
+    model, data, _ = measured_at_few_dofs()
     grown = []
     for k in (2, 1, 6):
         low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
@@ -465,7 +455,7 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     Gauss-Newton steps with the growth before each step than without it (4 against 8 when written; the
     steps after that are the round-off's, and their number depends on the factorization)."""
     monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
-    model, data, exact = _measured_at_few_dofs()
+    model, data, exact = measured_at_few_dofs()
     low = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     steps = []
     for grow in (True, False):
@@ -486,7 +476,7 @@ def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch, roo
     the growth made in the smaller one; where even that would not fit, nothing is made: the state comes back
     as it was."""
     monkeypatch.setattr(condensation_module, "CONDENSATION_WEAK_BAND", 3.0)
-    model, data, _ = _measured_at_few_dofs()
+    model, data, _ = measured_at_few_dofs()
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     theta = model.nominal
     condensation = _Condensation(model, data, theta, "auto")
@@ -521,7 +511,7 @@ def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch, roo
 def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(monkeypatch):
     """Where the next growth would pass the limit with the element strains kept but not without them, the
     strains are dropped and the run goes on in the row form, to the same answer."""
-    model, data, exact = _measured_at_few_dofs()
+    model, data, exact = measured_at_few_dofs()
     full = cu.update(model, data, reduction="dynamic")
     first = full.details["subspace"][0]
     sized = _Condensation(model, data, model.nominal, "auto")
@@ -553,7 +543,7 @@ def test_a_compressed_subspace_keeps_the_expansions_and_its_reduced_matrices_are
     residual and the expansions at theta are those of the subspace before it (each mode's Galerkin solution
     lies in the smaller one), the basis stays orthonormal, and the reduced matrices and element strains equal
     those formed from the compressed basis afresh."""
-    model, data, _ = _measured_at_few_dofs()
+    model, data, _ = measured_at_few_dofs()
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     theta = model.nominal * 1.05
     condensation = _Condensation(model, data, model.nominal, "auto")
@@ -594,7 +584,7 @@ def test_a_compressed_subspace_keeps_the_expansions_and_its_reduced_matrices_are
 def test_the_fixed_interface_ritz_values_bound_the_true_ones_at_an_indefinite_theta():
     """At a theta that makes K_dd indefinite (a group at -1) the lowest Ritz value is negative and, as at any
     theta, no lower than the true lowest eigenvalue of (K_dd(theta), M_dd)."""
-    model, data, exact = _measured_at_few_dofs()
+    model, data, exact = measured_at_few_dofs()
     condensation = _Condensation(model, data, model.nominal, "auto")
     condensation.start(model.nominal, exact)
     theta = exact.copy()
@@ -722,7 +712,7 @@ def test_test_dofs_coupled_to_the_rest_through_the_mass_alone(nominal):
 def test_the_first_subspace_from_guyans_transform_spans_the_solved_one():
     """With many groups the first subspace holds Guyan's T: taken from the T the one-shot start formed, or
     solved afresh, the same span."""
-    model, data, exact = _measured_at_few_dofs()
+    model, data, exact = measured_at_few_dofs()
     assert model.n_groups * data.n_modes > data.dofs.size  # many groups: T joins the first subspace
     bases = []
     for formed in (False, True):
@@ -739,9 +729,9 @@ def test_the_first_subspace_from_guyans_transform_spans_the_solved_one():
 
 
 def test_a_run_short_of_convergence_with_more_groups_than_test_dofs_names_the_direct_elimination(tam):
-    """Problem 2 has six groups and five test DOFs: a run cut short points to elimination='direct'; a run
-    with fewer groups than test DOFs does not."""
-    short = cu.update(tam.model, tam.exact_modes(2), reduction="dynamic", max_iter=1)
+    """Problem 2 has six groups and five test DOFs: a subspace run cut short points to elimination='direct'
+    (which the default takes there); a run with fewer groups than test DOFs does not."""
+    short = cu.update(tam.model, tam.exact_modes(2), reduction="dynamic", elimination="subspace", max_iter=1)
     assert not short.converged
     assert any("elimination='direct'" in warning for warning in short.warnings)
     model = cu.problems.space_truss(10, 1, 4, booms=1)
