@@ -6,7 +6,7 @@ DOFs either in one Galerkin subspace grown with one factorization of ``K_dd``
 (``elimination="subspace"``) or by one factorization of ``K_dd -
 lambda_i M_dd`` per mode and evaluation with the exact Jacobian by ``min(p, r)``
 solves per mode (``elimination="direct"``). This benchmark compares the two on
-``bench_large.py``'s truss (default 9,600 DOFs), r = 300 test DOFs, m = 10 exact
+``bench_large.py``'s truss (default 9,600 DOFs; ``--model plate`` its plate), r = 300 test DOFs, m = 10 exact
 modes, theta = theta0 (1 + 0.1 sin(1.7 j)), p = 1000 groups (rank 1000 on Guyan's
 ``L``; ``--groups`` one case per number given, ``--test-dofs`` another r), and
 marks the one ``elimination="auto"`` (the default) takes. Printed, for each case in
@@ -20,7 +20,7 @@ step of each run. The BLAS that CHOLMOD runs on is printed first: Debian's
 reference BLAS (``libsuitesparse-dev`` without ``libopenblas0-pthread``) made
 the floor 1.5-2.6 times slower on this benchmark's cases, and the ratios smaller.
 
-Run:  NUMPY_MADVISE_HUGEPAGE=0 python benchmarks/bench_many_groups.py [--dofs 1e4] [--groups 1000 ...]
+Run:  NUMPY_MADVISE_HUGEPAGE=0 python benchmarks/bench_many_groups.py [--model truss] [--dofs 1e4] [--groups 1000 ...]
       [--test-dofs 300] [--only direct]
 """
 
@@ -42,6 +42,7 @@ ELIMINATIONS = ("subspace", "direct")
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", choices=("truss", "plate"), default="truss")
     parser.add_argument("--dofs", type=float, default=1e4)
     parser.add_argument("--groups", type=int, nargs="+", default=[1000], help="one case per number of groups")
     parser.add_argument("--test-dofs", type=int, default=300)
@@ -49,16 +50,16 @@ def main() -> None:
     args = parser.parse_args()
     print(f"CHOLMOD's BLAS: {cholmod_blas()}")
     for groups in args.groups:
-        run_case(args.dofs, groups, args.test_dofs, (args.only,) if args.only else ELIMINATIONS)
+        run_case(args.model, args.dofs, groups, args.test_dofs, (args.only,) if args.only else ELIMINATIONS)
 
 
-def run_case(dofs: float, groups: int, test_dofs: int, eliminations: tuple[str, ...]) -> None:
+def run_case(kind: str, dofs: float, groups: int, test_dofs: int, eliminations: tuple[str, ...]) -> None:
     """One model: its floor before and after, and each elimination's row and trace."""
-    model = make_model("truss", dofs, groups)
+    model = make_model(kind, dofs, groups)
     data, exact = make_data(model, test_dofs, 10)
     floor, _ = make_floor(model, data)
     auto = choose_elimination("auto", model.n_groups, data.n_rows)
-    print(f"\ntruss, {model.n_dof} DOFs, p = {model.n_groups}, r = {data.n_rows}, m = {data.n_modes} (auto: {auto})")
+    print(f"\n{kind}, {model.n_dof} DOFs, p = {model.n_groups}, r = {data.n_rows}, m = {data.n_modes} (auto: {auto})")
     rows, traces = [], {}
     floors = [median_time(floor, 3, warmup=False)]
     for elimination in eliminations:

@@ -120,16 +120,18 @@ ELIMINATIONS = ("auto", "subspace", "direct")
 
 
 def choose_elimination(elimination: str, n_groups: int, n_test_dofs: int) -> str:
-    """The elimination ``elimination="auto"`` stands for: ``"direct"`` with more groups than test DOFs.
+    """The elimination ``elimination="auto"`` stands for: ``"direct"`` with at least as many groups as test
+    DOFs (``p >= r``), else ``"subspace"``.
 
-    With ``p > r`` the subspace's Jacobian needs the expansions' derivatives along more directions
-    than a subspace grown from the modes' residuals holds, and its steps did not reach the answer on
-    the benchmark truss at p = 1000 (RESULTS.md, "Many groups"), where the direct elimination, whose
-    cost per step does not grow with ``p``, converged; with ``p <= r`` the subspace is the faster.
+    On the benchmark truss with r = 300 (RESULTS.md, "Many groups: which elimination") the subspace's
+    steps crept at p = 300 (23 steps, 6 times the direct elimination's time at 9,600 DOFs) and did not
+    reach the answer at p = 1000, where the direct elimination, whose cost per step does not grow with
+    ``p``, converged in 6; at p = 6 and 100 on 96,000 DOFs the subspace took a third to a quarter of its
+    time.
     """
     if elimination != "auto":
         return elimination
-    return "direct" if n_groups > n_test_dofs else "subspace"
+    return "direct" if n_groups >= n_test_dofs else "subspace"
 
 
 class _Condensation:
@@ -804,8 +806,8 @@ def dynamic_condensation(
         per mode and evaluation, and the exact Jacobian by adjoint solves
         (:func:`~cvxupdate.updating._direct_condensation.direct_condensation`):
         the path for hundreds of groups, whose cost per step does not grow
-        with ``p``. ``"auto"``: ``"direct"`` with more groups than test DOFs
-        (``p > r``), else ``"subspace"`` (:func:`choose_elimination`); the
+        with ``p``. ``"auto"``: ``"direct"`` with at least as many groups as
+        test DOFs (``p >= r``), else ``"subspace"`` (:func:`choose_elimination`); the
         result's ``details["elimination"]`` says which ran.
 
     Returns
@@ -1245,12 +1247,13 @@ def _result(
             "subspace",
         )
     converged = status == OPTIMAL and expanded
-    if not converged and model.n_groups > condensation.a.size:
+    if not converged and model.n_groups >= condensation.a.size:
         warnings += (
-            f"with more groups (p = {model.n_groups}) than test DOFs (r = {condensation.a.size}) the subspace's "
+            f"with p = {model.n_groups} groups and r = {condensation.a.size} test DOFs (p >= r) the subspace's "
             "Jacobian may need the expansions' derivatives along more directions than it holds; "
-            "elimination='direct' (a factorization per mode and step, the exact Jacobian) converged on the "
-            "benchmark's p = 1000 cases where this did not (RESULTS.md, 'Many groups')",
+            "elimination='direct' (a factorization per mode and step, the exact Jacobian; the default "
+            "elimination='auto' takes it where p >= r) converged on the benchmark's p = 300 and 1000 cases "
+            "where this crept or did not converge (RESULTS.md, 'Many groups')",
         )
     ratios, near_dofs = condensation.fixed_interface(theta, CONDENSATION_NEAR_BAND)
     lowest = float(ratios[0]) if ratios.size else np.inf

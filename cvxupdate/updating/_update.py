@@ -107,7 +107,7 @@ def update(
         and evaluation, and the exact Jacobian by ``min(p, r)`` solves per mode,
         whatever the number of groups: for hundreds of groups or more, where
         the subspace's Jacobian misleads the steps (RESULTS.md: p = 1000).
-        ``"auto"``: ``"direct"`` with more groups than test DOFs, else
+        ``"auto"``: ``"direct"`` with at least as many groups as test DOFs, else
         ``"subspace"``; ``details["elimination"]`` says which ran.
     refine : None or "ml", default None
         ``"ml"`` refines the fast estimate to the maximum-likelihood estimate

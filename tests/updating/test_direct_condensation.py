@@ -115,10 +115,10 @@ def test_the_option_is_checked(tam):
 
 
 def test_auto_takes_the_direct_elimination_with_more_groups_than_test_dofs(tam):
-    """``elimination="auto"`` (the default): direct where p > r (Problem 2: p = 6, r = 5), the subspace where
-    p <= r (the same model measured at 6 DOFs); an explicit choice is kept; the result says which ran."""
-    assert choose_elimination("auto", 1000, 300) == "direct"
-    assert choose_elimination("auto", 300, 300) == choose_elimination("auto", 100, 300) == "subspace"
+    """``elimination="auto"`` (the default): direct where p >= r (Problem 2: p = 6, r = 5), the subspace where
+    p < r (the same model measured at 7 DOFs); an explicit choice is kept; the result says which ran."""
+    assert choose_elimination("auto", 1000, 300) == choose_elimination("auto", 300, 300) == "direct"
+    assert choose_elimination("auto", 299, 300) == choose_elimination("auto", 100, 300) == "subspace"
     assert choose_elimination("subspace", 1000, 300) == "subspace"
     assert choose_elimination("direct", 6, 300) == "direct"
     data = tam.exact_modes(2)
@@ -126,8 +126,8 @@ def test_auto_takes_the_direct_elimination_with_more_groups_than_test_dofs(tam):
     forced = cu.update(tam.model, data, reduction="dynamic", elimination="subspace")
     assert forced.details["elimination"] == "subspace" and forced.details["subspace"]
     modes = cu.normal_modes(tam.exact_model, n_modes=2)
-    six = modes.at_dofs(np.array([0, 1, 4, 5, 6, 7]))
-    res = cu.update(tam.model, six, reduction="dynamic")
+    seven = modes.at_dofs(np.array([0, 1, 2, 4, 5, 6, 7]))
+    res = cu.update(tam.model, seven, reduction="dynamic")
     assert res.details["elimination"] == "subspace"
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
 
