@@ -258,6 +258,8 @@ def _headline(report: Report) -> list[str]:
     else:  # e.g. the dynamic residual: no stacked system, no reduction
         reduction = "none"
         fit = f"residual norm = {result.residual_norm:.3g}"
+    if "elimination" in result.details:  # the exact path: which elimination of the unmeasured DOFs ran
+        fit = f"elimination: {result.details['elimination']}, {fit}"
     lines = [
         f"model: {problem.model.n_dof} DOFs, {problem.model.n_groups} groups; "
         f"data: {data.n_modes} modes at {data.n_rows} test DOFs; reduction: {reduction}",
