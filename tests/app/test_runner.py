@@ -297,9 +297,10 @@ def test_a_problem_file_takes_the_exact_path(tmp_path, capsys):
     theta = [group["theta"] for group in result["model"]["groups"]]
     np.testing.assert_allclose(theta, [50.0, 40.0, 60.0, 20.0, 30.0, 10.0], rtol=1e-9)
     # six groups, five test DOFs: the default elimination='auto' took the direct elimination, and says so
-    assert "method: dynamic-condensation, status: optimal, elimination: direct" in (
-        tmp_path / "problem-results" / "report.md"
-    ).read_text()
+    assert (
+        "method: dynamic-condensation, status: optimal, elimination: direct"
+        in (tmp_path / "problem-results" / "report.md").read_text()
+    )
     bad, _, _ = write_problem(tmp_path / "bad", update='[update]\nreduction = "dynamic"\nmethod = "cvxpy"\n')
     assert main(["check", str(bad)]) == 2
     assert "reduction='dynamic'" in capsys.readouterr().err
