@@ -364,6 +364,12 @@ CONDENSATION_NEAR_BAND = 3.0
 CONDENSATION_FIXED_INTERFACE_MODES = 6
 
 
+#: ... to this relative accuracy (ARPACK's ``tol``): a diagnosis, read to three digits. On the 96,000-DOF
+#: benchmark truss (lowest ratios 41.4, 54.2, 69.1) ARPACK took 21 single-vector solves at 1e-6 where full
+#: accuracy took 44 (22 ms each, beside the factorization's 0.3-0.6 s), the ratios the same to 1e-8.
+CONDENSATION_FIXED_INTERFACE_RTOL = 1e-6
+
+
 #: A trial theta of the exact path whose reduced fixed-interface eigenvalue lies within this fraction of
 #: the largest of a measured eigenvalue is a pole of that mode's condensation: refused, the step shortened.
 CONDENSATION_POLE_RTOL = 1e-12

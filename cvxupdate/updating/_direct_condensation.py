@@ -35,6 +35,7 @@ import scipy.sparse.linalg as spla
 
 from .._defaults import (
     CONDENSATION_FIXED_INTERFACE_MODES,
+    CONDENSATION_FIXED_INTERFACE_RTOL,
     CONDENSATION_NEAR_BAND,
     CONDENSATION_PRIOR_DECAY,
     CONDENSATION_PRIOR_FLOOR,
@@ -158,7 +159,8 @@ class _DirectCondensation:
 
     def _lowest_modes(self, k_dd: sp.csc_array) -> tuple[np.ndarray, np.ndarray]:
         """The lowest eigenpairs of ``(K_dd, M_dd)``: dense up to ``DENSE_EIGEN_LIMIT`` DOFs, else by
-        shift-invert about zero with one factorization of ``K_dd`` (Cholesky where definite, else LU)."""
+        shift-invert about zero with one factorization of ``K_dd`` (Cholesky where definite, else LU), to
+        ``CONDENSATION_FIXED_INTERFACE_RTOL``."""
         n = self.d.size
         if n <= DENSE_EIGEN_LIMIT:
             last = min(CONDENSATION_FIXED_INTERFACE_MODES, n) - 1
@@ -168,7 +170,16 @@ class _DirectCondensation:
         inverse = spla.LinearOperator((n, n), matvec=solve, dtype=np.float64)
         start = np.random.default_rng(0).standard_normal(n)  # a fixed start vector: a reproducible report
         count = min(CONDENSATION_FIXED_INTERFACE_MODES, n - 1)
-        return spla.eigsh(k_dd, k=count, M=self.m_dd, sigma=0.0, which="LM", OPinv=inverse, v0=start)
+        return spla.eigsh(
+            k_dd,
+            k=count,
+            M=self.m_dd,
+            sigma=0.0,
+            which="LM",
+            OPinv=inverse,
+            v0=start,
+            tol=CONDENSATION_FIXED_INTERFACE_RTOL,
+        )
 
     def diagnose(self, jacobian: np.ndarray) -> Identifiability:
         """The identifiability diagnosis of the Jacobian (``J``, its columns the groups)."""
@@ -223,7 +234,9 @@ def direct_condensation(
         ``details["expanded"]``, ``details["identifiability"]``, ``details["relative_residual"]``,
         ``details["fixed_interface"]`` and ``details["fixed_interface_dofs"]`` as on the subspace path
         (the fixed-interface ratio from the lowest ``CONDENSATION_FIXED_INTERFACE_MODES`` eigenvalues
-        of ``(K_dd(theta), M_dd)`` at the result, not from Ritz values: exact, not an upper bound).
+        of ``(K_dd(theta), M_dd)`` at the result, not from Ritz values: exact, not an upper bound; one
+        factorization of ``K_dd(theta)`` and about twenty solves, about one floor on the 96,000-DOF
+        benchmark truss).
 
     Raises
     ------

@@ -6,7 +6,12 @@ import scipy.linalg
 import scipy.sparse as sp
 
 import cvxupdate as cu
-from cvxupdate._defaults import CONDENSATION_FIXED_INTERFACE_MODES, CONDENSATION_NEAR_BAND, CONDENSATION_PRIOR_DECAY
+from cvxupdate._defaults import (
+    CONDENSATION_FIXED_INTERFACE_MODES,
+    CONDENSATION_FIXED_INTERFACE_RTOL,
+    CONDENSATION_NEAR_BAND,
+    CONDENSATION_PRIOR_DECAY,
+)
 from cvxupdate._linalg._iterative_regularization import IterativeRegularization
 from cvxupdate.updating import _direct_condensation as direct_module
 from cvxupdate.updating._direct_condensation import _DirectCondensation
@@ -147,7 +152,7 @@ def test_the_fixed_interface_eigenvalues_are_reported_exactly(monkeypatch, dense
     stiffness, mass = model.stiffness(res.theta).toarray()[np.ix_(d, d)], model.mass.toarray()[np.ix_(d, d)]
     last = CONDENSATION_FIXED_INTERFACE_MODES - 1
     true = scipy.linalg.eigh(stiffness, mass, eigvals_only=True, subset_by_index=[0, last]) / data.eigenvalues.max()
-    assert res.details["fixed_interface"] == pytest.approx(true[0], rel=1e-8)
+    assert res.details["fixed_interface"] == pytest.approx(true[0], rel=CONDENSATION_FIXED_INTERFACE_RTOL)
     dofs = res.details["fixed_interface_dofs"]
     assert 1 <= len(dofs) <= np.count_nonzero(true < CONDENSATION_NEAR_BAND)
     assert not set(dofs) & set(data.dofs.tolist()) and len(set(dofs)) == len(dofs)
