@@ -58,7 +58,9 @@ else:
         elapsed = time.perf_counter() - start
     print(json.dumps({
         "time": elapsed, "error": float(np.abs(result.theta / exact - 1).max()), "steps": len(result.history),
-        "subspaces": len(result.details["subspace"]), "converged": bool(result.converged), "file": cu.__file__,
+        "subspaces": len(result.details.get("subspace", ())), "converged": bool(result.converged), "file": cu.__file__,
+        # which elimination ran (trees before elimination="auto" ran the subspace path alone)
+        "elimination": result.details.get("elimination", "subspace"),
         "memory_limited": bool(result.details.get("memory_limited", False)),
         "peak": memory.mib / 1024,
     }))
@@ -98,7 +100,7 @@ def main() -> None:
     trees = [tree.resolve() for tree in args.trees]
     for number, tree in enumerate(trees, 1):
         print(f"{number}: {tree}")
-    columns = "s | / floor | err | steps (subspaces) | peak GiB"
+    columns = "s | / floor | err | steps (subspaces, or direct) | peak GiB"
     print("\n| model | p | floor s | " + " | ".join(f"{n} {columns}" for n in range(1, len(trees) + 1)) + " |")
     print("|---|---|---|" + "---|---|---|---|---|" * len(trees))
     for kind, p in cases:
@@ -115,8 +117,9 @@ def main() -> None:
             last = runs[tree][-1]
             flag = "" if last["converged"] else ", not converged"
             flag += ", memory-limited" if last.get("memory_limited") else ""
+            ran = "direct" if last.get("elimination") == "direct" else last["subspaces"]
             cells.append(
-                f"{time_:.1f} | {time_ / floor:.1f} | {last['error']:.1e} | {last['steps']} ({last['subspaces']}{flag})"
+                f"{time_:.1f} | {time_ / floor:.1f} | {last['error']:.1e} | {last['steps']} ({ran}{flag})"
                 f" | {max(r['peak'] for r in runs[tree]):.2f}"
             )
         print(f"| {kind} | {p} | {floor:.2f} | " + " | ".join(cells) + " |", flush=True)

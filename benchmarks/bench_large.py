@@ -271,9 +271,11 @@ def exact_path_case(
         exact_mib=mib,
         exact_theta_err=float(np.abs(result.theta / exact - 1).max()),
         exact_converged=bool(result.converged),
-        exact_subspace=int(result.details["subspace"][-1]),
-        exact_outer=len(result.details["subspace"]),
-        exact_expansion=float(result.details["expansion_error"]),
+        exact_elimination=result.details["elimination"],  # the default's choice (p >= r: "direct", no subspace)
+        exact_steps=len(result.history),
+        exact_subspace=int(result.details["subspace"][-1]) if "subspace" in result.details else 0,
+        exact_outer=len(result.details.get("subspace", ())),
+        exact_expansion=result.details.get("expansion_error"),
     )
     del result
     if not with_noise:
@@ -478,7 +480,8 @@ def format_row(row: dict) -> str:
 
 EXACT_COLUMNS = (
     "| model | DOFs | p | floor s | Guyan one shot s | Guyan max rel. theta err | Guyan reduction_error "
-    "| exact path s | / floor | exact max rel. theta err | subspaces (size) | noisy: exact err | noisy: Guyan err |"
+    "| exact path s | / floor | exact max rel. theta err | subspaces (size), or direct "
+    "| noisy: exact err | noisy: Guyan err |"
 )
 
 NOISY_COLUMNS = (
@@ -524,8 +527,16 @@ def format_exact_row(row: dict) -> str:
     return (
         head + f"| {row['floor_s']:.3g} | {row['update_s']:.3g} | {g('theta_rel_err')} | {g('reduction_error')} "
         f"| {row['exact_s']:.3g} | {row['exact_s'] / row['floor_s']:.2f} | {g('exact_theta_err')}{converged} "
-        f"| {row['exact_outer']} ({row['exact_subspace']}) | {g('noisy_exact_err')} | {g('noisy_guyan_err')} |"
+        f"| {_elimination_cell(row)} | {g('noisy_exact_err')} | {g('noisy_guyan_err')} |"
     )
+
+
+def _elimination_cell(row: dict) -> str:
+    """The exact path's subspaces (and the last one's size), or, where the default took the direct
+    elimination (p >= r), its steps."""
+    if row.get("exact_elimination") == "direct":
+        return f"direct, {row['exact_steps']} steps"
+    return f"{row['exact_outer']} ({row['exact_subspace']})"
 
 
 def verdicts(rows: list[dict]) -> list[str]:

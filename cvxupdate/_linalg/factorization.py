@@ -276,9 +276,11 @@ class PatternFactorizer:
         self._pattern: tuple[np.ndarray, np.ndarray] | None = None
         self._symbolic: Any = None
 
-    def factor_if_definite(self, matrix: Any) -> Factorization | None:
+    def factor_if_definite(self, matrix: Any, strict: bool = False) -> Factorization | None:
         """The matrix's Cholesky factorization (SuperLU's LU where that is the backend); None where it is
-        not positive definite to the pivot tolerance, or singular."""
+        not positive definite to the pivot tolerance, or singular. SuperLU factors an indefinite matrix
+        too, unless ``strict``: then a non-positive pivot of its diagonally pivoted, symmetrically ordered
+        LU (whose pivots have the matrix's inertia, Sylvester's law) gives None as well."""
         chosen = self.backend
         matrix = sp.csc_array(matrix, dtype=np.float64)
         if not matrix.has_sorted_indices:
@@ -290,6 +292,8 @@ class PatternFactorizer:
         try:
             factor = self._cholmod(matrix, scale) if chosen == "cholmod" else _FACTORIZERS[chosen](matrix, scale)
         except SingularMatrixError:
+            return None
+        if strict and chosen == "superlu" and np.any(factor._solver.U.diagonal() <= 0.0):
             return None
         return _if_nonsingular(factor, matrix.shape[0], scale)
 

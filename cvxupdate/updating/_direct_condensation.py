@@ -70,7 +70,7 @@ class _DirectCondensation:
     def __init__(self, model: ParameterizedModel, data: ModalData, backend: str) -> None:
         self.model, self.backend = model, backend
         self.phi, self.lam = np.asarray(data.shapes), np.asarray(data.eigenvalues)
-        self.a = np.asarray(data.dofs)
+        self.a = np.asarray(data.model_dofs(model.n_dof))
         self.d = np.setdiff1d(np.arange(model.n_dof), self.a)
         self.m_dd, self.m_da, self.m_aa = self._blocks(model.mass.tocsr())
         parts = [sp.coo_array(group) for group in model.groups]
@@ -144,35 +144,45 @@ class _DirectCondensation:
     def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
         """The lowest ``CONDENSATION_FIXED_INTERFACE_MODES`` eigenvalues of the model with the test DOFs fixed,
         ``(K_dd(theta), M_dd)``, over the highest measured one (ascending), and, for those below ``below``,
-        the model DOFs at which their modes move most (each once); empty where ``M_dd`` is not definite,
-        ``K_dd(theta)`` is singular or the eigensolution fails."""
+        the model DOFs at which their modes move most (each once). ``[-inf]`` (and no DOFs) where
+        ``K_dd(theta)`` is not positive definite beyond the dense eigensolution's size (its factorization
+        fails; the eigenvalues below zero are then not computed); empty where the eigensolution fails."""
         k_dd = self._blocks(self.model.stiffness(theta))[0]
         try:
-            values, vectors = self._lowest_modes(k_dd)
+            modes = self._lowest_modes(k_dd)
         except (np.linalg.LinAlgError, ValueError, spla.ArpackError):  # SingularMatrixError is a LinAlgError
             return np.zeros(0), np.zeros(0, dtype=int)
+        if modes is None:
+            return np.array([-np.inf]), np.zeros(0, dtype=int)
+        values, vectors = modes
         order = np.argsort(values)
         ratios, vectors = values[order] / float(self.lam.max()), vectors[:, order]
         near = ratios < below
         peaks = np.argmax(np.abs(vectors[:, near]), axis=0) if np.any(near) else np.zeros(0, dtype=int)
         return ratios, self.d[list(dict.fromkeys(peaks.tolist()))]
 
-    def _lowest_modes(self, k_dd: sp.csc_array) -> tuple[np.ndarray, np.ndarray]:
-        """The lowest eigenpairs of ``(K_dd, M_dd)``: dense up to ``DENSE_EIGEN_LIMIT`` DOFs, else by
-        shift-invert about zero with one factorization of ``K_dd`` (Cholesky where definite, else LU), to
-        ``CONDENSATION_FIXED_INTERFACE_RTOL``."""
+    def _lowest_modes(self, k_dd: sp.csc_array) -> tuple[np.ndarray, np.ndarray] | None:
+        """The lowest eigenpairs of ``(K_dd, M_dd)``: dense up to ``DENSE_EIGEN_LIMIT`` DOFs (where ``M_dd`` is
+        definite), else by shift-invert about zero with the Cholesky factorization of ``K_dd`` (``M_dd``
+        semi-definite is enough), to ``CONDENSATION_FIXED_INTERFACE_RTOL``; None where that factorization
+        finds ``K_dd`` not positive definite (shift-invert about zero would return the eigenvalues nearest
+        zero, not the lowest)."""
         n = self.d.size
         if n <= DENSE_EIGEN_LIMIT:
             last = min(CONDENSATION_FIXED_INTERFACE_MODES, n) - 1
-            return scipy.linalg.eigh(k_dd.toarray(), self.m_dd.toarray(), subset_by_index=(0, last))
-        factor = self.factorizer.factor_if_definite(k_dd)
-        solve = factor.solve if factor is not None else lu_solver(k_dd, scale=float(abs(k_dd).max()))
-        inverse = spla.LinearOperator((n, n), matvec=solve, dtype=np.float64)
+            try:
+                return scipy.linalg.eigh(k_dd.toarray(), self.m_dd.toarray(), subset_by_index=(0, last))
+            except np.linalg.LinAlgError:  # M_dd not definite (massless DOFs): shift-invert, below
+                if n < 2:
+                    raise
+        factor = self.factorizer.factor_if_definite(k_dd, strict=True)
+        if factor is None:
+            return None
+        inverse = spla.LinearOperator((n, n), matvec=factor.solve, dtype=np.float64)
         start = np.random.default_rng(0).standard_normal(n)  # a fixed start vector: a reproducible report
-        count = min(CONDENSATION_FIXED_INTERFACE_MODES, n - 1)
         return spla.eigsh(
             k_dd,
-            k=count,
+            k=min(CONDENSATION_FIXED_INTERFACE_MODES, n - 1),
             M=self.m_dd,
             sigma=0.0,
             which="LM",

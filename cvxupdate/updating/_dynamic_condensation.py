@@ -126,8 +126,8 @@ def choose_elimination(elimination: str, n_groups: int, n_test_dofs: int) -> str
     On the benchmark truss with r = 300 (RESULTS.md, "Many groups: which elimination") the subspace's
     steps crept at p = 300 (23 steps, 6 times the direct elimination's time at 9,600 DOFs) and did not
     reach the answer at p = 1000, where the direct elimination, whose cost per step does not grow with
-    ``p``, converged in 6; at p = 6 and 100 on 96,000 DOFs the subspace took a third to a quarter of its
-    time.
+    ``p``, converged in 6; at p = 6 and 100 on 96,000 DOFs the subspace took a fifth to a third of its
+    time (on 9,600 DOFs, where factorizations are cheap, the direct elimination was the faster from p = 100).
     """
     if elimination != "auto":
         return elimination
@@ -776,7 +776,11 @@ def dynamic_condensation(
     subspace of the unmeasured DOFs grown by preconditioned residuals until it
     holds the exact expansions (see the module's notes). One factorization
     of ``K_dd`` at the nominal values (moved into the bounds), and one at the
-    first step, serve every mode and every iteration. With exact modes the
+    first step, serve every mode and every iteration. With at least as many
+    groups as test DOFs (``elimination="auto"``) or ``elimination="direct"``
+    each mode's block is factored per evaluation instead
+    (:func:`~cvxupdate.updating._direct_condensation.direct_condensation`,
+    whose result's details are listed there). With exact modes the
     exact ``theta`` makes the residual zero; with noisy modes no reduction
     error enters. Reached as
     ``cu.update(model, data, reduction="dynamic")``.
@@ -813,7 +817,11 @@ def dynamic_condensation(
     Returns
     -------
     UpdateResult
-        ``method="dynamic-condensation"``, ``system=None``; ``residual_norm``
+        The subspace path's (the direct elimination's:
+        :func:`~cvxupdate.updating._direct_condensation.direct_condensation`):
+        ``method="dynamic-condensation"``, ``system=None``;
+        ``details["elimination"]`` ``"subspace"`` (``"none"`` with every DOF
+        measured, where ``e`` is linear in theta); ``residual_norm``
         is ``sqrt(sum_i ||e_i||^2)``; ``details["expanded"]`` the expanded
         modes, ``details["expansion_error"]`` the largest relative
         preconditioned residual ``||K_dd^{-1} rho_i|| / ||u_i||`` of the
@@ -858,7 +866,10 @@ def dynamic_condensation(
     DataError, ModelError, BoundsError, OptionError
         On bad input.
     ReductionError
-        If ``K_dd`` at the nominal values is singular.
+        If ``K_dd`` at the nominal values is singular (the subspace path).
+    DataError
+        Also where a measured eigenvalue is an eigenvalue of the model with the
+        test DOFs fixed at the start (the direct elimination).
     IdentifiabilityError
         If the Jacobian at the start is rank-deficient.
 
@@ -882,6 +893,7 @@ def dynamic_condensation(
         raise OptionError(f"elimination must be one of {list(ELIMINATIONS)}, got {elimination!r}")
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     reference = np.clip(model.nominal, lower, upper)
+    data.model_dofs(model.n_dof)  # the test DOFs checked against the model before either elimination
     elimination = choose_elimination(elimination, model.n_groups, data.n_rows)
     if elimination == "direct" and data.dofs is not None and data.n_rows < model.n_dof:
         return direct_condensation(
@@ -1247,7 +1259,7 @@ def _result(
             "subspace",
         )
     converged = status == OPTIMAL and expanded
-    if not converged and model.n_groups >= condensation.a.size:
+    if not converged and condensation.factor is not None and model.n_groups >= condensation.a.size:
         warnings += (
             f"with p = {model.n_groups} groups and r = {condensation.a.size} test DOFs (p >= r) the subspace's "
             "Jacobian may need the expansions' derivatives along more directions than it holds; "
@@ -1265,7 +1277,7 @@ def _result(
     remedy = "; a start nearer the answer (model.with_nominal) or method='dynamic-residual' may find another"
     warnings += residual_warnings(relative_residual, remedy)
     details = {
-        "elimination": "subspace",
+        "elimination": "subspace" if condensation.factor is not None else "none",  # "none": every DOF measured
         "expanded": ModalData(condensation.shapes(coefficients), condensation.data.eigenvalues),
         "expansion_error": expansion_error,
         "subspace": tuple(outer.sizes),

@@ -67,8 +67,10 @@ def update(
         :func:`cvxupdate.serep`; options as ``("serep", {"n_modes": 3})``).
         Ignored when the modes cover every DOF, and by the dynamic residual.
         ``"dynamic"`` is the exact path for incomplete DOFs: each mode's own
-        dynamic condensation, iterated to convergence with one factorization
-        (:func:`cvxupdate.updating._dynamic_condensation.dynamic_condensation`;
+        dynamic condensation, iterated to convergence in a subspace grown with
+        one factorization, or with one factorization per mode and step
+        (``elimination``;
+        :func:`cvxupdate.updating._dynamic_condensation.dynamic_condensation`;
         it takes ``bounds``, ``tol``, ``max_iter``, ``backend`` and ``elimination``).
     method : {"normal", "lstsq", "cvxpy", "dynamic-residual"}, default "normal"
         The first three solve the stacked system (see :func:`cvxupdate.solve`);
@@ -144,11 +146,14 @@ def update(
       exact modes: 8.9e-13 to 5.2e-9 on the benchmark's 10^5-DOF models with
       p = 6 and 100); two factorizations and a growing subspace of block
       solves, 5.5-15 times the floor there (``benchmarks/RESULTS.md``); use it
-      whenever the one-shot fit warns, or for the answer. It does not converge
-      (and says so: ``converged`` False, a warning) where the model with the
-      test DOFs fixed resonates just above the measured band (10^6 DOFs, 300
-      test DOFs) or with 1000 groups (0.18 off after 50 growths at 9,600
-      DOFs; at 96,000 its subspace stopped at half the machine's memory);
+      whenever the one-shot fit warns, or for the answer. With at least as
+      many groups as test DOFs it factors each mode's block per step instead
+      (``elimination="auto"``): at p = 1000 on the 96,000-DOF truss 6.3e-7
+      off, at that problem's floor, in 79-90 times the floor. It does not
+      converge (and says so: ``converged`` False, a warning) where the model
+      with the test DOFs fixed resonates just above the measured band (10^6
+      DOFs, 300 test DOFs: 1.7e-6 off, at that problem's floor of about 1e-6,
+      in 45 times the floor);
     - with noisy shapes every one of these is an equation-error fit, biased
       by the noise (the group values shrink): give ``noise=`` (each result is
       then tested against it, ``details["chi2"]``, and warns where it is

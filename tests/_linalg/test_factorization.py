@@ -159,6 +159,8 @@ def test_one_pattern_factorizer_serves_every_matrix_of_the_pattern(backend):
         assert factorizer.factor_if_definite(indefinite) is not None  # SuperLU factors it as well (LU)
     else:
         assert factorizer.factor_if_definite(indefinite) is None
+    assert factorizer.factor_if_definite(indefinite, strict=True) is None  # strict: a negative pivot, on every backend
+    assert factorizer.factor_if_definite(sp.csc_array(A), strict=True) is not None
     factored_right(sp.csc_array(A - 0.2 * sp.eye_array(n)))  # the analysis still serves after the failure
     assert all(analysis is analyses[0] for analysis in analyses)  # one (CHOLMOD's; None on the others)
     wider = sp.csc_array(A + 0.01 * sp.diags_array([np.ones(n - 2), np.ones(n - 2)], offsets=[2, -2]))

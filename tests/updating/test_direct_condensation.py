@@ -13,7 +13,9 @@ from cvxupdate._defaults import (
     CONDENSATION_PRIOR_DECAY,
 )
 from cvxupdate._linalg._iterative_regularization import IterativeRegularization
+from cvxupdate._linalg.factorization import available_backends
 from cvxupdate.updating import _direct_condensation as direct_module
+from cvxupdate.updating._condensation_warnings import fixed_interface_warnings
 from cvxupdate.updating._direct_condensation import _DirectCondensation
 from cvxupdate.updating._dynamic_condensation import _Condensation, choose_elimination
 from tests.helpers import assert_jacobian_by_central_differences, measured_at_few_dofs
@@ -157,6 +159,61 @@ def test_the_fixed_interface_eigenvalues_are_reported_exactly(monkeypatch, dense
     assert 1 <= len(dofs) <= np.count_nonzero(true < CONDENSATION_NEAR_BAND)
     assert not set(dofs) & set(data.dofs.tolist()) and len(set(dofs)) == len(dofs)
     assert not res.warnings  # converged: nothing to explain
+
+
+@pytest.mark.parametrize("backend", available_backends())
+def test_an_indefinite_k_dd_is_reported_as_such(monkeypatch, backend):
+    """At a theta where K_dd is indefinite (a group at -5 times its value) the dense eigensolution's lowest
+    ratio is negative; shift-invert about zero would find the eigenvalues nearest zero instead, so beyond the
+    dense size the failed factorization reports -inf; both warn that K_dd is not positive definite."""
+    model, data, exact = measured_at_few_dofs()
+    theta = exact.copy()
+    theta[2] *= -5.0
+    problem = _DirectCondensation(model, data, backend)
+    dense, _ = problem.fixed_interface(theta, CONDENSATION_NEAR_BAND)
+    assert dense[0] < 0
+    monkeypatch.setattr(direct_module, "DENSE_EIGEN_LIMIT", 0)
+    ratios, dofs = problem.fixed_interface(theta, CONDENSATION_NEAR_BAND)
+    assert ratios.tolist() == [-np.inf] and dofs.size == 0
+    for reported in (dense, ratios):
+        (warning,) = fixed_interface_warnings(reported, dofs)
+        assert "K_dd(theta) is not positive definite" in warning
+
+
+@pytest.mark.parametrize("dense_limit", [None, 0], ids=["dense", "shift-invert"])
+def test_massless_unmeasured_dofs_still_give_the_fixed_interface_eigenvalues(monkeypatch, dense_limit):
+    """A semi-definite M_dd (every 50th unmeasured DOF massless): the dense generalized eigensolution needs M_dd
+    definite and gives way to shift-invert, which needs it semi-definite only; the lowest eigenvalues are
+    the inverses of the largest of (M_dd, K_dd)."""
+    if dense_limit is not None:
+        monkeypatch.setattr(direct_module, "DENSE_EIGEN_LIMIT", dense_limit)
+    model, data, exact = measured_at_few_dofs()
+    problem = _DirectCondensation(model, data, "auto")
+    keep = np.ones(problem.d.size)
+    keep[::50] = 0.0
+    problem.m_dd = sp.csc_array(sp.diags_array(keep) @ problem.m_dd @ sp.diags_array(keep))
+    ratios, _ = problem.fixed_interface(exact, CONDENSATION_NEAR_BAND)
+    k_dd = model.stiffness(exact).toarray()[np.ix_(problem.d, problem.d)]
+    inverse = scipy.linalg.eigh(problem.m_dd.toarray(), k_dd, eigvals_only=True)[::-1]  # 1 / lambda, largest first
+    expected = 1.0 / inverse[:CONDENSATION_FIXED_INTERFACE_MODES] / data.eigenvalues.max()
+    np.testing.assert_allclose(ratios, expected, rtol=1e-6)
+
+
+def test_test_dofs_outside_the_model_are_refused_by_name_whichever_elimination(tam):
+    data = tam.exact_modes(2)
+    outside = cu.ModalData(data.shapes, data.eigenvalues, dofs=[1, 4, 5, 6, 99])
+    for elimination in ("auto", "direct", "subspace"):
+        with pytest.raises(cu.DataError, match=r"dofs \[99\] are out of range"):
+            cu.update(tam.model, outside, reduction="dynamic", elimination=elimination)
+
+
+def test_complete_data_need_no_elimination(tam):
+    """Every DOF measured: the residual is linear in theta, no elimination runs, and the result says so."""
+    complete = cu.normal_modes(tam.exact_model, n_modes=2)
+    for elimination in ("auto", "direct", "subspace"):
+        res = cu.update(tam.model, complete, reduction="dynamic", elimination=elimination)
+        assert res.details["elimination"] == "none" and res.converged
+        np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
 
 
 def test_a_direct_run_that_stops_short_with_poles_in_the_band_says_why():

@@ -151,11 +151,11 @@ def test_running_out_of_subspaces_is_reported():
     modes = cu.normal_modes(model.with_nominal(exact), n_modes=4)
     dofs = np.arange(0, model.n_dof, model.n_dof // 30)[:30]
     data = modes.at_dofs(dofs)
-    short = cu.update(model, data, reduction="dynamic", max_iter=1)
+    short = cu.update(model, data, reduction="dynamic", elimination="subspace", max_iter=1)
     assert not short.converged and short.status == "max_iter"
     assert any("did not converge" in warning for warning in short.warnings)
     assert any("did not settle" in warning for warning in short.warnings)
-    full = cu.update(model, data, reduction="dynamic")
+    full = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert full.converged and full.status == "optimal" and full.warnings == ()
     np.testing.assert_allclose(full.theta, exact, rtol=1e-8)
     assert full.history[-1].relative_change <= 1e-10 or full.residual_norm <= 1e-12
@@ -171,7 +171,7 @@ def test_one_step_per_subspace():
     energy = np.sum(modes.shapes**2, axis=1)
     moving = np.flatnonzero(energy > 1e-3 * energy.max())
     data = modes.at_dofs(np.sort(np.random.default_rng(0).choice(moving, size=100, replace=False)))
-    res = cu.update(model, data, reduction="dynamic")
+    res = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert res.converged and res.status == "optimal"
     assert len(res.history) <= len(res.details["subspace"]) + 1
     np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
@@ -208,13 +208,13 @@ def test_a_subspace_at_the_memory_limit_is_compressed_and_the_run_goes_on(monkey
     and the lowest fixed-interface Ritz vectors) each time the next growth would not fit, and the run still
     comes back exact, within the limit, without a memory warning."""
     model, data, exact = _truss_at_30_dofs()
-    full = cu.update(model, data, reduction="dynamic")
+    full = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert full.converged and not any("memory" in w for w in full.warnings) and full.details["compressions"] == ()
     first = full.details["subspace"][0]
     sized = _Condensation(model, data, model.nominal, "auto")
     limit = float(sized.bytes_at(first + 1))  # the first subspace fits, no growth of it does
     monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
-    compressed = cu.update(model, data, reduction="dynamic")
+    compressed = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert compressed.converged and compressed.warnings == ()
     assert compressed.details["compressions"] and not compressed.details["memory_limited"]
     # Every subspace within the limit (the element strains dropped first: the row form takes less).
@@ -228,11 +228,11 @@ def test_a_subspace_that_cannot_grow_even_compressed_stops_and_says_so(monkeypat
     converged, and names the limit (with p = 1000 on the 96,000-DOF truss the run passed 20 GiB still
     growing)."""
     model, data, _ = _truss_at_30_dofs()
-    first = cu.update(model, data, reduction="dynamic").details["subspace"][0]
+    first = cu.update(model, data, reduction="dynamic", elimination="subspace").details["subspace"][0]
     sized = _Condensation(model, data, model.nominal, "auto")
     limit = float(sized.bytes_at(2 * data.eigenvalues.size))
     monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
-    capped = cu.update(model, data, reduction="dynamic")
+    capped = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert not capped.converged
     assert capped.details["subspace"][-1] == first and capped.details["compressions"] == ()
     assert any("stopped growing at" in w and "GiB" in w for w in capped.warnings)
@@ -289,7 +289,7 @@ def test_element_data_that_only_nearly_reproduce_the_groups_are_not_used():
     data = cu.normal_modes(model.with_nominal(exact), n_modes=6).at_dofs(np.arange(0, model.n_dof, 7)[:40])
     assert not _Condensation(model, data, model.nominal, "auto").strain_b
     assert _Condensation(truss, data, truss.nominal, "auto").strain_b
-    res = cu.update(model, data, reduction="dynamic")
+    res = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert res.converged
     np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
 
@@ -300,7 +300,7 @@ def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
     modes = cu.normal_modes(model.with_nominal(exact), n_modes=6)
     dofs = np.arange(0, model.n_dof, model.n_dof // 20)[:20]
-    res = cu.update(model, modes.at_dofs(dofs), reduction="dynamic")
+    res = cu.update(model, modes.at_dofs(dofs), reduction="dynamic", elimination="subspace")
     if res.history[-1].relative_change > 1e-10:
         assert res.status != "optimal" and not res.converged
         assert any("did not settle" in warning for warning in res.warnings)
@@ -322,9 +322,9 @@ def test_a_step_the_grown_subspace_refutes_is_undone(monkeypatch):
     model = cu.problems.space_truss(10, 1, 4, booms=1)  # 30 of its DOFs measured: the subspace grows
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
     data = cu.normal_modes(model.with_nominal(exact), n_modes=4).at_dofs(np.arange(0, model.n_dof, 16)[:30])
-    plain = cu.update(model, data, reduction="dynamic")
+    plain = cu.update(model, data, reduction="dynamic", elimination="subspace")
     monkeypatch.setattr(_Condensation, "evaluate", judged)
-    res = cu.update(model, data, reduction="dynamic")
+    res = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert res.details["rejected"] > plain.details["rejected"]
     assert res.converged and res.status == "optimal"
     np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
@@ -348,7 +348,7 @@ def test_a_coupling_to_the_test_dofs_alone_enters_the_residual():
     model = cu.ParameterizedModel(np.eye(n), groups, [10.0, 12.0, 9.0], fixed=fixed)
     exact = np.array([11.0, 10.0, 8.0])
     data = cu.normal_modes(model.with_nominal(exact), n_modes=3).at_dofs(np.array([0, 1, 3]))
-    result = cu.update(model, data, reduction="dynamic")
+    result = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert result.converged
     np.testing.assert_allclose(result.theta, exact, rtol=1e-8)
 
@@ -373,7 +373,7 @@ def test_the_fixed_interface_eigenvalues_are_reported_from_the_subspace():
     measured eigenvalue: at least the true lowest (Courant-Fischer), and close to it where the subspace holds
     the expansions; the DOFs listed are unmeasured DOFs where those modes move most."""
     model, data, exact = measured_at_few_dofs()
-    res = cu.update(model, data, reduction="dynamic")
+    res = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert res.converged
     np.testing.assert_allclose(res.theta, exact, rtol=1e-8)  # poles in the band need not stop it
     d = np.setdiff1d(np.arange(model.n_dof), data.dofs)
@@ -389,7 +389,7 @@ def test_the_fixed_interface_eigenvalues_are_reported_from_the_subspace():
 
 def test_a_run_that_stops_short_with_poles_in_the_band_says_why():
     model, data, _ = measured_at_few_dofs()
-    res = cu.update(model, data, reduction="dynamic", max_iter=1)
+    res = cu.update(model, data, reduction="dynamic", elimination="subspace", max_iter=1)
     assert not res.converged
     (why,) = [w for w in res.warnings if "test DOFs fixed" in w]
     assert "lie at or below the highest measured one" in why and "fixed_interface_dofs" in why
@@ -404,7 +404,7 @@ def test_a_run_that_stops_short_with_a_pole_just_above_the_band_says_why():
     said = []
     for k in (2, 1):
         low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
-        res = cu.update(model, low, reduction="dynamic", max_iter=1)
+        res = cu.update(model, low, reduction="dynamic", elimination="subspace", max_iter=1)
         assert not res.converged
         said.append((res.details["fixed_interface"], any("converge slowly" in w for w in res.warnings)))
     (near, warned_near), (far, warned_far) = said
@@ -461,7 +461,7 @@ def test_the_growth_before_each_step_near_the_band_saves_steps(monkeypatch):
     for grow in (True, False):
         if not grow:
             monkeypatch.setattr(condensation_module, "_grow_before_step", lambda c, theta, state, *rest: state)
-        res = cu.update(model, low, reduction="dynamic")
+        res = cu.update(model, low, reduction="dynamic", elimination="subspace")
         assert res.converged
         np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
         errors = [np.max(np.abs(record.theta / exact - 1)) for record in res.history]
@@ -512,7 +512,7 @@ def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(m
     """Where the next growth would pass the limit with the element strains kept but not without them, the
     strains are dropped and the run goes on in the row form, to the same answer."""
     model, data, exact = measured_at_few_dofs()
-    full = cu.update(model, data, reduction="dynamic")
+    full = cu.update(model, data, reduction="dynamic", elimination="subspace")
     first = full.details["subspace"][0]
     sized = _Condensation(model, data, model.nominal, "auto")
     assert sized.strain_b
@@ -530,7 +530,7 @@ def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(m
         assert self._strains.size == 0 and self.strain_offsets[-1] == 0
 
     monkeypatch.setattr(_Condensation, "drop_strains", spy)
-    lean = cu.update(model, data, reduction="dynamic")
+    lean = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert dropped == [(True, True)]
     assert lean.converged and not lean.details["memory_limited"]
     assert first <= lean.details["strains_dropped_at"] < lean.details["subspace"][-1]
@@ -699,7 +699,7 @@ def test_test_dofs_coupled_to_the_rest_through_the_mass_alone(nominal):
     data = cu.normal_modes(model.with_nominal([2.0]), n_modes=2).at_dofs([0, 1])
     condensation = _Condensation(model, data, model.nominal, "auto")
     assert condensation.coupled_rows.size == 0
-    res = cu.update(model, data, reduction="dynamic")
+    res = cu.update(model, data, reduction="dynamic", elimination="subspace")
     (warned,) = [w for w in res.warnings if "data are not reproduced" in w] or [None]
     if nominal == 1.8:
         np.testing.assert_allclose(res.theta, [2.0], rtol=1e-10)
@@ -738,5 +738,10 @@ def test_a_run_short_of_convergence_with_more_groups_than_test_dofs_names_the_di
     modes = cu.normal_modes(model.with_nominal(model.nominal * 1.05), n_modes=4)
     dofs = np.arange(0, model.n_dof, model.n_dof // 30)[:30]  # four groups, 30 test DOFs
     few_groups = cu.update(model, modes.at_dofs(dofs), reduction="dynamic", max_iter=1)
-    assert not few_groups.converged
+    assert not few_groups.converged and few_groups.details["elimination"] == "subspace"
     assert not any("elimination='direct'" in warning for warning in few_groups.warnings)
+    # as many groups as test DOFs (six, Problem 2 measured at DOFs 1, 2, 5-8): the warning's boundary, p >= r
+    six = cu.normal_modes(tam.exact_model, n_modes=2).at_dofs(np.array([0, 1, 4, 5, 6, 7]))
+    even = cu.update(tam.model, six, reduction="dynamic", elimination="subspace", max_iter=1)
+    assert not even.converged
+    assert any("(p >= r)" in warning for warning in even.warnings)
