@@ -216,30 +216,6 @@ def test_complete_data_need_no_elimination(tam):
         np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
 
 
-def test_a_direct_run_that_stops_short_with_poles_in_the_band_says_why():
-    model, data, _ = measured_at_few_dofs()
-    res = cu.update(model, data, reduction="dynamic", elimination="direct", max_iter=1)
-    assert not res.converged
-    (why,) = [w for w in res.warnings if "test DOFs fixed" in w]
-    assert "lie at or below the highest measured one" in why
-    assert str(list(res.details["fixed_interface_dofs"][:3]))[1:-1] in why
-
-
-def test_a_direct_run_that_stops_short_with_a_pole_just_above_the_band_says_why():
-    """The two lowest modes: the lowest fixed-interface eigenvalue 1.98 times the band's top, named with its
-    poles; the lowest mode alone (3.7 times): no such warning."""
-    model, data, _ = measured_at_few_dofs()
-    said = []
-    for k in (2, 1):
-        low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
-        res = cu.update(model, low, reduction="dynamic", elimination="direct", max_iter=1)
-        assert not res.converged
-        said.append((res.details["fixed_interface"], any(direct_module.NEAR_POLES in w for w in res.warnings)))
-    (near, warned_near), (far, warned_far) = said
-    assert 1 < near < CONDENSATION_NEAR_BAND < far
-    assert warned_near and not warned_far
-
-
 class TestIterativeRegularization:
     """The prior term: its first weight, its decay, and the rows it adds."""
 

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 import cvxupdate as cu
 from cvxupdate._defaults import CONDENSATION_NEAR_BAND
+from cvxupdate.updating import _direct_condensation as direct_module
 from cvxupdate.updating import _dynamic_condensation as condensation_module
 from cvxupdate.updating._dynamic_condensation import _Condensation, dynamic_condensation
 from tests.helpers import assert_jacobian_by_central_differences, measured_at_few_dofs
@@ -387,26 +388,31 @@ def test_the_fixed_interface_eigenvalues_are_reported_from_the_subspace():
     assert not res.warnings  # converged: nothing to explain
 
 
-def test_a_run_that_stops_short_with_poles_in_the_band_says_why():
+@pytest.mark.parametrize("elimination", ["subspace", "direct"])
+def test_a_run_that_stops_short_with_poles_in_the_band_says_why(elimination):
     model, data, _ = measured_at_few_dofs()
-    res = cu.update(model, data, reduction="dynamic", elimination="subspace", max_iter=1)
+    res = cu.update(model, data, reduction="dynamic", elimination=elimination, max_iter=1)
     assert not res.converged
     (why,) = [w for w in res.warnings if "test DOFs fixed" in w]
     assert "lie at or below the highest measured one" in why and "fixed_interface_dofs" in why
     assert str(list(res.details["fixed_interface_dofs"][:3]))[1:-1] in why
 
 
-def test_a_run_that_stops_short_with_a_pole_just_above_the_band_says_why():
+@pytest.mark.parametrize(
+    ("elimination", "cause"), [("subspace", "converge slowly"), ("direct", direct_module.NEAR_POLES)]
+)
+def test_a_run_that_stops_short_with_a_pole_just_above_the_band_says_why(elimination, cause):
     """With the lowest fixed-interface eigenvalue above the band's top but below CONDENSATION_NEAR_BAND times
-    it (the two lowest modes: 1.98 times) the warning says that the expansions converge slowly; above it (the
-    lowest mode alone: 3.7 times) no such warning."""
+    it (the two lowest modes: 1.98 times) the warning names the cause (the subspace's expansions converge
+    slowly; the direct elimination's condensations have poles near); above it (the lowest mode alone: 3.7
+    times) no such warning."""
     model, data, _ = measured_at_few_dofs()
     said = []
     for k in (2, 1):
         low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
-        res = cu.update(model, low, reduction="dynamic", elimination="subspace", max_iter=1)
+        res = cu.update(model, low, reduction="dynamic", elimination=elimination, max_iter=1)
         assert not res.converged
-        said.append((res.details["fixed_interface"], any("converge slowly" in w for w in res.warnings)))
+        said.append((res.details["fixed_interface"], any(cause in w for w in res.warnings)))
     (near, warned_near), (far, warned_far) = said
     assert 1 < near < condensation_module.CONDENSATION_NEAR_BAND < far
     assert warned_near and not warned_far
