@@ -279,8 +279,7 @@ class PatternFactorizer:
     def factor_if_definite(self, matrix: Any, strict: bool = False) -> Factorization | None:
         """The matrix's Cholesky factorization (SuperLU's LU where that is the backend); None where it is
         not positive definite to the pivot tolerance, or singular. SuperLU factors an indefinite matrix
-        too, unless ``strict``: then a non-positive pivot of its diagonally pivoted, symmetrically ordered
-        LU (whose pivots have the matrix's inertia, Sylvester's law) gives None as well."""
+        too, unless ``strict``: then a non-positive pivot of its LU gives None as well (:func:`_superlu`)."""
         chosen = self.backend
         matrix = sp.csc_array(matrix, dtype=np.float64)
         if not matrix.has_sorted_indices:
@@ -290,10 +289,13 @@ class PatternFactorizer:
         if scale == 0.0 or (chosen != "superlu" and np.any(diagonal <= 0.0)):
             return None
         try:
-            factor = self._cholmod(matrix, scale) if chosen == "cholmod" else _FACTORIZERS[chosen](matrix, scale)
+            if chosen == "cholmod":
+                factor = self._cholmod(matrix, scale)
+            elif chosen == "superlu":
+                factor = _superlu(matrix, scale, definite=strict)
+            else:
+                factor = _FACTORIZERS[chosen](matrix, scale)
         except SingularMatrixError:
-            return None
-        if strict and chosen == "superlu" and np.any(factor._solver.U.diagonal() <= 0.0):
             return None
         return _if_nonsingular(factor, matrix.shape[0], scale)
 
@@ -349,13 +351,17 @@ def _choose(backend: Any) -> str:
     return backend
 
 
-def _superlu(matrix: sp.csc_array, scale: float) -> Factorization:
+def _superlu(matrix: sp.csc_array, scale: float, definite: bool = True) -> Factorization:
+    """SuperLU's LU with diagonal pivots in a symmetric ordering (an ``L D L^T`` in effect: ``U``'s diagonal
+    has the matrix's inertia, Sylvester's law); SingularMatrixError where a pivot is at most
+    SINGULAR_PIVOT_RTOL of ``scale``, or, if ``definite``, not positive (as CHOLMOD and PARDISO refuse)."""
     try:
         # The symmetric ordering keeps the fill of an SPD matrix near Cholesky's.
         factor = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
     except RuntimeError:
         raise SingularMatrixError from None
-    if np.abs(factor.U.diagonal()).min() <= SINGULAR_PIVOT_RTOL * scale:
+    pivots = factor.U.diagonal()
+    if np.abs(pivots).min() <= SINGULAR_PIVOT_RTOL * scale or (definite and pivots.min() <= 0.0):
         raise SingularMatrixError
     return Factorization("superlu", matrix.shape[0], int(factor.L.nnz + factor.U.nnz), factor, None)
 

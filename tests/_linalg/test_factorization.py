@@ -116,6 +116,15 @@ def test_one_singular_matrix_error_for_spd_and_lu():
         factorize(singular, backend="superlu")
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_an_indefinite_matrix_with_a_positive_diagonal_is_refused_by_every_backend(backend):
+    """Eigenvalues 3, 3 and -1, every diagonal entry positive: CHOLMOD and PARDISO fail to factor it, and SuperLU's
+    LU, which factors it, has a negative pivot (its inertia): the same error on every backend, none factors it."""
+    indefinite = sp.csc_array(np.array([[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 3.0]]))
+    with pytest.raises(cu.ReductionError, match="not positive definite"):
+        factorize(indefinite, backend=backend)
+
+
 def laplacian_3d(n):
     """The 7-point Laplacian on an n x n x n grid (CHOLMOD factors it supernodally, as it does the models)."""
     line, eye = laplacian(n), sp.eye_array(n)
