@@ -893,7 +893,6 @@ def dynamic_condensation(
         raise OptionError(f"elimination must be one of {list(ELIMINATIONS)}, got {elimination!r}")
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     reference = np.clip(model.nominal, lower, upper)
-    data.model_dofs(model.n_dof)  # the test DOFs checked against the model before either elimination
     elimination = choose_elimination(elimination, model.n_groups, data.n_rows)
     if elimination == "direct" and data.dofs is not None and data.n_rows < model.n_dof:
         return direct_condensation(
