@@ -39,8 +39,8 @@ from ..system._build import build_system
 from ..system._linear_system import LinearSystem
 from ..system._noise import NoiseModel
 from ..system.validation import check_modes
-from ._dynamic_condensation import with_reduction_error
 from ._ml import with_noise_covariance
+from ._reduction_error import with_reduction_error
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
 

@@ -17,10 +17,11 @@ from ..solvers._solve import solve_system
 from ..solvers.bounds import Bounds, resolve_bounds
 from ..system._build import build_system
 from ..system.validation import check_modes
-from ._dynamic_condensation import DYNAMIC_REDUCTION, check_dynamic_options, dynamic_condensation, with_reduction_error
+from ._dynamic_condensation import DYNAMIC_REDUCTION, check_dynamic_options, dynamic_condensation
 from ._dynamic_residual import dynamic_residual
 from ._ml import ML, check_refine, refine_ml, with_bound_covariance, with_noise_covariance
 from ._options import UPDATE_METHODS, UpdateOptions, read_update_options
+from ._reduction_error import with_reduction_error
 from .iterated import iterate_reduction
 
 __all__ = ["UPDATE_DEFAULTS", "UPDATE_KEYWORDS", "UPDATE_METHODS", "update"]

@@ -17,7 +17,8 @@ from cvxupdate._linalg.factorization import available_backends
 from cvxupdate.updating import _direct_condensation as direct_module
 from cvxupdate.updating._condensation_warnings import fixed_interface_warnings
 from cvxupdate.updating._direct_condensation import _DirectCondensation
-from cvxupdate.updating._dynamic_condensation import _Condensation, choose_elimination
+from cvxupdate.updating._dynamic_condensation import choose_elimination
+from cvxupdate.updating._subspace import SubspaceCondensation
 from tests.helpers import assert_jacobian_by_central_differences, measured_at_few_dofs
 
 
@@ -38,7 +39,7 @@ def test_the_residual_and_jacobian_are_the_subspace_paths_with_every_direction(t
     """With a subspace holding every unmeasured direction the Galerkin residual is exact: both paths agree."""
     data = tam.exact_modes(2)
     theta = tam.model.nominal * np.linspace(0.8, 1.2, tam.model.n_groups)
-    subspace = _Condensation(tam.model, data, tam.model.nominal, "auto")
+    subspace = SubspaceCondensation(tam.model, data, tam.model.nominal, "auto")
     subspace.grow(np.eye(subspace.d.size))
     errors, jacobian, _ = subspace.evaluate(theta)
     direct_errors, direct_jacobian, _ = _DirectCondensation(tam.model, data, "auto").evaluate(theta)

@@ -14,7 +14,9 @@ import cvxupdate as cu
 from cvxupdate._defaults import CONDENSATION_NEAR_BAND
 from cvxupdate.updating import _direct_condensation as direct_module
 from cvxupdate.updating import _dynamic_condensation as condensation_module
-from cvxupdate.updating._dynamic_condensation import _Condensation, dynamic_condensation
+from cvxupdate.updating import _subspace as subspace_module
+from cvxupdate.updating._dynamic_condensation import dynamic_condensation
+from cvxupdate.updating._subspace import SubspaceCondensation
 from tests.helpers import assert_jacobian_by_central_differences, measured_at_few_dofs
 from tests.strategies import PINNED, RECOVERY_RTOL, measured
 
@@ -38,7 +40,7 @@ def test_problem_2_matches_the_dynamic_residual(tam):
 def test_the_jacobian_is_exact(tam):
     """The analytic Jacobian of e(theta) against central differences, on a subspace holding every d direction."""
     data = tam.exact_modes(2)
-    condensation = _Condensation(tam.model, data, tam.model.nominal, "auto")
+    condensation = SubspaceCondensation(tam.model, data, tam.model.nominal, "auto")
     condensation.grow(np.eye(condensation.d.size))
     theta = tam.model.nominal * np.linspace(0.8, 1.2, tam.model.n_groups)
     _, jacobian, _ = condensation.evaluate(theta)
@@ -136,7 +138,7 @@ def test_the_exact_path_with_a_noise_model_reports_the_bound_and_refines():
 def test_the_residual_alone_is_the_residual_of_the_full_evaluation(tam):
     """``evaluate(theta, jacobian=False)``, used to judge a step again, returns the same residual and no Jacobian."""
     data = tam.exact_modes(2)
-    condensation = _Condensation(tam.model, data, tam.model.nominal, "auto")
+    condensation = SubspaceCondensation(tam.model, data, tam.model.nominal, "auto")
     condensation.grow(np.eye(condensation.d.size)[:, :2])
     theta = tam.model.nominal * np.linspace(0.9, 1.1, tam.model.n_groups)
     full, alone = condensation.evaluate(theta), condensation.evaluate(theta, jacobian=False)
@@ -183,7 +185,7 @@ def test_a_pole_in_the_compressed_subspace_keeps_the_last_evaluation_mapped(monk
     mapped into the compressed basis: the same expansions, the right shape."""
     model, data, _ = measured_at_few_dofs()
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
-    condensation = _Condensation(model, data, model.nominal, "auto")
+    condensation = SubspaceCondensation(model, data, model.nominal, "auto")
     condensation.start(model.nominal, model.nominal * 1.05)
     condensation.drop_strains()  # else dropping them would make the room
     state = condensation.evaluate(model.nominal)
@@ -212,9 +214,9 @@ def test_a_subspace_at_the_memory_limit_is_compressed_and_the_run_goes_on(monkey
     full = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert full.converged and not any("memory" in w for w in full.warnings) and full.details["compressions"] == ()
     first = full.details["subspace"][0]
-    sized = _Condensation(model, data, model.nominal, "auto")
+    sized = SubspaceCondensation(model, data, model.nominal, "auto")
     limit = float(sized.bytes_at(first + 1))  # the first subspace fits, no growth of it does
-    monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
+    monkeypatch.setattr(subspace_module, "subspace_memory_limit", lambda: limit)
     compressed = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert compressed.converged and compressed.warnings == ()
     assert compressed.details["compressions"] and not compressed.details["memory_limited"]
@@ -230,9 +232,9 @@ def test_a_subspace_that_cannot_grow_even_compressed_stops_and_says_so(monkeypat
     growing)."""
     model, data, _ = _truss_at_30_dofs()
     first = cu.update(model, data, reduction="dynamic", elimination="subspace").details["subspace"][0]
-    sized = _Condensation(model, data, model.nominal, "auto")
+    sized = SubspaceCondensation(model, data, model.nominal, "auto")
     limit = float(sized.bytes_at(2 * data.eigenvalues.size))
-    monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
+    monkeypatch.setattr(subspace_module, "subspace_memory_limit", lambda: limit)
     capped = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert not capped.converged
     assert capped.details["subspace"][-1] == first and capped.details["compressions"] == ()
@@ -247,13 +249,13 @@ def test_the_element_form_of_the_reduced_group_matrices_equals_the_row_form(monk
     (B_j,d V)^T diag(k_j) (B_j,d V); they equal V^T K_j,dd V from the group's rows to round-off, also where a
     tight memory limit leaves the storage no room to grow in place (the basis and strains are copied)."""
     if tight:
-        monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: 1.0)
+        monkeypatch.setattr(subspace_module, "subspace_memory_limit", lambda: 1.0)
     model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
     data = cu.normal_modes(model.with_nominal(exact), n_modes=6).at_dofs(np.arange(0, model.n_dof, 9)[:60])
     reduced = []
     for elements in (True, False):
-        condensation = _Condensation(model, data, model.nominal, "auto")
+        condensation = SubspaceCondensation(model, data, model.nominal, "auto")
         assert condensation.strain_b  # fewer elements than the rows the groups reach
         if not elements:
             condensation.drop_strains()
@@ -288,8 +290,8 @@ def test_element_data_that_only_nearly_reproduce_the_groups_are_not_used():
     )
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
     data = cu.normal_modes(model.with_nominal(exact), n_modes=6).at_dofs(np.arange(0, model.n_dof, 7)[:40])
-    assert not _Condensation(model, data, model.nominal, "auto").strain_b
-    assert _Condensation(truss, data, truss.nominal, "auto").strain_b
+    assert not SubspaceCondensation(model, data, model.nominal, "auto").strain_b
+    assert SubspaceCondensation(truss, data, truss.nominal, "auto").strain_b
     res = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert res.converged
     np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
@@ -312,7 +314,7 @@ def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
 def test_a_step_the_grown_subspace_refutes_is_undone(monkeypatch):
     """A judge that always finds the point before a step better: each step judged again is undone and the trust
     region shrinks, and the run still ends at the exact values (the undone steps cost steps, not accuracy)."""
-    original = _Condensation.evaluate
+    original = SubspaceCondensation.evaluate
 
     def judged(self, theta, jacobian=True):
         state = original(self, theta, jacobian)
@@ -324,7 +326,7 @@ def test_a_step_the_grown_subspace_refutes_is_undone(monkeypatch):
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
     data = cu.normal_modes(model.with_nominal(exact), n_modes=4).at_dofs(np.arange(0, model.n_dof, 16)[:30])
     plain = cu.update(model, data, reduction="dynamic", elimination="subspace")
-    monkeypatch.setattr(_Condensation, "evaluate", judged)
+    monkeypatch.setattr(SubspaceCondensation, "evaluate", judged)
     res = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert res.details["rejected"] > plain.details["rejected"]
     assert res.converged and res.status == "optimal"
@@ -359,7 +361,7 @@ def test_the_reserved_storage_fits_the_memory_limit(monkeypatch):
     place), and no more than the unmeasured DOFs."""
     model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
     data = cu.normal_modes(model, n_modes=6).at_dofs(np.arange(0, model.n_dof, 9)[:60])
-    condensation = _Condensation(model, data, model.nominal, "auto")
+    condensation = SubspaceCondensation(model, data, model.nominal, "auto")
     condensation.memory_limit = 1e15
     assert condensation._reserve(100) == 400  # four times what is asked
     assert condensation._reserve(1000) == condensation.d.size  # no more than the unmeasured DOFs
@@ -435,7 +437,7 @@ def test_before_a_step_near_the_band_the_subspace_takes_the_expansions_derivativ
     for k in (2, 1, 6):
         low = cu.ModalData(data.shapes[:, :k], data.eigenvalues[:k], dofs=data.dofs)
         theta = model.nominal
-        condensation = _Condensation(model, low, theta, "auto")
+        condensation = SubspaceCondensation(model, low, theta, "auto")
         condensation.start(theta, theta)
         state = condensation.evaluate(theta)
         size = condensation.size
@@ -485,7 +487,7 @@ def test_the_growth_before_a_step_stays_within_the_memory_limit(monkeypatch, roo
     model, data, _ = measured_at_few_dofs()
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     theta = model.nominal
-    condensation = _Condensation(model, data, theta, "auto")
+    condensation = SubspaceCondensation(model, data, theta, "auto")
     condensation.start(theta, theta)
     added = (condensation_module.CONDENSATION_WEAK_DIRECTIONS + 1) * 2
     if room in ("strains", "both"):
@@ -520,13 +522,13 @@ def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(m
     model, data, exact = measured_at_few_dofs()
     full = cu.update(model, data, reduction="dynamic", elimination="subspace")
     first = full.details["subspace"][0]
-    sized = _Condensation(model, data, model.nominal, "auto")
+    sized = SubspaceCondensation(model, data, model.nominal, "auto")
     assert sized.strain_b
     # Room for every growth of the run in the row form, not with the strains.
     limit = float(sized.bytes_at(full.details["subspace"][-1] + 20, strains=False))
-    monkeypatch.setattr(condensation_module, "subspace_memory_limit", lambda: limit)
+    monkeypatch.setattr(subspace_module, "subspace_memory_limit", lambda: limit)
     dropped = []
-    drop = _Condensation.drop_strains
+    drop = SubspaceCondensation.drop_strains
 
     def spy(self):
         # Dropped only where the next growth fits without the strains and not with them.
@@ -535,7 +537,7 @@ def test_under_the_memory_limit_the_element_strains_go_before_the_growth_stops(m
         drop(self)
         assert self._strains.size == 0 and self.strain_offsets[-1] == 0
 
-    monkeypatch.setattr(_Condensation, "drop_strains", spy)
+    monkeypatch.setattr(SubspaceCondensation, "drop_strains", spy)
     lean = cu.update(model, data, reduction="dynamic", elimination="subspace")
     assert dropped == [(True, True)]
     assert lean.converged and not lean.details["memory_limited"]
@@ -552,7 +554,7 @@ def test_a_compressed_subspace_keeps_the_expansions_and_its_reduced_matrices_are
     model, data, _ = measured_at_few_dofs()
     data = cu.ModalData(data.shapes[:, :2], data.eigenvalues[:2], dofs=data.dofs)
     theta = model.nominal * 1.05
-    condensation = _Condensation(model, data, model.nominal, "auto")
+    condensation = SubspaceCondensation(model, data, model.nominal, "auto")
     condensation.start(model.nominal, theta)
     assert condensation.strain_b
     before = condensation.evaluate(theta)
@@ -567,7 +569,7 @@ def test_a_compressed_subspace_keeps_the_expansions_and_its_reduced_matrices_are
     np.testing.assert_allclose(condensation.shapes(after[2]), psi, rtol=0, atol=1e-9 * np.abs(psi).max())
     basis = condensation.basis
     np.testing.assert_allclose(basis.T @ basis, np.eye(size), atol=1e-12)
-    fresh = _Condensation(model, data, model.nominal, "auto")
+    fresh = SubspaceCondensation(model, data, model.nominal, "auto")
     fresh.grow(np.asfortranarray(basis.copy()))
     rotation = basis.T @ fresh.basis  # the same span: fresh's basis is this one rotated
     np.testing.assert_allclose(rotation.T @ rotation, np.eye(size), atol=1e-10)
@@ -591,7 +593,7 @@ def test_the_fixed_interface_ritz_values_bound_the_true_ones_at_an_indefinite_th
     """At a theta that makes K_dd indefinite (a group at -1) the lowest Ritz value is negative and, as at any
     theta, no lower than the true lowest eigenvalue of (K_dd(theta), M_dd)."""
     model, data, exact = measured_at_few_dofs()
-    condensation = _Condensation(model, data, model.nominal, "auto")
+    condensation = SubspaceCondensation(model, data, model.nominal, "auto")
     condensation.start(model.nominal, exact)
     theta = exact.copy()
     theta[0] = -1.0
@@ -614,7 +616,7 @@ def test_the_coupled_rows_and_the_mass_reproduce_the_dense_blocks(lumped):
         coupling = 0.01 * sp.diags_array(mass.diagonal()[1:], offsets=1)
         model = dataclasses.replace(model, mass=mass + coupling + coupling.T)
     data = cu.normal_modes(model, n_modes=4).at_dofs(np.arange(0, model.n_dof, 9)[:60])
-    condensation = _Condensation(model, data, model.nominal, "auto")
+    condensation = SubspaceCondensation(model, data, model.nominal, "auto")
     assert (condensation.m_dd_diagonal is not None) is lumped
     assert condensation.coupled_rows.size < (model.n_groups + 1) * condensation.a.size
     condensation.grow(np.random.default_rng(0).standard_normal((condensation.d.size, 30)))
@@ -641,7 +643,7 @@ def test_the_fixed_interface_ritz_values_reuse_the_last_evaluation_only_at_its_t
     """``fixed_interface`` takes the eigenpairs of the last evaluation where theta and the subspace are its,
     and solves them afresh elsewhere: the same values either way."""
     data = tam.exact_modes(2)
-    condensation = _Condensation(tam.model, data, tam.model.nominal, "auto")
+    condensation = SubspaceCondensation(tam.model, data, tam.model.nominal, "auto")
     condensation.grow(np.random.default_rng(1).standard_normal((condensation.d.size, 2)))
     theta = tam.model.nominal * 1.1
     condensation.evaluate(theta)
@@ -662,24 +664,22 @@ def test_the_orthonormalization_in_place_equals_the_product(monkeypatch):
     """The product ``w @ matrix`` written over ``w`` by blocks of rows (here 7 rows a block) equals the plain one,
     as does a sparse product with a column-major block taken a few columns at a time, and a growth that may
     overwrite its column-major input gives the basis of one that copies it."""
-    monkeypatch.setattr(condensation_module, "CONDENSATION_BLOCK_BYTES", 7 * 8 * 5)
+    monkeypatch.setattr(subspace_module, "CONDENSATION_BLOCK_BYTES", 7 * 8 * 5)
     rng = np.random.default_rng(3)
     w = np.asfortranarray(rng.standard_normal((50, 5)))
     matrix = rng.standard_normal((5, 3))
     expected = w @ matrix
-    np.testing.assert_allclose(condensation_module._times_in_place(w, matrix), expected, rtol=1e-14)
+    np.testing.assert_allclose(subspace_module._times_in_place(w, matrix), expected, rtol=1e-14)
     sparse = sp.random_array((30, 50), density=0.2, random_state=4, format="csr")
     column_major = np.asfortranarray(rng.standard_normal((50, 4)))  # one column a block here
-    np.testing.assert_allclose(
-        condensation_module._sparse_times(sparse, column_major), sparse @ column_major, rtol=1e-14
-    )
+    np.testing.assert_allclose(subspace_module._sparse_times(sparse, column_major), sparse @ column_major, rtol=1e-14)
     model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
     data = cu.normal_modes(model, n_modes=4).at_dofs(np.arange(0, model.n_dof, 9)[:60])
     vectors = rng.standard_normal((model.n_dof - 60, 12))
     vectors[:, 4] = 0.0  # dropped: the kept columns move left within the workspace
     bases = []
     for overwrite in (False, True):
-        condensation = _Condensation(model, data, model.nominal, "auto")
+        condensation = SubspaceCondensation(model, data, model.nominal, "auto")
         given = np.asfortranarray(vectors)
         assert condensation.grow(given, overwrite=overwrite) == 11
         assert np.array_equal(given, vectors) is not overwrite  # the workspace only where allowed
@@ -703,7 +703,7 @@ def test_test_dofs_coupled_to_the_rest_through_the_mass_alone(nominal):
     mass[1, 2] = mass[2, 1] = 0.3
     model = cu.ParameterizedModel(mass, [chain], nominal=[nominal])
     data = cu.normal_modes(model.with_nominal([2.0]), n_modes=2).at_dofs([0, 1])
-    condensation = _Condensation(model, data, model.nominal, "auto")
+    condensation = SubspaceCondensation(model, data, model.nominal, "auto")
     assert condensation.coupled_rows.size == 0
     res = cu.update(model, data, reduction="dynamic", elimination="subspace")
     (warned,) = [w for w in res.warnings if "data are not reproduced" in w] or [None]
@@ -722,7 +722,7 @@ def test_the_first_subspace_from_guyans_transform_spans_the_solved_one():
     assert model.n_groups * data.n_modes > data.dofs.size  # many groups: T joins the first subspace
     bases = []
     for formed in (False, True):
-        condensation = _Condensation(model, data, model.nominal, "auto")
+        condensation = SubspaceCondensation(model, data, model.nominal, "auto")
         transform = None
         if formed:
             reduction = condensation_module.Reduction("guyan", condensation.a, condensation=condensation.condensation)
