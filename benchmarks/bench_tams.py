@@ -61,7 +61,7 @@ def main() -> None:
     data, exact = make_data(model, 300, 10)
     true_model = model.with_nominal(exact)
     print(
-        f"truss, {model.n_dof:,} DOFs, p = {model.n_groups}, r = {data.dofs.size}, m = {data.n_modes}; "
+        f"{args.kind}, {model.n_dof:,} DOFs, p = {model.n_groups}, r = {data.dofs.size}, m = {data.n_modes}; "
         f"{platform.machine()}, {platform.python_version()}, backends {available_backends()}"
     )
     print("\n| TAM (built from the exact model) | eigenvalue error | equation error |\n|---|---|---|")
