@@ -136,6 +136,10 @@ class _Outer:
     #: The subspace sizes at which it was compressed to stay within the limit, and its size after the last.
     compressions: list[int] = dataclasses.field(default_factory=list)
     compressed_at: int = 0
+    #: The duals' error times the relative residual at each check (:func:`_dual_error`), and whether the last
+    #: check found the gradient held (True where the residual is at the expansions' tolerance).
+    dual_errors: list[float] = dataclasses.field(default_factory=list)
+    gradient_held: bool = True
 
 
 def dynamic_condensation(
@@ -324,6 +328,9 @@ def dynamic_condensation(
     condition = max(float(diagnosis.condition_number), 1.0) if np.isfinite(diagnosis.condition_number) else 1e16
     # The expansions' error that theta then carries, at most CONDENSATION_THETA_RTOL.
     converged_at = min(CONDENSATION_EXPANSION_RTOL, CONDENSATION_THETA_RTOL / condition)
+    # The duals' error enters the gradient times the relative residual, and theta times the condition squared
+    # (a least-squares problem whose residual is not zero): held to converged_at / condition (_grow_by_duals).
+    duals_at = converged_at
     status, step, settled, refactored = OPTIMAL, CONDENSATION_TRUST, False, not refactor
     anchor, growths, steps, radius = theta, 0, 0, CONDENSATION_TRUST
     here: list[float] = []  # the expansion errors at this theta (since the last step)
@@ -336,7 +343,17 @@ def dynamic_condensation(
         correction = condensation.factor.solve(rho)  # the residuals' corrections
         expansion_error = condensation.relative(correction, psi)
         if exhausted or (expansion_error <= converged_at and settled):
-            break
+            # Settled where the subspace holds the expansions; with a residual that is not zero the gradient
+            # needs the duals too: grow by their corrections and go on, or stop where they are held.
+            grown = (
+                None
+                if exhausted or growths >= max_iter
+                else _grow_by_duals(condensation, theta, state, duals_at, outer)
+            )
+            if grown is None:
+                break
+            state, settled, growths, anchor, grown_since_step, stepped = grown, False, growths + 1, theta, True, False
+            continue
         target = max(converged_at, CONDENSATION_FORCING * step / condition)
         forced = stepped and expansion_error > converged_at and growths < max_iter
         if settled or expansion_error > target or forced:
@@ -345,7 +362,23 @@ def dynamic_condensation(
             outer.thetas.append(theta.copy())
             here.append(expansion_error)
             if growths >= max_iter or _stagnated(here):
-                break  # out of subspaces, or round-off: the expansions no longer improve at this theta
+                # Out of subspaces, or round-off: the expansions no longer improve at this theta. Settled there,
+                # the duals are checked as above.
+                grown = None
+                if settled and growths < max_iter:
+                    grown = _grow_by_duals(condensation, theta, state, duals_at, outer)
+                if grown is None:
+                    break
+                state, settled, growths, anchor, grown_since_step, stepped = (
+                    grown,
+                    False,
+                    growths + 1,
+                    theta,
+                    True,
+                    False,
+                )
+                here = []
+                continue
             added = (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size
             needed = condensation.bytes_at(condensation.size + added)
             if needed > outer.memory_limit:
@@ -371,6 +404,8 @@ def dynamic_condensation(
             if refreshed is None:  # theta sits on a pole of the grown subspace: keep the last evaluation
                 errors_, jacobian_, c_ = state
                 state = (errors_, jacobian_, np.vstack([c_, np.zeros((condensation.size - c_.shape[0], c_.shape[1]))]))
+                # The gradient's duals can no longer be checked here: unverified unless the residual is zero.
+                outer.gradient_held = _relative_residual(condensation, theta, errors_) <= converged_at
                 break
             state, settled = refreshed, False
             continue
@@ -480,6 +515,52 @@ def _grow_before_step(
         padding = np.zeros((condensation.size - coefficients.shape[0], coefficients.shape[1]))
         return errors, jacobian, np.vstack([coefficients, padding])
     return refreshed
+
+
+def _grow_by_duals(
+    condensation: SubspaceCondensation, theta: np.ndarray, state: tuple, converged_at: float, outer: _Outer
+) -> tuple | None:
+    """Check, where Gauss-Newton settled, that the subspace holds the gradient's duals, and grow it by their
+    corrections where it does not (``outer.gradient_held`` then False); the state at ``theta`` in the grown
+    subspace, or None where the duals are held, no longer improve, cannot be formed (a pole) or add nothing.
+
+    The gradient's error from the duals' is about their relative error times the residual's relative size
+    (the duals are ``D_dd^{-1} D_da e_i``): it is held where that product is at most ``converged_at``, the
+    expansions' own tolerance, and always where the residual itself is (exact modes at the answer). A
+    check whose product no longer halves (:func:`_stagnated`) stops at the duals' round-off.
+    """
+    relative_residual = _relative_residual(condensation, theta, state[0])
+    outer.gradient_held = relative_residual <= converged_at
+    if outer.gradient_held:
+        return None
+    dual = _dual_correction(condensation, theta, state)
+    if dual is None:
+        return None
+    correction, dual_error = dual
+    outer.dual_errors.append(dual_error * relative_residual)
+    outer.gradient_held = outer.dual_errors[-1] <= converged_at
+    if outer.gradient_held or _stagnated(outer.dual_errors) or condensation.grow(correction) == 0:
+        return None
+    return condensation.evaluate(theta)
+
+
+def _dual_correction(condensation: SubspaceCondensation, theta: np.ndarray, state: tuple) -> tuple | None:
+    """The duals' preconditioned residuals ``K_ref^{-1} (D_dd z_i - D_da e_i)`` (n_d, m) at ``theta``
+    (:meth:`SubspaceCondensation.dual_residual`) and the duals' relative error (the largest
+    ``||correction_i|| / ||z_i||``); None at a pole of the reduced model."""
+    dual = condensation.dual_residual(theta, state[0])
+    if dual is None:
+        return None
+    duals, residual = dual
+    correction = condensation.factor.solve(residual)
+    sizes = np.linalg.norm(duals, axis=0)
+    return correction, float(np.max(np.linalg.norm(correction, axis=0) / np.where(sizes > 0, sizes, 1.0)))
+
+
+def _relative_residual(condensation: SubspaceCondensation, theta: np.ndarray, errors: np.ndarray) -> float:
+    """``||e|| / ||K_aa(theta) phi||``: the residual over the size of its terms."""
+    scale = condensation.residual_scale(theta)
+    return float(np.linalg.norm(errors)) / scale if scale > 0 else float(np.linalg.norm(errors))
 
 
 def _make_room(
@@ -641,7 +722,18 @@ def _result(
             "use); fewer groups (merge groups the data cannot tell apart) or more test DOFs need a smaller "
             "subspace",
         )
-    converged = status == OPTIMAL and expanded
+    if not outer.gradient_held:
+        checked = (
+            f"their error times the relative residual {outer.dual_errors[-1]:.3g}, above {converged_at:.3g}"
+            if outer.dual_errors
+            else "not checked: the last growth put theta on a pole of the reduced model"
+        )
+        warnings += (
+            f"the subspace does not hold the gradient's duals ({checked}): with a residual that is not zero, "
+            "theta may sit where the subspace's Jacobian, not the data's, makes the gradient vanish; "
+            "elimination='direct' forms the exact one",
+        )
+    converged = status == OPTIMAL and expanded and outer.gradient_held
     if not converged and condensation.factor is not None and model.n_groups >= condensation.a.size:
         warnings += (
             f"with p = {model.n_groups} groups and r = {condensation.a.size} test DOFs (p >= r) the subspace's "
@@ -655,14 +747,14 @@ def _result(
     if not converged:
         warnings += fixed_interface_warnings(ratios, near_dofs)
     errors, jacobian, coefficients = state
-    size = condensation.residual_scale(theta)
-    relative_residual = float(np.linalg.norm(errors)) / size if size > 0 else float(np.linalg.norm(errors))
+    relative_residual = _relative_residual(condensation, theta, errors)
     remedy = "; a start nearer the answer (model.with_nominal) or method='dynamic-residual' may find another"
     warnings += residual_warnings(relative_residual, remedy)
     details = {
         "elimination": "subspace" if condensation.factor is not None else "none",  # "none": every DOF measured
         "expanded": ModalData(condensation.shapes(coefficients), condensation.data.eigenvalues),
         "expansion_error": expansion_error,
+        "dual_errors": tuple(outer.dual_errors),
         "subspace": tuple(outer.sizes),
         "errors": tuple(outer.expansion_errors),
         "thetas": tuple(outer.thetas),

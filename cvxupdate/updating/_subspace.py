@@ -119,8 +119,12 @@ class SubspaceCondensation:
             (np.ones(stacked_rows.size), stacked_rows, np.arange(stacked_rows.size + 1)),
             shape=(d.size, stacked_rows.size),
         )
-        self.da_phi = sp.vstack(self.g_da_rows) @ self.phi if d.size else np.zeros((0, self.lam.size))
-        self.mda_phi = mass[d][:, a] @ self.phi if d.size else np.zeros((0, self.lam.size))
+        # Every group's K_j,da on its rows, stacked (as dd_stack), and M_da: the d rows of D psi for psi = [phi; 0]
+        # (da_phi, mda_phi) and for the residual's duals (:meth:`dual_residual`).
+        self.da_stack = sp.csr_array(sp.vstack(self.g_da_rows)) if d.size else None
+        self.m_da = sp.csr_array(mass[d][:, a]) if d.size else None
+        self.da_phi = self.da_stack @ self.phi if d.size else np.zeros((0, self.lam.size))
+        self.mda_phi = self.m_da @ self.phi if d.size else np.zeros((0, self.lam.size))
         q0 = 0
         p1 = len(mats)
         # The element-deformation form of V^T K_j,dd V = (B_j,d V)^T diag(k_j) (B_j,d V), for a model built
@@ -481,6 +485,46 @@ class SubspaceCondensation:
             h_x = kav_x - eigenvalue * mav_x
             derivative[i] = g_a[:, :, i].T - h_x @ g_vx[:, :, i]
         return errors.T.ravel(), derivative.reshape(m * self.a.size, p), c
+
+    def dual_residual(self, theta: np.ndarray, errors: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The duals of the gradient in the subspace and their residuals in the full model.
+
+        The gradient of ``sum_i ||e_i||^2 / 2`` along group ``j`` is
+        ``sum_i e_i^T [K_j psi_i]_a - z_i^T [K_j psi_i]_d`` with the dual
+        ``z_i = D_dd^{-1} D_da e_i`` (the adjoint of the expansion, ``D = K(theta) - lambda_i M``).
+        The Galerkin Jacobian of :meth:`evaluate` gives that gradient exactly
+        wherever the subspace holds the expansions and the duals; where the
+        residual is not zero (noisy modes, a local minimum) a subspace that
+        misses the duals lets Gauss-Newton settle where its own gradient, not
+        the true one, vanishes.
+
+        Returns
+        -------
+        (z, residual) or None
+            The Galerkin duals ``V y_i``, ``V^T D_dd V y_i = V^T D_da e_i``
+            (n_d, m), and ``D_dd z_i - D_da e_i`` (n_d, m), zero for the exact
+            duals; None at a pole of the reduced model or with every DOF measured.
+        """
+        if self.size == 0:
+            return None
+        w = np.append(theta, 1.0)
+        residuals = errors.reshape(self.lam.size, self.a.size).T  # (r, m)
+        last = self._eigen
+        if last is not None and last[1].size == self.size and np.array_equal(last[0], theta):
+            mu, x = last[1], last[2]
+        else:
+            try:
+                mu, x = scipy.linalg.eigh(np.tensordot(w, self.kvv, axes=1), self.mvv)
+            except (ValueError, np.linalg.LinAlgError):
+                return None
+        gaps = mu[:, None] - self.lam[None, :]
+        if np.any(gaps == 0):
+            return None
+        kav = self.coupled_scatter @ (w[self.coupled_group][:, None] * self.kav)  # (r, q)
+        loads_x = x.T @ (kav.T @ residuals) - (x.T @ (self.mav.T @ residuals)) * self.lam  # X^T V^T D_da e_i
+        duals = self.basis @ (x @ (loads_x / gaps))
+        coupling = self.scatter @ (np.repeat(w, self.row_counts)[:, None] * (self.da_stack @ residuals))
+        return duals, self.apply_dynamic(theta, duals) - (coupling - (self.m_da @ residuals) * self.lam)
 
     def residual_scale(self, theta: np.ndarray) -> float:
         """``||K_aa(theta) phi||``: the size of the residual's terms (its round-off and its relative size are

@@ -207,17 +207,39 @@ def test_a_subspace_that_cannot_grow_even_compressed_stops_and_says_so(monkeypat
 
 
 def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
-    """20 of 480 DOFs and 6 modes: the subspace stops growing (a pole) with the last step 6e-8; that is reported."""
+    """20 of 240 DOFs and 6 modes, five eigenvalues of the model with the test DOFs fixed below the band: the
+    run ends where a growth puts theta on a pole of the reduced model, or where the steps stop short. Either
+    it is exact, or it says that it is not: with several BLAS threads it ended 2.9e-5 off on such a pole,
+    with a residual of 8e-7 of its terms, and reported itself converged (the subspace's Jacobian, not the
+    data's, had made the gradient vanish there)."""
     model = cu.problems.space_truss(20, 1, 4)
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 5)))
     modes = cu.normal_modes(model.with_nominal(exact), n_modes=6)
     dofs = np.arange(0, model.n_dof, model.n_dof // 20)[:20]
     res = cu.update(model, modes.at_dofs(dofs), reduction="dynamic", elimination="subspace")
-    if res.history[-1].relative_change > 1e-10:
-        assert res.status != "optimal" and not res.converged
-        assert any("did not settle" in warning for warning in res.warnings)
-    else:
+    if res.converged:
         np.testing.assert_allclose(res.theta, exact, rtol=1e-8)
+    else:
+        assert any("did not settle" in w or "gradient's duals" in w for w in res.warnings)
+
+
+def test_with_noisy_modes_the_subspace_path_ends_where_the_exact_gradient_vanishes():
+    """Noisy shapes leave a residual at the answer, so the gradient needs the duals ``D_dd^{-1} D_da e_i`` in the
+    subspace too: the run checks them where it settles and grows by their corrections. It ends where the exact
+    Jacobian's Gauss-Newton step (the direct elimination's, at the result) is round-off; before the check it
+    ended 3.4e-7 away from there and reported itself converged."""
+    model = cu.problems.space_truss(20, 2, 3)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 4)))
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=3).at_dofs(np.arange(0, model.n_dof, 13)[:40])
+    noise = 1 + 0.003 * np.random.default_rng(0).standard_normal(data.shapes.shape)
+    noisy = cu.ModalData(data.shapes * noise, data.eigenvalues, dofs=data.dofs)
+    res = cu.update(model, noisy, reduction="dynamic", elimination="subspace")
+    assert res.converged and res.details["dual_errors"]
+    assert res.details["dual_errors"][-1] <= 1e-11
+    errors, jacobian, _ = direct_module._DirectCondensation(model, noisy, "auto").evaluate(res.theta)
+    step = np.linalg.lstsq(jacobian, -errors, rcond=None)[0]
+    assert np.max(np.abs(step / res.theta)) <= 1e-9
+    assert res.details["relative_residual"] > 1e-4  # the noise: a residual that is not zero
 
 
 def test_a_step_the_grown_subspace_refutes_is_undone(monkeypatch):

@@ -291,3 +291,37 @@ def test_the_first_subspace_from_guyans_transform_spans_the_solved_one():
     assert bases[0].shape == bases[1].shape
     cosines = np.linalg.svd(bases[0].T @ bases[1], compute_uv=False)
     np.testing.assert_allclose(cosines, 1.0, atol=1e-8)
+
+
+def test_the_gradients_duals_are_the_galerkin_solution_and_exact_in_the_whole_space():
+    """``dual_residual``: in a partial subspace the duals are ``V (V^T D_dd V)^{-1} V^T D_da e_i`` and their
+    residuals ``D_dd z_i - D_da e_i`` (dense, to round-off); in the whole space they are exact (zero
+    residual)."""
+    model = cu.problems.space_truss(8, 1, 3)
+    exact = model.nominal * np.array([1.1, 0.9, 1.05])
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=3).at_dofs(np.arange(0, model.n_dof, 4))
+    condensation = SubspaceCondensation(model, data, model.nominal, "auto")
+    condensation.start(model.nominal, model.nominal)
+    theta = 0.97 * model.nominal  # not the answer: e is not zero
+    errors = condensation.evaluate(theta)[0]
+    duals, residual = condensation.dual_residual(theta, errors)
+    a, d = condensation.a, condensation.d
+    stiffness, mass = model.stiffness(theta).toarray(), model.mass.toarray()
+    e = errors.reshape(data.n_modes, a.size).T
+    basis = condensation.basis
+    for i, lam in enumerate(data.eigenvalues):
+        d_dd = stiffness[np.ix_(d, d)] - lam * mass[np.ix_(d, d)]
+        load = (stiffness[np.ix_(d, a)] - lam * mass[np.ix_(d, a)]) @ e[:, i]
+        galerkin = basis @ np.linalg.solve(basis.T @ d_dd @ basis, basis.T @ load)
+        np.testing.assert_allclose(duals[:, i], galerkin, rtol=1e-8, atol=1e-10 * np.abs(galerkin).max())
+        np.testing.assert_allclose(residual[:, i], d_dd @ galerkin - load, atol=1e-8 * np.abs(load).max())
+    assert np.linalg.norm(residual) > 1e-6 * np.linalg.norm(errors)  # the first subspace misses them
+    condensation.grow(np.eye(d.size))
+    errors = condensation.evaluate(theta)[0]
+    duals, residual = condensation.dual_residual(theta, errors)
+    assert np.linalg.norm(residual) <= 1e-10 * np.linalg.norm(duals) * np.abs(stiffness).max()
+    e = errors.reshape(data.n_modes, a.size).T
+    for i, lam in enumerate(data.eigenvalues):
+        d_dd = stiffness[np.ix_(d, d)] - lam * mass[np.ix_(d, d)]
+        load = (stiffness[np.ix_(d, a)] - lam * mass[np.ix_(d, a)]) @ e[:, i]
+        np.testing.assert_allclose(duals[:, i], np.linalg.solve(d_dd, load), rtol=1e-8, atol=1e-12)
