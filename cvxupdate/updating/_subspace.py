@@ -121,10 +121,10 @@ class SubspaceCondensation:
         )
         # Every group's K_j,da on its rows, stacked (as dd_stack), and M_da: the d rows of D psi for psi = [phi; 0]
         # (da_phi, mda_phi) and for the residual's duals (:meth:`dual_residual`).
-        self.da_stack = sp.csr_array(sp.vstack(self.g_da_rows)) if d.size else None
-        self.m_da = sp.csr_array(mass[d][:, a]) if d.size else None
-        self.da_phi = self.da_stack @ self.phi if d.size else np.zeros((0, self.lam.size))
-        self.mda_phi = self.m_da @ self.phi if d.size else np.zeros((0, self.lam.size))
+        self.da_stack: Any = sp.csr_array(sp.vstack(self.g_da_rows)) if d.size else sp.csr_array((0, a.size))
+        self.m_da: Any = sp.csr_array(mass[d][:, a]) if d.size else sp.csr_array((0, a.size))
+        self.da_phi = self.da_stack @ self.phi
+        self.mda_phi = self.m_da @ self.phi
         q0 = 0
         p1 = len(mats)
         # The element-deformation form of V^T K_j,dd V = (B_j,d V)^T diag(k_j) (B_j,d V), for a model built
