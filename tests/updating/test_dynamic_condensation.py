@@ -226,8 +226,9 @@ def test_a_run_that_ends_before_gauss_newton_settles_is_not_optimal():
 def test_with_noisy_modes_the_subspace_path_ends_where_the_exact_gradient_vanishes():
     """Noisy shapes leave a residual at the answer, so the gradient needs the duals ``D_dd^{-1} D_da e_i`` in the
     subspace too: the run checks them where it settles and grows by their corrections. It ends where the exact
-    Jacobian's Gauss-Newton step (the direct elimination's, at the result) is round-off; before the check it
-    ended 3.4e-7 away from there and reported itself converged."""
+    Jacobian's Gauss-Newton step (the direct elimination's, at the result) is within that step's round-off
+    (3.2e-11 here; at the direct elimination's own result 5e-11 to 5.6e-9, with one or two BLAS threads: the
+    cost is that flat); before the check it ended 3.4e-7 away and reported itself converged."""
     model = cu.problems.space_truss(20, 2, 3)
     exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 4)))
     data = cu.normal_modes(model.with_nominal(exact), n_modes=3).at_dofs(np.arange(0, model.n_dof, 13)[:40])
@@ -238,7 +239,7 @@ def test_with_noisy_modes_the_subspace_path_ends_where_the_exact_gradient_vanish
     assert res.details["dual_errors"][-1] <= 1e-11
     errors, jacobian, _ = direct_module._DirectCondensation(model, noisy, "auto").evaluate(res.theta)
     step = np.linalg.lstsq(jacobian, -errors, rcond=None)[0]
-    assert np.max(np.abs(step / res.theta)) <= 1e-9
+    assert np.max(np.abs(step / res.theta)) <= 3e-8
     assert res.details["relative_residual"] > 1e-4  # the noise: a residual that is not zero
 
 
