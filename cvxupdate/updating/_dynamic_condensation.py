@@ -526,11 +526,12 @@ def _grow_by_duals(
 
     The gradient's error from the duals' is about their relative error times the residual's relative size
     (the duals are ``D_dd^{-1} D_da e_i``): it is held where that product is at most ``converged_at``, the
-    expansions' own tolerance, and always where the residual itself is (exact modes at the answer). A
+    expansions' own tolerance, and always where the residual itself is, or is at its round-off
+    (CONDENSATION_RESIDUAL_ROUNDOFF: exact modes at the answer, whose duals are those of round-off). A
     check whose product no longer halves (:func:`_stagnated`) stops at the duals' round-off.
     """
     relative_residual = _relative_residual(condensation, theta, state[0])
-    outer.gradient_held = relative_residual <= converged_at
+    outer.gradient_held = relative_residual <= max(converged_at, CONDENSATION_RESIDUAL_ROUNDOFF)
     if outer.gradient_held:
         return None
     dual = _dual_correction(condensation, theta, state)
