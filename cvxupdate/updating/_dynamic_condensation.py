@@ -232,8 +232,14 @@ def dynamic_condensation(
         ``CONDENSATION_NEAR_BAND`` says so in a warning: in the band the
         condensations have poles, just above it the expansions converge
         slowly.
-        ``converged`` is True only when both the Gauss-Newton run and the
-        expansions converged. Where the subspace's next growth would take
+        ``details["dual_errors"]`` the checks, where Gauss-Newton settled with
+        a residual above its round-off, that the subspace holds the gradient's
+        duals ``D_dd^{-1} D_da e_i`` (their relative error times the relative
+        residual; the subspace grows by their corrections until it is within
+        the expansions' tolerance: without them the Galerkin Jacobian's
+        gradient, not the exact one, vanishes where the run stops).
+        ``converged`` is True only when the Gauss-Newton run, the
+        expansions and (with a residual above round-off) the duals converged. Where the subspace's next growth would take
         more than ``CONDENSATION_MEMORY_FRACTION`` of the memory the process
         may use (the basis and ``p + 1`` reduced group matrices), the element
         strains, where they are kept (a model built from elements), are
