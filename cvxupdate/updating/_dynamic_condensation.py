@@ -136,8 +136,8 @@ class _Outer:
     #: The subspace sizes at which it was compressed to stay within the limit, and its size after the last.
     compressions: list[int] = dataclasses.field(default_factory=list)
     compressed_at: int = 0
-    #: The duals' error times the relative residual at each check (:func:`_dual_error`), and whether the last
-    #: check found the gradient held (True where the residual is at the expansions' tolerance).
+    #: The duals' error times the relative residual at each check (:func:`_grow_by_duals`), and whether the
+    #: last check found the gradient held (True where the residual is at its round-off or tolerance).
     dual_errors: list[float] = dataclasses.field(default_factory=list)
     gradient_held: bool = True
 
@@ -239,9 +239,10 @@ def dynamic_condensation(
         the expansions' tolerance: without them the Galerkin Jacobian's
         gradient, not the exact one, vanishes where the run stops).
         ``converged`` is True only when the Gauss-Newton run, the
-        expansions and (with a residual above round-off) the duals converged. Where the subspace's next growth would take
-        more than ``CONDENSATION_MEMORY_FRACTION`` of the memory the process
-        may use (the basis and ``p + 1`` reduced group matrices), the element
+        expansions and (with a residual above round-off) the duals
+        converged. Where the subspace's next growth would take more than
+        ``CONDENSATION_MEMORY_FRACTION`` of the memory the process may use (the
+        basis and ``p + 1`` reduced group matrices), the element
         strains, where they are kept (a model built from elements), are
         dropped first and the growth goes on from the groups' rows
         (``details["strains_dropped_at"]``, the subspace size then; 0 if
@@ -334,9 +335,6 @@ def dynamic_condensation(
     condition = max(float(diagnosis.condition_number), 1.0) if np.isfinite(diagnosis.condition_number) else 1e16
     # The expansions' error that theta then carries, at most CONDENSATION_THETA_RTOL.
     converged_at = min(CONDENSATION_EXPANSION_RTOL, CONDENSATION_THETA_RTOL / condition)
-    # The duals' error enters the gradient times the relative residual, and theta times the condition squared
-    # (a least-squares problem whose residual is not zero): held to converged_at / condition (_grow_by_duals).
-    duals_at = converged_at
     status, step, settled, refactored = OPTIMAL, CONDENSATION_TRUST, False, not refactor
     anchor, growths, steps, radius = theta, 0, 0, CONDENSATION_TRUST
     here: list[float] = []  # the expansion errors at this theta (since the last step)
@@ -354,11 +352,12 @@ def dynamic_condensation(
             grown = (
                 None
                 if exhausted or growths >= max_iter
-                else _grow_by_duals(condensation, theta, state, duals_at, outer)
+                else _grow_by_duals(condensation, theta, state, converged_at, outer)
             )
             if grown is None:
                 break
-            state, settled, growths, anchor, grown_since_step, stepped = grown, False, growths + 1, theta, True, False
+            state, settled, anchor, grown_since_step, stepped = grown, False, theta, True, False
+            growths += 1
             continue
         target = max(converged_at, CONDENSATION_FORCING * step / condition)
         forced = stepped and expansion_error > converged_at and growths < max_iter
@@ -370,20 +369,15 @@ def dynamic_condensation(
             if growths >= max_iter or _stagnated(here):
                 # Out of subspaces, or round-off: the expansions no longer improve at this theta. Settled there,
                 # the duals are checked as above.
-                grown = None
-                if settled and growths < max_iter:
-                    grown = _grow_by_duals(condensation, theta, state, duals_at, outer)
+                grown = (
+                    _grow_by_duals(condensation, theta, state, converged_at, outer)
+                    if settled and growths < max_iter
+                    else None
+                )
                 if grown is None:
                     break
-                state, settled, growths, anchor, grown_since_step, stepped = (
-                    grown,
-                    False,
-                    growths + 1,
-                    theta,
-                    True,
-                    False,
-                )
-                here = []
+                state, settled, anchor, grown_since_step, stepped, here = grown, False, theta, True, False, []
+                growths += 1
                 continue
             added = (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size
             needed = condensation.bytes_at(condensation.size + added)
@@ -411,7 +405,9 @@ def dynamic_condensation(
                 errors_, jacobian_, c_ = state
                 state = (errors_, jacobian_, np.vstack([c_, np.zeros((condensation.size - c_.shape[0], c_.shape[1]))]))
                 # The gradient's duals can no longer be checked here: unverified unless the residual is zero.
-                outer.gradient_held = _relative_residual(condensation, theta, errors_) <= converged_at
+                outer.gradient_held = _relative_residual(condensation, theta, errors_) <= max(
+                    converged_at, CONDENSATION_RESIDUAL_ROUNDOFF
+                )
                 break
             state, settled = refreshed, False
             continue
