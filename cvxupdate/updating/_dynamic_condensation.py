@@ -35,7 +35,11 @@ before each step, by the expansions' derivatives along the Jacobian's weakest
 directions: there the residual in the subspace is right before its Jacobian
 is, and a Jacobian wrong along a weak direction gives a wrong step. The iteration
 stops when the steps fall to ``tol`` and the preconditioned residuals, the
-error of the expansions, to round-off. Only the nominal
+error of the expansions, to round-off; where the residual there is not zero
+(noisy modes) the subspace must also hold the gradient's duals
+``D_dd^{-1} D_da e_i``, and grows by their preconditioned residuals until it
+does (else the Galerkin Jacobian's gradient, not the exact one, vanishes
+there). Only the nominal
 ``K_dd`` is ever factored: a trial ``theta`` needs no definiteness, only a
 nonsingular reduced ``V^T D V`` (a trial at a pole is refused and the step
 shortened).
@@ -136,10 +140,11 @@ class _Outer:
     #: The subspace sizes at which it was compressed to stay within the limit, and its size after the last.
     compressions: list[int] = dataclasses.field(default_factory=list)
     compressed_at: int = 0
-    #: The duals' error times the relative residual at each check (:func:`_grow_by_duals`), and whether the
-    #: last check found the gradient held (True where the residual is at its round-off or tolerance).
+    #: The duals' error times the relative residual at each check (:func:`_grow_by_duals`), and the theta of
+    #: the last check with what it found (held or not): the result's gradient is judged at its own theta.
     dual_errors: list[float] = dataclasses.field(default_factory=list)
-    gradient_held: bool = True
+    dual_checked_at: np.ndarray | None = None
+    dual_held: bool = False
 
 
 def dynamic_condensation(
@@ -349,14 +354,14 @@ def dynamic_condensation(
         if exhausted or (expansion_error <= converged_at and settled):
             # Settled where the subspace holds the expansions; with a residual that is not zero the gradient
             # needs the duals too: grow by their corrections and go on, or stop where they are held.
-            grown = (
-                None
-                if exhausted or growths >= max_iter
-                else _grow_by_duals(condensation, theta, state, converged_at, outer)
-            )
-            if grown is None:
+            grown = None
+            if not exhausted and growths < max_iter:
+                grown = _grow_by_duals(condensation, theta, state, converged_at, outer)
+            if grown is not None:
+                state = grown[0]
+            if grown is None or not grown[1]:  # held, or no growth possible, or a pole of the grown subspace
                 break
-            state, settled, anchor, grown_since_step, stepped = grown, False, theta, True, False
+            settled, anchor, grown_since_step, stepped = False, theta, True, False
             growths += 1
             continue
         target = max(converged_at, CONDENSATION_FORCING * step / condition)
@@ -369,14 +374,14 @@ def dynamic_condensation(
             if growths >= max_iter or _stagnated(here):
                 # Out of subspaces, or round-off: the expansions no longer improve at this theta. Settled there,
                 # the duals are checked as above.
-                grown = (
-                    _grow_by_duals(condensation, theta, state, converged_at, outer)
-                    if settled and growths < max_iter
-                    else None
-                )
-                if grown is None:
+                grown = None
+                if settled and growths < max_iter:
+                    grown = _grow_by_duals(condensation, theta, state, converged_at, outer)
+                if grown is not None:
+                    state = grown[0]
+                if grown is None or not grown[1]:
                     break
-                state, settled, anchor, grown_since_step, stepped, here = grown, False, theta, True, False, []
+                settled, anchor, grown_since_step, stepped, here = False, theta, True, False, []
                 growths += 1
                 continue
             added = (1 + CONDENSATION_KRYLOV_STEPS) * condensation.lam.size
@@ -404,10 +409,6 @@ def dynamic_condensation(
             if refreshed is None:  # theta sits on a pole of the grown subspace: keep the last evaluation
                 errors_, jacobian_, c_ = state
                 state = (errors_, jacobian_, np.vstack([c_, np.zeros((condensation.size - c_.shape[0], c_.shape[1]))]))
-                # The gradient's duals can no longer be checked here: unverified unless the residual is zero.
-                outer.gradient_held = _relative_residual(condensation, theta, errors_) <= max(
-                    converged_at, CONDENSATION_RESIDUAL_ROUNDOFF
-                )
                 break
             state, settled = refreshed, False
             continue
@@ -521,30 +522,62 @@ def _grow_before_step(
 
 def _grow_by_duals(
     condensation: SubspaceCondensation, theta: np.ndarray, state: tuple, converged_at: float, outer: _Outer
-) -> tuple | None:
+) -> tuple[tuple, bool] | None:
     """Check, where Gauss-Newton settled, that the subspace holds the gradient's duals, and grow it by their
-    corrections where it does not (``outer.gradient_held`` then False); the state at ``theta`` in the grown
-    subspace, or None where the duals are held, no longer improve, cannot be formed (a pole) or add nothing.
+    corrections where it does not: ``(state, True)`` with the state at ``theta`` in the grown subspace,
+    ``(state, False)`` where the grown subspace puts ``theta`` on a pole (the last evaluation, its
+    coefficients padded), or None where no growth is needed or possible (held, at round-off, no longer
+    improving, a pole of the reduced model, or nothing new to add). The check's finding is recorded in
+    ``outer`` for :func:`_gradient_unheld`.
 
     The gradient's error from the duals' is about their relative error times the residual's relative size
-    (the duals are ``D_dd^{-1} D_da e_i``): it is held where that product is at most ``converged_at``, the
-    expansions' own tolerance, and always where the residual itself is, or is at its round-off
-    (CONDENSATION_RESIDUAL_ROUNDOFF: exact modes at the answer, whose duals are those of round-off). A
-    check whose product no longer halves (:func:`_stagnated`) stops at the duals' round-off.
+    (the duals are ``D_dd^{-1} D_da e_i``): held where that product is at most ``converged_at``, the
+    expansions' own tolerance, where the residual is at its round-off (:func:`_residual_at_round_off`), and
+    where the checks no longer halve the product (:func:`_stagnated`) with the duals' own relative error at
+    most CONDENSATION_ROUNDOFF (their round-off, as for the expansions).
     """
-    relative_residual = _relative_residual(condensation, theta, state[0])
-    outer.gradient_held = relative_residual <= max(converged_at, CONDENSATION_RESIDUAL_ROUNDOFF)
-    if outer.gradient_held:
+    if _residual_at_round_off(condensation, theta, state[0], converged_at):
         return None
+    relative_residual = _relative_residual(condensation, theta, state[0])
+    outer.dual_checked_at, outer.dual_held = theta.copy(), False
     dual = _dual_correction(condensation, theta, state)
     if dual is None:
         return None
     correction, dual_error = dual
     outer.dual_errors.append(dual_error * relative_residual)
-    outer.gradient_held = outer.dual_errors[-1] <= converged_at
-    if outer.gradient_held or _stagnated(outer.dual_errors) or condensation.grow(correction) == 0:
+    stagnated = _stagnated(outer.dual_errors)
+    outer.dual_held = outer.dual_errors[-1] <= converged_at or (stagnated and dual_error <= CONDENSATION_ROUNDOFF)
+    if outer.dual_held or stagnated or condensation.grow(correction) == 0:
         return None
-    return condensation.evaluate(theta)
+    refreshed = condensation.evaluate(theta)
+    if refreshed is None:
+        errors, jacobian, coefficients = state
+        padding = np.zeros((condensation.size - coefficients.shape[0], coefficients.shape[1]))
+        return (errors, jacobian, np.vstack([coefficients, padding])), False
+    return refreshed, True
+
+
+def _residual_at_round_off(
+    condensation: SubspaceCondensation, theta: np.ndarray, errors: np.ndarray, converged_at: float
+) -> bool:
+    """Whether the relative residual is at most ``converged_at`` or CONDENSATION_RESIDUAL_ROUNDOFF: exact
+    modes at the answer, where the duals are those of round-off and the gradient needs none."""
+    return _relative_residual(condensation, theta, errors) <= max(converged_at, CONDENSATION_RESIDUAL_ROUNDOFF)
+
+
+def _gradient_unheld(
+    condensation: SubspaceCondensation, theta: np.ndarray, errors: np.ndarray, converged_at: float, outer: _Outer
+) -> str | None:
+    """Why the result's gradient is not known to be the exact one (None where it is): its residual is above
+    round-off and the duals were either not checked at this theta or found wanting there."""
+    if condensation.factor is None or _residual_at_round_off(condensation, theta, errors, converged_at):
+        return None
+    checked_here = outer.dual_checked_at is not None and np.array_equal(outer.dual_checked_at, theta)
+    if checked_here and outer.dual_held:
+        return None
+    if checked_here and outer.dual_errors:
+        return f"their error times the relative residual {outer.dual_errors[-1]:.3g}, above {converged_at:.3g}"
+    return "not checked at the result: the run stopped first (out of growths, a pole, or no growth possible)"
 
 
 def _dual_correction(condensation: SubspaceCondensation, theta: np.ndarray, state: tuple) -> tuple | None:
@@ -705,6 +738,7 @@ def _result(
     converged_at: float,
 ) -> UpdateResult:
     model = condensation.model
+    loop_theta = theta  # the duals were checked at the loop's theta, before it is snapped to the bounds
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
     expanded = expansion_error <= converged_at or (
         _stagnated(outer.expansion_errors) and min(outer.expansion_errors) <= CONDENSATION_ROUNDOFF
@@ -725,18 +759,16 @@ def _result(
             "use); fewer groups (merge groups the data cannot tell apart) or more test DOFs need a smaller "
             "subspace",
         )
-    if not outer.gradient_held:
-        checked = (
-            f"their error times the relative residual {outer.dual_errors[-1]:.3g}, above {converged_at:.3g}"
-            if outer.dual_errors
-            else "not checked: the last growth put theta on a pole of the reduced model"
-        )
+    # Judged only where the run otherwise converged: a run cut short says so already, and its gradient was not
+    # the point.
+    unheld = _gradient_unheld(condensation, loop_theta, state[0], converged_at, outer)
+    if unheld is not None and status == OPTIMAL and expanded:
         warnings += (
-            f"the subspace does not hold the gradient's duals ({checked}): with a residual that is not zero, "
+            f"the subspace does not hold the gradient's duals ({unheld}): with a residual that is not zero, "
             "theta may sit where the subspace's Jacobian, not the data's, makes the gradient vanish; "
             "elimination='direct' forms the exact one",
         )
-    converged = status == OPTIMAL and expanded and outer.gradient_held
+    converged = status == OPTIMAL and expanded and unheld is None
     if not converged and condensation.factor is not None and model.n_groups >= condensation.a.size:
         warnings += (
             f"with p = {model.n_groups} groups and r = {condensation.a.size} test DOFs (p >= r) the subspace's "

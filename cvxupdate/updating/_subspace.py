@@ -518,8 +518,9 @@ class SubspaceCondensation:
             except (ValueError, np.linalg.LinAlgError):
                 return None
         gaps = mu[:, None] - self.lam[None, :]
-        if np.any(gaps == 0):
-            return None
+        scale = max(float(np.abs(mu).max()), float(self.lam.max()), np.finfo(float).tiny)
+        if np.any(np.abs(gaps) <= CONDENSATION_POLE_RTOL * scale):
+            return None  # a pole of the reduced model, as in evaluate
         kav = self.coupled_scatter @ (w[self.coupled_group][:, None] * self.kav)  # (r, q)
         loads_x = x.T @ (kav.T @ residuals) - (x.T @ (self.mav.T @ residuals)) * self.lam  # X^T V^T D_da e_i
         duals = self.basis @ (x @ (loads_x / gaps))

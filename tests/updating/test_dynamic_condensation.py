@@ -229,11 +229,7 @@ def test_with_noisy_modes_the_subspace_path_ends_where_the_exact_gradient_vanish
     Jacobian's Gauss-Newton step (the direct elimination's, at the result) is within that step's round-off
     (3.2e-11 here; at the direct elimination's own result 5e-11 to 5.6e-9, with one or two BLAS threads: the
     cost is that flat); before the check it ended 3.4e-7 away and reported itself converged."""
-    model = cu.problems.space_truss(20, 2, 3)
-    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 4)))
-    data = cu.normal_modes(model.with_nominal(exact), n_modes=3).at_dofs(np.arange(0, model.n_dof, 13)[:40])
-    noise = 1 + 0.003 * np.random.default_rng(0).standard_normal(data.shapes.shape)
-    noisy = cu.ModalData(data.shapes * noise, data.eigenvalues, dofs=data.dofs)
+    model, noisy = _noisy_truss()
     res = cu.update(model, noisy, reduction="dynamic", elimination="subspace")
     assert res.converged and res.details["dual_errors"]
     assert res.details["dual_errors"][-1] <= 1e-11
@@ -484,3 +480,30 @@ def test_a_run_short_of_convergence_with_more_groups_than_test_dofs_names_the_di
     even = cu.update(tam.model, six, reduction="dynamic", elimination="subspace", max_iter=1)
     assert not even.converged
     assert any("(p >= r)" in warning for warning in even.warnings)
+
+
+def _noisy_truss():
+    """A 540-DOF truss, 3 groups, its 3 lowest modes at 40 DOFs with 0.3 % noise on every shape entry."""
+    model = cu.problems.space_truss(20, 2, 3)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 4)))
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=3).at_dofs(np.arange(0, model.n_dof, 13)[:40])
+    noise = 1 + 0.003 * np.random.default_rng(0).standard_normal(data.shapes.shape)
+    return model, cu.ModalData(data.shapes * noise, data.eigenvalues, dofs=data.dofs)
+
+
+def test_a_duals_growth_onto_a_pole_ends_the_run_unconverged_and_says_so(monkeypatch):
+    """Where the growth by the duals' corrections puts theta on a pole of the grown subspace, the run ends with
+    the last evaluation (its coefficients padded to the grown subspace), not converged: the duals were found
+    wanting there and could not be grown."""
+    model, noisy = _noisy_truss()
+    original = condensation_module._dual_correction
+
+    def pole_after_growth(condensation, theta, state):
+        monkeypatch.setattr(condensation, "evaluate", lambda theta, jacobian=True: None)
+        return original(condensation, theta, state)
+
+    monkeypatch.setattr(condensation_module, "_dual_correction", pole_after_growth)
+    res = cu.update(model, noisy, reduction="dynamic", elimination="subspace")
+    assert not res.converged and res.details["dual_errors"]
+    assert res.details["expanded"].shapes.shape == (model.n_dof, 3)
+    assert any("gradient's duals (their error times the relative residual" in w for w in res.warnings)
