@@ -18,7 +18,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..errors import DataError, ModelError, ReductionError
+from ..errors import DataError, IdentifiabilityError, ModelError, ReductionError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import Reduction, ReductionSpec
@@ -60,7 +60,10 @@ def iterate_reduction(
     fallback : callable, optional
         ``fallback() -> UpdateResult``, run when the reduction cannot be
         rebuilt at an intermediate theta (the fixed-point iteration drove
-        ``K_dd`` indefinite, say): :func:`cvxupdate.update` passes the exact
+        ``K_dd`` indefinite, say), or when the fit through a rebuilt one no
+        longer determines every group (``IdentifiabilityError`` after the
+        first fit: iterated IRS on the 9,600-DOF benchmark truss at p = 100
+        lost a batten group so): :func:`cvxupdate.update` passes the exact
         path, which never needs ``K_dd`` definite. Its result comes back with
         a warning that says why; without it the failure is raised.
 
@@ -79,7 +82,11 @@ def iterate_reduction(
         If ``reduction`` is a ready :class:`Reduction` (it cannot be rebuilt).
     ReductionError
         If the reduction cannot be rebuilt from a corrected stiffness (for
-        example a spring driven negative: bound theta with method="cvxpy").
+        example a spring driven negative: bound theta with method="cvxpy"),
+        without ``fallback``.
+    IdentifiabilityError
+        If a fit does not determine every group: the first always (the data
+        do not, through that TAM), a later one without ``fallback``.
     """
     tol, max_iter = check_iteration(tol, max_iter)
     require_model(model)
@@ -100,10 +107,19 @@ def iterate_reduction(
         except ReductionError as exc:
             if fallback is None or iteration == 1:
                 raise
-            exact = fallback()
-            note = f"{exc}; fell back to the exact path (reduction='dynamic')"
-            return dataclasses.replace(exact, warnings=(*exact.warnings, note), message=f"{exact.message}; {note}")
-        result = fit(built)
+            return _fall_back(fallback, str(exc))
+        try:
+            result = fit(built)
+        except IdentifiabilityError as exc:
+            # The TAM rebuilt at an intermediate theta can lose a group the first one kept (its columns of L
+            # vanish there): the iteration, not the data, lost it.
+            if fallback is None or iteration == 1:
+                raise
+            return _fall_back(
+                fallback,
+                f"iteration {iteration}: the {built.kind} TAM rebuilt from the corrected theta no longer "
+                f"determines every group ({exc})",
+            )
         if result.theta is None:
             raise DataError(
                 f"fit(reduction) must return group values theta; method {result.method!r} returned theta=None"
@@ -133,6 +149,13 @@ def iterate_reduction(
         f"after {max_iter} fits; raise max_iter, loosen tol, or look at res.history"
     )
     return dataclasses.replace(changes, status=MAX_ITER, warnings=(*result.warnings, warning))
+
+
+def _fall_back(fallback: Callable[[], UpdateResult], why: str) -> UpdateResult:
+    """The exact path's result, with a warning and a message that say why the iteration could not go on."""
+    exact = fallback()
+    note = f"{why}; fell back to the exact path (reduction='dynamic')"
+    return dataclasses.replace(exact, warnings=(*exact.warnings, note), message=f"{exact.message}; {note}")
 
 
 def _rebuild(

@@ -141,3 +141,28 @@ def test_the_fallback_is_not_taken_when_the_exact_path_cannot_honour_the_options
             regularization="tikhonov",
             lam=1e-12,
         )
+
+
+def test_a_rebuilt_tam_that_loses_a_group_falls_back_to_the_exact_path(tam):
+    """A fit through a TAM rebuilt at an intermediate theta that no longer determines every group (iterated IRS
+    on the 9,600-DOF benchmark truss at p = 100 lost a batten group at its third fit, benchmarks/bench_tams.py)
+    falls back to the exact path and says why; the same failure at the first fit is the data's, and raises."""
+    data = tam.exact_modes(2)
+    calls = []
+
+    def fit(reduction, fail_at):
+        calls.append(reduction.kind)
+        if len(calls) == fail_at:
+            raise cu.IdentifiabilityError("groups ['k6'] do not act on the measured modes at the test DOFs")
+        return cu.solve(cu.build_system(tam.model, data, reduction), "normal")
+
+    exact = cu.update(tam.model, data, reduction="dynamic")
+    res = iterate_reduction(lambda r: fit(r, 2), tam.model, data, "irs", fallback=lambda: exact)
+    assert res.method == "dynamic-condensation" and len(calls) == 2
+    assert any("iteration 2: the irs TAM rebuilt" in w and "fell back to the exact path" in w for w in res.warnings)
+    calls.clear()
+    with pytest.raises(cu.IdentifiabilityError, match="k6"):
+        iterate_reduction(lambda r: fit(r, 1), tam.model, data, "irs", fallback=lambda: exact)
+    calls.clear()
+    with pytest.raises(cu.IdentifiabilityError, match="k6"):
+        iterate_reduction(lambda r: fit(r, 2), tam.model, data, "irs")
