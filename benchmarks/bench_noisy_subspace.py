@@ -10,12 +10,13 @@ modes at evenly spaced DOFs, multiplicative noise on every shape entry, seed 0),
 in one run each:
 
 - the subspace elimination and the direct elimination (``elimination="direct"``,
-  whose Jacobian is exact), each one run: time, the ratio of the two, and
+  whose Jacobian is exact), each one run: time, the subspace's over the direct elimination's, and
   whether each says it converged;
 - at each result, the largest relative Gauss-Newton step of the exact Jacobian
   (the direct elimination's, evaluated at that theta): zero at a stationary
   point of the exact residual, up to that step's round-off (the direct
-  elimination's own value shows it);
+  elimination's own value beside it: its line search stops where the cost no
+  longer resolves a step, so it need not be the smaller);
 - how many duals checks the subspace run made.
 
 Run:  python benchmarks/bench_noisy_subspace.py

@@ -63,7 +63,7 @@ def iterate_reduction(
         ``K_dd`` indefinite, say), or when the fit through a rebuilt one no
         longer determines every group (``IdentifiabilityError`` after the
         first fit: iterated IRS on the 9,600-DOF benchmark truss at p = 100
-        lost a batten group so): :func:`cvxupdate.update` passes the exact
+        lost a batten group so at its twelfth): :func:`cvxupdate.update` passes the exact
         path, which never needs ``K_dd`` definite. Its result comes back with
         a warning that says why; without it the failure is raised.
 
@@ -118,7 +118,7 @@ def iterate_reduction(
             return _fall_back(
                 fallback,
                 f"iteration {iteration}: the {built.kind} TAM rebuilt from the corrected theta no longer "
-                f"determines every group ({exc})",
+                f"determines every group (the iteration lost it, not the data: {exc})",
             )
         if result.theta is None:
             raise DataError(

@@ -145,7 +145,7 @@ def test_the_fallback_is_not_taken_when_the_exact_path_cannot_honour_the_options
 
 def test_a_rebuilt_tam_that_loses_a_group_falls_back_to_the_exact_path(tam):
     """A fit through a TAM rebuilt at an intermediate theta that no longer determines every group (iterated IRS
-    on the 9,600-DOF benchmark truss at p = 100 lost a batten group at its third fit, benchmarks/bench_tams.py)
+    on the 9,600-DOF benchmark truss at p = 100 lost a batten group at its twelfth fit, benchmarks/bench_tams.py)
     falls back to the exact path and says why; the same failure at the first fit is the data's, and raises."""
     data = tam.exact_modes(2)
     calls = []
