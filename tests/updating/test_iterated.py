@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import cvxupdate as cu
+from cvxupdate.updating import _update as update_module
 from cvxupdate.updating.iterated import IterationRecord, iterate_reduction
 
 
@@ -166,3 +167,26 @@ def test_a_rebuilt_tam_that_loses_a_group_falls_back_to_the_exact_path(tam):
     calls.clear()
     with pytest.raises(cu.IdentifiabilityError, match="k6"):
         iterate_reduction(lambda r: fit(r, 2), tam.model, data, "irs")
+
+
+def test_update_falls_back_where_a_later_fit_loses_a_group_and_raises_where_it_may_not(tam, monkeypatch):
+    """Through ``cu.update``: a later fit that no longer determines every group hands over to the exact path
+    (the exact springs, the reason in the warnings); with options the exact path cannot honour the error is
+    raised instead."""
+    solve_system, calls = update_module.solve_system, []
+
+    def second_fit_loses_k6(system, options):
+        calls.append(1)
+        if len(calls) == 2:
+            raise cu.IdentifiabilityError("groups ['k6'] do not act on the measured modes at the test DOFs")
+        return solve_system(system, options)
+
+    monkeypatch.setattr(update_module, "solve_system", second_fit_loses_k6)
+    data = tam.exact_modes(2)
+    res = cu.update(tam.model, data, reduction="irs", iterate=True)
+    assert res.method == "dynamic-condensation"
+    assert any("iteration 2: the irs TAM rebuilt" in w and "the iteration lost it" in w for w in res.warnings)
+    np.testing.assert_allclose(res.theta, [50, 40, 60, 20, 30, 10], rtol=1e-8)  # Table 10's exact springs
+    calls.clear()
+    with pytest.raises(cu.IdentifiabilityError, match="k6"):
+        cu.update(tam.model, data, reduction="irs", iterate=True, method="lstsq", regularization="tikhonov", lam=1e-12)
