@@ -450,19 +450,16 @@ class SubspaceCondensation:
             errors = kaa_phi - self.maa_phi * self.lam
             linear = np.concatenate([self.kaa_phi[:p, :, i].T for i in range(m)])
             return errors.T.ravel(), linear, np.zeros((0, m))
-        kvv = np.tensordot(w, self.kvv, axes=1)
         kav = self.coupled_scatter @ (w[self.coupled_group][:, None] * self.kav)  # (r, q): K_av(theta)
         # One generalized eigendecomposition (Kvv, Mvv) = (X, mu) serves every mode:
         # (Kvv - lambda_i Mvv)^{-1} = X diag(1 / (mu - lambda_i)) X^T.
-        try:
-            mu, x = scipy.linalg.eigh(kvv, self.mvv, check_finite=True)
-        except (ValueError, np.linalg.LinAlgError):
+        reduced = self._reduced_modes(theta)
+        if reduced is None:
             return None
-        self._eigen = (theta.copy(), mu, x)  # the last evaluation's, for fixed_interface at the same theta
-        gaps = mu[:, None] - self.lam[None, :]  # (q, m)
-        scale = max(float(np.abs(mu).max()), float(self.lam.max()), np.finfo(float).tiny)
-        if np.any(np.abs(gaps) <= CONDENSATION_POLE_RTOL * scale):
-            return None  # a measured eigenvalue on an eigenvalue of the reduced model with the test DOFs fixed
+        mu, x = reduced
+        gaps = self._gaps(mu)
+        if gaps is None:
+            return None
         inverse = 1.0 / gaps
         kav_x, mav_x = kav @ x, self.mav @ x  # (r, q)
         # b_i = (Kav - lambda_i Mav)^T phi_i in the eigenbasis: X^T b_i
@@ -509,23 +506,37 @@ class SubspaceCondensation:
             return None
         w = np.append(theta, 1.0)
         residuals = errors.reshape(self.lam.size, self.a.size).T  # (r, m)
-        last = self._eigen
-        if last is not None and last[1].size == self.size and np.array_equal(last[0], theta):
-            mu, x = last[1], last[2]
-        else:
-            try:
-                mu, x = scipy.linalg.eigh(np.tensordot(w, self.kvv, axes=1), self.mvv)
-            except (ValueError, np.linalg.LinAlgError):
-                return None
-        gaps = mu[:, None] - self.lam[None, :]
-        scale = max(float(np.abs(mu).max()), float(self.lam.max()), np.finfo(float).tiny)
-        if np.any(np.abs(gaps) <= CONDENSATION_POLE_RTOL * scale):
-            return None  # a pole of the reduced model, as in evaluate
+        reduced = self._reduced_modes(theta)
+        gaps = None if reduced is None else self._gaps(reduced[0])
+        if reduced is None or gaps is None:
+            return None
+        x = reduced[1]
         kav = self.coupled_scatter @ (w[self.coupled_group][:, None] * self.kav)  # (r, q)
         loads_x = x.T @ (kav.T @ residuals) - (x.T @ (self.mav.T @ residuals)) * self.lam  # X^T V^T D_da e_i
         duals = self.basis @ (x @ (loads_x / gaps))
         coupling = self.scatter @ (np.repeat(w, self.row_counts)[:, None] * (self.da_stack @ residuals))
         return duals, self.apply_dynamic(theta, duals) - (coupling - (self.m_da @ residuals) * self.lam)
+
+    def _reduced_modes(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The eigenpairs ``(mu, X)`` of the reduced model with the test DOFs fixed, ``(V^T K(theta) V, V^T M V)``
+        (``X`` M-orthonormal): the last ones formed when they were at ``theta`` in this subspace, else solved
+        and kept; None where they are not finite or ``V^T M V`` is not definite to round-off."""
+        last = self._eigen
+        if last is not None and last[1].size == self.size and np.array_equal(last[0], theta):
+            return last[1], last[2]
+        try:
+            mu, x = scipy.linalg.eigh(np.tensordot(np.append(theta, 1.0), self.kvv, axes=1), self.mvv)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        self._eigen = (theta.copy(), mu, x)
+        return mu, x
+
+    def _gaps(self, mu: np.ndarray) -> np.ndarray | None:
+        """``mu_k - lambda_i`` (q, m); None at a pole: a measured eigenvalue within CONDENSATION_POLE_RTOL of
+        an eigenvalue of the reduced model with the test DOFs fixed."""
+        gaps = mu[:, None] - self.lam[None, :]
+        scale = max(float(np.abs(mu).max()), float(self.lam.max()), np.finfo(float).tiny)
+        return None if np.any(np.abs(gaps) <= CONDENSATION_POLE_RTOL * scale) else gaps
 
     def residual_scale(self, theta: np.ndarray) -> float:
         """``||K_aa(theta) phi||``: the size of the residual's terms (its round-off and its relative size are
@@ -539,15 +550,10 @@ class SubspaceCondensation:
         None of either where the subspace is empty or ``V^T M V`` is not definite to round-off."""
         if self.size == 0:
             return np.zeros(0), np.zeros(0, dtype=int)
-        last = self._eigen
-        if last is not None and last[1].size == self.size and np.array_equal(last[0], theta):
-            values, vectors = last[1], last[2]  # the last evaluation solved this eigenproblem
-        else:
-            kvv = np.tensordot(np.append(theta, 1.0), self.kvv, axes=1)
-            try:
-                values, vectors = scipy.linalg.eigh(kvv, self.mvv)
-            except (ValueError, np.linalg.LinAlgError):  # not finite, or V^T M V not definite to round-off
-                return np.zeros(0), np.zeros(0, dtype=int)
+        reduced = self._reduced_modes(theta)
+        if reduced is None:  # not finite, or V^T M V not definite to round-off
+            return np.zeros(0), np.zeros(0, dtype=int)
+        values, vectors = reduced
         ratios = values / float(self.lam.max())
         near = ratios < below
         peaks = np.argmax(np.abs(self.basis @ vectors[:, near]), axis=0) if np.any(near) else np.zeros(0, dtype=int)
