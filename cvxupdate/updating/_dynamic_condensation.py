@@ -536,9 +536,9 @@ def _grow_by_duals(
     where the checks no longer halve the product (:func:`_stagnated`) with the duals' own relative error at
     most CONDENSATION_ROUNDOFF (their round-off, as for the expansions).
     """
-    if _residual_at_round_off(condensation, theta, state[0], converged_at):
-        return None
     relative_residual = _relative_residual(condensation, theta, state[0])
+    if _residual_at_round_off(relative_residual, converged_at):
+        return None
     outer.dual_checked_at, outer.dual_held = theta.copy(), False
     dual = _dual_correction(condensation, theta, state)
     if dual is None:
@@ -557,12 +557,10 @@ def _grow_by_duals(
     return refreshed, True
 
 
-def _residual_at_round_off(
-    condensation: SubspaceCondensation, theta: np.ndarray, errors: np.ndarray, converged_at: float
-) -> bool:
+def _residual_at_round_off(relative_residual: float, converged_at: float) -> bool:
     """Whether the relative residual is at most ``converged_at`` or CONDENSATION_RESIDUAL_ROUNDOFF: exact
     modes at the answer, where the duals are those of round-off and the gradient needs none."""
-    return _relative_residual(condensation, theta, errors) <= max(converged_at, CONDENSATION_RESIDUAL_ROUNDOFF)
+    return relative_residual <= max(converged_at, CONDENSATION_RESIDUAL_ROUNDOFF)
 
 
 def _gradient_unheld(
@@ -570,7 +568,9 @@ def _gradient_unheld(
 ) -> str | None:
     """Why the result's gradient is not known to be the exact one (None where it is): its residual is above
     round-off and the duals were either not checked at this theta or found wanting there."""
-    if condensation.factor is None or _residual_at_round_off(condensation, theta, errors, converged_at):
+    if condensation.factor is None:
+        return None
+    if _residual_at_round_off(_relative_residual(condensation, theta, errors), converged_at):
         return None
     checked_here = outer.dual_checked_at is not None and np.array_equal(outer.dual_checked_at, theta)
     if checked_here and outer.dual_held:
