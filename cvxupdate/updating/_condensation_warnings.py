@@ -8,10 +8,24 @@ import numpy as np
 from .._defaults import CONDENSATION_NEAR_BAND, CONDENSATION_RESIDUAL_WARN
 from ..result import MAX_ITER, STALLED, IterationRecord
 
-__all__ = ["fixed_interface_warnings", "residual_warnings", "stop_warnings"]
+__all__ = ["fixed_interface_warnings", "moving_dofs", "relative_residual", "residual_warnings", "stop_warnings"]
 
 #: Why a fixed-interface eigenvalue just above the band slows the subspace path (its expansions).
 SLOW_EXPANSIONS = "the expansions converge slowly (by about that ratio's inverse per growth) and swing with theta"
+
+
+def relative_residual(errors: np.ndarray, scale: float) -> float:
+    """``||e|| / scale``, the residual over the size of its terms (``||K_aa(theta) phi||``); ``||e||`` where
+    that size is zero."""
+    norm = float(np.linalg.norm(errors))
+    return norm / scale if scale > 0 else norm
+
+
+def moving_dofs(modes: np.ndarray, dofs: np.ndarray) -> np.ndarray:
+    """The entries of ``dofs`` (the rows of ``modes``) at which each mode (a column, lowest first) moves
+    most, each DOF once in the modes' order: ``details["fixed_interface_dofs"]``."""
+    peaks = np.argmax(np.abs(modes), axis=0) if modes.shape[1] else np.zeros(0, dtype=int)
+    return dofs[list(dict.fromkeys(peaks.tolist()))]
 
 
 def stop_warnings(status: str, history: list[IterationRecord], tol: float, limits: str) -> tuple[str, ...]:

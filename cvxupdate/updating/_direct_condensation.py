@@ -53,7 +53,13 @@ from ..model._parameterized import ParameterizedModel
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
 from ..solvers.bounds import snap_to_bounds, value_tolerance
 from ..system._identifiability import Identifiability, diagnose_matrix
-from ._condensation_warnings import fixed_interface_warnings, residual_warnings, stop_warnings
+from ._condensation_warnings import (
+    fixed_interface_warnings,
+    moving_dofs,
+    relative_residual,
+    residual_warnings,
+    stop_warnings,
+)
 from ._dynamic_residual import bounded_descent
 
 __all__ = ["at_box_edge", "direct_condensation"]
@@ -157,9 +163,7 @@ class _DirectCondensation:
         values, vectors = modes
         order = np.argsort(values)
         ratios, vectors = values[order] / float(self.lam.max()), vectors[:, order]
-        near = ratios < below
-        peaks = np.argmax(np.abs(vectors[:, near]), axis=0) if np.any(near) else np.zeros(0, dtype=int)
-        return ratios, self.d[list(dict.fromkeys(peaks.tolist()))]
+        return ratios, moving_dofs(vectors[:, ratios < below], self.d)
 
     def _lowest_modes(self, k_dd: sp.csc_array) -> tuple[np.ndarray, np.ndarray] | None:
         """The lowest eigenpairs of ``(K_dd, M_dd)``: dense up to ``DENSE_EIGEN_LIMIT`` DOFs (where ``M_dd`` is
@@ -356,9 +360,8 @@ def _result(
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
     errors, jacobian, unmeasured = state
     warnings = stop_warnings(status, history, tol, "max_iter steps")
-    size = problem.residual_scale(theta)
-    relative_residual = float(np.linalg.norm(errors)) / size if size > 0 else float(np.linalg.norm(errors))
-    warnings += residual_warnings(relative_residual)
+    relative = relative_residual(errors, problem.residual_scale(theta))
+    warnings += residual_warnings(relative)
     ratios, near_dofs = problem.fixed_interface(theta, CONDENSATION_NEAR_BAND)
     if status != OPTIMAL:
         warnings += fixed_interface_warnings(ratios, near_dofs, near=NEAR_POLES)
@@ -372,7 +375,7 @@ def _result(
         "start": "nominal",
         "factorizations": problem.factorizations,
         "prior_weight": prior_weight,
-        "relative_residual": relative_residual,
+        "relative_residual": relative,
         "fixed_interface": float(ratios[0]) if ratios.size else np.inf,
         "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),
     }

@@ -83,7 +83,7 @@ from ..solvers._solve import solve
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
 from ..system._identifiability import diagnose_matrix
-from ._condensation_warnings import fixed_interface_warnings, residual_warnings, stop_warnings
+from ._condensation_warnings import fixed_interface_warnings, relative_residual, residual_warnings, stop_warnings
 from ._direct_condensation import at_box_edge, direct_condensation
 from ._dynamic_residual import bounded_descent, residual_cost
 from ._subspace import SubspaceCondensation
@@ -536,15 +536,15 @@ def _grow_by_duals(
     where the checks no longer halve the product (:func:`_stagnated`) with the duals' own relative error at
     most CONDENSATION_ROUNDOFF (their round-off, as for the expansions).
     """
-    relative_residual = _relative_residual(condensation, theta, state[0])
-    if _residual_at_round_off(relative_residual, converged_at):
+    relative = _relative_residual(condensation, theta, state[0])
+    if _residual_at_round_off(relative, converged_at):
         return None
     outer.dual_checked_at, outer.dual_held = theta.copy(), False
     dual = _dual_correction(condensation, theta, state)
     if dual is None:
         return None
     correction, dual_error = dual
-    outer.dual_errors.append(dual_error * relative_residual)
+    outer.dual_errors.append(dual_error * relative)
     stagnated = _stagnated(outer.dual_errors)
     outer.dual_held = outer.dual_errors[-1] <= converged_at or (stagnated and dual_error <= CONDENSATION_ROUNDOFF)
     if outer.dual_held or stagnated or condensation.grow(correction) == 0:
@@ -557,10 +557,10 @@ def _grow_by_duals(
     return refreshed, True
 
 
-def _residual_at_round_off(relative_residual: float, converged_at: float) -> bool:
+def _residual_at_round_off(relative: float, converged_at: float) -> bool:
     """Whether the relative residual is at most ``converged_at`` or CONDENSATION_RESIDUAL_ROUNDOFF: exact
     modes at the answer, where the duals are those of round-off and the gradient needs none."""
-    return relative_residual <= max(converged_at, CONDENSATION_RESIDUAL_ROUNDOFF)
+    return relative <= max(converged_at, CONDENSATION_RESIDUAL_ROUNDOFF)
 
 
 def _gradient_unheld(
@@ -595,8 +595,7 @@ def _dual_correction(condensation: SubspaceCondensation, theta: np.ndarray, stat
 
 def _relative_residual(condensation: SubspaceCondensation, theta: np.ndarray, errors: np.ndarray) -> float:
     """``||e|| / ||K_aa(theta) phi||``: the residual over the size of its terms."""
-    scale = condensation.residual_scale(theta)
-    return float(np.linalg.norm(errors)) / scale if scale > 0 else float(np.linalg.norm(errors))
+    return relative_residual(errors, condensation.residual_scale(theta))
 
 
 def _make_room(
@@ -782,9 +781,9 @@ def _result(
     if not converged:
         warnings += fixed_interface_warnings(ratios, near_dofs)
     errors, jacobian, coefficients = state
-    relative_residual = _relative_residual(condensation, theta, errors)
+    relative = _relative_residual(condensation, theta, errors)
     remedy = "; a start nearer the answer (model.with_nominal) or method='dynamic-residual' may find another"
-    warnings += residual_warnings(relative_residual, remedy)
+    warnings += residual_warnings(relative, remedy)
     details = {
         "elimination": "subspace" if condensation.factor is not None else "none",  # "none": every DOF measured
         "expanded": ModalData(condensation.shapes(coefficients), condensation.data.eigenvalues),
@@ -801,7 +800,7 @@ def _result(
         "strains_dropped_at": outer.strains_dropped_at,
         "compressions": tuple(outer.compressions),
         "fixed_interface": lowest,
-        "relative_residual": relative_residual,
+        "relative_residual": relative,
         "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),
     }
     message = (

@@ -39,6 +39,7 @@ from ..errors import ReductionError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
 from ..reduction._guyan import static_condensation
+from ._condensation_warnings import moving_dofs
 
 __all__ = ["CGROUP_MEMORY_LIMITS", "SubspaceCondensation", "per_block", "subspace_memory_limit"]
 
@@ -555,9 +556,7 @@ class SubspaceCondensation:
             return np.zeros(0), np.zeros(0, dtype=int)
         values, vectors = reduced
         ratios = values / float(self.lam.max())
-        near = ratios < below
-        peaks = np.argmax(np.abs(self.basis @ vectors[:, near]), axis=0) if np.any(near) else np.zeros(0, dtype=int)
-        return ratios, self.d[list(dict.fromkeys(peaks.tolist()))]  # each DOF once, lowest mode first
+        return ratios, moving_dofs(self.basis @ vectors[:, ratios < below], self.d)
 
     def refactor(self, theta: np.ndarray) -> bool:
         """Factor K_dd at ``theta`` for the later preconditioned residuals (kept only where definite)."""

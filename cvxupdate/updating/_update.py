@@ -146,15 +146,16 @@ def update(
     - ``reduction="dynamic"``: no reduction error (theta to round-off with
       exact modes: 8.9e-13 to 5.2e-9 on the benchmark's 10^5-DOF models with
       p = 6 and 100); two factorizations and a growing subspace of block
-      solves, 5.5-15 times the floor there (``benchmarks/RESULTS.md``); use it
+      solves, 7-15 times the floor there (``benchmarks/RESULTS.md``); use it
       whenever the one-shot fit warns, or for the answer. With at least as
       many groups as test DOFs it factors each mode's block per step instead
       (``elimination="auto"``): at p = 1000 on the 96,000-DOF truss 6.3e-7
       off, at that problem's floor, in 79-90 times the floor. It does not
       converge (and says so: ``converged`` False, a warning) where the model
       with the test DOFs fixed resonates just above the measured band (10^6
-      DOFs, 300 test DOFs: 1.7e-6 off, at that problem's floor of about 1e-6,
-      in 45 times the floor);
+      DOFs, 300 test DOFs: 1.7e-6 off in 45 times the floor; from 1e-4 off
+      the exact values it ended 3.2e-6 off: its own convergence, not the
+      data, sets that error);
     - with noisy shapes every one of these is an equation-error fit, biased
       by the noise (the group values shrink): give ``noise=`` (each result is
       then tested against it, ``details["chi2"]``, and warns where it is
