@@ -15,8 +15,8 @@ in one run each:
 - at each result, the largest relative Gauss-Newton step of the exact Jacobian
   (the direct elimination's, evaluated at that theta): zero at a stationary
   point of the exact residual, up to that step's round-off (the direct
-  elimination's own value beside it: its line search stops where the cost no
-  longer resolves a step, so it need not be the smaller);
+  elimination's own value beside it: where the cost no longer resolves a
+  step, its line search judges the step by the exact gradient);
 - how many duals checks the subspace run made.
 
 Run:  python benchmarks/bench_noisy_subspace.py

@@ -37,6 +37,7 @@ __all__ = [
     "bounded_gauss_newton_step",
     "damped_gauss_newton",
     "levenberg_marquardt_step",
+    "projected_gradient",
 ]
 
 State = TypeVar("State")
@@ -140,6 +141,15 @@ def damped_gauss_newton(
 class Backtracking:
     """The bounded Gauss-Newton step, halved until the cost does not rise.
 
+    Near a minimum with a residual that is not zero (noisy data), the cost
+    stops resolving the steps long before the gradient does: its change is
+    ``2 e^T J d``-small against its own round-off, which is ``2 ||e||`` times
+    the residual's. With ``gradient`` and ``roundoff`` given, a trial point
+    whose cost rose by no more than that round-off is judged by the gradient
+    instead: acceptable where its projected gradient is the smaller. Without
+    them (or where the Jacobian is not exact, so its gradient is not either)
+    only the cost decides.
+
     Parameters
     ----------
     step : callable
@@ -154,6 +164,12 @@ class Backtracking:
         The bounds (trial points are clipped to them).
     max_halvings : int
         How many trial points one iteration may evaluate.
+    gradient : callable, optional
+        ``gradient(state)``: the cost's exact gradient ``J^T e`` (any positive
+        multiple of it) at a state.
+    roundoff : callable, optional
+        ``roundoff(state)``: the round-off of ``cost(state)``; both this and
+        ``gradient`` or neither.
     """
 
     def __init__(
@@ -164,24 +180,42 @@ class Backtracking:
         lower: np.ndarray,
         upper: np.ndarray,
         max_halvings: int,
+        gradient: Callable[[Any], np.ndarray] | None = None,
+        roundoff: Callable[[Any], float] | None = None,
     ) -> None:
+        if (gradient is None) != (roundoff is None):
+            raise ValueError("Backtracking takes both gradient and roundoff, or neither")
         self._step_of, self._cost, self._settled = step, cost, settled
         self._lower, self._upper, self._max_halvings = lower, upper, max_halvings
+        self._gradient, self._roundoff = gradient, roundoff
         self._step = np.zeros(0)
+        self._theta = self._trial = np.zeros(0)
         self._attempts = 0
         self._is_settled = False
 
     def begin(self, state: Any, theta: np.ndarray) -> None:
         self._step = self._step_of(state, theta)
+        self._theta = theta
         self._is_settled = self._settled(np.clip(theta + self._step, self._lower, self._upper), theta)
         self._attempts = 0
 
     def propose(self, state: Any, theta: np.ndarray) -> np.ndarray:
         self._attempts += 1
-        return np.clip(theta + self._step, self._lower, self._upper)
+        self._trial = np.clip(theta + self._step, self._lower, self._upper)
+        return self._trial
 
     def acceptable(self, trial: Any, state: Any) -> bool:
-        return self._is_settled or self._cost(trial) <= self._cost(state)
+        if self._is_settled:
+            return True
+        rise = self._cost(trial) - self._cost(state)
+        if rise <= 0.0:
+            return True
+        if self._gradient is None or self._roundoff is None or rise > self._roundoff(state):
+            return False
+        # The cost does not resolve this step; the exact gradient does.
+        here = projected_gradient(self._gradient(state), self._theta, self._lower, self._upper)
+        there = projected_gradient(self._gradient(trial), self._trial, self._lower, self._upper)
+        return bool(np.linalg.norm(there) < np.linalg.norm(here))
 
     def accepted(self) -> bool:
         return True
@@ -189,6 +223,13 @@ class Backtracking:
     def rejected(self) -> bool:
         self._step = self._step / 2.0
         return self._attempts < self._max_halvings
+
+
+def projected_gradient(gradient: np.ndarray, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """The gradient with the components that push ``theta`` out of its bounds set to zero (zero at a bounded
+    minimum: a first-order stationarity measure)."""
+    outward = ((theta <= lower) & (gradient > 0)) | ((theta >= upper) & (gradient < 0))
+    return np.where(outward, 0.0, gradient)
 
 
 class LevenbergMarquardt:

@@ -313,7 +313,9 @@ def _step(
     """One bounded Gauss-Newton step (with a ``prior``, on the Tikhonov functional; its record carries the
     residual's own norm and the prior's relative weight as ``damping``)."""
     if prior is None:
-        return bounded_descent(problem.evaluate, theta, state, lower, upper, tol, 1, history, floor)
+        return bounded_descent(
+            problem.evaluate, theta, state, lower, upper, tol, 1, history, floor, exact_jacobian=True
+        )
     recorded = len(history)
 
     def regularized(trial: np.ndarray) -> tuple | None:
@@ -321,7 +323,7 @@ def _step(
         return None if evaluated is None else prior.augment(trial, evaluated)
 
     theta, augmented, status = bounded_descent(
-        regularized, theta, prior.augment(theta, state), lower, upper, tol, 1, history, floor
+        regularized, theta, prior.augment(theta, state), lower, upper, tol, 1, history, floor, exact_jacobian=True
     )
     state = prior.strip(augmented)
     if len(history) > recorded:

@@ -412,6 +412,7 @@ def bounded_descent(
     max_iter: int,
     history: list[IterationRecord],
     floor: float = 0.0,
+    exact_jacobian: bool = False,
 ) -> tuple[np.ndarray, tuple, str]:
     """Gauss-Newton with backtracking on the bounded step, for residuals whose state is ``(e, J, ...)``.
 
@@ -421,6 +422,13 @@ def bounded_descent(
     cost ``||e||^2`` is at most ``floor`` (the round-off of its evaluation:
     no step can lower it reliably). Returns theta, the state there and the
     status (optimal, stalled or max_iter).
+
+    With ``exact_jacobian`` (``J`` is the residual's exact Jacobian) and a
+    ``floor``, a trial point whose cost rose by no more than the cost's
+    round-off, ``2 sqrt(floor) ||e|| + floor``, is taken where the projected
+    gradient ``J^T e`` is smaller there (:class:`Backtracking`): with noisy
+    data the cost stops resolving the steps well before stationarity, and
+    halving them until the cost falls by chance ended runs 1e-6 short of it.
     """
     if residual_cost(state) <= floor:
         return theta, state, OPTIMAL
@@ -438,10 +446,20 @@ def bounded_descent(
         lower=lower,
         upper=upper,
         max_halvings=MAX_HALVINGS,
+        **(_gradient_judge(floor) if exact_jacobian and floor > 0 else {}),
     )
     end = damped_gauss_newton(evaluate, theta, state, damping, max_iter=max_iter, step_taken=step_taken)
     status = OPTIMAL if end.converged else (STALLED if end.stalled else MAX_ITER)
     return end.theta, end.state, status
+
+
+def _gradient_judge(floor: float) -> dict[str, Callable[[tuple], Any]]:
+    """:class:`Backtracking`'s ``gradient`` and ``roundoff`` for states ``(e, J, ...)`` whose cost's floor is
+    ``floor`` (the squared round-off of ``e``)."""
+    return {
+        "gradient": lambda state: state[1].T @ state[0],
+        "roundoff": lambda state: 2.0 * np.sqrt(floor * residual_cost(state)) + floor,
+    }
 
 
 def _result(

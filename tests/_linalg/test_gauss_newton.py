@@ -1,6 +1,7 @@
 """The one bounded, damped Gauss-Newton loop and its two dampings."""
 
 import numpy as np
+import pytest
 import scipy.optimize
 
 from cvxupdate._defaults import BVLS_MAX_PARAMETERS
@@ -9,6 +10,7 @@ from cvxupdate._linalg._gauss_newton import (
     LevenbergMarquardt,
     bounded_gauss_newton_step,
     damped_gauss_newton,
+    projected_gradient,
 )
 
 # A small nonlinear least-squares problem: e(theta) = (theta_0^2 - 4, theta_0 theta_1 - 6), zero at (2, 3).
@@ -149,3 +151,86 @@ def test_bounded_step_with_many_parameters_uses_a_method_that_scales():
     reference = _bounded_reference(jacobian, errors, theta, lower, upper)
     cost = lambda s: float(np.sum((jacobian @ s + errors) ** 2))  # noqa: E731
     assert cost(step) <= cost(reference) * (1 + 1e-8)
+
+
+# A large-residual problem near its minimum, with the cost's round-off made visible: the cost is reported with
+# a rise of `noise` on every trial point (what a cancelling residual does in double precision), the gradient
+# exactly. e(theta) = (theta - 1, theta + 1, 3): minimum at theta = 0, cost 11.
+def flat(theta, noise=0.0):
+    errors = np.array([theta[0] - 1.0, theta[0] + 1.0, 3.0])
+    return errors, np.array([[1.0], [1.0], [0.0]]), noise
+
+
+def judged_by_the_gradient(roundoff):
+    return Backtracking(
+        step=newton_step,
+        cost=lambda state: float(state[0] @ state[0]) + state[2],
+        settled=lambda trial, theta: False,
+        lower=np.full(1, -np.inf),
+        upper=np.full(1, np.inf),
+        max_halvings=3,
+        gradient=lambda state: state[1].T @ state[0],
+        roundoff=lambda state: roundoff,
+    )
+
+
+def test_a_step_the_cost_cannot_resolve_is_taken_where_the_gradient_falls():
+    theta = np.array([1e-7])
+    damping = judged_by_the_gradient(roundoff=1e-12)
+    damping.begin(flat(theta), theta)
+    trial = damping.propose(flat(theta), theta)
+    assert abs(trial[0]) < 1e-15
+    # The cost rose by its round-off (5e-13 over the 1e-14 the step lowers it by), the gradient fell to zero.
+    assert damping.acceptable(flat(trial, noise=5e-13), flat(theta))
+
+
+def test_a_rise_above_the_round_off_is_refused_whatever_the_gradient():
+    theta = np.array([1e-7])
+    damping = judged_by_the_gradient(roundoff=1e-13)
+    damping.begin(flat(theta), theta)
+    trial = damping.propose(flat(theta), theta)
+    assert not damping.acceptable(flat(trial, noise=5e-13), flat(theta))
+
+
+def test_a_rise_within_the_round_off_is_refused_where_the_gradient_does_not_fall():
+    theta = np.array([1e-7])
+    damping = judged_by_the_gradient(roundoff=1e-12)
+    damping.begin(flat(theta), theta)
+    damping.propose(flat(theta), theta)
+    # A trial state farther out (theta = 2e-7, as a wrong step would give): its gradient is the larger.
+    assert not damping.acceptable(flat(np.array([2e-7]), noise=5e-13), flat(theta))
+
+
+def test_without_a_gradient_only_the_cost_decides():
+    theta = np.array([1e-7])
+    damping = Backtracking(
+        step=newton_step,
+        cost=lambda state: float(state[0] @ state[0]) + state[2],
+        settled=lambda trial, theta: False,
+        lower=np.full(1, -np.inf),
+        upper=np.full(1, np.inf),
+        max_halvings=3,
+    )
+    damping.begin(flat(theta), theta)
+    trial = damping.propose(flat(theta), theta)
+    assert not damping.acceptable(flat(trial, noise=5e-13), flat(theta))
+
+
+def test_the_gradient_judge_needs_both_callbacks():
+    with pytest.raises(ValueError, match="both gradient and roundoff"):
+        Backtracking(
+            step=newton_step,
+            cost=lambda state: 0.0,
+            settled=lambda trial, theta: False,
+            lower=FREE[0],
+            upper=FREE[1],
+            max_halvings=3,
+            gradient=lambda state: state[1].T @ state[0],
+        )
+
+
+def test_the_projected_gradient_drops_the_components_that_push_out_of_the_bounds():
+    lower, upper = np.array([0.0, 0.0, 0.0, 0.0]), np.array([1.0, 1.0, 1.0, 1.0])
+    theta = np.array([0.0, 0.0, 1.0, 0.5])
+    gradient = np.array([2.0, -2.0, -3.0, 4.0])  # descent -g: out at the lower bound, in, out at the upper, free
+    np.testing.assert_array_equal(projected_gradient(gradient, theta, lower, upper), [0.0, -2.0, 0.0, 4.0])

@@ -114,6 +114,27 @@ def test_a_far_start_is_regularized_and_still_comes_back_exact(tam):
     assert res.converged
 
 
+def test_noisy_modes_end_where_the_exact_gradient_vanishes():
+    """With 1 % shape noise the residual is not zero at the answer, and near it the cost stops resolving the
+    steps (its round-off, about 1e-12 of it here, against changes of 1e-13): the steps are then judged by the
+    exact gradient. Halving them until the cost fell by chance had ended this case, reported converged, where
+    one more exact Gauss-Newton step was 3.2e-6 of theta (benchmarks/bench_noisy_subspace.py's fourth case)."""
+    model = cu.problems.space_truss(20, 1, 3)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, model.n_groups + 1)))
+    dofs = np.arange(0, model.n_dof, model.n_dof // 80)[:80]
+    data = cu.normal_modes(model.with_nominal(exact), n_modes=4).at_dofs(dofs)
+    noisy = cu.ModalData(
+        data.shapes * (1 + 0.01 * np.random.default_rng(0).standard_normal(data.shapes.shape)),
+        data.eigenvalues,
+        dofs=data.dofs,
+    )
+    res = cu.update(model, noisy, reduction="dynamic", elimination="direct")
+    errors, jacobian, _ = _DirectCondensation(model, noisy, "auto").evaluate(res.theta)
+    step = np.linalg.lstsq(jacobian, -errors, rcond=None)[0]
+    assert res.converged
+    assert np.max(np.abs(step / res.theta)) < 1e-9
+
+
 def test_the_option_is_checked(tam):
     data = tam.exact_modes(2)
     with pytest.raises(cu.OptionError, match="elimination must be one of"):
