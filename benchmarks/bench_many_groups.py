@@ -58,7 +58,7 @@ def run_case(kind: str, dofs: float, groups: int, test_dofs: int, eliminations: 
     model = make_model(kind, dofs, groups)
     data, exact = make_data(model, test_dofs, 10)
     floor, _ = make_floor(model, data)
-    auto = choose_elimination("auto", model.n_groups, data.n_rows)
+    auto = choose_elimination("auto", model.n_groups, data.n_rows, model.n_dof - data.n_rows)
     print(f"\n{kind}, {model.n_dof} DOFs, p = {model.n_groups}, r = {data.n_rows}, m = {data.n_modes} (auto: {auto})")
     rows, traces = [], {}
     floors = [median_time(floor, 3, warmup=False)]

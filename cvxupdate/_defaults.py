@@ -417,6 +417,18 @@ CONDENSATION_START_RTOL = 1e-2
 CONDENSATION_START_STEPS = 8
 
 
+#: ``elimination="auto"`` takes the direct elimination on models with at most this many unmeasured DOFs
+#: (``benchmarks/bench_elimination_size.py``: there its factorizations are cheap, and with noisy modes it was
+#: 2-74 times faster than the subspace and stationary where the subspace did not converge; with exact modes
+#: at 10^4 DOFs it was at most 2.5 times slower, seconds).
+CONDENSATION_DIRECT_MAX_DOFS = 10_000
+
+#: Where the subspace elimination chosen by ``elimination="auto"`` did not converge, the direct elimination
+#: goes on from its result on models with at most this many unmeasured DOFs (at 96,000 DOFs a direct run
+#: took 38-160 s, 40-94 times the floor; at 998,400 none ended within an hour).
+CONDENSATION_FALLBACK_MAX_DOFS = 200_000
+
+
 #: One Gauss-Newton step of the exact path may move each group value by at most this fraction of its size.
 CONDENSATION_TRUST = 0.25
 

@@ -60,7 +60,7 @@ from ._condensation_warnings import (
     residual_warnings,
     stop_warnings,
 )
-from ._dynamic_residual import bounded_descent
+from ._dynamic_residual import bounded_descent, residual_cost
 
 __all__ = ["at_box_edge", "direct_condensation"]
 
@@ -214,6 +214,7 @@ def direct_condensation(
     max_iter: int,
     backend: str,
     method: str,
+    start: np.ndarray | None = None,
 ) -> UpdateResult:
     """Minimize ``sum_i ||e_i(theta)||^2`` (Eq. 2 at the test DOFs, each mode's unmeasured DOFs eliminated
     exactly) by Gauss-Newton with the exact Jacobian, one factorization per mode and evaluation.
@@ -238,6 +239,9 @@ def direct_condensation(
         The factorization of each ``D_dd`` where it is definite (:func:`cvxupdate.factorize`).
     method : str
         The method name the result carries (the exact path's).
+    start : (p,) numpy.ndarray, optional
+        Where the steps start, within the bounds (a subspace run's result that did not converge), where
+        its residual is defined and lower than at ``reference``; else at ``reference``.
 
     Returns
     -------
@@ -260,8 +264,11 @@ def direct_condensation(
         If the Jacobian at the start does not determine every group.
     """
     problem = _DirectCondensation(model, data, backend)
-    theta = reference.copy()
-    state = problem.evaluate(theta)
+    theta, state, begun = reference.copy(), problem.evaluate(reference), "nominal"
+    if start is not None:
+        at_start = problem.evaluate(start)
+        if at_start is not None and (state is None or residual_cost(at_start) <= residual_cost(state)):
+            theta, state, begun = start.copy(), at_start, "subspace"
     if state is None:
         raise DataError(
             "a measured eigenvalue coincides with an eigenvalue of the model with the test DOFs fixed at the "
@@ -296,7 +303,7 @@ def direct_condensation(
         if status == STALLED or settled:
             break
         status = MAX_ITER
-    return _result(problem, theta, state, status, history, lower, upper, tol, prior_weight, method)
+    return _result(problem, theta, state, status, history, lower, upper, tol, prior_weight, method, begun)
 
 
 def _step(
@@ -357,6 +364,7 @@ def _result(
     tol: float,
     prior_weight: float,
     method: str,
+    start: str,
 ) -> UpdateResult:
     model = problem.model
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
@@ -374,7 +382,7 @@ def _result(
         "expanded": ModalData(shapes, problem.lam),
         "iterations": len(history),
         "identifiability": problem.diagnose(jacobian),
-        "start": "nominal",
+        "start": start,
         "factorizations": problem.factorizations,
         "prior_weight": prior_weight,
         "relative_residual": relative,
@@ -382,7 +390,7 @@ def _result(
         "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),
     }
     message = (
-        f"dynamic condensation by Gauss-Newton from the nominal start, each mode's block factored at every "
+        f"dynamic condensation by Gauss-Newton from the {start} start, each mode's block factored at every "
         f"evaluation ({problem.factorizations} factorizations in all), {len(history)} step(s)"
     )
     return group_result(

@@ -54,7 +54,9 @@ from typing import Any
 import numpy as np
 
 from .._defaults import (
+    CONDENSATION_DIRECT_MAX_DOFS,
     CONDENSATION_EXPANSION_RTOL,
+    CONDENSATION_FALLBACK_MAX_DOFS,
     CONDENSATION_FORCING,
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_MEMORY_FRACTION,
@@ -78,7 +80,16 @@ from ..errors import DataError, IdentifiabilityError, OptionError, SolverError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel, require_model
 from ..reduction._base import Reduction
-from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result, relative_change
+from ..result import (
+    MAX_ITER,
+    OPTIMAL,
+    STALLED,
+    IterationRecord,
+    UpdateResult,
+    frozen_details,
+    group_result,
+    relative_change,
+)
 from ..solvers._solve import solve
 from ..solvers.bounds import Bounds, resolve_bounds, snap_to_bounds, value_tolerance
 from ..system._build import build_system
@@ -108,19 +119,21 @@ DYNAMIC_CONDENSATION = "dynamic-condensation"
 ELIMINATIONS = ("auto", "subspace", "direct")
 
 
-def choose_elimination(elimination: str, n_groups: int, n_test_dofs: int) -> str:
+def choose_elimination(elimination: str, n_groups: int, n_test_dofs: int, n_unmeasured: int) -> str:
     """The elimination ``elimination="auto"`` stands for: ``"direct"`` with at least as many groups as test
-    DOFs (``p >= r``), else ``"subspace"``.
+    DOFs (``p >= r``) or at most ``CONDENSATION_DIRECT_MAX_DOFS`` unmeasured DOFs, else ``"subspace"``.
 
     On the benchmark truss with r = 300 (RESULTS.md, "Many groups: which elimination") the subspace's
     steps crept at p = 300 (23 steps, 6 times the direct elimination's time at 9,600 DOFs) and did not
     reach the answer at p = 1000, where the direct elimination, whose cost per step does not grow with
     ``p``, converged in 6; at p = 6 and 100 on 96,000 DOFs the subspace took a fifth to a third of its
-    time (on 9,600 DOFs, where factorizations are cheap, the direct elimination was the faster from p = 100).
+    time. On small models the direct elimination's factorizations are cheap, and with noisy modes its
+    exact gradient ends the steps at stationarity where the subspace's Galerkin gradient needs the duals'
+    growths (RESULTS.md, "Which elimination by model size").
     """
     if elimination != "auto":
         return elimination
-    return "direct" if n_groups >= n_test_dofs else "subspace"
+    return "direct" if n_groups >= n_test_dofs or n_unmeasured <= CONDENSATION_DIRECT_MAX_DOFS else "subspace"
 
 
 @dataclasses.dataclass
@@ -202,7 +215,8 @@ def dynamic_condensation(
         (:func:`~cvxupdate.updating._direct_condensation.direct_condensation`):
         the path for hundreds of groups, whose cost per step does not grow
         with ``p``. ``"auto"``: ``"direct"`` with at least as many groups as
-        test DOFs (``p >= r``), else ``"subspace"`` (:func:`choose_elimination`); the
+        test DOFs (``p >= r``) or at most ``CONDENSATION_DIRECT_MAX_DOFS``
+        (10,000) unmeasured DOFs, else ``"subspace"`` (:func:`choose_elimination`); the
         result's ``details["elimination"]`` says which ran.
 
     Returns
@@ -291,8 +305,9 @@ def dynamic_condensation(
         raise OptionError(f"elimination must be one of {list(ELIMINATIONS)}, got {elimination!r}")
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     reference = np.clip(model.nominal, lower, upper)
-    elimination = choose_elimination(elimination, model.n_groups, data.n_rows)
-    if elimination == "direct" and data.dofs is not None and data.n_rows < model.n_dof:
+    incomplete = data.dofs is not None and data.n_rows < model.n_dof
+    chosen = choose_elimination(elimination, model.n_groups, data.n_rows, model.n_dof - data.n_rows)
+    if chosen == "direct" and incomplete:
         return direct_condensation(
             model,
             data,
@@ -304,6 +319,89 @@ def dynamic_condensation(
             backend=backend,
             method=DYNAMIC_CONDENSATION,
         )
+    result = _subspace_path(model, data, reference, lower, upper, tol, max_iter, backend, refactor)
+    if (
+        elimination == "auto"
+        and incomplete
+        and not result.converged
+        and model.n_dof - data.n_rows <= CONDENSATION_FALLBACK_MAX_DOFS
+    ):
+        return _direct_after(result, model, data, reference, lower, upper, tol, max_iter, backend)
+    return result
+
+
+def _direct_after(
+    subspace: UpdateResult,
+    model: ParameterizedModel,
+    data: ModalData,
+    reference: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+    max_iter: int,
+    backend: str,
+) -> UpdateResult:
+    """The direct elimination from a subspace result that did not converge (``elimination="auto"``): the
+    better of the two by the residual, the direct one where it converged.
+
+    On a 30,000-DOF truss boom at p = 30 with exact modes the subspace's steps ended 0.08 off after 46 steps,
+    not converged, where the direct elimination came back 2.8e-9 off in 4 (RESULTS.md, "Which elimination
+    by model size"). Its result says what the subspace did: ``details["subspace_attempt"]`` keeps that run's message
+    and warnings.
+    """
+    attempt = {"message": subspace.message, "warnings": subspace.warnings, "theta": subspace.theta}
+    try:
+        direct = direct_condensation(
+            model,
+            data,
+            reference,
+            lower,
+            upper,
+            tol=tol,
+            max_iter=max_iter,
+            backend=backend,
+            method=DYNAMIC_CONDENSATION,
+            start=subspace.theta,
+        )
+    except (DataError, IdentifiabilityError) as error:
+        return dataclasses.replace(
+            subspace,
+            warnings=(*subspace.warnings, f"the direct elimination from this result could not run: {error}"),
+        )
+    if not direct.converged and direct.residual_norm > subspace.residual_norm:
+        return dataclasses.replace(
+            subspace,
+            warnings=(
+                *subspace.warnings,
+                f"the direct elimination from this result did not converge either and ended with a larger "
+                f"residual ({direct.residual_norm:.3g}); this is the subspace's",
+            ),
+        )
+    note = (
+        "the subspace elimination did not converge ("
+        + (subspace.warnings[0] if subspace.warnings else "")
+        + "); the direct elimination went on from its result"
+    )
+    return dataclasses.replace(
+        direct,
+        message=f"{direct.message}; {note}",
+        details=frozen_details({**direct.details, "subspace_attempt": attempt}),
+    )
+
+
+def _subspace_path(
+    model: ParameterizedModel,
+    data: ModalData,
+    reference: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+    max_iter: int,
+    backend: str,
+    refactor: bool,
+) -> UpdateResult:
+    """The subspace elimination (``elimination="subspace"``), its inputs checked by
+    :func:`dynamic_condensation`."""
     condensation = SubspaceCondensation(model, data, reference, backend)
     theta, transform = _guyan_start(condensation, reference, lower, upper)
     condensation.start(reference, theta, transform)

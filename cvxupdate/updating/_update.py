@@ -110,7 +110,9 @@ def update(
         and evaluation, and the exact Jacobian by ``min(p, r)`` solves per mode,
         whatever the number of groups: for hundreds of groups or more, where
         the subspace's Jacobian misleads the steps (RESULTS.md: p = 1000).
-        ``"auto"``: ``"direct"`` with at least as many groups as test DOFs, else
+        ``"auto"``: ``"direct"`` with at least as many groups as test DOFs or
+        at most 10,000 unmeasured DOFs (where its factorizations are cheap, and
+        with noisy modes it is the faster and ends at stationarity), else
         ``"subspace"``; ``details["elimination"]`` says which ran.
     refine : None or "ml", default None
         ``"ml"`` refines the fast estimate to the maximum-likelihood estimate

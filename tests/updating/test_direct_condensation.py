@@ -7,6 +7,7 @@ import scipy.sparse as sp
 
 import cvxupdate as cu
 from cvxupdate._defaults import (
+    CONDENSATION_DIRECT_MAX_DOFS,
     CONDENSATION_FIXED_INTERFACE_MODES,
     CONDENSATION_FIXED_INTERFACE_RTOL,
     CONDENSATION_NEAR_BAND,
@@ -15,6 +16,7 @@ from cvxupdate._defaults import (
 from cvxupdate._linalg._iterative_regularization import IterativeRegularization
 from cvxupdate._linalg.factorization import available_backends
 from cvxupdate.updating import _direct_condensation as direct_module
+from cvxupdate.updating import _dynamic_condensation as dynamic_module
 from cvxupdate.updating._condensation_warnings import fixed_interface_warnings
 from cvxupdate.updating._direct_condensation import _DirectCondensation
 from cvxupdate.updating._dynamic_condensation import choose_elimination
@@ -143,19 +145,28 @@ def test_the_option_is_checked(tam):
         cu.update(tam.model, data, elimination="direct")
 
 
-def test_auto_takes_the_direct_elimination_with_more_groups_than_test_dofs(tam):
-    """``elimination="auto"`` (the default): direct where p >= r (Problem 2: p = 6, r = 5), the subspace where
-    p < r (the same model measured at 7 DOFs); an explicit choice is kept; the result says which ran."""
-    assert choose_elimination("auto", 1000, 300) == choose_elimination("auto", 300, 300) == "direct"
-    assert choose_elimination("auto", 299, 300) == choose_elimination("auto", 100, 300) == "subspace"
-    assert choose_elimination("subspace", 1000, 300) == "subspace"
-    assert choose_elimination("direct", 6, 300) == "direct"
+def test_auto_takes_the_direct_elimination_with_more_groups_than_test_dofs_or_few_dofs(tam, monkeypatch):
+    """``elimination="auto"`` (the default): direct where p >= r (Problem 2: p = 6, r = 5) or where the model is
+    small, the subspace where p < r on a large model (the same model measured at 7 DOFs, with the size limit
+    set to zero); an explicit choice is kept; the result says which ran."""
+    large = CONDENSATION_DIRECT_MAX_DOFS + 1
+    assert choose_elimination("auto", 1000, 300, large) == choose_elimination("auto", 300, 300, large) == "direct"
+    assert choose_elimination("auto", 299, 300, large) == choose_elimination("auto", 100, 300, large) == "subspace"
+    assert choose_elimination("subspace", 1000, 300, large) == "subspace"
+    assert choose_elimination("direct", 6, 300, large) == "direct"
+    # A small model: the direct elimination whatever p.
+    assert choose_elimination("auto", 6, 300, CONDENSATION_DIRECT_MAX_DOFS) == "direct"
+    assert choose_elimination("subspace", 6, 300, CONDENSATION_DIRECT_MAX_DOFS) == "subspace"
     data = tam.exact_modes(2)
     assert cu.update(tam.model, data, reduction="dynamic").details["elimination"] == "direct"
     forced = cu.update(tam.model, data, reduction="dynamic", elimination="subspace")
     assert forced.details["elimination"] == "subspace" and forced.details["subspace"]
     modes = cu.normal_modes(tam.exact_model, n_modes=2)
     seven = modes.at_dofs(np.array([0, 1, 2, 4, 5, 6, 7]))
+    res = cu.update(tam.model, seven, reduction="dynamic")
+    assert res.details["elimination"] == "direct"
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
+    monkeypatch.setattr(dynamic_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
     res = cu.update(tam.model, seven, reduction="dynamic")
     assert res.details["elimination"] == "subspace"
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)

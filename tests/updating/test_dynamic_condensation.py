@@ -1,5 +1,7 @@
 """The exact path for incomplete DOFs (``reduction="dynamic"``): the subspace elimination's driver."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -472,7 +474,7 @@ def test_a_run_short_of_convergence_with_more_groups_than_test_dofs_names_the_di
     model = cu.problems.space_truss(10, 1, 4, booms=1)
     modes = cu.normal_modes(model.with_nominal(model.nominal * 1.05), n_modes=4)
     dofs = np.arange(0, model.n_dof, model.n_dof // 30)[:30]  # four groups, 30 test DOFs
-    few_groups = cu.update(model, modes.at_dofs(dofs), reduction="dynamic", max_iter=1)
+    few_groups = cu.update(model, modes.at_dofs(dofs), reduction="dynamic", elimination="subspace", max_iter=1)
     assert not few_groups.converged and few_groups.details["elimination"] == "subspace"
     assert not any("elimination='direct'" in warning for warning in few_groups.warnings)
     # as many groups as test DOFs (six, Problem 2 measured at DOFs 1, 2, 5-8): the warning's boundary, p >= r
@@ -507,3 +509,81 @@ def test_a_duals_growth_onto_a_pole_ends_the_run_unconverged_and_says_so(monkeyp
     assert not res.converged and res.details["dual_errors"]
     assert res.details["expanded"].shapes.shape == (model.n_dof, 3)
     assert any("gradient's duals (their error times the relative residual" in w for w in res.warnings)
+
+
+def _subspace_cut_short(monkeypatch):
+    """The subspace path as auto takes it on a large model, cut to one step (so that it does not converge)."""
+    real = condensation_module._subspace_path
+
+    def one_step(model, data, reference, lower, upper, tol, max_iter, backend, refactor):
+        return real(model, data, reference, lower, upper, tol, 1, backend, refactor)
+
+    monkeypatch.setattr(condensation_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
+    monkeypatch.setattr(condensation_module, "_subspace_path", one_step)
+
+
+def _seven_dofs(tam):
+    return cu.normal_modes(tam.exact_model, n_modes=2).at_dofs(np.array([0, 1, 2, 4, 5, 6, 7]))
+
+
+def test_auto_goes_on_by_the_direct_elimination_where_the_subspace_did_not_converge(tam, monkeypatch):
+    """elimination="auto": a subspace run that did not converge is taken up by the direct elimination from
+    its result (a 30,000-DOF truss boom at p = 30 ended 0.08 off, RESULTS.md); the result says so."""
+    _subspace_cut_short(monkeypatch)
+    data = _seven_dofs(tam)
+    forced = cu.update(tam.model, data, reduction="dynamic", elimination="subspace")
+    assert not forced.converged and forced.details["elimination"] == "subspace"  # no fallback when asked
+    res = cu.update(tam.model, data, reduction="dynamic")
+    assert res.converged and res.details["elimination"] == "direct" and res.details["start"] == "subspace"
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
+    attempt = res.details["subspace_attempt"]
+    np.testing.assert_array_equal(attempt["theta"], forced.theta)
+    assert attempt["warnings"] == forced.warnings and "did not converge" in res.message
+
+
+def test_no_fallback_above_the_size_limit(tam, monkeypatch):
+    _subspace_cut_short(monkeypatch)
+    monkeypatch.setattr(condensation_module, "CONDENSATION_FALLBACK_MAX_DOFS", 0)
+    res = cu.update(tam.model, _seven_dofs(tam), reduction="dynamic")
+    assert not res.converged and res.details["elimination"] == "subspace"
+
+
+def test_a_fallback_that_does_no_better_keeps_the_subspace_result_and_says_so(tam, monkeypatch):
+    _subspace_cut_short(monkeypatch)
+    data = _seven_dofs(tam)
+    forced = cu.update(tam.model, data, reduction="dynamic", elimination="subspace")
+    real = condensation_module.direct_condensation
+
+    def worse(*args, **kwargs):
+        out = real(*args, **kwargs)
+        return dataclasses.replace(out, converged=False, residual_norm=10 * forced.residual_norm + 1.0)
+
+    monkeypatch.setattr(condensation_module, "direct_condensation", worse)
+    res = cu.update(tam.model, data, reduction="dynamic")
+    assert res.details["elimination"] == "subspace" and not res.converged
+    np.testing.assert_array_equal(res.theta, forced.theta)
+    assert res.warnings[: len(forced.warnings)] == forced.warnings
+    assert "did not converge either" in res.warnings[-1]
+
+    def refused(*args, **kwargs):
+        raise cu.IdentifiabilityError("J does not determine k1")
+
+    monkeypatch.setattr(condensation_module, "direct_condensation", refused)
+    res = cu.update(tam.model, data, reduction="dynamic")
+    assert res.details["elimination"] == "subspace" and "could not run: J does not determine k1" in res.warnings[-1]
+
+
+def test_the_direct_elimination_starts_at_the_lower_residual(tam):
+    """``start`` is taken where its residual is below the nominal values' (else the nominal start)."""
+    data = _seven_dofs(tam)
+    lower, upper = np.full(6, -np.inf), np.full(6, np.inf)
+    options = {"tol": 1e-10, "max_iter": 50, "backend": "auto", "method": "dynamic-condensation"}
+    near = direct_module.direct_condensation(
+        tam.model, data, tam.model.nominal, lower, upper, start=tam.exact_theta * 1.01, **options
+    )
+    far = direct_module.direct_condensation(
+        tam.model, data, tam.model.nominal, lower, upper, start=tam.model.nominal * 3.0, **options
+    )
+    assert near.details["start"] == "subspace" and far.details["start"] == "nominal"
+    assert near.converged and far.converged
+    np.testing.assert_allclose(near.theta, tam.exact_theta, rtol=1e-10)
