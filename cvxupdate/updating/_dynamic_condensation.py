@@ -63,6 +63,7 @@ from .._defaults import (
     CONDENSATION_MIN_TRUST,
     CONDENSATION_NEAR_BAND,
     CONDENSATION_RESIDUAL_ROUNDOFF,
+    CONDENSATION_RESIDUAL_WARN,
     CONDENSATION_RESTART_KEEP,
     CONDENSATION_ROUNDOFF,
     CONDENSATION_STAGNATION,
@@ -325,7 +326,11 @@ def dynamic_condensation(
         and incomplete
         and not result.converged
         and model.n_dof - data.n_rows <= CONDENSATION_FALLBACK_MAX_DOFS
+        and result.details["relative_residual"] <= CONDENSATION_RESIDUAL_WARN
     ):
+        # Not where the data are not reproduced (a residual of 45 % of its terms on the 96,000-DOF truss with
+        # noise of 1 % of each mode's peak): the elimination is not what stops such a run, and the direct
+        # elimination's steps crept there for minutes (truss booms of 3,000-30,000 DOFs, RESULTS.md).
         return _direct_after(result, model, data, reference, lower, upper, tol, max_iter, backend)
     return result
 
@@ -341,8 +346,9 @@ def _direct_after(
     max_iter: int,
     backend: str,
 ) -> UpdateResult:
-    """The direct elimination from a subspace result that did not converge (``elimination="auto"``): the
-    better of the two by the residual, the direct one where it converged.
+    """The direct elimination from a subspace result that did not converge (``elimination="auto"``, where
+    the result's relative residual is at most ``CONDENSATION_RESIDUAL_WARN``): the better of the two by the
+    residual, the direct one where it converged.
 
     On a 30,000-DOF truss boom at p = 30 with exact modes the subspace's steps ended 0.08 off after 46 steps,
     not converged, where the direct elimination came back 2.8e-9 off in 4 (RESULTS.md, "Which elimination

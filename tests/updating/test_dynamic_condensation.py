@@ -541,9 +541,12 @@ def test_auto_goes_on_by_the_direct_elimination_where_the_subspace_did_not_conve
     assert attempt["warnings"] == forced.warnings and "did not converge" in res.message
 
 
-def test_no_fallback_above_the_size_limit(tam, monkeypatch):
+@pytest.mark.parametrize(
+    "limit", ["CONDENSATION_FALLBACK_MAX_DOFS", "CONDENSATION_RESIDUAL_WARN"], ids=["size", "residual"]
+)
+def test_no_fallback_above_the_size_limit_or_where_the_data_are_not_reproduced(tam, monkeypatch, limit):
     _subspace_cut_short(monkeypatch)
-    monkeypatch.setattr(condensation_module, "CONDENSATION_FALLBACK_MAX_DOFS", 0)
+    monkeypatch.setattr(condensation_module, limit, -1)
     res = cu.update(tam.model, _seven_dofs(tam), reduction="dynamic")
     assert not res.converged and res.details["elimination"] == "subspace"
 
