@@ -423,6 +423,12 @@ CONDENSATION_START_STEPS = 8
 #: at 10^4 DOFs it was at most 2.5 times slower, seconds).
 CONDENSATION_DIRECT_MAX_DOFS = 10_000
 
+#: The direct elimination stops (stalled, saying why) where its last this many Gauss-Newton steps were no
+#: smaller than the smallest before them and the residual norm moved by at most CONDENSATION_ROUNDOFF_FLAT of
+#: itself over them: the steps are at the round-off of the residual's evaluation.
+CONDENSATION_ROUNDOFF_STEPS = 3
+CONDENSATION_ROUNDOFF_FLAT = 1e-10
+
 #: Where the subspace elimination chosen by ``elimination="auto"`` did not converge, the direct elimination
 #: goes on from its result on models with at most this many unmeasured DOFs (at 96,000 DOFs a direct run
 #: took 38-160 s, 40-94 times the floor; at 998,400 none ended within an hour).

@@ -41,6 +41,8 @@ from .._defaults import (
     CONDENSATION_PRIOR_FLOOR,
     CONDENSATION_PRIOR_RELEASE,
     CONDENSATION_RESIDUAL_ROUNDOFF,
+    CONDENSATION_ROUNDOFF_FLAT,
+    CONDENSATION_ROUNDOFF_STEPS,
     CONDENSATION_TRUST,
     DENSE_EIGEN_LIMIT,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
@@ -62,7 +64,7 @@ from ._condensation_warnings import (
 )
 from ._dynamic_residual import bounded_descent, residual_cost
 
-__all__ = ["at_box_edge", "direct_condensation"]
+__all__ = ["at_box_edge", "direct_condensation", "steps_at_roundoff"]
 
 #: Why a fixed-interface eigenvalue just above the band matters here: the condensations' poles are near.
 NEAR_POLES = (
@@ -302,8 +304,31 @@ def direct_condensation(
         settled = status == OPTIMAL and prior is None and not at_box_edge(theta, box_lower, box_upper, lower, upper)
         if status == STALLED or settled:
             break
+        if prior is None and steps_at_roundoff(history):
+            status = STALLED
+            break
         status = MAX_ITER
     return _result(problem, theta, state, status, history, lower, upper, tol, prior_weight, method, begun)
+
+
+def steps_at_roundoff(history: list[IterationRecord]) -> bool:
+    """Whether the Gauss-Newton steps stopped shrinking at the round-off of the residual's evaluation: none of
+    the last ``CONDENSATION_ROUNDOFF_STEPS`` below the smallest step before them, and the residual norm flat
+    over them (to ``CONDENSATION_ROUNDOFF_FLAT``, relative).
+
+    With noisy modes and poles of the condensations in the band (the 3,000-DOF truss boom of
+    ``benchmarks/bench_elimination_size.py``), the exact path's steps contracted to about 5e-8 of theta and then
+    bounced between 1.3e-8 and 8.3e-8 for 18 steps, the residual norm the same to 13 digits, until
+    ``max_iter``: there theta is determined only to that, and more steps cost factorizations and change
+    nothing.
+    """
+    window = CONDENSATION_ROUNDOFF_STEPS
+    if len(history) <= window:
+        return False
+    changes = [record.relative_change for record in history]
+    norms = [record.residual_norm for record in history[-window - 1 :]]
+    flat = max(norms) - min(norms) <= CONDENSATION_ROUNDOFF_FLAT * max(norms)
+    return flat and min(changes[-window:]) >= min(changes[:-window])
 
 
 def _step(
@@ -369,7 +394,15 @@ def _result(
     model = problem.model
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
     errors, jacobian, unmeasured = state
-    warnings = stop_warnings(status, history, tol, "max_iter steps")
+    if status == STALLED and steps_at_roundoff(history):
+        smallest = min(record.relative_change for record in history)
+        warnings: tuple[str, ...] = (
+            f"the Gauss-Newton steps stopped shrinking at about {smallest:.2g} of theta (the last "
+            f"{CONDENSATION_ROUNDOFF_STEPS} no smaller, the residual flat): theta is determined to about that by "
+            f"the round-off of the residual's evaluation here, not to tol = {tol:g}",
+        )
+    else:
+        warnings = stop_warnings(status, history, tol, "max_iter steps")
     relative = relative_residual(errors, problem.residual_scale(theta))
     warnings += residual_warnings(relative)
     ratios, near_dofs = problem.fixed_interface(theta, CONDENSATION_NEAR_BAND)

@@ -217,8 +217,13 @@ def dynamic_condensation(
         the path for hundreds of groups, whose cost per step does not grow
         with ``p``. ``"auto"``: ``"direct"`` with at least as many groups as
         test DOFs (``p >= r``) or at most ``CONDENSATION_DIRECT_MAX_DOFS``
-        (10,000) unmeasured DOFs, else ``"subspace"`` (:func:`choose_elimination`); the
-        result's ``details["elimination"]`` says which ran.
+        (10,000) unmeasured DOFs, else ``"subspace"`` (:func:`choose_elimination`),
+        and where that subspace run does not converge with the data reproduced
+        (a relative residual of at most ``CONDENSATION_RESIDUAL_WARN``), on up
+        to ``CONDENSATION_FALLBACK_MAX_DOFS`` unmeasured DOFs, the direct
+        elimination from its result (``details["subspace_attempt"]``: the
+        subspace run's ``message``, ``warnings`` and ``theta``); the result's
+        ``details["elimination"]`` says which ran.
 
     Returns
     -------

@@ -113,7 +113,9 @@ def update(
         ``"auto"``: ``"direct"`` with at least as many groups as test DOFs or
         at most 10,000 unmeasured DOFs (where its factorizations are cheap, and
         with noisy modes it is the faster and ends at stationarity), else
-        ``"subspace"``; ``details["elimination"]`` says which ran.
+        ``"subspace"``, which the direct elimination takes up from its result
+        where it did not converge (up to 200,000 unmeasured DOFs, where the
+        data are reproduced); ``details["elimination"]`` says which ran.
     refine : None or "ml", default None
         ``"ml"`` refines the fast estimate to the maximum-likelihood estimate
         under ``noise`` (the weighted output-error fit, one eigensolution per

@@ -15,10 +15,11 @@ from cvxupdate._defaults import (
 )
 from cvxupdate._linalg._iterative_regularization import IterativeRegularization
 from cvxupdate._linalg.factorization import available_backends
+from cvxupdate.result import IterationRecord
 from cvxupdate.updating import _direct_condensation as direct_module
 from cvxupdate.updating import _dynamic_condensation as dynamic_module
 from cvxupdate.updating._condensation_warnings import fixed_interface_warnings
-from cvxupdate.updating._direct_condensation import _DirectCondensation
+from cvxupdate.updating._direct_condensation import _DirectCondensation, steps_at_roundoff
 from cvxupdate.updating._dynamic_condensation import choose_elimination
 from cvxupdate.updating._subspace import SubspaceCondensation
 from tests.helpers import assert_jacobian_by_central_differences, measured_at_few_dofs
@@ -301,3 +302,42 @@ class TestIterativeRegularization:
         np.testing.assert_array_equal(stripped[1], self.jacobian)
         assert stripped[2] == "rest"
         assert prior.augment(theta, (errors, None))[1] is None
+
+
+def _history(changes, norms):
+    return [
+        IterationRecord(k + 1, np.ones(2), change, norm)
+        for k, (change, norm) in enumerate(zip(changes, norms, strict=True))
+    ]
+
+
+def test_steps_that_stop_shrinking_on_a_flat_residual_are_at_round_off():
+    """The 3,000-DOF truss boom's noisy run (bench_elimination_size.py): steps of 5e-8 and then no smaller,
+    the residual norm the same to 13 digits."""
+    flat = [3.254693356069e-03] * 6
+    assert steps_at_roundoff(_history([1.2e-7, 8.0e-8, 5.3e-8, 7.1e-8, 8.3e-8, 5.6e-8], flat))
+    # still shrinking (linear convergence, however slow): not yet
+    assert not steps_at_roundoff(_history([1.2e-7, 8.0e-8, 5.3e-8, 5.2e-8, 5.1e-8, 5.0e-8], flat))
+    # the residual still falls: the steps are doing something
+    falling = [3.3e-3, 3.29e-3, 3.28e-3, 3.27e-3, 3.26e-3, 3.25e-3]
+    assert not steps_at_roundoff(_history([1.2e-7, 8.0e-8, 5.3e-8, 7.1e-8, 8.3e-8, 5.6e-8], falling))
+    assert not steps_at_roundoff(_history([5.3e-8, 7.1e-8, 8.3e-8], flat[:3]))  # too few steps to tell
+
+
+def test_a_run_whose_steps_bounce_at_round_off_stops_and_says_so(monkeypatch):
+    """The loop stops there, stalled, with a warning that names the size the steps stopped at."""
+    calls = []
+    real = direct_module.steps_at_roundoff
+
+    def after_three(history):
+        calls.append(len(history))
+        return len(history) >= 3 or real(history)
+
+    monkeypatch.setattr(direct_module, "steps_at_roundoff", after_three)
+    tam = cu.problems.kabe_tam()
+    far = tam.model.with_nominal(1.5 * tam.exact_theta)
+    res = cu.update(far, tam.exact_modes(2), reduction="dynamic", elimination="direct")
+    # stopped at the first check, which is made only once the prior is gone
+    assert res.status == "stalled" and not res.converged
+    assert calls[0] == len(res.history) and res.history[-1].damping is None and res.history[0].damping is not None
+    assert any("stopped shrinking" in warning for warning in res.warnings)
