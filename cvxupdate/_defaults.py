@@ -430,9 +430,12 @@ CONDENSATION_ROUNDOFF_STEPS = 3
 CONDENSATION_ROUNDOFF_FLAT = 1e-10
 
 #: Where the subspace elimination chosen by ``elimination="auto"`` did not converge, the direct elimination
-#: goes on from its result on models with at most this many unmeasured DOFs (at 96,000 DOFs a direct run
-#: took 38-160 s, 40-94 times the floor; at 998,400 none ended within an hour).
-CONDENSATION_FALLBACK_MAX_DOFS = 200_000
+#: goes on from its result, for at most CONDENSATION_FALLBACK_STEPS steps, on models with at most this many
+#: unmeasured DOFs. From near the answer its steps converge fast where the subspace's had stalled; each
+#: costs a factorization per mode (about 3.5 minutes for ten modes at 998,400 DOFs, where the subspace's
+#: result was 1.7e-6 off and three direct steps from 2e-6 off came to 2.7e-7).
+CONDENSATION_FALLBACK_MAX_DOFS = 2_000_000
+CONDENSATION_FALLBACK_STEPS = 5
 
 
 #: One Gauss-Newton step of the exact path may move each group value by at most this fraction of its size.

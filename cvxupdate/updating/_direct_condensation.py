@@ -62,7 +62,7 @@ from ._condensation_warnings import (
     residual_warnings,
     stop_warnings,
 )
-from ._dynamic_residual import bounded_descent, residual_cost
+from ._dynamic_residual import bounded_descent
 
 __all__ = ["at_box_edge", "direct_condensation", "steps_at_roundoff"]
 
@@ -242,8 +242,8 @@ def direct_condensation(
     method : str
         The method name the result carries (the exact path's).
     start : (p,) numpy.ndarray, optional
-        Where the steps start, within the bounds (a subspace run's result that did not converge), where
-        its residual is defined and lower than at ``reference``; else at ``reference``.
+        Where the steps start, within the bounds (a subspace run's result that did not converge), unless
+        its residual is undefined there (a pole); else, and by default, at ``reference``.
 
     Returns
     -------
@@ -266,11 +266,13 @@ def direct_condensation(
         If the Jacobian at the start does not determine every group.
     """
     problem = _DirectCondensation(model, data, backend)
-    theta, state, begun = reference.copy(), problem.evaluate(reference), "nominal"
+    theta, state, begun = reference.copy(), None, "nominal"
     if start is not None:
-        at_start = problem.evaluate(start)
-        if at_start is not None and (state is None or residual_cost(at_start) <= residual_cost(state)):
-            theta, state, begun = start.copy(), at_start, "subspace"
+        state = problem.evaluate(start)
+        if state is not None:
+            theta, begun = start.copy(), "subspace"
+    if state is None:
+        state = problem.evaluate(reference)
     if state is None:
         raise DataError(
             "a measured eigenvalue coincides with an eigenvalue of the model with the test DOFs fixed at the "

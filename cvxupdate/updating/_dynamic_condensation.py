@@ -57,6 +57,7 @@ from .._defaults import (
     CONDENSATION_DIRECT_MAX_DOFS,
     CONDENSATION_EXPANSION_RTOL,
     CONDENSATION_FALLBACK_MAX_DOFS,
+    CONDENSATION_FALLBACK_STEPS,
     CONDENSATION_FORCING,
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_MEMORY_FRACTION,
@@ -221,8 +222,9 @@ def dynamic_condensation(
         and where that subspace run does not converge with the data reproduced
         (a relative residual of at most ``CONDENSATION_RESIDUAL_WARN``), on up
         to ``CONDENSATION_FALLBACK_MAX_DOFS`` unmeasured DOFs, the direct
-        elimination from its result (``details["subspace_attempt"]``: the
-        subspace run's ``message``, ``warnings`` and ``theta``); the result's
+        elimination from its result, for at most
+        ``CONDENSATION_FALLBACK_STEPS`` steps (``details["subspace_attempt"]``:
+        the subspace run's ``message``, ``warnings`` and ``theta``); the result's
         ``details["elimination"]`` says which ran.
 
     Returns
@@ -351,9 +353,9 @@ def _direct_after(
     max_iter: int,
     backend: str,
 ) -> UpdateResult:
-    """The direct elimination from a subspace result that did not converge (``elimination="auto"``, where
-    the result's relative residual is at most ``CONDENSATION_RESIDUAL_WARN``): the better of the two by the
-    residual, the direct one where it converged.
+    """The direct elimination, for at most ``CONDENSATION_FALLBACK_STEPS`` steps, from a subspace result that
+    did not converge (``elimination="auto"``, where the result's relative residual is at most
+    ``CONDENSATION_RESIDUAL_WARN``): the better of the two by the residual, the direct one where it converged.
 
     On a 30,000-DOF truss boom at p = 30 with exact modes the subspace's steps ended 0.08 off after 46 steps,
     not converged, where the direct elimination came back 2.8e-9 off in 4 (RESULTS.md, "Which elimination
@@ -369,7 +371,7 @@ def _direct_after(
             lower,
             upper,
             tol=tol,
-            max_iter=max_iter,
+            max_iter=min(max_iter, CONDENSATION_FALLBACK_STEPS),
             backend=backend,
             method=DYNAMIC_CONDENSATION,
             start=subspace.theta,
@@ -391,11 +393,15 @@ def _direct_after(
     note = (
         "the subspace elimination did not converge ("
         + (subspace.warnings[0] if subspace.warnings else "")
-        + "); the direct elimination went on from its result"
+        + f"); the direct elimination went on from its result, for at most {CONDENSATION_FALLBACK_STEPS} steps"
     )
+    warnings = direct.warnings
+    if not direct.converged:
+        warnings = (*warnings, f"{note} (details['subspace_attempt'])")
     return dataclasses.replace(
         direct,
         message=f"{direct.message}; {note}",
+        warnings=warnings,
         details=frozen_details({**direct.details, "subspace_attempt": attempt}),
     )
 

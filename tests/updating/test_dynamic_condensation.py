@@ -576,17 +576,31 @@ def test_a_fallback_that_does_no_better_keeps_the_subspace_result_and_says_so(ta
     assert res.details["elimination"] == "subspace" and "could not run: J does not determine k1" in res.warnings[-1]
 
 
-def test_the_direct_elimination_starts_at_the_lower_residual(tam):
-    """``start`` is taken where its residual is below the nominal values' (else the nominal start)."""
+def test_the_direct_elimination_starts_at_start_where_the_residual_is_defined(tam, monkeypatch):
+    """``start`` is taken unless the residual is undefined there (a pole; then the nominal start)."""
     data = _seven_dofs(tam)
     lower, upper = np.full(6, -np.inf), np.full(6, np.inf)
     options = {"tol": 1e-10, "max_iter": 50, "backend": "auto", "method": "dynamic-condensation"}
     near = direct_module.direct_condensation(
         tam.model, data, tam.model.nominal, lower, upper, start=tam.exact_theta * 1.01, **options
     )
-    far = direct_module.direct_condensation(
-        tam.model, data, tam.model.nominal, lower, upper, start=tam.model.nominal * 3.0, **options
-    )
-    assert near.details["start"] == "subspace" and far.details["start"] == "nominal"
-    assert near.converged and far.converged
+    assert near.details["start"] == "subspace" and near.converged
     np.testing.assert_allclose(near.theta, tam.exact_theta, rtol=1e-10)
+    assert np.abs(near.history[0].theta / tam.exact_theta - 1).max() < 0.01  # its first step from there
+    real = direct_module._DirectCondensation.evaluate
+    pole = tam.exact_theta * 1.01
+
+    def undefined_at_start(self, theta, jacobian=True):
+        return None if np.array_equal(theta, pole) else real(self, theta, jacobian)
+
+    monkeypatch.setattr(direct_module._DirectCondensation, "evaluate", undefined_at_start)
+    nominal = direct_module.direct_condensation(tam.model, data, tam.model.nominal, lower, upper, start=pole, **options)
+    assert nominal.details["start"] == "nominal" and nominal.converged
+
+
+def test_the_fallback_takes_at_most_its_steps_and_says_so_where_it_did_not_converge(tam, monkeypatch):
+    _subspace_cut_short(monkeypatch)
+    monkeypatch.setattr(condensation_module, "CONDENSATION_FALLBACK_STEPS", 1)
+    res = cu.update(tam.model, _seven_dofs(tam), reduction="dynamic")
+    assert res.details["elimination"] == "direct" and len(res.history) == 1 and not res.converged
+    assert "for at most 1 steps (details['subspace_attempt'])" in res.warnings[-1]
