@@ -21,10 +21,13 @@ choose by size as well as by the number of groups:
   against the exact values, the steps, whether it says it converged, and the
   largest relative Gauss-Newton step of the exact Jacobian at its result (zero
   at a stationary point: with noisy data the error against theta is the data's,
-  this is the solver's); then the subspace's time over the direct's.
+  this is the solver's); then the subspace's time over the direct's;
+- with ``--auto``, also the default (``elimination="auto"``: its first choice,
+  and the direct elimination after a subspace run that did not converge): its
+  time, error, whether it converged and which elimination its result came from.
 
 Run:  NUMPY_MADVISE_HUGEPAGE=0 python benchmarks/bench_elimination_size.py [--dofs 1e3 3e3 1e4 3e4]
-      [--groups 6 30] [--models plate truss]
+      [--groups 6 30] [--models plate truss] [--data exact noisy] [--auto]
 """
 
 from __future__ import annotations
@@ -66,21 +69,26 @@ def main() -> None:
     parser.add_argument("--dofs", type=float, nargs="+", default=[1e3, 3e3, 1e4, 3e4])
     parser.add_argument("--groups", type=int, nargs="+", default=[6, 30])
     parser.add_argument("--models", nargs="+", choices=("plate", "truss"), default=["plate", "truss"])
+    parser.add_argument("--data", nargs="+", choices=("exact", "noisy"), default=["exact", "noisy"])
+    parser.add_argument("--auto", action="store_true", help="time elimination='auto' (the default) too")
     args = parser.parse_args()
     print(f"{platform.machine()}, Python {platform.python_version()}, cvxupdate {cu.__version__}")
     print(f"CHOLMOD's BLAS: {cholmod_blas()}\n")
     print(
         "| model | DOFs | p | r | data | auto | subspace s | err | steps | conv. | exact GN step "
         "| direct s | err | steps | conv. | exact GN step | subspace / direct |"
+        + (" auto s | err | conv. | ran |" if args.auto else "")
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    order = list(ELIMINATIONS)
+    print("|---" * (17 + 4 * args.auto) + "|")
+    order = list(ELIMINATIONS) + (["auto"] if args.auto else [])
     for kind in args.models:
         for dofs in args.dofs:
             for groups in args.groups:
                 model = make_model(kind, dofs, groups)
                 data, exact = make_data(model, min(300, round(dofs / 10)), MODES)
                 for label, measured in (("exact", data), ("noisy", noisy_copy(data))):
+                    if label not in args.data:
+                        continue
                     problem = _DirectCondensation(model, measured, "auto")
                     cells = {}
                     for elimination in order:
@@ -91,17 +99,20 @@ def main() -> None:
                             elapsed = time.perf_counter() - start
                         error = np.abs(result.theta / exact - 1).max()
                         step = exact_step(problem, result.theta)
+                        converged = "yes" if result.converged else "no"
                         cells[elimination] = (
                             elapsed,
-                            f"{elapsed:.3g} | {error:.2g} | {len(result.history)} | "
-                            f"{'yes' if result.converged else 'no'} | {step:.1e}",
+                            f"{elapsed:.3g} | {error:.2g} | {len(result.history)} | {converged} | {step:.1e}"
+                            if elimination != "auto"
+                            else f"{elapsed:.3g} | {error:.2g} | {converged} | {result.details['elimination']}",
                         )
-                    order.reverse()
+                    order[:2] = order[1::-1]
                     auto = choose_elimination("auto", model.n_groups, measured.n_rows, model.n_dof - measured.n_rows)
                     ratio = cells["subspace"][0] / cells["direct"][0]
                     print(
                         f"| {kind} | {model.n_dof:,} | {model.n_groups} | {measured.n_rows} | {label} | {auto} "
-                        f"| {cells['subspace'][1]} | {cells['direct'][1]} | {ratio:.2f} |",
+                        f"| {cells['subspace'][1]} | {cells['direct'][1]} | {ratio:.2f} |"
+                        + (f" {cells['auto'][1]} |" if args.auto else ""),
                         flush=True,
                     )
 

@@ -11,7 +11,7 @@ modes move), for each number r of test DOFs and p of groups, in one run:
 
 - ``mu_1 / lambda_max``: ``details["fixed_interface"]``, the lowest Ritz value
   of ``(K_dd(theta), M_dd)`` in the exact path's subspace over the highest
-  measured eigenvalue (an upper bound of the true ratio); where ``p >= r`` the
+  measured eigenvalue (an upper bound of the true ratio); where ``p >= r`` (or at most 10,000 unmeasured DOFs) the
   default takes the direct elimination (no subspace: the ratio is then its
   shift-invert eigenvalue, exact, and the subspace column says ``direct``);
 - the floor (``bench_large.make_floor``: one factorization of ``K_dd`` and its
@@ -56,7 +56,7 @@ def run(r: int, p: int, n: float) -> dict:
         "error": float(np.max(np.abs(result.theta / exact - 1))),
         "converged": result.converged,
         "explained": any("test DOFs fixed" in w for w in result.warnings),
-        # the default's elimination: "direct" where p >= r (no subspace; its fixed-interface ratio exact)
+        # the default's elimination: "direct" where p >= r or the model is small (no subspace; its ratio exact)
         "subspace": result.details["subspace"][-1] if "subspace" in result.details else result.details["elimination"],
     }
 

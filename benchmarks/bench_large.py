@@ -271,7 +271,7 @@ def exact_path_case(
         exact_mib=mib,
         exact_theta_err=float(np.abs(result.theta / exact - 1).max()),
         exact_converged=bool(result.converged),
-        exact_elimination=result.details["elimination"],  # the default's choice (p >= r: "direct", no subspace)
+        exact_elimination=result.details["elimination"],  # the default's choice ("direct": no subspace)
         exact_steps=len(result.history),
         exact_subspace=int(result.details["subspace"][-1]) if "subspace" in result.details else 0,
         exact_outer=len(result.details.get("subspace", ())),
@@ -533,7 +533,7 @@ def format_exact_row(row: dict) -> str:
 
 def _elimination_cell(row: dict) -> str:
     """The exact path's subspaces (and the last one's size), or, where the default took the direct
-    elimination (p >= r), its steps."""
+    elimination (p >= r, a small model, or the fallback), its steps."""
     if row.get("exact_elimination") == "direct":
         return f"direct, {row['exact_steps']} steps"
     return f"{row['exact_outer']} ({row['exact_subspace']})"

@@ -418,9 +418,10 @@ CONDENSATION_START_STEPS = 8
 
 
 #: ``elimination="auto"`` takes the direct elimination on models with at most this many unmeasured DOFs
-#: (``benchmarks/bench_elimination_size.py``: there its factorizations are cheap, and with noisy modes it was
-#: 2-74 times faster than the subspace and stationary where the subspace did not converge; with exact modes
-#: at 10^4 DOFs it was at most 2.5 times slower, seconds).
+#: (``benchmarks/bench_elimination_size.py``: there its factorizations are cheap; with noisy modes that the
+#: model reproduces it was 2.3-74 times faster than the subspace and stationary where the subspace did not
+#: converge; with exact modes at 10^4 DOFs at most 2.5 times slower, seconds; where the noise swamps the
+#: data neither converged, the direct elimination in 24-113 s, the subspace in 0.2-2.4 s).
 CONDENSATION_DIRECT_MAX_DOFS = 10_000
 
 #: The direct elimination stops (stalled, saying why) where its last this many Gauss-Newton steps were no

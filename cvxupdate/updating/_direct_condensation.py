@@ -243,7 +243,8 @@ def direct_condensation(
         The method name the result carries (the exact path's).
     start : (p,) numpy.ndarray, optional
         Where the steps start, within the bounds (a subspace run's result that did not converge), unless
-        its residual is undefined there (a pole); else, and by default, at ``reference``.
+        its residual is undefined there (a pole); else, and by default, at ``reference``. From ``start``
+        the steps are not regularized toward ``reference``.
 
     Returns
     -------
@@ -251,7 +252,9 @@ def direct_condensation(
         ``details["elimination"]`` is ``"direct"``,
         ``details["factorizations"]`` how many ``D_dd`` were factored, ``details["prior_weight"]``
         the first step's prior weight over ``||J diag(|theta0|)||_2^2`` (0: not regularized),
-        ``details["expanded"]``, ``details["identifiability"]``, ``details["relative_residual"]``,
+        ``details["start"]`` ``"nominal"`` or ``"subspace"`` (from ``start``), ``details["start_residual"]``
+        the residual norm there, ``details["expanded"]``, ``details["identifiability"]``,
+        ``details["relative_residual"]``,
         ``details["fixed_interface"]`` and ``details["fixed_interface_dofs"]`` as on the subspace path
         (the fixed-interface ratio from the lowest ``CONDENSATION_FIXED_INTERFACE_MODES`` eigenvalues
         of ``(K_dd(theta), M_dd)`` at the result, not from Ritz values: exact, not an upper bound; one
@@ -280,16 +283,21 @@ def direct_condensation(
             "measure other DOFs"
         )
     problem.diagnose(state[1]).require()
-    prior = IterativeRegularization.start(
-        state[1],
-        state[0],
-        theta,
-        reference,
-        max_step=CONDENSATION_TRUST,
-        decay=CONDENSATION_PRIOR_DECAY,
-        floor=CONDENSATION_PRIOR_FLOOR,
-        release=CONDENSATION_PRIOR_RELEASE,
-    )
+    first_errors = state[0]
+    # From a given start no prior: it would pull the steps back toward the nominal values the start has left
+    # (the trust region still bounds each step).
+    prior = None
+    if begun == "nominal":
+        prior = IterativeRegularization.start(
+            state[1],
+            state[0],
+            theta,
+            reference,
+            max_step=CONDENSATION_TRUST,
+            decay=CONDENSATION_PRIOR_DECAY,
+            floor=CONDENSATION_PRIOR_FLOOR,
+            release=CONDENSATION_PRIOR_RELEASE,
+        )
     prior_weight = prior.relative if prior is not None else 0.0
     history: list[IterationRecord] = []
     status = MAX_ITER
@@ -310,7 +318,10 @@ def direct_condensation(
             status = STALLED
             break
         status = MAX_ITER
-    return _result(problem, theta, state, status, history, lower, upper, tol, prior_weight, method, begun)
+    start_residual = float(np.linalg.norm(first_errors))
+    return _result(
+        problem, theta, state, status, history, lower, upper, tol, prior_weight, method, begun, start_residual
+    )
 
 
 def steps_at_roundoff(history: list[IterationRecord]) -> bool:
@@ -392,6 +403,7 @@ def _result(
     prior_weight: float,
     method: str,
     start: str,
+    start_residual: float,
 ) -> UpdateResult:
     model = problem.model
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
@@ -400,8 +412,10 @@ def _result(
         smallest = min(record.relative_change for record in history)
         warnings: tuple[str, ...] = (
             f"the Gauss-Newton steps stopped shrinking at about {smallest:.2g} of theta (the last "
-            f"{CONDENSATION_ROUNDOFF_STEPS} no smaller, the residual flat): theta is determined to about that by "
-            f"the round-off of the residual's evaluation here, not to tol = {tol:g}",
+            f"{CONDENSATION_ROUNDOFF_STEPS} no smaller, the residual flat to {CONDENSATION_ROUNDOFF_FLAT:g}): "
+            "theta is determined to about that, not to tol = "
+            f"{tol:g}, by the round-off of the residual's evaluation here or an oscillation the residual no "
+            "longer resolves",
         )
     else:
         warnings = stop_warnings(status, history, tol, "max_iter steps")
@@ -418,6 +432,7 @@ def _result(
         "iterations": len(history),
         "identifiability": problem.diagnose(jacobian),
         "start": start,
+        "start_residual": start_residual,
         "factorizations": problem.factorizations,
         "prior_weight": prior_weight,
         "relative_residual": relative,

@@ -183,8 +183,9 @@ def dynamic_condensation(
     holds the exact expansions (see the module's notes). One factorization
     of ``K_dd`` at the nominal values (moved into the bounds), and one at the
     first step, serve every mode and every iteration. With at least as many
-    groups as test DOFs (``elimination="auto"``) or ``elimination="direct"``
-    each mode's block is factored per evaluation instead
+    groups as test DOFs or at most ``CONDENSATION_DIRECT_MAX_DOFS`` unmeasured
+    DOFs (``elimination="auto"``), or ``elimination="direct"``, each mode's
+    block is factored per evaluation instead
     (:func:`~cvxupdate.updating._direct_condensation.direct_condensation`,
     whose result's details are listed there). With exact modes the
     exact ``theta`` makes the residual zero; with noisy modes no reduction
@@ -362,7 +363,15 @@ def _direct_after(
     by model size"). Its result says what the subspace did: ``details["subspace_attempt"]`` keeps that run's message
     and warnings.
     """
-    attempt = {"message": subspace.message, "warnings": subspace.warnings, "theta": subspace.theta}
+    attempt = {
+        "message": subspace.message,
+        "warnings": subspace.warnings,
+        "theta": subspace.theta,
+        "status": subspace.status,
+        "residual_norm": subspace.residual_norm,
+        "history": subspace.history,
+        "details": subspace.details,
+    }
     try:
         direct = direct_condensation(
             model,
@@ -376,12 +385,20 @@ def _direct_after(
             method=DYNAMIC_CONDENSATION,
             start=subspace.theta,
         )
-    except (DataError, IdentifiabilityError) as error:
+    except (DataError, IdentifiabilityError, SolverError, MemoryError, np.linalg.LinAlgError) as error:
+        # Whatever stops the direct elimination (a pole, a lost group, a factorization that fails or does not
+        # fit in memory), the subspace's result stands, with its warnings.
         return dataclasses.replace(
             subspace,
-            warnings=(*subspace.warnings, f"the direct elimination from this result could not run: {error}"),
+            warnings=(
+                *subspace.warnings,
+                f"the direct elimination from this result could not run ({type(error).__name__}: {error})",
+            ),
         )
-    if not direct.converged and direct.residual_norm > subspace.residual_norm:
+    # From the subspace's theta the direct steps only lower the exact residual there (its Galerkin value,
+    # the subspace result's residual_norm, is not the same number); from the nominal values (the subspace's
+    # theta a pole of the exact residual) the two are compared as they are.
+    if not direct.converged and direct.details["start"] != "subspace" and direct.residual_norm > subspace.residual_norm:
         return dataclasses.replace(
             subspace,
             warnings=(
@@ -888,8 +905,8 @@ def _result(
             f"with p = {model.n_groups} groups and r = {condensation.a.size} test DOFs (p >= r) the subspace's "
             "Jacobian may need the expansions' derivatives along more directions than it holds; "
             "elimination='direct' (a factorization per mode and step, the exact Jacobian; the default "
-            "elimination='auto' takes it where p >= r) converged on the benchmark's p = 300 and 1000 cases "
-            "where this crept or did not converge (RESULTS.md, 'Many groups')",
+            "elimination='auto' takes it where p >= r or the model is small) converged on the benchmark's "
+            "p = 300 and 1000 cases where this crept or did not converge (RESULTS.md, 'Many groups')",
         )
     ratios, near_dofs = condensation.fixed_interface(theta, CONDENSATION_NEAR_BAND)
     lowest = float(ratios[0]) if ratios.size else np.inf

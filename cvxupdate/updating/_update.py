@@ -112,10 +112,11 @@ def update(
         the subspace's Jacobian misleads the steps (RESULTS.md: p = 1000).
         ``"auto"``: ``"direct"`` with at least as many groups as test DOFs or
         at most 10,000 unmeasured DOFs (where its factorizations are cheap, and
-        with noisy modes it is the faster and ends at stationarity), else
+        with noisy modes that the model reproduces it was the faster and ended
+        at stationarity), else
         ``"subspace"``, which the direct elimination takes up from its result
-        where it did not converge (up to 200,000 unmeasured DOFs, where the
-        data are reproduced); ``details["elimination"]`` says which ran.
+        where it did not converge (for at most five steps, up to 2,000,000
+        unmeasured DOFs, where the data are reproduced); ``details["elimination"]`` says which ran.
     refine : None or "ml", default None
         ``"ml"`` refines the fast estimate to the maximum-likelihood estimate
         under ``noise`` (the weighted output-error fit, one eigensolution per
@@ -152,9 +153,11 @@ def update(
       p = 6 and 100); two factorizations and a growing subspace of block
       solves, 7-15 times the floor there (``benchmarks/RESULTS.md``); use it
       whenever the one-shot fit warns, or for the answer. With at least as
-      many groups as test DOFs it factors each mode's block per step instead
-      (``elimination="auto"``): at p = 1000 on the 96,000-DOF truss 6.3e-7
-      off, at that problem's floor, in 79-90 times the floor. It does not
+      many groups as test DOFs, or at most 10,000 unmeasured DOFs, it factors
+      each mode's block per step instead (``elimination="auto"``): at p = 1000
+      on the 96,000-DOF truss 6.3e-7 off, at that problem's floor, in 79-90
+      times the floor; with noisy modes that the model reproduces, on
+      10^3-10^4 DOFs, up to 74 times faster than the subspace. It does not
       converge (and says so: ``converged`` False, a warning) where the model
       with the test DOFs fixed resonates just above the measured band (10^6
       DOFs, 300 test DOFs: 1.7e-6 off in 45 times the floor; from 1e-4 off

@@ -10,6 +10,7 @@ from hypothesis import settings as hypothesis_settings
 from hypothesis import strategies as st
 
 import cvxupdate as cu
+from cvxupdate.result import frozen_details
 from cvxupdate.updating import _direct_condensation as direct_module
 from cvxupdate.updating import _dynamic_condensation as condensation_module
 from cvxupdate.updating import _subspace as subspace_module
@@ -539,6 +540,11 @@ def test_auto_goes_on_by_the_direct_elimination_where_the_subspace_did_not_conve
     attempt = res.details["subspace_attempt"]
     np.testing.assert_array_equal(attempt["theta"], forced.theta)
     assert attempt["warnings"] == forced.warnings and "did not converge" in res.message
+    assert attempt["status"] == forced.status and len(attempt["history"]) == len(forced.history)
+    assert attempt["details"]["subspace"] == forced.details["subspace"]
+    # from the subspace's result the steps are not pulled back toward the nominal values
+    assert all(record.damping is None for record in res.history)
+    assert res.details["start_residual"] > res.residual_norm
 
 
 @pytest.mark.parametrize(
@@ -557,9 +563,10 @@ def test_a_fallback_that_does_no_better_keeps_the_subspace_result_and_says_so(ta
     forced = cu.update(tam.model, data, reduction="dynamic", elimination="subspace")
     real = condensation_module.direct_condensation
 
-    def worse(*args, **kwargs):
+    def worse(*args, **kwargs):  # from the nominal values (as where the subspace's theta is a pole), and worse
         out = real(*args, **kwargs)
-        return dataclasses.replace(out, converged=False, residual_norm=10 * forced.residual_norm + 1.0)
+        details = frozen_details({**out.details, "start": "nominal"})
+        return dataclasses.replace(out, converged=False, residual_norm=10 * forced.residual_norm + 1.0, details=details)
 
     monkeypatch.setattr(condensation_module, "direct_condensation", worse)
     res = cu.update(tam.model, data, reduction="dynamic")
@@ -568,12 +575,16 @@ def test_a_fallback_that_does_no_better_keeps_the_subspace_result_and_says_so(ta
     assert res.warnings[: len(forced.warnings)] == forced.warnings
     assert "did not converge either" in res.warnings[-1]
 
-    def refused(*args, **kwargs):
-        raise cu.IdentifiabilityError("J does not determine k1")
+    for error in (cu.IdentifiabilityError("J does not determine k1"), MemoryError("8 GB")):
 
-    monkeypatch.setattr(condensation_module, "direct_condensation", refused)
-    res = cu.update(tam.model, data, reduction="dynamic")
-    assert res.details["elimination"] == "subspace" and "could not run: J does not determine k1" in res.warnings[-1]
+        def refused(*args, error=error, **kwargs):
+            raise error
+
+        monkeypatch.setattr(condensation_module, "direct_condensation", refused)
+        res = cu.update(tam.model, data, reduction="dynamic")
+        assert res.details["elimination"] == "subspace"
+        assert f"could not run ({type(error).__name__}: {error})" in res.warnings[-1]
+        np.testing.assert_array_equal(res.theta, forced.theta)
 
 
 def test_the_direct_elimination_starts_at_start_where_the_residual_is_defined(tam, monkeypatch):
