@@ -39,6 +39,7 @@ import warnings
 
 import numpy as np
 from bench_large import cholmod_blas, make_data, noisy_copy
+from bench_noisy_subspace import exact_step
 
 import cvxupdate as cu
 from cvxupdate.updating._direct_condensation import _DirectCondensation
@@ -53,15 +54,6 @@ def make_model(kind: str, n: float, p: int) -> cu.ParameterizedModel:
     if kind == "plate":
         return cu.problems.plate_lattice(max(2, round(np.sqrt(n / 2))), groups=p)
     return cu.problems.space_truss(max(p, round(n / 48)), 3, p)
-
-
-def exact_step(problem: _DirectCondensation, theta: np.ndarray) -> float:
-    """The largest relative Gauss-Newton step of the exact Jacobian at ``theta`` (nan at a pole)."""
-    evaluated = problem.evaluate(theta)
-    if evaluated is None:
-        return float("nan")
-    errors, jacobian, _ = evaluated
-    return float(np.max(np.abs(np.linalg.lstsq(jacobian, -errors, rcond=None)[0] / theta)))
 
 
 def main() -> None:

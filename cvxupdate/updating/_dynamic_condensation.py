@@ -48,7 +48,8 @@ shortened).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+import functools
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -316,18 +317,11 @@ def dynamic_condensation(
     reference = np.clip(model.nominal, lower, upper)
     incomplete = data.dofs is not None and data.n_rows < model.n_dof
     chosen = choose_elimination(elimination, model.n_groups, data.n_rows, model.n_dof - data.n_rows)
+    run_direct = functools.partial(
+        direct_condensation, model, data, reference, lower, upper, tol=tol, backend=backend, method=DYNAMIC_CONDENSATION
+    )
     if chosen == "direct" and incomplete:
-        return direct_condensation(
-            model,
-            data,
-            reference,
-            lower,
-            upper,
-            tol=tol,
-            max_iter=max_iter,
-            backend=backend,
-            method=DYNAMIC_CONDENSATION,
-        )
+        return run_direct(max_iter=max_iter)
     result = _subspace_path(model, data, reference, lower, upper, tol, max_iter, backend, refactor)
     if (
         elimination == "auto"
@@ -339,24 +333,15 @@ def dynamic_condensation(
         # Not where the data are not reproduced (a residual of 45 % of its terms on the 96,000-DOF truss with
         # noise of 1 % of each mode's peak): the elimination is not what stops such a run, and the direct
         # elimination's steps crept there for minutes (truss booms of 3,000-30,000 DOFs, RESULTS.md).
-        return _direct_after(result, model, data, reference, lower, upper, tol, max_iter, backend)
+        return _direct_after(result, run_direct, max_iter)
     return result
 
 
-def _direct_after(
-    subspace: UpdateResult,
-    model: ParameterizedModel,
-    data: ModalData,
-    reference: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    tol: float,
-    max_iter: int,
-    backend: str,
-) -> UpdateResult:
+def _direct_after(subspace: UpdateResult, run_direct: Callable[..., UpdateResult], max_iter: int) -> UpdateResult:
     """The direct elimination, for at most ``CONDENSATION_FALLBACK_STEPS`` steps, from a subspace result that
     did not converge (``elimination="auto"``, where the result's relative residual is at most
     ``CONDENSATION_RESIDUAL_WARN``): the better of the two by the residual, the direct one where it converged.
+    ``run_direct(max_iter=..., start=...)`` is :func:`direct_condensation` with the call's other arguments.
 
     On a 30,000-DOF truss boom at p = 30 with exact modes the subspace's steps ended 0.08 off after 46 steps,
     not converged, where the direct elimination came back 2.8e-9 off in 4 (RESULTS.md, "Which elimination
@@ -373,18 +358,7 @@ def _direct_after(
         "details": subspace.details,
     }
     try:
-        direct = direct_condensation(
-            model,
-            data,
-            reference,
-            lower,
-            upper,
-            tol=tol,
-            max_iter=min(max_iter, CONDENSATION_FALLBACK_STEPS),
-            backend=backend,
-            method=DYNAMIC_CONDENSATION,
-            start=subspace.theta,
-        )
+        direct = run_direct(max_iter=min(max_iter, CONDENSATION_FALLBACK_STEPS), start=subspace.theta)
     except (DataError, IdentifiabilityError, SolverError, MemoryError, np.linalg.LinAlgError) as error:
         # Whatever stops the direct elimination (a pole, a lost group, a factorization that fails or does not
         # fit in memory), the subspace's result stands, with its warnings.

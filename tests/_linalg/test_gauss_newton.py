@@ -161,7 +161,13 @@ def flat(theta, noise=0.0):
     return errors, np.array([[1.0], [1.0], [0.0]]), noise
 
 
-def judged_by_the_gradient(roundoff):
+def judged_by_the_gradient(roundoff=None):
+    """Backtracking on ``flat``, judged by the gradient within ``roundoff`` (by the cost alone without one)."""
+    judge = (
+        {}
+        if roundoff is None
+        else {"gradient": lambda state: state[1].T @ state[0], "roundoff": lambda state: roundoff}
+    )
     return Backtracking(
         step=newton_step,
         cost=lambda state: float(state[0] @ state[0]) + state[2],
@@ -169,8 +175,7 @@ def judged_by_the_gradient(roundoff):
         lower=np.full(1, -np.inf),
         upper=np.full(1, np.inf),
         max_halvings=3,
-        gradient=lambda state: state[1].T @ state[0],
-        roundoff=lambda state: roundoff,
+        **judge,
     )
 
 
@@ -203,14 +208,7 @@ def test_a_rise_within_the_round_off_is_refused_where_the_gradient_does_not_fall
 
 def test_without_a_gradient_only_the_cost_decides():
     theta = np.array([1e-7])
-    damping = Backtracking(
-        step=newton_step,
-        cost=lambda state: float(state[0] @ state[0]) + state[2],
-        settled=lambda trial, theta: False,
-        lower=np.full(1, -np.inf),
-        upper=np.full(1, np.inf),
-        max_halvings=3,
-    )
+    damping = judged_by_the_gradient()
     damping.begin(flat(theta), theta)
     trial = damping.propose(flat(theta), theta)
     assert not damping.acceptable(flat(trial, noise=5e-13), flat(theta))
