@@ -160,9 +160,9 @@ def update(
       10^3-10^4 DOFs, up to 74 times faster than the subspace. It does not
       converge (and says so: ``converged`` False, a warning) where the model
       with the test DOFs fixed resonates just above the measured band (10^6
-      DOFs, 300 test DOFs: 1.7e-6 off in 45 times the floor; from 1e-4 off
-      the exact values it ended 3.2e-6 off: its own convergence, not the
-      data, sets that error);
+      DOFs, 300 test DOFs: the subspace ended 1.7e-6 off; the direct steps
+      that then take over, at most five, came to 6.7e-7 in 54 times the
+      floor, still flagged not converged);
     - with noisy shapes every one of these is an equation-error fit, biased
       by the noise (the group values shrink): give ``noise=`` (each result is
       then tested against it, ``details["chi2"]``, and warns where it is
