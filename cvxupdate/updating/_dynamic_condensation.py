@@ -345,8 +345,8 @@ def _direct_after(subspace: UpdateResult, run_direct: Callable[..., UpdateResult
 
     On a 30,000-DOF truss boom at p = 30 with exact modes the subspace's steps ended 0.08 off after 46 steps,
     not converged, where the direct elimination came back 2.8e-9 off in 4 (RESULTS.md, "Which elimination
-    by model size"). Its result says what the subspace did: ``details["subspace_attempt"]`` keeps that run's message
-    and warnings.
+    by model size"). Its result says what the subspace did: ``details["subspace_attempt"]`` keeps that run's
+    message, warnings, theta, status, residual norm, history and details.
     """
     attempt = {
         "message": subspace.message,
