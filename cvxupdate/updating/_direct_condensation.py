@@ -283,7 +283,7 @@ def direct_condensation(
             "measure other DOFs"
         )
     problem.diagnose(state[1]).require()
-    first_errors = state[0]
+    start_residual = float(np.linalg.norm(state[0]))
     # From a given start no prior: it would pull the steps back toward the nominal values the start has left
     # (the trust region still bounds each step).
     prior = None
@@ -300,7 +300,7 @@ def direct_condensation(
         )
     prior_weight = prior.relative if prior is not None else 0.0
     history: list[IterationRecord] = []
-    status = MAX_ITER
+    status, at_roundoff = MAX_ITER, False
     for _ in range(max_iter):
         floor = (CONDENSATION_RESIDUAL_ROUNDOFF * problem.residual_scale(theta)) ** 2
         reach = CONDENSATION_TRUST * _sizes(theta, model.nominal)
@@ -315,12 +315,23 @@ def direct_condensation(
         if status == STALLED or settled:
             break
         if prior is None and steps_at_roundoff(history):
-            status = STALLED
+            status, at_roundoff = STALLED, True
             break
         status = MAX_ITER
-    start_residual = float(np.linalg.norm(first_errors))
     return _result(
-        problem, theta, state, status, history, lower, upper, tol, prior_weight, method, begun, start_residual
+        problem,
+        theta,
+        state,
+        status,
+        history,
+        lower,
+        upper,
+        tol,
+        prior_weight,
+        method,
+        begun,
+        start_residual,
+        at_roundoff,
     )
 
 
@@ -404,11 +415,12 @@ def _result(
     method: str,
     start: str,
     start_residual: float,
+    at_roundoff: bool,
 ) -> UpdateResult:
     model = problem.model
     theta, active = snap_to_bounds(theta, lower, upper, value_tolerance(theta, DYNAMIC_RESIDUAL_ACTIVE_RTOL))
     errors, jacobian, unmeasured = state
-    if status == STALLED and steps_at_roundoff(history):
+    if at_roundoff:  # stalled by steps_at_roundoff, not by the line search
         smallest = min(record.relative_change for record in history)
         warnings: tuple[str, ...] = (
             f"the Gauss-Newton steps stopped shrinking at about {smallest:.2g} of theta (the last "
