@@ -430,6 +430,26 @@ CONDENSATION_DIRECT_MAX_DOFS = 10_000
 CONDENSATION_ROUNDOFF_STEPS = 3
 CONDENSATION_ROUNDOFF_FLAT = 1e-10
 
+#: The iterative elimination (``elimination="iterative"``): each mode's expansion has converged where its
+#: preconditioned residual ``||K_dd^{-1} rho_i||`` is at most CONDENSATION_CG_RTOL of ``||u_i||``; the duals of
+#: the exact gradient to CONDENSATION_DUAL_CG_RTOL; an evaluation whose conjugate gradients take more than
+#: CONDENSATION_CG_MAX_ITER iterations is undefined (as at a pole). On the benchmark's 10^5-DOF models they took
+#: 1-11 iterations per evaluation, each from the last expansions.
+CONDENSATION_CG_RTOL = 1e-12
+CONDENSATION_DUAL_CG_RTOL = 1e-12
+#: ... and the duals (the exact gradient's correction) are solved only where the residual norm fell by less than
+#: CONDENSATION_DUAL_FALL since the last Jacobian, and is above CONDENSATION_DUAL_ROUNDOFF times its round-off.
+CONDENSATION_DUAL_FALL = 0.1
+CONDENSATION_DUAL_ROUNDOFF = 1e3
+#: ... and its report of the model with the test DOFs fixed (``details["fixed_interface"]``): the lowest
+#: CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS Ritz values by LOBPCG, preconditioned by its factorization, to this
+#: relative residual in at most this many iterations (the full eigensolution where they lie below
+#: CONDENSATION_NEAR_BAND times the highest measured eigenvalue, or LOBPCG fails).
+CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS = 3
+CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL = 1e-4
+CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER = 40
+CONDENSATION_CG_MAX_ITER = 200
+
 #: Where the subspace elimination chosen by ``elimination="auto"`` did not converge, the direct elimination
 #: goes on from its result, for at most CONDENSATION_FALLBACK_STEPS steps, on models with at most this many
 #: unmeasured DOFs. From near the answer its steps converge fast where the subspace's had stalled; each

@@ -75,6 +75,9 @@ NEAR_POLES = (
 class _DirectCondensation:
     """Every mode's condensation residual and its exact Jacobian at any theta, one factorization per mode."""
 
+    #: The ``details["elimination"]`` of its results.
+    elimination = "direct"
+
     def __init__(self, model: ParameterizedModel, data: ModalData, backend: str) -> None:
         self.model, self.backend = model, backend
         self.phi, self.lam = np.asarray(data.shapes), np.asarray(data.eigenvalues)
@@ -197,6 +200,22 @@ class _DirectCondensation:
             tol=CONDENSATION_FIXED_INTERFACE_RTOL,
         )
 
+    def undefined_at_start(self) -> Exception:
+        """What to raise where the residual is undefined at the start."""
+        return DataError(
+            "a measured eigenvalue coincides with an eigenvalue of the model with the test DOFs fixed at the "
+            "start (the nominal values moved into the bounds): its unmeasured components are not determined; "
+            "measure other DOFs"
+        )
+
+    def summary(self) -> str:
+        """How the unmeasured DOFs were eliminated, for the result's message."""
+        return f"each mode's block factored at every evaluation ({self.factorizations} factorizations in all)"
+
+    def counts(self) -> dict[str, int]:
+        """What the elimination did, for the result's details."""
+        return {"factorizations": self.factorizations}
+
     def diagnose(self, jacobian: np.ndarray) -> Identifiability:
         """The identifiability diagnosis of the Jacobian (``J``, its columns the groups)."""
         model = self.model
@@ -217,6 +236,7 @@ def direct_condensation(
     backend: str,
     method: str,
     start: np.ndarray | None = None,
+    problem: _DirectCondensation | None = None,
 ) -> UpdateResult:
     """Minimize ``sum_i ||e_i(theta)||^2`` (Eq. 2 at the test DOFs, each mode's unmeasured DOFs eliminated
     exactly) by Gauss-Newton with the exact Jacobian, one factorization per mode and evaluation.
@@ -245,6 +265,10 @@ def direct_condensation(
         Where the steps start, within the bounds (a subspace run's result that did not converge), unless
         its residual is undefined there (a pole); else, and by default, at ``reference``. From ``start``
         the steps are not regularized toward ``reference``.
+    problem : optional
+        The residual and its Jacobian at any theta: by default each mode's block factored
+        (``elimination="direct"``); the iterative elimination passes its own
+        (:class:`~cvxupdate.updating._iterative_condensation.IterativeCondensation`).
 
     Returns
     -------
@@ -268,7 +292,8 @@ def direct_condensation(
     IdentifiabilityError
         If the Jacobian at the start does not determine every group.
     """
-    problem = _DirectCondensation(model, data, backend)
+    if problem is None:
+        problem = _DirectCondensation(model, data, backend)
     theta, state, begun = reference.copy(), None, "nominal"
     if start is not None:
         state = problem.evaluate(start)
@@ -277,11 +302,7 @@ def direct_condensation(
     if state is None:
         state = problem.evaluate(reference)
     if state is None:
-        raise DataError(
-            "a measured eigenvalue coincides with an eigenvalue of the model with the test DOFs fixed at the "
-            "start (the nominal values moved into the bounds): its unmeasured components are not determined; "
-            "measure other DOFs"
-        )
+        raise problem.undefined_at_start()
     problem.diagnose(state[1]).require()
     start_residual = float(np.linalg.norm(state[0]))
     # From a given start no prior: it would pull the steps back toward the nominal values the start has left
@@ -439,22 +460,20 @@ def _result(
     shapes = np.empty((model.n_dof, problem.lam.size))
     shapes[problem.a], shapes[problem.d] = problem.phi, unmeasured
     details = {
-        "elimination": "direct",
+        "elimination": problem.elimination,
         "expanded": ModalData(shapes, problem.lam),
         "iterations": len(history),
         "identifiability": problem.diagnose(jacobian),
         "start": start,
         "start_residual": start_residual,
-        "factorizations": problem.factorizations,
+        **problem.counts(),
         "prior_weight": prior_weight,
         "relative_residual": relative,
         "fixed_interface": float(ratios[0]) if ratios.size else np.inf,
         "fixed_interface_dofs": tuple(int(dof) for dof in near_dofs),
     }
-    message = (
-        f"dynamic condensation by Gauss-Newton from the {start} start, each mode's block factored at every "
-        f"evaluation ({problem.factorizations} factorizations in all), {len(history)} step(s)"
-    )
+    steps = len(history)
+    message = f"dynamic condensation by Gauss-Newton from the {start} start, {problem.summary()}, {steps} step(s)"
     return group_result(
         model,
         theta,

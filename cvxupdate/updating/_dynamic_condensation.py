@@ -100,6 +100,7 @@ from ..system._identifiability import diagnose_matrix
 from ._condensation_warnings import fixed_interface_warnings, relative_residual, residual_warnings, stop_warnings
 from ._direct_condensation import at_box_edge, direct_condensation
 from ._dynamic_residual import bounded_descent, residual_cost
+from ._iterative_condensation import IterativeCondensation, NotDefinite
 from ._subspace import SubspaceCondensation
 from .iterated import check_iteration
 
@@ -119,12 +120,23 @@ DYNAMIC_CONDENSATION = "dynamic-condensation"
 
 #: The ``elimination=`` choices of the exact path: chosen by the problem's shape, the Galerkin subspace, or a
 #: factorization per mode.
-ELIMINATIONS = ("auto", "subspace", "direct")
+ELIMINATIONS = ("auto", "subspace", "direct", "iterative")
 
 
-def choose_elimination(elimination: str, n_groups: int, n_test_dofs: int, n_unmeasured: int) -> str:
+def choose_elimination(
+    elimination: str, n_groups: int, n_test_dofs: int, n_unmeasured: int, n_modes: int | None = None
+) -> str:
     """The elimination ``elimination="auto"`` stands for: ``"direct"`` with at least as many groups as test
-    DOFs (``p >= r``) or at most ``CONDENSATION_DIRECT_MAX_DOFS`` unmeasured DOFs, else ``"subspace"``.
+    DOFs (``p >= r``) or at most ``CONDENSATION_DIRECT_MAX_DOFS`` unmeasured DOFs; else ``"iterative"`` where
+    the Jacobian has more columns in all than test DOFs (``p m > r``, ``n_modes`` given: the subspace then holds
+    Guyan's ``T`` as well, and the iterative elimination forms the same ``T`` once and no subspace); else
+    ``"subspace"``. Where the iterative elimination cannot run or does not converge, ``"auto"`` goes on
+    with the subspace (:func:`dynamic_condensation`).
+
+    On the benchmark's 10^5-DOF models at p = 100 (RESULTS.md, "The iterative elimination") the iterative
+    elimination took 5.5 and 7.2 times the floor where the subspace took 13.2 and 9.0, both within 1e-8;
+    at p = 6 (``p m < r``) the subspace was the faster (its first subspace has 30 vectors, the static
+    adjoint 300).
 
     On the benchmark truss with r = 300 (RESULTS.md, "Many groups: which elimination") the subspace's
     steps crept at p = 300 (23 steps, 6 times the direct elimination's time at 9,600 DOFs) and did not
@@ -136,7 +148,9 @@ def choose_elimination(elimination: str, n_groups: int, n_test_dofs: int, n_unme
     """
     if elimination != "auto":
         return elimination
-    return "direct" if n_groups >= n_test_dofs or n_unmeasured <= CONDENSATION_DIRECT_MAX_DOFS else "subspace"
+    if n_groups >= n_test_dofs or n_unmeasured <= CONDENSATION_DIRECT_MAX_DOFS:
+        return "direct"
+    return "iterative" if n_modes is not None and n_groups * n_modes > n_test_dofs else "subspace"
 
 
 @dataclasses.dataclass
@@ -316,12 +330,31 @@ def dynamic_condensation(
     lower, upper = resolve_bounds(bounds, model.nominal, model.names)
     reference = np.clip(model.nominal, lower, upper)
     incomplete = data.dofs is not None and data.n_rows < model.n_dof
-    chosen = choose_elimination(elimination, model.n_groups, data.n_rows, model.n_dof - data.n_rows)
+    chosen = choose_elimination(elimination, model.n_groups, data.n_rows, model.n_dof - data.n_rows, data.n_modes)
     run_direct = functools.partial(
         direct_condensation, model, data, reference, lower, upper, tol=tol, backend=backend, method=DYNAMIC_CONDENSATION
     )
     if chosen == "direct" and incomplete:
         return run_direct(max_iter=max_iter)
+    attempt: dict[str, Any] | None = None
+    if chosen == "iterative" and incomplete:
+        try:
+            problem = IterativeCondensation(model, data, reference, backend)
+            iterative = run_direct(max_iter=max_iter, problem=problem)
+        except NotDefinite as error:
+            if elimination != "auto":
+                raise
+            attempt = {"message": str(error)}
+        else:
+            if iterative.converged or elimination != "auto":
+                return iterative
+            attempt = {
+                "message": iterative.message,
+                "warnings": iterative.warnings,
+                "theta": iterative.theta,
+                "status": iterative.status,
+                "residual_norm": iterative.residual_norm,
+            }
     result = _subspace_path(model, data, reference, lower, upper, tol, max_iter, backend, refactor)
     if (
         elimination == "auto"
@@ -333,7 +366,14 @@ def dynamic_condensation(
         # Not where the data are not reproduced (a residual of 45 % of its terms on the 96,000-DOF truss with
         # noise of 1 % of each mode's peak): the elimination is not what stops such a run, and the direct
         # elimination's steps crept there for minutes (truss booms of 3,000-30,000 DOFs, RESULTS.md).
-        return _direct_after(result, run_direct, max_iter)
+        result = _direct_after(result, run_direct, max_iter)
+    if attempt is not None:  # the iterative elimination ran first, or could not: say so
+        note = f"the iterative elimination did not converge or could not run first ({attempt['message']})"
+        result = dataclasses.replace(
+            result,
+            message=f"{result.message}; {note}",
+            details=frozen_details({**result.details, "iterative_attempt": attempt}),
+        )
     return result
 
 

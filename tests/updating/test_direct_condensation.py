@@ -149,7 +149,8 @@ def test_the_option_is_checked(tam):
 def test_auto_takes_the_direct_elimination_with_more_groups_than_test_dofs_or_few_dofs(tam, monkeypatch):
     """``elimination="auto"`` (the default): direct where p >= r (Problem 2: p = 6, r = 5) or where the model is
     small, the subspace where p < r on a large model (the same model measured at 7 DOFs, with the size limit
-    set to zero); an explicit choice is kept; the result says which ran."""
+    set to zero) unless p m > r (then the iterative elimination); an explicit choice is kept; the result says
+    which ran."""
     large = CONDENSATION_DIRECT_MAX_DOFS + 1
     assert choose_elimination("auto", 1000, 300, large) == choose_elimination("auto", 300, 300, large) == "direct"
     assert choose_elimination("auto", 299, 300, large) == choose_elimination("auto", 100, 300, large) == "subspace"
@@ -169,6 +170,10 @@ def test_auto_takes_the_direct_elimination_with_more_groups_than_test_dofs_or_fe
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
     monkeypatch.setattr(dynamic_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
     res = cu.update(tam.model, seven, reduction="dynamic")
+    assert res.details["elimination"] == "iterative"  # p m = 12 > r = 7 (test_iterative_condensation.py)
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
+    one = cu.ModalData(seven.shapes[:, :1], seven.eigenvalues[:1], dofs=seven.dofs)  # p m = 6 < r = 7
+    res = cu.update(tam.model, one, reduction="dynamic")
     assert res.details["elimination"] == "subspace"
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
 

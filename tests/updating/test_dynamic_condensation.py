@@ -73,7 +73,7 @@ def test_every_dof_measured_is_one_linear_fit(kabe):
     np.testing.assert_allclose(res.theta, cu.update(kabe.model, kabe.simulated).theta, rtol=1e-9)
 
 
-@pytest.mark.parametrize("elimination", ["subspace", "direct"])
+@pytest.mark.parametrize("elimination", ["subspace", "direct", "iterative"])
 @hypothesis_settings(PINNED, max_examples=15)
 @given(measured(), st.integers(1, 3))
 def test_random_structures_match_the_dynamic_residual_with_exact_data(elimination, case, n_modes):
@@ -521,6 +521,11 @@ def _subspace_cut_short(monkeypatch):
 
     monkeypatch.setattr(condensation_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
     monkeypatch.setattr(condensation_module, "_subspace_path", one_step)
+    # p m = 12 > r = 7 on the seven DOFs below: auto would take the iterative elimination first (its own tests)
+    chosen = condensation_module.choose_elimination
+    monkeypatch.setattr(
+        condensation_module, "choose_elimination", lambda elimination, *shape: chosen(elimination, *shape[:3])
+    )
 
 
 def _seven_dofs(tam):

@@ -1,0 +1,312 @@
+"""The exact path by iteration: each mode's expansion by conjugate gradients, one factorization in all.
+
+The residual is the other eliminations' (:mod:`._direct_condensation`): with the
+test DOFs ``a``, the others ``d`` and ``D = K(theta) - lambda_i M``,
+
+    e_i(theta) = D_aa phi_a,i + D_ad u_i,   D_dd u_i = -D_da phi_a,i,
+
+zero at the exact parameters. Here every ``u_i`` is solved to
+``CONDENSATION_CG_RTOL`` by block conjugate gradients (one column per mode)
+preconditioned by one factorization of ``K_dd`` at the nominal values, each
+evaluation starting from the last expansions: the residual is exact, at a few
+solves per mode and evaluation where the direct elimination factors every mode's
+block. The Gauss-Newton steps take the Jacobian through the static (Guyan)
+adjoint at the nominal values,
+
+    J_i ~ W_0^T K_j psi_i,   W_0 = [I; -K_dd^{-1} K_da]   (Eq. 11's T, r solves once),
+
+where the exact Jacobian has ``W_i = [I; -D_dd^{-1} D_da]`` (``r`` solves per mode
+and evaluation). Its error, about ``lambda / mu_1`` (the measured eigenvalues over
+the lowest one with the test DOFs fixed) plus theta's distance from the nominal
+values, sets the rate at which the steps converge (a chord method: linearly, about
+tenfold per step on the benchmark's 10^5-DOF models), not where they end: every
+step's residual is exact. So that they end where the exact gradient vanishes (noisy
+modes), the Jacobian carries the rank-one correction that makes ``J^T e`` the exact
+gradient ``sum_i (K_j psi_i)^T [e_i; -z_i]``, ``D_dd z_i = D_da e_i`` (the duals, by
+the same conjugate gradients). ``J W_0`` is formed once, through the elements where
+the model has them (``(B_j W_0)^T diag(k_j) B_j psi_i``), else through each group's
+rows.
+
+Conjugate gradients need every ``D_dd(theta, lambda_i)`` positive definite: a
+measured eigenvalue below the lowest of the model with the test DOFs fixed. Where
+it is not (or the iteration does not converge) an evaluation is undefined, like a
+pole; at the start :class:`NotDefinite` says so, and ``elimination="auto"`` then
+takes the other eliminations.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .._defaults import (
+    CONDENSATION_CG_MAX_ITER,
+    CONDENSATION_CG_RTOL,
+    CONDENSATION_DUAL_CG_RTOL,
+    CONDENSATION_DUAL_FALL,
+    CONDENSATION_DUAL_ROUNDOFF,
+    CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER,
+    CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL,
+    CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS,
+    CONDENSATION_RESIDUAL_ROUNDOFF,
+)
+from .._linalg.factorization import factorize
+from ..errors import ReductionError
+from ..modal._modal_data import ModalData
+from ..model._parameterized import ParameterizedModel
+from ._direct_condensation import _DirectCondensation
+from ._subspace import subspace_memory_limit
+
+__all__ = ["IterativeCondensation", "NotDefinite", "block_conjugate_gradients"]
+
+
+class NotDefinite(ReductionError):
+    """The iterative elimination cannot run: some ``D_dd(theta, lambda_i)`` is not positive definite at the
+    start, its conjugate gradients did not converge, or its adjoint would not fit in memory."""
+
+
+class IterativeCondensation(_DirectCondensation):
+    """Every mode's condensation residual (exact) and the static adjoint's Jacobian at any theta, from one
+    factorization of ``K_dd`` at ``reference``."""
+
+    elimination = "iterative"
+
+    def __init__(self, model: ParameterizedModel, data: ModalData, reference: np.ndarray, backend: str) -> None:
+        super().__init__(model, data, backend)
+        a, d, r = self.a, self.d, self.a.size
+        k_dd, k_da, _ = self._blocks(model.stiffness(reference))
+        self.factor = factorize(k_dd, backend, name="K_dd at the nominal values")
+        self.factorizations = 1
+        self.solves = 0
+        self.iterations = 0
+        maps, weights = _group_maps(model, a, d)
+        rows = sum(int(matrix.shape[0]) for matrix in maps)
+        needed = 8 * (d.size * r + rows * r)
+        if needed > subspace_memory_limit():
+            raise NotDefinite(
+                f"the static adjoint's {needed / 2**30:.1f} GiB (K_dd^{{-1}} K_da and the groups' {rows} rows times "
+                f"{r} test DOFs) would exceed the exact path's memory limit"
+            )
+        # Z_0 = K_dd^{-1} K_da, then each group's map applied to W_0 = [I; -Z_0], row blocks at a time.
+        z0 = np.empty((d.size, r))  # row-major: the groups' sparse products below read it as it is
+        for columns, solution in self.factor.solve_blocks(k_da):
+            z0[:, columns] = solution
+        self.solves += r
+        self.maps, self.weights = maps, weights
+        self.adjoint = [_times_adjoint(matrix, a, d, z0) for matrix in maps]
+        del z0
+        self._expansions: np.ndarray | None = None
+        self._duals: np.ndarray | None = None
+        self._norm: float | None = None  # the residual's norm where the Jacobian was last formed
+
+    def _precondition(self, residual: np.ndarray) -> np.ndarray:
+        self.solves += residual.shape[1]
+        return self.factor.solve(residual)
+
+    def _cg(self, k_dd: Any, rhs: np.ndarray, start: np.ndarray | None, rtol: float) -> np.ndarray | None:
+        lam = self.lam
+
+        def apply(vectors: np.ndarray) -> np.ndarray:
+            return np.asarray(k_dd @ vectors) - np.asarray(self.m_dd @ vectors) * lam
+
+        solved = block_conjugate_gradients(
+            apply, self._precondition, rhs, np.zeros_like(rhs) if start is None else start, rtol
+        )
+        if solved is None:
+            return None
+        self.iterations += solved[1]
+        return solved[0]
+
+    def evaluate(self, theta: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, Any, np.ndarray] | None:
+        """The stacked residual (r m,), the static adjoint's Jacobian with the exact gradient (r m, p; None
+        unless ``jacobian``) and the expansions ``u`` (n_d, m); None where some ``D_dd(theta, lambda_i)`` is
+        not positive definite or its conjugate gradients did not converge."""
+        k_dd, k_da, k_aa = self._blocks(self.model.stiffness(theta))
+        lam, phi = self.lam, self.phi
+        loads = -(np.asarray(k_da @ phi) - np.asarray(self.m_da @ phi) * lam)
+        unmeasured = self._cg(k_dd, loads, self._expansions, CONDENSATION_CG_RTOL)
+        if unmeasured is None:
+            return None
+        self._expansions = unmeasured
+        k_ad = k_da.T
+        errors = np.asarray(k_aa @ phi) - np.asarray(self.m_aa @ phi) * lam
+        errors = errors + np.asarray(k_ad @ unmeasured) - np.asarray(self.m_da.T @ unmeasured) * lam
+        stacked = errors.T.ravel()  # mode by mode, as the direct elimination's
+        if not jacobian:
+            return stacked, None, unmeasured
+        n, m, p = self.model.n_dof, lam.size, self.model.n_groups
+        psi = np.empty((n, m))
+        psi[self.a], psi[self.d] = phi, unmeasured
+        duals = None
+        # The duals where the residual has stopped falling tenfold per step, well above its round-off: there
+        # the exact gradient decides where the steps end (noisy modes). Where it still falls (exact modes) the
+        # steps go to its zero, and near round-off the correction's ratio of two round-off sized terms is
+        # noise (on the benchmark truss at p = 100 it left theta 1.2e-8 off where the plain chord came to 1.9e-9).
+        norm = float(np.linalg.norm(errors))
+        falling = self._norm is None or norm < CONDENSATION_DUAL_FALL * self._norm  # the start: not yet known
+        self._norm = norm
+        above = norm > CONDENSATION_DUAL_ROUNDOFF * CONDENSATION_RESIDUAL_ROUNDOFF * self.residual_scale(theta)
+        if above and not falling:
+            dual_loads = np.asarray(k_da @ errors) - np.asarray(self.m_da @ errors) * lam
+            duals = self._cg(k_dd, dual_loads, self._duals, CONDENSATION_DUAL_CG_RTOL)
+            if duals is None:
+                return None
+            self._duals = duals
+        approximate = np.empty((m, self.a.size, p))
+        gradient = np.zeros(p)
+        adjoint_weights = np.empty((n, m))
+        if duals is not None:
+            adjoint_weights[self.a], adjoint_weights[self.d] = errors, -duals
+        for j, (matrix, weights, adjoint) in enumerate(zip(self.maps, self.weights, self.adjoint, strict=True)):
+            forces = weights * np.asarray(matrix @ psi)  # (rows, m): diag(k_j) B_j psi_i
+            approximate[:, :, j] = (adjoint.T @ forces).T
+            if duals is not None:  # psi_i^T K_j [e_i; -z_i], summed over the modes
+                if isinstance(matrix, _RowsOf):
+                    gradient[j] = float(np.sum(np.asarray(matrix.matrix @ psi) * adjoint_weights[matrix.rows]))
+                else:
+                    gradient[j] = float(np.sum(forces * np.asarray(matrix @ adjoint_weights)))
+        matrix_ = approximate.reshape(m * self.a.size, p)
+        norm2 = float(stacked @ stacked)
+        if duals is not None and norm2 > 0:
+            # The rank-one correction that makes J^T e the exact gradient (a chord's fixed point is then where
+            # the exact gradient vanishes).
+            matrix_ = matrix_ + np.outer(stacked, (gradient - matrix_.T @ stacked) / norm2)
+        return stacked, matrix_, unmeasured
+
+    def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
+        """As the direct elimination's (:meth:`_DirectCondensation.fixed_interface`), where the lowest ratio is
+        below ``below``; above it only the lowest few Ritz values of ``(K_dd(theta), M_dd)`` by LOBPCG
+        preconditioned by the one factorization (upper bounds, to ``CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL``;
+        the full eigensolution took 5.3 s, two floors, on the 100,800-DOF plate), and no DOFs."""
+        k_dd = self._blocks(self.model.stiffness(theta))[0]
+        n = self.d.size
+        count = min(CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS, n // 5)
+        if count >= 1:
+            start = np.random.default_rng(0).standard_normal((n, count))  # a fixed start: a reproducible report
+            operator = spla.LinearOperator((n, n), matvec=self.factor.solve, matmat=self.factor.solve, dtype=float)
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # a run that misses the tolerance is judged below
+                    values, _ = spla.lobpcg(
+                        k_dd,
+                        start,
+                        B=self.m_dd,
+                        M=operator,
+                        largest=False,
+                        tol=CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL,
+                        maxiter=CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER,
+                    )
+            except (np.linalg.LinAlgError, ValueError):
+                values = None
+            if values is not None and np.all(np.isfinite(values)):
+                ratios = np.sort(np.asarray(values)) / float(self.lam.max())
+                if ratios[0] >= below:
+                    return ratios, np.zeros(0, dtype=int)
+        return super().fixed_interface(theta, below)
+
+    def undefined_at_start(self) -> Exception:
+        return NotDefinite(
+            "the iterative elimination cannot run at the start (the nominal values moved into the bounds): some "
+            "measured eigenvalue lies above the lowest eigenvalue of the model with the test DOFs fixed (its "
+            "D_dd = K_dd - lambda M_dd is not positive definite), or a mode's conjugate gradients did not "
+            f"converge in {CONDENSATION_CG_MAX_ITER} iterations; use elimination='direct' or 'subspace'"
+        )
+
+    def counts(self) -> dict[str, int]:
+        return {"factorizations": self.factorizations, "solves": self.solves, "cg_iterations": self.iterations}
+
+    def summary(self) -> str:
+        return (
+            f"each mode's expansion by conjugate gradients preconditioned by one factorization of K_dd "
+            f"({self.iterations} block iterations, {self.solves} solved columns), the Jacobian through the static "
+            "adjoint"
+        )
+
+
+def block_conjugate_gradients(
+    apply: Any, precondition: Any, rhs: np.ndarray, start: np.ndarray, rtol: float, max_iter: int | None = None
+) -> tuple[np.ndarray, int] | None:
+    """Preconditioned conjugate gradients on each column of ``rhs`` at once (each its own coefficients).
+
+    Stops where every column's preconditioned residual ``||M^{-1} r_i||`` is at most ``rtol`` times
+    ``||x_i||``; None where a search direction meets a curvature that is not positive (the operator is
+    not definite) or ``max_iter`` (``CONDENSATION_CG_MAX_ITER``) iterations pass first. Returns the
+    solutions and the iterations taken.
+    """
+    limit = CONDENSATION_CG_MAX_ITER if max_iter is None else max_iter
+    x = np.array(start, dtype=np.float64, order="F", copy=True)
+    residual = rhs - apply(x)
+    z = precondition(residual)
+    direction = z.copy()
+    rz = np.einsum("ij,ij->j", residual, z)
+    for iteration in range(limit + 1):
+        sizes = np.linalg.norm(x, axis=0)
+        errors = np.linalg.norm(z, axis=0)
+        if np.all(errors <= rtol * sizes):
+            return x, iteration
+        if iteration == limit:
+            return None
+        product = apply(direction)
+        curvature = np.einsum("ij,ij->j", direction, product)
+        moving = np.linalg.norm(direction, axis=0) > 0
+        if np.any(moving & ~(curvature > 0)):
+            return None
+        alpha = np.divide(rz, curvature, out=np.zeros_like(rz), where=moving)
+        x += direction * alpha
+        residual -= product * alpha
+        z = precondition(residual)
+        rz_next = np.einsum("ij,ij->j", residual, z)
+        beta = np.divide(rz_next, rz, out=np.zeros_like(rz), where=rz != 0)
+        direction = z + direction * beta
+        rz = rz_next
+    return None  # pragma: no cover (the loop returns)
+
+
+def _group_maps(model: ParameterizedModel, a: np.ndarray, d: np.ndarray) -> tuple[list[Any], list[np.ndarray]]:
+    """Each group's ``(S_j, w_j)`` with ``K_j = S_j^T diag(w_j) S_j`` on the rows it acts through: its elements'
+    deformations where the model has them, else ``S_j`` the rows it reaches of ``K_j`` itself and ``w_j = 1``
+    (``K_j psi = S_j^T ...`` is then not formed: only ``W_0^T K_j psi = (S_j W_0)^T (S_j psi)`` restricted
+    to those rows, with ``S_j`` the selection of the rows)."""
+    if model.deformations is not None:
+        return (
+            [sp.csr_array(B) for B, _ in model.deformations],
+            [np.asarray(k, dtype=np.float64)[:, None] for _, k in model.deformations],
+        )
+    maps, weights = [], []
+    for group in model.groups:
+        csr = sp.csr_array(group)
+        rows = np.flatnonzero(np.diff(csr.indptr))
+        maps.append(_RowsOf(csr, rows))
+        weights.append(np.ones((rows.size, 1)))
+    return maps, weights
+
+
+class _RowsOf:
+    """``K_j``'s rows that are not empty, as the map ``x -> (K_j x)[rows]`` (shape ``(rows, n)``), and its
+    adjoint product, for the groups of a model without element data: ``(K_j W_0)[rows]^T (psi[rows])`` is
+    ``W_0^T K_j psi``."""
+
+    def __init__(self, matrix: sp.csr_array, rows: np.ndarray) -> None:
+        self.matrix, self.rows = matrix[rows], rows
+        self.shape = (rows.size, matrix.shape[1])
+
+    def __matmul__(self, vectors: np.ndarray) -> np.ndarray:
+        return np.asarray(vectors)[self.rows]
+
+    def operand(self) -> sp.csr_array:
+        return self.matrix
+
+
+def _times_adjoint(matrix: Any, a: np.ndarray, d: np.ndarray, z0: np.ndarray) -> np.ndarray:
+    """``S_j W_0`` (rows, r) for ``W_0 = [I; -Z_0]`` (``Z_0`` row-major: a column-major one is copied by every
+    sparse product); for a model without element data ``(K_j W_0)[rows]``."""
+    operand = matrix.operand() if isinstance(matrix, _RowsOf) else matrix
+    csr = sp.csr_array(operand)
+    out = -np.asarray(csr[:, d] @ z0)
+    coupled = sp.coo_array(csr[:, a])
+    np.add.at(out, (coupled.coords[0], coupled.coords[1]), coupled.data)
+    return out

@@ -1,0 +1,163 @@
+"""The iterative elimination (``elimination="iterative"``): exact residuals by conjugate gradients, the static
+adjoint's Jacobian with the exact gradient, one factorization in all."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import cvxupdate as cu
+from cvxupdate.updating import _dynamic_condensation as condensation_module
+from cvxupdate.updating import _iterative_condensation as iterative_module
+from cvxupdate.updating._direct_condensation import _DirectCondensation
+from cvxupdate.updating._iterative_condensation import IterativeCondensation, NotDefinite, block_conjugate_gradients
+from tests.helpers import measured_at_few_dofs
+
+
+def _truss_measured_at(r, m, noise=0.0):
+    """A 1,080-DOF truss boom (6 groups) at r test DOFs where its six lowest modes move, its m lowest exact modes (with
+    noise of ``noise`` times each mode's peak on every shape entry), and the exact theta."""
+    model = cu.problems.space_truss(20, 2, 6, booms=2, tied=True)
+    exact = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 7)))
+    modes = cu.normal_modes(model.with_nominal(exact), n_modes=6)  # the DOFs where the six lowest move
+    energy = np.sum(modes.shapes**2, axis=1)
+    moving = np.flatnonzero(energy > 1e-3 * energy.max())
+    dofs = np.sort(np.random.default_rng(0).choice(moving, size=r, replace=False))
+    shapes = modes.shapes[dofs][:, :m]
+    if noise:
+        rng = np.random.default_rng(5)
+        shapes = shapes + noise * np.abs(shapes).max(axis=0) * rng.standard_normal(shapes.shape)
+    return model, cu.ModalData(shapes, modes.eigenvalues[:m], dofs=dofs), exact
+
+
+def test_problem_2_comes_back_exact(tam):
+    """Problem 2 (DOFs 2, 5-8, exact modes 1-2): the exact values (Table 4's k1-k6 = 50, 40, 60, 20, 30, 10)
+    to 1e-10, as the direct elimination."""
+    data = tam.exact_modes(2)
+    res = cu.update(tam.model, data, reduction="dynamic", elimination="iterative")
+    direct = cu.update(tam.model, data, reduction="dynamic", elimination="direct")
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
+    np.testing.assert_allclose(res.theta, direct.theta, rtol=1e-10)
+    assert res.converged and res.warnings == () and res.details["elimination"] == "iterative"
+    assert res.details["factorizations"] == 1 and res.details["solves"] > 0 and res.details["cg_iterations"] > 0
+    assert "conjugate gradients" in res.message
+
+
+@pytest.mark.parametrize(("r", "m"), [(30, 4), (30, 6), (40, 6), (60, 4)])
+def test_exact_modes_come_back_exact(r, m):
+    """Exact modes at 30-60 of 1,080 DOFs: the exact values to 1e-9, converged."""
+    model, data, exact = _truss_measured_at(r, m)
+    res = cu.update(model, data, reduction="dynamic", elimination="iterative")
+    assert res.converged, res.warnings
+    np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
+
+
+def test_noisy_modes_end_where_the_exact_gradient_vanishes(monkeypatch):
+    """With noise (0.1 % of each mode's peak) the steps end at the direct elimination's stationary point (exact
+    Jacobian) to 1e-9; without the duals' correction of the gradient they end 2.8e-3 away (the chord's own
+    fixed point, where the static adjoint's gradient vanishes)."""
+    model, data, _ = _truss_measured_at(40, 4, noise=1e-3)
+    direct = cu.update(model, data, reduction="dynamic", elimination="direct")
+    res = cu.update(model, data, reduction="dynamic", elimination="iterative")
+    assert direct.converged and res.converged
+    np.testing.assert_allclose(res.theta, direct.theta, rtol=1e-9)
+    monkeypatch.setattr(iterative_module, "CONDENSATION_DUAL_ROUNDOFF", np.inf)
+    plain = cu.update(model, data, reduction="dynamic", elimination="iterative")
+    assert np.abs(plain.theta / direct.theta - 1).max() > 1e-4
+
+
+def test_the_gradient_is_the_exact_one_where_the_duals_are_solved():
+    """At a theta where the residual is not zero, J^T e of the iterative elimination's Jacobian (the static
+    adjoint's, corrected) equals the direct elimination's exact J^T e to 1e-8; its J alone does not."""
+    model, data, exact = _truss_measured_at(40, 4, noise=1e-3)
+    theta = exact * 0.97
+    problem = IterativeCondensation(model, data, model.nominal, "auto")
+    problem._norm = 0.0  # the residual did not fall: the duals are solved
+    errors, jacobian, _ = problem.evaluate(theta)
+    exact_errors, exact_jacobian, _ = _DirectCondensation(model, data, "auto").evaluate(theta)
+    np.testing.assert_allclose(errors, exact_errors, rtol=1e-9, atol=1e-9 * np.abs(exact_errors).max())
+    gradient = exact_jacobian.T @ exact_errors
+    np.testing.assert_allclose(jacobian.T @ errors, gradient, rtol=1e-8, atol=1e-10 * np.abs(gradient).max())
+    problem._norm = np.inf  # falling: no duals, the static adjoint's gradient
+    _, static, _ = problem.evaluate(theta)
+    assert np.abs(static.T @ errors - gradient).max() > 1e-4 * np.abs(gradient).max()
+
+
+def test_bounds_hold_in_every_step(tam):
+    """A box that excludes the exact values: every iterate inside it, the bound active at the end."""
+    data = tam.exact_modes(2)
+    lower, upper = 0.5 * tam.model.nominal, 2.0 * tam.model.nominal
+    lower[1] = 1.1 * tam.exact_theta[1]
+    res = cu.update(tam.model, data, reduction="dynamic", bounds=(lower, upper), elimination="iterative")
+    for record in res.history:
+        assert np.all(record.theta >= lower - 1e-12) and np.all(record.theta <= upper + 1e-12)
+    assert res.theta[1] == pytest.approx(lower[1]) and res.active_bounds[1] == -1
+
+
+def test_poles_in_the_band_are_refused_with_the_cause():
+    """Two eigenvalues of the model with the test DOFs fixed below the highest measured one: D_dd is not
+    definite, and the error says so and names the other eliminations."""
+    model, data, _ = measured_at_few_dofs()
+    with pytest.raises(NotDefinite, match=r"not positive definite.*elimination='direct' or 'subspace'"):
+        cu.update(model, data, reduction="dynamic", elimination="iterative")
+    assert issubclass(NotDefinite, cu.ReductionError)
+
+
+def test_auto_takes_it_with_many_columns_and_falls_back_where_it_cannot_run(monkeypatch):
+    """With ``p m > r`` on a model above CONDENSATION_DIRECT_MAX_DOFS (lowered here) ``"auto"`` takes the iterative
+    elimination; where a measured eigenvalue lies above the lowest fixed-interface one it runs the subspace and
+    says why in ``details["iterative_attempt"]`` and the message."""
+    monkeypatch.setattr(condensation_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
+    model, data, exact = _truss_measured_at(30, 6)  # p m = 36 > r = 30; fixed-interface ratio 1.44
+    res = cu.update(model, data, reduction="dynamic")
+    assert res.details["elimination"] == "iterative" and res.converged
+    np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
+    model, data, _ = _truss_measured_at(24, 6)  # ratio 0.97: D_dd is not definite for the highest mode
+    res = cu.update(model, data, reduction="dynamic")
+    assert res.details["elimination"] == "subspace"
+    assert "not positive definite" in res.details["iterative_attempt"]["message"]
+    assert "the iterative elimination did not converge or could not run first" in res.message
+
+
+def test_choose_elimination_by_columns():
+    large = 10**6
+    assert condensation_module.choose_elimination("auto", 100, 300, large, 10) == "iterative"
+    assert condensation_module.choose_elimination("auto", 6, 300, large, 10) == "subspace"
+    assert condensation_module.choose_elimination("auto", 300, 300, large, 10) == "direct"
+    assert condensation_module.choose_elimination("auto", 100, 300, 1000, 10) == "direct"
+    assert condensation_module.choose_elimination("iterative", 6, 300, 1000, 10) == "iterative"
+
+
+def test_the_fixed_interface_report_matches_the_eigensolution():
+    """Above the band the report is LOBPCG's lowest Ritz value: the direct elimination's exact eigenvalue to
+    1e-3 (and at least it: an upper bound)."""
+    model, data, _ = _truss_measured_at(60, 4)  # ratio 11.2
+    theta = model.nominal
+    ratios, dofs = IterativeCondensation(model, data, theta, "auto").fixed_interface(theta, 3.0)
+    exact_ratios, _ = _DirectCondensation(model, data, "auto").fixed_interface(theta, 3.0)
+    assert exact_ratios[0] * (1 - 1e-9) <= ratios[0] <= exact_ratios[0] * (1 + 1e-3)
+    assert dofs.size == 0
+
+
+def test_block_conjugate_gradients_solves_each_column():
+    rng = np.random.default_rng(1)
+    a = rng.standard_normal((40, 40))
+    matrix = a @ a.T + 40 * np.eye(40)
+    rhs = rng.standard_normal((40, 3))
+    diagonal = np.diag(matrix)[:, None]
+    x, iterations = block_conjugate_gradients(lambda v: matrix @ v, lambda v: v / diagonal, rhs, 0 * rhs, 1e-12)
+    np.testing.assert_allclose(matrix @ x, rhs, atol=1e-9)
+    assert 0 < iterations <= 40
+    # a zero column stays zero, and a solution given as the start returns at once
+    half = np.c_[rhs[:, :1], 0 * rhs[:, :1]]
+    x0, _ = block_conjugate_gradients(lambda v: matrix @ v, lambda v: v, half, 0 * half, 1e-12)
+    assert np.all(x0[:, 1] == 0)
+    assert block_conjugate_gradients(lambda v: matrix @ v, lambda v: v, rhs, x, 1e-6)[1] == 0
+
+
+def test_block_conjugate_gradients_refuses_an_indefinite_operator_and_a_short_budget():
+    matrix = sp.diags([1.0, 2.0, -1.0, 3.0]).tocsr()
+    rhs = np.ones((4, 1))
+    assert block_conjugate_gradients(lambda v: matrix @ v, lambda v: v, rhs, 0 * rhs, 1e-12) is None
+    spd = sp.diags(np.arange(1.0, 21.0)).tocsr()
+    rhs = np.ones((20, 1))
+    assert block_conjugate_gradients(lambda v: spd @ v, lambda v: v, rhs, 0 * rhs, 1e-12, max_iter=3) is None
