@@ -100,7 +100,7 @@ def main() -> None:
     trees = [tree.resolve() for tree in args.trees]
     for number, tree in enumerate(trees, 1):
         print(f"{number}: {tree}")
-    columns = "s | / floor | err | steps (subspaces, or direct) | peak GiB"
+    columns = "s | / floor | err | steps (subspaces, or elimination) | peak GiB"
     print("\n| model | p | floor s | " + " | ".join(f"{n} {columns}" for n in range(1, len(trees) + 1)) + " |")
     print("|---|---|---|" + "---|---|---|---|---|" * len(trees))
     for kind, p in cases:
@@ -117,7 +117,7 @@ def main() -> None:
             last = runs[tree][-1]
             flag = "" if last["converged"] else ", not converged"
             flag += ", memory-limited" if last.get("memory_limited") else ""
-            ran = "direct" if last.get("elimination") == "direct" else last["subspaces"]
+            ran = last.get("elimination") if last.get("elimination") in ("direct", "iterative") else last["subspaces"]
             cells.append(
                 f"{time_:.1f} | {time_ / floor:.1f} | {last['error']:.1e} | {last['steps']} ({ran}{flag})"
                 f" | {max(r['peak'] for r in runs[tree]):.2f}"

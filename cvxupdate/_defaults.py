@@ -449,6 +449,11 @@ CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS = 3
 CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL = 1e-4
 CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER = 40
 CONDENSATION_CG_MAX_ITER = 200
+#: ... its one factorization is of ``K_dd - sigma M_dd`` at the nominal values and its Jacobian that shift's
+#: adjoint, with sigma this fraction of the highest measured eigenvalue (a shift in the band: each mode's
+#: preconditioned operator and Jacobian are off by about ``|lambda_i - sigma| / (mu_1 - sigma)``, where ``sigma = 0``
+#: leaves ``lambda_i / mu_1``).
+CONDENSATION_CG_SHIFT = 0.5
 
 #: Where the subspace elimination chosen by ``elimination="auto"`` did not converge, the direct elimination
 #: goes on from its result, for at most CONDENSATION_FALLBACK_STEPS steps, on models with at most this many

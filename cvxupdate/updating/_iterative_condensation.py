@@ -1,37 +1,39 @@
 """The exact path by iteration: each mode's expansion by conjugate gradients, one factorization in all.
 
 The residual is the other eliminations' (:mod:`._direct_condensation`): with the
-test DOFs ``a``, the others ``d`` and ``D = K(theta) - lambda_i M``,
+test DOFs ``a``, the others ``d`` and ``D(lambda) = K(theta) - lambda M``,
 
     e_i(theta) = D_aa phi_a,i + D_ad u_i,   D_dd u_i = -D_da phi_a,i,
 
 zero at the exact parameters. Here every ``u_i`` is solved to
-``CONDENSATION_CG_RTOL`` by block conjugate gradients (one column per mode)
-preconditioned by one factorization of ``K_dd`` at the nominal values, each
-evaluation starting from the last expansions: the residual is exact, at a few
-solves per mode and evaluation where the direct elimination factors every mode's
-block. The Gauss-Newton steps take the Jacobian through the static (Guyan)
-adjoint at the nominal values,
+``CONDENSATION_CG_RTOL`` by block conjugate gradients (one column per mode),
+preconditioned by one factorization of ``D_dd(sigma)`` at the nominal values, with
+one shift ``sigma`` in the band (``CONDENSATION_CG_SHIFT`` times the highest
+measured eigenvalue), each evaluation starting from the last expansions: the
+residual is exact, at a few solves per mode and evaluation where the direct
+elimination factors every mode's block. The Gauss-Newton steps take the Jacobian
+through that shift's adjoint at the nominal values,
 
-    J_i ~ W_0^T K_j psi_i,   W_0 = [I; -K_dd^{-1} K_da]   (Eq. 11's T, r solves once),
+    J_i ~ W^T K_j psi_i,   W = [I; -D_dd(sigma)^{-1} D_da(sigma)]   (Eq. 11's T at sigma = 0; r solves once),
 
-where the exact Jacobian has ``W_i = [I; -D_dd^{-1} D_da]`` (``r`` solves per mode
-and evaluation). Its error, about ``lambda / mu_1`` (the measured eigenvalues over
-the lowest one with the test DOFs fixed) plus theta's distance from the nominal
-values, sets the rate at which the steps converge (a chord method: linearly, about
-tenfold per step on the benchmark's 10^5-DOF models), not where they end: every
-step's residual is exact. So that they end where the exact gradient vanishes (noisy
-modes), the Jacobian carries the rank-one correction that makes ``J^T e`` the exact
-gradient ``sum_i (K_j psi_i)^T [e_i; -z_i]``, ``D_dd z_i = D_da e_i`` (the duals, by
-the same conjugate gradients). ``J W_0`` is formed once, through the elements where
-the model has them (``(B_j W_0)^T diag(k_j) B_j psi_i``), else through each group's
-rows.
+where the exact Jacobian has ``W_i = [I; -D_dd(lambda_i)^{-1} D_da(lambda_i)]`` at
+theta (``r`` solves per mode and evaluation). Its error, about
+``|lambda_i - sigma| / (mu_1 - sigma)`` (``mu_1`` the lowest eigenvalue with the
+test DOFs fixed) plus theta's distance from the nominal values, sets the rate at
+which the steps converge (a chord method: linearly, about tenfold per step on the
+benchmark's 10^5-DOF models), not where they end: every step's residual is exact.
+So that they end where the exact gradient vanishes (noisy modes), the Jacobian
+carries, where the residual has stopped falling, the rank-one correction that makes
+``J^T e`` the exact gradient ``sum_i (K_j psi_i)^T [e_i; -z_i]``,
+``D_dd(lambda_i) z_i = D_da(lambda_i) e_i`` (the duals, by the same conjugate
+gradients). ``S_j W`` is formed once for each group, through its elements where the
+model has them (``J_i,j = (B_j W)^T diag(k_j) B_j psi_i``), else through its rows.
 
-Conjugate gradients need every ``D_dd(theta, lambda_i)`` positive definite: a
+Conjugate gradients need every ``D_dd(theta, lambda_i)`` positive definite: every
 measured eigenvalue below the lowest of the model with the test DOFs fixed. Where
-it is not (or the iteration does not converge) an evaluation is undefined, like a
+one is not (or the iteration does not converge) an evaluation is undefined, like a
 pole; at the start :class:`NotDefinite` says so, and ``elimination="auto"`` then
-takes the other eliminations.
+takes the subspace.
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ import scipy.sparse.linalg as spla
 from .._defaults import (
     CONDENSATION_CG_MAX_ITER,
     CONDENSATION_CG_RTOL,
+    CONDENSATION_CG_SHIFT,
     CONDENSATION_DUAL_CG_RTOL,
     CONDENSATION_DUAL_FALL,
     CONDENSATION_DUAL_ROUNDOFF,
@@ -70,8 +73,8 @@ class NotDefinite(ReductionError):
 
 
 class IterativeCondensation(_DirectCondensation):
-    """Every mode's condensation residual (exact) and the static adjoint's Jacobian at any theta, from one
-    factorization of ``K_dd`` at ``reference``."""
+    """Every mode's condensation residual (exact) and the shifted adjoint's Jacobian at any theta, from one
+    factorization of ``K_dd - sigma M_dd`` at ``reference``."""
 
     elimination = "iterative"
 
@@ -79,7 +82,20 @@ class IterativeCondensation(_DirectCondensation):
         super().__init__(model, data, backend)
         a, d, r = self.a, self.d, self.a.size
         k_dd, k_da, _ = self._blocks(model.stiffness(reference))
-        self.factor = factorize(k_dd, backend, name="K_dd at the nominal values")
+        # One shift in the band for the factorization and the adjoint: D_dd(sigma) at the nominal values, with
+        # sigma = CONDENSATION_CG_SHIFT times the highest measured eigenvalue (below the lowest fixed-interface
+        # one wherever every mode's D_dd is definite, so definite too).
+        self.shift = CONDENSATION_CG_SHIFT * float(self.lam.max())
+        try:
+            self.factor = factorize(k_dd - self.shift * self.m_dd, backend, name="K_dd - sigma M_dd")
+        except ReductionError as error:
+            raise NotDefinite(
+                f"K_dd - sigma M_dd at the nominal values (sigma = {self.shift:.6g}, {CONDENSATION_CG_SHIFT:g} times "
+                f"the highest measured eigenvalue) is not positive definite, so neither is the highest mode's "
+                f"D_dd (the model with the test DOFs fixed has an eigenvalue below it); use elimination='direct' or "
+                f"'subspace' ({error})"
+            ) from error
+        k_da = k_da - self.shift * self.m_da
         self.factorizations = 1
         self.solves = 0
         self.iterations = 0
@@ -88,10 +104,10 @@ class IterativeCondensation(_DirectCondensation):
         needed = 8 * (d.size * r + rows * r)
         if needed > subspace_memory_limit():
             raise NotDefinite(
-                f"the static adjoint's {needed / 2**30:.1f} GiB (K_dd^{{-1}} K_da and the groups' {rows} rows times "
-                f"{r} test DOFs) would exceed the exact path's memory limit"
+                f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
+                f"times {r} test DOFs) would exceed the exact path's memory limit; use elimination='subspace'"
             )
-        # Z_0 = K_dd^{-1} K_da, then each group's map applied to W_0 = [I; -Z_0], row blocks at a time.
+        # Z_0 = D_dd(sigma)^{-1} D_da(sigma), then each group's map applied to W_0 = [I; -Z_0].
         z0 = np.empty((d.size, r))  # row-major: the groups' sparse products below read it as it is
         for columns, solution in self.factor.solve_blocks(k_da):
             z0[:, columns] = solution
@@ -122,7 +138,7 @@ class IterativeCondensation(_DirectCondensation):
         return solved[0]
 
     def evaluate(self, theta: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, Any, np.ndarray] | None:
-        """The stacked residual (r m,), the static adjoint's Jacobian with the exact gradient (r m, p; None
+        """The stacked residual (r m,), the shifted adjoint's Jacobian with the exact gradient (r m, p; None
         unless ``jacobian``) and the expansions ``u`` (n_d, m); None where some ``D_dd(theta, lambda_i)`` is
         not positive definite or its conjugate gradients did not converge."""
         k_dd, k_da, k_aa = self._blocks(self.model.stiffness(theta))
@@ -221,9 +237,9 @@ class IterativeCondensation(_DirectCondensation):
 
     def summary(self) -> str:
         return (
-            f"each mode's expansion by conjugate gradients preconditioned by one factorization of K_dd "
-            f"({self.iterations} block iterations, {self.solves} solved columns), the Jacobian through the static "
-            "adjoint"
+            f"each mode's expansion by conjugate gradients preconditioned by one factorization of K_dd - sigma M_dd "
+            f"({self.iterations} block iterations, {self.solves} solved columns), the Jacobian through that "
+            "shift's adjoint"
         )
 
 
