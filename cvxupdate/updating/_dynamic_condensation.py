@@ -226,15 +226,24 @@ def dynamic_condensation(
         Factor ``K_dd`` once more after the first step (a better preconditioner:
         its quality is the distance of theta from the factored values); kept
         only where that ``K_dd`` is positive definite.
-    elimination : {"auto", "subspace", "direct"}, default "auto"
+    elimination : {"auto", "subspace", "direct", "iterative"}, default "auto"
         ``"subspace"``: the unmeasured DOFs in the growing Galerkin subspace
         (above). ``"direct"``: one factorization of ``K_dd - lambda_i M_dd``
         per mode and evaluation, and the exact Jacobian by adjoint solves
         (:func:`~cvxupdate.updating._direct_condensation.direct_condensation`):
         the path for hundreds of groups, whose cost per step does not grow
-        with ``p``. ``"auto"``: ``"direct"`` with at least as many groups as
+        with ``p``. ``"iterative"``: the direct elimination's steps, each
+        mode's expansion by conjugate gradients preconditioned by one
+        factorization, the Jacobian through one shift's adjoint
+        (:mod:`~cvxupdate.updating._iterative_condensation`; its results carry
+        ``details["solves"]`` and ``details["cg_iterations"]``); it raises
+        :class:`~cvxupdate.updating._iterative_condensation.NotDefinite` (a
+        ``ReductionError``) where a measured eigenvalue is not below the
+        lowest with the test DOFs fixed. ``"auto"``: ``"direct"`` with at least as many groups as
         test DOFs (``p >= r``) or at most ``CONDENSATION_DIRECT_MAX_DOFS``
-        (10,000) unmeasured DOFs, else ``"subspace"`` (:func:`choose_elimination`),
+        (10,000) unmeasured DOFs, else ``"iterative"`` where ``p m > r`` and
+        the subspace where that cannot run or does not converge
+        (``details["iterative_attempt"]`` then says why), else ``"subspace"`` (:func:`choose_elimination`),
         and where that subspace run does not converge with the data reproduced
         (a relative residual of at most ``CONDENSATION_RESIDUAL_WARN``), on up
         to ``CONDENSATION_FALLBACK_MAX_DOFS`` unmeasured DOFs, the direct

@@ -102,10 +102,16 @@ def update(
     backend : {"auto", "cholmod", "pardiso", "superlu"}, default "auto"
         The sparse factorization of ``K_dd`` for the Guyan reduction
         (:func:`cvxupdate.factorization.factorize`).
-    elimination : {"auto", "subspace", "direct"}, default "auto"
+    elimination : {"auto", "subspace", "direct", "iterative"}, default "auto"
         ``reduction="dynamic"`` only: how each mode's unmeasured DOFs are
         eliminated. ``"subspace"``: in one Galerkin subspace grown with one
         factorization of ``K_dd`` (fast with tens to a hundred groups).
+        ``"iterative"``: each mode's expansion by conjugate gradients
+        preconditioned by one factorization of ``K_dd - sigma M_dd``, the
+        Jacobian through that shift's adjoint (``r`` solves once) with the
+        exact gradient: where every measured eigenvalue lies below the lowest
+        of the model with the test DOFs fixed (else it raises, naming the
+        others).
         ``"direct"``: one factorization of ``K_dd - lambda_i M_dd`` per mode
         and evaluation, and the exact Jacobian by ``min(p, r)`` solves per mode,
         whatever the number of groups: for hundreds of groups or more, where
@@ -113,7 +119,10 @@ def update(
         ``"auto"``: ``"direct"`` with at least as many groups as test DOFs or
         at most 10,000 unmeasured DOFs (where its factorizations are cheap, and
         with noisy modes that the model reproduces it was the faster and ended
-        at stationarity), else
+        at stationarity), else ``"iterative"`` where ``p m > r`` (on the 10^5-DOF
+        benchmarks at p = 100 about half the subspace's time), going on with the
+        subspace where it cannot run or does not converge
+        (``details["iterative_attempt"]``), else
         ``"subspace"``, which the direct elimination takes up from its result
         where it did not converge (for at most five steps, up to 2,000,000
         unmeasured DOFs, where the data are reproduced); ``details["elimination"]`` says which ran.
