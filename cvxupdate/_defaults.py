@@ -424,6 +424,13 @@ CONDENSATION_START_STEPS = 8
 #: data neither converged, the direct elimination in 24-113 s, the subspace in 0.2-2.4 s).
 CONDENSATION_DIRECT_MAX_DOFS = 10_000
 
+#: ``elimination="auto"`` takes the iterative elimination (where ``p m > r``) on models of at most this many
+#: unmeasured DOFs: measured on the benchmark's 10^5-DOF models (the lowest eigenvalue with the test DOFs fixed
+#: 3.5-100 times the highest measured one); on the 998,400-DOF truss at p = 100 (that ratio 1.57, where each
+#: mode's operator and the shift's Jacobian are off by up to half) it had not finished after 46 minutes and was stopped and
+#: was stopped, where the subspace path ends in 35.
+CONDENSATION_ITERATIVE_MAX_DOFS = 200_000
+
 #: The direct elimination stops (stalled, saying why) where its last this many Gauss-Newton steps were no
 #: smaller than the smallest before them and the residual norm moved by at most CONDENSATION_ROUNDOFF_FLAT of
 #: itself over them: the steps are at the round-off of the residual's evaluation.

@@ -60,6 +60,7 @@ from .._defaults import (
     CONDENSATION_FALLBACK_MAX_DOFS,
     CONDENSATION_FALLBACK_STEPS,
     CONDENSATION_FORCING,
+    CONDENSATION_ITERATIVE_MAX_DOFS,
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_MEMORY_FRACTION,
     CONDENSATION_MIN_TRUST,
@@ -129,14 +130,15 @@ def choose_elimination(
     """The elimination ``elimination="auto"`` stands for: ``"direct"`` with at least as many groups as test
     DOFs (``p >= r``) or at most ``CONDENSATION_DIRECT_MAX_DOFS`` unmeasured DOFs; else ``"iterative"`` where
     the Jacobian has more columns in all than test DOFs (``p m > r``, ``n_modes`` given: the subspace then holds
-    Guyan's ``T`` as well, and the iterative elimination forms the same ``T`` once and no subspace); else
-    ``"subspace"``. Where the iterative elimination cannot run or does not converge, ``"auto"`` goes on
-    with the subspace (:func:`dynamic_condensation`).
+    Guyan's ``T`` as well, and the iterative elimination forms the same ``T`` once and no subspace) on at most
+    ``CONDENSATION_ITERATIVE_MAX_DOFS`` unmeasured DOFs; else ``"subspace"``. Where the iterative
+    elimination cannot run or does not converge, ``"auto"`` goes on with the subspace
+    (:func:`dynamic_condensation`).
 
     On the benchmark's 10^5-DOF models at p = 100 (RESULTS.md, "The iterative elimination") the iterative
-    elimination took 5.5 and 7.2 times the floor where the subspace took 13.2 and 9.0, both within 1e-8;
-    at p = 6 (``p m < r``) the subspace was the faster (its first subspace has 30 vectors, the static
-    adjoint 300).
+    elimination took 6.3 and 4.5 times the floor where the subspace took 13.2 and 7.7 in the same run, both
+    within 1e-8; at p = 6 (``p m < r``) the subspace was the faster (its first subspace has 30 vectors, the
+    adjoint 300 columns), and at p = 1000 the direct elimination (the iterative one stalled 1.4e-3 off).
 
     On the benchmark truss with r = 300 (RESULTS.md, "Many groups: which elimination") the subspace's
     steps crept at p = 300 (23 steps, 6 times the direct elimination's time at 9,600 DOFs) and did not
@@ -150,7 +152,8 @@ def choose_elimination(
         return elimination
     if n_groups >= n_test_dofs or n_unmeasured <= CONDENSATION_DIRECT_MAX_DOFS:
         return "direct"
-    return "iterative" if n_modes is not None and n_groups * n_modes > n_test_dofs else "subspace"
+    many_columns = n_modes is not None and n_groups * n_modes > n_test_dofs
+    return "iterative" if many_columns and n_unmeasured <= CONDENSATION_ITERATIVE_MAX_DOFS else "subspace"
 
 
 @dataclasses.dataclass

@@ -149,7 +149,8 @@ class IterativeCondensation(_DirectCondensation):
             return None
         self._expansions = unmeasured
         k_ad = k_da.T
-        errors = np.asarray(k_aa @ phi) - np.asarray(self.m_aa @ phi) * lam
+        kaa_phi = np.asarray(k_aa @ phi)
+        errors = kaa_phi - np.asarray(self.m_aa @ phi) * lam
         errors = errors + np.asarray(k_ad @ unmeasured) - np.asarray(self.m_da.T @ unmeasured) * lam
         stacked = errors.T.ravel()  # mode by mode, as the direct elimination's
         if not jacobian:
@@ -165,7 +166,7 @@ class IterativeCondensation(_DirectCondensation):
         norm = float(np.linalg.norm(errors))
         falling = self._norm is None or norm < CONDENSATION_DUAL_FALL * self._norm  # the start: not yet known
         self._norm = norm
-        above = norm > CONDENSATION_DUAL_ROUNDOFF * CONDENSATION_RESIDUAL_ROUNDOFF * self.residual_scale(theta)
+        above = norm > CONDENSATION_DUAL_ROUNDOFF * CONDENSATION_RESIDUAL_ROUNDOFF * float(np.linalg.norm(kaa_phi))
         if above and not falling:
             dual_loads = np.asarray(k_da @ errors) - np.asarray(self.m_da @ errors) * lam
             duals = self._cg(k_dd, dual_loads, self._duals, CONDENSATION_DUAL_CG_RTOL)

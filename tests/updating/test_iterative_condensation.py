@@ -119,12 +119,14 @@ def test_auto_takes_it_with_many_columns_and_falls_back_where_it_cannot_run(monk
 
 
 def test_choose_elimination_by_columns():
-    large = 10**6
+    large = 10**5
     assert condensation_module.choose_elimination("auto", 100, 300, large, 10) == "iterative"
     assert condensation_module.choose_elimination("auto", 6, 300, large, 10) == "subspace"
     assert condensation_module.choose_elimination("auto", 300, 300, large, 10) == "direct"
     assert condensation_module.choose_elimination("auto", 100, 300, 1000, 10) == "direct"
     assert condensation_module.choose_elimination("iterative", 6, 300, 1000, 10) == "iterative"
+    above = condensation_module.CONDENSATION_ITERATIVE_MAX_DOFS + 1  # the 998,400-DOF truss: the subspace
+    assert condensation_module.choose_elimination("auto", 100, 300, above, 10) == "subspace"
 
 
 def test_the_fixed_interface_report_matches_the_eigensolution():
