@@ -427,7 +427,7 @@ CONDENSATION_DIRECT_MAX_DOFS = 10_000
 #: ``elimination="auto"`` takes the iterative elimination (where ``p m > r``) on models of at most this many
 #: unmeasured DOFs: measured on the benchmark's 10^5-DOF models (the lowest eigenvalue with the test DOFs fixed
 #: 3.5-100 times the highest measured one); on the 998,400-DOF truss at p = 100 (that ratio 1.57, where each
-#: mode's operator and the shift's Jacobian are off by up to half) it had not finished after 46 minutes and was stopped and
+#: mode's operator and the shift's Jacobian are off by up to half) it had not finished after 46 minutes and
 #: was stopped, where the subspace path ends in 35.
 CONDENSATION_ITERATIVE_MAX_DOFS = 200_000
 
