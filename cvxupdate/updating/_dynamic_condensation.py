@@ -358,7 +358,10 @@ def dynamic_condensation(
                 raise
             attempt = {"message": str(error)}
         else:
-            if iterative.converged or elimination != "auto":
+            # As for the subspace's fallback below: not where the data are not reproduced, where no elimination
+            # is what stops the run and the subspace would only take as long to say so.
+            reproduced = iterative.details["relative_residual"] <= CONDENSATION_RESIDUAL_WARN
+            if iterative.converged or elimination != "auto" or not reproduced:
                 return iterative
             attempt = {
                 "message": iterative.message,
