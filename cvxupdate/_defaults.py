@@ -430,6 +430,12 @@ CONDENSATION_DIRECT_MAX_DOFS = 10_000
 #: mode's operator and the shift's Jacobian are off by up to half) it had not finished after 46 minutes and
 #: was stopped, where the subspace path ends in 35.
 CONDENSATION_ITERATIVE_MAX_DOFS = 200_000
+#: ... and gives it up for the subspace where a mode's conjugate gradients take more than this many iterations
+#: in one evaluation: on the 10^5-DOF benchmarks with exact modes they took 1-11; with noisy modes that the data
+#: do not determine (the truss at p = 100) theta wandered far from the nominal values, 56 iterations on
+#: average, 8 steps in 49 s, where the subspace gives its warned result in 13.5 s (with this limit at 30 the
+#: default took 31.8 s there, the subspace's result).
+CONDENSATION_CG_AUTO_ITER = 20
 
 #: The direct elimination stops (stalled, saying why) where its last this many Gauss-Newton steps were no
 #: smaller than the smallest before them and the residual norm moved by at most CONDENSATION_ROUNDOFF_FLAT of

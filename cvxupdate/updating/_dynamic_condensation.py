@@ -55,6 +55,7 @@ from typing import Any
 import numpy as np
 
 from .._defaults import (
+    CONDENSATION_CG_AUTO_ITER,
     CONDENSATION_DIRECT_MAX_DOFS,
     CONDENSATION_EXPANSION_RTOL,
     CONDENSATION_FALLBACK_MAX_DOFS,
@@ -351,7 +352,8 @@ def dynamic_condensation(
     attempt: dict[str, Any] | None = None
     if chosen == "iterative" and incomplete:
         try:
-            problem = IterativeCondensation(model, data, reference, backend)
+            limit = CONDENSATION_CG_AUTO_ITER if elimination == "auto" else None
+            problem = IterativeCondensation(model, data, reference, backend, max_cg_iterations=limit)
             iterative = run_direct(max_iter=max_iter, problem=problem)
         except NotDefinite as error:
             if elimination != "auto":

@@ -64,12 +64,18 @@ from ..model._parameterized import ParameterizedModel
 from ._direct_condensation import _DirectCondensation
 from ._subspace import subspace_memory_limit
 
-__all__ = ["IterativeCondensation", "NotDefinite", "block_conjugate_gradients"]
+__all__ = ["IterativeCondensation", "NotDefinite", "Unsuited", "block_conjugate_gradients"]
 
 
 class NotDefinite(ReductionError):
     """The iterative elimination cannot run: some ``D_dd(theta, lambda_i)`` is not positive definite at the
     start, its conjugate gradients did not converge, or its adjoint would not fit in memory."""
+
+
+class Unsuited(NotDefinite):
+    """Under ``elimination="auto"``: a mode's conjugate gradients took more than CONDENSATION_CG_AUTO_ITER
+    iterations, theta far from where the one factorization and the adjoint were formed (where the chord
+    crawls: noisy modes that the data do not determine)."""
 
 
 class IterativeCondensation(_DirectCondensation):
@@ -78,8 +84,18 @@ class IterativeCondensation(_DirectCondensation):
 
     elimination = "iterative"
 
-    def __init__(self, model: ParameterizedModel, data: ModalData, reference: np.ndarray, backend: str) -> None:
+    def __init__(
+        self,
+        model: ParameterizedModel,
+        data: ModalData,
+        reference: np.ndarray,
+        backend: str,
+        max_cg_iterations: int | None = None,
+    ) -> None:
         super().__init__(model, data, backend)
+        #: Where a mode's conjugate gradients take more iterations, :class:`Unsuited` is raised (None: no limit
+        #: but CONDENSATION_CG_MAX_ITER's, past which an evaluation is undefined).
+        self.max_cg_iterations = max_cg_iterations
         a, d, r = self.a, self.d, self.a.size
         k_dd, k_da, _ = self._blocks(model.stiffness(reference))
         # One shift in the band for the factorization and the adjoint: D_dd(sigma) at the nominal values, with
@@ -132,6 +148,12 @@ class IterativeCondensation(_DirectCondensation):
         solved = block_conjugate_gradients(
             apply, self._precondition, rhs, np.zeros_like(rhs) if start is None else start, rtol
         )
+        limit = self.max_cg_iterations
+        if (solved is None and limit is not None) or (solved is not None and limit is not None and solved[1] > limit):
+            raise Unsuited(
+                f"a mode's conjugate gradients took more than {limit} iterations (theta far from the factored "
+                "values, where the shift's adjoint steers the steps poorly)"
+            )
         if solved is None:
             return None
         self.iterations += solved[1]

@@ -114,7 +114,9 @@ def test_auto_takes_it_with_many_columns_and_falls_back_where_it_cannot_run(monk
     model, data, _ = _truss_measured_at(24, 6)  # ratio 0.97: D_dd is not definite for the highest mode
     res = cu.update(model, data, reduction="dynamic")
     assert res.details["elimination"] == "subspace"
-    assert "not positive definite" in res.details["iterative_attempt"]["message"]
+    # the highest mode's conjugate gradients meet a negative curvature, or first run past the auto limit
+    why = res.details["iterative_attempt"]["message"]
+    assert "not positive definite" in why or "conjugate gradients took more than" in why
     assert "the iterative elimination did not converge or could not run first" in res.message
 
 
@@ -136,6 +138,20 @@ def test_auto_keeps_an_iterative_result_whose_data_are_not_reproduced(monkeypatc
     monkeypatch.setattr(condensation_module, "CONDENSATION_RESIDUAL_WARN", 1.0)
     fallen = cu.update(model, data, reduction="dynamic", max_iter=3)
     assert fallen.details["elimination"] != "iterative" and "iterative_attempt" in fallen.details
+
+
+def test_auto_gives_it_up_where_the_conjugate_gradients_take_too_long(monkeypatch):
+    """Under ``"auto"`` a mode's conjugate gradients past CONDENSATION_CG_AUTO_ITER iterations (set to 0 here)
+    hand the run to the subspace, with the reason; asked for by name the run goes on."""
+    monkeypatch.setattr(condensation_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
+    monkeypatch.setattr(condensation_module, "CONDENSATION_CG_AUTO_ITER", 0)
+    model, data, exact = _truss_measured_at(30, 6)
+    res = cu.update(model, data, reduction="dynamic")
+    assert res.details["elimination"] == "subspace"
+    assert "conjugate gradients took more than 0 iterations" in res.details["iterative_attempt"]["message"]
+    named = cu.update(model, data, reduction="dynamic", elimination="iterative")
+    assert named.converged and named.details["elimination"] == "iterative"
+    np.testing.assert_allclose(named.theta, exact, rtol=1e-9)
 
 
 def test_choose_elimination_by_columns():
