@@ -365,13 +365,7 @@ def dynamic_condensation(
             reproduced = iterative.details["relative_residual"] <= CONDENSATION_RESIDUAL_WARN
             if iterative.converged or elimination != "auto" or not reproduced:
                 return iterative
-            attempt = {
-                "message": iterative.message,
-                "warnings": iterative.warnings,
-                "theta": iterative.theta,
-                "status": iterative.status,
-                "residual_norm": iterative.residual_norm,
-            }
+            attempt = _attempt(iterative)
     result = _subspace_path(model, data, reference, lower, upper, tol, max_iter, backend, refactor)
     if (
         elimination == "auto"
@@ -394,6 +388,18 @@ def dynamic_condensation(
     return result
 
 
+def _attempt(result: UpdateResult) -> dict[str, Any]:
+    """What a result that another elimination took over keeps of it: its message, warnings, theta, status and
+    residual norm."""
+    return {
+        "message": result.message,
+        "warnings": result.warnings,
+        "theta": result.theta,
+        "status": result.status,
+        "residual_norm": result.residual_norm,
+    }
+
+
 def _direct_after(subspace: UpdateResult, run_direct: Callable[..., UpdateResult], max_iter: int) -> UpdateResult:
     """The direct elimination, for at most ``CONDENSATION_FALLBACK_STEPS`` steps, from a subspace result that
     did not converge (``elimination="auto"``, where the result's relative residual is at most
@@ -405,15 +411,7 @@ def _direct_after(subspace: UpdateResult, run_direct: Callable[..., UpdateResult
     by model size"). Its result says what the subspace did: ``details["subspace_attempt"]`` keeps that run's
     message, warnings, theta, status, residual norm, history and details.
     """
-    attempt = {
-        "message": subspace.message,
-        "warnings": subspace.warnings,
-        "theta": subspace.theta,
-        "status": subspace.status,
-        "residual_norm": subspace.residual_norm,
-        "history": subspace.history,
-        "details": subspace.details,
-    }
+    attempt = {**_attempt(subspace), "history": subspace.history, "details": subspace.details}
     try:
         direct = run_direct(max_iter=min(max_iter, CONDENSATION_FALLBACK_STEPS), start=subspace.theta)
     except (DataError, IdentifiabilityError, SolverError, MemoryError, np.linalg.LinAlgError) as error:

@@ -97,6 +97,15 @@ class IterativeCondensation(_DirectCondensation):
         #: but CONDENSATION_CG_MAX_ITER's, past which an evaluation is undefined).
         self.max_cg_iterations = max_cg_iterations
         a, d, r = self.a, self.d, self.a.size
+        # The memory first: the adjoint and each group's map times it are what this elimination stores.
+        maps, weights = _group_maps(model, a, d)
+        rows = sum(int(matrix.shape[0]) for matrix in maps)
+        needed = 8 * (d.size * r + rows * r)
+        if needed > subspace_memory_limit():
+            raise NotDefinite(
+                f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
+                f"times {r} test DOFs) would exceed the exact path's memory limit; use elimination='subspace'"
+            )
         k_dd, k_da, _ = self._blocks(model.stiffness(reference))
         # One shift in the band for the factorization and the adjoint: D_dd(sigma) at the nominal values, with
         # sigma = CONDENSATION_CG_SHIFT times the highest measured eigenvalue (below the lowest fixed-interface
@@ -115,14 +124,6 @@ class IterativeCondensation(_DirectCondensation):
         self.factorizations = 1
         self.solves = 0
         self.iterations = 0
-        maps, weights = _group_maps(model, a, d)
-        rows = sum(int(matrix.shape[0]) for matrix in maps)
-        needed = 8 * (d.size * r + rows * r)
-        if needed > subspace_memory_limit():
-            raise NotDefinite(
-                f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
-                f"times {r} test DOFs) would exceed the exact path's memory limit; use elimination='subspace'"
-            )
         # Z_0 = D_dd(sigma)^{-1} D_da(sigma), then each group's map applied to W_0 = [I; -Z_0].
         z0 = np.empty((d.size, r))  # row-major: the groups' sparse products below read it as it is
         for columns, solution in self.factor.solve_blocks(k_da):
@@ -149,7 +150,7 @@ class IterativeCondensation(_DirectCondensation):
             apply, self._precondition, rhs, np.zeros_like(rhs) if start is None else start, rtol
         )
         limit = self.max_cg_iterations
-        if (solved is None and limit is not None) or (solved is not None and limit is not None and solved[1] > limit):
+        if limit is not None and (solved is None or solved[1] > limit):
             raise Unsuited(
                 f"a mode's conjugate gradients took more than {limit} iterations (theta far from the factored "
                 "values, where the shift's adjoint steers the steps poorly)"

@@ -199,3 +199,11 @@ def test_block_conjugate_gradients_refuses_an_indefinite_operator_and_a_short_bu
     spd = sp.diags(np.arange(1.0, 21.0)).tocsr()
     rhs = np.ones((20, 1))
     assert block_conjugate_gradients(lambda v: spd @ v, lambda v: v, rhs, 0 * rhs, 1e-12, max_iter=3) is None
+
+
+def test_an_adjoint_that_would_not_fit_is_refused_before_any_factorization(tam, monkeypatch):
+    """Above the exact path's memory limit (set to zero here) the error says so and names the subspace."""
+    monkeypatch.setattr(iterative_module, "subspace_memory_limit", lambda: 0.0)
+    monkeypatch.setattr(iterative_module, "factorize", None)  # never reached
+    with pytest.raises(NotDefinite, match=r"memory limit; use elimination='subspace'"):
+        cu.update(tam.model, tam.exact_modes(2), reduction="dynamic", elimination="iterative")
