@@ -475,6 +475,16 @@ CONDENSATION_CG_SHIFT = 0.5
 #: result was 1.7e-6 off and three direct steps from 2e-6 off came to 2.7e-7).
 CONDENSATION_FALLBACK_MAX_DOFS = 2_000_000
 CONDENSATION_FALLBACK_STEPS = 5
+#: ... and only where the data are reproduced to this relative condensation residual (``residual_norm`` over
+#: ``||K_aa(theta) phi||``), as exact or nearly exact modes are: Gauss-Newton's steps converge fast where the
+#: residual is small and slowly where it is not, whatever the elimination. The runs the fallback was made for
+#: stopped at 5e-8 and 2e-13 (truss booms of 30,000 DOFs, exact modes); noise of 0.3 % on every shape entry
+#: left 7e-4 (a 540-DOF truss), 1 % of each mode's peak 0.85-1.5 % (the plate, 3 x 10^4 to 10^5 DOFs). There
+#: the direct elimination's steps crept to their limit (50 steps in 113-649 s, RESULTS.md, "Which
+#: elimination by model size"), and its five cost most of the 11 minutes the default took on the noisy
+#: 10^5-DOF plate at p = 100. The same limit decides whether an iterative run that did not converge is
+#: handed to the subspace.
+CONDENSATION_FALLBACK_RESIDUAL = 1e-4
 
 
 #: One Gauss-Newton step of the exact path may move each group value by at most this fraction of its size.

@@ -59,6 +59,7 @@ from .._defaults import (
     CONDENSATION_DIRECT_MAX_DOFS,
     CONDENSATION_EXPANSION_RTOL,
     CONDENSATION_FALLBACK_MAX_DOFS,
+    CONDENSATION_FALLBACK_RESIDUAL,
     CONDENSATION_FALLBACK_STEPS,
     CONDENSATION_FORCING,
     CONDENSATION_ITERATIVE_MAX_DOFS,
@@ -67,7 +68,6 @@ from .._defaults import (
     CONDENSATION_MIN_TRUST,
     CONDENSATION_NEAR_BAND,
     CONDENSATION_RESIDUAL_ROUNDOFF,
-    CONDENSATION_RESIDUAL_WARN,
     CONDENSATION_RESTART_KEEP,
     CONDENSATION_ROUNDOFF,
     CONDENSATION_STAGNATION,
@@ -249,7 +249,9 @@ def dynamic_condensation(
         the subspace where that cannot run or does not converge
         (``details["iterative_attempt"]`` then says why), else ``"subspace"`` (:func:`choose_elimination`),
         and where that subspace run does not converge with the data reproduced
-        (a relative residual of at most ``CONDENSATION_RESIDUAL_WARN``), on up
+        (a relative residual of at most ``CONDENSATION_FALLBACK_RESIDUAL``,
+        1e-4: exact or nearly exact modes; above it a warning says that the
+        direct elimination was not run and how to ask for it), on up
         to ``CONDENSATION_FALLBACK_MAX_DOFS`` unmeasured DOFs, the direct
         elimination from its result, for at most
         ``CONDENSATION_FALLBACK_STEPS`` steps (``details["subspace_attempt"]``:
@@ -360,9 +362,9 @@ def dynamic_condensation(
                 raise
             attempt = {"message": str(error)}
         else:
-            # As for the subspace's fallback below: not where the data are not reproduced, where no elimination
-            # is what stops the run and the subspace would only take as long to say so.
-            reproduced = iterative.details["relative_residual"] <= CONDENSATION_RESIDUAL_WARN
+            # As for the subspace's fallback below: not where the data are not reproduced (noisy modes), where no
+            # elimination is what stops the run and the subspace would only take as long to say so.
+            reproduced = iterative.details["relative_residual"] <= CONDENSATION_FALLBACK_RESIDUAL
             if iterative.converged or elimination != "auto" or not reproduced:
                 return iterative
             attempt = _attempt(iterative)
@@ -372,12 +374,14 @@ def dynamic_condensation(
         and incomplete
         and not result.converged
         and model.n_dof - data.n_rows <= CONDENSATION_FALLBACK_MAX_DOFS
-        and result.details["relative_residual"] <= CONDENSATION_RESIDUAL_WARN
+        and result.details["relative_residual"] <= CONDENSATION_FALLBACK_RESIDUAL
     ):
-        # Not where the data are not reproduced (a residual of 45 % of its terms on the 96,000-DOF truss with
-        # noise of 1 % of each mode's peak): the elimination is not what stops such a run, and the direct
-        # elimination's steps crept there for minutes (truss booms of 3,000-30,000 DOFs, RESULTS.md).
         result = _direct_after(result, run_direct, max_iter)
+    elif elimination == "auto" and incomplete and not result.converged:
+        # Not where the data are not reproduced (noisy modes: 0.85-1.5 % on the plate, 45 % on the 96,000-DOF
+        # truss with noise of 1 % of each mode's peak): the elimination is not what stops such a run, and the
+        # direct elimination's steps crept there for minutes (RESULTS.md). Not on the largest models either.
+        result = dataclasses.replace(result, warnings=(*result.warnings, _no_fallback(result, model, data)))
     if attempt is not None:  # the iterative elimination ran first, or could not: say so
         note = f"the iterative elimination did not converge or could not run first ({attempt['message']})"
         result = dataclasses.replace(
@@ -386,6 +390,24 @@ def dynamic_condensation(
             details=frozen_details({**result.details, "iterative_attempt": attempt}),
         )
     return result
+
+
+def _no_fallback(result: UpdateResult, model: ParameterizedModel, data: ModalData) -> str:
+    """The warning of an ``elimination="auto"`` subspace result that did not converge and that the direct
+    elimination did not take up: why not, and how to ask for it."""
+    unmeasured = model.n_dof - data.n_rows
+    if unmeasured > CONDENSATION_FALLBACK_MAX_DOFS:
+        why = f"{unmeasured} unmeasured DOFs, above CONDENSATION_FALLBACK_MAX_DOFS ({CONDENSATION_FALLBACK_MAX_DOFS})"
+    else:
+        why = (
+            f"the data are reproduced only to a relative residual of {result.details['relative_residual']:.2g}, "
+            f"above CONDENSATION_FALLBACK_RESIDUAL ({CONDENSATION_FALLBACK_RESIDUAL:g}): noisy modes or a model "
+            "that cannot reproduce them"
+        )
+    return (
+        f"the direct elimination was not run after the subspace ({why}); elimination='direct' runs it "
+        "(one factorization per mode and step)"
+    )
 
 
 def _attempt(result: UpdateResult) -> dict[str, Any]:
@@ -403,7 +425,7 @@ def _attempt(result: UpdateResult) -> dict[str, Any]:
 def _direct_after(subspace: UpdateResult, run_direct: Callable[..., UpdateResult], max_iter: int) -> UpdateResult:
     """The direct elimination, for at most ``CONDENSATION_FALLBACK_STEPS`` steps, from a subspace result that
     did not converge (``elimination="auto"``, where the result's relative residual is at most
-    ``CONDENSATION_RESIDUAL_WARN``): the better of the two by the residual, the direct one where it converged.
+    ``CONDENSATION_FALLBACK_RESIDUAL``): the better of the two by the residual, the direct one where it converged.
     ``run_direct(max_iter=..., start=...)`` is :func:`direct_condensation` with the call's other arguments.
 
     On a 30,000-DOF truss boom at p = 30 with exact modes the subspace's steps ended 0.08 off after 46 steps,

@@ -121,11 +121,13 @@ def update(
         with noisy modes that the model reproduces it was the faster and ended
         at stationarity), else ``"iterative"`` where ``p m > r`` (on the 10^5-DOF
         benchmarks at p = 100 about half the subspace's time), going on with the
-        subspace where it cannot run or does not converge
-        (``details["iterative_attempt"]``), else
-        ``"subspace"``, which the direct elimination takes up from its result
-        where it did not converge (for at most five steps, up to 2,000,000
-        unmeasured DOFs, where the data are reproduced); ``details["elimination"]`` says which ran.
+        subspace where it cannot run or does not converge with the data
+        reproduced (``details["iterative_attempt"]``), else ``"subspace"``,
+        which the direct elimination takes up from its result where it did not
+        converge (for at most five steps, up to 2,000,000 unmeasured DOFs,
+        where the data are reproduced to a relative residual of 1e-4: exact or
+        nearly exact modes; otherwise a warning says so);
+        ``details["elimination"]`` says which ran.
     refine : None or "ml", default None
         ``"ml"`` refines the fast estimate to the maximum-likelihood estimate
         under ``noise`` (the weighted output-error fit, one eigensolution per

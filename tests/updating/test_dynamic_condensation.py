@@ -553,13 +553,31 @@ def test_auto_goes_on_by_the_direct_elimination_where_the_subspace_did_not_conve
 
 
 @pytest.mark.parametrize(
-    "limit", ["CONDENSATION_FALLBACK_MAX_DOFS", "CONDENSATION_RESIDUAL_WARN"], ids=["size", "residual"]
+    "limit", ["CONDENSATION_FALLBACK_MAX_DOFS", "CONDENSATION_FALLBACK_RESIDUAL"], ids=["size", "residual"]
 )
 def test_no_fallback_above_the_size_limit_or_where_the_data_are_not_reproduced(tam, monkeypatch, limit):
     _subspace_cut_short(monkeypatch)
     monkeypatch.setattr(condensation_module, limit, -1)
     res = cu.update(tam.model, _seven_dofs(tam), reduction="dynamic")
     assert not res.converged and res.details["elimination"] == "subspace"
+    assert "subspace_attempt" not in res.details
+    assert limit in res.warnings[-1] and "elimination='direct' runs it" in res.warnings[-1]
+
+
+def test_noisy_modes_get_no_fallback_by_default(monkeypatch):
+    """Noisy modes (0.3 % on every shape entry) leave a relative residual above CONDENSATION_FALLBACK_RESIDUAL
+    (1e-4): a subspace run that did not converge is returned as it is, with a warning that names the residual
+    and how to run the direct elimination; exact modes on the same truss get the fallback."""
+    _subspace_cut_short(monkeypatch)
+    model, noisy = _noisy_truss()
+    res = cu.update(model, noisy, reduction="dynamic")
+    assert res.details["relative_residual"] > condensation_module.CONDENSATION_FALLBACK_RESIDUAL
+    assert not res.converged and res.details["elimination"] == "subspace" and "subspace_attempt" not in res.details
+    assert "CONDENSATION_FALLBACK_RESIDUAL" in res.warnings[-1] and "relative residual of" in res.warnings[-1]
+    exact_theta = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 4)))  # as _noisy_truss, without the noise
+    exact = cu.normal_modes(model.with_nominal(exact_theta), n_modes=3).at_dofs(noisy.dofs)
+    fallen = cu.update(model, exact, reduction="dynamic")
+    assert fallen.details["elimination"] == "direct" and "subspace_attempt" in fallen.details
 
 
 def test_a_fallback_that_does_no_better_keeps_the_subspace_result_and_says_so(tam, monkeypatch):

@@ -122,8 +122,9 @@ def test_auto_takes_it_with_many_columns_and_falls_back_where_it_cannot_run(monk
 
 def test_auto_keeps_an_iterative_result_whose_data_are_not_reproduced(monkeypatch):
     """Noise of 1 % of each mode's peak on 40 of 1,080 DOFs leaves a relative residual of about 2 %, the run
-    not converged; with the residual limit below that, ``"auto"`` returns the iterative result (warned) and
-    does not run the subspace after it; above it, the subspace runs and the attempt is kept."""
+    not converged; with the residual limit below that (CONDENSATION_FALLBACK_RESIDUAL, 1e-4), ``"auto"``
+    returns the iterative result (warned) and does not run the subspace after it; above it, the subspace runs
+    and the attempt is kept."""
     monkeypatch.setattr(condensation_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
     model, data, _ = _truss_measured_at(40, 6, noise=1e-2)  # p m = 36 < r: the iterative elimination forced in
     chosen = condensation_module.choose_elimination
@@ -132,10 +133,9 @@ def test_auto_keeps_an_iterative_result_whose_data_are_not_reproduced(monkeypatc
     )
     forced = cu.update(model, data, reduction="dynamic", elimination="iterative", max_iter=3)
     assert not forced.converged and forced.details["relative_residual"] > 1e-3
-    monkeypatch.setattr(condensation_module, "CONDENSATION_RESIDUAL_WARN", 1e-3)
     kept = cu.update(model, data, reduction="dynamic", max_iter=3)
     assert kept.details["elimination"] == "iterative" and "iterative_attempt" not in kept.details
-    monkeypatch.setattr(condensation_module, "CONDENSATION_RESIDUAL_WARN", 1.0)
+    monkeypatch.setattr(condensation_module, "CONDENSATION_FALLBACK_RESIDUAL", 1.0)
     fallen = cu.update(model, data, reduction="dynamic", max_iter=3)
     assert fallen.details["elimination"] != "iterative" and "iterative_attempt" in fallen.details
 
