@@ -447,8 +447,11 @@ CONDENSATION_ROUNDOFF_FLAT = 1e-10
 #: preconditioned residual ``||K_dd^{-1} rho_i||`` is at most CONDENSATION_CG_RTOL of ``||u_i||``; the duals of
 #: the exact gradient to CONDENSATION_DUAL_CG_RTOL; an evaluation whose conjugate gradients take more than
 #: CONDENSATION_CG_MAX_ITER iterations is undefined (as at a pole). On the benchmark's 10^5-DOF models they took
-#: 1-11 iterations per evaluation, each from the last expansions.
-CONDENSATION_CG_RTOL = 1e-12
+#: 1-11 iterations per evaluation, each from the last expansions. Each column stops at its own tolerance (a
+#: converged column is not iterated on): at 1e-12 the residual's evaluation error then stayed above its
+#: round-off stop and the 96,000-DOF truss at p = 100 took 12 steps and ended 7.1e-8 off, where 1e-13 took 9
+#: and 1.2e-9 (2.5 % more solves).
+CONDENSATION_CG_RTOL = 1e-13
 CONDENSATION_DUAL_CG_RTOL = 1e-12
 #: ... and the duals (the exact gradient's correction) are solved only where the residual norm fell by less than
 #: CONDENSATION_DUAL_FALL since the last Jacobian, and is above CONDENSATION_DUAL_ROUNDOFF times its round-off.

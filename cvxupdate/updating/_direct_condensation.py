@@ -53,6 +53,7 @@ from .._linalg.factorization import PatternFactorizer, SingularMatrixError, lu_s
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
+from ..model._partitioned import PartitionedStiffness
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
 from ..solvers.bounds import snap_to_bounds, value_tolerance
 from ..system._identifiability import Identifiability, diagnose_matrix
@@ -85,6 +86,8 @@ class _DirectCondensation:
         self.a = np.asarray(data.model_dofs(model.n_dof))
         self.d = np.setdiff1d(np.arange(model.n_dof), self.a)
         self.m_dd, self.m_da, self.m_aa = self._blocks(model.mass.tocsr())
+        #: K(theta)'s blocks at any theta, on one pattern.
+        self.stiffness = PartitionedStiffness(model, self.a, self.d)
         self.factorizations = 0
         # Every mode's D_dd at every theta has one pattern (K_dd's and M_dd's, unless an entry cancels to
         # zero or a group is at zero): one symbolic analysis serves them while it lasts, where the backend
@@ -122,13 +125,13 @@ class _DirectCondensation:
 
     def residual_scale(self, theta: np.ndarray) -> float:
         """``||K_aa(theta) phi||``: the size of the terms that cancel in the residual."""
-        k_aa = self.model.stiffness(theta)[self.a][:, self.a]
+        k_aa = self.stiffness.blocks(theta)[2]
         return float(np.linalg.norm(k_aa @ self.phi))
 
     def evaluate(self, theta: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, Any, np.ndarray] | None:
         """The stacked residual (r m,), its exact Jacobian (r m, p; None unless ``jacobian``) and the
         expansions ``u`` (n_d, m); None where some ``D_dd(theta, lambda_i)`` is singular."""
-        k_dd, k_da, k_aa = self._blocks(self.model.stiffness(theta))
+        k_dd, k_da, k_aa = self.stiffness.blocks(theta)
         try:
             return self._evaluate(k_dd, k_da, k_aa, jacobian)
         except SingularMatrixError:  # an LU solve that was not finite: a pole, like a singular block
@@ -164,7 +167,7 @@ class _DirectCondensation:
         the model DOFs at which their modes move most (each once). ``[-inf]`` (and no DOFs) where
         ``K_dd(theta)`` is not positive definite beyond the dense eigensolution's size (its factorization
         fails; the eigenvalues below zero are then not computed); empty where the eigensolution fails."""
-        k_dd = self._blocks(self.model.stiffness(theta))[0]
+        k_dd = self.stiffness.blocks(theta)[0]
         try:
             modes = self._lowest_modes(k_dd)
         except (np.linalg.LinAlgError, ValueError, spla.ArpackError):  # SingularMatrixError is a LinAlgError

@@ -106,7 +106,7 @@ class IterativeCondensation(_DirectCondensation):
                 f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
                 f"times {r} test DOFs) would exceed the exact path's memory limit; use elimination='subspace'"
             )
-        k_dd, k_da, _ = self._blocks(model.stiffness(reference))
+        k_dd, k_da, _ = self.stiffness.blocks(reference)
         # One shift in the band for the factorization and the adjoint: D_dd(sigma) at the nominal values, with
         # sigma = CONDENSATION_CG_SHIFT times the highest measured eigenvalue (below the lowest fixed-interface
         # one wherever every mode's D_dd is definite, so definite too).
@@ -124,14 +124,16 @@ class IterativeCondensation(_DirectCondensation):
         self.factorizations = 1
         self.solves = 0
         self.iterations = 0
-        # Z_0 = D_dd(sigma)^{-1} D_da(sigma), then each group's map applied to W_0 = [I; -Z_0].
-        z0 = np.empty((d.size, r))  # row-major: the groups' sparse products below read it as it is
+        # W_0 = [I; -Z_0] with Z_0 = D_dd(sigma)^{-1} D_da(sigma) at the DOFs' own rows (row-major: the groups'
+        # sparse products read it as it is), then each group's map applied to it.
+        w0 = np.zeros((model.n_dof, r))
+        w0[a, np.arange(r)] = 1.0
         for columns, solution in self.factor.solve_blocks(k_da):
-            z0[:, columns] = solution
+            w0[d, columns] = -solution
         self.solves += r
         self.maps, self.weights = maps, weights
-        self.adjoint = [_times_adjoint(matrix, a, d, z0) for matrix in maps]
-        del z0
+        self.adjoint = [np.asarray(_operand(matrix) @ w0) for matrix in maps]
+        del w0
         self._expansions: np.ndarray | None = None
         self._duals: np.ndarray | None = None
         self._norm: float | None = None  # the residual's norm where the Jacobian was last formed
@@ -143,8 +145,8 @@ class IterativeCondensation(_DirectCondensation):
     def _cg(self, k_dd: Any, rhs: np.ndarray, start: np.ndarray | None, rtol: float) -> np.ndarray | None:
         lam = self.lam
 
-        def apply(vectors: np.ndarray) -> np.ndarray:
-            return np.asarray(k_dd @ vectors) - np.asarray(self.m_dd @ vectors) * lam
+        def apply(vectors: np.ndarray, columns: np.ndarray) -> np.ndarray:
+            return np.asarray(k_dd @ vectors) - np.asarray(self.m_dd @ vectors) * lam[columns]
 
         solved = block_conjugate_gradients(
             apply, self._precondition, rhs, np.zeros_like(rhs) if start is None else start, rtol
@@ -164,7 +166,7 @@ class IterativeCondensation(_DirectCondensation):
         """The stacked residual (r m,), the shifted adjoint's Jacobian with the exact gradient (r m, p; None
         unless ``jacobian``) and the expansions ``u`` (n_d, m); None where some ``D_dd(theta, lambda_i)`` is
         not positive definite or its conjugate gradients did not converge."""
-        k_dd, k_da, k_aa = self._blocks(self.model.stiffness(theta))
+        k_dd, k_da, k_aa = self.stiffness.blocks(theta)
         lam, phi = self.lam, self.phi
         loads = -(np.asarray(k_da @ phi) - np.asarray(self.m_da @ phi) * lam)
         unmeasured = self._cg(k_dd, loads, self._expansions, CONDENSATION_CG_RTOL)
@@ -222,7 +224,7 @@ class IterativeCondensation(_DirectCondensation):
         below ``below``; above it only the lowest few Ritz values of ``(K_dd(theta), M_dd)`` by LOBPCG
         preconditioned by the one factorization (upper bounds, to ``CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL``;
         the full eigensolution took 5.3 s, two floors, on the 100,800-DOF plate), and no DOFs."""
-        k_dd = self._blocks(self.model.stiffness(theta))[0]
+        k_dd = self.stiffness.blocks(theta)[0]
         n = self.d.size
         count = min(CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS, n // 5)
         if count >= 1:
@@ -272,38 +274,46 @@ def block_conjugate_gradients(
 ) -> tuple[np.ndarray, int] | None:
     """Preconditioned conjugate gradients on each column of ``rhs`` at once (each its own coefficients).
 
-    Stops where every column's preconditioned residual ``||M^{-1} r_i||`` is at most ``rtol`` times
-    ``||x_i||``; None where a search direction meets a curvature that is not positive (the operator is
-    not definite) or ``max_iter`` (``CONDENSATION_CG_MAX_ITER``) iterations pass first. Returns the
-    solutions and the iterations taken.
+    ``apply(vectors, columns)`` is the operator on those columns of the block (``columns`` their indices:
+    a column that has converged is neither applied nor preconditioned again). Stops where every column's
+    preconditioned residual ``||M^{-1} r_i||`` is at most ``rtol`` times ``||x_i||``; None where a search
+    direction meets a curvature that is not positive (the operator is not definite) or ``max_iter``
+    (``CONDENSATION_CG_MAX_ITER``) iterations pass first. Returns the solutions and the iterations taken.
     """
     limit = CONDENSATION_CG_MAX_ITER if max_iter is None else max_iter
     x = np.array(start, dtype=np.float64, order="F", copy=True)
-    residual = rhs - apply(x)
+    active = np.arange(x.shape[1])
+    residual = rhs - apply(x, active)
     z = precondition(residual)
     direction = z.copy()
-    rz = np.einsum("ij,ij->j", residual, z)
+    rz = _column_dots(residual, z)
     for iteration in range(limit + 1):
-        sizes = np.linalg.norm(x, axis=0)
-        errors = np.linalg.norm(z, axis=0)
-        if np.all(errors <= rtol * sizes):
+        waiting = _column_dots(z, z) > rtol**2 * _column_dots(x[:, active], x[:, active])
+        if not np.any(waiting):
             return x, iteration
         if iteration == limit:
             return None
-        product = apply(direction)
-        curvature = np.einsum("ij,ij->j", direction, product)
-        moving = np.linalg.norm(direction, axis=0) > 0
+        if not np.all(waiting):  # the columns that have converged drop out
+            active, residual, direction, rz = active[waiting], residual[:, waiting], direction[:, waiting], rz[waiting]
+        product = apply(direction, active)
+        curvature = _column_dots(direction, product)
+        moving = _column_dots(direction, direction) > 0
         if np.any(moving & ~(curvature > 0)):
             return None
         alpha = np.divide(rz, curvature, out=np.zeros_like(rz), where=moving)
-        x += direction * alpha
+        x[:, active] += direction * alpha
         residual -= product * alpha
         z = precondition(residual)
-        rz_next = np.einsum("ij,ij->j", residual, z)
+        rz_next = _column_dots(residual, z)
         beta = np.divide(rz_next, rz, out=np.zeros_like(rz), where=rz != 0)
         direction = z + direction * beta
         rz = rz_next
     return None  # pragma: no cover (the loop returns)
+
+
+def _column_dots(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Each column's inner product."""
+    return np.einsum("ij,ij->j", left, right)
 
 
 def _group_maps(model: ParameterizedModel, a: np.ndarray, d: np.ndarray) -> tuple[list[Any], list[np.ndarray]]:
@@ -341,12 +351,6 @@ class _RowsOf:
         return self.matrix
 
 
-def _times_adjoint(matrix: Any, a: np.ndarray, d: np.ndarray, z0: np.ndarray) -> np.ndarray:
-    """``S_j W_0`` (rows, r) for ``W_0 = [I; -Z_0]`` (``Z_0`` row-major: a column-major one is copied by every
-    sparse product); for a model without element data ``(K_j W_0)[rows]``."""
-    operand = matrix.operand() if isinstance(matrix, _RowsOf) else matrix
-    csr = sp.csr_array(operand)
-    out = -np.asarray(csr[:, d] @ z0)
-    coupled = sp.coo_array(csr[:, a])
-    np.add.at(out, (coupled.coords[0], coupled.coords[1]), coupled.data)
-    return out
+def _operand(matrix: Any) -> sp.csr_array:
+    """The sparse map ``S_j`` (rows, n), or for a model without element data ``K_j``'s rows."""
+    return matrix.operand() if isinstance(matrix, _RowsOf) else sp.csr_array(matrix)

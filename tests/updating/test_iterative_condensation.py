@@ -182,23 +182,47 @@ def test_block_conjugate_gradients_solves_each_column():
     matrix = a @ a.T + 40 * np.eye(40)
     rhs = rng.standard_normal((40, 3))
     diagonal = np.diag(matrix)[:, None]
-    x, iterations = block_conjugate_gradients(lambda v: matrix @ v, lambda v: v / diagonal, rhs, 0 * rhs, 1e-12)
+    x, iterations = block_conjugate_gradients(lambda v, _: matrix @ v, lambda v: v / diagonal, rhs, 0 * rhs, 1e-12)
     np.testing.assert_allclose(matrix @ x, rhs, atol=1e-9)
     assert 0 < iterations <= 40
     # a zero column stays zero, and a solution given as the start returns at once
     half = np.c_[rhs[:, :1], 0 * rhs[:, :1]]
-    x0, _ = block_conjugate_gradients(lambda v: matrix @ v, lambda v: v, half, 0 * half, 1e-12)
+    x0, _ = block_conjugate_gradients(lambda v, _: matrix @ v, lambda v: v, half, 0 * half, 1e-12)
     assert np.all(x0[:, 1] == 0)
-    assert block_conjugate_gradients(lambda v: matrix @ v, lambda v: v, rhs, x, 1e-6)[1] == 0
+    assert block_conjugate_gradients(lambda v, _: matrix @ v, lambda v: v, rhs, x, 1e-6)[1] == 0
+
+
+def test_block_conjugate_gradients_drop_the_columns_that_have_converged():
+    """A column that has converged is neither applied nor preconditioned again, and the others still converge:
+    here an eigenvector's column converges in one iteration, a random one takes more."""
+    rng = np.random.default_rng(2)
+    a = rng.standard_normal((30, 30))
+    matrix = a @ a.T + 30 * np.eye(30)
+    eigenvector = np.linalg.eigh(matrix)[1][:, :1]
+    rhs = np.c_[eigenvector, rng.standard_normal((30, 1))]
+    applied, preconditioned = [], []
+
+    def apply(vectors, columns):
+        applied.append(columns.tolist())
+        return matrix @ vectors
+
+    def precondition(vectors):
+        preconditioned.append(vectors.shape[1])
+        return vectors
+
+    x, iterations = block_conjugate_gradients(apply, precondition, rhs, 0 * rhs, 1e-12)
+    np.testing.assert_allclose(matrix @ x, rhs, atol=1e-9)
+    assert iterations > 2 and applied[:2] == [[0, 1], [0, 1]] and all(cols == [1] for cols in applied[2:])
+    assert preconditioned[:2] == [2, 2] and set(preconditioned[2:]) == {1}
 
 
 def test_block_conjugate_gradients_refuses_an_indefinite_operator_and_a_short_budget():
     matrix = sp.diags([1.0, 2.0, -1.0, 3.0]).tocsr()
     rhs = np.ones((4, 1))
-    assert block_conjugate_gradients(lambda v: matrix @ v, lambda v: v, rhs, 0 * rhs, 1e-12) is None
+    assert block_conjugate_gradients(lambda v, _: matrix @ v, lambda v: v, rhs, 0 * rhs, 1e-12) is None
     spd = sp.diags(np.arange(1.0, 21.0)).tocsr()
     rhs = np.ones((20, 1))
-    assert block_conjugate_gradients(lambda v: spd @ v, lambda v: v, rhs, 0 * rhs, 1e-12, max_iter=3) is None
+    assert block_conjugate_gradients(lambda v, _: spd @ v, lambda v: v, rhs, 0 * rhs, 1e-12, max_iter=3) is None
 
 
 def test_an_adjoint_that_would_not_fit_is_refused_before_any_factorization(tam, monkeypatch):

@@ -1,0 +1,110 @@
+"""The stiffness ``K(theta)`` (Eq. 23) partitioned at the measured DOFs, on one sparsity pattern.
+
+The exact path for incomplete DOFs evaluates ``K_dd(theta)``, ``K_da(theta)`` and
+``K_aa(theta)`` at every step. Each block's stored entries are one fixed linear
+map of theta (the group matrices' entries times their group values, summed into
+the block's pattern), so an evaluation sums them (``numpy.bincount``) where
+assembling the whole matrix and slicing it sorted its entries each time: about
+50 ms of each evaluation on the 96,000-DOF benchmark truss.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import ModelError
+from ._parameterized import ParameterizedModel
+
+__all__ = ["PartitionedStiffness"]
+
+
+class PartitionedStiffness:
+    """``K(theta)``'s blocks at the unmeasured (``d``) and measured (``a``) DOFs of ``model``.
+
+    Parameters
+    ----------
+    model : ParameterizedModel
+    measured, unmeasured : numpy.ndarray
+        Disjoint DOF indices that together cover the model's DOFs.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import cvxupdate as cu
+    >>> from cvxupdate.model._partitioned import PartitionedStiffness
+    >>> model = cu.problems.kabe_tam().model
+    >>> a, d = np.array([1, 4, 5, 6, 7]), np.array([0, 2, 3])
+    >>> k_dd, k_da, k_aa = PartitionedStiffness(model, a, d).blocks(model.nominal)
+    >>> k = model.stiffness().toarray()
+    >>> bool(np.allclose(k_dd.toarray(), k[np.ix_(d, d)]) and np.allclose(k_da.toarray(), k[np.ix_(d, a)]))
+    True
+    """
+
+    def __init__(self, model: ParameterizedModel, measured: np.ndarray, unmeasured: np.ndarray) -> None:
+        rows, cols, entries, owner = model._stacked
+        n = model.n_dof
+        self.n_groups = model.n_groups
+        local_d = _positions(unmeasured, n)
+        local_a = _positions(measured, n)
+        self._dd = _Block(rows, cols, entries, owner, local_d, local_d, by_columns=True)
+        self._da = _Block(rows, cols, entries, owner, local_d, local_a, by_columns=False)
+        self._aa = _Block(rows, cols, entries, owner, local_a, local_a, by_columns=False)
+
+    def blocks(self, theta: np.ndarray) -> tuple[sp.csc_array, sp.csr_array, sp.csr_array]:
+        """``(K_dd, K_da, K_aa)`` at ``theta`` (``K_dd`` by columns, as factorizations take it).
+
+        Raises
+        ------
+        ModelError
+            Where an entry overflows to inf or NaN.
+        """
+        weights = np.append(np.asarray(theta, dtype=np.float64), 1.0)  # the last owner is the fixed part
+        return self._dd.at(weights), self._da.at(weights), self._aa.at(weights)
+
+
+def _positions(dofs: np.ndarray, n: int) -> np.ndarray:
+    """Each DOF's position in ``dofs``, -1 for those not in it."""
+    position = np.full(n, -1, dtype=np.int64)
+    position[np.asarray(dofs, dtype=np.int64)] = np.arange(len(dofs))
+    return position
+
+
+class _Block:
+    """One block's pattern and, for each of the model's entries in it, its slot and owner."""
+
+    def __init__(
+        self,
+        rows: np.ndarray,
+        cols: np.ndarray,
+        entries: np.ndarray,
+        owner: np.ndarray,
+        row_position: np.ndarray,
+        col_position: np.ndarray,
+        by_columns: bool,
+    ) -> None:
+        local_rows, local_cols = row_position[rows], col_position[cols]
+        inside = (local_rows >= 0) & (local_cols >= 0)
+        local_rows, local_cols = local_rows[inside], local_cols[inside]
+        self.entries, self.owner = entries[inside], owner[inside]
+        n_rows, n_cols = int(row_position.max()) + 1, int(col_position.max()) + 1
+        self.shape = (n_rows, n_cols)
+        self.by_columns = by_columns
+        major, minor, n_major, n_minor = (
+            (local_cols, local_rows, n_cols, n_rows) if by_columns else (local_rows, local_cols, n_rows, n_cols)
+        )
+        keys, self.slots = np.unique(major * n_minor + minor, return_inverse=True)
+        self.indices = (keys % n_minor).astype(np.int32 if n_minor < 2**31 else np.int64)
+        self.indptr = np.searchsorted(keys // n_minor, np.arange(n_major + 1)).astype(self.indices.dtype)
+
+    def at(self, weights: np.ndarray) -> Any:
+        with np.errstate(over="ignore", invalid="ignore"):
+            data = np.bincount(self.slots, weights=self.entries * weights[self.owner], minlength=self.indices.size)
+        if not np.all(np.isfinite(data)):
+            raise ModelError(
+                "K(theta) overflows to inf or NaN: theta or the group matrices are too large; rescale them"
+            )
+        kind = sp.csc_array if self.by_columns else sp.csr_array
+        return kind((data, self.indices, self.indptr), shape=self.shape)
