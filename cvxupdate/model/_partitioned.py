@@ -73,7 +73,8 @@ def _positions(dofs: np.ndarray, n: int) -> np.ndarray:
 
 
 class _Block:
-    """One block's pattern and, for each of the model's entries in it, its slot and owner."""
+    """One block's pattern and its entries, one per pattern slot and owning group (the entries of one group
+    that fall on one slot summed once, here: an evaluation then sums about one term per slot and group)."""
 
     def __init__(
         self,
@@ -87,17 +88,31 @@ class _Block:
     ) -> None:
         local_rows, local_cols = row_position[rows], col_position[cols]
         inside = (local_rows >= 0) & (local_cols >= 0)
-        local_rows, local_cols = local_rows[inside], local_cols[inside]
-        self.entries, self.owner = entries[inside], owner[inside]
+        local_rows, local_cols, owner = local_rows[inside], local_cols[inside], owner[inside]
         n_rows, n_cols = int(row_position.max()) + 1, int(col_position.max()) + 1
         self.shape = (n_rows, n_cols)
         self.by_columns = by_columns
         major, minor, n_major, n_minor = (
             (local_cols, local_rows, n_cols, n_rows) if by_columns else (local_rows, local_cols, n_rows, n_cols)
         )
-        keys, self.slots = np.unique(major * n_minor + minor, return_inverse=True)
-        self.indices = (keys % n_minor).astype(np.int32 if n_minor < 2**31 else np.int64)
-        self.indptr = np.searchsorted(keys // n_minor, np.arange(n_major + 1)).astype(self.indices.dtype)
+        n_owners = int(owner.max()) + 1 if owner.size else 1
+        cell = major * n_minor + minor
+        if n_major * n_minor * n_owners < 2**62:  # one sort: by slot, then owner
+            merged, where = np.unique(cell * n_owners + owner, return_inverse=True)
+            cells, owners = merged // n_owners, merged % n_owners
+        else:  # pragma: no cover (a key would overflow: 10^7 DOFs and 10^4 groups)
+            pairs, where = np.unique(np.stack([cell, owner]), axis=1, return_inverse=True)
+            cells, owners = pairs
+        self.entries = np.bincount(where.ravel(), weights=entries[inside], minlength=cells.size)
+        self.owner = owners.astype(np.int32)
+        first = np.ones(cells.size, dtype=bool)
+        first[1:] = cells[1:] != cells[:-1]
+        self.slots = np.cumsum(first) - 1
+        keys = cells[first]
+        index_type = np.int32 if max(n_minor, keys.size) < 2**31 else np.int64
+        self.slots = self.slots.astype(index_type)
+        self.indices = (keys % n_minor).astype(index_type)
+        self.indptr = np.searchsorted(keys // n_minor, np.arange(n_major + 1)).astype(index_type)
 
     def at(self, weights: np.ndarray) -> Any:
         with np.errstate(over="ignore", invalid="ignore"):
