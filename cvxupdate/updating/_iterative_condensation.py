@@ -98,7 +98,7 @@ class IterativeCondensation(_DirectCondensation):
         self.max_cg_iterations = max_cg_iterations
         a, d, r = self.a, self.d, self.a.size
         # The memory first: the adjoint and each group's map times it are what this elimination stores.
-        maps, weights = _group_maps(model, a, d)
+        maps, weights = _group_maps(model)
         rows = sum(int(matrix.shape[0]) for matrix in maps)
         needed = 8 * (d.size * r + rows * r)
         if needed > subspace_memory_limit():
@@ -316,7 +316,7 @@ def _column_dots(left: np.ndarray, right: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->j", left, right)
 
 
-def _group_maps(model: ParameterizedModel, a: np.ndarray, d: np.ndarray) -> tuple[list[Any], list[np.ndarray]]:
+def _group_maps(model: ParameterizedModel) -> tuple[list[Any], list[np.ndarray]]:
     """Each group's ``(S_j, w_j)`` with ``K_j = S_j^T diag(w_j) S_j`` on the rows it acts through: its elements'
     deformations where the model has them, else ``S_j`` the rows it reaches of ``K_j`` itself and ``w_j = 1``
     (``K_j psi = S_j^T ...`` is then not formed: only ``W_0^T K_j psi = (S_j W_0)^T (S_j psi)`` restricted
