@@ -125,7 +125,7 @@ class _DirectCondensation:
 
     def residual_scale(self, theta: np.ndarray) -> float:
         """``||K_aa(theta) phi||``: the size of the terms that cancel in the residual."""
-        k_aa = self.stiffness.blocks(theta)[2]
+        k_aa = self.stiffness.measured(theta)
         return float(np.linalg.norm(k_aa @ self.phi))
 
     def evaluate(self, theta: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, Any, np.ndarray] | None:
@@ -167,7 +167,7 @@ class _DirectCondensation:
         the model DOFs at which their modes move most (each once). ``[-inf]`` (and no DOFs) where
         ``K_dd(theta)`` is not positive definite beyond the dense eigensolution's size (its factorization
         fails; the eigenvalues below zero are then not computed); empty where the eigensolution fails."""
-        k_dd = self.stiffness.blocks(theta)[0]
+        k_dd = self.stiffness.unmeasured(theta)
         try:
             modes = self._lowest_modes(k_dd)
         except (np.linalg.LinAlgError, ValueError, spla.ArpackError):  # SingularMatrixError is a LinAlgError

@@ -365,8 +365,11 @@ def dynamic_condensation(
             # As for the subspace's fallback below: not where the data are not reproduced (noisy modes), where no
             # elimination is what stops the run and the subspace would only take as long to say so.
             reproduced = iterative.details["relative_residual"] <= CONDENSATION_FALLBACK_RESIDUAL
-            if iterative.converged or elimination != "auto" or not reproduced:
+            if iterative.converged or elimination != "auto":
                 return iterative
+            if not reproduced:
+                note = _no_fallback(iterative, model, data, "the subspace", "the iterative elimination", "subspace")
+                return dataclasses.replace(iterative, warnings=(*iterative.warnings, note))
             attempt = _attempt(iterative)
     result = _subspace_path(model, data, reference, lower, upper, tol, max_iter, backend, refactor)
     if (
@@ -381,7 +384,8 @@ def dynamic_condensation(
         # Not where the data are not reproduced (noisy modes: 0.85-1.5 % on the plate, 45 % on the 96,000-DOF
         # truss with noise of 1 % of each mode's peak): the elimination is not what stops such a run, and the
         # direct elimination's steps crept there for minutes (RESULTS.md). Not on the largest models either.
-        result = dataclasses.replace(result, warnings=(*result.warnings, _no_fallback(result, model, data)))
+        note = _no_fallback(result, model, data, "the direct elimination", "the subspace", "direct")
+        result = dataclasses.replace(result, warnings=(*result.warnings, note))
     if attempt is not None:  # the iterative elimination ran first, or could not: say so
         note = f"the iterative elimination did not converge or could not run first ({attempt['message']})"
         result = dataclasses.replace(
@@ -392,22 +396,21 @@ def dynamic_condensation(
     return result
 
 
-def _no_fallback(result: UpdateResult, model: ParameterizedModel, data: ModalData) -> str:
-    """The warning of an ``elimination="auto"`` subspace result that did not converge and that the direct
-    elimination did not take up: why not, and how to ask for it."""
+def _no_fallback(
+    result: UpdateResult, model: ParameterizedModel, data: ModalData, skipped: str, after: str, name: str
+) -> str:
+    """The warning of an ``elimination="auto"`` result (``after``'s) that did not converge and that another
+    elimination (``skipped``, by ``elimination=name``) did not take up: why not, and how to ask for it."""
     unmeasured = model.n_dof - data.n_rows
     if unmeasured > CONDENSATION_FALLBACK_MAX_DOFS:
         why = f"{unmeasured} unmeasured DOFs, above CONDENSATION_FALLBACK_MAX_DOFS ({CONDENSATION_FALLBACK_MAX_DOFS})"
     else:
         why = (
-            f"the data are reproduced only to a relative residual of {result.details['relative_residual']:.2g}, "
-            f"above CONDENSATION_FALLBACK_RESIDUAL ({CONDENSATION_FALLBACK_RESIDUAL:g}): noisy modes or a model "
-            "that cannot reproduce them"
+            f"it stopped ({result.status}) with the data reproduced only to a relative residual of "
+            f"{result.details['relative_residual']:.2g}, above CONDENSATION_FALLBACK_RESIDUAL "
+            f"({CONDENSATION_FALLBACK_RESIDUAL:g}), as noisy modes leave it, or a run stopped early"
         )
-    return (
-        f"the direct elimination was not run after the subspace ({why}); elimination='direct' runs it "
-        "(one factorization per mode and step)"
-    )
+    return f"{skipped} was not run after {after} ({why}); elimination='{name}' runs it"
 
 
 def _attempt(result: UpdateResult) -> dict[str, Any]:

@@ -100,7 +100,7 @@ class IterativeCondensation(_DirectCondensation):
         # The memory first: the adjoint and each group's map times it are what this elimination stores.
         maps, weights = _group_maps(model)
         rows = sum(int(matrix.shape[0]) for matrix in maps)
-        needed = 8 * (d.size * r + rows * r)
+        needed = 8 * (model.n_dof * r + rows * r)
         if needed > subspace_memory_limit():
             raise NotDefinite(
                 f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
@@ -224,7 +224,7 @@ class IterativeCondensation(_DirectCondensation):
         below ``below``; above it only the lowest few Ritz values of ``(K_dd(theta), M_dd)`` by LOBPCG
         preconditioned by the one factorization (upper bounds, to ``CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL``;
         the full eigensolution took 5.3 s, two floors, on the 100,800-DOF plate), and no DOFs."""
-        k_dd = self.stiffness.blocks(theta)[0]
+        k_dd = self.stiffness.unmeasured(theta)
         n = self.d.size
         count = min(CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS, n // 5)
         if count >= 1:

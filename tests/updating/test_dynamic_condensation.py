@@ -574,6 +574,7 @@ def test_noisy_modes_get_no_fallback_by_default(monkeypatch):
     assert res.details["relative_residual"] > condensation_module.CONDENSATION_FALLBACK_RESIDUAL
     assert not res.converged and res.details["elimination"] == "subspace" and "subspace_attempt" not in res.details
     assert "CONDENSATION_FALLBACK_RESIDUAL" in res.warnings[-1] and "relative residual of" in res.warnings[-1]
+    assert "the direct elimination was not run after the subspace (it stopped (max_iter)" in res.warnings[-1]
     exact_theta = model.nominal * (1 + 0.1 * np.sin(1.7 * np.arange(1, 4)))  # as _noisy_truss, without the noise
     exact = cu.normal_modes(model.with_nominal(exact_theta), n_modes=3).at_dofs(noisy.dofs)
     fallen = cu.update(model, exact, reduction="dynamic")

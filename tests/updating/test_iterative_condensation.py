@@ -135,6 +135,9 @@ def test_auto_keeps_an_iterative_result_whose_data_are_not_reproduced(monkeypatc
     assert not forced.converged and forced.details["relative_residual"] > 1e-3
     kept = cu.update(model, data, reduction="dynamic", max_iter=3)
     assert kept.details["elimination"] == "iterative" and "iterative_attempt" not in kept.details
+    assert kept.warnings[:-1] == forced.warnings  # and one more: why the subspace did not run, how to ask
+    assert "the subspace was not run after the iterative elimination" in kept.warnings[-1]
+    assert "elimination='subspace' runs it" in kept.warnings[-1]
     monkeypatch.setattr(condensation_module, "CONDENSATION_FALLBACK_RESIDUAL", 1.0)
     fallen = cu.update(model, data, reduction="dynamic", max_iter=3)
     assert fallen.details["elimination"] != "iterative" and "iterative_attempt" in fallen.details
@@ -199,21 +202,24 @@ def test_block_conjugate_gradients_drop_the_columns_that_have_converged():
     a = rng.standard_normal((30, 30))
     matrix = a @ a.T + 30 * np.eye(30)
     eigenvector = np.linalg.eigh(matrix)[1][:, :1]
-    rhs = np.c_[eigenvector, rng.standard_normal((30, 1))]
+    rhs = np.c_[eigenvector, rng.standard_normal((30, 2))]
+    shifts = np.array([0.0, 5.0, 10.0])  # each column its own operator, matrix - shift I, as each mode's D_dd
     applied, preconditioned = [], []
 
     def apply(vectors, columns):
         applied.append(columns.tolist())
-        return matrix @ vectors
+        return matrix @ vectors - vectors * shifts[columns]
 
     def precondition(vectors):
         preconditioned.append(vectors.shape[1])
         return vectors
 
     x, iterations = block_conjugate_gradients(apply, precondition, rhs, 0 * rhs, 1e-12)
-    np.testing.assert_allclose(matrix @ x, rhs, atol=1e-9)
-    assert iterations > 2 and applied[:2] == [[0, 1], [0, 1]] and all(cols == [1] for cols in applied[2:])
-    assert preconditioned[:2] == [2, 2] and set(preconditioned[2:]) == {1}
+    for column, shift in enumerate(shifts):
+        np.testing.assert_allclose((matrix - shift * np.eye(30)) @ x[:, column], rhs[:, column], atol=1e-9)
+    assert iterations > 2 and applied[:2] == [[0, 1, 2], [0, 1, 2]] and [0] not in applied[2:]
+    assert all(0 not in columns for columns in applied[2:]) and preconditioned[:2] == [3, 3]
+    assert max(preconditioned[2:]) <= 2
 
 
 def test_block_conjugate_gradients_refuses_an_indefinite_operator_and_a_short_budget():
