@@ -18,7 +18,7 @@ import scipy.sparse as sp
 from ..errors import ModelError
 from ._parameterized import ParameterizedModel
 
-__all__ = ["PartitionedStiffness"]
+__all__ = ["PartitionedStiffness", "group_entries"]
 
 
 class PartitionedStiffness:
@@ -76,6 +76,14 @@ class PartitionedStiffness:
         return np.append(self.model.parameters(theta), 1.0)  # the last owner is the fixed part
 
 
+def group_entries(model: ParameterizedModel) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every group's stored entries ``(rows, cols, values, owner)``, ``owner`` the group's index: read-only
+    views of the model's own stack of them, without the fixed part's (owned by ``p``, and last)."""
+    rows, cols, entries, owner = model._stacked
+    count = int(np.searchsorted(owner, model.n_groups))
+    return rows[:count], cols[:count], entries[:count], owner[:count]
+
+
 def _positions(dofs: np.ndarray, n: int) -> np.ndarray:
     """Each DOF's position in ``dofs`` (distinct indices), -1 for those not in it."""
     dofs = np.asarray(dofs, dtype=np.int64)
@@ -121,10 +129,9 @@ class _Block:
         self.owner = owners.astype(np.int32)
         first = np.ones(cells.size, dtype=bool)
         first[1:] = cells[1:] != cells[:-1]
-        self.slots = np.cumsum(first) - 1
         keys = cells[first]
         index_type = np.int32 if max(n_minor, keys.size) < 2**31 else np.int64
-        self.slots = self.slots.astype(index_type)
+        self.slots = (np.cumsum(first) - 1).astype(index_type)
         self.indices = (keys % n_minor).astype(index_type)
         self.indptr = np.searchsorted(keys // n_minor, np.arange(n_major + 1)).astype(index_type)
 

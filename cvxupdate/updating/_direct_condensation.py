@@ -25,7 +25,6 @@ it (:class:`~cvxupdate._linalg._iterative_regularization.IterativeRegularization
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
 from typing import Any
 
@@ -53,7 +52,7 @@ from .._linalg.factorization import PatternFactorizer, SingularMatrixError, lu_s
 from ..errors import DataError
 from ..modal._modal_data import ModalData
 from ..model._parameterized import ParameterizedModel
-from ..model._partitioned import PartitionedStiffness
+from ..model._partitioned import PartitionedStiffness, group_entries
 from ..result import MAX_ITER, OPTIMAL, STALLED, IterationRecord, UpdateResult, group_result
 from ..solvers.bounds import snap_to_bounds, value_tolerance
 from ..system._identifiability import Identifiability, diagnose_matrix
@@ -86,25 +85,15 @@ class _DirectCondensation:
         self.a = np.asarray(data.model_dofs(model.n_dof))
         self.d = np.setdiff1d(np.arange(model.n_dof), self.a)
         self.m_dd, self.m_da, self.m_aa = self._blocks(model.mass.tocsr())
-        #: K(theta)'s blocks at any theta, on one pattern.
+        #: K(theta)'s blocks at any theta, on one pattern; every group's entries with their owner (K_j psi for
+        #: all j is one sparse (n, p) matrix).
         self.stiffness = PartitionedStiffness(model, self.a, self.d)
+        self.group_entries = group_entries(model)
         self.factorizations = 0
         # Every mode's D_dd at every theta has one pattern (K_dd's and M_dd's, unless an entry cancels to
         # zero or a group is at zero): one symbolic analysis serves them while it lasts, where the backend
         # keeps one (CHOLMOD); another pattern is analyzed afresh.
         self.factorizer = PatternFactorizer(backend)
-
-    @functools.cached_property
-    def _group_entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Every group's entries (rows, columns, values) with their owner: ``K_j psi`` for all ``j`` is one
-        sparse ``(n, p)`` matrix. Formed on first use (the iterative elimination never needs them)."""
-        parts = [sp.coo_array(group) for group in self.model.groups]
-        return (
-            np.concatenate([part.coords[0] for part in parts]),
-            np.concatenate([part.coords[1] for part in parts]),
-            np.concatenate([part.data for part in parts]),
-            np.repeat(np.arange(len(parts)), [part.nnz for part in parts]),
-        )
 
     def _blocks(self, matrix: sp.csr_array) -> tuple[Any, Any, Any]:
         rows_d = matrix[self.d]
@@ -152,7 +141,7 @@ class _DirectCondensation:
             if jacobian:
                 psi = np.empty(n)
                 psi[self.a], psi[self.d] = phi, unmeasured[:, i]
-                rows, cols, entries, owner = self._group_entries
+                rows, cols, entries, owner = self.group_entries
                 loads = sp.coo_array((entries * psi[cols], (rows, owner)), shape=(n, p)).tocsr()  # column j: K_j psi_i
                 if p < self.a.size:  # D_ad D_dd^{-1} [K_j psi_i]_d: p solves
                     jacobians.append(loads[self.a].toarray() - d_da.T @ solve(loads[self.d].toarray()))

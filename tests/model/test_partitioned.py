@@ -5,7 +5,7 @@ import pytest
 import scipy.sparse as sp
 
 import cvxupdate as cu
-from cvxupdate.model._partitioned import PartitionedStiffness
+from cvxupdate.model._partitioned import PartitionedStiffness, group_entries
 
 
 def _model_with_fixed_part():
@@ -63,3 +63,13 @@ def test_bad_theta_and_an_overflow_are_named():
         partitioned.blocks(np.full(model.n_groups, np.nan))
     with pytest.raises(ValueError, match="distinct"):
         PartitionedStiffness(model, np.array([0, 0, 2]), np.arange(3, model.n_dof))
+
+
+def test_group_entries_are_each_groups_own_and_leave_the_fixed_part_out():
+    model = _model_with_fixed_part()
+    rows, cols, entries, owner = group_entries(model)
+    assert set(owner.tolist()) == set(range(model.n_groups))
+    for j, group in enumerate(model.groups):
+        mine = owner == j
+        rebuilt = sp.coo_array((entries[mine], (rows[mine], cols[mine])), shape=group.shape).toarray()
+        np.testing.assert_array_equal(rebuilt, sp.csr_array(group).toarray())
