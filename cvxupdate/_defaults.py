@@ -503,6 +503,12 @@ CONDENSATION_MIN_TRUST = 1e-8
 #: on the benchmark truss), where no step can lower it reliably and backtracking only spends evaluations.
 #: 1e-13 stopped the 96,000-DOF truss at p = 100 with theta 2e-8 off; 2e-14, 1.5e-9.
 CONDENSATION_RESIDUAL_ROUNDOFF = 2e-14
+#: ... an estimate good to about this factor in the cost (the residual's round-off grows with the model: 4e-14
+#: to 6e-14 of its terms on the 998,400-DOF truss): where the cost is at most this times the squared stop,
+#: a Gauss-Newton step whose own linear model gains at most the squared stop is not tried (converged at
+#: round-off). There the direct steps after the subspace took about 130 s per evaluation, nine of them halvings
+#: that the cost and the gradient, both round-off, refused while theta stayed 4.9e-7 to 6.1e-7 off.
+CONDENSATION_ROUNDOFF_SPREAD = 10.0
 
 
 #: The exact path projects each group on runs of the rows it reaches: a gap of more rows than this

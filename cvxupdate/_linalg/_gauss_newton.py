@@ -8,7 +8,9 @@ steps are taken, or when no acceptable step is left (stalled). What differs
 between methods is how a step is damped, so that is a :class:`Damping`:
 
 - :class:`Backtracking`: the bounded Gauss-Newton step, halved until the cost
-  does not rise (the modal dynamic residual);
+  does not rise (the modal dynamic residual and the exact path), and, given
+  the cost's round-off, no step at all where the step's own linear model
+  predicts less gain than that (converged at round-off);
 - :class:`LevenbergMarquardt`: the Levenberg-Marquardt step
   ``min ||J d - e||^2 + mu ||diag(J^T J)^(1/2) d||^2`` with ``mu`` raised until
   the cost falls and lowered after each success (sensitivity updating).
@@ -49,6 +51,10 @@ class Damping(Protocol[State_contra]):
 
     def begin(self, state: State_contra, theta: np.ndarray) -> None:
         """Prepare the proposals of one iteration from the current point."""
+
+    def at_floor(self, state: State_contra, theta: np.ndarray) -> bool:
+        """Whether the step as now damped can lower the cost by no more than the cost's round-off: the loop
+        then ends there, converged, without evaluating it."""
 
     def propose(self, state: State_contra, theta: np.ndarray) -> np.ndarray:
         """The trial point (within the bounds) at the current damping."""
@@ -124,6 +130,8 @@ def damped_gauss_newton(
     for iteration in range(1, max_iter + 1):
         damping.begin(state, theta)
         while True:
+            if damping.at_floor(state, theta):
+                return GaussNewtonEnd(theta, state, iteration - 1, converged=True, stalled=False)
             trial_theta = damping.propose(state, theta)
             trial = evaluate(trial_theta)
             if trial is not None and damping.acceptable(trial, state):
@@ -150,6 +158,16 @@ class Backtracking:
     them (or where the Jacobian is not exact, so its gradient is not either)
     only the cost decides.
 
+    With ``predicted`` and a ``floor``, where the cost is at most ``spread``
+    times ``floor`` (a residual of round-off, whose size the floor estimates
+    only to that factor), a step (full or halved) whose linear model lowers
+    the cost by at most ``floor`` is not tried: no evaluation can tell its
+    gain from the cost's round-off, so the loop ends there, converged
+    (:meth:`at_floor`). This subsumes stopping at ``cost <= floor`` (the model
+    never predicts more gain than the whole cost). Not where the cost is
+    larger (noisy data): there the gradient still resolves the steps that
+    the cost cannot.
+
     Parameters
     ----------
     step : callable
@@ -170,6 +188,14 @@ class Backtracking:
     roundoff : callable, optional
         ``roundoff(state)``: the round-off of ``cost(state)``; both this and
         ``gradient`` or neither.
+    predicted : callable, optional
+        ``predicted(state, step)``: the cost after ``step`` by the linear model
+        at ``state`` (``||e + J step||^2``).
+    floor : float, default 0
+        The cost's round-off below which a predicted gain is not tried (no
+        effect unless positive and ``predicted`` is given).
+    spread : float, default 1
+        ... where the cost is at most this times ``floor``.
     """
 
     def __init__(
@@ -182,10 +208,14 @@ class Backtracking:
         max_halvings: int,
         gradient: Callable[[Any], np.ndarray] | None = None,
         roundoff: Callable[[Any], float] | None = None,
+        predicted: Callable[[Any, np.ndarray], float] | None = None,
+        floor: float = 0.0,
+        spread: float = 1.0,
     ) -> None:
         if (gradient is None) != (roundoff is None):
             raise ValueError("Backtracking takes both gradient and roundoff, or neither")
         self._step_of, self._cost, self._settled = step, cost, settled
+        self._predicted, self._floor, self._spread = predicted, floor, spread
         self._lower, self._upper, self._max_halvings = lower, upper, max_halvings
         self._gradient, self._roundoff = gradient, roundoff
         self._step = np.zeros(0)
@@ -198,6 +228,15 @@ class Backtracking:
         self._theta = theta
         self._is_settled = self._settled(np.clip(theta + self._step, self._lower, self._upper), theta)
         self._attempts = 0
+
+    def at_floor(self, state: Any, theta: np.ndarray) -> bool:
+        if self._predicted is None or self._floor <= 0.0:
+            return False
+        cost = self._cost(state)
+        if cost > self._spread * self._floor:
+            return False
+        step = np.clip(theta + self._step, self._lower, self._upper) - theta
+        return cost - self._predicted(state, step) <= self._floor
 
     def propose(self, state: Any, theta: np.ndarray) -> np.ndarray:
         self._attempts += 1
@@ -277,6 +316,9 @@ class LevenbergMarquardt:
 
     def begin(self, state: Any, theta: np.ndarray) -> None:
         pass
+
+    def at_floor(self, state: Any, theta: np.ndarray) -> bool:
+        return False
 
     def propose(self, state: Any, theta: np.ndarray) -> np.ndarray:
         box = ((self._lower - theta) / self._scale, (self._upper - theta) / self._scale)

@@ -39,6 +39,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._defaults import (
+    CONDENSATION_ROUNDOFF_SPREAD,
     DIVERGED_FACTOR,
     DYNAMIC_RESIDUAL_ACTIVE_RTOL,
     EXACT_FIT_RTOL,
@@ -419,9 +420,12 @@ def bounded_descent(
     The dynamic residual and the exact path share it: each accepted step is
     appended to ``history`` (numbered on from its length) and the descent
     stops when the relative change of theta is at most ``tol``, or when the
-    cost ``||e||^2`` is at most ``floor`` (the round-off of its evaluation:
-    no step can lower it reliably). Returns theta, the state there and the
-    status (optimal, stalled or max_iter).
+    cost ``||e||^2`` is at most CONDENSATION_ROUNDOFF_SPREAD times ``floor``
+    (the round-off of its evaluation) and the step's linear model lowers it by
+    at most ``floor`` (no evaluation can show that gain; the
+    :class:`Backtracking` floor), which it does wherever the cost itself is at
+    most ``floor``. Returns theta, the state there and the status (optimal,
+    stalled or max_iter).
 
     With ``exact_jacobian`` (``J`` is the residual's exact Jacobian) and a
     ``floor``, a trial point whose cost rose by no more than the cost's
@@ -446,6 +450,9 @@ def bounded_descent(
         lower=lower,
         upper=upper,
         max_halvings=MAX_HALVINGS,
+        predicted=lambda state, step: residual_cost((state[0] + state[1] @ step,)),
+        floor=floor,
+        spread=CONDENSATION_ROUNDOFF_SPREAD,
         **(_gradient_judge(floor) if exact_jacobian and floor > 0 else {}),
     )
     end = damped_gauss_newton(evaluate, theta, state, damping, max_iter=max_iter, step_taken=step_taken)

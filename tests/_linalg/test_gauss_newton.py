@@ -232,3 +232,97 @@ def test_the_projected_gradient_drops_the_components_that_push_out_of_the_bounds
     theta = np.array([0.0, 0.0, 1.0, 0.5])
     gradient = np.array([2.0, -2.0, -3.0, 4.0])  # descent -g: out at the lower bound, in, out at the upper, free
     np.testing.assert_array_equal(projected_gradient(gradient, theta, lower, upper), [0.0, -2.0, 0.0, 4.0])
+
+
+# At round-off: e(theta) = A theta - b plus a jitter of at most 1e-10 a component that changes with theta (the
+# evaluation's round-off, as in the exact path's residual), and a part along A's left null vector that no step
+# removes; zero at theta = (1, 2) but for those.
+JITTER = 1e-10
+A_ROUNDOFF = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+B_ROUNDOFF = A_ROUNDOFF @ np.array([1.0, 2.0])
+UNREACHABLE = np.array([1.0, 1.0, -1.0]) / np.sqrt(3.0)  # A^T UNREACHABLE = 0
+FLOOR = 4 * JITTER**2  # above the jitter's largest cost, 3 JITTER^2
+SPREAD = 10.0
+
+
+def jittered(counter, offset=0.0):
+    """The residual at round-off with ``offset`` times UNREACHABLE added, counting its evaluations in
+    ``counter``."""
+
+    def evaluate(theta):
+        counter.append(theta.copy())
+        seed = int.from_bytes(np.asarray(theta, dtype=float).tobytes()[:8], "little") % 2**32
+        jitter = JITTER * np.random.default_rng(seed).uniform(-1.0, 1.0, 3)
+        return A_ROUNDOFF @ theta - B_ROUNDOFF + jitter + offset * UNREACHABLE, A_ROUNDOFF
+
+    return evaluate
+
+
+def at_round_off(floor=0.0, predicted=True):
+    return Backtracking(
+        step=newton_step,
+        cost=lambda state: float(state[0] @ state[0]),
+        settled=lambda trial, theta: False,
+        lower=FREE[0],
+        upper=FREE[1],
+        max_halvings=30,
+        predicted=(lambda state, step: float(np.sum((state[0] + state[1] @ step) ** 2))) if predicted else None,
+        floor=floor,
+        spread=SPREAD,
+    )
+
+
+NEAR = np.array([1.0, 2.0]) * (1 + 1e-13)  # a real error of 1e-13, far below the jitter
+OFF = np.array([1.0, 2.0]) + 1.633e-10  # a real error whose residual, 4e-10, is above the jitter's
+
+
+def test_a_step_whose_predicted_gain_is_round_off_is_not_tried():
+    """The cost is above its floor (by the part no step removes, 5 floors) but the step's gain is round-off:
+    with the floor the loop ends converged without evaluating a trial point; without it the trials are
+    evaluated (each as costly as a factorization per mode on the exact path)."""
+    offset = np.sqrt(5 * FLOOR)
+    plain: list = []
+    evaluate = jittered(plain, offset)
+    damped_gauss_newton(evaluate, NEAR, evaluate(NEAR), at_round_off(), max_iter=3, step_taken=record([]))
+    assert len(plain) >= 2
+    floored: list = []
+    evaluate = jittered(floored, offset)
+    state = evaluate(NEAR)
+    assert FLOOR < float(state[0] @ state[0]) <= SPREAD * FLOOR  # stopping at cost <= floor would not end it
+    end = damped_gauss_newton(evaluate, NEAR, state, at_round_off(FLOOR), max_iter=3, step_taken=record([]))
+    assert len(floored) == 1 and end.converged and not end.stalled and end.steps == 0
+    np.testing.assert_array_equal(end.theta, NEAR)
+
+
+def test_a_step_with_a_gain_above_round_off_is_tried():
+    state = jittered([])(OFF)
+    damping = at_round_off(FLOOR)
+    damping.begin(state, OFF)
+    assert float(state[0] @ state[0]) <= SPREAD * FLOOR  # the cost alone would not tell
+    assert not damping.at_floor(state, OFF)
+
+
+def test_the_floor_is_not_applied_to_a_cost_far_above_it():
+    """Noisy data: a residual that no step removes, far above the floor; the steps are left to the cost (and
+    the gradient) however small their predicted gain."""
+    state = jittered([], offset=1e-6)(NEAR)
+    for damping in (at_round_off(FLOOR), at_round_off(FLOOR, predicted=False)):
+        damping.begin(state, NEAR)
+        assert not damping.at_floor(state, NEAR)
+
+
+def test_a_halved_step_whose_gain_falls_to_round_off_ends_the_loop():
+    state = jittered([])(OFF)
+    damping = at_round_off(FLOOR)
+    damping.begin(state, OFF)
+    halvings = 0
+    while not damping.at_floor(state, OFF):
+        damping.propose(state, OFF)
+        assert damping.rejected()
+        halvings += 1
+    assert 0 < halvings < 10
+
+
+def test_levenberg_marquardt_has_no_floor():
+    state = jittered([])(NEAR)
+    assert not levenberg_marquardt(*FREE, damping=1e-3).at_floor(state, NEAR)
