@@ -166,7 +166,8 @@ class Backtracking:
     (:meth:`at_floor`). This subsumes stopping at ``cost <= floor`` (the model
     never predicts more gain than the whole cost). Not where the cost is
     larger (noisy data): there the gradient still resolves the steps that
-    the cost cannot.
+    the cost cannot. Nor where a bound cuts the full step (a trust region's
+    edge, say): a longer step might gain more.
 
     Parameters
     ----------
@@ -195,7 +196,8 @@ class Backtracking:
         The cost's round-off below which a predicted gain is not tried (no
         effect unless positive and ``predicted`` is given).
     spread : float, default 1
-        ... where the cost is at most this times ``floor``.
+        The floor applies only where the cost is at most ``spread * floor``
+        (the factor to which ``floor`` estimates the cost's round-off).
     """
 
     def __init__(
@@ -221,22 +223,25 @@ class Backtracking:
         self._step = np.zeros(0)
         self._theta = self._trial = np.zeros(0)
         self._attempts = 0
-        self._is_settled = False
+        self._is_settled = self._interior = False
 
     def begin(self, state: Any, theta: np.ndarray) -> None:
         self._step = self._step_of(state, theta)
         self._theta = theta
         self._is_settled = self._settled(np.clip(theta + self._step, self._lower, self._upper), theta)
         self._attempts = 0
+        # Only a step that no bound cuts is the linear model's whole gain: one cut short by a bound (in the
+        # exact path a trust region's edge) says nothing about the gain of a longer one.
+        full = theta + self._step
+        self._interior = bool(np.all((full > self._lower) & (full < self._upper)))
 
     def at_floor(self, state: Any, theta: np.ndarray) -> bool:
-        if self._predicted is None or self._floor <= 0.0:
+        if self._predicted is None or self._floor <= 0.0 or not self._interior:
             return False
         cost = self._cost(state)
         if cost > self._spread * self._floor:
             return False
-        step = np.clip(theta + self._step, self._lower, self._upper) - theta
-        return cost - self._predicted(state, step) <= self._floor
+        return cost - self._predicted(state, self._step) <= self._floor
 
     def propose(self, state: Any, theta: np.ndarray) -> np.ndarray:
         self._attempts += 1

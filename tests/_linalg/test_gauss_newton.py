@@ -326,3 +326,49 @@ def test_a_halved_step_whose_gain_falls_to_round_off_ends_the_loop():
 def test_levenberg_marquardt_has_no_floor():
     state = jittered([])(NEAR)
     assert not levenberg_marquardt(*FREE, damping=1e-3).at_floor(state, NEAR)
+
+
+def test_a_step_cut_by_a_bound_is_not_judged_at_the_floor():
+    """A trust region's edge (a bound here) cuts the step from OFF to a hundredth: its gain is round-off, but
+    the full step's is not, so the floor does not end the loop (a longer step would gain)."""
+    state = jittered([])(OFF)
+    full = newton_step(state, OFF)
+    reach = 0.01 * np.abs(full)
+    lower, upper = OFF - reach, OFF + reach
+
+    def cut(state, theta):
+        return np.clip(newton_step(state, theta), lower - theta, upper - theta)
+
+    damping = Backtracking(
+        step=cut,
+        cost=lambda state: float(state[0] @ state[0]),
+        settled=lambda trial, theta: False,
+        lower=lower,
+        upper=upper,
+        max_halvings=30,
+        predicted=lambda state, step: float(np.sum((state[0] + state[1] @ step) ** 2)),
+        floor=FLOOR,
+        spread=SPREAD,
+    )
+    damping.begin(state, OFF)
+    cost = float(state[0] @ state[0])
+    assert cost - float(np.sum((state[0] + state[1] @ cut(state, OFF)) ** 2)) <= FLOOR  # the cut step's gain
+    assert not damping.at_floor(state, OFF)
+
+
+def test_the_exact_paths_descent_ends_at_the_floor_without_a_trial_point():
+    """``bounded_descent`` (the exact path's loop) with finite bounds that do not cut the step: started at
+    round-off, it evaluates nothing more and ends optimal where it started."""
+    from cvxupdate.updating._dynamic_residual import OPTIMAL, bounded_descent
+
+    counter: list = []
+    evaluate = jittered(counter, np.sqrt(5 * FLOOR))
+    theta, _, status = bounded_descent(
+        evaluate, NEAR, evaluate(NEAR), np.zeros(2), np.full(2, 10.0), 1e-14, 5, [], floor=FLOOR
+    )
+    assert status == OPTIMAL and len(counter) == 1
+    np.testing.assert_array_equal(theta, NEAR)
+    counter.clear()
+    evaluate = jittered(counter, np.sqrt(5 * FLOOR))
+    bounded_descent(evaluate, NEAR, evaluate(NEAR), np.zeros(2), np.full(2, 10.0), 1e-14, 5, [], floor=0.0)
+    assert len(counter) > 1  # without the floor the trial points are evaluated
