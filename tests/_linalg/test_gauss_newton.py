@@ -29,14 +29,15 @@ def newton_step(state, theta):
     return np.linalg.lstsq(state[1], -state[0], rcond=None)[0]
 
 
-def backtracking(step=newton_step, max_halvings=30):
+def backtracking(step=newton_step, max_halvings=30, bounds=FREE, **options):
     return Backtracking(
         step=step,
         cost=lambda state: float(state[0] @ state[0]),
         settled=lambda trial, theta: False,
-        lower=FREE[0],
-        upper=FREE[1],
+        lower=bounds[0],
+        upper=bounds[1],
         max_halvings=max_halvings,
+        **options,
     )
 
 
@@ -258,18 +259,12 @@ def jittered(counter, offset=0.0):
     return evaluate
 
 
-def at_round_off(floor=0.0, predicted=True):
-    return Backtracking(
-        step=newton_step,
-        cost=lambda state: float(state[0] @ state[0]),
-        settled=lambda trial, theta: False,
-        lower=FREE[0],
-        upper=FREE[1],
-        max_halvings=30,
-        predicted=(lambda state, step: float(np.sum((state[0] + state[1] @ step) ** 2))) if predicted else None,
-        floor=floor,
-        spread=SPREAD,
-    )
+def linear_model(state, step):
+    return float(np.sum((state[0] + state[1] @ step) ** 2))
+
+
+def at_round_off(floor=0.0, predicted=True, step=newton_step, bounds=FREE):
+    return backtracking(step, bounds=bounds, predicted=linear_model if predicted else None, floor=floor, spread=SPREAD)
 
 
 NEAR = np.array([1.0, 2.0]) * (1 + 1e-13)  # a real error of 1e-13, far below the jitter
@@ -339,20 +334,9 @@ def test_a_step_cut_by_a_bound_is_not_judged_at_the_floor():
     def cut(state, theta):
         return np.clip(newton_step(state, theta), lower - theta, upper - theta)
 
-    damping = Backtracking(
-        step=cut,
-        cost=lambda state: float(state[0] @ state[0]),
-        settled=lambda trial, theta: False,
-        lower=lower,
-        upper=upper,
-        max_halvings=30,
-        predicted=lambda state, step: float(np.sum((state[0] + state[1] @ step) ** 2)),
-        floor=FLOOR,
-        spread=SPREAD,
-    )
+    damping = at_round_off(FLOOR, step=cut, bounds=(lower, upper))
     damping.begin(state, OFF)
-    cost = float(state[0] @ state[0])
-    assert cost - float(np.sum((state[0] + state[1] @ cut(state, OFF)) ** 2)) <= FLOOR  # the cut step's gain
+    assert float(state[0] @ state[0]) - linear_model(state, cut(state, OFF)) <= FLOOR  # the cut step's gain
     assert not damping.at_floor(state, OFF)
 
 
