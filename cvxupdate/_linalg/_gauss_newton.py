@@ -163,11 +163,11 @@ class Backtracking:
     only to that factor), a step (full or halved) whose linear model lowers
     the cost by at most ``floor`` is not tried: no evaluation can tell its
     gain from the cost's round-off, so the loop ends there, converged
-    (:meth:`at_floor`). This subsumes stopping at ``cost <= floor`` (the model
-    never predicts more gain than the whole cost). Not where the cost is
-    larger (noisy data): there the gradient still resolves the steps that
-    the cost cannot. Nor where a bound cuts the full step (a trust region's
-    edge, say): a longer step might gain more.
+    (:meth:`at_floor`). Not where the cost is larger (noisy data): there the
+    gradient still resolves the steps that the cost cannot. Nor where a bound
+    cuts the full step (a trust region's edge, say): a longer step might gain
+    more. Elsewhere this subsumes stopping at ``cost <= floor`` (the model
+    never predicts more gain than the whole cost).
 
     Parameters
     ----------

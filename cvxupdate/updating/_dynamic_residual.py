@@ -421,12 +421,11 @@ def bounded_descent(
     appended to ``history`` (numbered on from its length) and the descent
     stops when the relative change of theta is at most ``tol``, or when the
     cost ``||e||^2`` is at most CONDENSATION_ROUNDOFF_SPREAD times ``floor``
-    (the round-off of its evaluation) and the step's linear model, the step
-    cut by no bound, lowers it by at most ``floor`` (no evaluation can show
-    that gain; the
-    :class:`Backtracking` floor), which it does wherever the cost itself is at
-    most ``floor``. Returns theta, the state there and the status (optimal,
-    stalled or max_iter).
+    (the round-off of its evaluation) and the linear model of a step that no
+    bound cuts lowers it by at most ``floor`` (no evaluation can show that
+    gain; the :class:`Backtracking` floor), or when the cost itself is at most
+    ``floor``. Returns theta, the state there and the status (optimal, stalled
+    or max_iter).
 
     With ``exact_jacobian`` (``J`` is the residual's exact Jacobian) and a
     ``floor``, a trial point whose cost rose by no more than the cost's

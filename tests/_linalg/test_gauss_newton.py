@@ -12,6 +12,8 @@ from cvxupdate._linalg._gauss_newton import (
     damped_gauss_newton,
     projected_gradient,
 )
+from cvxupdate.result import OPTIMAL
+from cvxupdate.updating._dynamic_residual import bounded_descent
 
 # A small nonlinear least-squares problem: e(theta) = (theta_0^2 - 4, theta_0 theta_1 - 6), zero at (2, 3).
 
@@ -343,8 +345,6 @@ def test_a_step_cut_by_a_bound_is_not_judged_at_the_floor():
 def test_the_exact_paths_descent_ends_at_the_floor_without_a_trial_point():
     """``bounded_descent`` (the exact path's loop) with finite bounds that do not cut the step: started at
     round-off, it evaluates nothing more and ends optimal where it started."""
-    from cvxupdate.updating._dynamic_residual import OPTIMAL, bounded_descent
-
     counter: list = []
     evaluate = jittered(counter, np.sqrt(5 * FLOOR))
     theta, _, status = bounded_descent(
