@@ -470,6 +470,13 @@ CONDENSATION_CG_MAX_ITER = 200
 #: preconditioned operator and Jacobian are off by about ``|lambda_i - sigma| / (mu_1 - sigma)``, where ``sigma = 0``
 #: leaves ``lambda_i / mu_1``).
 CONDENSATION_CG_SHIFT = 0.5
+#: ... and where a Jacobian is asked for at a theta more than this (relative, in any group) from the values its
+#: factorization was formed at, it factors ``K_dd(theta) - sigma M_dd`` there and forms the adjoint again (one
+#: factorization and ``r`` solves). On the 96,000-DOF benchmark truss at p = 1000 (RESULTS.md, "The iterative
+#: elimination refreshed") the adjoint kept at the nominal values stalled 1.4e-3 off after 24 steps (the
+#: chord's Jacobian off by theta's distance, 10-25 %, amplified in the weakly determined directions); refreshed at
+#: 1 % it took the direct elimination's 6 steps, 4 of them refreshed, at 3 %: 7 steps, 3 refreshed.
+CONDENSATION_ADJOINT_REFRESH = 0.01
 
 #: Where the subspace elimination chosen by ``elimination="auto"`` did not converge, the direct elimination
 #: goes on from its result, for at most CONDENSATION_FALLBACK_STEPS steps, on models with at most this many

@@ -1,4 +1,4 @@
-"""The exact path by iteration: each mode's expansion by conjugate gradients, one factorization in all.
+"""The exact path by iteration: each mode's expansion by conjugate gradients, a few factorizations in all.
 
 The residual is the other eliminations' (:mod:`._direct_condensation`): with the
 test DOFs ``a``, the others ``d`` and ``D(lambda) = K(theta) - lambda M``,
@@ -7,27 +7,34 @@ test DOFs ``a``, the others ``d`` and ``D(lambda) = K(theta) - lambda M``,
 
 zero at the exact parameters. Here every ``u_i`` is solved to
 ``CONDENSATION_CG_RTOL`` by block conjugate gradients (one column per mode),
-preconditioned by one factorization of ``D_dd(sigma)`` at the nominal values, with
-one shift ``sigma`` in the band (``CONDENSATION_CG_SHIFT`` times the highest
-measured eigenvalue), each evaluation starting from the last expansions: the
+preconditioned by a factorization of ``D_dd(sigma)`` (at the nominal values, then
+where the Jacobian is refreshed, below), with one shift ``sigma`` in the band
+(``CONDENSATION_CG_SHIFT`` times the highest measured eigenvalue), each evaluation
+starting from the last expansions: the
 residual is exact, at a few solves per mode and evaluation where the direct
 elimination factors every mode's block. The Gauss-Newton steps take the Jacobian
-through that shift's adjoint at the nominal values,
+through that shift's adjoint, carried to first order in ``lambda_i - sigma``,
 
-    J_i ~ W^T K_j psi_i,   W = [I; -D_dd(sigma)^{-1} D_da(sigma)]   (Eq. 11's T at sigma = 0; r solves once),
+    J_i ~ W_i^T K_j psi_i,   W_i = [I; -(Y_0 + (lambda_i - sigma) Y_1)],
+    Y_0 = D_dd(sigma)^{-1} D_da(sigma),   Y_1 = D_dd(sigma)^{-1} (M_dd Y_0 - M_da)
 
-where the exact Jacobian has ``W_i = [I; -D_dd(lambda_i)^{-1} D_da(lambda_i)]`` at
-theta (``r`` solves per mode and evaluation). Its error, about
-``|lambda_i - sigma| / (mu_1 - sigma)`` (``mu_1`` the lowest eigenvalue with the
-test DOFs fixed) plus theta's distance from the nominal values, sets the rate at
-which the steps converge (a chord method: linearly, about tenfold per step on the
-benchmark's 10^5-DOF models), not where they end: every step's residual is exact.
+(``Y_0`` Eq. 11's ``-T`` at sigma = 0; ``r`` solves each), where the exact Jacobian
+has ``W_i = [I; -D_dd(lambda_i)^{-1} D_da(lambda_i)]`` at theta, whose Neumann series
+in ``lambda_i - sigma`` these are the first two terms of (``r`` solves per mode and
+evaluation). The series' error falls by about ``|lambda_i - sigma| / (mu_1 - sigma)``
+(``mu_1`` the lowest eigenvalue with the test DOFs fixed) per term; the factorization's
+distance from theta adds its own. So where a Jacobian is asked for more than
+``CONDENSATION_ADJOINT_REFRESH`` (relative) from the values factored, ``K_dd(theta) -
+sigma M_dd`` is factored there and ``Y_0`` formed again (``Y_1``, scaled by ``lambda_i -
+sigma``, is kept from the start). The steps converge as a chord method's (linearly, at a
+rate of the Jacobian's error), not to an approximate answer: every step's residual is exact.
 So that they end where the exact gradient vanishes (noisy modes), the Jacobian
 carries, where the residual has stopped falling, the rank-one correction that makes
 ``J^T e`` the exact gradient ``sum_i (K_j psi_i)^T [e_i; -z_i]``,
 ``D_dd(lambda_i) z_i = D_da(lambda_i) e_i`` (the duals, by the same conjugate
-gradients). ``S_j W`` is formed once for each group, through its elements where the
-model has them (``J_i,j = (B_j W)^T diag(k_j) B_j psi_i``), else through its rows.
+gradients). ``S_j W`` is formed for every group in one sparse product (each time
+``Y_0`` is), through its elements where the model has them (``J_i,j = (B_j W_i)^T
+diag(k_j) B_j psi_i``), else through its rows.
 
 Conjugate gradients need every ``D_dd(theta, lambda_i)`` positive definite: every
 measured eigenvalue below the lowest of the model with the test DOFs fixed. Where
@@ -38,6 +45,7 @@ takes the subspace.
 
 from __future__ import annotations
 
+import itertools
 import warnings
 from typing import Any
 
@@ -46,6 +54,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._defaults import (
+    CONDENSATION_ADJOINT_REFRESH,
     CONDENSATION_CG_MAX_ITER,
     CONDENSATION_CG_RTOL,
     CONDENSATION_CG_SHIFT,
@@ -96,15 +105,16 @@ class IterativeCondensation(_DirectCondensation):
         #: Where a mode's conjugate gradients take more iterations, :class:`Unsuited` is raised (None: no limit
         #: but CONDENSATION_CG_MAX_ITER's, past which an evaluation is undefined).
         self.max_cg_iterations = max_cg_iterations
-        a, d, r = self.a, self.d, self.a.size
-        # The memory first: the adjoint and each group's map times it are what this elimination stores.
+        a, d, r, n = self.a, self.d, self.a.size, model.n_dof
+        # The memory first: the adjoint and each group's map times it (both terms of its series) are what this
+        # elimination stores.
         maps, weights = _group_maps(model)
         rows = sum(int(matrix.shape[0]) for matrix in maps)
-        needed = 8 * (model.n_dof * r + rows * r)
+        needed = 8 * (model.n_dof * r + 2 * rows * r)
         if needed > subspace_memory_limit():
             raise NotDefinite(
                 f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
-                f"times {r} test DOFs) would exceed the exact path's memory limit; use elimination='subspace'"
+                f"times {r} test DOFs, twice) would exceed the exact path's memory limit; use elimination='subspace'"
             )
         k_dd, k_da, _ = self.stiffness.blocks(reference)
         # One shift in the band for the factorization and the adjoint: D_dd(sigma) at the nominal values, with
@@ -120,23 +130,69 @@ class IterativeCondensation(_DirectCondensation):
                 f"D_dd (the model with the test DOFs fixed has an eigenvalue below it); use elimination='direct' or "
                 f"'subspace' ({error})"
             ) from error
-        k_da = k_da - self.shift * self.m_da
         self.factorizations = 1
         self.solves = 0
         self.iterations = 0
-        # W_0 = [I; -Z_0] with Z_0 = D_dd(sigma)^{-1} D_da(sigma) at the DOFs' own rows (row-major: the groups'
-        # sparse products read it as it is), then each group's map applied to it.
-        w0 = np.zeros((model.n_dof, r))
-        w0[a, np.arange(r)] = 1.0
-        for columns, solution in self.factor.solve_blocks(k_da):
-            w0[d, columns] = -solution
-        self.solves += r
+        #: How many times the factorization and ``Y_0`` were formed again at a later theta.
+        self.refreshes = 0
         self.maps, self.weights = maps, weights
-        self.adjoint = [np.asarray(_operand(matrix) @ w0) for matrix in maps]
-        del w0
+        # Every group's map stacked (one sparse product forms S_j W for all j), split into its test and
+        # unmeasured columns, and each group's rows in the stack.
+        stacked = sp.csr_array(sp.vstack([_operand(matrix) for matrix in maps])) if maps else sp.csr_array((0, n))
+        self._maps_a = sp.coo_array(stacked[:, a])
+        self._maps_a.sum_duplicates()
+        self._maps_d = sp.csr_array(stacked[:, d])
+        offsets = np.concatenate([[0], np.cumsum([int(matrix.shape[0]) for matrix in maps])]).astype(int)
+        self._group_rows = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(offsets)]
+        y0 = self._solve_adjoint(k_da - self.shift * self.m_da)
+        # S W_0 = S_a - S_d Y_0, and the first-order term S W_1 = -S_d Y_1 (formed once, here).
+        self._adjoint = self._mapped(y0, identity=True)
+        y1 = self._solve_adjoint(np.asarray(self.m_dd @ y0) - _dense(self.m_da))
+        del y0
+        self._adjoint_slope = self._mapped(y1, identity=False)
+        del y1
+        self._factored = reference.copy()
         self._expansions: np.ndarray | None = None
         self._duals: np.ndarray | None = None
         self._norm: float | None = None  # the residual's norm where the Jacobian was last formed
+
+    def _solve_adjoint(self, rhs: Any) -> np.ndarray:
+        """``D_dd(sigma)^{-1} rhs`` (n_d, r) by the current factorization, a block at a time."""
+        out = np.empty((self.d.size, rhs.shape[1]))
+        for columns, solution in self.factor.solve_blocks(rhs):
+            out[:, columns] = solution
+        self.solves += rhs.shape[1]
+        return out
+
+    def _mapped(self, y: np.ndarray, identity: bool) -> np.ndarray:
+        """Every group's map times ``[I; -y]`` (``identity``) or ``[0; -y]``, stacked (rows, r)."""
+        out = -np.asarray(self._maps_d @ y)
+        if identity:
+            coo = self._maps_a
+            out[coo.row, coo.col] += coo.data  # each (row, column) once: duplicates summed
+        return out
+
+    def _refresh(self, theta: np.ndarray) -> None:
+        """Factor ``K_dd(theta) - sigma M_dd`` and form ``Y_0`` and its maps there; the old ones are kept where
+        that matrix is not positive definite (a chord from farther off, still exact in its residual)."""
+        k_dd, k_da, _ = self.stiffness.blocks(theta)
+        try:
+            factor = factorize(k_dd - self.shift * self.m_dd, self.backend, name="K_dd - sigma M_dd")
+        except ReductionError:
+            self._factored = theta.copy()  # not tried again until theta moves as far once more
+            return
+        self.factor = factor
+        self.factorizations += 1
+        self.refreshes += 1
+        self._adjoint = None  # the old one released before the new one is formed
+        self._adjoint = self._mapped(self._solve_adjoint(k_da - self.shift * self.m_da), identity=True)
+        self._factored = theta.copy()
+
+    def _far_from_factored(self, theta: np.ndarray) -> bool:
+        """Whether any group lies more than CONDENSATION_ADJOINT_REFRESH (relative) from the factored values."""
+        size = np.maximum(np.abs(self._factored), np.abs(self.model.nominal))
+        size = np.where(size > 0, size, 1.0)
+        return bool(np.max(np.abs(theta - self._factored) / size, initial=0.0) > CONDENSATION_ADJOINT_REFRESH)
 
     def _precondition(self, residual: np.ndarray) -> np.ndarray:
         self.solves += residual.shape[1]
@@ -166,6 +222,8 @@ class IterativeCondensation(_DirectCondensation):
         """The stacked residual (r m,), the shifted adjoint's Jacobian with the exact gradient (r m, p; None
         unless ``jacobian``) and the expansions ``u`` (n_d, m); None where some ``D_dd(theta, lambda_i)`` is
         not positive definite or its conjugate gradients did not converge."""
+        if jacobian and self._far_from_factored(theta):
+            self._refresh(theta)
         k_dd, k_da, k_aa = self.stiffness.blocks(theta)
         lam, phi = self.lam, self.phi
         loads = -(np.asarray(k_da @ phi) - np.asarray(self.m_da @ phi) * lam)
@@ -203,9 +261,10 @@ class IterativeCondensation(_DirectCondensation):
         adjoint_weights = np.empty((n, m))
         if duals is not None:
             adjoint_weights[self.a], adjoint_weights[self.d] = errors, -duals
-        for j, (matrix, weights, adjoint) in enumerate(zip(self.maps, self.weights, self.adjoint, strict=True)):
+        slopes = lam - self.shift  # lambda_i - sigma, the first-order term's factor per mode
+        for j, (matrix, weights, rows) in enumerate(zip(self.maps, self.weights, self._group_rows, strict=True)):
             forces = weights * np.asarray(matrix @ psi)  # (rows, m): diag(k_j) B_j psi_i
-            approximate[:, :, j] = (adjoint.T @ forces).T
+            approximate[:, :, j] = (self._adjoint[rows].T @ forces + self._adjoint_slope[rows].T @ (forces * slopes)).T
             if duals is not None:  # psi_i^T K_j [e_i; -z_i], summed over the modes
                 if isinstance(matrix, _RowsOf):
                     gradient[j] = float(np.sum(np.asarray(matrix.matrix @ psi) * adjoint_weights[matrix.rows]))
@@ -259,13 +318,18 @@ class IterativeCondensation(_DirectCondensation):
         )
 
     def counts(self) -> dict[str, int]:
-        return {"factorizations": self.factorizations, "solves": self.solves, "cg_iterations": self.iterations}
+        return {
+            "factorizations": self.factorizations,
+            "solves": self.solves,
+            "cg_iterations": self.iterations,
+            "adjoint_refreshes": self.refreshes,
+        }
 
     def summary(self) -> str:
         return (
-            f"each mode's expansion by conjugate gradients preconditioned by one factorization of K_dd - sigma M_dd "
-            f"({self.iterations} block iterations, {self.solves} solved columns), the Jacobian through that "
-            "shift's adjoint"
+            f"each mode's expansion by conjugate gradients preconditioned by a factorization of K_dd - sigma M_dd "
+            f"({self.factorizations} in all; {self.iterations} block iterations, {self.solves} solved columns), the "
+            "Jacobian through that shift's adjoint to first order in lambda_i - sigma"
         )
 
 
@@ -349,6 +413,11 @@ class _RowsOf:
 
     def operand(self) -> sp.csr_array:
         return self.matrix
+
+
+def _dense(matrix: Any) -> np.ndarray:
+    """A sparse or dense block as a dense array."""
+    return matrix.toarray() if sp.issparse(matrix) else np.asarray(matrix)
 
 
 def _operand(matrix: Any) -> sp.csr_array:

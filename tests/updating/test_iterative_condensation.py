@@ -1,5 +1,5 @@
 """The iterative elimination (``elimination="iterative"``): exact residuals by conjugate gradients, the static
-adjoint's Jacobian with the exact gradient, one factorization in all."""
+adjoint's Jacobian with the exact gradient, refactored where theta has moved far from the factored values."""
 
 import numpy as np
 import pytest
@@ -38,7 +38,8 @@ def test_problem_2_comes_back_exact(tam):
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
     np.testing.assert_allclose(res.theta, direct.theta, rtol=1e-10)
     assert res.converged and res.warnings == () and res.details["elimination"] == "iterative"
-    assert res.details["factorizations"] == 1 and res.details["solves"] > 0 and res.details["cg_iterations"] > 0
+    assert res.details["factorizations"] == 1 + res.details["adjoint_refreshes"]
+    assert res.details["solves"] > 0 and res.details["cg_iterations"] > 0
     assert "conjugate gradients" in res.message
 
 
