@@ -184,8 +184,9 @@ class IterativeCondensation(_DirectCondensation):
         self.factor = factor
         self.factorizations += 1
         self.refreshes += 1
-        self._adjoint = None  # the old one released before the new one is formed
-        self._adjoint = self._mapped(self._solve_adjoint(k_da - self.shift * self.m_da), identity=True)
+        y0 = self._solve_adjoint(k_da - self.shift * self.m_da)
+        self._adjoint = np.empty((0, 0))  # the old one released before the new one is formed
+        self._adjoint = self._mapped(y0, identity=True)
         self._factored = theta.copy()
 
     def _far_from_factored(self, theta: np.ndarray) -> bool:
