@@ -477,6 +477,11 @@ CONDENSATION_CG_SHIFT = 0.5
 #: chord's Jacobian off by theta's distance, 10-25 %, amplified in the weakly determined directions); refreshed at
 #: 1 % it took the direct elimination's 6 steps, 4 of them refreshed, at 3 %: 7 steps, 3 refreshed.
 CONDENSATION_ADJOINT_REFRESH = 0.01
+#: ... but only where the residual fell by less than 1 / CONDENSATION_REFRESH_FALL since the last Jacobian: there the
+#: adjoint kept at the nominal values contracts it fast enough (7.8-14 times per step on the 96,000-DOF truss at
+#: p = 100, 9 steps, where refreshing took 6 steps and 3 refreshes, 1.3-1.4 times as long); at p = 1000 it fell
+#: 3.3 and 4.8 times in the first steps.
+CONDENSATION_REFRESH_FALL = 0.2
 
 #: Where the subspace elimination chosen by ``elimination="auto"`` did not converge, the direct elimination
 #: goes on from its result, for at most CONDENSATION_FALLBACK_STEPS steps, on models with at most this many

@@ -24,10 +24,12 @@ in ``lambda_i - sigma`` these are the first two terms of (``r`` solves per mode 
 evaluation). The series' error falls by about ``|lambda_i - sigma| / (mu_1 - sigma)``
 (``mu_1`` the lowest eigenvalue with the test DOFs fixed) per term; the factorization's
 distance from theta adds its own. So where a Jacobian is asked for more than
-``CONDENSATION_ADJOINT_REFRESH`` (relative) from the values factored, ``K_dd(theta) -
-sigma M_dd`` is factored there and ``Y_0`` formed again (``Y_1``, scaled by ``lambda_i -
-sigma``, is kept from the start). The steps converge as a chord method's (linearly, at a
-rate of the Jacobian's error), not to an approximate answer: every step's residual is exact.
+``CONDENSATION_ADJOINT_REFRESH`` (relative) from the values factored and the residual
+fell by less than ``1 / CONDENSATION_REFRESH_FALL`` since the last Jacobian (the chord no
+longer contracts fast), ``K_dd(theta) - sigma M_dd`` is factored there and ``Y_0`` formed
+again (``Y_1``, scaled by ``lambda_i - sigma``, is kept from the start). The steps
+converge as a chord method's (linearly, at a rate of the Jacobian's error), not to an
+approximate answer: every step's residual is exact.
 So that they end where the exact gradient vanishes (noisy modes), the Jacobian
 carries, where the residual has stopped falling, the rank-one correction that makes
 ``J^T e`` the exact gradient ``sum_i (K_j psi_i)^T [e_i; -z_i]``,
@@ -64,6 +66,7 @@ from .._defaults import (
     CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER,
     CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL,
     CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS,
+    CONDENSATION_REFRESH_FALL,
     CONDENSATION_RESIDUAL_ROUNDOFF,
 )
 from .._linalg.factorization import factorize
@@ -223,8 +226,6 @@ class IterativeCondensation(_DirectCondensation):
         """The stacked residual (r m,), the shifted adjoint's Jacobian with the exact gradient (r m, p; None
         unless ``jacobian``) and the expansions ``u`` (n_d, m); None where some ``D_dd(theta, lambda_i)`` is
         not positive definite or its conjugate gradients did not converge."""
-        if jacobian and self._far_from_factored(theta):
-            self._refresh(theta)
         k_dd, k_da, k_aa = self.stiffness.blocks(theta)
         lam, phi = self.lam, self.phi
         loads = -(np.asarray(k_da @ phi) - np.asarray(self.m_da @ phi) * lam)
@@ -249,6 +250,12 @@ class IterativeCondensation(_DirectCondensation):
         # noise (on the benchmark truss at p = 100 it left theta 1.2e-8 off where the plain chord came to 1.9e-9).
         norm = float(np.linalg.norm(errors))
         falling = self._norm is None or norm < CONDENSATION_DUAL_FALL * self._norm  # the start: not yet known
+        # The adjoint formed again where the chord no longer contracts the residual fast and theta has left the
+        # factored values (the expansions above are exact with either factorization; only their iterations
+        # depend on it).
+        contracting = self._norm is not None and norm < CONDENSATION_REFRESH_FALL * self._norm
+        if not contracting and self._far_from_factored(theta):
+            self._refresh(theta)
         self._norm = norm
         above = norm > CONDENSATION_DUAL_ROUNDOFF * CONDENSATION_RESIDUAL_ROUNDOFF * float(np.linalg.norm(kaa_phi))
         if above and not falling:
