@@ -128,18 +128,20 @@ ELIMINATIONS = ("auto", "subspace", "direct", "iterative")
 def choose_elimination(
     elimination: str, n_groups: int, n_test_dofs: int, n_unmeasured: int, n_modes: int | None = None
 ) -> str:
-    """The elimination ``elimination="auto"`` stands for: ``"direct"`` with at least as many groups as test
-    DOFs (``p >= r``) or at most ``CONDENSATION_DIRECT_MAX_DOFS`` unmeasured DOFs; else ``"iterative"`` where
-    the Jacobian has more columns in all than test DOFs (``p m > r``, ``n_modes`` given: the subspace then holds
-    Guyan's ``T`` as well, and the iterative elimination forms the same ``T`` once and no subspace) on at most
-    ``CONDENSATION_ITERATIVE_MAX_DOFS`` unmeasured DOFs; else ``"subspace"``. Where the iterative
-    elimination cannot run or does not converge, ``"auto"`` goes on with the subspace
-    (:func:`dynamic_condensation`).
+    """The elimination ``elimination="auto"`` stands for: ``"direct"`` on at most ``CONDENSATION_DIRECT_MAX_DOFS``
+    unmeasured DOFs; else ``"iterative"`` on at most ``CONDENSATION_ITERATIVE_MAX_DOFS`` unmeasured DOFs where the
+    Jacobian has more columns in all than test DOFs (``p m > r``, ``n_modes`` given: the subspace then holds
+    Guyan's ``T`` as well, and the iterative elimination forms the same ``T`` and no subspace) or there are at
+    least as many groups as test DOFs (``p >= r``); else ``"direct"`` where ``p >= r`` and ``"subspace"``
+    below. Where the iterative elimination cannot run or does not converge, ``"auto"`` goes on with the
+    direct elimination where ``p >= r``, else with the subspace (:func:`dynamic_condensation`).
 
     On the benchmark's 10^5-DOF models at p = 100 (RESULTS.md, "The iterative elimination") the iterative
     elimination took 6.3 and 4.5 times the floor where the subspace took 13.2 and 7.7 in the same run, both
     within 1e-8; at p = 6 (``p m < r``) the subspace was the faster (its first subspace has 30 vectors, the
-    adjoint 300 columns), and at p = 1000 the direct elimination (the iterative one stalled 1.4e-3 off).
+    adjoint 300 columns). At p = 1000 on the 96,000-DOF truss (RESULTS.md, "The iterative elimination
+    refreshed") the iterative elimination with its adjoint refreshed took 13-14 times the floor to 3.7e-7 and
+    6.1e-7, where the direct elimination took 79-90 (6.3e-7).
 
     On the benchmark truss with r = 300 (RESULTS.md, "Many groups: which elimination") the subspace's
     steps crept at p = 300 (23 steps, 6 times the direct elimination's time at 9,600 DOFs) and did not
@@ -151,10 +153,13 @@ def choose_elimination(
     """
     if elimination != "auto":
         return elimination
-    if n_groups >= n_test_dofs or n_unmeasured <= CONDENSATION_DIRECT_MAX_DOFS:
+    if n_unmeasured <= CONDENSATION_DIRECT_MAX_DOFS:
         return "direct"
-    many_columns = n_modes is not None and n_groups * n_modes > n_test_dofs
-    return "iterative" if many_columns and n_unmeasured <= CONDENSATION_ITERATIVE_MAX_DOFS else "subspace"
+    many_groups = n_groups >= n_test_dofs
+    many_columns = many_groups or (n_modes is not None and n_groups * n_modes > n_test_dofs)
+    if many_columns and n_unmeasured <= CONDENSATION_ITERATIVE_MAX_DOFS:
+        return "iterative"
+    return "direct" if many_groups else "subspace"
 
 
 @dataclasses.dataclass
@@ -237,17 +242,22 @@ def dynamic_condensation(
         (:func:`~cvxupdate.updating._direct_condensation.direct_condensation`):
         the path for hundreds of groups, whose cost per step does not grow
         with ``p``. ``"iterative"``: the direct elimination's steps, each
-        mode's expansion by conjugate gradients preconditioned by one
-        factorization, the Jacobian through one shift's adjoint
+        mode's expansion by conjugate gradients preconditioned by a
+        factorization of one shift's block, the Jacobian through that shift's
+        adjoint to first order in ``lambda_i - sigma``, refactored where theta
+        has moved from it and the residual falls slowly
         (:mod:`~cvxupdate.updating._iterative_condensation`; its results carry
-        ``details["solves"]`` and ``details["cg_iterations"]``); it raises
+        ``details["solves"]``, ``details["cg_iterations"]`` and
+        ``details["adjoint_refreshes"]``); it raises
         :class:`~cvxupdate.updating._iterative_condensation.NotDefinite` (a
         ``ReductionError``) where a measured eigenvalue is not below the
-        lowest with the test DOFs fixed. ``"auto"``: ``"direct"`` with at least as many groups as
-        test DOFs (``p >= r``) or at most ``CONDENSATION_DIRECT_MAX_DOFS``
-        (10,000) unmeasured DOFs, else ``"iterative"`` where ``p m > r`` and
-        the subspace where that cannot run or does not converge
-        (``details["iterative_attempt"]`` then says why), else ``"subspace"`` (:func:`choose_elimination`),
+        lowest with the test DOFs fixed. ``"auto"``: ``"direct"`` on at most
+        ``CONDENSATION_DIRECT_MAX_DOFS`` (10,000) unmeasured DOFs; else, on at
+        most ``CONDENSATION_ITERATIVE_MAX_DOFS`` (200,000), ``"iterative"``
+        where ``p m > r`` or ``p >= r``, and where that cannot run or does not
+        converge the direct elimination (``p >= r``) or the subspace
+        (``details["iterative_attempt"]`` then says why); else ``"direct"``
+        where ``p >= r`` and ``"subspace"`` below (:func:`choose_elimination`),
         and where that subspace run does not converge with the data reproduced
         (a relative residual of at most ``CONDENSATION_FALLBACK_RESIDUAL``,
         1e-4: exact or nearly exact modes; above it a warning says that the
@@ -353,6 +363,10 @@ def dynamic_condensation(
         return run_direct(max_iter=max_iter)
     attempt: dict[str, Any] | None = None
     if chosen == "iterative" and incomplete:
+        # Where it does not converge, the direct elimination takes over with many groups (the subspace's steps
+        # creep there), the subspace with fewer.
+        many_groups = model.n_groups >= data.n_rows
+        fallback = ("the direct elimination", "direct") if many_groups else ("the subspace", "subspace")
         try:
             limit = CONDENSATION_CG_AUTO_ITER if elimination == "auto" else None
             problem = IterativeCondensation(model, data, reference, backend, max_cg_iterations=limit)
@@ -363,14 +377,16 @@ def dynamic_condensation(
             attempt = {"message": str(error)}
         else:
             # As for the subspace's fallback below: not where the data are not reproduced (noisy modes), where no
-            # elimination is what stops the run and the subspace would only take as long to say so.
+            # elimination is what stops the run and the other would only take as long to say so.
             reproduced = iterative.details["relative_residual"] <= CONDENSATION_FALLBACK_RESIDUAL
             if iterative.converged or elimination != "auto":
                 return iterative
             if not reproduced:
-                note = _no_fallback(iterative, model, data, "the subspace", "the iterative elimination", "subspace")
+                note = _no_fallback(iterative, model, data, fallback[0], "the iterative elimination", fallback[1])
                 return dataclasses.replace(iterative, warnings=(*iterative.warnings, note))
             attempt = _attempt(iterative)
+        if many_groups:
+            return _with_attempt(run_direct(max_iter=max_iter), attempt)
     result = _subspace_path(model, data, reference, lower, upper, tol, max_iter, backend, refactor)
     if (
         elimination == "auto"
@@ -386,14 +402,20 @@ def dynamic_condensation(
         # direct elimination's steps crept there for minutes (RESULTS.md). Not on the largest models either.
         note = _no_fallback(result, model, data, "the direct elimination", "the subspace", "direct")
         result = dataclasses.replace(result, warnings=(*result.warnings, note))
-    if attempt is not None:  # the iterative elimination ran first, or could not: say so
-        note = f"the iterative elimination did not converge or could not run first ({attempt['message']})"
-        result = dataclasses.replace(
-            result,
-            message=f"{result.message}; {note}",
-            details=frozen_details({**result.details, "iterative_attempt": attempt}),
-        )
-    return result
+    return _with_attempt(result, attempt)
+
+
+def _with_attempt(result: UpdateResult, attempt: dict[str, Any] | None) -> UpdateResult:
+    """``result``, saying in its message and ``details["iterative_attempt"]`` that the iterative elimination ran
+    first and did not converge, or could not run (``attempt``; None: it did not run)."""
+    if attempt is None:
+        return result
+    note = f"the iterative elimination did not converge or could not run first ({attempt['message']})"
+    return dataclasses.replace(
+        result,
+        message=f"{result.message}; {note}",
+        details=frozen_details({**result.details, "iterative_attempt": attempt}),
+    )
 
 
 def _no_fallback(

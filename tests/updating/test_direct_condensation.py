@@ -10,6 +10,7 @@ from cvxupdate._defaults import (
     CONDENSATION_DIRECT_MAX_DOFS,
     CONDENSATION_FIXED_INTERFACE_MODES,
     CONDENSATION_FIXED_INTERFACE_RTOL,
+    CONDENSATION_ITERATIVE_MAX_DOFS,
     CONDENSATION_NEAR_BAND,
     CONDENSATION_PRIOR_DECAY,
 )
@@ -147,12 +148,14 @@ def test_the_option_is_checked(tam):
 
 
 def test_auto_takes_the_direct_elimination_with_more_groups_than_test_dofs_or_few_dofs(tam, monkeypatch):
-    """``elimination="auto"`` (the default): direct where p >= r (Problem 2: p = 6, r = 5) or where the model is
-    small, the subspace where p < r on a large model (the same model measured at 7 DOFs, with the size limit
-    set to zero) unless p m > r (then the iterative elimination); an explicit choice is kept; the result says
-    which ran."""
+    """``elimination="auto"`` (the default): direct where the model is small (Problem 2: p = 6, r = 5) or where
+    p >= r above the iterative elimination's size limit, the subspace where p < r on a large model (the same
+    model measured at 7 DOFs, with the size limit set to zero) unless p m > r or p >= r (then the iterative
+    elimination); an explicit choice is kept; the result says which ran."""
     large = CONDENSATION_DIRECT_MAX_DOFS + 1
-    assert choose_elimination("auto", 1000, 300, large) == choose_elimination("auto", 300, 300, large) == "direct"
+    # p >= r: the iterative elimination first up to its size limit, the direct one above it.
+    assert choose_elimination("auto", 1000, 300, large) == choose_elimination("auto", 300, 300, large) == "iterative"
+    assert choose_elimination("auto", 1000, 300, CONDENSATION_ITERATIVE_MAX_DOFS + 1) == "direct"
     assert choose_elimination("auto", 299, 300, large) == choose_elimination("auto", 100, 300, large) == "subspace"
     assert choose_elimination("subspace", 1000, 300, large) == "subspace"
     assert choose_elimination("direct", 6, 300, large) == "direct"

@@ -162,11 +162,57 @@ def test_choose_elimination_by_columns():
     large = 10**5
     assert condensation_module.choose_elimination("auto", 100, 300, large, 10) == "iterative"
     assert condensation_module.choose_elimination("auto", 6, 300, large, 10) == "subspace"
-    assert condensation_module.choose_elimination("auto", 300, 300, large, 10) == "direct"
+    # Many groups (p >= r): the iterative elimination too, with or without the modes' count.
+    assert condensation_module.choose_elimination("auto", 300, 300, large, 10) == "iterative"
+    assert condensation_module.choose_elimination("auto", 1000, 300, large) == "iterative"
     assert condensation_module.choose_elimination("auto", 100, 300, 1000, 10) == "direct"
     assert condensation_module.choose_elimination("iterative", 6, 300, 1000, 10) == "iterative"
     above = condensation_module.CONDENSATION_ITERATIVE_MAX_DOFS + 1  # the 998,400-DOF truss: the subspace
     assert condensation_module.choose_elimination("auto", 100, 300, above, 10) == "subspace"
+    assert condensation_module.choose_elimination("auto", 1000, 300, above, 10) == "direct"
+
+
+def test_auto_takes_it_with_many_groups_and_falls_back_to_the_direct_elimination(tam, monkeypatch):
+    """With ``p >= r`` on a model above CONDENSATION_DIRECT_MAX_DOFS (lowered here) ``"auto"`` takes the iterative
+    elimination (Problem 2: p = 6, r = 5; Table 4's values to 1e-10); where it cannot run (6 test DOFs of the
+    1,080-DOF truss, p = 6: the model with them fixed has an eigenvalue in the band) the direct elimination, not
+    the subspace, and the result says why."""
+    monkeypatch.setattr(condensation_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
+    res = cu.update(tam.model, tam.exact_modes(2), reduction="dynamic")
+    assert res.details["elimination"] == "iterative" and res.converged
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
+    model, data, exact = _truss_measured_at(6, 6)
+    res = cu.update(model, data, reduction="dynamic")
+    assert res.details["elimination"] == "direct" and res.converged
+    np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
+    assert "not positive definite" in res.details["iterative_attempt"]["message"]
+    assert "the iterative elimination did not converge or could not run first" in res.message
+
+
+def test_the_first_order_term_and_the_refresh_bring_the_jacobian_to_the_exact_one():
+    """The shift's adjoint to first order in ``lambda_i - sigma`` is closer to the exact Jacobian (the direct
+    elimination's) than its zeroth order alone by about ``|lambda_i - sigma| / (mu_1 - sigma)``, at most 0.05 here
+    (the fixed-interface ratio is 11.2; measured 0.035); at a theta 10 % off the factored values a first Jacobian is
+    formed after refactoring there (one refresh), to the same accuracy; where the residual then fell more than
+    fivefold (at the exact values) the adjoint is kept, however far theta moved."""
+    model, data, exact = _truss_measured_at(60, 4)
+    direct = _DirectCondensation(model, data, "auto")
+
+    def error(problem, theta):
+        exact_jacobian = direct.evaluate(theta)[1]
+        return np.linalg.norm(problem.evaluate(theta)[1] - exact_jacobian) / np.linalg.norm(exact_jacobian)
+
+    problem = IterativeCondensation(model, data, model.nominal, "auto")
+    first_order = error(problem, model.nominal)
+    problem._adjoint_slope = np.zeros_like(problem._adjoint_slope)
+    zeroth_order = error(problem, model.nominal)
+    assert first_order < 0.05 * zeroth_order, (first_order, zeroth_order)
+    assert problem.refreshes == 0 and problem.factorizations == 1
+    far = model.nominal * (1 + 0.1 * np.cos(np.arange(model.n_groups)))
+    problem = IterativeCondensation(model, data, model.nominal, "auto")
+    assert error(problem, far) < 10 * first_order and problem.refreshes == 1
+    problem.evaluate(exact)  # the residual at round-off: contracted, no refresh
+    assert problem.refreshes == 1 and np.abs(exact / far - 1).max() > 0.01
 
 
 def test_the_fixed_interface_report_matches_the_eigensolution():
