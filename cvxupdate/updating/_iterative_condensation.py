@@ -13,7 +13,8 @@ where the Jacobian is refreshed, below), with one shift ``sigma`` in the band
 starting from the last expansions: the
 residual is exact, at a few solves per mode and evaluation where the direct
 elimination factors every mode's block. The Gauss-Newton steps take the Jacobian
-through that shift's adjoint, carried to first order in ``lambda_i - sigma``,
+through that shift's adjoint, with at least as many groups as test DOFs carried to
+first order in ``lambda_i - sigma``,
 
     J_i ~ W_i^T K_j psi_i,   W_i = [I; -(Y_0 + (lambda_i - sigma) Y_1)],
     Y_0 = D_dd(sigma)^{-1} D_da(sigma),   Y_1 = D_dd(sigma)^{-1} (M_dd Y_0 - M_da)
@@ -23,7 +24,7 @@ has ``W_i = [I; -D_dd(lambda_i)^{-1} D_da(lambda_i)]`` at theta, whose Neumann s
 in ``lambda_i - sigma`` these are the first two terms of (``r`` solves per mode and
 evaluation). The series' error falls by about ``|lambda_i - sigma| / (mu_1 - sigma)``
 (``mu_1`` the lowest eigenvalue with the test DOFs fixed) per term; the factorization's
-distance from theta adds its own. So where a Jacobian is asked for more than
+distance from theta adds its own. So, again where ``p >= r``, where a Jacobian is asked for more than
 ``CONDENSATION_ADJOINT_REFRESH`` (relative) from the values factored and the residual
 fell by less than ``1 / CONDENSATION_REFRESH_FALL`` since the last Jacobian (the chord no
 longer contracts fast), ``K_dd(theta) - sigma M_dd`` is factored there and ``Y_0`` formed
@@ -103,21 +104,27 @@ class IterativeCondensation(_DirectCondensation):
         reference: np.ndarray,
         backend: str,
         max_cg_iterations: int | None = None,
+        refined: bool | None = None,
     ) -> None:
         super().__init__(model, data, backend)
         #: Where a mode's conjugate gradients take more iterations, :class:`Unsuited` is raised (None: no limit
         #: but CONDENSATION_CG_MAX_ITER's, past which an evaluation is undefined).
         self.max_cg_iterations = max_cg_iterations
         a, d, r, n = self.a, self.d, self.a.size, model.n_dof
+        #: Whether the adjoint carries its first-order term and is refreshed: by default with at least as many
+        #: groups as test DOFs (``p >= r``), where the adjoint kept at the nominal values stalls; with fewer it
+        #: converges as fast without them, which cost a floor or two (RESULTS.md, "The iterative elimination
+        #: refreshed").
+        self.refined = model.n_groups >= r if refined is None else refined
         # The memory first: the adjoint and each group's map times it (both terms of its series) are what this
         # elimination stores.
         maps, weights = _group_maps(model)
         rows = sum(int(matrix.shape[0]) for matrix in maps)
-        needed = 8 * (model.n_dof * r + 2 * rows * r)
+        needed = 8 * (model.n_dof * r + (2 if self.refined else 1) * rows * r)
         if needed > subspace_memory_limit():
             raise NotDefinite(
                 f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
-                f"times {r} test DOFs, twice) would exceed the exact path's memory limit; use elimination='subspace'"
+                f"times {r} test DOFs) would exceed the exact path's memory limit; use elimination='subspace'"
             )
         k_dd, k_da, _ = self.stiffness.blocks(reference)
         # One shift in the band for the factorization and the adjoint: D_dd(sigma) at the nominal values, with
@@ -150,10 +157,12 @@ class IterativeCondensation(_DirectCondensation):
         y0 = self._solve_adjoint(k_da - self.shift * self.m_da)
         # S W_0 = S_a - S_d Y_0, and the first-order term S W_1 = -S_d Y_1 (formed once, here).
         self._adjoint = self._mapped(y0, identity=True)
-        y1 = self._solve_adjoint(np.asarray(self.m_dd @ y0) - _dense(self.m_da))
-        del y0
-        self._adjoint_slope = self._mapped(y1, identity=False)
-        del y1
+        self._adjoint_slope: np.ndarray | None = None
+        if self.refined:
+            y1 = self._solve_adjoint(np.asarray(self.m_dd @ y0) - _dense(self.m_da))
+            del y0
+            self._adjoint_slope = self._mapped(y1, identity=False)
+            del y1
         self._factored = reference.copy()
         self._expansions: np.ndarray | None = None
         self._duals: np.ndarray | None = None
@@ -254,7 +263,7 @@ class IterativeCondensation(_DirectCondensation):
         # factored values (the expansions above are exact with either factorization; only their iterations
         # depend on it).
         contracting = self._norm is not None and norm < CONDENSATION_REFRESH_FALL * self._norm
-        if not contracting and self._far_from_factored(theta):
+        if self.refined and not contracting and self._far_from_factored(theta):
             self._refresh(theta)
         self._norm = norm
         above = norm > CONDENSATION_DUAL_ROUNDOFF * CONDENSATION_RESIDUAL_ROUNDOFF * float(np.linalg.norm(kaa_phi))
@@ -272,7 +281,10 @@ class IterativeCondensation(_DirectCondensation):
         slopes = lam - self.shift  # lambda_i - sigma, the first-order term's factor per mode
         for j, (matrix, weights, rows) in enumerate(zip(self.maps, self.weights, self._group_rows, strict=True)):
             forces = weights * np.asarray(matrix @ psi)  # (rows, m): diag(k_j) B_j psi_i
-            approximate[:, :, j] = (self._adjoint[rows].T @ forces + self._adjoint_slope[rows].T @ (forces * slopes)).T
+            block = self._adjoint[rows].T @ forces
+            if self._adjoint_slope is not None:
+                block += self._adjoint_slope[rows].T @ (forces * slopes)
+            approximate[:, :, j] = block.T
             if duals is not None:  # psi_i^T K_j [e_i; -z_i], summed over the modes
                 if isinstance(matrix, _RowsOf):
                     gradient[j] = float(np.sum(np.asarray(matrix.matrix @ psi) * adjoint_weights[matrix.rows]))

@@ -107,22 +107,27 @@ def update(
         eliminated. ``"subspace"``: in one Galerkin subspace grown with one
         factorization of ``K_dd`` (fast with tens to a hundred groups).
         ``"iterative"``: each mode's expansion by conjugate gradients
-        preconditioned by one factorization of ``K_dd - sigma M_dd``, the
-        Jacobian through that shift's adjoint (``r`` solves once) with the
-        exact gradient: where every measured eigenvalue lies below the lowest
-        of the model with the test DOFs fixed (else it raises, naming the
-        others).
+        preconditioned by a factorization of ``K_dd - sigma M_dd``, the
+        Jacobian through that shift's adjoint to first order in
+        ``lambda_i - sigma`` (``2 r`` solves, and ``r`` more with a new
+        factorization wherever theta has left the factored values and the
+        residual falls slowly) with the exact gradient: where every measured
+        eigenvalue lies below the lowest of the model with the test DOFs
+        fixed (else it raises, naming the others).
         ``"direct"``: one factorization of ``K_dd - lambda_i M_dd`` per mode
         and evaluation, and the exact Jacobian by ``min(p, r)`` solves per mode,
         whatever the number of groups: for hundreds of groups or more, where
         the subspace's Jacobian misleads the steps (RESULTS.md: p = 1000).
-        ``"auto"``: ``"direct"`` with at least as many groups as test DOFs or
-        at most 10,000 unmeasured DOFs (where its factorizations are cheap, and
-        with noisy modes that the model reproduces it was the faster and ended
-        at stationarity), else ``"iterative"`` where ``p m > r`` (on the 10^5-DOF
-        benchmarks at p = 100 about half the subspace's time), going on with the
-        subspace where it cannot run or does not converge with the data
-        reproduced (``details["iterative_attempt"]``), else ``"subspace"``,
+        ``"auto"``: ``"direct"`` on at most 10,000 unmeasured DOFs (where its
+        factorizations are cheap, and with noisy modes that the model
+        reproduces it was the faster and ended at stationarity), else, up to
+        200,000, ``"iterative"`` where ``p m > r`` or ``p >= r`` (on the
+        10^5-DOF benchmarks at p = 100 about half the subspace's time, at
+        p = 1000 a sixth of the direct elimination's), going on with the
+        direct elimination (``p >= r``) or the subspace where it cannot run or
+        does not converge with the data reproduced
+        (``details["iterative_attempt"]``), else ``"direct"`` where ``p >= r``
+        and ``"subspace"`` below,
         which the direct elimination takes up from its result where it did not
         converge (for at most five steps, up to 2,000,000 unmeasured DOFs,
         where the data are reproduced to a relative residual of 1e-4: exact or

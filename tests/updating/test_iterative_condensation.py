@@ -190,11 +190,12 @@ def test_auto_takes_it_with_many_groups_and_falls_back_to_the_direct_elimination
 
 
 def test_the_first_order_term_and_the_refresh_bring_the_jacobian_to_the_exact_one():
-    """The shift's adjoint to first order in ``lambda_i - sigma`` is closer to the exact Jacobian (the direct
-    elimination's) than its zeroth order alone by about ``|lambda_i - sigma| / (mu_1 - sigma)``, at most 0.05 here
-    (the fixed-interface ratio is 11.2; measured 0.035); at a theta 10 % off the factored values a first Jacobian is
-    formed after refactoring there (one refresh), to the same accuracy; where the residual then fell more than
-    fivefold (at the exact values) the adjoint is kept, however far theta moved."""
+    """Refined (by default where p >= r), the shift's adjoint to first order in ``lambda_i - sigma`` is closer to
+    the exact Jacobian (the direct elimination's) than its zeroth order alone by about ``|lambda_i - sigma| /
+    (mu_1 - sigma)``, at most 0.05 here (the fixed-interface ratio is 11.2; measured 0.035); at a theta 10 % off
+    the factored values a first Jacobian is formed after refactoring there (one refresh), to the same accuracy;
+    where the residual then fell more than fivefold (at the exact values) the adjoint is kept, however far theta
+    moved. Not refined (p < r, the default here), the adjoint stays at the nominal values."""
     model, data, exact = _truss_measured_at(60, 4)
     direct = _DirectCondensation(model, data, "auto")
 
@@ -202,17 +203,21 @@ def test_the_first_order_term_and_the_refresh_bring_the_jacobian_to_the_exact_on
         exact_jacobian = direct.evaluate(theta)[1]
         return np.linalg.norm(problem.evaluate(theta)[1] - exact_jacobian) / np.linalg.norm(exact_jacobian)
 
-    problem = IterativeCondensation(model, data, model.nominal, "auto")
+    problem = IterativeCondensation(model, data, model.nominal, "auto", refined=True)  # p = 6 < r: not by default
     first_order = error(problem, model.nominal)
     problem._adjoint_slope = np.zeros_like(problem._adjoint_slope)
     zeroth_order = error(problem, model.nominal)
     assert first_order < 0.05 * zeroth_order, (first_order, zeroth_order)
     assert problem.refreshes == 0 and problem.factorizations == 1
     far = model.nominal * (1 + 0.1 * np.cos(np.arange(model.n_groups)))
-    problem = IterativeCondensation(model, data, model.nominal, "auto")
+    problem = IterativeCondensation(model, data, model.nominal, "auto", refined=True)
     assert error(problem, far) < 10 * first_order and problem.refreshes == 1
     problem.evaluate(exact)  # the residual at round-off: contracted, no refresh
     assert problem.refreshes == 1 and np.abs(exact / far - 1).max() > 0.01
+    # With fewer groups than test DOFs, by default: neither, and the zeroth order's error where theta has moved.
+    plain = IterativeCondensation(model, data, model.nominal, "auto")
+    assert not plain.refined and plain._adjoint_slope is None
+    assert error(plain, far) > 10 * first_order and plain.refreshes == 0 and plain.factorizations == 1
 
 
 def test_the_fixed_interface_report_matches_the_eigensolution():
