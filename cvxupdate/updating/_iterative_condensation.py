@@ -43,7 +43,7 @@ Conjugate gradients need every ``D_dd(theta, lambda_i)`` positive definite: ever
 measured eigenvalue below the lowest of the model with the test DOFs fixed. Where
 one is not (or the iteration does not converge) an evaluation is undefined, like a
 pole; at the start :class:`NotDefinite` says so, and ``elimination="auto"`` then
-takes the subspace.
+takes the direct elimination (``p >= r``) or the subspace.
 """
 
 from __future__ import annotations
@@ -346,10 +346,13 @@ class IterativeCondensation(_DirectCondensation):
         }
 
     def summary(self) -> str:
+        jacobian = "the Jacobian through that shift's adjoint"
+        if self.refined:
+            jacobian += f" to first order in lambda_i - sigma, formed again {self.refreshes} time(s) where theta moved"
         return (
             f"each mode's expansion by conjugate gradients preconditioned by a factorization of K_dd - sigma M_dd "
-            f"({self.factorizations} in all; {self.iterations} block iterations, {self.solves} solved columns), the "
-            "Jacobian through that shift's adjoint to first order in lambda_i - sigma"
+            f"({self.factorizations} in all; {self.iterations} block iterations, {self.solves} solved columns), "
+            f"{jacobian}"
         )
 
 

@@ -169,11 +169,15 @@ def update(
       p = 6 and 100); two factorizations and a growing subspace of block
       solves, 7-15 times the floor there (``benchmarks/RESULTS.md``); use it
       whenever the one-shot fit warns, or for the answer. With at least as
-      many groups as test DOFs, or at most 10,000 unmeasured DOFs, it factors
-      each mode's block per step instead (``elimination="auto"``): at p = 1000
-      on the 96,000-DOF truss 6.3e-7 off, at that problem's floor, in 79-90
-      times the floor; with noisy modes that the model reproduces, on
-      10^3-10^4 DOFs, up to 74 times faster than the subspace. It does not
+      many groups as test DOFs on 10^4 to 2 x 10^5 unmeasured DOFs it takes
+      the iterative elimination with its adjoint refreshed
+      (``elimination="auto"``): at p = 1000 on the 96,000-DOF truss 6.1e-7
+      off, at that problem's floor, in 13.6 times the floor, and on the
+      100,800-DOF plate 7.6e-9 in 18.9 (the direct elimination: 81 and 87
+      times in the same run). On at most 10,000 unmeasured DOFs, or with
+      ``p >= r`` above 2 x 10^5, it factors each mode's block per step instead;
+      with noisy modes that the model reproduces, on 10^3-10^4 DOFs, that was
+      up to 74 times faster than the subspace. It does not
       converge (and says so: ``converged`` False, a warning) where the model
       with the test DOFs fixed resonates just above the measured band (10^6
       DOFs, 300 test DOFs: the subspace ended 1.7e-6 off; the direct steps
