@@ -1,6 +1,8 @@
 """The iterative elimination (``elimination="iterative"``): exact residuals by conjugate gradients, the static
 adjoint's Jacobian with the exact gradient, refactored where theta has moved far from the factored values."""
 
+import functools
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -64,6 +66,19 @@ def test_noisy_modes_end_where_the_exact_gradient_vanishes(monkeypatch):
     monkeypatch.setattr(iterative_module, "CONDENSATION_DUAL_ROUNDOFF", np.inf)
     plain = cu.update(model, data, reduction="dynamic", elimination="iterative")
     assert np.abs(plain.theta / direct.theta - 1).max() > 1e-4
+
+
+def test_refined_noisy_modes_end_where_the_exact_gradient_vanishes(monkeypatch):
+    """Refined (the first-order term and the refreshes, forced here at p = 6 < r = 40), the noisy steps too end at
+    the direct elimination's stationary point to 1e-9: the refreshed adjoint changes the path, not the end."""
+    model, data, _ = _truss_measured_at(40, 4, noise=1e-3)
+    direct = cu.update(model, data, reduction="dynamic", elimination="direct")
+    refined = functools.partial(IterativeCondensation, refined=True)
+    monkeypatch.setattr(condensation_module, "IterativeCondensation", refined)
+    far = model.with_nominal(model.nominal * (1 + 0.1 * np.cos(np.arange(model.n_groups))))
+    res = cu.update(far, data, reduction="dynamic", elimination="iterative")
+    assert res.converged and res.details["adjoint_refreshes"] >= 1
+    np.testing.assert_allclose(res.theta, direct.theta, rtol=1e-9)
 
 
 def test_the_gradient_is_the_exact_one_where_the_duals_are_solved():
