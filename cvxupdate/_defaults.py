@@ -430,6 +430,11 @@ CONDENSATION_DIRECT_MAX_DOFS = 10_000
 #: mode's operator and the shift's Jacobian are off by up to half) it had not finished after 46 minutes and
 #: was stopped, where the subspace path ends in 35.
 CONDENSATION_ITERATIVE_MAX_DOFS = 200_000
+#: ... and with at least as many groups as test DOFs only where there are this many times as many: on the 96,000-DOF
+#: truss with r = 300 (RESULTS.md, "The iterative elimination refreshed") its refreshed steps converged at p = 1000
+#: in 13.6 floors (the direct elimination 81), but crept at p = 300 (29 steps to 2.8e-3, 93 floors, where the direct
+#: elimination took 7 steps to 4.1e-8 in 100) and had not finished after 11 minutes at p = 600.
+CONDENSATION_ITERATIVE_GROUPS_RATIO = 3
 #: ... and gives it up for the subspace where a mode's conjugate gradients take more than this many iterations
 #: in one evaluation: on the 10^5-DOF benchmarks with exact modes they took 1-11; with noisy modes that the data
 #: do not determine (the truss at p = 100) theta wandered far from the nominal values, 56 iterations on
@@ -482,6 +487,11 @@ CONDENSATION_ADJOINT_REFRESH = 0.01
 #: p = 100, 9 steps, where refreshing took 6 steps and 3 refreshes, 1.3-1.4 times as long); at p = 1000 it fell
 #: 3.3 and 4.8 times in the first steps.
 CONDENSATION_REFRESH_FALL = 0.2
+#: An iterative result that says it converged with a residual above CONDENSATION_ROUNDOFF_SPREAD times its round-off
+#: is checked once against the exact gradient: where the Gauss-Newton step with it moves a group by more than this
+#: (relative), it is not converged. On the 96,000-DOF truss at p = r = 300 the refreshed chord settled 2.8e-3 off
+#: with a relative residual of 1.4e-11 (below the duals' CONDENSATION_DUAL_ROUNDOFF) and said it converged.
+CONDENSATION_CHORD_STATIONARY = 1e-5
 
 #: Where the subspace elimination chosen by ``elimination="auto"`` did not converge, the direct elimination
 #: goes on from its result, for at most CONDENSATION_FALLBACK_STEPS steps, on models with at most this many

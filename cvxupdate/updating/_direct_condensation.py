@@ -235,6 +235,7 @@ def direct_condensation(
     method: str,
     start: np.ndarray | None = None,
     problem: _DirectCondensation | None = None,
+    start_name: str = "subspace",
 ) -> UpdateResult:
     """Minimize ``sum_i ||e_i(theta)||^2`` (Eq. 2 at the test DOFs, each mode's unmeasured DOFs eliminated
     exactly) by Gauss-Newton with the exact Jacobian, one factorization per mode and evaluation.
@@ -263,6 +264,9 @@ def direct_condensation(
         Where the steps start, within the bounds (a subspace run's result that did not converge), unless
         its residual is undefined there (a pole); else, and by default, at ``reference``. From ``start``
         the steps are not regularized toward ``reference``.
+    start_name : str, default "subspace"
+        What ``start`` is, for ``details["start"]``: a subspace run's result, or ``"iterative"`` (an iterative
+        elimination's that did not converge).
     problem : optional
         The residual and its Jacobian at any theta: by default each mode's block factored
         (``elimination="direct"``); the iterative elimination passes its own
@@ -274,7 +278,7 @@ def direct_condensation(
         ``details["elimination"]`` is ``"direct"``,
         ``details["factorizations"]`` how many ``D_dd`` were factored, ``details["prior_weight"]``
         the first step's prior weight over ``||J diag(|theta0|)||_2^2`` (0: not regularized),
-        ``details["start"]`` ``"nominal"`` or ``"subspace"`` (from ``start``), ``details["start_residual"]``
+        ``details["start"]`` ``"nominal"`` or ``start_name`` (from ``start``), ``details["start_residual"]``
         the residual norm there, ``details["expanded"]``, ``details["identifiability"]``,
         ``details["relative_residual"]``,
         ``details["fixed_interface"]`` and ``details["fixed_interface_dofs"]`` as on the subspace path
@@ -296,7 +300,7 @@ def direct_condensation(
     if start is not None:
         state = problem.evaluate(start)
         if state is not None:
-            theta, begun = start.copy(), "subspace"
+            theta, begun = start.copy(), start_name
     if state is None:
         state = problem.evaluate(reference)
     if state is None:

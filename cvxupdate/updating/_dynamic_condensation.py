@@ -56,12 +56,14 @@ import numpy as np
 
 from .._defaults import (
     CONDENSATION_CG_AUTO_ITER,
+    CONDENSATION_CHORD_STATIONARY,
     CONDENSATION_DIRECT_MAX_DOFS,
     CONDENSATION_EXPANSION_RTOL,
     CONDENSATION_FALLBACK_MAX_DOFS,
     CONDENSATION_FALLBACK_RESIDUAL,
     CONDENSATION_FALLBACK_STEPS,
     CONDENSATION_FORCING,
+    CONDENSATION_ITERATIVE_GROUPS_RATIO,
     CONDENSATION_ITERATIVE_MAX_DOFS,
     CONDENSATION_KRYLOV_STEPS,
     CONDENSATION_MEMORY_FRACTION,
@@ -70,6 +72,7 @@ from .._defaults import (
     CONDENSATION_RESIDUAL_ROUNDOFF,
     CONDENSATION_RESTART_KEEP,
     CONDENSATION_ROUNDOFF,
+    CONDENSATION_ROUNDOFF_SPREAD,
     CONDENSATION_STAGNATION,
     CONDENSATION_START_RTOL,
     CONDENSATION_START_STEPS,
@@ -131,17 +134,20 @@ def choose_elimination(
     """The elimination ``elimination="auto"`` stands for: ``"direct"`` on at most ``CONDENSATION_DIRECT_MAX_DOFS``
     unmeasured DOFs; else ``"iterative"`` on at most ``CONDENSATION_ITERATIVE_MAX_DOFS`` unmeasured DOFs where the
     Jacobian has more columns in all than test DOFs (``p m > r``, ``n_modes`` given: the subspace then holds
-    Guyan's ``T`` as well, and the iterative elimination forms the same ``T`` and no subspace) or there are at
-    least as many groups as test DOFs (``p >= r``); else ``"direct"`` where ``p >= r`` and ``"subspace"``
-    below. Where the iterative elimination cannot run or does not converge, ``"auto"`` goes on with the
-    direct elimination where ``p >= r``, else with the subspace (:func:`dynamic_condensation`).
+    Guyan's ``T`` as well, and the iterative elimination forms the same ``T`` and no subspace) and ``p < r``, or
+    where there are at least CONDENSATION_ITERATIVE_GROUPS_RATIO (3) times as many groups as test DOFs; else
+    ``"direct"`` where ``p >= r`` and ``"subspace"`` below. Where the iterative elimination cannot run or does not
+    converge (or settled where the exact gradient does not vanish), ``"auto"`` goes on with the direct
+    elimination where ``p >= r`` (from where it stopped), else with the subspace (:func:`dynamic_condensation`).
 
     On the benchmark's 10^5-DOF models at p = 100 (RESULTS.md, "The iterative elimination") the iterative
     elimination took 6.3 and 4.5 times the floor where the subspace took 13.2 and 7.7 in the same run, both
     within 1e-8; at p = 6 (``p m < r``) the subspace was the faster (its first subspace has 30 vectors, the
     adjoint 300 columns). At p = 1000 on the 96,000-DOF truss (RESULTS.md, "The iterative elimination
     refreshed") the iterative elimination with its adjoint refreshed took 13-14 times the floor to 3.7e-7 and
-    6.1e-7, where the direct elimination took 79-90 (6.3e-7).
+    6.1e-7, where the direct elimination took 79-90 (6.3e-7); at p = r = 300 its steps crept (29 steps to 2.8e-3,
+    93 times the floor, where the direct elimination took 7 to 4.1e-8) and at p = 600 they had not finished
+    after 11 minutes: between r and 3 r the direct elimination.
 
     On the benchmark truss with r = 300 (RESULTS.md, "Many groups: which elimination") the subspace's
     steps crept at p = 300 (23 steps, 6 times the direct elimination's time at 9,600 DOFs) and did not
@@ -155,11 +161,12 @@ def choose_elimination(
         return elimination
     if n_unmeasured <= CONDENSATION_DIRECT_MAX_DOFS:
         return "direct"
-    many_groups = n_groups >= n_test_dofs
-    many_columns = many_groups or (n_modes is not None and n_groups * n_modes > n_test_dofs)
-    if many_columns and n_unmeasured <= CONDENSATION_ITERATIVE_MAX_DOFS:
-        return "iterative"
-    return "direct" if many_groups else "subspace"
+    within = n_unmeasured <= CONDENSATION_ITERATIVE_MAX_DOFS
+    if n_groups >= n_test_dofs:
+        far_more = n_groups >= CONDENSATION_ITERATIVE_GROUPS_RATIO * n_test_dofs
+        return "iterative" if within and far_more else "direct"
+    many_columns = n_modes is not None and n_groups * n_modes > n_test_dofs
+    return "iterative" if many_columns and within else "subspace"
 
 
 @dataclasses.dataclass
@@ -370,7 +377,7 @@ def dynamic_condensation(
         try:
             limit = CONDENSATION_CG_AUTO_ITER if elimination == "auto" else None
             problem = IterativeCondensation(model, data, reference, backend, max_cg_iterations=limit)
-            iterative = run_direct(max_iter=max_iter, problem=problem)
+            iterative = _stationary(problem, run_direct(max_iter=max_iter, problem=problem), lower, upper)
         except NotDefinite as error:
             if elimination != "auto":
                 raise
@@ -378,15 +385,19 @@ def dynamic_condensation(
         else:
             # As for the subspace's fallback below: not where the data are not reproduced (noisy modes), where no
             # elimination is what stops the run and the other would only take as long to say so.
+            # A result that settled where the exact gradient does not vanish is handed on whatever its residual:
+            # the other elimination's Jacobian is exact.
             reproduced = iterative.details["relative_residual"] <= CONDENSATION_FALLBACK_RESIDUAL
+            stationary = iterative.details.get("stationarity_step", 0.0) <= CONDENSATION_CHORD_STATIONARY
             if iterative.converged or elimination != "auto":
                 return iterative
-            if not reproduced:
+            if not reproduced and stationary:
                 note = _no_fallback(iterative, model, data, fallback[0], "the iterative elimination", fallback[1])
                 return dataclasses.replace(iterative, warnings=(*iterative.warnings, note))
             attempt = _attempt(iterative)
-        if many_groups:
-            return _with_attempt(run_direct(max_iter=max_iter), attempt)
+        if many_groups:  # from where the iterative elimination stopped, if it ran
+            start = attempt.get("theta")
+            return _with_attempt(run_direct(max_iter=max_iter, start=start, start_name="iterative"), attempt)
     result = _subspace_path(model, data, reference, lower, upper, tol, max_iter, backend, refactor)
     if (
         elimination == "auto"
@@ -403,6 +414,36 @@ def dynamic_condensation(
         note = _no_fallback(result, model, data, "the direct elimination", "the subspace", "direct")
         result = dataclasses.replace(result, warnings=(*result.warnings, note))
     return _with_attempt(result, attempt)
+
+
+def _stationary(
+    problem: IterativeCondensation, result: UpdateResult, lower: np.ndarray, upper: np.ndarray
+) -> UpdateResult:
+    """An iterative result that says it converged with its residual above round-off, checked against the exact
+    gradient: where the Gauss-Newton step with it (:meth:`IterativeCondensation.stationarity_step`) moves a
+    group by more than CONDENSATION_CHORD_STATIONARY of its value, the steps had settled at their Jacobian's
+    own fixed point, and the result says so (not converged, stalled, warned)."""
+    at_roundoff = CONDENSATION_ROUNDOFF_SPREAD * CONDENSATION_RESIDUAL_ROUNDOFF
+    if not result.converged or result.details["relative_residual"] <= at_roundoff:
+        return result
+    assert result.theta is not None, "an exact-path result carries its theta"
+    move = problem.stationarity_step(result.theta, lower, upper)
+    if move <= CONDENSATION_CHORD_STATIONARY:
+        return dataclasses.replace(result, details=frozen_details({**result.details, "stationarity_step": move}))
+    warning = (
+        f"the iterative elimination's steps settled where the exact gradient does not vanish (a Gauss-Newton step "
+        f"with it moves a group by {move:.2g} of its value; relative residual "
+        f"{result.details['relative_residual']:.2g}): its adjoint's own fixed point, not the answer; "
+        "elimination='direct' steps with the exact Jacobian"
+    )
+    return dataclasses.replace(
+        result,
+        converged=False,
+        status=STALLED,
+        message=f"{result.message}; not stationary",
+        warnings=(*result.warnings, warning),
+        details=frozen_details({**result.details, "stationarity_step": move}),
+    )
 
 
 def _with_attempt(result: UpdateResult, attempt: dict[str, Any] | None) -> UpdateResult:

@@ -70,6 +70,7 @@ from .._defaults import (
     CONDENSATION_REFRESH_FALL,
     CONDENSATION_RESIDUAL_ROUNDOFF,
 )
+from .._linalg._gauss_newton import bounded_gauss_newton_step
 from .._linalg.factorization import factorize
 from ..errors import ReductionError
 from ..modal._modal_data import ModalData
@@ -167,6 +168,7 @@ class IterativeCondensation(_DirectCondensation):
         self._expansions: np.ndarray | None = None
         self._duals: np.ndarray | None = None
         self._norm: float | None = None  # the residual's norm where the Jacobian was last formed
+        self._with_duals = False  # the duals solved whatever the residual (stationarity_step)
 
     def _solve_adjoint(self, rhs: Any) -> np.ndarray:
         """``D_dd(sigma)^{-1} rhs`` (n_d, r) by the current factorization, a block at a time."""
@@ -263,11 +265,11 @@ class IterativeCondensation(_DirectCondensation):
         # factored values (the expansions above are exact with either factorization; only their iterations
         # depend on it).
         contracting = self._norm is not None and norm < CONDENSATION_REFRESH_FALL * self._norm
-        if self.refined and not contracting and self._far_from_factored(theta):
+        if self.refined and not contracting and not self._with_duals and self._far_from_factored(theta):
             self._refresh(theta)
         self._norm = norm
         above = norm > CONDENSATION_DUAL_ROUNDOFF * CONDENSATION_RESIDUAL_ROUNDOFF * float(np.linalg.norm(kaa_phi))
-        if above and not falling:
+        if (above and not falling) or self._with_duals:
             dual_loads = np.asarray(k_da @ errors) - np.asarray(self.m_da @ errors) * lam
             duals = self._cg(k_dd, dual_loads, self._duals, CONDENSATION_DUAL_CG_RTOL)
             if duals is None:
@@ -297,6 +299,23 @@ class IterativeCondensation(_DirectCondensation):
             # the exact gradient vanishes).
             matrix_ = matrix_ + np.outer(stacked, (gradient - matrix_.T @ stacked) / norm2)
         return stacked, matrix_, unmeasured
+
+    def stationarity_step(self, theta: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+        """The largest move, relative to each group's size, of the bounded Gauss-Newton step at ``theta`` whose
+        gradient is the exact one (the duals solved, the rank-one correction applied): about zero where the
+        exact gradient vanishes, and where the chord's steps settled elsewhere (their Jacobian's own fixed point,
+        which the duals below round-off do not correct) the way on. Infinite where the residual is undefined
+        at ``theta``."""
+        self._with_duals = True
+        try:
+            state = self.evaluate(theta)
+        finally:
+            self._with_duals = False
+        if state is None:
+            return float("inf")
+        step = bounded_gauss_newton_step(state[1], state[0], theta, lower, upper)
+        size = np.maximum(np.abs(theta), np.abs(self.model.nominal))
+        return float(np.max(np.abs(step) / np.where(size > 0, size, 1.0), initial=0.0))
 
     def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
         """As the direct elimination's (:meth:`_DirectCondensation.fixed_interface`), where the lowest ratio is

@@ -177,8 +177,11 @@ def test_choose_elimination_by_columns():
     large = 10**5
     assert condensation_module.choose_elimination("auto", 100, 300, large, 10) == "iterative"
     assert condensation_module.choose_elimination("auto", 6, 300, large, 10) == "subspace"
-    # Many groups (p >= r): the iterative elimination too, with or without the modes' count.
-    assert condensation_module.choose_elimination("auto", 300, 300, large, 10) == "iterative"
+    # Many groups: the iterative elimination from three times as many as test DOFs, with or without the modes'
+    # count; between r and 3 r the direct elimination.
+    assert condensation_module.choose_elimination("auto", 300, 300, large, 10) == "direct"
+    assert condensation_module.choose_elimination("auto", 899, 300, large, 10) == "direct"
+    assert condensation_module.choose_elimination("auto", 900, 300, large, 10) == "iterative"
     assert condensation_module.choose_elimination("auto", 1000, 300, large) == "iterative"
     assert condensation_module.choose_elimination("auto", 100, 300, 1000, 10) == "direct"
     assert condensation_module.choose_elimination("iterative", 6, 300, 1000, 10) == "iterative"
@@ -188,11 +191,12 @@ def test_choose_elimination_by_columns():
 
 
 def test_auto_takes_it_with_many_groups_and_falls_back_to_the_direct_elimination(tam, monkeypatch):
-    """With ``p >= r`` on a model above CONDENSATION_DIRECT_MAX_DOFS (lowered here) ``"auto"`` takes the iterative
-    elimination (Problem 2: p = 6, r = 5; Table 4's values to 1e-10); where it cannot run (6 test DOFs of the
-    1,080-DOF truss, p = 6: the model with them fixed has an eigenvalue in the band) the direct elimination, not
-    the subspace, and the result says why."""
+    """With ``p >= r`` (CONDENSATION_ITERATIVE_GROUPS_RATIO set to 1) on a model above CONDENSATION_DIRECT_MAX_DOFS
+    (lowered here) ``"auto"`` takes the iterative elimination (Problem 2: p = 6, r = 5; Table 4's values to 1e-10);
+    where it cannot run (6 test DOFs of the 1,080-DOF truss, p = 6: the model with them fixed has an eigenvalue in
+    the band) the direct elimination, not the subspace, and the result says why."""
     monkeypatch.setattr(condensation_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
+    monkeypatch.setattr(condensation_module, "CONDENSATION_ITERATIVE_GROUPS_RATIO", 1)
     res = cu.update(tam.model, tam.exact_modes(2), reduction="dynamic")
     assert res.details["elimination"] == "iterative" and res.converged
     np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
@@ -202,6 +206,37 @@ def test_auto_takes_it_with_many_groups_and_falls_back_to_the_direct_elimination
     np.testing.assert_allclose(res.theta, exact, rtol=1e-9)
     assert "not positive definite" in res.details["iterative_attempt"]["message"]
     assert "the iterative elimination did not converge or could not run first" in res.message
+
+
+def _noisy_problem_2(tam):
+    """Problem 2's exact modes 1-2 (DOFs 2, 5-8) with noise of 0.1 % of each mode's peak on the shapes."""
+    data = tam.exact_modes(2)
+    shapes = np.asarray(data.shapes)
+    noisy = shapes + 1e-3 * np.abs(shapes).max(axis=0) * np.random.default_rng(3).standard_normal(shapes.shape)
+    return cu.ModalData(noisy, data.eigenvalues, dofs=data.dofs)
+
+
+def test_a_result_is_checked_against_the_exact_gradient(tam, monkeypatch):
+    """A converged iterative result above round-off (noisy modes, p >= r) carries the move of a Gauss-Newton step with
+    the exact gradient there, ``details["stationarity_step"]``: below CONDENSATION_CHORD_STATIONARY at the direct
+    elimination's stationary point (to 1e-9). With that limit below the move, the result says it did not converge,
+    and ``"auto"`` goes on with the direct elimination from its theta, saying why."""
+    data = _noisy_problem_2(tam)
+    direct = cu.update(tam.model, data, reduction="dynamic", elimination="direct")
+    res = cu.update(tam.model, data, reduction="dynamic", elimination="iterative")
+    assert res.converged and res.details["relative_residual"] > 1e-6
+    assert 0 <= res.details["stationarity_step"] <= condensation_module.CONDENSATION_CHORD_STATIONARY
+    np.testing.assert_allclose(res.theta, direct.theta, rtol=1e-9)
+    monkeypatch.setattr(condensation_module, "CONDENSATION_CHORD_STATIONARY", -1.0)
+    flagged = cu.update(tam.model, data, reduction="dynamic", elimination="iterative")
+    assert not flagged.converged and flagged.status == "stalled"
+    assert "settled where the exact gradient does not vanish" in flagged.warnings[-1]
+    monkeypatch.setattr(condensation_module, "CONDENSATION_DIRECT_MAX_DOFS", 0)
+    monkeypatch.setattr(condensation_module, "CONDENSATION_ITERATIVE_GROUPS_RATIO", 1)
+    fallen = cu.update(tam.model, data, reduction="dynamic")
+    assert fallen.details["elimination"] == "direct" and fallen.details["start"] == "iterative"
+    assert "not stationary" in fallen.details["iterative_attempt"]["message"]
+    np.testing.assert_allclose(fallen.theta, direct.theta, rtol=1e-9)
 
 
 def test_the_first_order_term_and_the_refresh_bring_the_jacobian_to_the_exact_one():
