@@ -148,13 +148,14 @@ def test_the_option_is_checked(tam):
 
 
 def test_auto_takes_the_direct_elimination_with_more_groups_than_test_dofs_or_few_dofs(tam, monkeypatch):
-    """``elimination="auto"`` (the default): direct where the model is small (Problem 2: p = 6, r = 5) or where
-    p >= r above the iterative elimination's size limit, the subspace where p < r on a large model (the same
-    model measured at 7 DOFs, with the size limit set to zero) unless p m > r or p >= r (then the iterative
-    elimination); an explicit choice is kept; the result says which ran."""
+    """``elimination="auto"`` (the default): direct where the model is small (Problem 2: p = 6, r = 5), where
+    r <= p < 3 r, or where p >= 3 r above the iterative elimination's size limit; the subspace where p < r on a
+    large model (the same model measured at 7 DOFs, with the size limit set to zero) unless p m > r (then the
+    iterative elimination, as for p >= 3 r); an explicit choice is kept; the result says which ran."""
     large = CONDENSATION_DIRECT_MAX_DOFS + 1
-    # p >= r: the iterative elimination first up to its size limit, the direct one above it.
-    assert choose_elimination("auto", 1000, 300, large) == choose_elimination("auto", 300, 300, large) == "iterative"
+    # p >= 3 r: the iterative elimination first up to its size limit, the direct one above it; r <= p < 3 r: direct.
+    assert choose_elimination("auto", 1000, 300, large) == "iterative"
+    assert choose_elimination("auto", 300, 300, large) == choose_elimination("auto", 899, 300, large) == "direct"
     assert choose_elimination("auto", 1000, 300, CONDENSATION_ITERATIVE_MAX_DOFS + 1) == "direct"
     assert choose_elimination("auto", 299, 300, large) == choose_elimination("auto", 100, 300, large) == "subspace"
     assert choose_elimination("subspace", 1000, 300, large) == "subspace"
