@@ -121,12 +121,14 @@ def update(
         ``"auto"``: ``"direct"`` on at most 10,000 unmeasured DOFs (where its
         factorizations are cheap, and with noisy modes that the model
         reproduces it was the faster and ended at stationarity), else, up to
-        200,000, ``"iterative"`` where ``p m > r`` or ``p >= r`` (on the
+        200,000, ``"iterative"`` where ``p m > r`` or ``p >= 3 r`` (on the
         10^5-DOF benchmarks at p = 100 about half the subspace's time, at
         p = 1000 a sixth of the direct elimination's), going on with the
         direct elimination (``p >= r``) or the subspace where it cannot run or
         does not converge with the data reproduced
-        (``details["iterative_attempt"]``), else ``"direct"`` where ``p >= r``
+        (``details["iterative_attempt"]``; also where a converged iterative
+        result fails its check against the exact gradient,
+        ``details["stationarity_step"]``), else ``"direct"`` where ``p >= r``
         and ``"subspace"`` below,
         which the direct elimination takes up from its result where it did not
         converge (for at most five steps, up to 2,000,000 unmeasured DOFs,
@@ -168,14 +170,15 @@ def update(
       exact modes: 8.9e-13 to 5.2e-9 on the benchmark's 10^5-DOF models with
       p = 6 and 100); two factorizations and a growing subspace of block
       solves, 7-15 times the floor there (``benchmarks/RESULTS.md``); use it
-      whenever the one-shot fit warns, or for the answer. With at least as
-      many groups as test DOFs on 10^4 to 2 x 10^5 unmeasured DOFs it takes
+      whenever the one-shot fit warns, or for the answer. With at least three
+      times as many groups as test DOFs on 10^4 to 2 x 10^5 unmeasured DOFs it takes
       the iterative elimination with its adjoint refreshed
       (``elimination="auto"``): at p = 1000 on the 96,000-DOF truss 6.1e-7
       off, at that problem's floor, in 13.6 times the floor, and on the
       100,800-DOF plate 7.6e-9 in 18.9 (the direct elimination: 81 and 87
-      times in the same run). On at most 10,000 unmeasured DOFs, or with
-      ``p >= r`` above 2 x 10^5, it factors each mode's block per step instead;
+      times in the same run). On at most 10,000 unmeasured DOFs, with
+      ``r <= p < 3 r``, or with ``p >= r`` above 2 x 10^5, it factors each
+      mode's block per step instead;
       with noisy modes that the model reproduces, on 10^3-10^4 DOFs, that was
       up to 74 times faster than the subspace. It does not
       converge (and says so: ``converged`` False, a warning) where the model
