@@ -261,9 +261,11 @@ def dynamic_condensation(
         lowest with the test DOFs fixed. ``"auto"``: ``"direct"`` on at most
         ``CONDENSATION_DIRECT_MAX_DOFS`` (10,000) unmeasured DOFs; else, on at
         most ``CONDENSATION_ITERATIVE_MAX_DOFS`` (200,000), ``"iterative"``
-        where ``p m > r`` or ``p >= r``, and where that cannot run or does not
-        converge the direct elimination (``p >= r``) or the subspace
-        (``details["iterative_attempt"]`` then says why); else ``"direct"``
+        where ``p m > r`` (``p < r``) or ``p >= 3 r``, and where that cannot
+        run or does not converge (its converged results above round-off are
+        checked against the exact gradient, ``details["stationarity_step"]``)
+        the direct elimination (``p >= r``, from where it stopped) or the
+        subspace (``details["iterative_attempt"]`` then says why); else ``"direct"``
         where ``p >= r`` and ``"subspace"`` below (:func:`choose_elimination`),
         and where that subspace run does not converge with the data reproduced
         (a relative residual of at most ``CONDENSATION_FALLBACK_RESIDUAL``,
