@@ -144,10 +144,10 @@ def choose_elimination(
     elimination took 6.3 and 4.5 times the floor where the subspace took 13.2 and 7.7 in the same run, both
     within 1e-8; at p = 6 (``p m < r``) the subspace was the faster (its first subspace has 30 vectors, the
     adjoint 300 columns). At p = 1000 on the 96,000-DOF truss (RESULTS.md, "The iterative elimination
-    refreshed") the iterative elimination with its adjoint refreshed took 13-14 times the floor to 3.7e-7 and
-    6.1e-7, where the direct elimination took 79-90 (6.3e-7); at p = r = 300 its steps crept (29 steps to 2.8e-3,
-    93 times the floor, where the direct elimination took 7 to 4.1e-8) and at p = 600 they had not finished
-    after 11 minutes: between r and 3 r the direct elimination.
+    refreshed") the iterative elimination with its adjoint refreshed took 13.6-14.8 times the floor to 6.1e-7
+    (two runs), where the direct elimination took 81 (1.0e-6); at p = r = 300 its steps crept (29 steps to
+    2.8e-3, 122 times the floor, where the direct elimination took 7 to 4.1e-8 in 100) and at p = 600 they had
+    not finished after 11 minutes: between r and 3 r the direct elimination.
 
     On the benchmark truss with r = 300 (RESULTS.md, "Many groups: which elimination") the subspace's
     steps crept at p = 300 (23 steps, 6 times the direct elimination's time at 9,600 DOFs) and did not
@@ -265,7 +265,9 @@ def dynamic_condensation(
         run or does not converge (its converged results above round-off are
         checked against the exact gradient, ``details["stationarity_step"]``)
         the direct elimination (``p >= r``, from where it stopped) or the
-        subspace (``details["iterative_attempt"]`` then says why); else ``"direct"``
+        subspace (``details["iterative_attempt"]`` then says why; the direct
+        elimination starts at the nominal values where the iterative one came
+        to no result); else ``"direct"``
         where ``p >= r`` and ``"subspace"`` below (:func:`choose_elimination`),
         and where that subspace run does not converge with the data reproduced
         (a relative residual of at most ``CONDENSATION_FALLBACK_RESIDUAL``,
@@ -378,8 +380,7 @@ def dynamic_condensation(
         fallback = ("the direct elimination", "direct") if many_groups else ("the subspace", "subspace")
         try:
             limit = CONDENSATION_CG_AUTO_ITER if elimination == "auto" else None
-            problem = IterativeCondensation(model, data, reference, backend, max_cg_iterations=limit)
-            iterative = _stationary(problem, run_direct(max_iter=max_iter, problem=problem), lower, upper)
+            iterative = _iterative(model, data, reference, backend, limit, run_direct, max_iter, lower, upper, tol)
         except NotDefinite as error:
             if elimination != "auto":
                 raise
@@ -397,9 +398,16 @@ def dynamic_condensation(
                 note = _no_fallback(iterative, model, data, fallback[0], "the iterative elimination", fallback[1])
                 return dataclasses.replace(iterative, warnings=(*iterative.warnings, note))
             attempt = _attempt(iterative)
-        if many_groups:  # from where the iterative elimination stopped, if it ran
-            start = attempt.get("theta")
-            return _with_attempt(run_direct(max_iter=max_iter, start=start, start_name="iterative"), attempt)
+        if many_groups:  # from where the iterative elimination stopped, where it came to a result
+            if attempt.get("theta") is None:
+                return _with_attempt(run_direct(max_iter=max_iter), attempt)
+            try:
+                direct = run_direct(max_iter=max_iter, start=attempt["theta"], start_name="iterative")
+            except (DataError, IdentifiabilityError, SolverError, MemoryError, np.linalg.LinAlgError) as error:
+                # Whatever stops the direct elimination there, the iterative result stands, with its warnings.
+                note = f"the direct elimination from this result could not run ({type(error).__name__}: {error})"
+                return dataclasses.replace(iterative, warnings=(*iterative.warnings, note))
+            return _with_attempt(direct, attempt)
     result = _subspace_path(model, data, reference, lower, upper, tol, max_iter, backend, refactor)
     if (
         elimination == "auto"
@@ -418,24 +426,45 @@ def dynamic_condensation(
     return _with_attempt(result, attempt)
 
 
+def _iterative(
+    model: ParameterizedModel,
+    data: ModalData,
+    reference: np.ndarray,
+    backend: str,
+    limit: int | None,
+    run_direct: Callable[..., UpdateResult],
+    max_iter: int,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float,
+) -> UpdateResult:
+    """The iterative elimination's run, its result checked for stationarity (:func:`_stationary`); its
+    factorization and adjoint are released on return, before any elimination that takes over."""
+    problem = IterativeCondensation(model, data, reference, backend, max_cg_iterations=limit)
+    return _stationary(problem, run_direct(max_iter=max_iter, problem=problem), lower, upper, tol)
+
+
 def _stationary(
-    problem: IterativeCondensation, result: UpdateResult, lower: np.ndarray, upper: np.ndarray
+    problem: IterativeCondensation, result: UpdateResult, lower: np.ndarray, upper: np.ndarray, tol: float
 ) -> UpdateResult:
     """An iterative result that says it converged with its residual above round-off, checked against the exact
     gradient: where the Gauss-Newton step with it (:meth:`IterativeCondensation.stationarity_step`) moves a
-    group by more than CONDENSATION_CHORD_STATIONARY of its value, the steps had settled at their Jacobian's
-    own fixed point, and the result says so (not converged, stalled, warned)."""
+    group by more than ``max(CONDENSATION_CHORD_STATIONARY, tol)`` of its value, the steps had settled at their
+    Jacobian's own fixed point, and the result says so (not converged, stalled, warned)."""
     at_roundoff = CONDENSATION_ROUNDOFF_SPREAD * CONDENSATION_RESIDUAL_ROUNDOFF
-    if not result.converged or result.details["relative_residual"] <= at_roundoff:
+    if not result.converged or result.details["relative_residual"] <= at_roundoff or result.theta is None:
         return result
-    assert result.theta is not None, "an exact-path result carries its theta"
     move = problem.stationarity_step(result.theta, lower, upper)
-    if move <= CONDENSATION_CHORD_STATIONARY:
+    if move <= max(CONDENSATION_CHORD_STATIONARY, tol):
         return dataclasses.replace(result, details=frozen_details({**result.details, "stationarity_step": move}))
+    how_far = (
+        f"a Gauss-Newton step with it moves a group by {move:.2g} of its value"
+        if np.isfinite(move)
+        else "the residual with the duals could not be evaluated there"
+    )
     warning = (
-        f"the iterative elimination's steps settled where the exact gradient does not vanish (a Gauss-Newton step "
-        f"with it moves a group by {move:.2g} of its value; relative residual "
-        f"{result.details['relative_residual']:.2g}): its adjoint's own fixed point, not the answer; "
+        f"the iterative elimination's steps settled where the exact gradient does not vanish ({how_far}; relative "
+        f"residual {result.details['relative_residual']:.2g}): its adjoint's own fixed point, not the answer; "
         "elimination='direct' steps with the exact Jacobian"
     )
     return dataclasses.replace(
@@ -1024,7 +1053,8 @@ def _result(
             f"with p = {model.n_groups} groups and r = {condensation.a.size} test DOFs (p >= r) the subspace's "
             "Jacobian may need the expansions' derivatives along more directions than it holds; "
             "elimination='direct' (a factorization per mode and step, the exact Jacobian; the default "
-            "elimination='auto' takes it where p >= r or the model is small) converged on the benchmark's "
+            "elimination='auto' takes it where p >= r or the model is small, unless the iterative elimination "
+            "runs and converges first, from p >= 3 r) converged on the benchmark's "
             "p = 300 and 1000 cases where this crept or did not converge (RESULTS.md, 'Many groups')",
         )
     ratios, near_dofs = condensation.fixed_interface(theta, CONDENSATION_NEAR_BAND)

@@ -121,7 +121,8 @@ class IterativeCondensation(_DirectCondensation):
         # elimination stores.
         maps, weights = _group_maps(model)
         rows = sum(int(matrix.shape[0]) for matrix in maps)
-        needed = 8 * (model.n_dof * r + (2 if self.refined else 1) * rows * r)
+        # (While Y_1 is formed, Y_0, M_dd Y_0 and Y_1 side by side.)
+        needed = 8 * ((3 if self.refined else 1) * d.size * r + (2 if self.refined else 1) * rows * r)
         if needed > subspace_memory_limit():
             raise NotDefinite(
                 f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
@@ -160,7 +161,11 @@ class IterativeCondensation(_DirectCondensation):
         self._adjoint = self._mapped(y0, identity=True)
         self._adjoint_slope: np.ndarray | None = None
         if self.refined:
-            y1 = self._solve_adjoint(np.asarray(self.m_dd @ y0) - _dense(self.m_da))
+            rhs = np.asarray(self.m_dd @ y0)
+            if self.m_da.nnz:  # zero for a lumped mass
+                rhs -= self.m_da.toarray()
+            y1 = self._solve_adjoint(rhs)
+            del rhs
             del y0
             self._adjoint_slope = self._mapped(y1, identity=False)
             del y1
@@ -306,11 +311,13 @@ class IterativeCondensation(_DirectCondensation):
         exact gradient vanishes, and where the chord's steps settled elsewhere (their Jacobian's own fixed point,
         which the duals below round-off do not correct) the way on. Infinite where the residual is undefined
         at ``theta``."""
-        self._with_duals = True
+        # One evaluation with the duals, not limited by the auto path's conjugate-gradient budget (a check
+        # that raised Unsuited would throw away the result it checks).
+        self._with_duals, limit, self.max_cg_iterations = True, self.max_cg_iterations, None
         try:
             state = self.evaluate(theta)
         finally:
-            self._with_duals = False
+            self._with_duals, self.max_cg_iterations = False, limit
         if state is None:
             return float("inf")
         step = bounded_gauss_newton_step(state[1], state[0], theta, lower, upper)
@@ -455,11 +462,6 @@ class _RowsOf:
 
     def operand(self) -> sp.csr_array:
         return self.matrix
-
-
-def _dense(matrix: Any) -> np.ndarray:
-    """A sparse or dense block as a dense array."""
-    return matrix.toarray() if sp.issparse(matrix) else np.asarray(matrix)
 
 
 def _operand(matrix: Any) -> sp.csr_array:

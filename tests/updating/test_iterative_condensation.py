@@ -1,6 +1,7 @@
 """The iterative elimination (``elimination="iterative"``): exact residuals by conjugate gradients, the static
 adjoint's Jacobian with the exact gradient, refactored where theta has moved far from the factored values."""
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -43,6 +44,15 @@ def test_problem_2_comes_back_exact(tam):
     assert res.details["factorizations"] == 1 + res.details["adjoint_refreshes"]
     assert res.details["solves"] > 0 and res.details["cg_iterations"] > 0
     assert "conjugate gradients" in res.message
+
+
+def test_problem_2_without_element_data_comes_back_exact(tam):
+    """The same without the model's element deformations (each group's adjoint through its rows of ``K_j``, the
+    refined adjoint formed again once): Table 4's values to 1e-10."""
+    model = dataclasses.replace(tam.model, deformations=None)
+    res = cu.update(model, tam.exact_modes(2), reduction="dynamic", elimination="iterative")
+    assert res.converged and res.details["adjoint_refreshes"] >= 1
+    np.testing.assert_allclose(res.theta, tam.exact_theta, rtol=1e-10)
 
 
 @pytest.mark.parametrize(("r", "m"), [(30, 4), (30, 6), (40, 6), (60, 4)])
@@ -219,15 +229,19 @@ def _noisy_problem_2(tam):
 def test_a_result_is_checked_against_the_exact_gradient(tam, monkeypatch):
     """A converged iterative result above round-off (noisy modes, p >= r) carries the move of a Gauss-Newton step with
     the exact gradient there, ``details["stationarity_step"]``: below CONDENSATION_CHORD_STATIONARY at the direct
-    elimination's stationary point (to 1e-9). With that limit below the move, the result says it did not converge,
-    and ``"auto"`` goes on with the direct elimination from its theta, saying why."""
+    elimination's stationary point (to 1e-9); with ``tol=1e-3`` the limit is the tol. Where the step would move a
+    group by half its value (forced here), the result says it did not converge, and ``"auto"`` goes on with the
+    direct elimination from its theta, saying why."""
     data = _noisy_problem_2(tam)
     direct = cu.update(tam.model, data, reduction="dynamic", elimination="direct")
     res = cu.update(tam.model, data, reduction="dynamic", elimination="iterative")
     assert res.converged and res.details["relative_residual"] > 1e-6
     assert 0 <= res.details["stationarity_step"] <= condensation_module.CONDENSATION_CHORD_STATIONARY
     np.testing.assert_allclose(res.theta, direct.theta, rtol=1e-9)
-    monkeypatch.setattr(condensation_module, "CONDENSATION_CHORD_STATIONARY", -1.0)
+    # A loose tol is not held to the check's own limit: the result is as converged as that tol asks.
+    loose = cu.update(tam.model, tam.exact_modes(2), reduction="dynamic", elimination="iterative", tol=1e-3)
+    assert loose.converged
+    monkeypatch.setattr(IterativeCondensation, "stationarity_step", lambda self, theta, lower, upper: 0.5)
     flagged = cu.update(tam.model, data, reduction="dynamic", elimination="iterative")
     assert not flagged.converged and flagged.status == "stalled"
     assert "settled where the exact gradient does not vanish" in flagged.warnings[-1]
