@@ -432,7 +432,7 @@ CONDENSATION_DIRECT_MAX_DOFS = 10_000
 CONDENSATION_ITERATIVE_MAX_DOFS = 200_000
 #: ... and with at least as many groups as test DOFs only where there are this many times as many: on the 96,000-DOF
 #: truss with r = 300 (RESULTS.md, "The iterative elimination refreshed") its refreshed steps converged at p = 1000
-#: in 13.6 floors (the direct elimination 81), but crept at p = 300 (29 steps to 2.8e-3, 93 floors, where the direct
+#: in 13.6 floors (the direct elimination 81), but crept at p = 300 (29 steps to 2.8e-3, 122 floors, where the direct
 #: elimination took 7 steps to 4.1e-8 in 100) and had not finished after 11 minutes at p = 600.
 CONDENSATION_ITERATIVE_GROUPS_RATIO = 3
 #: ... and gives it up for the subspace where a mode's conjugate gradients take more than this many iterations
@@ -482,10 +482,11 @@ CONDENSATION_CG_SHIFT = 0.5
 #: chord's Jacobian off by theta's distance, 10-25 %, amplified in the weakly determined directions); refreshed at
 #: 1 % it took the direct elimination's 6 steps, 4 of them refreshed, at 3 %: 7 steps, 3 refreshed.
 CONDENSATION_ADJOINT_REFRESH = 0.01
-#: ... but only where the residual fell by less than 1 / CONDENSATION_REFRESH_FALL since the last Jacobian: there the
-#: adjoint kept at the nominal values contracts it fast enough (7.8-14 times per step on the 96,000-DOF truss at
-#: p = 100, 9 steps, where refreshing took 6 steps and 3 refreshes, 1.3-1.4 times as long); at p = 1000 it fell
-#: 3.3 and 4.8 times in the first steps.
+#: ... but only where the residual fell by less than 1 / CONDENSATION_REFRESH_FALL since the last evaluation with a
+#: Jacobian (trial points included): where it falls faster the adjoint it has contracts it well enough. Measured
+#: with the refinement forced at p = 100 on the 96,000-DOF truss (the chord contracted 7.8-14 times per step, 9
+#: steps; refreshing at every Jacobian took 6 steps and 3 refreshes, 1.3-1.4 times as long; with this rule 9 steps
+#: and 1 refresh); at p = 1000 it fell 3.3 and 4.8 times in the first steps.
 CONDENSATION_REFRESH_FALL = 0.2
 #: An iterative result that says it converged with a residual above CONDENSATION_ROUNDOFF_SPREAD times its round-off
 #: is checked once against the exact gradient: where the Gauss-Newton step with it moves a group by more than this

@@ -251,8 +251,9 @@ def dynamic_condensation(
         with ``p``. ``"iterative"``: the direct elimination's steps, each
         mode's expansion by conjugate gradients preconditioned by a
         factorization of one shift's block, the Jacobian through that shift's
-        adjoint to first order in ``lambda_i - sigma``, refactored where theta
-        has moved from it and the residual falls slowly
+        adjoint (with ``p >= r`` to first order in ``lambda_i - sigma``,
+        refactored where theta has moved from it and the residual falls
+        slowly)
         (:mod:`~cvxupdate.updating._iterative_condensation`; its results carry
         ``details["solves"]``, ``details["cg_iterations"]`` and
         ``details["adjoint_refreshes"]``); it raises

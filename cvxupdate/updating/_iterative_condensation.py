@@ -88,13 +88,13 @@ class NotDefinite(ReductionError):
 
 class Unsuited(NotDefinite):
     """Under ``elimination="auto"``: a mode's conjugate gradients took more than CONDENSATION_CG_AUTO_ITER
-    iterations, theta far from where the one factorization and the adjoint were formed (where the chord
-    crawls: noisy modes that the data do not determine)."""
+    iterations, theta far from where the factorization and the adjoint were formed (where the chord crawls:
+    noisy modes that the data do not determine)."""
 
 
 class IterativeCondensation(_DirectCondensation):
-    """Every mode's condensation residual (exact) and the shifted adjoint's Jacobian at any theta, from one
-    factorization of ``K_dd - sigma M_dd`` at ``reference``."""
+    """Every mode's condensation residual (exact) and the shifted adjoint's Jacobian at any theta, from a
+    factorization of ``K_dd - sigma M_dd`` at ``reference`` (and, ``refined``, at a later theta)."""
 
     elimination = "iterative"
 
@@ -327,7 +327,7 @@ class IterativeCondensation(_DirectCondensation):
     def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
         """As the direct elimination's (:meth:`_DirectCondensation.fixed_interface`), where the lowest ratio is
         below ``below``; above it only the lowest few Ritz values of ``(K_dd(theta), M_dd)`` by LOBPCG
-        preconditioned by the one factorization (upper bounds, to ``CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL``;
+        preconditioned by the current factorization (upper bounds, to ``CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL``;
         the full eigensolution took 5.3 s, two floors, on the 100,800-DOF plate), and no DOFs."""
         k_dd = self.stiffness.unmeasured(theta)
         n = self.d.size

@@ -108,10 +108,10 @@ def update(
         factorization of ``K_dd`` (fast with tens to a hundred groups).
         ``"iterative"``: each mode's expansion by conjugate gradients
         preconditioned by a factorization of ``K_dd - sigma M_dd``, the
-        Jacobian through that shift's adjoint to first order in
-        ``lambda_i - sigma`` (``2 r`` solves, and ``r`` more with a new
-        factorization wherever theta has left the factored values and the
-        residual falls slowly) with the exact gradient: where every measured
+        Jacobian through that shift's adjoint (``r`` solves; with ``p >= r``
+        to first order in ``lambda_i - sigma``, ``2 r`` solves, and ``r`` more
+        with a new factorization wherever theta has left the factored values
+        and the residual falls slowly) with the exact gradient: where every measured
         eigenvalue lies below the lowest of the model with the test DOFs
         fixed (else it raises, naming the others).
         ``"direct"``: one factorization of ``K_dd - lambda_i M_dd`` per mode
@@ -123,7 +123,7 @@ def update(
         reproduces it was the faster and ended at stationarity), else, up to
         200,000, ``"iterative"`` where ``p m > r`` or ``p >= 3 r`` (on the
         10^5-DOF benchmarks at p = 100 about half the subspace's time, at
-        p = 1000 a sixth of the direct elimination's), going on with the
+        p = 1000 a fourth to a sixth of the direct elimination's), going on with the
         direct elimination (``p >= r``) or the subspace where it cannot run or
         does not converge with the data reproduced
         (``details["iterative_attempt"]``; also where a converged iterative
