@@ -482,6 +482,10 @@ CONDENSATION_CG_SHIFT = 0.5
 #: chord's Jacobian off by theta's distance, 10-25 %, amplified in the weakly determined directions); refreshed at
 #: 1 % it took the direct elimination's 6 steps, 4 of them refreshed, at 3 %: 7 steps, 3 refreshed.
 CONDENSATION_ADJOINT_REFRESH = 0.01
+#: ... and its adjoint's Neumann series in ``lambda_i - sigma`` is carried to this order (``r`` solves per term, once).
+#: On the 100,800-DOF plate at p = 1000 the second order took 11 steps for the first's 13 (2.9e-9 and 7.6e-9 off),
+#: in the same time (17.0 and 16.7 floors, one run each): its steps' tail still converged about tenfold per step.
+CONDENSATION_ADJOINT_ORDER = 1
 #: ... but only where the residual fell by less than 1 / CONDENSATION_REFRESH_FALL since the last evaluation with a
 #: Jacobian (trial points included): where it falls faster the adjoint it has contracts it well enough. Measured
 #: with the refinement forced at p = 100 on the 96,000-DOF truss (the chord contracted 7.8-14 times per step, 9

@@ -57,6 +57,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .._defaults import (
+    CONDENSATION_ADJOINT_ORDER,
     CONDENSATION_ADJOINT_REFRESH,
     CONDENSATION_CG_MAX_ITER,
     CONDENSATION_CG_RTOL,
@@ -121,8 +122,9 @@ class IterativeCondensation(_DirectCondensation):
         # elimination stores.
         maps, weights = _group_maps(model)
         rows = sum(int(matrix.shape[0]) for matrix in maps)
-        # (While Y_1 is formed, Y_0, M_dd Y_0 and Y_1 side by side.)
-        needed = 8 * ((3 if self.refined else 1) * d.size * r + (2 if self.refined else 1) * rows * r)
+        # (While a term Y_k is formed, Y_{k-1}, M_dd Y_{k-1} and Y_k side by side.)
+        terms = 1 + (CONDENSATION_ADJOINT_ORDER if self.refined else 0)
+        needed = 8 * ((3 if self.refined else 1) * d.size * r + terms * rows * r)
         if needed > subspace_memory_limit():
             raise NotDefinite(
                 f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
@@ -157,18 +159,22 @@ class IterativeCondensation(_DirectCondensation):
         offsets = np.concatenate([[0], np.cumsum([int(matrix.shape[0]) for matrix in maps])]).astype(int)
         self._group_rows = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(offsets)]
         y0 = self._solve_adjoint(k_da - self.shift * self.m_da)
-        # S W_0 = S_a - S_d Y_0, and the first-order term S W_1 = -S_d Y_1 (formed once, here).
+        # S W_0 = S_a - S_d Y_0, and the series' higher terms S W_k = -S_d Y_k (formed once, here):
+        # Y_1 = D_dd(sigma)^{-1} (M_dd Y_0 - M_da), Y_k = D_dd(sigma)^{-1} M_dd Y_{k-1}.
         self._adjoint = self._mapped(y0, identity=True)
-        self._adjoint_slope: np.ndarray | None = None
-        if self.refined:
-            rhs = np.asarray(self.m_dd @ y0)
-            if self.m_da.nnz:  # zero for a lumped mass
+        #: ``S W_k`` for k = 1 .. CONDENSATION_ADJOINT_ORDER (none unless refined).
+        self._adjoint_terms: list[np.ndarray] = []
+        y = y0
+        del y0
+        for order in range(1, CONDENSATION_ADJOINT_ORDER + 1 if self.refined else 1):
+            rhs = np.asarray(self.m_dd @ y)
+            if order == 1 and self.m_da.nnz:  # zero for a lumped mass
                 rhs -= self.m_da.toarray()
-            y1 = self._solve_adjoint(rhs)
+            del y
+            y = self._solve_adjoint(rhs)
             del rhs
-            del y0
-            self._adjoint_slope = self._mapped(y1, identity=False)
-            del y1
+            self._adjoint_terms.append(self._mapped(y, identity=False))
+        del y
         self._factored = reference.copy()
         self._expansions: np.ndarray | None = None
         self._duals: np.ndarray | None = None
@@ -285,12 +291,12 @@ class IterativeCondensation(_DirectCondensation):
         adjoint_weights = np.empty((n, m))
         if duals is not None:
             adjoint_weights[self.a], adjoint_weights[self.d] = errors, -duals
-        slopes = lam - self.shift  # lambda_i - sigma, the first-order term's factor per mode
+        slopes = lam - self.shift  # lambda_i - sigma: the k-th term's factor per mode is its k-th power
         for j, (matrix, weights, rows) in enumerate(zip(self.maps, self.weights, self._group_rows, strict=True)):
             forces = weights * np.asarray(matrix @ psi)  # (rows, m): diag(k_j) B_j psi_i
             block = self._adjoint[rows].T @ forces
-            if self._adjoint_slope is not None:
-                block += self._adjoint_slope[rows].T @ (forces * slopes)
+            for order, term in enumerate(self._adjoint_terms, start=1):
+                block += term[rows].T @ (forces * slopes**order)
             approximate[:, :, j] = block.T
             if duals is not None:  # psi_i^T K_j [e_i; -z_i], summed over the modes
                 if isinstance(matrix, _RowsOf):

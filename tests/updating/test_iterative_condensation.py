@@ -269,7 +269,7 @@ def test_the_first_order_term_and_the_refresh_bring_the_jacobian_to_the_exact_on
 
     problem = IterativeCondensation(model, data, model.nominal, "auto", refined=True)  # p = 6 < r: not by default
     first_order = error(problem, model.nominal)
-    problem._adjoint_slope = np.zeros_like(problem._adjoint_slope)
+    problem._adjoint_terms = []
     zeroth_order = error(problem, model.nominal)
     assert first_order < 0.05 * zeroth_order, (first_order, zeroth_order)
     assert problem.refreshes == 0 and problem.factorizations == 1
@@ -280,7 +280,7 @@ def test_the_first_order_term_and_the_refresh_bring_the_jacobian_to_the_exact_on
     assert problem.refreshes == 1 and np.abs(exact / far - 1).max() > 0.01
     # With fewer groups than test DOFs, by default: neither, and the zeroth order's error where theta has moved.
     plain = IterativeCondensation(model, data, model.nominal, "auto")
-    assert not plain.refined and plain._adjoint_slope is None
+    assert not plain.refined and plain._adjoint_terms == []
     assert error(plain, far) > 10 * first_order and plain.refreshes == 0 and plain.factorizations == 1
 
 
