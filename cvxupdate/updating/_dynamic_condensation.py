@@ -123,6 +123,10 @@ DYNAMIC_REDUCTION = "dynamic"
 #: The method name the exact path's results carry.
 DYNAMIC_CONDENSATION = "dynamic-condensation"
 
+#: What stops a direct elimination that takes over from another's result (a pole, a lost group, a factorization
+#: that fails or does not fit in memory): the other's result then stands, with a warning.
+_DIRECT_FAILURES = (DataError, IdentifiabilityError, SolverError, MemoryError, np.linalg.LinAlgError)
+
 #: The ``elimination=`` choices of the exact path: chosen by the problem's shape, the Galerkin subspace, or a
 #: factorization per mode.
 ELIMINATIONS = ("auto", "subspace", "direct", "iterative")
@@ -390,12 +394,12 @@ def dynamic_condensation(
             # As for the subspace's fallback below: not where the data are not reproduced (noisy modes), where no
             # elimination is what stops the run and the other would only take as long to say so.
             # A result that settled where the exact gradient does not vanish is handed on whatever its residual:
-            # the other elimination's Jacobian is exact.
+            # the other elimination's Jacobian is exact. (_stationary records its step only where it checked a
+            # converged result, so a result that carries one and is not converged is one it flagged.)
             reproduced = iterative.details["relative_residual"] <= CONDENSATION_FALLBACK_RESIDUAL
-            stationary = iterative.details.get("stationarity_step", 0.0) <= CONDENSATION_CHORD_STATIONARY
             if iterative.converged or elimination != "auto":
                 return iterative
-            if not reproduced and stationary:
+            if not reproduced and "stationarity_step" not in iterative.details:
                 note = _no_fallback(iterative, model, data, fallback[0], "the iterative elimination", fallback[1])
                 return dataclasses.replace(iterative, warnings=(*iterative.warnings, note))
             attempt = _attempt(iterative)
@@ -404,7 +408,7 @@ def dynamic_condensation(
                 return _with_attempt(run_direct(max_iter=max_iter), attempt)
             try:
                 direct = run_direct(max_iter=max_iter, start=attempt["theta"], start_name="iterative")
-            except (DataError, IdentifiabilityError, SolverError, MemoryError, np.linalg.LinAlgError) as error:
+            except _DIRECT_FAILURES as error:
                 # Whatever stops the direct elimination there, the iterative result stands, with its warnings.
                 note = f"the direct elimination from this result could not run ({type(error).__name__}: {error})"
                 return dataclasses.replace(iterative, warnings=(*iterative.warnings, note))
@@ -534,7 +538,7 @@ def _direct_after(subspace: UpdateResult, run_direct: Callable[..., UpdateResult
     attempt = {**_attempt(subspace), "history": subspace.history, "details": subspace.details}
     try:
         direct = run_direct(max_iter=min(max_iter, CONDENSATION_FALLBACK_STEPS), start=subspace.theta)
-    except (DataError, IdentifiabilityError, SolverError, MemoryError, np.linalg.LinAlgError) as error:
+    except _DIRECT_FAILURES as error:
         # Whatever stops the direct elimination (a pole, a lost group, a factorization that fails or does not
         # fit in memory), the subspace's result stands, with its warnings.
         return dataclasses.replace(

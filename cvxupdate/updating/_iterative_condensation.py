@@ -130,23 +130,16 @@ class IterativeCondensation(_DirectCondensation):
                 f"the adjoint's {needed / 2**30:.1f} GiB (D_dd^{{-1}} D_da at the shift and the groups' {rows} rows "
                 f"times {r} test DOFs) would exceed the exact path's memory limit; use elimination='subspace'"
             )
-        k_dd, k_da, _ = self.stiffness.blocks(reference)
         # One shift in the band for the factorization and the adjoint: D_dd(sigma) at the nominal values, with
         # sigma = CONDENSATION_CG_SHIFT times the highest measured eigenvalue (below the lowest fixed-interface
         # one wherever every mode's D_dd is definite, so definite too).
         self.shift = CONDENSATION_CG_SHIFT * float(self.lam.max())
-        try:
-            self.factor = factorize(k_dd - self.shift * self.m_dd, backend, name="K_dd - sigma M_dd")
-        except ReductionError as error:
-            raise NotDefinite(
-                f"K_dd - sigma M_dd at the nominal values (sigma = {self.shift:.6g}, {CONDENSATION_CG_SHIFT:g} times "
-                f"the highest measured eigenvalue) is not positive definite, so neither is the highest mode's "
-                f"D_dd (the model with the test DOFs fixed has an eigenvalue below it); use elimination='direct' or "
-                f"'subspace' ({error})"
-            ) from error
         self.factorizations = 1
         self.solves = 0
         self.iterations = 0
+        self.factor: Any = None
+        self._adjoint = np.empty((0, 0))  # S W_0 (stacked rows, r), formed by _factor_at
+        self._factored = reference.copy()  # where the factorization and S W_0 were formed
         #: How many times the factorization and ``Y_0`` were formed again at a later theta.
         self.refreshes = 0
         self.maps, self.weights = maps, weights
@@ -158,14 +151,20 @@ class IterativeCondensation(_DirectCondensation):
         self._maps_d = sp.csr_array(stacked[:, d])
         offsets = np.concatenate([[0], np.cumsum([int(matrix.shape[0]) for matrix in maps])]).astype(int)
         self._group_rows = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(offsets)]
-        y0 = self._solve_adjoint(k_da - self.shift * self.m_da)
-        # S W_0 = S_a - S_d Y_0, and the series' higher terms S W_k = -S_d Y_k (formed once, here):
-        # Y_1 = D_dd(sigma)^{-1} (M_dd Y_0 - M_da), Y_k = D_dd(sigma)^{-1} M_dd Y_{k-1}.
-        self._adjoint = self._mapped(y0, identity=True)
+        k_dd, k_da, _ = self.stiffness.blocks(reference)
+        try:
+            y = self._factor_at(reference, k_dd, k_da)  # Y_0
+        except ReductionError as error:
+            raise NotDefinite(
+                f"K_dd - sigma M_dd at the nominal values (sigma = {self.shift:.6g}, {CONDENSATION_CG_SHIFT:g} times "
+                f"the highest measured eigenvalue) is not positive definite, so neither is the highest mode's "
+                f"D_dd (the model with the test DOFs fixed has an eigenvalue below it); use elimination='direct' or "
+                f"'subspace' ({error})"
+            ) from error
+        # The series' higher terms S W_k = -S_d Y_k (formed once, here): Y_1 = D_dd(sigma)^{-1} (M_dd Y_0 - M_da),
+        # Y_k = D_dd(sigma)^{-1} M_dd Y_{k-1}.
         #: ``S W_k`` for k = 1 .. CONDENSATION_ADJOINT_ORDER (none unless refined).
         self._adjoint_terms: list[np.ndarray] = []
-        y = y0
-        del y0
         for order in range(1, CONDENSATION_ADJOINT_ORDER + 1 if self.refined else 1):
             rhs = np.asarray(self.m_dd @ y)
             if order == 1 and self.m_da.nnz:  # zero for a lumped mass
@@ -175,7 +174,6 @@ class IterativeCondensation(_DirectCondensation):
             del rhs
             self._adjoint_terms.append(self._mapped(y, identity=False))
         del y
-        self._factored = reference.copy()
         self._expansions: np.ndarray | None = None
         self._duals: np.ndarray | None = None
         self._norm: float | None = None  # the residual's norm where the Jacobian was last formed
@@ -197,28 +195,36 @@ class IterativeCondensation(_DirectCondensation):
             out[coo.row, coo.col] += coo.data  # each (row, column) once: duplicates summed
         return out
 
-    def _refresh(self, theta: np.ndarray) -> None:
-        """Factor ``K_dd(theta) - sigma M_dd`` and form ``Y_0`` and its maps there; the old ones are kept where
-        that matrix is not positive definite (a chord from farther off, still exact in its residual)."""
-        k_dd, k_da, _ = self.stiffness.blocks(theta)
-        try:
-            factor = factorize(k_dd - self.shift * self.m_dd, self.backend, name="K_dd - sigma M_dd")
-        except ReductionError:
-            self._factored = theta.copy()  # not tried again until theta moves as far once more
-            return
-        self.factor = factor
-        self.factorizations += 1
-        self.refreshes += 1
+    def _factor_at(self, theta: np.ndarray, k_dd: Any, k_da: Any) -> np.ndarray:
+        """Factor ``K_dd(theta) - sigma M_dd`` (``k_dd``, ``k_da``: ``K(theta)``'s blocks) and form ``Y_0`` and the
+        maps times ``W_0 = [I; -Y_0]`` there (``S W_0 = S_a - S_d Y_0``); returns ``Y_0``. Raises
+        ReductionError, with nothing changed, where that matrix is not positive definite."""
+        self.factor = factorize(k_dd - self.shift * self.m_dd, self.backend, name="K_dd - sigma M_dd")
+        self._factored = theta.copy()
         y0 = self._solve_adjoint(k_da - self.shift * self.m_da)
         self._adjoint = np.empty((0, 0))  # the old one released before the new one is formed
         self._adjoint = self._mapped(y0, identity=True)
-        self._factored = theta.copy()
+        return y0
+
+    def _refresh(self, theta: np.ndarray, k_dd: Any, k_da: Any) -> None:
+        """:meth:`_factor_at` a later theta; the old factorization and adjoint are kept where that matrix is not
+        positive definite (a chord from farther off, still exact in its residual)."""
+        try:
+            self._factor_at(theta, k_dd, k_da)
+        except ReductionError:
+            self._factored = theta.copy()  # not tried again until theta moves as far once more
+            return
+        self.factorizations += 1
+        self.refreshes += 1
+
+    def _relative(self, change: np.ndarray, at: np.ndarray) -> float:
+        """The largest ``|change_j|`` over the group's size at ``at``, ``max(|at_j|, |theta0_j|)`` (1 where zero)."""
+        size = np.maximum(np.abs(at), np.abs(self.model.nominal))
+        return float(np.max(np.abs(change) / np.where(size > 0, size, 1.0), initial=0.0))
 
     def _far_from_factored(self, theta: np.ndarray) -> bool:
         """Whether any group lies more than CONDENSATION_ADJOINT_REFRESH (relative) from the factored values."""
-        size = np.maximum(np.abs(self._factored), np.abs(self.model.nominal))
-        size = np.where(size > 0, size, 1.0)
-        return bool(np.max(np.abs(theta - self._factored) / size, initial=0.0) > CONDENSATION_ADJOINT_REFRESH)
+        return self._relative(theta - self._factored, self._factored) > CONDENSATION_ADJOINT_REFRESH
 
     def _precondition(self, residual: np.ndarray) -> np.ndarray:
         self.solves += residual.shape[1]
@@ -277,7 +283,7 @@ class IterativeCondensation(_DirectCondensation):
         # depend on it).
         contracting = self._norm is not None and norm < CONDENSATION_REFRESH_FALL * self._norm
         if self.refined and not contracting and not self._with_duals and self._far_from_factored(theta):
-            self._refresh(theta)
+            self._refresh(theta, k_dd, k_da)
         self._norm = norm
         above = norm > CONDENSATION_DUAL_ROUNDOFF * CONDENSATION_RESIDUAL_ROUNDOFF * float(np.linalg.norm(kaa_phi))
         if (above and not falling) or self._with_duals:
@@ -291,12 +297,13 @@ class IterativeCondensation(_DirectCondensation):
         adjoint_weights = np.empty((n, m))
         if duals is not None:
             adjoint_weights[self.a], adjoint_weights[self.d] = errors, -duals
-        slopes = lam - self.shift  # lambda_i - sigma: the k-th term's factor per mode is its k-th power
+        # The k-th term's factor per mode: (lambda_i - sigma)^k.
+        powers = [(term, (lam - self.shift) ** k) for k, term in enumerate(self._adjoint_terms, start=1)]
         for j, (matrix, weights, rows) in enumerate(zip(self.maps, self.weights, self._group_rows, strict=True)):
             forces = weights * np.asarray(matrix @ psi)  # (rows, m): diag(k_j) B_j psi_i
             block = self._adjoint[rows].T @ forces
-            for order, term in enumerate(self._adjoint_terms, start=1):
-                block += term[rows].T @ (forces * slopes**order)
+            for term, power in powers:
+                block += term[rows].T @ (forces * power)
             approximate[:, :, j] = block.T
             if duals is not None:  # psi_i^T K_j [e_i; -z_i], summed over the modes
                 if isinstance(matrix, _RowsOf):
@@ -326,9 +333,7 @@ class IterativeCondensation(_DirectCondensation):
             self._with_duals, self.max_cg_iterations = False, limit
         if state is None:
             return float("inf")
-        step = bounded_gauss_newton_step(state[1], state[0], theta, lower, upper)
-        size = np.maximum(np.abs(theta), np.abs(self.model.nominal))
-        return float(np.max(np.abs(step) / np.where(size > 0, size, 1.0), initial=0.0))
+        return self._relative(bounded_gauss_newton_step(state[1], state[0], theta, lower, upper), theta)
 
     def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
         """As the direct elimination's (:meth:`_DirectCondensation.fixed_interface`), where the lowest ratio is
