@@ -755,6 +755,12 @@ ML_STUCK_RTOL = 0.02
 #: The bounded Gauss-Newton and Levenberg-Marquardt steps use BVLS up to this many parameters and SciPy's
 #: trust-region reflective method above it (BVLS's active-set loop grows with the square of their number).
 BVLS_MAX_PARAMETERS = 200
+#: A least-squares triangle of order p is solved by back substitution where LAPACK's estimate of its reciprocal
+#: (1-norm) condition number is above LSTSQ_TRIANGLE_MARGIN * p**2 * eps, else by numpy.linalg.lstsq. The 2-norm
+#: condition number is at most p times the 1-norm one, which the estimate undershoots by rarely more than ten:
+#: above that threshold every singular value is above the 10 p eps (relative) below which lstsq drops one, so
+#: both give the same solution to round-off.
+LSTSQ_TRIANGLE_MARGIN = 100.0
 
 
 #: Where the first Gauss-Newton step of the exact path's direct elimination would move a group by more than

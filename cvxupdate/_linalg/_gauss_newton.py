@@ -26,9 +26,10 @@ from dataclasses import dataclass
 from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 
-from .._defaults import BVLS_MAX_PARAMETERS
+from .._defaults import BVLS_MAX_PARAMETERS, LSTSQ_TRIANGLE_MARGIN
 from ._scaling import safe_column_norms
 
 __all__ = [
@@ -38,8 +39,10 @@ __all__ = [
     "LevenbergMarquardt",
     "bounded_gauss_newton_step",
     "damped_gauss_newton",
+    "least_squares",
     "levenberg_marquardt_step",
     "projected_gradient",
+    "square_problem",
 ]
 
 State = TypeVar("State")
@@ -349,22 +352,15 @@ def bounded_gauss_newton_step(
 ) -> np.ndarray:
     """The Gauss-Newton step ``argmin ||J step + e||`` within the bounds, with J's columns equilibrated.
 
-    A tall ``J`` is first reduced to its triangular factor (``J = Q R``: the
-    same minimizers, from a square problem; ``Q`` is never formed, ``-Q^T e`` is
-    the last column of the triangular factor of ``[J, -e]``, J's columns equilibrated). The unconstrained step is taken
+    The unconstrained step is :func:`least_squares`'s (J's columns equilibrated). It is taken
     when it stays within the bounds (it is then the bounded problem's
     minimizer too); otherwise the bounded problem is solved, by BVLS up to
     ``BVLS_MAX_PARAMETERS`` unknowns and by SciPy's trust-region reflective
     method above that (BVLS's active-set loop grows with their square).
     """
     norms = safe_column_norms(jacobian)
-    scaled = jacobian / norms
-    rhs = -errors
-    if scaled.shape[0] > 2 * scaled.shape[1]:
-        p = scaled.shape[1]
-        triangle = np.asarray(np.linalg.qr(np.column_stack([scaled, rhs]), mode="r"))  # R alone (an array)
-        scaled, rhs = triangle[:p, :p], triangle[:p, p]
-    step = np.linalg.lstsq(scaled, rhs, rcond=None)[0] / norms
+    scaled, rhs, step = least_squares(jacobian / norms, -errors)
+    step = step / norms
     if np.all(theta + step >= lower) and np.all(theta + step <= upper):
         return step
     # In units of the residual's size: trust-region reflective's stopping tests are absolute.
@@ -372,6 +368,48 @@ def bounded_gauss_newton_step(
     box = ((lower - theta) * norms / size, (upper - theta) * norms / size)
     method = "bvls" if scaled.shape[1] <= BVLS_MAX_PARAMETERS else "trf"
     return scipy.optimize.lsq_linear(scaled, rhs / size, bounds=box, method=method).x * size / norms
+
+
+def least_squares(matrix: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``argmin ||matrix x - rhs||`` (the minimum-norm minimizer where ``matrix`` is rank-deficient), with the
+    square problem it was solved from.
+
+    A tall ``matrix`` (more than twice as many rows as columns) is first reduced
+    to its triangular factor (``matrix = Q R``: the same minimizers, from a square
+    problem; ``Q`` is never formed, ``Q^T rhs`` is the last column of the triangular
+    factor of ``[matrix, rhs]``). That triangle is solved by back substitution where
+    LAPACK's estimate of its reciprocal condition number is above
+    ``LSTSQ_TRIANGLE_MARGIN p^2 eps`` (where no singular value is near the
+    ``eps max(q, p)`` below which ``numpy.linalg.lstsq`` would drop one, so the
+    solution is the same to round-off), else by ``numpy.linalg.lstsq``. On a 3,000 x 1,000 Jacobian the
+    back substitution took 1 ms where lstsq on the triangle took 0.12 s, and the QR
+    0.13 s where lstsq on the whole matrix took 0.24 s (the exact path's steps with
+    many groups; RESULTS.md, "Dense work").
+
+    Returns
+    -------
+    matrix, rhs : numpy.ndarray
+        The square problem (the triangle and ``Q^T rhs``), or the inputs where ``matrix`` is not tall.
+    solution : numpy.ndarray
+    """
+    square, reduced = square_problem(matrix, rhs)
+    p = matrix.shape[1]
+    if square is not matrix and p and np.all(np.isfinite(square)) and np.all(np.isfinite(reduced)):
+        rcond, info = scipy.linalg.lapack.dtrcon(square, norm="1", uplo="U", diag="N")
+        if info == 0 and rcond > LSTSQ_TRIANGLE_MARGIN * p**2 * np.finfo(float).eps:
+            return square, reduced, scipy.linalg.solve_triangular(square, reduced, check_finite=False)
+    return square, reduced, np.linalg.lstsq(square, reduced, rcond=None)[0]
+
+
+def square_problem(matrix: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The triangle ``R`` and ``Q^T rhs`` of ``matrix = Q R`` where ``matrix`` has more than twice as many rows
+    as columns (the same least-squares minimizers, singular values and right singular vectors), else the inputs
+    themselves."""
+    p = matrix.shape[1]
+    if matrix.shape[0] <= 2 * p:
+        return matrix, rhs
+    triangle = np.asarray(np.linalg.qr(np.column_stack([matrix, rhs]), mode="r"))  # R alone (an array)
+    return triangle[:p, :p], triangle[:p, p]
 
 
 def levenberg_marquardt_step(

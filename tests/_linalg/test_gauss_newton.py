@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.optimize
 
 from cvxupdate._defaults import BVLS_MAX_PARAMETERS
@@ -10,7 +11,9 @@ from cvxupdate._linalg._gauss_newton import (
     LevenbergMarquardt,
     bounded_gauss_newton_step,
     damped_gauss_newton,
+    least_squares,
     projected_gradient,
+    square_problem,
 )
 from cvxupdate.result import OPTIMAL
 from cvxupdate.updating._dynamic_residual import bounded_descent
@@ -356,3 +359,43 @@ def test_the_exact_paths_descent_ends_at_the_floor_without_a_trial_point():
     evaluate = jittered(counter, np.sqrt(5 * FLOOR))
     bounded_descent(evaluate, NEAR, evaluate(NEAR), np.zeros(2), np.full(2, 10.0), 1e-14, 5, [], floor=0.0)
     assert len(counter) > 1  # without the floor the trial points are evaluated
+
+
+def test_least_squares_by_back_substitution_matches_lstsq_on_a_tall_well_conditioned_matrix(monkeypatch):
+    rng = np.random.default_rng(3)
+    matrix = rng.standard_normal((90, 30)) * np.logspace(0, -5, 30)
+    rhs = rng.standard_normal(90)
+    substituted = []
+    original = scipy.linalg.solve_triangular
+    monkeypatch.setattr(scipy.linalg, "solve_triangular", lambda *a, **k: substituted.append(1) or original(*a, **k))
+    square, reduced, solution = least_squares(matrix, rhs)
+    assert substituted, "the well-conditioned triangle was not solved by back substitution"
+    assert square.shape == (30, 30) and reduced.shape == (30,)
+    expected = np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+    np.testing.assert_allclose(solution, expected, rtol=1e-9)
+
+
+def test_least_squares_of_a_rank_deficient_matrix_is_the_minimum_norm_one():
+    rng = np.random.default_rng(4)
+    matrix = rng.standard_normal((90, 30))
+    matrix[:, 7] = matrix[:, 3]  # two equal columns: the triangle is singular
+    rhs = rng.standard_normal(90)
+    solution = least_squares(matrix, rhs)[2]
+    expected = np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+    np.testing.assert_allclose(solution, expected, rtol=1e-8, atol=1e-10)
+    assert solution[3] == pytest.approx(solution[7], rel=1e-8)
+
+
+def test_a_square_problem_keeps_the_singular_values_and_the_residual_of_the_tall_one():
+    rng = np.random.default_rng(5)
+    matrix, rhs = rng.standard_normal((70, 20)), rng.standard_normal(70)
+    square, reduced = square_problem(matrix, rhs)
+    np.testing.assert_allclose(np.linalg.svd(square, compute_uv=False), np.linalg.svd(matrix, compute_uv=False))
+    x = rng.standard_normal(20)
+    # ||A x - b||^2 = ||R x - Q^T b||^2 + const: differences between two x agree.
+    y = rng.standard_normal(20)
+    tall = np.sum((matrix @ x - rhs) ** 2) - np.sum((matrix @ y - rhs) ** 2)
+    reduced_difference = np.sum((square @ x - reduced) ** 2) - np.sum((square @ y - reduced) ** 2)
+    assert reduced_difference == pytest.approx(tall, rel=1e-10)
+    wide = rng.standard_normal((20, 30))
+    assert square_problem(wide, rhs[:20])[0] is wide
