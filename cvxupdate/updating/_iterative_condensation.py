@@ -142,15 +142,26 @@ class IterativeCondensation(_DirectCondensation):
         self._factored = reference.copy()  # where the factorization and S W_0 were formed
         #: How many times the factorization and ``Y_0`` were formed again at a later theta.
         self.refreshes = 0
-        self.maps, self.weights = maps, weights
         # Every group's map stacked (one sparse product forms S_j W for all j), split into its test and
         # unmeasured columns, and each group's rows in the stack.
         stacked = sp.csr_array(sp.vstack([_operand(matrix) for matrix in maps])) if maps else sp.csr_array((0, n))
+        self._maps = stacked
         self._maps_a = sp.coo_array(stacked[:, a])
         self._maps_a.sum_duplicates()
         self._maps_d = sp.csr_array(stacked[:, d])
-        offsets = np.concatenate([[0], np.cumsum([int(matrix.shape[0]) for matrix in maps])]).astype(int)
+        counts = [int(matrix.shape[0]) for matrix in maps]
+        offsets = np.concatenate([[0], np.cumsum(counts)]).astype(int)
         self._group_rows = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(offsets)]
+        self._row_group = np.repeat(np.arange(len(maps)), counts)  # each stacked row's group
+        # The forces diag(k_j) B_j psi of every group in one product (elements), or psi's rows (K_j's rows): one
+        # call for the p of a Python loop (0.03 s of the truss's 0.23 s evaluation at p = 1000).
+        self._force_weights = np.concatenate(weights) if weights else np.zeros((0, 1))
+        self._force_rows: np.ndarray | None = None
+        self._force_map: Any = None
+        if maps and isinstance(maps[0], _RowsOf):
+            self._force_rows = np.concatenate([matrix.rows for matrix in maps])
+        else:
+            self._force_map = stacked
         k_dd, k_da, _ = self.stiffness.blocks(reference)
         try:
             y = self._factor_at(reference, k_dd, k_da)  # Y_0
@@ -299,17 +310,16 @@ class IterativeCondensation(_DirectCondensation):
             adjoint_weights[self.a], adjoint_weights[self.d] = errors, -duals
         # The k-th term's factor per mode: (lambda_i - sigma)^k.
         powers = [(term, (lam - self.shift) ** k) for k, term in enumerate(self._adjoint_terms, start=1)]
-        for j, (matrix, weights, rows) in enumerate(zip(self.maps, self.weights, self._group_rows, strict=True)):
-            forces = weights * np.asarray(matrix @ psi)  # (rows, m): diag(k_j) B_j psi_i
-            block = self._adjoint[rows].T @ forces
+        # (R, m): diag(k_j) B_j psi_i, or psi's rows that K_j reaches
+        forces = self._force_weights * (psi[self._force_rows] if self._force_map is None else self._force_map @ psi)
+        for j, rows in enumerate(self._group_rows):
+            block = self._adjoint[rows].T @ forces[rows]
             for term, power in powers:
-                block += term[rows].T @ (forces * power)
+                block += term[rows].T @ (forces[rows] * power)
             approximate[:, :, j] = block.T
-            if duals is not None:  # psi_i^T K_j [e_i; -z_i], summed over the modes
-                if isinstance(matrix, _RowsOf):
-                    gradient[j] = float(np.sum(np.asarray(matrix.matrix @ psi) * adjoint_weights[matrix.rows]))
-                else:
-                    gradient[j] = float(np.sum(forces * np.asarray(matrix @ adjoint_weights)))
+        if duals is not None:  # psi_i^T K_j [e_i; -z_i] = sum of forces * S_j [e_i; -z_i], over the modes
+            products = np.einsum("ij,ij->i", forces, np.asarray(self._maps @ adjoint_weights))
+            gradient = np.bincount(self._row_group, weights=products, minlength=p)
         matrix_ = approximate.reshape(m * self.a.size, p)
         norm2 = float(stacked @ stacked)
         if duals is not None and norm2 > 0:
@@ -460,16 +470,13 @@ def _group_maps(model: ParameterizedModel) -> tuple[list[Any], list[np.ndarray]]
 
 
 class _RowsOf:
-    """``K_j``'s rows that are not empty, as the map ``x -> (K_j x)[rows]`` (shape ``(rows, n)``), and its
-    adjoint product, for the groups of a model without element data: ``(K_j W_0)[rows]^T (psi[rows])`` is
-    ``W_0^T K_j psi``."""
+    """``K_j``'s rows that are not empty (shape ``(rows, n)``), for the groups of a model without element data:
+    the adjoint is mapped through them and the forces are ``psi``'s ``rows``, since ``(K_j W_0)[rows]^T
+    psi[rows]`` is ``W_0^T K_j psi``."""
 
     def __init__(self, matrix: sp.csr_array, rows: np.ndarray) -> None:
         self.matrix, self.rows = matrix[rows], rows
         self.shape = (rows.size, matrix.shape[1])
-
-    def __matmul__(self, vectors: np.ndarray) -> np.ndarray:
-        return np.asarray(vectors)[self.rows]
 
     def operand(self) -> sp.csr_array:
         return self.matrix
