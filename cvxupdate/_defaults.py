@@ -486,6 +486,12 @@ CONDENSATION_ADJOINT_REFRESH = 0.01
 #: On the 100,800-DOF plate at p = 1000 the second order took 11 steps for the first's 13 (2.9e-9 and 7.6e-9 off),
 #: in the same time (17.0 and 16.7 floors, one run each): its steps' tail still converged about tenfold per step.
 CONDENSATION_ADJOINT_ORDER = 1
+#: ... where that term is worth its solves: where the zeroth-order term's error bound,
+#: ``max_i |lambda_i - sigma| / (mu_1 - sigma)`` with ``mu_1`` the lowest eigenvalue with the test DOFs fixed at the
+#: nominal values (LOBPCG's Ritz value, as ``details["fixed_interface"]``'s), is above this. Measured at p = 1000
+#: (RESULTS.md, "The adjoint's series by the fixed-interface gap"): on the 96,000-DOF truss (a bound of 0.005)
+#: without the term the same 7 steps in 8.3-9.9 floors for 11.8; on the 100,800-DOF plate (0.17) 15 steps for 13.
+CONDENSATION_ADJOINT_SERIES_RTOL = 0.05
 #: ... but only where the residual fell by less than 1 / CONDENSATION_REFRESH_FALL since the last evaluation with a
 #: Jacobian (trial points included): where it falls faster the adjoint it has contracts it well enough. Measured
 #: with the refinement forced at p = 100 on the 96,000-DOF truss (the chord contracted 7.8-14 times per step, 9

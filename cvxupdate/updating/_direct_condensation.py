@@ -210,7 +210,7 @@ class _DirectCondensation:
         """How the unmeasured DOFs were eliminated, for the result's message."""
         return f"each mode's block factored at every evaluation ({self.factorizations} factorizations in all)"
 
-    def counts(self) -> dict[str, int]:
+    def counts(self) -> dict[str, Any]:
         """What the elimination did, for the result's details."""
         return {"factorizations": self.factorizations}
 

@@ -59,6 +59,7 @@ import scipy.sparse.linalg as spla
 from .._defaults import (
     CONDENSATION_ADJOINT_ORDER,
     CONDENSATION_ADJOINT_REFRESH,
+    CONDENSATION_ADJOINT_SERIES_RTOL,
     CONDENSATION_CG_MAX_ITER,
     CONDENSATION_CG_RTOL,
     CONDENSATION_CG_SHIFT,
@@ -173,10 +174,19 @@ class IterativeCondensation(_DirectCondensation):
                 f"'subspace' ({error})"
             ) from error
         # The series' higher terms S W_k = -S_d Y_k (formed once, here): Y_1 = D_dd(sigma)^{-1} (M_dd Y_0 - M_da),
-        # Y_k = D_dd(sigma)^{-1} M_dd Y_{k-1}.
-        #: ``S W_k`` for k = 1 .. CONDENSATION_ADJOINT_ORDER (none unless refined).
+        # Y_k = D_dd(sigma)^{-1} M_dd Y_{k-1}; only where the zeroth-order term's error bound calls for them.
+        #: ``max_i |lambda_i - sigma| / (mu_1 - sigma)`` at the nominal values (None: not estimated, or unrefined).
+        self.series_bound: float | None = None
+        taken = 0
+        if self.refined:
+            lowest = self._lowest_fixed_interface(k_dd)
+            if lowest is not None and lowest[0] > self.shift:
+                self.series_bound = float(np.max(np.abs(self.lam - self.shift))) / (float(lowest[0]) - self.shift)
+            if self.series_bound is None or self.series_bound > CONDENSATION_ADJOINT_SERIES_RTOL:
+                taken = CONDENSATION_ADJOINT_ORDER
+        #: ``S W_k`` for k = 1 .. the order taken (none unless refined, or where the bound is small).
         self._adjoint_terms: list[np.ndarray] = []
-        for order in range(1, CONDENSATION_ADJOINT_ORDER + 1 if self.refined else 1):
+        for order in range(1, taken + 1):
             rhs = np.asarray(self.m_dd @ y)
             if order == 1 and self.m_da.nnz:  # zero for a lumped mass
                 rhs -= self.m_da.toarray()
@@ -319,7 +329,7 @@ class IterativeCondensation(_DirectCondensation):
             approximate[:, :, j] = block.T
         if duals is not None:  # psi_i^T K_j [e_i; -z_i] = sum of forces * S_j [e_i; -z_i], over the modes
             products = np.einsum("ij,ij->i", forces, np.asarray(self._maps @ adjoint_weights))
-            gradient = np.bincount(self._row_group, weights=products, minlength=p)
+            gradient = np.bincount(self._row_group, weights=products, minlength=p).astype(np.float64)
         matrix_ = approximate.reshape(m * self.a.size, p)
         norm2 = float(stacked @ stacked)
         if duals is not None and norm2 > 0:
@@ -350,31 +360,39 @@ class IterativeCondensation(_DirectCondensation):
         below ``below``; above it only the lowest few Ritz values of ``(K_dd(theta), M_dd)`` by LOBPCG
         preconditioned by the current factorization (upper bounds, to ``CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL``;
         the full eigensolution took 5.3 s, two floors, on the 100,800-DOF plate), and no DOFs."""
-        k_dd = self.stiffness.unmeasured(theta)
+        values = self._lowest_fixed_interface(self.stiffness.unmeasured(theta))
+        if values is not None:
+            ratios = values / float(self.lam.max())
+            if ratios[0] >= below:
+                return ratios, np.zeros(0, dtype=int)
+        return super().fixed_interface(theta, below)
+
+    def _lowest_fixed_interface(self, k_dd: Any) -> np.ndarray | None:
+        """The lowest CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS Ritz values of ``(k_dd, M_dd)`` by LOBPCG
+        preconditioned by the current factorization, ascending (upper bounds of the eigenvalues); None where
+        the model is too small for them or LOBPCG fails."""
         n = self.d.size
         count = min(CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS, n // 5)
-        if count >= 1:
-            start = np.random.default_rng(0).standard_normal((n, count))  # a fixed start: a reproducible report
-            operator = spla.LinearOperator((n, n), matvec=self.factor.solve, matmat=self.factor.solve, dtype=float)
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # a run that misses the tolerance is judged below
-                    values, _ = spla.lobpcg(
-                        k_dd,
-                        start,
-                        B=self.m_dd,
-                        M=operator,
-                        largest=False,
-                        tol=CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL,
-                        maxiter=CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER,
-                    )
-            except (np.linalg.LinAlgError, ValueError):
-                values = None
-            if values is not None and np.all(np.isfinite(values)):
-                ratios = np.sort(np.asarray(values)) / float(self.lam.max())
-                if ratios[0] >= below:
-                    return ratios, np.zeros(0, dtype=int)
-        return super().fixed_interface(theta, below)
+        if count < 1:
+            return None
+        start = np.random.default_rng(0).standard_normal((n, count))  # a fixed start: a reproducible report
+        operator = spla.LinearOperator((n, n), matvec=self.factor.solve, matmat=self.factor.solve, dtype=float)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # a run that misses the tolerance is judged by the caller
+                values, _ = spla.lobpcg(
+                    k_dd,
+                    start,
+                    B=self.m_dd,
+                    M=operator,
+                    largest=False,
+                    tol=CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL,
+                    maxiter=CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER,
+                )
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+        values = np.sort(np.asarray(values))
+        return values if np.all(np.isfinite(values)) else None
 
     def undefined_at_start(self) -> Exception:
         return NotDefinite(
@@ -384,18 +402,22 @@ class IterativeCondensation(_DirectCondensation):
             f"converge in {CONDENSATION_CG_MAX_ITER} iterations; use elimination='direct' or 'subspace'"
         )
 
-    def counts(self) -> dict[str, int]:
+    def counts(self) -> dict[str, Any]:
         return {
             "factorizations": self.factorizations,
             "solves": self.solves,
             "cg_iterations": self.iterations,
             "adjoint_refreshes": self.refreshes,
+            "adjoint_order": len(self._adjoint_terms),
+            "series_bound": self.series_bound,
         }
 
     def summary(self) -> str:
         jacobian = "the Jacobian through that shift's adjoint"
+        if self._adjoint_terms:
+            jacobian += f" to order {len(self._adjoint_terms)} in lambda_i - sigma"
         if self.refined:
-            jacobian += f" to first order in lambda_i - sigma, formed again {self.refreshes} time(s) where theta moved"
+            jacobian += f", formed again {self.refreshes} time(s) where theta moved"
         return (
             f"each mode's expansion by conjugate gradients preconditioned by a factorization of K_dd - sigma M_dd "
             f"({self.factorizations} in all; {self.iterations} block iterations, {self.solves} solved columns), "

@@ -253,13 +253,15 @@ def test_a_result_is_checked_against_the_exact_gradient(tam, monkeypatch):
     np.testing.assert_allclose(fallen.theta, direct.theta, rtol=1e-9)
 
 
-def test_the_first_order_term_and_the_refresh_bring_the_jacobian_to_the_exact_one():
+def test_the_first_order_term_and_the_refresh_bring_the_jacobian_to_the_exact_one(monkeypatch):
     """Refined (by default where p >= r), the shift's adjoint to first order in ``lambda_i - sigma`` is closer to
     the exact Jacobian (the direct elimination's) than its zeroth order alone by about ``|lambda_i - sigma| /
     (mu_1 - sigma)``, at most 0.05 here (the fixed-interface ratio is 11.2; measured 0.035); at a theta 10 % off
     the factored values a first Jacobian is formed after refactoring there (one refresh), to the same accuracy;
     where the residual then fell more than fivefold (at the exact values) the adjoint is kept, however far theta
-    moved. Not refined (p < r, the default here), the adjoint stays at the nominal values."""
+    moved. Not refined (p < r, the default here), the adjoint stays at the nominal values. (The term is forced:
+    this truss's bound, 0.047, is below the threshold that takes it by default; the next test.)"""
+    monkeypatch.setattr(iterative_module, "CONDENSATION_ADJOINT_SERIES_RTOL", 0.0)
     model, data, exact = _truss_measured_at(60, 4)
     direct = _DirectCondensation(model, data, "auto")
 
@@ -282,6 +284,32 @@ def test_the_first_order_term_and_the_refresh_bring_the_jacobian_to_the_exact_on
     plain = IterativeCondensation(model, data, model.nominal, "auto")
     assert not plain.refined and plain._adjoint_terms == []
     assert error(plain, far) > 10 * first_order and plain.refreshes == 0 and plain.factorizations == 1
+
+
+def test_the_first_order_term_is_taken_where_the_fixed_interface_gap_calls_for_it(monkeypatch):
+    """The zeroth-order term's error bound ``max_i |lambda_i - sigma| / (mu_1 - sigma)`` is formed from LOBPCG's
+    lowest Ritz value at the nominal values (the eigensolution's ratio 11.2 here: 0.047), recorded, and the
+    first-order term taken only where it is above CONDENSATION_ADJOINT_SERIES_RTOL; either way the steps end at
+    the exact values."""
+    model, data, exact = _truss_measured_at(60, 4)
+    lam = np.asarray(data.eigenvalues)
+    exact_ratios, _ = _DirectCondensation(model, data, "auto").fixed_interface(model.nominal, 3.0)
+    sigma = iterative_module.CONDENSATION_CG_SHIFT * lam.max()
+    expected = np.max(np.abs(lam - sigma)) / (exact_ratios[0] * lam.max() - sigma)
+    results = {}
+    for threshold in (iterative_module.CONDENSATION_ADJOINT_SERIES_RTOL, 0.5 * expected):
+        monkeypatch.setattr(iterative_module, "CONDENSATION_ADJOINT_SERIES_RTOL", threshold)
+        problem = IterativeCondensation(model, data, model.nominal, "auto", refined=True)
+        assert problem.series_bound == pytest.approx(expected, rel=1e-3)
+        results[threshold] = len(problem._adjoint_terms)
+        monkeypatch.setattr(
+            condensation_module, "IterativeCondensation", functools.partial(IterativeCondensation, refined=True)
+        )
+        result = cu.update(model, data, reduction="dynamic", elimination="iterative")
+        assert result.details["series_bound"] == pytest.approx(expected, rel=1e-3)
+        assert result.details["adjoint_order"] == results[threshold]
+        np.testing.assert_allclose(result.theta, exact, rtol=1e-9)
+    assert list(results.values()) == [0, 1]
 
 
 def test_the_fixed_interface_report_matches_the_eigensolution():
