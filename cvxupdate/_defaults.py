@@ -463,11 +463,15 @@ CONDENSATION_DUAL_CG_RTOL = 1e-12
 CONDENSATION_DUAL_FALL = 0.1
 CONDENSATION_DUAL_ROUNDOFF = 1e3
 #: ... and its report of the model with the test DOFs fixed (``details["fixed_interface"]``): the lowest
-#: CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS Ritz values by LOBPCG, preconditioned by its factorization, to this
-#: relative residual in at most this many iterations (the full eigensolution where they lie below
-#: CONDENSATION_NEAR_BAND times the highest measured eigenvalue, or LOBPCG fails).
+#: CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS Ritz values by LOBPCG, preconditioned by its factorization, in at most
+#: this many iterations, to a residual ``||K_dd x - mu M_dd x||`` (``x`` M-normalized) of this fraction of
+#: ``lambda_max sqrt(max M_dd)`` (the full eigensolution where they lie below CONDENSATION_NEAR_BAND times the
+#: highest measured eigenvalue, or LOBPCG fails). Each Ritz value is then within about this fraction squared of
+#: ``lambda_max^2`` over its gap to the next eigenvalue of the true one, above it; measured 2e-5 (relative) on the
+#: 100,800-DOF plate. (The tolerance was 1e-4 absolute until December 2026: 0.3 of that scale on that plate and
+#: 600 times it on the 96,000-DOF truss, where the report was 2.4e-3 off; a model in other units got another.)
 CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS = 3
-CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL = 1e-4
+CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL = 0.1
 CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER = 40
 CONDENSATION_CG_MAX_ITER = 200
 #: ... its one factorization is of ``K_dd - sigma M_dd`` at the nominal values and its Jacobian that shift's
@@ -489,7 +493,7 @@ CONDENSATION_ADJOINT_ORDER = 1
 #: ... where that term is worth its solves: where the zeroth-order term's error bound,
 #: ``max_i |lambda_i - sigma| / (mu_1 - sigma)`` with ``mu_1`` the lowest eigenvalue with the test DOFs fixed at the
 #: nominal values (LOBPCG's Ritz value, as ``details["fixed_interface"]``'s), is above this. Measured at p = 1000
-#: (RESULTS.md, "The adjoint's series by the fixed-interface gap"): on the 96,000-DOF truss (a bound of 0.005)
+#: (RESULTS.md, "The adjoint's series by the fixed-interface gap"): on the 96,000-DOF truss (a bound of 0.0098)
 #: without the term the same 7 steps in 8.3-9.9 floors for 11.8; on the 100,800-DOF plate (0.17) 15 steps for 13.
 CONDENSATION_ADJOINT_SERIES_RTOL = 0.05
 #: ... but only where the residual fell by less than 1 / CONDENSATION_REFRESH_FALL since the last evaluation with a

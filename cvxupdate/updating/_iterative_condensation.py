@@ -175,6 +175,7 @@ class IterativeCondensation(_DirectCondensation):
             ) from error
         # The series' higher terms S W_k = -S_d Y_k (formed once, here): Y_1 = D_dd(sigma)^{-1} (M_dd Y_0 - M_da),
         # Y_k = D_dd(sigma)^{-1} M_dd Y_{k-1}; only where the zeroth-order term's error bound calls for them.
+        self._ritz_vectors: np.ndarray | None = None  # the last LOBPCG's, where it ran
         #: ``max_i |lambda_i - sigma| / (mu_1 - sigma)`` at the nominal values (None: not estimated, or unrefined).
         self.series_bound: float | None = None
         taken = 0
@@ -358,7 +359,8 @@ class IterativeCondensation(_DirectCondensation):
     def fixed_interface(self, theta: np.ndarray, below: float) -> tuple[np.ndarray, np.ndarray]:
         """As the direct elimination's (:meth:`_DirectCondensation.fixed_interface`), where the lowest ratio is
         below ``below``; above it only the lowest few Ritz values of ``(K_dd(theta), M_dd)`` by LOBPCG
-        preconditioned by the current factorization (upper bounds, to ``CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL``;
+        preconditioned by the current factorization (upper bounds, to ``CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL``
+        of their residual's scale;
         the full eigensolution took 5.3 s, two floors, on the 100,800-DOF plate), and no DOFs."""
         values = self._lowest_fixed_interface(self.stiffness.unmeasured(theta))
         if values is not None:
@@ -375,24 +377,32 @@ class IterativeCondensation(_DirectCondensation):
         count = min(CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS, n // 5)
         if count < 1:
             return None
-        start = np.random.default_rng(0).standard_normal((n, count))  # a fixed start: a reproducible report
+        # From the last call's Ritz vectors (the start's, for the report at the result), else a fixed start: a
+        # reproducible report.
+        start = self._ritz_vectors
+        if start is None:
+            start = np.random.default_rng(0).standard_normal((n, count))
+        # The residual's scale for M-normalized vectors at the band's top (units of K_dd x).
+        scale = float(self.lam.max()) * float(np.sqrt(np.abs(self.m_dd.diagonal()).max()))
         operator = spla.LinearOperator((n, n), matvec=self.factor.solve, matmat=self.factor.solve, dtype=float)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # a run that misses the tolerance is judged by the caller
-                values, _ = spla.lobpcg(
+                values, vectors = spla.lobpcg(
                     k_dd,
                     start,
                     B=self.m_dd,
                     M=operator,
                     largest=False,
-                    tol=CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL,
+                    tol=CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL * scale,
                     maxiter=CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER,
                 )
         except (np.linalg.LinAlgError, ValueError):
             return None
-        values = np.sort(np.asarray(values))
-        return values if np.all(np.isfinite(values)) else None
+        if not (np.all(np.isfinite(values)) and np.all(np.isfinite(vectors))):
+            return None
+        self._ritz_vectors = np.asarray(vectors)
+        return np.sort(np.asarray(values))
 
     def undefined_at_start(self) -> Exception:
         return NotDefinite(
