@@ -470,9 +470,12 @@ CONDENSATION_DUAL_ROUNDOFF = 1e3
 #: ``lambda_max^2`` over its gap to the next eigenvalue of the true one, above it; measured 2e-5 (relative) on the
 #: 100,800-DOF plate. (The tolerance was 1e-4 absolute until December 2026: 0.3 of that scale on that plate and
 #: 600 times it on the 96,000-DOF truss, where the report was 2.4e-3 off; a model in other units got another.)
+#: At most 10 iterations: the block's higher vectors converge slowly where their eigenvalues cluster (on the
+#: 96,000-DOF truss at 88.4 and 88.9 times the highest measured one, 40 iterations and 1.4 s, half a floor, did not
+#: reach the tolerance), and the values stay upper bounds, the lowest the first to settle.
 CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS = 3
 CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL = 0.1
-CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER = 40
+CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER = 10
 CONDENSATION_CG_MAX_ITER = 200
 #: ... its one factorization is of ``K_dd - sigma M_dd`` at the nominal values and its Jacobian that shift's
 #: adjoint, with sigma this fraction of the highest measured eigenvalue (a shift in the band: each mode's
