@@ -793,10 +793,3 @@ CONDENSATION_PRIOR_FLOOR = 1e-18
 #: where the prior is dropped: from there plain Gauss-Newton converges quadratically, where the falling
 #: weight would take one digit per step.
 CONDENSATION_PRIOR_RELEASE = 1e-2
-
-
-#: Sparse-dense products of at least this many stored entries times columns run their rows' chunks in threads
-#: (:class:`cvxupdate._linalg._threads.RowChunks`), at most this many; below it the pool's start (about 0.1 ms
-#: per thread) is not worth it.
-THREADED_MIN_WORK = 2**20
-THREADED_MAX_THREADS = 8

@@ -14,9 +14,7 @@ starting from the last expansions: the
 residual is exact, at a few solves per mode and evaluation where the direct
 elimination factors every mode's block. The Gauss-Newton steps take the Jacobian
 through that shift's adjoint, with at least as many groups as test DOFs carried to
-first order in ``lambda_i - sigma`` where the zeroth order's error bound
-``max_i |lambda_i - sigma| / (mu_1 - sigma)`` (``mu_1`` the lowest eigenvalue with the
-test DOFs fixed, by LOBPCG at the start) is above ``CONDENSATION_ADJOINT_SERIES_RTOL``,
+first order in ``lambda_i - sigma``,
 
     J_i ~ W_i^T K_j psi_i,   W_i = [I; -(Y_0 + (lambda_i - sigma) Y_1)],
     Y_0 = D_dd(sigma)^{-1} D_da(sigma),   Y_1 = D_dd(sigma)^{-1} (M_dd Y_0 - M_da)
@@ -75,7 +73,6 @@ from .._defaults import (
     CONDENSATION_RESIDUAL_ROUNDOFF,
 )
 from .._linalg._gauss_newton import bounded_gauss_newton_step
-from .._linalg._threads import RowChunks
 from .._linalg.factorization import factorize
 from ..errors import ReductionError
 from ..modal._modal_data import ModalData
@@ -117,10 +114,10 @@ class IterativeCondensation(_DirectCondensation):
         #: but CONDENSATION_CG_MAX_ITER's, past which an evaluation is undefined).
         self.max_cg_iterations = max_cg_iterations
         a, d, r, n = self.a, self.d, self.a.size, model.n_dof
-        #: Whether the adjoint is refreshed (and carries its first-order term where the fixed-interface gap calls for
-        #: it): by default with at least as many groups as test DOFs (``p >= r``), where the adjoint kept at the
-        #: nominal values stalls; with fewer it converges as fast without them, which cost a floor or two
-        #: (RESULTS.md, "The iterative elimination refreshed").
+        #: Whether the adjoint carries its first-order term and is refreshed: by default with at least as many
+        #: groups as test DOFs (``p >= r``), where the adjoint kept at the nominal values stalls; with fewer it
+        #: converges as fast without them, which cost a floor or two (RESULTS.md, "The iterative elimination
+        #: refreshed").
         self.refined = model.n_groups >= r if refined is None else refined
         # The memory first: the adjoint and each group's map times it (both terms of its series) are what this
         # elimination stores.
@@ -140,7 +137,6 @@ class IterativeCondensation(_DirectCondensation):
         self.shift = CONDENSATION_CG_SHIFT * float(self.lam.max())
         self.factorizations = 1
         self.solves = 0
-        self._mass_rows = RowChunks(self.m_dd)  # M_dd by rows, for the conjugate gradients
         self.iterations = 0
         self.factor: Any = None
         self._adjoint = np.empty((0, 0))  # S W_0 (stacked rows, r), formed by _factor_at
@@ -150,11 +146,10 @@ class IterativeCondensation(_DirectCondensation):
         # Every group's map stacked (one sparse product forms S_j W for all j), split into its test and
         # unmeasured columns, and each group's rows in the stack.
         stacked = sp.csr_array(sp.vstack([_operand(matrix) for matrix in maps])) if maps else sp.csr_array((0, n))
+        self._maps = stacked
         self._maps_a = sp.coo_array(stacked[:, a])
         self._maps_a.sum_duplicates()
-        # The large products on every core (RowChunks): the maps times the adjoint's 300 columns, the forces.
-        self._maps_d = RowChunks(stacked[:, d])
-        self._maps = RowChunks(stacked)
+        self._maps_d = sp.csr_array(stacked[:, d])
         counts = [int(matrix.shape[0]) for matrix in maps]
         offsets = np.concatenate([[0], np.cumsum(counts)]).astype(int)
         self._group_rows = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(offsets)]
@@ -163,11 +158,11 @@ class IterativeCondensation(_DirectCondensation):
         # call for the p of a Python loop (0.03 s of the truss's 0.23 s evaluation at p = 1000).
         self._force_weights = np.concatenate(weights) if weights else np.zeros((0, 1))
         self._force_rows: np.ndarray | None = None
-        self._force_map: RowChunks | None = None
+        self._force_map: Any = None
         if maps and isinstance(maps[0], _RowsOf):
             self._force_rows = np.concatenate([matrix.rows for matrix in maps])
         else:
-            self._force_map = self._maps
+            self._force_map = stacked
         k_dd, k_da, _ = self.stiffness.blocks(reference)
         try:
             y = self._factor_at(reference, k_dd, k_da)  # Y_0
@@ -193,7 +188,7 @@ class IterativeCondensation(_DirectCondensation):
         #: ``S W_k`` for k = 1 .. the order taken (none unless refined, or where the bound is small).
         self._adjoint_terms: list[np.ndarray] = []
         for order in range(1, taken + 1):
-            rhs = self._mass_rows @ y
+            rhs = np.asarray(self.m_dd @ y)
             if order == 1 and self.m_da.nnz:  # zero for a lumped mass
                 rhs -= self.m_da.toarray()
             del y
@@ -260,10 +255,8 @@ class IterativeCondensation(_DirectCondensation):
     def _cg(self, k_dd: Any, rhs: np.ndarray, start: np.ndarray | None, rtol: float) -> np.ndarray | None:
         lam = self.lam
 
-        stiffness = RowChunks(k_dd)  # by rows, on every core, for this solve's iterations
-
         def apply(vectors: np.ndarray, columns: np.ndarray) -> np.ndarray:
-            return stiffness @ vectors - self._mass_rows @ vectors * lam[columns]
+            return np.asarray(k_dd @ vectors) - np.asarray(self.m_dd @ vectors) * lam[columns]
 
         solved = block_conjugate_gradients(
             apply, self._precondition, rhs, np.zeros_like(rhs) if start is None else start, rtol
