@@ -384,7 +384,7 @@ def least_squares(matrix: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.n
     solution is the same to round-off), else by ``numpy.linalg.lstsq``. On a 3,000 x 1,000 Jacobian the
     back substitution took 1 ms where lstsq on the triangle took 0.12 s, and the QR
     0.13 s where lstsq on the whole matrix took 0.24 s (the exact path's steps with
-    many groups; RESULTS.md, "Dense work").
+    many groups; RESULTS.md, "The adjoint's series by the fixed-interface gap").
 
     Returns
     -------

@@ -148,8 +148,8 @@ def choose_elimination(
     elimination took 6.3 and 4.5 times the floor where the subspace took 13.2 and 7.7 in the same run, both
     within 1e-8; at p = 6 (``p m < r``) the subspace was the faster (its first subspace has 30 vectors, the
     adjoint 300 columns). At p = 1000 on the 96,000-DOF truss (RESULTS.md, "The iterative elimination
-    refreshed") the iterative elimination with its adjoint refreshed took 12.0-18.7 times the floor to 6.1e-7
-    (four runs), where the direct elimination took 81 (1.0e-6); at p = r = 300 its steps crept (29 steps to
+    refreshed", "The adjoint's series by the fixed-interface gap") the iterative elimination with its adjoint
+    refreshed took 9.0-11.2 times the floor to 5.3e-7 (five runs), where the direct elimination took 81 (1.0e-6); at p = r = 300 its steps crept (29 steps to
     2.8e-3, 122 times the floor, where the direct elimination took 7 to 4.1e-8 in 100) and at p = 600 they had
     not finished after 11 minutes: between r and 3 r the direct elimination.
 

@@ -174,9 +174,9 @@ def update(
       times as many groups as test DOFs on 10^4 to 2 x 10^5 unmeasured DOFs it takes
       the iterative elimination with its adjoint refreshed
       (``elimination="auto"``): at p = 1000 on the 96,000-DOF truss 6.1e-7
-      off, at that problem's floor, in 12.0-18.7 times the floor, and on the
-      100,800-DOF plate 7.6e-9 in 16.9-18.9 (the direct elimination: 81 and 87
-      times in the same run). On at most 10,000 unmeasured DOFs, with
+      off, at that problem's floor, in 9.0-11.2 times the floor, and on the
+      100,800-DOF plate 1.0e-8 in 14.4-21.4 (the direct elimination: 81 and 87
+      times). On at most 10,000 unmeasured DOFs, with
       ``r <= p < 3 r``, or with ``p >= r`` above 2 x 10^5, it factors each
       mode's block per step instead;
       with noisy modes that the model reproduces, on 10^3-10^4 DOFs, that was
