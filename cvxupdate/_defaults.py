@@ -476,6 +476,10 @@ CONDENSATION_DUAL_ROUNDOFF = 1e3
 CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS = 3
 CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL = 0.1
 CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER = 10
+#: ... and where a run misses that tolerance its lowest value is trusted only above this many times the threshold
+#: below which the full eigensolution runs (an upper bound, and far from the factored values ten iterations left
+#: it 8-12 % high in one experiment); the series' bound is formed only from a run that met it.
+CONDENSATION_FIXED_INTERFACE_UNCONVERGED = 2.0
 CONDENSATION_CG_MAX_ITER = 200
 #: ... its one factorization is of ``K_dd - sigma M_dd`` at the nominal values and its Jacobian that shift's
 #: adjoint, with sigma this fraction of the highest measured eigenvalue (a shift in the band: each mode's
@@ -496,8 +500,8 @@ CONDENSATION_ADJOINT_ORDER = 1
 #: ... where that term is worth its solves: where the zeroth-order term's error bound,
 #: ``max_i |lambda_i - sigma| / (mu_1 - sigma)`` with ``mu_1`` the lowest eigenvalue with the test DOFs fixed at the
 #: nominal values (LOBPCG's Ritz value, as ``details["fixed_interface"]``'s), is above this. Measured at p = 1000
-#: (RESULTS.md, "The adjoint's series by the fixed-interface gap"): on the 96,000-DOF truss (a bound of 0.0098)
-#: without the term the same 7 steps in 8.3-9.9 floors for 11.8; on the 100,800-DOF plate (0.17) 15 steps for 13.
+#: (RESULTS.md, "The adjoint's series by the fixed-interface gap"): on the 96,000-DOF truss (a bound of 0.0099)
+#: without the term the same 7 steps in 8.3-9.9 floors for 11.8; on the 100,800-DOF plate (0.19) 15 steps for 13.
 CONDENSATION_ADJOINT_SERIES_RTOL = 0.05
 #: ... but only where the residual fell by less than 1 / CONDENSATION_REFRESH_FALL since the last evaluation with a
 #: Jacobian (trial points included): where it falls faster the adjoint it has contracts it well enough. Measured
@@ -771,8 +775,8 @@ BVLS_MAX_PARAMETERS = 200
 #: A least-squares triangle of order p is solved by back substitution where LAPACK's estimate of its reciprocal
 #: (1-norm) condition number is above LSTSQ_TRIANGLE_MARGIN * p**2 * eps, else by numpy.linalg.lstsq. The 2-norm
 #: condition number is at most p times the 1-norm one, which the estimate undershoots by rarely more than ten:
-#: above that threshold every singular value is above the 10 p eps (relative) below which lstsq drops one, so
-#: both give the same solution to round-off.
+#: above that threshold every singular value is above 10 p eps (relative to the largest), ten times the p eps
+#: below which lstsq on the triangle drops one, so both give the same solution to round-off.
 LSTSQ_TRIANGLE_MARGIN = 100.0
 
 

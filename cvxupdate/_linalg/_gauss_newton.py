@@ -370,7 +370,9 @@ def bounded_gauss_newton_step(
     return scipy.optimize.lsq_linear(scaled, rhs / size, bounds=box, method=method).x * size / norms
 
 
-def least_squares(matrix: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def least_squares(
+    matrix: np.ndarray, rhs: np.ndarray, rcond: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``argmin ||matrix x - rhs||`` (the minimum-norm minimizer where ``matrix`` is rank-deficient), with the
     square problem it was solved from.
 
@@ -380,8 +382,9 @@ def least_squares(matrix: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.n
     factor of ``[matrix, rhs]``). That triangle is solved by back substitution where
     LAPACK's estimate of its reciprocal condition number is above
     ``LSTSQ_TRIANGLE_MARGIN p^2 eps`` (where no singular value is near the
-    ``eps max(q, p)`` below which ``numpy.linalg.lstsq`` would drop one, so the
-    solution is the same to round-off), else by ``numpy.linalg.lstsq``. On a 3,000 x 1,000 Jacobian the
+    ``p eps`` below which ``numpy.linalg.lstsq`` on the triangle would drop one,
+    so the solution is the same to round-off), else by ``numpy.linalg.lstsq``
+    with ``rcond`` (its default where None). On a 3,000 x 1,000 Jacobian the
     back substitution took 1 ms where lstsq on the triangle took 0.12 s, and the QR
     0.13 s where lstsq on the whole matrix took 0.24 s (the exact path's steps with
     many groups; RESULTS.md, "The adjoint's series by the fixed-interface gap").
@@ -395,10 +398,10 @@ def least_squares(matrix: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.n
     square, reduced = square_problem(matrix, rhs)
     p = matrix.shape[1]
     if square is not matrix and p and np.all(np.isfinite(square)) and np.all(np.isfinite(reduced)):
-        rcond, info = scipy.linalg.lapack.dtrcon(square, norm="1", uplo="U", diag="N")
-        if info == 0 and rcond > LSTSQ_TRIANGLE_MARGIN * p**2 * np.finfo(float).eps:
+        estimate, info = scipy.linalg.lapack.dtrcon(square, norm="1", uplo="U", diag="N")
+        if info == 0 and estimate > LSTSQ_TRIANGLE_MARGIN * p**2 * np.finfo(float).eps:
             return square, reduced, scipy.linalg.solve_triangular(square, reduced, check_finite=False)
-    return square, reduced, np.linalg.lstsq(square, reduced, rcond=None)[0]
+    return square, reduced, np.linalg.lstsq(square, reduced, rcond=rcond)[0]
 
 
 def square_problem(matrix: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -141,7 +141,8 @@ class IterativeRegularization:
     def released(self, jacobian: np.ndarray, errors: np.ndarray, theta: np.ndarray) -> bool:
         """Whether the plain (unbounded) Gauss-Newton step from ``theta`` moves no value by more than
         ``release`` times its scale."""
-        step = least_squares(jacobian * self.scale, -errors)[2]
+        # lstsq's cutoff on the whole matrix (eps max(q, p)), where the triangle is not solved by back substitution.
+        step = least_squares(jacobian * self.scale, -errors, rcond=np.finfo(float).eps * max(jacobian.shape))[2]
         return bool(np.abs(step).max() <= self.release)
 
     def augment(self, theta: np.ndarray, state: tuple) -> tuple:

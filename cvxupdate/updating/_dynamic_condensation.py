@@ -149,9 +149,10 @@ def choose_elimination(
     within 1e-8; at p = 6 (``p m < r``) the subspace was the faster (its first subspace has 30 vectors, the
     adjoint 300 columns). At p = 1000 on the 96,000-DOF truss (RESULTS.md, "The iterative elimination
     refreshed", "The adjoint's series by the fixed-interface gap") the iterative elimination with its adjoint
-    refreshed took 9.0-11.2 times the floor to 5.3e-7 (five runs), where the direct elimination took 81 (1.0e-6); at p = r = 300 its steps crept (29 steps to
-    2.8e-3, 122 times the floor, where the direct elimination took 7 to 4.1e-8 in 100) and at p = 600 they had
-    not finished after 11 minutes: between r and 3 r the direct elimination.
+    refreshed took 9.0-11.2 times the floor to 5.3e-7 (five runs), where the direct elimination took 81
+    (1.0e-6); at p = r = 300 its steps crept (29 steps to 2.8e-3, 122 times the floor, where the direct
+    elimination took 7 to 4.1e-8 in 100) and at p = 600 they had not finished after 11 minutes: between r and
+    3 r the direct elimination.
 
     On the benchmark truss with r = 300 (RESULTS.md, "Many groups: which elimination") the subspace's
     steps crept at p = 300 (23 steps, 6 times the direct elimination's time at 9,600 DOFs) and did not

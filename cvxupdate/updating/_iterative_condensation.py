@@ -14,7 +14,9 @@ starting from the last expansions: the
 residual is exact, at a few solves per mode and evaluation where the direct
 elimination factors every mode's block. The Gauss-Newton steps take the Jacobian
 through that shift's adjoint, with at least as many groups as test DOFs carried to
-first order in ``lambda_i - sigma``,
+first order in ``lambda_i - sigma`` where the zeroth order's error bound
+``max_i |lambda_i - sigma| / (mu_1 - sigma)`` (``mu_1`` the lowest eigenvalue with the
+test DOFs fixed, by LOBPCG at the start) is above ``CONDENSATION_ADJOINT_SERIES_RTOL``,
 
     J_i ~ W_i^T K_j psi_i,   W_i = [I; -(Y_0 + (lambda_i - sigma) Y_1)],
     Y_0 = D_dd(sigma)^{-1} D_da(sigma),   Y_1 = D_dd(sigma)^{-1} (M_dd Y_0 - M_da)
@@ -69,6 +71,7 @@ from .._defaults import (
     CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER,
     CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL,
     CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS,
+    CONDENSATION_FIXED_INTERFACE_UNCONVERGED,
     CONDENSATION_REFRESH_FALL,
     CONDENSATION_RESIDUAL_ROUNDOFF,
 )
@@ -114,16 +117,17 @@ class IterativeCondensation(_DirectCondensation):
         #: but CONDENSATION_CG_MAX_ITER's, past which an evaluation is undefined).
         self.max_cg_iterations = max_cg_iterations
         a, d, r, n = self.a, self.d, self.a.size, model.n_dof
-        #: Whether the adjoint carries its first-order term and is refreshed: by default with at least as many
-        #: groups as test DOFs (``p >= r``), where the adjoint kept at the nominal values stalls; with fewer it
-        #: converges as fast without them, which cost a floor or two (RESULTS.md, "The iterative elimination
-        #: refreshed").
+        #: Whether the adjoint is refreshed (and carries its first-order term where the fixed-interface gap calls for
+        #: it): by default with at least as many groups as test DOFs (``p >= r``), where the adjoint kept at the
+        #: nominal values stalls; with fewer it converges as fast without them, which cost a floor or two
+        #: (RESULTS.md, "The iterative elimination refreshed").
         self.refined = model.n_groups >= r if refined is None else refined
         # The memory first: the adjoint and each group's map times it (both terms of its series) are what this
         # elimination stores.
         maps, weights = _group_maps(model)
         rows = sum(int(matrix.shape[0]) for matrix in maps)
-        # (While a term Y_k is formed, Y_{k-1}, M_dd Y_{k-1} and Y_k side by side.)
+        # (While a term Y_k is formed, Y_{k-1}, M_dd Y_{k-1} and Y_k side by side.) Counted whether or not the
+        # fixed-interface bound later skips the terms: conservative, so a run that would fit may be refused.
         terms = 1 + (CONDENSATION_ADJOINT_ORDER if self.refined else 0)
         needed = 8 * ((3 if self.refined else 1) * d.size * r + terms * rows * r)
         if needed > subspace_memory_limit():
@@ -181,8 +185,8 @@ class IterativeCondensation(_DirectCondensation):
         taken = 0
         if self.refined:
             lowest = self._lowest_fixed_interface(k_dd)
-            if lowest is not None and lowest[0] > self.shift:
-                self.series_bound = float(np.max(np.abs(self.lam - self.shift))) / (float(lowest[0]) - self.shift)
+            if lowest is not None and lowest[1] and lowest[0][0] > self.shift:  # converged: an upper bound is close
+                self.series_bound = float(np.max(np.abs(self.lam - self.shift))) / (float(lowest[0][0]) - self.shift)
             if self.series_bound is None or self.series_bound > CONDENSATION_ADJOINT_SERIES_RTOL:
                 taken = CONDENSATION_ADJOINT_ORDER
         #: ``S W_k`` for k = 1 .. the order taken (none unless refined, or where the bound is small).
@@ -362,17 +366,20 @@ class IterativeCondensation(_DirectCondensation):
         preconditioned by the current factorization (upper bounds, to ``CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL``
         of their residual's scale;
         the full eigensolution took 5.3 s, two floors, on the 100,800-DOF plate), and no DOFs."""
-        values = self._lowest_fixed_interface(self.stiffness.unmeasured(theta))
-        if values is not None:
+        lowest = self._lowest_fixed_interface(self.stiffness.unmeasured(theta))
+        if lowest is not None:
+            values, converged = lowest
             ratios = values / float(self.lam.max())
-            if ratios[0] >= below:
+            # An upper bound that missed its tolerance is trusted only well above ``below`` (far from the factored
+            # values ten iterations left the lowest 12 % high in a review's experiment).
+            if ratios[0] >= (below if converged else CONDENSATION_FIXED_INTERFACE_UNCONVERGED * below):
                 return ratios, np.zeros(0, dtype=int)
         return super().fixed_interface(theta, below)
 
-    def _lowest_fixed_interface(self, k_dd: Any) -> np.ndarray | None:
+    def _lowest_fixed_interface(self, k_dd: Any) -> tuple[np.ndarray, bool] | None:
         """The lowest CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS Ritz values of ``(k_dd, M_dd)`` by LOBPCG
-        preconditioned by the current factorization, ascending (upper bounds of the eigenvalues); None where
-        the model is too small for them or LOBPCG fails."""
+        preconditioned by the current factorization, ascending (upper bounds of the eigenvalues), and whether
+        the lowest one's residual met the tolerance; None where the model is too small for them or LOBPCG fails."""
         n = self.d.size
         count = min(CONDENSATION_FIXED_INTERFACE_LOBPCG_VECTORS, n // 5)
         if count < 1:
@@ -399,10 +406,14 @@ class IterativeCondensation(_DirectCondensation):
                 )
         except (np.linalg.LinAlgError, ValueError):
             return None
+        values, vectors = np.asarray(values), np.asarray(vectors)
         if not (np.all(np.isfinite(values)) and np.all(np.isfinite(vectors))):
             return None
-        self._ritz_vectors = np.asarray(vectors)
-        return np.sort(np.asarray(values))
+        self._ritz_vectors = vectors
+        # Whether the lowest (the one the callers judge by) met the tolerance; the higher ones settle more slowly.
+        first = vectors[:, int(np.argmin(values))]
+        residual = float(np.linalg.norm(np.asarray(k_dd @ first) - np.asarray(self.m_dd @ first) * float(values.min())))
+        return np.sort(values), residual <= CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL * scale
 
     def undefined_at_start(self) -> Exception:
         return NotDefinite(

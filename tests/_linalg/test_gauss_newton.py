@@ -399,3 +399,19 @@ def test_a_square_problem_keeps_the_singular_values_and_the_residual_of_the_tall
     assert reduced_difference == pytest.approx(tall, rel=1e-10)
     wide = rng.standard_normal((20, 30))
     assert square_problem(wide, rhs[:20])[0] is wide
+
+
+def test_an_ill_conditioned_triangle_is_left_to_lstsq(monkeypatch):
+    """Below the threshold (here a condition number of about 1e14) the triangle goes to lstsq; given the whole
+    matrix's cutoff (``rcond``, as the prior's release test passes it) the fit is lstsq's on the whole matrix."""
+    rng = np.random.default_rng(6)
+    q, _ = np.linalg.qr(rng.standard_normal((90, 30)))
+    matrix = q * np.logspace(0, -14, 30)
+    rhs = rng.standard_normal(90)
+    calls = []
+    original = np.linalg.lstsq
+    monkeypatch.setattr(np.linalg, "lstsq", lambda *a, **k: calls.append(1) or original(*a, **k))
+    solution = least_squares(matrix, rhs, rcond=np.finfo(float).eps * 90)[2]
+    assert calls, "the ill-conditioned triangle was solved by back substitution"
+    expected = original(matrix, rhs, rcond=None)[0]
+    np.testing.assert_allclose(matrix @ solution, matrix @ expected, rtol=1e-6, atol=1e-8)

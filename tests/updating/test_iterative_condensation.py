@@ -91,10 +91,14 @@ def test_refined_noisy_modes_end_where_the_exact_gradient_vanishes(monkeypatch):
     np.testing.assert_allclose(res.theta, direct.theta, rtol=1e-9)
 
 
-def test_the_gradient_is_the_exact_one_where_the_duals_are_solved():
+@pytest.mark.parametrize("element_data", [True, False])
+def test_the_gradient_is_the_exact_one_where_the_duals_are_solved(element_data):
     """At a theta where the residual is not zero, J^T e of the iterative elimination's Jacobian (the static
-    adjoint's, corrected) equals the direct elimination's exact J^T e to 1e-8; its J alone does not."""
+    adjoint's, corrected) equals the direct elimination's exact J^T e to 1e-8; its J alone does not. With the
+    elements' deformations (the forces ``diag(k_j) B_j psi``) and without them (``K_j``'s rows)."""
     model, data, exact = _truss_measured_at(40, 4, noise=1e-3)
+    if not element_data:
+        model = dataclasses.replace(model, deformations=None)
     theta = exact * 0.97
     problem = IterativeCondensation(model, data, model.nominal, "auto")
     problem._norm = 0.0  # the residual did not fall: the duals are solved
@@ -310,6 +314,25 @@ def test_the_first_order_term_is_taken_where_the_fixed_interface_gap_calls_for_i
         assert result.details["adjoint_order"] == results[threshold]
         np.testing.assert_allclose(result.theta, exact, rtol=1e-9)
     assert list(results.values()) == [0, 1]
+
+
+def test_a_fixed_interface_estimate_that_missed_its_tolerance_is_not_trusted_near_the_threshold(monkeypatch):
+    """Where LOBPCG's lowest value missed its tolerance (forced: one iteration, tolerance 0) the report takes the
+    eigensolution unless that upper bound is at least twice the threshold, and no series bound is formed (the
+    first-order term is taken)."""
+    model, data, _ = _truss_measured_at(60, 4)  # ratio 11.2
+    theta = model.nominal
+    exact_ratios, _ = _DirectCondensation(model, data, "auto").fixed_interface(theta, 3.0)
+    monkeypatch.setattr(iterative_module, "CONDENSATION_FIXED_INTERFACE_LOBPCG_ITER", 1)
+    monkeypatch.setattr(iterative_module, "CONDENSATION_FIXED_INTERFACE_LOBPCG_RTOL", 0.0)
+    problem = IterativeCondensation(model, data, theta, "auto", refined=True)
+    assert problem.series_bound is None and len(problem._adjoint_terms) == 1
+    problem._ritz_vectors = None  # a cold start, as the report's without a start's vectors
+    near, _ = problem.fixed_interface(theta, 0.7 * exact_ratios[0])  # below < estimate < 2 below
+    np.testing.assert_allclose(near[0], exact_ratios[0], rtol=1e-10)
+    problem._ritz_vectors = None
+    far, _ = problem.fixed_interface(theta, 0.3 * exact_ratios[0])
+    assert far[0] >= exact_ratios[0] * (1 - 1e-9) and far[0] != pytest.approx(exact_ratios[0], rel=1e-10)
 
 
 def test_the_fixed_interface_report_matches_the_eigensolution():
