@@ -158,15 +158,13 @@ class IterativeCondensation(_DirectCondensation):
         offsets = np.concatenate([[0], np.cumsum(counts)]).astype(int)
         self._group_rows = [slice(int(lo), int(hi)) for lo, hi in itertools.pairwise(offsets)]
         self._row_group = np.repeat(np.arange(len(maps)), counts)  # each stacked row's group
-        # The forces diag(k_j) B_j psi of every group in one product (elements), or psi's rows (K_j's rows): one
-        # call for the p of a Python loop (0.03 s of the truss's 0.23 s evaluation at p = 1000).
+        # The forces diag(k_j) B_j psi of every group in one product through the stacked maps (elements), or psi's
+        # rows (K_j's rows, ``_force_rows``): one call for the p of a Python loop (0.03 s of the truss's 0.23 s
+        # evaluation at p = 1000).
         self._force_weights = np.concatenate(weights) if weights else np.zeros((0, 1))
         self._force_rows: np.ndarray | None = None
-        self._force_map: Any = None
         if maps and isinstance(maps[0], _RowsOf):
             self._force_rows = np.concatenate([matrix.rows for matrix in maps])
-        else:
-            self._force_map = stacked
         k_dd, k_da, _ = self.stiffness.blocks(reference)
         try:
             y = self._factor_at(reference, k_dd, k_da)  # Y_0
@@ -326,7 +324,7 @@ class IterativeCondensation(_DirectCondensation):
         # The k-th term's factor per mode: (lambda_i - sigma)^k.
         powers = [(term, (lam - self.shift) ** k) for k, term in enumerate(self._adjoint_terms, start=1)]
         # (R, m): diag(k_j) B_j psi_i, or psi's rows that K_j reaches
-        forces = self._force_weights * (psi[self._force_rows] if self._force_map is None else self._force_map @ psi)
+        forces = self._force_weights * (self._maps @ psi if self._force_rows is None else psi[self._force_rows])
         for j, rows in enumerate(self._group_rows):
             block = self._adjoint[rows].T @ forces[rows]
             for term, power in powers:
